@@ -1,0 +1,62 @@
+"""The ``smc`` command group and the one place errors become exit statuses."""
+
+from __future__ import annotations
+
+import sys
+
+import click
+
+from smc._version import __version__
+from smc.cli import check
+from smc.cli.common import SmcClickError, report_error
+from smc.errors import SmcError
+
+__all__ = ["cli", "main"]
+
+
+class _Group(click.Group):
+    """A group that turns library errors into one clean line, never a traceback."""
+
+    def invoke(self, ctx: click.Context):  # type: ignore[override]
+        try:
+            return super().invoke(ctx)
+        except SmcError as error:
+            if ctx.obj and ctx.obj.get("debug"):
+                raise
+            raise SmcClickError(error) from None
+        except RecursionError:
+            if ctx.obj and ctx.obj.get("debug"):
+                raise
+            raise SmcClickError(SmcError("input nested too deeply to process")) from None
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, "--version", prog_name="smc", message="%(prog)s %(version)s")
+@click.option("--debug", is_flag=True, help="Show Python tracebacks instead of one-line errors.")
+@click.pass_context
+def cli(ctx: click.Context, debug: bool) -> None:
+    """smc: compile LTL tasks into skill machines and run them zero-shot.
+
+    \b
+    Pipeline: task.ltl -> DFA -> reward machine -> skill machine,
+    executed against world value functions learned once per environment.
+    See `man smc` or README.md for the task language and file formats.
+    """
+    ctx.ensure_object(dict)
+    ctx.obj["debug"] = debug
+
+
+cli.add_command(check.command)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Console-script entry point."""
+    try:
+        cli.main(args=argv, prog_name="smc", standalone_mode=True)
+    except KeyboardInterrupt:
+        click.echo("smc: interrupted", err=True)
+        sys.exit(130)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

@@ -1,0 +1,264 @@
+"""Propositional expressions: edge labels and skill expressions.
+
+A :class:`BoolExpr` is a Boolean formula over two kinds of variable: a
+proposition ``p`` (true when the environment reports ``p``) and a *constraint
+primitive* ``@p`` (true when constraint ``p`` has been violated, i.e. its truth
+value changed, during the current stage; THEORY.md §6). ``@`` is not an LTL
+operator, so ``@p`` can never be misread as part of a task; we use that one
+spelling everywhere: in files, tables and pictures.
+
+Expressions are immutable and hash-consed like :class:`~smc.logic.formula.Formula`.
+The constructors :func:`conj`, :func:`disj` and :func:`neg` fold constants and
+flatten, so machine files never show ``true & x``.
+"""
+
+from __future__ import annotations
+
+import re
+import weakref
+from collections.abc import Iterable
+from typing import ClassVar
+
+from smc.logic.formula import Formula
+
+__all__ = [
+    "BoolExpr",
+    "B_TRUE",
+    "B_FALSE",
+    "var",
+    "constraint",
+    "neg",
+    "conj",
+    "disj",
+    "evaluate",
+    "variables",
+    "nnf",
+    "from_formula",
+    "to_string",
+    "quote_name",
+    "replace_constraints",
+]
+
+_IDENTIFIER = re.compile(r"[a-z_][a-zA-Z0-9_]*\Z")
+_RESERVED = {"true", "false", "xor"}
+
+
+class BoolExpr:
+    """A node of a propositional expression.
+
+    Attributes:
+        op: ``"true"``, ``"false"``, ``"var"``, ``"!"``, ``"&"`` or ``"|"``.
+        args: operands of ``!``, ``&`` and ``|``.
+        name: the proposition name of a ``"var"``.
+        is_constraint: for a ``"var"``, whether it is the constraint
+            primitive ``@name`` rather than the proposition ``name``.
+    """
+
+    __slots__ = ("op", "args", "name", "is_constraint", "_hash", "__weakref__")
+    _table: ClassVar[weakref.WeakValueDictionary] = weakref.WeakValueDictionary()
+
+    op: str
+    args: tuple[BoolExpr, ...]
+    name: str | None
+    is_constraint: bool
+
+    def __new__(
+        cls,
+        op: str,
+        args: tuple[BoolExpr, ...] = (),
+        name: str | None = None,
+        is_constraint: bool = False,
+    ) -> BoolExpr:
+        key = (op, args, name, is_constraint)
+        node = cls._table.get(key)
+        if node is not None:
+            return node
+        node = super().__new__(cls)
+        for field, value in zip(("op", "args", "name", "is_constraint"), key):
+            object.__setattr__(node, field, value)
+        object.__setattr__(node, "_hash", hash(key))
+        cls._table[key] = node
+        return node
+
+    def __setattr__(self, key: str, value: object) -> None:
+        raise AttributeError("BoolExpr objects are immutable")
+
+    def __hash__(self) -> int:
+        return self._hash
+
+    def __eq__(self, other: object) -> bool:
+        return self is other
+
+    def __reduce__(self):
+        return (BoolExpr, (self.op, self.args, self.name, self.is_constraint))
+
+    def __repr__(self) -> str:
+        return f"BoolExpr({to_string(self)!r})"
+
+    def __str__(self) -> str:
+        return to_string(self)
+
+
+B_TRUE = BoolExpr("true")
+B_FALSE = BoolExpr("false")
+
+
+def var(name: str) -> BoolExpr:
+    """The proposition ``name``."""
+    return BoolExpr("var", (), name, False)
+
+
+def constraint(name: str) -> BoolExpr:
+    """The constraint primitive ``@name`` of proposition ``name``."""
+    return BoolExpr("var", (), name, True)
+
+
+def neg(e: BoolExpr) -> BoolExpr:
+    """``!e``, folding constants and double negation."""
+    if e is B_TRUE:
+        return B_FALSE
+    if e is B_FALSE:
+        return B_TRUE
+    if e.op == "!":
+        return e.args[0]
+    return BoolExpr("!", (e,))
+
+
+def _junction(op: str, unit: BoolExpr, zero: BoolExpr, operands: Iterable[BoolExpr]) -> BoolExpr:
+    flat: dict[BoolExpr, None] = {}
+    for e in operands:
+        if e is zero:
+            return zero
+        if e is unit:
+            continue
+        for part in e.args if e.op == op else (e,):
+            flat.setdefault(part, None)
+    if not flat:
+        return unit
+    if len(flat) == 1:
+        return next(iter(flat))
+    return BoolExpr(op, tuple(flat))
+
+
+def conj(*operands: BoolExpr) -> BoolExpr:
+    """``e1 & e2 & ...``, flattened, without duplicates or ``true``."""
+    return _junction("&", B_TRUE, B_FALSE, operands)
+
+
+def disj(*operands: BoolExpr) -> BoolExpr:
+    """``e1 | e2 | ...``, flattened, without duplicates or ``false``."""
+    return _junction("|", B_FALSE, B_TRUE, operands)
+
+
+def evaluate(e: BoolExpr, labels: Iterable[str], violated: Iterable[str] = ()) -> bool:
+    """Whether ``e`` holds when ``labels`` are true and ``violated`` constraints were violated."""
+    true_props = labels if isinstance(labels, (set, frozenset)) else frozenset(labels)
+    bad = violated if isinstance(violated, (set, frozenset)) else frozenset(violated)
+
+    def value(node: BoolExpr) -> bool:
+        op = node.op
+        if op == "var":
+            return node.name in (bad if node.is_constraint else true_props)
+        if op == "&":
+            return all(value(a) for a in node.args)
+        if op == "|":
+            return any(value(a) for a in node.args)
+        if op == "!":
+            return not value(node.args[0])
+        return op == "true"
+
+    return value(e)
+
+
+def variables(e: BoolExpr) -> tuple[BoolExpr, ...]:
+    """The distinct variables (propositions and constraint primitives) of ``e``, in order."""
+    found: dict[BoolExpr, None] = {}
+    stack = [e]
+    while stack:
+        node = stack.pop()
+        if node.op == "var":
+            found.setdefault(node, None)
+        else:
+            stack.extend(reversed(node.args))
+    return tuple(found)
+
+
+def nnf(e: BoolExpr, negate: bool = False) -> BoolExpr:
+    """Negation normal form: ``!`` only directly above variables."""
+    op = e.op
+    if op == "!":
+        return nnf(e.args[0], not negate)
+    if op in ("&", "|"):
+        parts = [nnf(a, negate) for a in e.args]
+        return conj(*parts) if (op == "&") != negate else disj(*parts)
+    if op == "var":
+        return neg(e) if negate else e
+    return neg(e) if negate else e
+
+
+def from_formula(f: Formula) -> BoolExpr:
+    """Convert a propositional :class:`Formula` (no temporal operator) to a BoolExpr."""
+    op = f.op
+    if op == "true":
+        return B_TRUE
+    if op == "false":
+        return B_FALSE
+    if op == "ap":
+        return var(f.name)  # type: ignore[arg-type]
+    if op == "!":
+        return neg(from_formula(f.args[0]))
+    if op == "&":
+        return conj(*(from_formula(a) for a in f.args))
+    if op == "|":
+        return disj(*(from_formula(a) for a in f.args))
+    if op in ("->", "<->", "xor"):
+        a, b = (from_formula(x) for x in f.args)
+        if op == "->":
+            return disj(neg(a), b)
+        same = disj(conj(a, b), conj(neg(a), neg(b)))
+        return same if op == "<->" else disj(conj(a, neg(b)), conj(neg(a), b))
+    raise ValueError(f"not a propositional formula: operator {op}")
+
+
+def quote_name(name: str) -> str:
+    """A proposition name as the grammar reads it: bare if an identifier, else quoted."""
+    if _IDENTIFIER.match(name) and name not in _RESERVED:
+        return name
+    return '"' + name.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def to_string(e: BoolExpr) -> str:
+    """Canonical text using only ``! & | ( ) true false``, names and ``@`` primitives."""
+
+    def show(node: BoolExpr, parent: str | None) -> str:
+        op = node.op
+        if op == "var":
+            text = quote_name(node.name)  # type: ignore[arg-type]
+            return "@" + text if node.is_constraint else text
+        if op in ("true", "false"):
+            return op
+        if op == "!":
+            return "!" + show(node.args[0], "!")
+        text = f" {op} ".join(show(a, op) for a in node.args)
+        needs_parens = parent == "!" or (parent == "&" and op == "|")
+        return f"({text})" if needs_parens else text
+
+    return show(e, None)
+
+
+def replace_constraints(e: BoolExpr, constraints: Iterable[str]) -> BoolExpr:
+    """``hat(e)``: every proposition in ``constraints`` becomes its constraint primitive."""
+    chosen = frozenset(constraints)
+
+    def swap(node: BoolExpr) -> BoolExpr:
+        if node.op == "var":
+            return constraint(node.name) if node.name in chosen and not node.is_constraint else node  # type: ignore[arg-type]
+        if node.op == "!":
+            return neg(swap(node.args[0]))
+        if node.op == "&":
+            return conj(*(swap(a) for a in node.args))
+        if node.op == "|":
+            return disj(*(swap(a) for a in node.args))
+        return node
+
+    return swap(e)

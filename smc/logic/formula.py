@@ -1,0 +1,246 @@
+"""LTL formulas as small, immutable, hash-consed syntax trees.
+
+Every formula is built through the constructors in this module, which share
+structurally equal nodes: two formulas are equal exactly when they are the same
+object, so equality and hashing are O(1) and memo tables keyed by formulas are
+cheap. Conjunctions and disjunctions are n-ary and flattened on construction
+(``a & (b & c)`` and ``(a & b) & c`` are the same node), keeping the order in
+which operands were written; this is what lets the printer round-trip.
+"""
+
+from __future__ import annotations
+
+import weakref
+from collections.abc import Iterable, Iterator
+from typing import ClassVar
+
+__all__ = [
+    "Formula",
+    "TRUE",
+    "FALSE",
+    "UNARY_TEMPORAL",
+    "BINARY_TEMPORAL",
+    "prop",
+    "Not",
+    "And",
+    "Or",
+    "Implies",
+    "Equiv",
+    "Xor",
+    "Next",
+    "WeakNext",
+    "Eventually",
+    "Always",
+    "Until",
+    "Release",
+    "WeakUntil",
+    "StrongRelease",
+    "propositions",
+    "subformulas",
+    "is_propositional",
+]
+
+#: Unary temporal operators, by their canonical spelling.
+UNARY_TEMPORAL = ("X", "WX", "F", "G")
+#: Binary temporal operators, by their canonical spelling.
+BINARY_TEMPORAL = ("U", "R", "W", "M")
+
+
+class Formula:
+    """One node of an LTL syntax tree.
+
+    Attributes:
+        op: ``"true"``, ``"false"``, ``"ap"`` (atomic proposition), ``"!"``,
+            ``"&"``, ``"|"``, ``"->"``, ``"<->"``, ``"xor"``, or a temporal
+            operator from :data:`UNARY_TEMPORAL` / :data:`BINARY_TEMPORAL`.
+        args: the operands (empty for constants and propositions).
+        name: the proposition's name for ``"ap"`` nodes, else ``None``.
+        depth: nesting depth (a proposition has depth 1); kept so that
+            recursive algorithms can refuse absurdly deep input up front.
+        size: number of nodes counted as a tree.
+    """
+
+    __slots__ = ("op", "args", "name", "depth", "size", "_hash", "__weakref__")
+    _table: ClassVar[weakref.WeakValueDictionary] = weakref.WeakValueDictionary()
+
+    op: str
+    args: tuple[Formula, ...]
+    name: str | None
+    depth: int
+    size: int
+
+    def __new__(cls, op: str, args: tuple[Formula, ...] = (), name: str | None = None) -> Formula:
+        key = (op, args, name)
+        node = cls._table.get(key)
+        if node is not None:
+            return node
+        node = super().__new__(cls)
+        object.__setattr__(node, "op", op)
+        object.__setattr__(node, "args", args)
+        object.__setattr__(node, "name", name)
+        object.__setattr__(node, "depth", 1 + max((a.depth for a in args), default=0))
+        object.__setattr__(node, "size", 1 + sum(a.size for a in args))
+        object.__setattr__(node, "_hash", hash(key))
+        cls._table[key] = node
+        return node
+
+    def __setattr__(self, key: str, value: object) -> None:
+        raise AttributeError("Formula objects are immutable")
+
+    def __hash__(self) -> int:
+        return self._hash
+
+    def __eq__(self, other: object) -> bool:
+        return self is other
+
+    def __reduce__(self):
+        return (Formula, (self.op, self.args, self.name))
+
+    def __repr__(self) -> str:
+        from smc.logic.printer import to_string
+
+        return f"Formula({to_string(self)!r})"
+
+    def __str__(self) -> str:
+        from smc.logic.printer import to_string
+
+        return to_string(self)
+
+    # Operator overloads make tests and library code read like the logic.
+    def __and__(self, other: Formula) -> Formula:
+        return And(self, other)
+
+    def __or__(self, other: Formula) -> Formula:
+        return Or(self, other)
+
+    def __invert__(self) -> Formula:
+        return Not(self)
+
+
+TRUE = Formula("true")
+FALSE = Formula("false")
+
+
+def prop(name: str) -> Formula:
+    """The atomic proposition called ``name``."""
+    if not isinstance(name, str) or not name:
+        raise ValueError("a proposition needs a non-empty name")
+    return Formula("ap", (), name)
+
+
+def Not(f: Formula) -> Formula:  # noqa: N802 - constructors read as operators
+    """``!f``."""
+    return Formula("!", (f,))
+
+
+def _nary(op: str, operands: Iterable[Formula]) -> Formula:
+    flat: list[Formula] = []
+    for f in operands:
+        if f.op == op:
+            flat.extend(f.args)
+        else:
+            flat.append(f)
+    if not flat:
+        return TRUE if op == "&" else FALSE
+    if len(flat) == 1:
+        return flat[0]
+    return Formula(op, tuple(flat))
+
+
+def And(*operands: Formula) -> Formula:  # noqa: N802
+    """``f1 & f2 & ...`` (flattened; no operands gives ``true``)."""
+    return _nary("&", operands)
+
+
+def Or(*operands: Formula) -> Formula:  # noqa: N802
+    """``f1 | f2 | ...`` (flattened; no operands gives ``false``)."""
+    return _nary("|", operands)
+
+
+def Implies(f: Formula, g: Formula) -> Formula:  # noqa: N802
+    """``f -> g``."""
+    return Formula("->", (f, g))
+
+
+def Equiv(f: Formula, g: Formula) -> Formula:  # noqa: N802
+    """``f <-> g``."""
+    return Formula("<->", (f, g))
+
+
+def Xor(f: Formula, g: Formula) -> Formula:  # noqa: N802
+    """``f xor g``."""
+    return Formula("xor", (f, g))
+
+
+def Next(f: Formula) -> Formula:  # noqa: N802
+    """Strong next ``X f``: there is a next position and ``f`` holds there."""
+    return Formula("X", (f,))
+
+
+def WeakNext(f: Formula) -> Formula:  # noqa: N802
+    """Weak next ``WX f``: this is the last position, or ``f`` holds at the next."""
+    return Formula("WX", (f,))
+
+
+def Eventually(f: Formula) -> Formula:  # noqa: N802
+    """``F f``."""
+    return Formula("F", (f,))
+
+
+def Always(f: Formula) -> Formula:  # noqa: N802
+    """``G f``."""
+    return Formula("G", (f,))
+
+
+def Until(f: Formula, g: Formula) -> Formula:  # noqa: N802
+    """Strong until ``f U g``."""
+    return Formula("U", (f, g))
+
+
+def Release(f: Formula, g: Formula) -> Formula:  # noqa: N802
+    """Weak release ``f R g``."""
+    return Formula("R", (f, g))
+
+
+def WeakUntil(f: Formula, g: Formula) -> Formula:  # noqa: N802
+    """Weak until ``f W g``."""
+    return Formula("W", (f, g))
+
+
+def StrongRelease(f: Formula, g: Formula) -> Formula:  # noqa: N802
+    """Strong release ``f M g``."""
+    return Formula("M", (f, g))
+
+
+def subformulas(f: Formula) -> Iterator[Formula]:
+    """Every distinct subformula of ``f`` (including ``f``), children first."""
+    seen: set[Formula] = set()
+    stack: list[tuple[Formula, bool]] = [(f, False)]
+    while stack:
+        node, expanded = stack.pop()
+        if node in seen:
+            continue
+        if expanded or not node.args:
+            seen.add(node)
+            yield node
+        else:
+            stack.append((node, True))
+            stack.extend((a, False) for a in reversed(node.args))
+
+
+def propositions(f: Formula) -> tuple[str, ...]:
+    """The proposition names of ``f``, in order of first appearance."""
+    names: dict[str, None] = {}
+    stack = [f]
+    while stack:
+        node = stack.pop()
+        if node.op == "ap":
+            names.setdefault(node.name, None)  # type: ignore[arg-type]
+        else:
+            stack.extend(reversed(node.args))
+    return tuple(names)
+
+
+def is_propositional(f: Formula) -> bool:
+    """True when ``f`` uses no temporal operator."""
+    return all(n.op not in UNARY_TEMPORAL and n.op not in BINARY_TEMPORAL for n in subformulas(f))

@@ -1,0 +1,141 @@
+"""Task files: one LTL formula per ``.ltl`` file, with optional metadata headers.
+
+A task file may span lines and carry ``#`` comments (whole-line or trailing).
+Comment lines *before* the formula of the form ``# key: value`` are metadata;
+the keys smc understands are ``name``, ``env`` and ``constraints`` (a comma-
+separated list of propositions). Other keys are kept in
+:attr:`Task.metadata` for tools of their own.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from smc.errors import InputError, ParseError
+from smc.logic.formula import Formula, propositions
+from smc.logic.parser import parse_formula
+
+__all__ = ["Task", "read_task", "parse_task", "parse_name_list"]
+
+_HEADER = re.compile(r"#\s*([A-Za-z][\w-]*)\s*:\s*(.*?)\s*\Z")
+_NAME = re.compile(r'[a-z_][a-zA-Z0-9_]*\Z|"([^"\\]|\\["\\])+"\Z')
+
+
+@dataclass(frozen=True)
+class Task:
+    """A parsed task file.
+
+    Attributes:
+        formula: the task's formula.
+        text: the file's full text (what provenance hashes are computed over).
+        path: where it was read from (``"<string>"`` for text).
+        name: the ``# name:`` header, if any.
+        env: the ``# env:`` header, if any.
+        constraints: the ``# constraints:`` header as a tuple of names.
+        metadata: every header, raw, in file order.
+    """
+
+    formula: Formula
+    text: str
+    path: str = "<string>"
+    name: str | None = None
+    env: str | None = None
+    constraints: tuple[str, ...] = ()
+    metadata: dict[str, str] = field(default_factory=dict, compare=False)
+
+
+def parse_name_list(value: str, *, what: str, file: str = "<string>", line: int | None = None) -> tuple[str, ...]:
+    """Split ``"a, b"`` into names; quoted names keep their spaces."""
+    if not value.strip():
+        return ()
+    names = []
+    for raw in value.split(","):
+        item = raw.strip()
+        if not _NAME.match(item):
+            raise InputError(f"invalid {what} {item!r}: expected a proposition name", file=file, line=line)
+        names.append(item[1:-1].replace('\\"', '"').replace("\\\\", "\\") if item.startswith('"') else item)
+    if len(set(names)) != len(names):
+        raise InputError(f"{what} list repeats a name: {value.strip()}", file=file, line=line)
+    return tuple(names)
+
+
+def parse_task(text: str, path: str = "<string>") -> Task:
+    """Parse the text of a task file (see the module docstring for the format)."""
+    headers: dict[str, str] = {}
+    header_lines: dict[str, int] = {}
+    for number, line in enumerate(text.splitlines(), start=1):
+        stripped = line.strip()
+        if not stripped:
+            continue
+        if not stripped.startswith("#"):
+            break
+        match = _HEADER.match(stripped)
+        if match:
+            key = match.group(1).lower()
+            headers[key] = match.group(2)
+            header_lines[key] = number
+    if not any(line.split("#", 1)[0].strip() for line in text.splitlines()):
+        what = "comment-only" if text.strip() else "empty"
+        raise ParseError(f"{what} task file: expected one LTL formula", file=path, line=1, column=1)
+    formula = parse_formula(text, file=path)
+    constraints = parse_name_list(
+        headers.get("constraints", ""), what="constraint", file=path, line=header_lines.get("constraints")
+    )
+    known = set(propositions(formula))
+    for name in constraints:
+        if name not in known:
+            raise InputError(
+                f"constraint {name!r} is not a proposition of the task "
+                f"(propositions: {', '.join(sorted(known)) or 'none'})",
+                file=path,
+                line=header_lines.get("constraints"),
+            )
+    return Task(
+        formula=formula,
+        text=text,
+        path=path,
+        name=headers.get("name"),
+        env=headers.get("env"),
+        constraints=constraints,
+        metadata=headers,
+    )
+
+
+def read_task(path: str | Path) -> Task:
+    """Read and parse a task file.
+
+    Raises:
+        InputError: the file is missing, unreadable or not UTF-8.
+        ParseError: the formula is malformed, missing, or there are two.
+    """
+    name = str(path)
+    try:
+        data = Path(path).read_bytes()
+    except FileNotFoundError:
+        raise InputError("no such file", file=name) from None
+    except IsADirectoryError:
+        raise InputError("is a directory, expected a task file", file=name) from None
+    except OSError as error:
+        raise InputError(f"cannot read: {error.strerror}", file=name) from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        line = data[: error.start].count(b"\n") + 1
+        column = error.start - (data.rfind(b"\n", 0, error.start) + 1) + 1
+        raise InputError(
+            f"not UTF-8 text (byte 0x{data[error.start]:02x} at offset {error.start}); is this a binary file?",
+            file=name,
+            line=line,
+            column=column,
+        ) from None
+    if "\x00" in text:
+        offset = text.index("\x00")
+        raise InputError(
+            "contains NUL bytes; is this a binary file?",
+            file=name,
+            line=text.count("\n", 0, offset) + 1,
+            column=offset - (text.rfind("\n", 0, offset) + 1) + 1,
+        )
+    return parse_task(text, name)
