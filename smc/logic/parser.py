@@ -251,12 +251,12 @@ def _translate(exc: UnexpectedInput, text: str, file: str, what: str) -> ParseEr
             )
         if token.type in {"AND", "OR", "XOR", "IMPLIES", "EQUIV", "UNTIL", "RELEASE",
                           "WEAK_UNTIL", "STRONG_RELEASE"} and "NAME" in expected:
-            return _error(text, file, line, column, f"operator '{token}' is missing its left operand")
+            return _error(text, file, line, column, f"missing operand before '{token}'")
         if "NAME" not in expected and token.type in {"NAME", "QUOTED", "TRUE", "FALSE", "LPAR", "NOT",
                                                    "NEXT", "WEAK_NEXT", "EVENTUALLY", "ALWAYS"}:
             return _error(
                 text, file, line, column,
-                f"unexpected {_describe(token.type)} '{token}' after a complete {what}",
+                f"unexpected '{token}' after a complete {what}",
                 hint="a task holds one formula: join its parts with an operator such as '&'",
             )
         return _error(

@@ -1,0 +1,75 @@
+"""``smc check``: parse a task, print its canonical form, propositions and class."""
+
+from __future__ import annotations
+
+import json
+
+import click
+
+from smc.cli.common import write_output
+from smc.errors import InputError
+from smc.logic.classify import classify
+from smc.logic.formula import propositions
+from smc.logic.printer import to_string, to_unicode
+from smc.logic.taskfile import Task, parse_task, read_task
+
+__all__ = ["command", "check_report"]
+
+
+def check_report(task: Task) -> dict:
+    """The facts ``smc check`` reports, as a JSON-ready dict (schema ``smc.check/1``)."""
+    classification = classify(task.formula)
+    return {
+        "schema": "smc.check/1",
+        "file": task.path,
+        "name": task.name,
+        "env": task.env,
+        "formula": to_string(task.formula),
+        "unicode": to_unicode(task.formula),
+        "propositions": list(propositions(task.formula)),
+        "constraints": list(task.constraints),
+        "class": classification.fragment,
+        "conjuncts": [
+            {"formula": text, "class": fragment, "meaning": meaning}
+            for text, fragment, meaning in classification.conjuncts
+        ],
+        "explanation": classification.explanation(),
+    }
+
+
+@click.command("check")
+@click.argument("task", required=False, type=click.Path(dir_okay=False, allow_dash=True))
+@click.option("-e", "--formula", "formula_text", metavar="LTL", help="Check this formula text instead of a file.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object (schema smc.check/1) on stdout.")
+def command(task: str | None, formula_text: str | None, as_json: bool) -> None:
+    """Parse TASK (an .ltl file, or - for stdin) and report what it means.
+
+    Prints the canonical formula, its propositions, and its class:
+    syntactically co-safe (a goal), syntactically safe (an obligation), or
+    neither, with what each top-level conjunct means for an episode.
+    """
+    if (task is None) == (formula_text is None):
+        raise InputError("give exactly one of TASK or --formula")
+    if formula_text is not None:
+        parsed = parse_task(formula_text, "<formula>")
+    elif task == "-":
+        parsed = parse_task(click.get_text_stream("stdin").read(), "<stdin>")
+    else:
+        parsed = read_task(task)  # type: ignore[arg-type]
+    report = check_report(parsed)
+    if as_json:
+        write_output(json.dumps(report, indent=2, ensure_ascii=False) + "\n", None)
+        return
+    rows = [("task", report["name"])] if report["name"] else []
+    rows += [
+        ("formula", report["formula"]),
+        ("propositions", ", ".join(report["propositions"]) or "(none)"),
+    ]
+    if report["constraints"]:
+        rows.append(("constraints", ", ".join(report["constraints"])))
+    rows.append(("class", report["class"]))
+    width = max(len(key) for key, _ in rows)
+    for key, value in rows:
+        click.echo(f"{key.ljust(width)}  {value}")
+    for conjunct in report["conjuncts"]:
+        click.echo(f"  {conjunct['formula']}: {conjunct['class']}; it {conjunct['meaning']}.")
