@@ -1,0 +1,212 @@
+"""Binary decision diagrams for edge labels: the one place smc talks to ``dd``.
+
+Every set of letters an edge is taken on is a BDD over the propositions, so
+unions, disjointness and coverage are exact and cheap however many
+propositions a task has. This module owns the manager set-up (CUDD when its
+bindings are installed, ``dd``'s pure-Python package otherwise), the
+conversion between :class:`~smc.logic.boolexpr.BoolExpr` and BDDs, and the
+canonical order of letter sets used to number states reproducibly.
+
+Proposition ``i`` is the BDD variable ``p{i}``, declared first and so placed
+above every other variable: callers that add variables of their own (the
+translator's obligations) rely on that order, and dynamic reordering is
+switched off to keep it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+from smc.errors import FormatError
+from smc.logic import boolexpr as bx
+from smc.logic.boolexpr import BoolExpr
+
+try:  # CUDD is an order of magnitude faster; the wheel does not always have it.
+    from dd import cudd as _backend
+
+    BACKEND = "cudd"
+except ImportError:  # pragma: no cover - depends on the installed dd wheel
+    from dd import autoref as _backend  # type: ignore[no-redef]
+
+    BACKEND = "autoref"
+
+__all__ = ["BACKEND", "Function", "new_manager", "cofactors", "Alphabet"]
+
+#: A BDD node of the active backend (``dd.cudd.Function`` or ``dd.autoref.Function``).
+Function = Any
+
+#: A cube of a cover: ``(variable name, polarity)`` pairs, top variable first.
+Cube = tuple[tuple[str, bool], ...]
+
+
+def new_manager() -> Any:
+    """A fresh BDD manager with reordering off.
+
+    CUDD's default initial cache costs about 3 ms to allocate, more than a
+    whole small task takes to compile, so it starts small and grows on demand
+    (its memory ceiling stays unlimited).
+    """
+    if BACKEND == "cudd":
+        manager = _backend.BDD(memory_estimate=2**24, initial_cache_size=2**12)
+    else:  # pragma: no cover
+        manager = _backend.BDD()
+    manager.configure(reordering=False)
+    return manager
+
+
+def cofactors(f: Function) -> tuple[Function, Function]:
+    """``(f with its top variable false, f with it true)``.
+
+    ``dd``'s ``low``/``high`` are the children of the *regular* node, so a
+    complemented edge must be pushed down by hand.
+    """
+    low, high = f.low, f.high
+    return (~low, ~high) if f.negated else (low, high)
+
+
+class Alphabet:
+    """The propositions of one automaton as BDD variables of one manager.
+
+    Attributes:
+        manager: the BDD manager.
+        propositions: the proposition names, in order (variable ``p{i}`` is
+            ``propositions[i]``).
+    """
+
+    def __init__(self, propositions: Sequence[str], manager: Any | None = None) -> None:
+        self.manager = manager if manager is not None else new_manager()
+        self.propositions = tuple(propositions)
+        self.variables = tuple(f"p{i}" for i in range(len(self.propositions)))
+        self._index = {name: i for i, name in enumerate(self.propositions)}
+        self._name_of = dict(zip(self.variables, self.propositions))
+        if self.variables:
+            self.manager.declare(*self.variables)
+        self._expr_memo: dict[Function, BoolExpr] = {}
+        self._isop_memo: dict[tuple[Function, Function], tuple[list[Cube], Function]] = {}
+
+    @property
+    def true(self) -> Function:
+        return self.manager.true
+
+    @property
+    def false(self) -> Function:
+        return self.manager.false
+
+    def is_letter_variable(self, name: str | None) -> bool:
+        """Whether BDD variable ``name`` is a proposition (not a constant or another variable)."""
+        return name in self._name_of
+
+    def proposition(self, name: str) -> Function:
+        """The BDD of proposition ``name``."""
+        return self.manager.var(self.variables[self._index[name]])
+
+    def variable_of(self, name: str) -> str:
+        """The BDD variable name of proposition ``name``."""
+        return self.variables[self._index[name]]
+
+    def from_expr(self, e: BoolExpr, *, what: str = "label") -> Function:
+        """The BDD of a label; constraint primitives (``@p``) and unknown names are refused."""
+        memo: dict[BoolExpr, Function] = {}
+
+        def go(node: BoolExpr) -> Function:
+            done = memo.get(node)
+            if done is not None:
+                return done
+            op = node.op
+            if op == "true":
+                result = self.manager.true
+            elif op == "false":
+                result = self.manager.false
+            elif op == "var":
+                if node.is_constraint:
+                    raise FormatError(f"{what} uses constraint primitive @{node.name}, which only skill expressions may")
+                if node.name not in self._index:
+                    raise FormatError(f"{what} uses {node.name!r}, which is not a declared proposition")
+                result = self.proposition(node.name)  # type: ignore[arg-type]
+            elif op == "!":
+                result = ~go(node.args[0])
+            elif op == "&":
+                result = self.manager.true
+                for a in node.args:
+                    result = result & go(a)
+            else:
+                result = self.manager.false
+                for a in node.args:
+                    result = result | go(a)
+            memo[node] = result
+            return result
+
+        return go(e)
+
+    def to_expr(self, f: Function) -> BoolExpr:
+        """A compact, irredundant DNF of ``f`` (Minato-Morreale ISOP).
+
+        ISOP returns a cover from which no cube and no literal can be dropped;
+        it is canonical for a given function and variable order, so the same
+        automaton always prints the same labels.
+        """
+        done = self._expr_memo.get(f)
+        if done is not None:
+            return done
+        cover, _ = self._isop(f, f)
+        cubes = []
+        for cube in cover:
+            literals = [bx.var(self._name_of[v]) if positive else bx.neg(bx.var(self._name_of[v])) for v, positive in cube]
+            cubes.append(bx.conj(*literals))
+        result = bx.disj(*cubes)
+        self._expr_memo[f] = result
+        return result
+
+    def _isop(self, lower: Function, upper: Function) -> tuple[list[Cube], Function]:
+        """An irredundant sum of products ``c`` with ``lower <= c <= upper``, and its BDD."""
+        manager = self.manager
+        if lower == manager.false:
+            return [], manager.false
+        if upper == manager.true:
+            return [()], manager.true
+        key = (lower, upper)
+        done = self._isop_memo.get(key)
+        if done is not None:
+            return done
+        # Neither bound is constant here (lower == true would force upper == true).
+        x = (lower if lower.level <= upper.level else upper).var
+        lower0, lower1 = cofactors(lower) if lower.var == x else (lower, lower)
+        upper0, upper1 = cofactors(upper) if upper.var == x else (upper, upper)
+        cover0, f0 = self._isop(lower0 & ~upper1, upper0)
+        cover1, f1 = self._isop(lower1 & ~upper0, upper1)
+        rest_lower = (lower0 & ~f0) | (lower1 & ~f1)
+        cover_rest, f_rest = self._isop(rest_lower, upper0 & upper1)
+        literal = manager.var(x)
+        result = (
+            [((x, False),) + c for c in cover0] + [((x, True),) + c for c in cover1] + cover_rest,
+            (~literal & f0) | (literal & f1) | f_rest,
+        )
+        self._isop_memo[key] = result
+        return result
+
+    def greatest_letter(self, f: Function) -> tuple[bool, ...]:
+        """The lexicographically greatest letter in ``f`` (``True > False``, propositions in order).
+
+        Disjoint label sets have distinct greatest letters, which makes this a
+        total, numbering-independent order on a state's edges.
+        """
+        bits = []
+        for name in self.variables:
+            if f.var == name:
+                low, high = cofactors(f)
+                bits.append(high != self.manager.false)
+                f = high if bits[-1] else low
+            else:
+                bits.append(True)
+        return tuple(bits)
+
+    def letters_text(self, f: Function) -> str:
+        """``f`` as label text, for messages."""
+        return bx.to_string(self.to_expr(f))
+
+    def letter(self, labels: Iterable[str]) -> Function:
+        """The single letter where exactly ``labels`` (restricted to the alphabet) are true."""
+        chosen = set(labels)
+        values = {v: (name in chosen) for v, name in zip(self.variables, self.propositions)}
+        return self.manager.cube(values) if values else self.manager.true

@@ -1,0 +1,185 @@
+"""Minimisation and canonical numbering of symbolic machines.
+
+Both automata and reward machines are minimised here, by one algorithm:
+Moore-style partition refinement over *symbolic signatures*. A state's
+signature maps each (block of the target, output) pair to the BDD of the
+letters that lead there; two states stay together while their signatures are
+equal. Signatures are sets of canonical BDDs, so comparing them costs a hash,
+and no letter is ever enumerated.
+
+The same module fixes how states are numbered, so that equal languages give
+byte-identical files: breadth-first from the initial state, the successors of
+a state in decreasing order of the greatest letter that reaches them (see
+:meth:`~smc.automata.bdd.Alphabet.greatest_letter`), and the rejecting sink,
+if any, last.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+from smc.automata.bdd import Alphabet, Function
+from smc.automata.dfa import DFA, Edge
+from smc.logic.formula import Formula
+
+__all__ = ["SymbolicMachine", "minimize", "refine", "canonical", "from_dfa", "to_dfa"]
+
+#: A transition key: ``(target state, output)``; the output is a DFA's ``0.0``
+#: or a reward machine's reward.
+Move = tuple[int, float]
+
+
+@dataclass
+class SymbolicMachine:
+    """The working form shared by the translator, the minimiser and the RM builder.
+
+    Attributes:
+        alphabet: the propositions and their BDD manager.
+        initial: the start state.
+        accepting: per state, whether it accepts; states that differ here are
+            never merged.
+        moves: per state, ``(target, output) -> guard``; the guards of a state
+            are pairwise disjoint and cover every letter.
+    """
+
+    alphabet: Alphabet
+    initial: int
+    accepting: list[bool]
+    moves: list[dict[Move, Function]]
+
+    @property
+    def states(self) -> int:
+        return len(self.accepting)
+
+    def is_sink(self, state: int) -> bool:
+        """A non-accepting state that loops on itself on every letter with output 0."""
+        moves = self.moves[state]
+        return (
+            not self.accepting[state]
+            and len(moves) == 1
+            and moves.get((state, 0.0)) == self.alphabet.true
+        )
+
+
+def _quotient(machine: SymbolicMachine, block: list[int], blocks: int) -> SymbolicMachine:
+    """The machine whose states are the blocks (representative: first member)."""
+    representative: list[int] = [-1] * blocks
+    for state, b in enumerate(block):
+        if representative[b] < 0:
+            representative[b] = state
+    moves = [_grouped(machine.moves[s], block) for s in representative]
+    accepting = [machine.accepting[s] for s in representative]
+    return SymbolicMachine(machine.alphabet, block[machine.initial], accepting, moves)
+
+
+def _grouped(moves: dict[Move, Function], block: list[int]) -> dict[Move, Function]:
+    """``moves`` with targets replaced by their blocks, guards to the same block joined."""
+    grouped: dict[Move, Function] = {}
+    for (target, output), guard in moves.items():
+        key = (block[target], output)
+        previous = grouped.get(key)
+        grouped[key] = guard if previous is None else previous | guard
+    return grouped
+
+
+def _reachable(machine: SymbolicMachine) -> SymbolicMachine:
+    seen = [False] * machine.states
+    seen[machine.initial] = True
+    order = [machine.initial]
+    for state in order:
+        for target, _ in machine.moves[state]:
+            if not seen[target]:
+                seen[target] = True
+                order.append(target)
+    if len(order) == machine.states:
+        return machine
+    order.sort()
+    renumber = {old: new for new, old in enumerate(order)}
+    moves = [{(renumber[t], o): g for (t, o), g in machine.moves[s].items()} for s in order]
+    return SymbolicMachine(machine.alphabet, renumber[machine.initial], [machine.accepting[s] for s in order], moves)
+
+
+def refine(machine: SymbolicMachine) -> SymbolicMachine:
+    """The minimal machine equivalent to ``machine``: unreachable states dropped, equivalent ones merged.
+
+    Two states are equivalent when they agree on acceptance and, for every
+    letter, move with the same output to equivalent states. Starting from the
+    partition by acceptance, each round splits blocks by signature until a
+    round splits nothing; the rounds needed are bounded by the length of the
+    shortest word telling two states apart.
+    """
+    machine = _reachable(machine)
+    colours: dict[bool, int] = {}
+    block = [colours.setdefault(a, len(colours)) for a in machine.accepting]
+    blocks = len(colours)
+    while True:
+        signatures: dict[tuple, int] = {}
+        new_block = []
+        for state in range(machine.states):
+            signature = (block[state], frozenset(_grouped(machine.moves[state], block).items()))
+            new_block.append(signatures.setdefault(signature, len(signatures)))
+        block = new_block
+        if len(signatures) == blocks:
+            break
+        blocks = len(signatures)
+    return _quotient(machine, block, blocks)
+
+
+def canonical(machine: SymbolicMachine) -> SymbolicMachine:
+    """``machine`` renumbered canonically (see the module docstring); all states must be reachable."""
+    alphabet = machine.alphabet
+    sinks = [s for s in range(machine.states) if machine.is_sink(s)]
+    sink = sinks[0] if len(sinks) == 1 and sinks[0] != machine.initial else None
+    number = {machine.initial: 0}
+    order = [machine.initial]
+    queue = deque(order)
+    while queue:
+        state = queue.popleft()
+        guards: dict[int, Function] = {}
+        for (target, _), guard in machine.moves[state].items():
+            guards[target] = guards[target] | guard if target in guards else guard
+        for target in sorted(guards, key=lambda t: alphabet.greatest_letter(guards[t]), reverse=True):
+            if target not in number and target != sink:
+                number[target] = len(order)
+                order.append(target)
+                queue.append(target)
+    if sink is not None:
+        number[sink] = len(order)
+        order.append(sink)
+    moves = [{(number[t], o): g for (t, o), g in machine.moves[s].items()} for s in order]
+    return SymbolicMachine(alphabet, 0, [machine.accepting[s] for s in order], moves)
+
+
+def to_dfa(machine: SymbolicMachine, formula: Formula | None) -> DFA:
+    """The :class:`DFA` of a (canonically numbered) machine, with simplified labels."""
+    to_expr = machine.alphabet.to_expr
+    edges = [
+        Edge(source, target, to_expr(guard))
+        for source, moves in enumerate(machine.moves)
+        for (target, _), guard in sorted(moves.items(), key=lambda item: item[0])
+    ]
+    accepting = frozenset(s for s, a in enumerate(machine.accepting) if a)
+    return DFA(machine.alphabet.propositions, machine.initial, accepting, machine.states, tuple(edges), formula)
+
+
+def from_dfa(dfa: DFA, alphabet: Alphabet | None = None) -> SymbolicMachine:
+    """The symbolic form of ``dfa`` (labels become BDDs)."""
+    alphabet = alphabet if alphabet is not None else Alphabet(dfa.propositions)
+    moves: list[dict[Move, Function]] = [{} for _ in range(dfa.states)]
+    for edge in dfa.edges:
+        key = (edge.target, 0.0)
+        guard = alphabet.from_expr(edge.label)
+        moves[edge.source][key] = moves[edge.source][key] | guard if key in moves[edge.source] else guard
+    accepting = [s in dfa.accepting for s in range(dfa.states)]
+    return SymbolicMachine(alphabet, dfa.initial, accepting, moves)
+
+
+def minimize(dfa: DFA) -> DFA:
+    """The minimal, canonically numbered DFA with the same language as ``dfa``.
+
+    ``dfa`` must be complete and deterministic (as every DFA smc builds or
+    loads is). Minimising an automaton :func:`~smc.automata.translate`
+    produced returns it unchanged.
+    """
+    return to_dfa(canonical(refine(from_dfa(dfa))), dfa.formula)
