@@ -1,0 +1,328 @@
+"""Skill machines (Definition 9.2): a reward machine plus a skill per state.
+
+A :class:`SkillMachine` keeps the reward machine's states and transitions and
+maps every non-terminal state to a Boolean expression over skill primitives
+(from :func:`~smc.machines.plan.plan_machine`). It is what ``smc compile``
+writes by default and what the runtime executes. The file format
+(``smc.skill-machine/1``, JSON or YAML) is documented in ``man/smc-formats.5``;
+:func:`load_skill_machine` validates every field before trusting any.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+
+from smc._version import __version__
+from smc.errors import FormatError
+from smc.logic.boolexpr import BoolExpr, to_string
+from smc.logic.formula import Formula
+from smc.logic.parser import parse_formula, parse_label
+from smc.logic.printer import to_string as formula_text
+from smc.machines.plan import DEFAULT_GAMMA, DEFAULT_TOLERANCE, Plan, StatePlan, plan_machine
+from smc.machines.reward import RewardMachine, RMEdge
+from smc.machines.validate import Fields, check_schema, read_document
+
+__all__ = [
+    "SCHEMA",
+    "Source",
+    "SkillMachine",
+    "skill_machine",
+    "skill_machine_document",
+    "dump_skill_machine",
+    "load_skill_machine",
+    "parse_skill_machine",
+]
+
+SCHEMA = "smc.skill-machine/1"
+_FAMILY, _VERSION = SCHEMA.split("/")
+
+
+@dataclass(frozen=True)
+class Source:
+    """Where a machine came from: the task text, its file and its sha256."""
+
+    text: str
+    file: str | None = None
+
+    @property
+    def sha256(self) -> str:
+        """Hex digest of the UTF-8 source text."""
+        return hashlib.sha256(self.text.encode("utf-8")).hexdigest()
+
+
+@dataclass(frozen=True)
+class SkillMachine:
+    """A reward machine whose non-terminal states each carry a skill expression.
+
+    Attributes:
+        reward_machine: states, transitions, rewards and terminal states.
+        plan: values and per-state skills from planning over the machine.
+        source: the task text it was compiled from.
+        formula: the task's formula, if it came from LTL.
+    """
+
+    reward_machine: RewardMachine
+    plan: Plan
+    source: Source
+    formula: Formula | None = None
+
+    @property
+    def propositions(self) -> tuple[str, ...]:
+        return self.reward_machine.propositions
+
+    @property
+    def constraints(self) -> tuple[str, ...]:
+        return self.plan.constraints
+
+    @property
+    def gamma(self) -> float:
+        return self.plan.gamma
+
+    @property
+    def initial(self) -> int:
+        return self.reward_machine.initial
+
+    @property
+    def states(self) -> int:
+        return self.reward_machine.states
+
+    @property
+    def terminal_states(self) -> frozenset[int]:
+        return self.reward_machine.terminal_states
+
+    @property
+    def accepting_states(self) -> frozenset[int]:
+        return self.reward_machine.accepting_states
+
+    def step(self, state: int, labels: Iterable[str]) -> tuple[int, float]:
+        """``(next state, reward)`` after a step whose entered state shows ``labels``."""
+        return self.reward_machine.step(state, labels)
+
+    def state_plan(self, state: int) -> StatePlan:
+        """The plan of a non-terminal state (``KeyError`` for terminal ones)."""
+        found = self.plan.state_plans[state]
+        if found is None:
+            raise KeyError(f"state {state} is terminal and has no skill")
+        return found
+
+    def skill(self, state: int) -> BoolExpr:
+        """The skill expression (negation normal form) of a non-terminal state."""
+        return self.state_plan(state).skill
+
+    def terminal_kind(self, state: int) -> Literal["accept", "reject"] | None:
+        """``"accept"``, ``"reject"``, or ``None`` for a non-terminal state."""
+        if state in self.reward_machine.accepting_states:
+            return "accept"
+        return "reject" if state in self.reward_machine.terminal_states else None
+
+
+def skill_machine(
+    reward_machine: RewardMachine,
+    *,
+    source: Source,
+    gamma: float = DEFAULT_GAMMA,
+    constraints: Iterable[str] = (),
+    alphabet: Iterable[Iterable[str]] | None = None,
+    tolerance: float = DEFAULT_TOLERANCE,
+) -> SkillMachine:
+    """Plan over ``reward_machine`` and wrap the result as a :class:`SkillMachine`."""
+    plan = plan_machine(
+        reward_machine, gamma=gamma, constraints=constraints, alphabet=alphabet, tolerance=tolerance
+    )
+    return SkillMachine(reward_machine, plan, source, reward_machine.formula)
+
+
+def skill_machine_document(sm: SkillMachine) -> dict[str, Any]:
+    """The ``smc.skill-machine/1`` document of ``sm``, keys in a fixed order."""
+    rm, plan = sm.reward_machine, sm.plan
+    return {
+        "schema": SCHEMA,
+        "smc_version": __version__,
+        "source": {"file": sm.source.file, "sha256": sm.source.sha256, "text": sm.source.text},
+        "formula": None if sm.formula is None else formula_text(sm.formula),
+        "propositions": list(rm.propositions),
+        "constraints": list(plan.constraints),
+        "gamma": plan.gamma,
+        "tolerance": plan.tolerance,
+        "iterations": plan.iterations,
+        "repeat": rm.repeat,
+        "alphabet": None if plan.alphabet is None else [sorted(letter) for letter in plan.alphabet],
+        "states": rm.states,
+        "initial": rm.initial,
+        "terminal": [{"state": s, "kind": sm.terminal_kind(s)} for s in sorted(rm.terminal_states)],
+        "edges": [
+            {"from": e.source, "to": e.target, "label": to_string(e.label), "reward": e.reward, "value": value}
+            for e, value in zip(rm.edges, plan.edge_values)
+        ],
+        "plans": [
+            {
+                "state": p.state,
+                "sigma_p": to_string(p.sigma_p),
+                "sigma_c": to_string(p.sigma_c),
+                "skill": to_string(p.skill),
+                "value": p.value,
+                "achievable": p.achievable,
+                "best_edge": p.best_edge,
+            }
+            for p in plan.state_plans
+            if p is not None
+        ],
+    }
+
+
+def dump_skill_machine(sm: SkillMachine, fmt: Literal["json", "yaml"] = "json") -> str:
+    """The file text of ``sm``: byte-for-byte the same for the same machine and smc version."""
+    document = skill_machine_document(sm)
+    if fmt == "yaml":
+        return yaml.safe_dump(document, sort_keys=False, allow_unicode=True, width=100)
+    return json.dumps(document, indent=2, ensure_ascii=False) + "\n"
+
+
+def _label(value: Any) -> BoolExpr:
+    if not isinstance(value, str):
+        raise ValueError("expected a label string")
+    return parse_label(value)
+
+
+def parse_skill_machine(data: Any, file: str = "<string>") -> SkillMachine:
+    """Rebuild a :class:`SkillMachine` from a parsed document, validating every field.
+
+    Raises:
+        FormatError: naming the first field that is missing, mistyped,
+            inconsistent, or of a schema newer than this smc.
+    """
+    top = Fields(data, file)
+    check_schema(top, _FAMILY, int(_VERSION))
+    top.get("smc_version", str)
+    source_fields = Fields(top.get("source", dict), file, "source")
+    source = Source(text=source_fields.get("text", str), file=source_fields.get("file", str, optional=True))
+    if source_fields.get("sha256", str) != source.sha256:
+        raise source_fields.fail("sha256", "does not match source.text (the file was edited)")
+    formula = top.convert("formula", lambda v: parse_formula(v) if isinstance(v, str) else _bad("a string"), optional=True)
+    propositions = tuple(top.convert("propositions", _names))
+    constraints = tuple(top.convert("constraints", _names))
+    for c in constraints:
+        if c not in propositions:
+            raise top.fail("constraints", f"{c!r} is not one of the propositions")
+    gamma = top.get("gamma", float)
+    if not 0.0 < gamma < 1.0:
+        raise top.fail("gamma", f"must be strictly between 0 and 1, got {gamma}")
+    tolerance = top.get("tolerance", float)
+    iterations = top.get("iterations", int)
+    repeat = top.get("repeat", bool)
+    alphabet = top.convert("alphabet", lambda v: tuple(frozenset(_names(x)) for x in _list(v)), optional=True)
+    states = top.get("states", int)
+    if states < 1:
+        raise top.fail("states", "a machine has at least one state")
+    initial = top.state("initial", states)
+    accepting: set[int] = set()
+    terminal: set[int] = set()
+    for _, _, entry in top.items("terminal"):
+        if entry is None:
+            raise top.fail("terminal", "expected a list of objects")
+        state = entry.state("state", states)
+        kind = entry.get("kind", str)
+        if kind not in ("accept", "reject"):
+            raise entry.fail("kind", f"expected 'accept' or 'reject', got {kind!r}")
+        terminal.add(state)
+        if kind == "accept":
+            accepting.add(state)
+    edges: list[RMEdge] = []
+    edge_values: list[float | None] = []
+    for _, _, entry in top.items("edges"):
+        if entry is None:
+            raise top.fail("edges", "expected a list of objects")
+        edge = RMEdge(entry.state("from", states), entry.state("to", states), entry.convert("label", _label), entry.get("reward", float))
+        unknown = [v.name for v in _variables(edge.label) if v.name not in propositions or v.is_constraint]
+        if unknown:
+            raise entry.fail("label", f"{unknown[0]!r} is not a proposition of the machine")
+        edges.append(edge)
+        edge_values.append(entry.get("value", float, optional=True))
+    try:
+        rm = RewardMachine(
+            propositions=propositions,
+            initial=initial,
+            states=states,
+            terminal_states=frozenset(terminal),
+            accepting_states=frozenset(accepting),
+            edges=tuple(edges),
+            formula=formula,
+            repeat=repeat,
+        )
+    except ValueError as error:
+        raise top.fail("edges", str(error)) from None
+    state_plans: list[StatePlan | None] = [None] * states
+    for _, _, entry in top.items("plans"):
+        if entry is None:
+            raise top.fail("plans", "expected a list of objects")
+        state = entry.state("state", states)
+        if state in terminal:
+            raise entry.fail("state", f"state {state} is terminal and cannot have a plan")
+        if state_plans[state] is not None:
+            raise entry.fail("state", f"state {state} has two plans")
+        skill = entry.convert("skill", _label)
+        for v in _variables(skill):
+            if v.name not in propositions or (v.is_constraint and v.name not in constraints):
+                raise entry.fail("skill", f"{'@' if v.is_constraint else ''}{v.name} is not a declared "
+                                 f"{'constraint' if v.is_constraint else 'proposition'}")
+        best_edge = entry.get("best_edge", int)
+        if not -1 <= best_edge < len(edges):
+            raise entry.fail("best_edge", f"edge {best_edge} does not exist")
+        state_plans[state] = StatePlan(
+            state=state,
+            sigma_p=entry.convert("sigma_p", _label),
+            sigma_c=entry.convert("sigma_c", _label),
+            skill=skill,
+            value=entry.get("value", float),
+            best_edge=best_edge,
+        )
+    missing = [u for u in range(states) if u not in terminal and state_plans[u] is None]
+    if missing:
+        raise top.fail("plans", f"non-terminal state {missing[0]} has no plan")
+    plan = Plan(
+        gamma=gamma,
+        tolerance=tolerance,
+        constraints=constraints,
+        alphabet=alphabet,
+        edge_values=tuple(edge_values),
+        state_plans=tuple(state_plans),
+        iterations=iterations,
+    )
+    return SkillMachine(rm, plan, source, formula)
+
+
+def load_skill_machine(path: str | Path) -> SkillMachine:
+    """Read and validate a skill-machine file (JSON, or YAML by suffix)."""
+    return parse_skill_machine(read_document(path), str(path))
+
+
+def _bad(what: str):
+    raise ValueError(f"expected {what}")
+
+
+def _list(value: Any) -> list:
+    if not isinstance(value, list):
+        raise ValueError("expected a list")
+    return value
+
+
+def _names(value: Any) -> list[str]:
+    names = _list(value)
+    if not all(isinstance(n, str) and n for n in names):
+        raise ValueError("expected a list of non-empty strings")
+    if len(set(names)) != len(names):
+        raise ValueError("names repeat")
+    return names
+
+
+def _variables(expr: BoolExpr):
+    from smc.logic.boolexpr import variables
+
+    return variables(expr)
