@@ -1,0 +1,59 @@
+"""HOA v1 export of a DFA, in the encoding Spot uses for automata on finite words.
+
+HOA has no finite-word acceptance of its own. Spot's LTLf tooling
+(``spot.to_finite``, ``spot.from_finite``, ``ltlfilt --from-ltlf``) represents
+a DFA as an automaton with state-based ``Buchi`` acceptance in which the
+marked states are the *final* states, read as finite-word acceptance. smc
+writes exactly that: ``acc-name: Buchi``, ``Acceptance: 1 Inf(0)``,
+``properties: state-acc``, accepting states carrying ``{0}``; so
+``spot.automaton(text)`` gives back what ``spot.to_finite`` would have
+produced (our automaton is also complete, and says so).
+"""
+
+from __future__ import annotations
+
+from smc.automata.dfa import DFA
+from smc.logic.boolexpr import BoolExpr
+from smc.logic.printer import to_string as formula_text
+
+__all__ = ["to_hoa"]
+
+
+def _quoted(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _label(e: BoolExpr, index: dict[str, int], parent: str | None = None) -> str:
+    op = e.op
+    if op == "true":
+        return "t"
+    if op == "false":
+        return "f"
+    if op == "var":
+        return str(index[e.name])  # type: ignore[index]
+    if op == "!":
+        return "!" + _label(e.args[0], index, "!")
+    text = op.join(_label(a, index, op) for a in e.args)
+    return f"({text})" if parent is not None and parent != op else text
+
+
+def to_hoa(dfa: DFA) -> str:
+    """The HOA v1 text of ``dfa`` (finite-word acceptance, Spot's encoding)."""
+    index = {name: i for i, name in enumerate(dfa.propositions)}
+    lines = ["HOA: v1"]
+    if dfa.formula is not None:
+        lines.append(f"name: {_quoted(formula_text(dfa.formula))}")
+    lines += [
+        f"States: {dfa.states}",
+        f"Start: {dfa.initial}",
+        " ".join([f"AP: {len(dfa.propositions)}", *(_quoted(p) for p in dfa.propositions)]),
+        "acc-name: Buchi",
+        "Acceptance: 1 Inf(0)",
+        "properties: trans-labels explicit-labels state-acc deterministic complete",
+        "--BODY--",
+    ]
+    for state in range(dfa.states):
+        lines.append(f"State: {state}" + (" {0}" if state in dfa.accepting else ""))
+        lines.extend(f"[{_label(e.label, index)}] {e.target}" for e in dfa.successors(state))
+    lines.append("--END--")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,254 @@
+"""JSON and YAML files for DFAs (``smc.dfa/1``) and reward machines (``smc.reward-machine/1``).
+
+Both formats write the same document, with a fixed key order, so output is
+byte-for-byte reproducible. Labels are text in smc's label syntax (only
+``! & | ( ) true false`` and proposition names). Loaders trust nothing: every
+field is checked (type, range, uniqueness) and so are the labels of every
+state (pairwise disjoint, covering every letter); a problem is a
+:class:`~smc.errors.FormatError` that names the field, such as
+``edges[3].label``. The documents are described in ``man smc-compile``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, Literal
+
+import yaml
+
+from smc._version import __version__
+from smc.automata.bdd import Alphabet
+from smc.automata.dfa import DFA, Edge
+from smc.logic.boolexpr import BoolExpr, to_string
+from smc.logic.formula import Formula
+from smc.logic.parser import parse_formula, parse_label
+from smc.logic.printer import to_string as formula_text
+from smc.machines.reward import RewardMachine, RMEdge
+from smc.machines.skill import Source
+from smc.machines.validate import Fields, check_schema, read_document
+
+__all__ = [
+    "DFA_SCHEMA",
+    "RM_SCHEMA",
+    "TextFormat",
+    "dfa_document",
+    "reward_machine_document",
+    "render",
+    "dump_dfa",
+    "dump_reward_machine",
+    "parse_dfa",
+    "parse_reward_machine",
+    "load_machine",
+    "load_dfa",
+    "load_reward_machine",
+]
+
+DFA_SCHEMA = "smc.dfa/1"
+RM_SCHEMA = "smc.reward-machine/1"
+
+TextFormat = Literal["json", "yaml"]
+
+
+def _header(schema: str, formula: Formula | None, source: Source | None) -> dict[str, Any]:
+    document: dict[str, Any] = {"schema": schema, "smc_version": __version__}
+    if source is not None:  # the same provenance block as skill-machine files
+        document["source"] = {"file": source.file, "sha256": source.sha256, "text": source.text}
+    document["formula"] = formula_text(formula) if formula is not None else None
+    return document
+
+
+def dfa_document(dfa: DFA, source: Source | None = None) -> dict[str, Any]:
+    """The ``smc.dfa/1`` document of ``dfa``, keys in their documented order."""
+    document = _header(DFA_SCHEMA, dfa.formula, source)
+    document.update(
+        propositions=list(dfa.propositions),
+        initial=dfa.initial,
+        accepting=sorted(dfa.accepting),
+        rejecting_sink=dfa.rejecting_sink,
+        states=dfa.states,
+        edges=[{"from": e.source, "to": e.target, "label": to_string(e.label)} for e in dfa.edges],
+    )
+    return document
+
+
+def reward_machine_document(machine: RewardMachine, source: Source | None = None) -> dict[str, Any]:
+    """The ``smc.reward-machine/1`` document of ``machine``, keys in their documented order."""
+    document = _header(RM_SCHEMA, machine.formula, source)
+    document.update(
+        repeat=machine.repeat,
+        propositions=list(machine.propositions),
+        initial=machine.initial,
+        states=machine.states,
+        terminal=sorted(machine.terminal_states),
+        accepting=sorted(machine.accepting_states),
+        edges=[
+            {"from": e.source, "to": e.target, "label": to_string(e.label), "reward": e.reward} for e in machine.edges
+        ],
+    )
+    return document
+
+
+def render(document: Mapping[str, Any], format: TextFormat) -> str:
+    """A document as JSON (indent 2) or YAML (block style), ending with a newline."""
+    if format == "json":
+        return json.dumps(document, indent=2, sort_keys=False, ensure_ascii=False) + "\n"
+    return yaml.safe_dump(dict(document), sort_keys=False, allow_unicode=True, default_flow_style=False, width=1000)
+
+
+def dump_dfa(dfa: DFA, format: TextFormat = "json", source: Source | None = None) -> str:
+    """``dfa`` as an ``smc.dfa/1`` JSON or YAML file."""
+    return render(dfa_document(dfa, source), format)
+
+
+def dump_reward_machine(machine: RewardMachine, format: TextFormat = "json", source: Source | None = None) -> str:
+    """``machine`` as an ``smc.reward-machine/1`` JSON or YAML file."""
+    return render(reward_machine_document(machine, source), format)
+
+
+# ---------------------------------------------------------------- loading
+
+
+def _label(value: Any) -> BoolExpr:
+    if not isinstance(value, str):
+        raise ValueError("expected label text")
+    return parse_label(value)
+
+
+def _formula(value: Any) -> Formula:
+    if not isinstance(value, str):
+        raise ValueError("expected the task's formula as text")
+    return parse_formula(value)
+
+
+def _names(value: Any) -> tuple[str, ...]:
+    if not isinstance(value, list) or not all(isinstance(n, str) and n for n in value):
+        raise ValueError("expected a list of non-empty names")
+    if len(set(value)) != len(value):
+        raise ValueError("lists a name twice")
+    return tuple(value)
+
+
+def _state_set(fields: Fields, key: str, states: int) -> frozenset[int]:
+    found: set[int] = set()
+    for index, value, _ in fields.items(key):
+        if not isinstance(value, int) or isinstance(value, bool) or not 0 <= value < states:
+            raise fields.fail(key, f"entry {index}: expected a state number in 0..{states - 1}")
+        if value in found:
+            raise fields.fail(key, f"lists state {value} twice")
+        found.add(value)
+    return frozenset(found)
+
+
+def _header_fields(fields: Fields, schema: str) -> tuple[Formula | None, tuple[str, ...], int, int]:
+    """Check the shared header; return formula, propositions, number of states, initial state."""
+    family, version = schema.split("/")
+    check_schema(fields, family, int(version))
+    fields.get("smc_version", str)
+    source = fields.get("source", dict, optional=True)
+    if source is not None:
+        block = Fields(source, fields.file, "source")
+        text = block.get("text", str)
+        block.get("file", str, optional=True)
+        if block.get("sha256", str) != Source(text).sha256:
+            raise block.fail("sha256", "does not match source.text (the file was edited)")
+    formula = fields.convert("formula", _formula, optional=True)
+    propositions = fields.convert("propositions", _names)
+    states = fields.get("states", int)
+    if states < 1:
+        raise fields.fail("states", "a machine has at least one state")
+    return formula, propositions, states, fields.state("initial", states)
+
+
+def _edges(fields: Fields, propositions: tuple[str, ...], states: int, *, rewards: bool) -> list[tuple[int, int, BoolExpr, float]]:
+    """Parse the edges and check that each state's labels partition the letters."""
+    alphabet = Alphabet(propositions)
+    parsed: list[tuple[int, int, BoolExpr, float]] = []
+    seen: dict[tuple[int, int, float], int] = {}
+    covered = [alphabet.false] * states
+    guards: list[list[tuple[Any, int]]] = [[] for _ in range(states)]
+    for index, _, entry in fields.items("edges"):
+        if entry is None:
+            raise fields.fail("edges", f"entry {index}: expected an object")
+        source, target = entry.state("from", states), entry.state("to", states)
+        label = entry.convert("label", _label)
+        guard = entry.convert("label", lambda _: alphabet.from_expr(label))
+        reward = 0.0
+        if rewards:
+            reward = entry.get("reward", float)
+            if not math.isfinite(reward):
+                raise entry.fail("reward", "expected a finite number")
+        key = (source, target, reward)
+        if key in seen:
+            what = "target and reward" if rewards else "target"
+            raise entry.fail("to", f"repeats the {what} of edges[{seen[key]}]; join their labels with '|'")
+        seen[key] = index
+        overlap = covered[source] & guard
+        if overlap != alphabet.false:
+            other = next(j for g, j in guards[source] if (g & overlap) != alphabet.false)
+            raise entry.fail(
+                "label", f"overlaps edges[{other}]: both leave state {source} on '{alphabet.letters_text(overlap)}'"
+            )
+        covered[source] = covered[source] | guard
+        guards[source].append((guard, index))
+        parsed.append((source, target, label, reward))
+    for state in range(states):
+        if covered[state] != alphabet.true:
+            raise fields.fail("edges", f"state {state} has no edge for '{alphabet.letters_text(~covered[state])}'")
+    return parsed
+
+
+def parse_dfa(data: Any, file: str = "<string>") -> DFA:
+    """Check a parsed ``smc.dfa/1`` document and build its :class:`DFA`."""
+    fields = Fields(data, file)
+    formula, propositions, states, initial = _header_fields(fields, DFA_SCHEMA)
+    accepting = _state_set(fields, "accepting", states)
+    edges = sorted(_edges(fields, propositions, states, rewards=False), key=lambda e: (e[0], e[1]))
+    dfa = DFA(propositions, initial, accepting, states, tuple(Edge(s, t, label) for s, t, label, _ in edges), formula)
+    sink = fields.get("rejecting_sink", int, optional=True)
+    if sink != dfa.rejecting_sink:
+        raise fields.fail("rejecting_sink", f"says {sink}, but the edges make it {dfa.rejecting_sink}")
+    return dfa
+
+
+def parse_reward_machine(data: Any, file: str = "<string>") -> RewardMachine:
+    """Check a parsed ``smc.reward-machine/1`` document and build its :class:`RewardMachine`."""
+    fields = Fields(data, file)
+    formula, propositions, states, initial = _header_fields(fields, RM_SCHEMA)
+    repeat = fields.get("repeat", bool)
+    terminal = _state_set(fields, "terminal", states)
+    accepting = _state_set(fields, "accepting", states)
+    if not accepting <= terminal:
+        raise fields.fail("accepting", "every accepting state must also be terminal")
+    edges = sorted(_edges(fields, propositions, states, rewards=True), key=lambda e: (e[0], e[1], e[3]))
+    return RewardMachine(
+        propositions=propositions,
+        initial=initial,
+        states=states,
+        terminal_states=terminal,
+        accepting_states=accepting,
+        edges=tuple(RMEdge(*e) for e in edges),
+        formula=formula,
+        repeat=repeat,
+    )
+
+
+def load_machine(path: str | Path) -> DFA | RewardMachine:
+    """Read a DFA or reward-machine file (JSON, or YAML by suffix), whichever its schema says."""
+    data = read_document(path)
+    schema = data.get("schema") if isinstance(data, dict) else None
+    if isinstance(schema, str) and schema.startswith(RM_SCHEMA.split("/")[0] + "/"):
+        return parse_reward_machine(data, str(path))
+    return parse_dfa(data, str(path))
+
+
+def load_dfa(path: str | Path) -> DFA:
+    """Read an ``smc.dfa/1`` file."""
+    return parse_dfa(read_document(path), str(path))
+
+
+def load_reward_machine(path: str | Path) -> RewardMachine:
+    """Read an ``smc.reward-machine/1`` file."""
+    return parse_reward_machine(read_document(path), str(path))

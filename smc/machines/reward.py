@@ -1,0 +1,169 @@
+"""Reward machines (THEORY.md §3): a task's DFA with rewards and terminal states.
+
+The reward machine of a task stops at the *first* step where the trace
+satisfies the task: accepting states become terminal, so the machine is built
+from the DFA with accepting states made absorbing and is then minimised again
+(with rewards as outputs). States only reachable through an accepting state
+disappear, and all accepting states become one.
+
+In *repeat* mode (the paper's Moving Targets) the task starts over once
+achieved: a transition that would enter an accepting state pays 1 and goes
+back to the initial state, so the only terminal state left is the rejecting
+sink, if any.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+from smc.automata.bdd import Function
+from smc.automata.dfa import DFA
+from smc.automata.minimize import Move, SymbolicMachine, canonical, from_dfa, refine
+from smc.errors import SmcError
+from smc.logic.boolexpr import BoolExpr, evaluate
+from smc.logic.formula import Formula
+
+__all__ = ["RMEdge", "RewardMachine", "reward_machine"]
+
+
+@dataclass(frozen=True)
+class RMEdge:
+    """A transition ``source -> target`` on the letters satisfying ``label``, paying ``reward``."""
+
+    source: int
+    target: int
+    label: BoolExpr
+    reward: float
+
+
+@dataclass(frozen=True)
+class RewardMachine:
+    """A complete reward machine over the letters ``2**propositions``.
+
+    Every state, terminal ones included, has edges whose labels partition the
+    letters, so :meth:`step` is defined everywhere: a letter that matches no
+    edge cannot exist (terminal states loop on ``true`` with reward 0).
+
+    Attributes:
+        propositions: the alphabet.
+        initial: the start state.
+        states: the number of states, numbered ``0 .. states - 1``.
+        terminal_states: where an episode ends: the accepting states and the
+            failure states (the rejecting sink).
+        accepting_states: terminal states that mean success (none in repeat
+            mode).
+        edges: the transitions, sorted by ``(source, target, reward)``.
+        formula: the task the machine was compiled from, if any.
+        repeat: whether the task starts over each time it is achieved.
+    """
+
+    propositions: tuple[str, ...]
+    initial: int
+    states: int
+    terminal_states: frozenset[int]
+    accepting_states: frozenset[int]
+    edges: tuple[RMEdge, ...]
+    formula: Formula | None = None
+    repeat: bool = False
+    _outgoing: tuple[tuple[RMEdge, ...], ...] = field(init=False, repr=False, compare=False)
+    _memo: dict = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.states < 1:
+            raise ValueError("a reward machine has at least one state")
+        if not 0 <= self.initial < self.states:
+            raise ValueError(f"initial state {self.initial} is not a state")
+        if any(not 0 <= s < self.states for s in self.terminal_states):
+            raise ValueError("terminal states must be states")
+        if not self.accepting_states <= self.terminal_states:
+            raise ValueError("accepting states must be terminal")
+        outgoing: list[list[RMEdge]] = [[] for _ in range(self.states)]
+        for edge in self.edges:
+            if not (0 <= edge.source < self.states and 0 <= edge.target < self.states):
+                raise ValueError(f"edge {edge.source} -> {edge.target} leaves the state range")
+            if not math.isfinite(edge.reward):
+                raise ValueError(f"edge {edge.source} -> {edge.target} has a non-finite reward")
+            outgoing[edge.source].append(edge)
+        object.__setattr__(self, "_outgoing", tuple(tuple(es) for es in outgoing))
+        object.__setattr__(self, "_memo", {})
+
+    def successors(self, state: int) -> tuple[RMEdge, ...]:
+        """The edges leaving ``state``."""
+        return self._outgoing[state]
+
+    def step(self, state: int, labels: Iterable[str]) -> tuple[int, float]:
+        """``(next state, reward)`` on the letter ``labels`` (other names are ignored)."""
+        letter = frozenset(labels).intersection(self.propositions)
+        key = (state, letter)
+        result = self._memo.get(key)
+        if result is None:
+            for edge in self._outgoing[state]:
+                if evaluate(edge.label, letter):
+                    result = (edge.target, edge.reward)
+                    break
+            else:
+                raise SmcError(f"reward machine state {state} has no edge for {sorted(letter)}: it is incomplete")
+            self._memo[key] = result
+        return result
+
+    @property
+    def failure_states(self) -> frozenset[int]:
+        """Terminal states that are not accepting: the task has failed there."""
+        return self.terminal_states - self.accepting_states
+
+
+def _rewarded(machine: SymbolicMachine, *, repeat: bool) -> SymbolicMachine:
+    """The DFA's machine with rewards: accepting states absorb (or, repeating, send back home)."""
+    true = machine.alphabet.true
+    moves: list[dict[Move, Function]] = []
+    for state, state_moves in enumerate(machine.moves):
+        if machine.accepting[state]:
+            moves.append({(state, 0.0): true})
+            continue
+        rewarded: dict[Move, Function] = {}
+        for (target, _), guard in state_moves.items():
+            if machine.accepting[target]:
+                key = (machine.initial, 1.0) if repeat else (target, 1.0)
+            else:
+                key = (target, 0.0)
+            rewarded[key] = rewarded[key] | guard if key in rewarded else guard
+        moves.append(rewarded)
+    accepting = [False] * machine.states if repeat else list(machine.accepting)
+    return SymbolicMachine(machine.alphabet, machine.initial, accepting, moves)
+
+
+def reward_machine(dfa: DFA, *, repeat: bool = False) -> RewardMachine:
+    """The minimal reward machine of a task's DFA.
+
+    Reward 1 on every transition entering an accepting state, 0 elsewhere.
+    Terminal states: the accepting state and the rejecting sink; in repeat
+    mode only the sink (accepting transitions return to the initial state).
+
+    Example:
+        >>> from smc.automata import translate
+        >>> from smc.logic import parse_formula
+        >>> rm = reward_machine(translate(parse_formula("F (coffee & X F office) & G !decoration")))
+        >>> rm.step(rm.step(rm.initial, {"coffee"})[0], {"office"})
+        (2, 1.0)
+    """
+    machine = canonical(refine(_rewarded(from_dfa(dfa), repeat=repeat)))
+    to_expr = machine.alphabet.to_expr
+    edges = tuple(
+        RMEdge(source, target, to_expr(guard), reward)
+        for source, moves in enumerate(machine.moves)
+        for (target, reward), guard in sorted(moves.items(), key=lambda item: item[0])
+    )
+    accepting = frozenset(s for s, a in enumerate(machine.accepting) if a)
+    sinks = frozenset(s for s in range(machine.states) if machine.is_sink(s))
+    return RewardMachine(
+        propositions=dfa.propositions,
+        initial=machine.initial,
+        states=machine.states,
+        terminal_states=accepting | sinks,
+        accepting_states=accepting,
+        edges=edges,
+        formula=dfa.formula,
+        repeat=repeat,
+    )
