@@ -20,8 +20,10 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
+from smc.automata.bdd import Alphabet
 from smc.errors import InputError, UnachievableTaskError
-from smc.logic.boolexpr import B_FALSE, BoolExpr, conj, disj, evaluate, neg, nnf, replace_constraints
+from smc.logic import boolexpr as bx
+from smc.logic.boolexpr import B_FALSE, BoolExpr, conj, disj, evaluate, neg, replace_constraints
 
 __all__ = [
     "EdgeLike",
@@ -66,7 +68,8 @@ class StatePlan:
         state: the reward-machine state.
         sigma_p: label of the highest-valued edge: what to achieve.
         sigma_c: disjunction of the labels of zero-valued edges: what to avoid.
-        skill: ``sigma_P & !hat(sigma_C)`` in negation normal form.
+        skill: ``sigma_P & !hat(sigma_C)`` as a compact DNF (so in negation
+            normal form).
         value: the state's value ``max_sigma Q(u, sigma)``.
         best_edge: index (into the machine's edges) of the edge ``sigma_p``
             labels, or -1 when no edge is possible.
@@ -115,6 +118,38 @@ class Plan:
 
 def _possible(label: BoolExpr, alphabet: Sequence[frozenset[str]] | None) -> bool:
     return alphabet is None or any(evaluate(label, letter) for letter in alphabet)
+
+
+_PRIMITIVE_PREFIX = "\x00@"  # cannot occur in a proposition name read from a task
+
+
+def _compact_skill(expr: BoolExpr, propositions: Sequence[str], constraints: Sequence[str]) -> BoolExpr:
+    """``expr`` as an irredundant DNF (negation normal form), constraint primitives included.
+
+    ``sigma_P & !hat(sigma_C)`` written out literally repeats what ``sigma_P``
+    already implies (``office & coffee & (!office | coffee)``); the BDD round
+    trip gives the compact equivalent (``office & coffee``), with literals in
+    proposition order and constraint primitives last.
+    """
+    alphabet = Alphabet([*propositions, *(_PRIMITIVE_PREFIX + c for c in constraints)])
+
+    def encode(node: BoolExpr) -> BoolExpr:
+        if node.op == "var":
+            return bx.var(_PRIMITIVE_PREFIX + node.name) if node.is_constraint else node  # type: ignore[operator]
+        return bx.BoolExpr(node.op, tuple(encode(a) for a in node.args)) if node.args else node
+
+    def decode(node: BoolExpr) -> BoolExpr:
+        if node.op == "var" and node.name.startswith(_PRIMITIVE_PREFIX):  # type: ignore[union-attr]
+            return bx.constraint(node.name[len(_PRIMITIVE_PREFIX):])  # type: ignore[index]
+        if node.op == "!":
+            return neg(decode(node.args[0]))
+        if node.op == "&":
+            return conj(*(decode(a) for a in node.args))
+        if node.op == "|":
+            return disj(*(decode(a) for a in node.args))
+        return node
+
+    return decode(alphabet.to_expr(alphabet.from_expr(encode(expr))))
 
 
 def plan_machine(
@@ -191,7 +226,9 @@ def plan_machine(
             best_value = 0.0
         sigma_p = edges[best_index].label
         sigma_c = disj(*(edges[i].label for i in indices if (edge_values[i] or 0.0) <= tolerance))
-        skill = nnf(conj(sigma_p, neg(replace_constraints(sigma_c, chosen))))
+        skill = _compact_skill(
+            conj(sigma_p, neg(replace_constraints(sigma_c, chosen))), machine.propositions, chosen
+        )
         state_plans[u] = StatePlan(u, sigma_p, sigma_c, skill, best_value, best_index)
 
     initial_plan = state_plans[machine.initial]
