@@ -8,6 +8,8 @@ import click
 
 from smc._version import __version__
 from smc.cli import check
+from smc.cli import compile as compile_cmd
+from smc.cli import viz as viz_cmd
 from smc.cli.common import SmcClickError, report_error
 from smc.errors import SmcError
 
@@ -47,6 +49,8 @@ def cli(ctx: click.Context, debug: bool) -> None:
 
 
 cli.add_command(check.command)
+cli.add_command(compile_cmd.command)
+cli.add_command(viz_cmd.command)
 
 
 def main(argv: list[str] | None = None) -> None:
