@@ -10,6 +10,7 @@ from smc._version import __version__
 from smc.cli import check
 from smc.cli import compile as compile_cmd
 from smc.cli import viz as viz_cmd
+from smc.cli import envs
 from smc.cli.common import SmcClickError, report_error
 from smc.errors import SmcError
 
@@ -51,6 +52,7 @@ def cli(ctx: click.Context, debug: bool) -> None:
 cli.add_command(check.command)
 cli.add_command(compile_cmd.command)
 cli.add_command(viz_cmd.command)
+cli.add_command(envs.command)
 
 
 def main(argv: list[str] | None = None) -> None:

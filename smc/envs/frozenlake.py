@@ -1,0 +1,53 @@
+"""Bring your own env: Gymnasium's ``FrozenLake-v1`` with a labeller.
+
+FrozenLake knows nothing of smc. A labeller maps its observation (the cell
+index ``row * ncol + col``) to the propositions ``goal`` and ``hole``;
+:class:`~smc.envs.labelled.Labelled` does the rest, including a tabular model
+built from FrozenLake's own ``P`` table, so the optimal solver works on it.
+
+Example:
+    >>> from smc.envs import make_env
+    >>> env = make_env("frozen-lake", is_slippery=False)
+    >>> obs, info = env.reset(seed=0)
+    >>> sorted(env.step(1)[4]["labels"])
+    []
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Sequence
+from typing import Any
+
+from smc.errors import InputError
+
+__all__ = ["FROZENLAKE_PROPOSITIONS", "labeller_for_map", "frozenlake_labeller"]
+
+#: The propositions of every FrozenLake labeller, in order.
+FROZENLAKE_PROPOSITIONS: tuple[str, ...] = ("goal", "hole")
+
+#: FrozenLake's default 4 x 4 map (``gymnasium.envs.toy_text.frozen_lake.MAPS["4x4"]``).
+_DEFAULT_MAP = ("SFFF", "FHFH", "FFFH", "HFFG")
+
+
+def labeller_for_map(desc: Sequence[str] | Sequence[bytes] | Any) -> Callable[[Any, dict[str, Any]], Iterable[str]]:
+    """A labeller for a FrozenLake map: ``goal`` on ``G`` cells, ``hole`` on ``H`` cells.
+
+    Args:
+        desc: the map, as FrozenLake's ``desc`` array or a list of row strings.
+    """
+    rows = ["".join(c.decode() if isinstance(c, bytes) else str(c) for c in row) for row in desc]
+    if not rows or any(len(row) != len(rows[0]) for row in rows):
+        raise InputError("a FrozenLake map must be a non-empty list of rows of equal length")
+    cells = "".join(rows)
+    labels = tuple(frozenset({"goal"}) if c == "G" else frozenset({"hole"}) if c == "H" else frozenset() for c in cells)
+
+    def label(obs: Any, info: dict[str, Any]) -> frozenset[str]:
+        return labels[int(obs)]
+
+    label.propositions = FROZENLAKE_PROPOSITIONS  # type: ignore[attr-defined]
+    label.__qualname__ = "frozenlake_labeller" if tuple(rows) == _DEFAULT_MAP else f"labeller_for_map({rows!r})"
+    return label
+
+
+#: The labeller of the default 4 x 4 map, for ``--labeller smc.envs.frozenlake:frozenlake_labeller``.
+frozenlake_labeller = labeller_for_map(_DEFAULT_MAP)

@@ -1,0 +1,217 @@
+"""Make any Gymnasium env speak smc's labelling protocol.
+
+The protocol: an smc-ready env has an ordered ``propositions`` tuple and puts
+the true ones, as a ``frozenset[str]``, in ``info["labels"]`` after ``reset``
+and after every ``step``. The labels from ``reset`` are those of the start
+state, which reward machines do not read (THEORY.md section 1); they are
+there so that a runtime can show them and track constraints from the start.
+
+:class:`Labelled` adds the protocol to an env that lacks it, given a
+*labeller* ``labeller(obs, info) -> Iterable[str]``. A labeller may carry a
+``propositions`` attribute so that callers need not repeat them.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import re
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import replace
+from pathlib import Path
+from typing import Any, SupportsFloat
+
+import gymnasium
+
+from smc.envs.model import TabularModel, model_of, reachable_labels, toy_text_model
+from smc.errors import InputError
+
+__all__ = ["Labeller", "Labelled", "load_labeller", "labeller_name", "check_propositions"]
+
+#: ``labeller(obs, info)`` returns the names of the propositions true in ``obs``.
+Labeller = Callable[[Any, dict[str, Any]], Iterable[str]]
+
+_NAME = re.compile(r"[a-z_][a-z0-9_]*\Z")
+
+
+def labeller_name(labeller: Callable[..., Any]) -> str:
+    """``module:qualified.name`` of a labeller, as used in error messages and ``--labeller``."""
+    module = getattr(labeller, "__module__", None)
+    name = getattr(labeller, "__qualname__", None) or type(labeller).__qualname__
+    return f"{module}:{name}" if module else name
+
+
+def check_propositions(propositions: Iterable[str], *, source: str) -> tuple[str, ...]:
+    """Validate an ordered list of proposition names and return it as a tuple.
+
+    Names are lowercase identifiers (TASKS.md), so they can never be read as
+    an LTL operator (``X``, ``F``, ``G``, ``U`` ...); ``true`` and ``false``
+    are constants, not propositions.
+    """
+    if isinstance(propositions, str):
+        raise InputError(f"propositions of {source} must be a sequence of names, not the string {propositions!r}")
+    names = tuple(propositions)
+    if not names:
+        raise InputError(f"{source} declares no propositions")
+    for name in names:
+        if not isinstance(name, str) or not _NAME.match(name) or name in ("true", "false"):
+            raise InputError(
+                f"bad proposition name {name!r} in {source}: use lowercase letters, digits and _ "
+                "(not starting with a digit, not true/false)"
+            )
+    duplicate = next((n for i, n in enumerate(names) if n in names[:i]), None)
+    if duplicate is not None:
+        raise InputError(f"proposition {duplicate!r} is declared twice in {source}")
+    return names
+
+
+class Labelled(gymnasium.Wrapper):
+    """Add ``propositions`` and ``info["labels"]`` to any env, from a labeller.
+
+    Args:
+        env: the env to label.
+        labeller: ``labeller(obs, info) -> Iterable[str]``, called after
+            ``reset`` and after every ``step`` with that call's observation
+            and info.
+        propositions: the ordered propositions; defaults to
+            ``labeller.propositions``.
+
+    Raises:
+        InputError: when no propositions are known, when they are malformed,
+            and (from ``reset``/``step``) when the labeller raises or returns
+            a name that is not one of the propositions.
+
+    If the wrapped env has a tabular model (an smc env, or a toy-text env
+    such as FrozenLake with its ``P`` table), :meth:`model` relabels it by
+    calling the labeller once per state with ``info={}``: a labeller meant
+    for solvers must depend on the observation alone.
+
+    Example:
+        >>> import gymnasium
+        >>> from smc.envs import Labelled
+        >>> def cliff(obs, info):
+        ...     return {"cliff"} if 37 <= obs <= 46 else ()
+        >>> env = Labelled(gymnasium.make("CliffWalking-v1"), cliff, ["cliff"])
+        >>> env.reset(seed=0)[1]["labels"]
+        frozenset()
+    """
+
+    def __init__(
+        self,
+        env: gymnasium.Env,
+        labeller: Labeller,
+        propositions: Sequence[str] | None = None,
+    ) -> None:
+        super().__init__(env)
+        if not callable(labeller):
+            raise InputError(f"labeller {labeller!r} is not callable")
+        self.labeller = labeller
+        self.labeller_name = labeller_name(labeller)
+        if propositions is None:
+            propositions = getattr(labeller, "propositions", None)
+            if propositions is None:
+                raise InputError(
+                    f"labeller {self.labeller_name} has no propositions attribute; give the propositions explicitly"
+                )
+        self.propositions: tuple[str, ...] = check_propositions(propositions, source=f"labeller {self.labeller_name}")
+        self._known = frozenset(self.propositions)
+        self._model: TabularModel | None = None
+
+    def label(self, obs: Any, info: dict[str, Any]) -> frozenset[str]:
+        """Run the labeller and check what it returns."""
+        try:
+            result = self.labeller(obs, info)
+        except Exception as error:  # a user's function: any failure is bad input
+            raise InputError(
+                f"labeller {self.labeller_name} failed on observation {obs!r}: {type(error).__name__}: {error}"
+            ) from error
+        if isinstance(result, str):
+            raise InputError(
+                f"labeller {self.labeller_name} returned the string {result!r}; "
+                f"return a set of names, e.g. {{{result!r}}}"
+            )
+        try:
+            labels = frozenset(result)
+        except TypeError:
+            raise InputError(
+                f"labeller {self.labeller_name} returned {result!r}, not an iterable of proposition names"
+            ) from None
+        unknown = labels - self._known
+        if unknown:
+            bad = sorted(unknown, key=repr)[0]
+            raise InputError(
+                f"labeller {self.labeller_name} returned {bad!r}, which is not one of its propositions "
+                f"({', '.join(self.propositions)})"
+            )
+        return labels
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
+        """Reset the env; ``info["labels"]`` are the start state's (not read by reward machines)."""
+        obs, info = self.env.reset(seed=seed, options=options)
+        info = dict(info)
+        info["labels"] = self.label(obs, info)
+        return obs, info
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        """Step the env and label the state it entered."""
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        info = dict(info)
+        info["labels"] = self.label(obs, info)
+        return obs, reward, terminated, truncated, info
+
+    def model(self) -> TabularModel | None:
+        """The wrapped env's tabular model with this labeller's labels, or None."""
+        if self._model is None:
+            base = model_of(self.env) or toy_text_model(self.env.unwrapped)
+            if base is None:
+                return None
+            labels = tuple(self.label(state, {}) for state in range(base.n_states))
+            self._model = replace(base, labels=labels, propositions=self.propositions)
+        return self._model
+
+    def possible_labels(self) -> frozenset[frozenset[str]] | None:
+        """Every label set a step can enter, when the wrapped env has a model."""
+        model = self.model()
+        if model is None:
+            return None
+        return reachable_labels(model.successors, model.start_states, model.labels)
+
+
+def load_labeller(spec: str) -> Labeller:
+    """Import a labeller from ``"module:function"`` or ``"path/to/file.py:function"``.
+
+    The function part may be dotted (``module:Class.method``). Every failure
+    is an :class:`InputError` naming the spec, because the spec comes from
+    the user (``--labeller``).
+    """
+    module_name, sep, attribute = spec.rpartition(":")
+    if not sep or not module_name or not attribute:
+        raise InputError(f"labeller must be given as module:function, got {spec!r}")
+    if module_name.endswith(".py"):
+        path = Path(module_name)
+        if not path.is_file():
+            raise InputError(f"labeller file {module_name} does not exist (from {spec!r})")
+        module_spec = importlib.util.spec_from_file_location(f"smc_labeller_{path.stem}", path)
+        if module_spec is None or module_spec.loader is None:
+            raise InputError(f"cannot load labeller file {module_name}")
+        module = importlib.util.module_from_spec(module_spec)
+        try:
+            module_spec.loader.exec_module(module)
+        except Exception as error:
+            raise InputError(f"cannot load labeller file {module_name}: {type(error).__name__}: {error}") from error
+    else:
+        try:
+            module = importlib.import_module(module_name)
+        except Exception as error:
+            raise InputError(
+                f"cannot import module {module_name!r} for labeller {spec!r}: {type(error).__name__}: {error}"
+            ) from error
+    labeller: Any = module
+    for part in attribute.split("."):
+        try:
+            labeller = getattr(labeller, part)
+        except AttributeError:
+            raise InputError(f"module {module_name!r} has no {attribute!r} (from labeller {spec!r})") from None
+    if not callable(labeller):
+        raise InputError(f"labeller {spec!r} is not a function (it is a {type(labeller).__name__})")
+    return labeller

@@ -1,0 +1,159 @@
+"""Registration, short names and the one way to build a labelled env.
+
+Every command that takes ``--env`` goes through :func:`make_env`: it accepts a
+short name (``office``), any registered Gymnasium id (``smc/Office-v0``,
+``FrozenLake-v1``) or ``module:Id`` (Gymnasium imports ``module`` first,
+which is how third-party packages register their envs), and returns an env
+that speaks the labelling protocol or raises an :class:`InputError` saying
+what is missing.
+"""
+
+from __future__ import annotations
+
+import difflib
+import importlib
+from collections.abc import Sequence
+from typing import Any
+
+import gymnasium
+
+from smc.envs.frozenlake import labeller_for_map
+from smc.envs.labelled import Labelled, Labeller, labeller_name, load_labeller
+from smc.envs.model import propositions_of, suggested_constraints_of
+from smc.errors import InputError
+
+__all__ = ["SHORT_NAMES", "register_envs", "resolve_env_id", "make_env", "describe_envs"]
+
+#: Short name -> Gymnasium id, for ``--env``.
+SHORT_NAMES: dict[str, str] = {
+    "office": "smc/Office-v0",
+    "office-long": "smc/OfficeLong-v0",
+    "office-sink": "smc/OfficeSink-v0",
+    "four-rooms": "smc/FourRooms-v0",
+    "frozen-lake": "FrozenLake-v1",
+}
+
+_REGISTRATIONS: tuple[tuple[str, str, int], ...] = (
+    ("smc/Office-v0", "smc.envs.office:OfficeEnv", 1000),
+    ("smc/OfficeLong-v0", "smc.envs.office:OfficeLongEnv", 1000),
+    ("smc/OfficeSink-v0", "smc.envs.office:OfficeSinkEnv", 1000),
+    ("smc/FourRooms-v0", "smc.envs.four_rooms:FourRoomsEnv", 500),
+)
+
+_FROZEN_LAKE = "FrozenLake-v1"
+
+
+def register_envs() -> None:
+    """Register the built-in envs with Gymnasium (idempotent: safe on re-import)."""
+    for env_id, entry_point, max_episode_steps in _REGISTRATIONS:
+        if env_id not in gymnasium.registry:
+            gymnasium.register(id=env_id, entry_point=entry_point, max_episode_steps=max_episode_steps)
+
+
+def resolve_env_id(name: str) -> str:
+    """The Gymnasium id for a short name, a registered id or ``module:Id``.
+
+    Raises:
+        InputError: the name is none of those; the message lists the short
+            names and suggests the closest known name.
+    """
+    if name in SHORT_NAMES:
+        return SHORT_NAMES[name]
+    if ":" in name:
+        module, _, env_id = name.partition(":")
+        try:
+            importlib.import_module(module)
+        except Exception as error:
+            raise InputError(
+                f"cannot import module {module!r} for env {name!r}: {type(error).__name__}: {error}"
+            ) from error
+        name = env_id
+    if name in gymnasium.registry:
+        return name
+    close = difflib.get_close_matches(name, [*SHORT_NAMES, *gymnasium.registry], n=1)
+    raise InputError(
+        f"unknown environment {name!r}; known short names: {', '.join(SHORT_NAMES)}, or any registered Gymnasium id",
+        hint=f"did you mean {close[0]!r}?" if close else None,
+    )
+
+
+def make_env(
+    name: str,
+    *,
+    labeller: Labeller | str | None = None,
+    propositions: Sequence[str] | None = None,
+    **kwargs: Any,
+) -> gymnasium.Env:
+    """Build an env that speaks the labelling protocol.
+
+    Args:
+        name: short name, registered Gymnasium id or ``module:Id``.
+        labeller: a labeller function or a ``"module:function"`` spec; when
+            given, the env is wrapped in :class:`Labelled`. Without one, smc
+            envs label themselves and ``FrozenLake-v1`` gets
+            :func:`~smc.envs.frozenlake.labeller_for_map` for its map.
+        propositions: the labeller's propositions (default: its
+            ``propositions`` attribute). Only meaningful with a labeller.
+        **kwargs: passed to :func:`gymnasium.make` (``render_mode``,
+            ``start``, ``max_episode_steps``, env arguments).
+
+    Raises:
+        InputError: unknown name, bad arguments, a labeller that cannot be
+            loaded, or an env that reports no labels and was given no labeller.
+
+    Example:
+        >>> env = make_env("office", start="classic")
+        >>> obs, info = env.reset(seed=0)
+        >>> info["cell"]
+        (2, 1)
+    """
+    env_id = resolve_env_id(name)
+    if propositions is not None and labeller is None:
+        raise InputError("propositions were given without a labeller; give --labeller too")
+    if isinstance(labeller, str):
+        labeller = load_labeller(labeller)
+    try:
+        env = gymnasium.make(env_id, **kwargs)
+    except (TypeError, ValueError, gymnasium.error.Error) as error:
+        raise InputError(f"cannot make env {env_id!r}: {error}") from error
+    if labeller is None and env_id == _FROZEN_LAKE:
+        labeller = labeller_for_map(env.unwrapped.desc)  # type: ignore[attr-defined]
+    if labeller is not None:
+        return Labelled(env, labeller, propositions)
+    if propositions_of(env) is None:
+        env.close()
+        raise InputError(
+            f"env {env_id!r} reports no labels; give a labeller (--labeller module:function) "
+            "and its propositions (--propositions a,b,c)"
+        )
+    return env
+
+
+def describe_envs() -> list[dict[str, Any]]:
+    """One JSON-ready description per short name, for ``smc envs``.
+
+    Keys: ``name``, ``id``, ``summary`` (the env docstring's first paragraph),
+    ``propositions``, ``constraints`` (suggested), ``observation_space``,
+    ``action_space``, ``max_episode_steps`` and ``labeller`` (the labeller
+    applied, or None for envs that label themselves).
+    """
+    descriptions = []
+    for name, env_id in SHORT_NAMES.items():
+        env = make_env(name)
+        unwrapped = env.unwrapped
+        labeller = env.labeller if isinstance(env, Labelled) else None
+        descriptions.append(
+            {
+                "name": name,
+                "id": env_id,
+                "summary": " ".join((type(unwrapped).__doc__ or "").strip().split("\n\n")[0].split()),
+                "propositions": list(propositions_of(env) or ()),
+                "constraints": list(suggested_constraints_of(env)),
+                "observation_space": str(env.observation_space),
+                "action_space": str(env.action_space),
+                "max_episode_steps": gymnasium.spec(env_id).max_episode_steps,
+                "labeller": labeller_name(labeller) if labeller is not None else None,
+            }
+        )
+        env.close()
+    return descriptions
