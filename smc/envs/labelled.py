@@ -17,7 +17,6 @@ import importlib
 import importlib.util
 import re
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import replace
 from pathlib import Path
 from typing import Any, SupportsFloat
 
@@ -166,7 +165,7 @@ class Labelled(gymnasium.Wrapper):
             if base is None:
                 return None
             labels = tuple(self.label(state, {}) for state in range(base.n_states))
-            self._model = replace(base, labels=labels, propositions=self.propositions)
+            self._model = base.relabelled(labels, self.propositions)
         return self._model
 
     def possible_labels(self) -> frozenset[frozenset[str]] | None:

@@ -15,7 +15,6 @@ the start state are never read (THEORY.md section 1).
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -55,13 +54,16 @@ class Successors:
         return self.states.shape[2] == 1
 
 
-@dataclass(frozen=True, eq=False)
 class TabularModel:
     """A finite, fully known environment: what solvers and the compiler read.
 
     Attributes:
+        successors: the sparse transition table (:class:`Successors`): what
+            solvers iterate over.
         transitions: float64 array of shape ``(S, A, S)``, ``P(s' | s, a)``;
-            every row sums to 1.
+            every row sums to 1. Built on first use from :attr:`successors`
+            when the model was given sparse (OfficeLong's dense table would
+            take hundreds of MB; its sparse one takes a few hundred KB).
         labels: for each state ``s``, the propositions true in it.
         start_states: the states ``reset()`` can return, drawn uniformly;
             solvers report values "from every start" over these.
@@ -69,59 +71,110 @@ class TabularModel:
             ``s`` (FrozenLake's holes and goal); all False for the office.
         propositions: the env's ordered propositions; every label is one.
 
+    Give exactly one of ``transitions`` (dense) or ``successors`` (sparse).
     The arrays are made read-only so a model can be cached and shared.
     """
 
-    transitions: np.ndarray
-    labels: tuple[frozenset[str], ...]
-    start_states: tuple[int, ...]
-    terminal: np.ndarray
-    propositions: tuple[str, ...]
+    __slots__ = ("labels", "start_states", "terminal", "propositions", "_dense", "_sparse", "__dict__")
 
-    def __post_init__(self) -> None:
-        transitions = np.asarray(self.transitions, dtype=np.float64)
-        if transitions.ndim != 3 or transitions.shape[0] != transitions.shape[2]:
-            raise InputError(f"model transitions must have shape (S, A, S), got {transitions.shape}")
-        n_states = transitions.shape[0]
-        if np.any(transitions < 0) or not np.allclose(transitions.sum(axis=2), 1.0):
-            raise InputError("model transitions must be probabilities whose rows sum to 1")
-        terminal = np.asarray(self.terminal, dtype=bool)
-        if terminal.shape != (n_states,):
-            raise InputError(f"model terminal must have shape ({n_states},), got {terminal.shape}")
-        if len(self.labels) != n_states:
-            raise InputError(f"model has {n_states} states but {len(self.labels)} label sets")
-        known = frozenset(self.propositions)
-        for state, labels in enumerate(self.labels):
-            unknown = labels - known
+    def __init__(
+        self,
+        transitions: np.ndarray | None = None,
+        labels: Sequence[frozenset[str]] = (),
+        start_states: Sequence[int] = (),
+        terminal: np.ndarray | None = None,
+        propositions: Sequence[str] = (),
+        *,
+        successors: Successors | None = None,
+    ) -> None:
+        if (transitions is None) == (successors is None):
+            raise InputError("a model needs exactly one of a dense or a sparse transition table")
+        if transitions is not None:
+            dense = np.asarray(transitions, dtype=np.float64)
+            if dense.ndim != 3 or dense.shape[0] != dense.shape[2]:
+                raise InputError(f"model transitions must have shape (S, A, S), got {dense.shape}")
+            if np.any(dense < 0) or not np.allclose(dense.sum(axis=2), 1.0):
+                raise InputError("model transitions must be probabilities whose rows sum to 1")
+            dense.setflags(write=False)
+            n_states = dense.shape[0]
+        else:
+            assert successors is not None
+            n_states = successors.states.shape[0]
+            if successors.states.ndim != 3 or successors.states.shape != successors.probabilities.shape:
+                raise InputError("model successor tables must share a shape (S, A, K)")
+            if successors.states.min(initial=0) < 0 or successors.states.max(initial=0) >= n_states:
+                raise InputError(f"model successor states must lie in 0..{n_states - 1}")
+            if np.any(successors.probabilities < 0) or not np.allclose(successors.probabilities.sum(axis=2), 1.0):
+                raise InputError("model transitions must be probabilities whose rows sum to 1")
+            for array in (successors.states, successors.probabilities):
+                array.setflags(write=False)
+            dense = None
+        flags = np.zeros(n_states, dtype=bool) if terminal is None else np.asarray(terminal, dtype=bool)
+        if flags.shape != (n_states,):
+            raise InputError(f"model terminal must have shape ({n_states},), got {flags.shape}")
+        if len(labels) != n_states:
+            raise InputError(f"model has {n_states} states but {len(labels)} label sets")
+        known = frozenset(propositions)
+        for state, state_labels in enumerate(labels):
+            unknown = frozenset(state_labels) - known
             if unknown:
                 raise InputError(
                     f"model state {state} has label {sorted(unknown)[0]!r}, "
-                    f"not one of the propositions ({', '.join(self.propositions)})"
+                    f"not one of the propositions ({', '.join(propositions)})"
                 )
-        if not self.start_states or not all(0 <= s < n_states for s in self.start_states):
+        if not start_states or not all(0 <= s < n_states for s in start_states):
             raise InputError(f"model start states must be a non-empty subset of 0..{n_states - 1}")
-        transitions.setflags(write=False)
-        terminal.setflags(write=False)
-        object.__setattr__(self, "transitions", transitions)
-        object.__setattr__(self, "terminal", terminal)
-        object.__setattr__(self, "labels", tuple(frozenset(ls) for ls in self.labels))
-        object.__setattr__(self, "start_states", tuple(int(s) for s in self.start_states))
-        object.__setattr__(self, "propositions", tuple(self.propositions))
+        flags.setflags(write=False)
+        self._dense = dense
+        self._sparse = successors
+        self.terminal = flags
+        self.labels = tuple(frozenset(ls) for ls in labels)
+        self.start_states = tuple(int(s) for s in start_states)
+        self.propositions = tuple(propositions)
+
+    def __repr__(self) -> str:
+        return f"TabularModel(states={self.n_states}, actions={self.n_actions}, propositions={self.propositions})"
 
     @property
     def n_states(self) -> int:
         """``S``, the number of states."""
-        return self.transitions.shape[0]
+        return self.terminal.shape[0]
 
     @property
     def n_actions(self) -> int:
         """``A``, the number of actions."""
-        return self.transitions.shape[1]
+        table = self._dense if self._dense is not None else self._sparse.states  # type: ignore[union-attr]
+        return table.shape[1]
 
-    @functools.cached_property
+    @property
     def successors(self) -> Successors:
-        """The sparse form of :attr:`transitions` (computed once, then cached)."""
-        return _sparse(self.transitions)
+        """The sparse form of :attr:`transitions` (computed once, then kept)."""
+        if self._sparse is None:
+            self._sparse = _sparse(self._dense)  # type: ignore[arg-type]
+        return self._sparse
+
+    @property
+    def transitions(self) -> np.ndarray:
+        """The dense ``(S, A, S)`` table (computed once from the sparse one, then kept)."""
+        if self._dense is None:
+            sparse = self._sparse
+            assert sparse is not None
+            dense = np.zeros((self.n_states, self.n_actions, self.n_states))
+            rows, actions = np.indices(sparse.states.shape[:2])
+            for k in range(sparse.states.shape[2]):
+                np.add.at(dense, (rows, actions, sparse.states[:, :, k]), sparse.probabilities[:, :, k])
+            dense.setflags(write=False)
+            self._dense = dense
+        return self._dense
+
+    def relabelled(self, labels: Sequence[frozenset[str]], propositions: Sequence[str]) -> TabularModel:
+        """The same dynamics with other labels (what a labeller wrapper reports)."""
+        if self._dense is not None:
+            return TabularModel(self._dense, labels, self.start_states, self.terminal, propositions)
+        return TabularModel(
+            labels=labels, start_states=self.start_states, terminal=self.terminal,
+            propositions=propositions, successors=self.successors,
+        )
 
     @classmethod
     def deterministic(
@@ -132,24 +185,19 @@ class TabularModel:
         propositions: Sequence[str],
         terminal: np.ndarray | None = None,
     ) -> TabularModel:
-        """Build a model from a next-state table of shape ``(S, A)``."""
+        """Build a model from a next-state table of shape ``(S, A)``, without a dense table."""
         n_states, n_actions = next_state.shape
-        transitions = np.zeros((n_states, n_actions, n_states))
-        rows, actions = np.indices(next_state.shape)
-        transitions[rows, actions, next_state] = 1.0
-        model = cls(
-            transitions=transitions,
-            labels=tuple(labels),
-            start_states=tuple(start_states),
-            terminal=np.zeros(n_states, dtype=bool) if terminal is None else terminal,
-            propositions=tuple(propositions),
+        successors = Successors(
+            states=np.asarray(next_state, dtype=np.int64)[:, :, None].copy(),
+            probabilities=np.ones((n_states, n_actions, 1)),
         )
-        # The sparse form is known already: seed the cached property rather
-        # than scan the dense table again.
-        model.__dict__["successors"] = Successors(
-            states=next_state[:, :, None].astype(np.int64), probabilities=np.ones((n_states, n_actions, 1))
+        return cls(
+            labels=labels,
+            start_states=start_states,
+            terminal=terminal,
+            propositions=propositions,
+            successors=successors,
         )
-        return model
 
 
 def _sparse(transitions: np.ndarray) -> Successors:
