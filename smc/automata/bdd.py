@@ -15,10 +15,11 @@ switched off to keep it.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
-from typing import Any
+import functools
+from collections.abc import Callable, Sequence
+from typing import Any, TypeVar
 
-from smc.errors import FormatError
+from smc.errors import FormatError, SmcError
 from smc.logic import boolexpr as bx
 from smc.logic.boolexpr import BoolExpr
 
@@ -31,13 +32,41 @@ except ImportError:  # pragma: no cover - depends on the installed dd wheel
 
     BACKEND = "autoref"
 
-__all__ = ["BACKEND", "Function", "new_manager", "cofactors", "Alphabet"]
+__all__ = ["BACKEND", "Function", "new_manager", "cofactors", "releases_bdds", "Alphabet"]
 
 #: A BDD node of the active backend (``dd.cudd.Function`` or ``dd.autoref.Function``).
 Function = Any
 
 #: A cube of a cover: ``(variable name, polarity)`` pairs, top variable first.
 Cube = tuple[tuple[str, bool], ...]
+
+
+_Callable = TypeVar("_Callable", bound=Callable[..., Any])
+
+
+def releases_bdds(function: _Callable) -> _Callable:
+    """Let an :class:`~smc.errors.SmcError` leave ``function`` without its traceback.
+
+    A traceback keeps every frame's locals alive, BDD nodes among them. When
+    such frames end up in a reference cycle (tracebacks often do), the
+    cyclic collector may free a CUDD manager before its nodes, and ``dd``
+    then prints "Still N nodes referenced upon shutdown" at exit. An
+    ``SmcError`` is a message for the user, not a bug report, so its frames
+    inside the BDD code are dropped (along the whole exception chain).
+    """
+
+    @functools.wraps(function)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return function(*args, **kwargs)
+        except SmcError as error:
+            link: BaseException | None = error
+            while link is not None:
+                link.with_traceback(None)
+                link = link.__cause__ or link.__context__
+            raise
+
+    return wrapper  # type: ignore[return-value]
 
 
 def new_manager() -> Any:
@@ -65,6 +94,18 @@ def cofactors(f: Function) -> tuple[Function, Function]:
     return (~low, ~high) if f.negated else (low, high)
 
 
+def _junction(op: str, parts: list[BoolExpr]) -> BoolExpr:
+    """``&``/``|`` of distinct parts that are neither constants nor of the same operator.
+
+    Builds the node :func:`smc.logic.boolexpr.conj`/``disj`` would build,
+    without their flattening pass (ISOP's output needs none): labels are
+    made tens of thousands of times for large automata.
+    """
+    if not parts:
+        return bx.B_TRUE if op == "&" else bx.B_FALSE
+    return parts[0] if len(parts) == 1 else BoolExpr(op, tuple(parts))
+
+
 class Alphabet:
     """The propositions of one automaton as BDD variables of one manager.
 
@@ -82,6 +123,12 @@ class Alphabet:
         self._name_of = dict(zip(self.variables, self.propositions))
         if self.variables:
             self.manager.declare(*self.variables)
+        self._literals = {
+            (v, positive): bx.var(name) if positive else bx.neg(bx.var(name))
+            for v, name in self._name_of.items()
+            for positive in (True, False)
+        }
+        self._level_of = {v: i for i, v in enumerate(self.variables)}
         self._expr_memo: dict[Function, BoolExpr] = {}
         self._isop_memo: dict[tuple[Function, Function], tuple[list[Cube], Function]] = {}
 
@@ -101,62 +148,76 @@ class Alphabet:
         """The BDD of proposition ``name``."""
         return self.manager.var(self.variables[self._index[name]])
 
-    def variable_of(self, name: str) -> str:
-        """The BDD variable name of proposition ``name``."""
-        return self.variables[self._index[name]]
-
     def from_expr(self, e: BoolExpr, *, what: str = "label") -> Function:
         """The BDD of a label; constraint primitives (``@p``) and unknown names are refused."""
-        memo: dict[BoolExpr, Function] = {}
+        return self._from_expr(e, {}, what)
 
-        def go(node: BoolExpr) -> Function:
-            done = memo.get(node)
-            if done is not None:
-                return done
-            op = node.op
-            if op == "true":
-                result = self.manager.true
-            elif op == "false":
-                result = self.manager.false
-            elif op == "var":
-                if node.is_constraint:
-                    raise FormatError(f"{what} uses constraint primitive @{node.name}, which only skill expressions may")
-                if node.name not in self._index:
-                    raise FormatError(f"{what} uses {node.name!r}, which is not a declared proposition")
-                result = self.proposition(node.name)  # type: ignore[arg-type]
-            elif op == "!":
-                result = ~go(node.args[0])
-            elif op == "&":
-                result = self.manager.true
-                for a in node.args:
-                    result = result & go(a)
-            else:
-                result = self.manager.false
-                for a in node.args:
-                    result = result | go(a)
-            memo[node] = result
-            return result
-
-        return go(e)
+    def _from_expr(self, node: BoolExpr, memo: dict[BoolExpr, Function], what: str) -> Function:
+        # A method, not a nested recursive function: a closure that refers to
+        # itself is a reference cycle, and BDD nodes freed by the cyclic
+        # garbage collector can outlive their manager (dd then complains).
+        done = memo.get(node)
+        if done is not None:
+            return done
+        op = node.op
+        if op == "true":
+            result = self.manager.true
+        elif op == "false":
+            result = self.manager.false
+        elif op == "var":
+            if node.is_constraint:
+                raise FormatError(f"{what} uses constraint primitive @{node.name}, which only skill expressions may")
+            if node.name not in self._index:
+                raise FormatError(f"{what} uses {node.name!r}, which is not a declared proposition")
+            result = self.proposition(node.name)  # type: ignore[arg-type]
+        elif op == "!":
+            result = ~self._from_expr(node.args[0], memo, what)
+        else:
+            result = self.manager.true if op == "&" else self.manager.false
+            for a in node.args:
+                part = self._from_expr(a, memo, what)
+                result = result & part if op == "&" else result | part
+        memo[node] = result
+        return result
 
     def to_expr(self, f: Function) -> BoolExpr:
         """A compact, irredundant DNF of ``f`` (Minato-Morreale ISOP).
 
         ISOP returns a cover from which no cube and no literal can be dropped;
         it is canonical for a given function and variable order, so the same
-        automaton always prints the same labels.
+        automaton always prints the same labels. Most labels are single cubes,
+        read straight off the BDD.
         """
         done = self._expr_memo.get(f)
         if done is not None:
             return done
-        cover, _ = self._isop(f, f)
-        cubes = []
-        for cube in cover:
-            literals = [bx.var(self._name_of[v]) if positive else bx.neg(bx.var(self._name_of[v])) for v, positive in cube]
-            cubes.append(bx.conj(*literals))
-        result = bx.disj(*cubes)
+        if f == self.manager.false:
+            return bx.B_FALSE
+        cube = self._cube(f)
+        if cube is not None:
+            result = _junction("&", cube)
+        else:
+            cover, _ = self._isop(f, f)
+            literals = self._literals
+            result = _junction("|", [_junction("&", [literals[x, value] for x, value in c]) for c in cover])
         self._expr_memo[f] = result
         return result
+
+    def _cube(self, f: Function) -> list[BoolExpr] | None:
+        """The literals of ``f`` if it is a single cube (one path to ``true``), else ``None``."""
+        false, true = self.manager.false, self.manager.true
+        literals = []
+        while f != true:
+            low, high = cofactors(f)
+            if low == false:
+                literals.append(self._literals[f.var, True])
+                f = high
+            elif high == false:
+                literals.append(self._literals[f.var, False])
+                f = low
+            else:
+                return None
+        return literals
 
     def _isop(self, lower: Function, upper: Function) -> tuple[list[Cube], Function]:
         """An irredundant sum of products ``c`` with ``lower <= c <= upper``, and its BDD."""
@@ -191,22 +252,17 @@ class Alphabet:
         Disjoint label sets have distinct greatest letters, which makes this a
         total, numbering-independent order on a state's edges.
         """
-        bits = []
-        for name in self.variables:
-            if f.var == name:
-                low, high = cofactors(f)
-                bits.append(high != self.manager.false)
-                f = high if bits[-1] else low
+        bits = [True] * len(self.variables)
+        false = self.manager.false
+        while f.var is not None:
+            low, high = cofactors(f)
+            if high == false:
+                bits[self._level_of[f.var]] = False
+                f = low
             else:
-                bits.append(True)
+                f = high
         return tuple(bits)
 
     def letters_text(self, f: Function) -> str:
         """``f`` as label text, for messages."""
         return bx.to_string(self.to_expr(f))
-
-    def letter(self, labels: Iterable[str]) -> Function:
-        """The single letter where exactly ``labels`` (restricted to the alphabet) are true."""
-        chosen = set(labels)
-        values = {v: (name in chosen) for v, name in zip(self.variables, self.propositions)}
-        return self.manager.cube(values) if values else self.manager.true

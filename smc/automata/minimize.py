@@ -19,7 +19,7 @@ from __future__ import annotations
 from collections import deque
 from dataclasses import dataclass
 
-from smc.automata.bdd import Alphabet, Function
+from smc.automata.bdd import Alphabet, Function, releases_bdds
 from smc.automata.dfa import DFA, Edge
 from smc.logic.formula import Formula
 
@@ -136,14 +136,14 @@ def canonical(machine: SymbolicMachine) -> SymbolicMachine:
     queue = deque(order)
     while queue:
         state = queue.popleft()
-        guards: dict[int, Function] = {}
+        fresh: dict[int, Function] = {}  # only targets still to be numbered need ordering
         for (target, _), guard in machine.moves[state].items():
-            guards[target] = guards[target] | guard if target in guards else guard
-        for target in sorted(guards, key=lambda t: alphabet.greatest_letter(guards[t]), reverse=True):
             if target not in number and target != sink:
-                number[target] = len(order)
-                order.append(target)
-                queue.append(target)
+                fresh[target] = fresh[target] | guard if target in fresh else guard
+        for target in sorted(fresh, key=lambda t: alphabet.greatest_letter(fresh[t]), reverse=True):
+            number[target] = len(order)
+            order.append(target)
+            queue.append(target)
     if sink is not None:
         number[sink] = len(order)
         order.append(sink)
@@ -175,6 +175,7 @@ def from_dfa(dfa: DFA, alphabet: Alphabet | None = None) -> SymbolicMachine:
     return SymbolicMachine(alphabet, dfa.initial, accepting, moves)
 
 
+@releases_bdds
 def minimize(dfa: DFA) -> DFA:
     """The minimal, canonically numbered DFA with the same language as ``dfa``.
 

@@ -35,7 +35,7 @@ from __future__ import annotations
 import heapq
 import itertools
 
-from smc.automata.bdd import Alphabet, Function, cofactors
+from smc.automata.bdd import Alphabet, Function, cofactors, releases_bdds
 from smc.automata.dfa import DFA
 from smc.automata.minimize import Move, SymbolicMachine, canonical, refine, to_dfa
 from smc.errors import InputError, LimitError, UnachievableTaskError
@@ -62,7 +62,23 @@ class _Progression:
         self._substitution: dict[str, Function] = {}
 
     def obligation(self, strong: bool, body: Formula) -> Function:
-        """The variable of ``X body`` (strong) or ``WX body`` (weak), declared on first use."""
+        """The BDD of ``X body`` (strong) or ``WX body`` (weak).
+
+        Both nexts distribute over ``&`` and ``|`` and fold constants
+        (``X false = false``, ``WX true = true``), so only obligations on
+        temporal formulas and literals get a variable, declared on first
+        use. That makes equal obligations equal BDDs more often: the initial
+        state ``X (F a & F b)`` *is* the state "``a`` and ``b`` both pending".
+        """
+        op = body.op
+        if op in ("&", "|"):
+            parts = [self.obligation(strong, a) for a in body.args]
+            result = parts[0]
+            for part in parts[1:]:
+                result = result & part if op == "&" else result | part
+            return result
+        if op == ("false" if strong else "true"):
+            return self.manager.false if strong else self.manager.true
         key = (strong, body)
         name = self._variable.get(key)
         if name is None:
@@ -164,13 +180,15 @@ def _split(alphabet: Alphabet, advanced: Function) -> dict[Function, Function]:
     return result
 
 
+@releases_bdds
 def translate(formula: Formula, *, max_states: int = DEFAULT_MAX_STATES) -> DFA:
     """The minimal complete DFA of ``formula`` over non-empty finite traces.
 
     Args:
         formula: the task (any LTL formula; read with finite-trace semantics).
         max_states: stop with :class:`~smc.errors.LimitError` once the
-            construction has met more states than this (before minimisation).
+            construction has met more states than this. States are counted
+            before minimisation, which rarely merges more than a few.
 
     Returns:
         A :class:`DFA` over ``propositions(formula)`` that accepts exactly the
@@ -197,7 +215,7 @@ def translate(formula: Formula, *, max_states: int = DEFAULT_MAX_STATES) -> DFA:
             if target is None:
                 if len(found) >= max_states:
                     raise LimitError(
-                        f"the automaton needs more than {max_states} states",
+                        f"more than {max_states} states were needed while building the automaton",
                         hint="raise --max-states, or split the task into smaller ones",
                     )
                 target = number[successor] = len(found)

@@ -20,7 +20,7 @@ from typing import Any, Literal
 import yaml
 
 from smc._version import __version__
-from smc.automata.bdd import Alphabet
+from smc.automata.bdd import Alphabet, releases_bdds
 from smc.automata.dfa import DFA, Edge
 from smc.logic.boolexpr import BoolExpr, to_string
 from smc.logic.formula import Formula
@@ -200,6 +200,7 @@ def _edges(fields: Fields, propositions: tuple[str, ...], states: int, *, reward
     return parsed
 
 
+@releases_bdds
 def parse_dfa(data: Any, file: str = "<string>") -> DFA:
     """Check a parsed ``smc.dfa/1`` document and build its :class:`DFA`."""
     fields = Fields(data, file)
@@ -213,6 +214,7 @@ def parse_dfa(data: Any, file: str = "<string>") -> DFA:
     return dfa
 
 
+@releases_bdds
 def parse_reward_machine(data: Any, file: str = "<string>") -> RewardMachine:
     """Check a parsed ``smc.reward-machine/1`` document and build its :class:`RewardMachine`."""
     fields = Fields(data, file)

@@ -18,7 +18,7 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
-from smc.automata.bdd import Function
+from smc.automata.bdd import Function, releases_bdds
 from smc.automata.dfa import DFA
 from smc.automata.minimize import Move, SymbolicMachine, canonical, from_dfa, refine
 from smc.errors import SmcError
@@ -134,6 +134,7 @@ def _rewarded(machine: SymbolicMachine, *, repeat: bool) -> SymbolicMachine:
     return SymbolicMachine(machine.alphabet, machine.initial, accepting, moves)
 
 
+@releases_bdds
 def reward_machine(dfa: DFA, *, repeat: bool = False) -> RewardMachine:
     """The minimal reward machine of a task's DFA.
 

@@ -27,7 +27,7 @@ from __future__ import annotations
 import math
 import re
 
-from smc.automata.bdd import Alphabet, Function
+from smc.automata.bdd import Alphabet, Function, releases_bdds
 from smc.errors import FormatError
 from smc.logic import boolexpr as bx
 from smc.logic.boolexpr import BoolExpr
@@ -120,6 +120,7 @@ class _Reader:
         return bx.disj(*terms)
 
 
+@releases_bdds
 def read_rm_txt(text: str, file: str = "<string>") -> tuple[RewardMachine, tuple[str, ...]]:
     """Parse a reward-machines text file into a complete :class:`RewardMachine`.
 
@@ -245,6 +246,7 @@ def _reward_text(reward: float) -> str:
     return str(int(reward)) if reward.is_integer() else repr(reward)
 
 
+@releases_bdds
 def write_rm_txt(machine: RewardMachine) -> str:
     """The machine in the reward-machines text format.
 

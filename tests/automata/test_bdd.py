@@ -1,0 +1,71 @@
+"""Label BDDs: ISOP covers are exact and irredundant; letter order; refusing foreign variables."""
+
+from __future__ import annotations
+
+import itertools
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from smc.automata.bdd import Alphabet
+from smc.errors import FormatError
+from smc.logic import boolexpr as bx
+
+NAMES = ("a", "b", "c", "d")
+
+
+def _function(alphabet: Alphabet, truth: list[bool]):
+    f = alphabet.false
+    for bits, value in zip(itertools.product((False, True), repeat=len(NAMES)), truth):
+        if value:
+            cube = alphabet.true
+            for name, bit in zip(NAMES, bits):
+                cube = cube & (alphabet.proposition(name) if bit else ~alphabet.proposition(name))
+            f = f | cube
+    return f
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.booleans(), min_size=16, max_size=16))
+def test_isop_is_exact_and_irredundant(truth):
+    alphabet = Alphabet(NAMES)
+    f = _function(alphabet, truth)
+    expr = alphabet.to_expr(f)
+    assert alphabet.from_expr(expr) == f
+    cubes = expr.args if expr.op == "|" else (expr,)
+    if expr.op in ("true", "false"):
+        return
+    for i, cube in enumerate(cubes):
+        others = bx.disj(*(c for j, c in enumerate(cubes) if j != i))
+        assert alphabet.from_expr(others) != f, f"cube {bx.to_string(cube)} is redundant"
+        literals = cube.args if cube.op == "&" else (cube,)
+        for k in range(len(literals)):
+            wider = bx.conj(*(lit for m, lit in enumerate(literals) if m != k))
+            assert alphabet.from_expr(wider) & ~f != alphabet.false, "a literal could be dropped"
+
+
+def test_labels_read_like_the_issue_example():
+    alphabet = Alphabet(("coffee", "decoration"))
+    coffee, decoration = alphabet.proposition("coffee"), alphabet.proposition("decoration")
+    assert bx.to_string(alphabet.to_expr(coffee & ~decoration)) == "coffee & !decoration"
+    assert bx.to_string(alphabet.to_expr(coffee | decoration)) == "coffee | decoration"
+    assert bx.to_string(alphabet.to_expr(alphabet.true)) == "true"
+    assert bx.to_string(alphabet.to_expr(alphabet.false)) == "false"
+
+
+def test_greatest_letter_orders_disjoint_sets():
+    alphabet = Alphabet(("a", "b"))
+    a, b = alphabet.proposition("a"), alphabet.proposition("b")
+    assert alphabet.greatest_letter(alphabet.true) == (True, True)
+    assert alphabet.greatest_letter(a & ~b) == (True, False)
+    assert alphabet.greatest_letter(~a) == (False, True)
+    assert alphabet.greatest_letter(~a & ~b) == (False, False)
+
+
+def test_constraint_primitives_and_unknown_names_are_refused():
+    alphabet = Alphabet(("a",))
+    with pytest.raises(FormatError, match="constraint primitive @a"):
+        alphabet.from_expr(bx.constraint("a"))
+    with pytest.raises(FormatError, match="'z', which is not a declared proposition"):
+        alphabet.from_expr(bx.var("z"))
