@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import re
 import shutil
+import warnings
 from collections import deque
 from dataclasses import dataclass
 
@@ -62,7 +63,9 @@ def mona_missing() -> str | None:
 def spot_missing() -> str | None:
     """Why the Spot peer cannot run here, or ``None``."""
     try:
-        import spot  # noqa: F401
+        with warnings.catch_warnings():  # its SWIG types lack __module__ (Python 3.12 warns)
+            warnings.simplefilter("ignore", DeprecationWarning)
+            import spot  # noqa: F401
     except ImportError:
         return "Spot's Python bindings are not installed (pip install spottl)"
     return None
