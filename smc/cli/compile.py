@@ -8,6 +8,7 @@ one more field of :class:`CompileOptions`.
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -97,7 +98,7 @@ def read_input(task: str | None, formula_text: str | None = None) -> CompileInpu
         parsed = parse_task(formula_text, "<formula>")
         return CompileInput("ltl", Source(formula_text), task=parsed)
     if task == "-":
-        text = decode_task(click.get_binary_stream("stdin").read(), "<stdin>")
+        text = decode_task(sys.stdin.buffer.read(), "<stdin>")
         return CompileInput("ltl", Source(text, "<stdin>"), task=parse_task(text, "<stdin>"))
     kind = input_kind(task)  # type: ignore[arg-type]
     if kind == "ltl":
@@ -237,8 +238,8 @@ def command(
     """
     chosen_format = format_for(emit, format_name, output)
     given = read_input(task, formula_text)
-    for message in given.warnings:
-        warn(message)
     options = CompileOptions(max_states=max_states, repeat=repeat, file=task)
     built = EMITS[emit].build(given, options)
+    for message in given.warnings:  # only once the input is known to be usable
+        warn(message)
     write_output(EMITS[emit].writers[chosen_format](built, given.source), output)

@@ -56,10 +56,11 @@ _GRAPHS = {"dfa": dfa_graph, "rm": reward_machine_graph}
 
 def _draw_machine(path: str, options: VizOptions) -> graphviz.Digraph:
     given = read_input(path)
+    compile_options = CompileOptions(max_states=options.max_states, repeat=options.repeat, file=path)
+    graph = _GRAPHS[options.emit](EMITS[options.emit].build(given, compile_options))
     for message in given.warnings:
         warn(message)
-    compile_options = CompileOptions(max_states=options.max_states, repeat=options.repeat, file=path)
-    return _GRAPHS[options.emit](EMITS[options.emit].build(given, compile_options))
+    return graph
 
 
 INPUT_KINDS: list[InputKind] = [
