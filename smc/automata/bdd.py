@@ -120,7 +120,7 @@ class Alphabet:
         self.propositions = tuple(propositions)
         self.variables = tuple(f"p{i}" for i in range(len(self.propositions)))
         self._index = {name: i for i, name in enumerate(self.propositions)}
-        self._name_of = dict(zip(self.variables, self.propositions))
+        self._name_of = dict(zip(self.variables, self.propositions, strict=True))
         if self.variables:
             self.manager.declare(*self.variables)
         self._literals = {

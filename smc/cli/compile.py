@@ -177,7 +177,9 @@ EMITS: dict[str, Emit] = {
 }
 DEFAULT_EMIT = "rm"
 
-_SUFFIX_FORMATS = {".json": "json", ".yaml": "yaml", ".yml": "yaml", ".hoa": "hoa", ".dot": "dot", ".gv": "dot", ".txt": "rm-txt"}
+_SUFFIX_FORMATS = {
+    ".json": "json", ".yaml": "yaml", ".yml": "yaml", ".hoa": "hoa", ".dot": "dot", ".gv": "dot", ".txt": "rm-txt",
+}
 _ALL_FORMATS = sorted({name for emit in EMITS.values() for name in emit.writers})
 
 

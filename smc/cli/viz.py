@@ -70,7 +70,9 @@ INPUT_KINDS: list[InputKind] = [
 
 @click.command("viz")
 @click.argument("source", metavar="TASK|FILE", type=click.Path(allow_dash=True))
-@click.option("--emit", type=click.Choice(list(_GRAPHS)), default="rm", show_default=True, help="Which machine to draw.")
+@click.option(
+    "--emit", type=click.Choice(list(_GRAPHS)), default="rm", show_default=True, help="Which machine to draw."
+)
 @click.option("-o", "--output", metavar="PATH", help="Write here (atomically) instead of stdout.")
 @click.option(
     "--render",
@@ -81,7 +83,9 @@ INPUT_KINDS: list[InputKind] = [
 @click.option("--repeat", is_flag=True, help="Draw the repeating reward machine.")
 @click.option("--max-states", type=click.IntRange(min=1), default=DEFAULT_MAX_STATES, show_default=True,
               help="Stop with an error if the automaton needs more states.")
-def command(source: str, emit: str, output: str | None, render_format: str | None, repeat: bool, max_states: int) -> None:
+def command(
+    source: str, emit: str, output: str | None, render_format: str | None, repeat: bool, max_states: int
+) -> None:
     """Draw TASK|FILE: a task (.ltl), a reward machine (.txt) or an smc DFA/RM file.
 
     Writes DOT text (no Graphviz needed), or with --render an SVG or PNG

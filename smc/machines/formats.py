@@ -22,6 +22,7 @@ import yaml
 from smc._version import __version__
 from smc.automata.bdd import Alphabet, releases_bdds
 from smc.automata.dfa import DFA, Edge
+from smc.errors import FormatError
 from smc.logic.boolexpr import BoolExpr, to_string
 from smc.logic.formula import Formula
 from smc.logic.parser import parse_formula, parse_label
@@ -162,7 +163,9 @@ def _header_fields(fields: Fields, schema: str) -> tuple[Formula | None, tuple[s
     return formula, propositions, states, fields.state("initial", states)
 
 
-def _edges(fields: Fields, propositions: tuple[str, ...], states: int, *, rewards: bool) -> list[tuple[int, int, BoolExpr, float]]:
+def _edges(
+    fields: Fields, propositions: tuple[str, ...], states: int, *, rewards: bool
+) -> list[tuple[int, int, BoolExpr, float]]:
     """Parse the edges and check that each state's labels partition the letters."""
     alphabet = Alphabet(propositions)
     parsed: list[tuple[int, int, BoolExpr, float]] = []
@@ -174,7 +177,10 @@ def _edges(fields: Fields, propositions: tuple[str, ...], states: int, *, reward
             raise fields.fail("edges", f"entry {index}: expected an object")
         source, target = entry.state("from", states), entry.state("to", states)
         label = entry.convert("label", _label)
-        guard = entry.convert("label", lambda _: alphabet.from_expr(label))
+        try:
+            guard = alphabet.from_expr(label)
+        except FormatError as error:  # a name that is not a proposition, or a constraint primitive
+            raise entry.fail("label", error.message) from None
         reward = 0.0
         if rewards:
             reward = entry.get("reward", float)

@@ -21,14 +21,12 @@ from smc.automata import DFA, Edge, minimize
 from smc.automata.bdd import Alphabet
 from smc.logic import boolexpr as bx
 from smc.logic.boolexpr import BoolExpr
+from smc.automata.peer_syntax import to_ltlf2dfa, to_spot
 from smc.logic.formula import Formula
 from smc.logic.parser import parse_label
-from smc.logic.transform import nnf
 
 __all__ = [
     "FiniteAutomaton",
-    "ltlf2dfa_syntax",
-    "spot_syntax",
     "mona_automaton",
     "spot_automaton",
     "spot_read",
@@ -71,49 +69,6 @@ def spot_missing() -> str | None:
     return None
 
 
-def _print(f: Formula, strong_next: str, weak_next: str, native_wm: bool) -> str:
-    """Fully parenthesised text of the NNF of ``f`` for a peer's parser."""
-    memo: dict[Formula, str] = {}
-
-    def go(node: Formula) -> str:
-        done = memo.get(node)
-        if done is not None:
-            return done
-        op, args = node.op, node.args
-        if op in ("true", "false"):
-            text = op
-        elif op == "ap":
-            text = node.name  # type: ignore[assignment]
-        elif op == "!":
-            text = f"!{go(args[0])}"
-        elif op in ("&", "|"):
-            text = "(" + f" {op} ".join(go(a) for a in args) + ")"
-        elif op in ("X", "WX"):
-            text = f"({strong_next if op == 'X' else weak_next}({go(args[0])}))"
-        elif op in ("F", "G"):
-            text = f"({op}({go(args[0])}))"
-        elif op in ("U", "R") or native_wm:
-            text = f"(({go(args[0])}) {op} ({go(args[1])}))"
-        elif op == "W":  # f W g = (f U g) | G f
-            text = f"((({go(args[0])}) U ({go(args[1])})) | (G({go(args[0])})))"
-        else:  # f M g = g U (f & g)
-            text = f"(({go(args[1])}) U (({go(args[0])}) & ({go(args[1])})))"
-        memo[node] = text
-        return text
-
-    return go(nnf(f))
-
-
-def ltlf2dfa_syntax(f: Formula) -> str:
-    """``f`` for ltlf2dfa: ``X`` strong, ``WX`` weak, no ``W``/``M`` (rewritten)."""
-    return _print(f, "X", "WX", native_wm=False)
-
-
-def spot_syntax(f: Formula) -> str:
-    """``f`` for Spot's LTLf: ``X[!]`` strong, ``X`` weak."""
-    return _print(f, "X[!]", "X", native_wm=True)
-
-
 _MONA_EDGE = re.compile(r'^\s*(\d+) -> (\d+) \[label="(.*)"\];\s*$')
 
 
@@ -121,7 +76,7 @@ def mona_automaton(f: Formula) -> FiniteAutomaton:
     """ltlf2dfa+MONA's DFA of ``f`` (initial state may accept the empty trace)."""
     from ltlf2dfa.parser.ltlf import LTLfParser
 
-    dot = LTLfParser()(ltlf2dfa_syntax(f)).to_dfa()
+    dot = LTLfParser()(to_ltlf2dfa(f)).to_dfa()
     accepting: set[int] = set()
     initial = None
     edges = []
@@ -183,7 +138,7 @@ def spot_automaton(f: Formula) -> FiniteAutomaton:
     """Spot's DFA of ``f``: ``to_finite(translate(from_ltlf(f), "deterministic", "sbacc"))``."""
     import spot
 
-    aut = spot.to_finite(spot.translate(spot.from_ltlf(spot_syntax(f)), "deterministic", "sbacc"))
+    aut = spot.to_finite(spot.translate(spot.from_ltlf(to_spot(f)), "deterministic", "sbacc"))
     return spot_read(aut)
 
 
@@ -212,7 +167,8 @@ def counterexample(dfa: DFA, peer: FiniteAutomaton) -> list[frozenset[str]] | No
         for edge in dfa.successors(state):
             for region, reached in _regions(alphabet, peer, peer_states, alphabet.from_expr(edge.label)):
                 bits = alphabet.greatest_letter(region)
-                yield (edge.target, reached), frozenset(n for n, bit in zip(alphabet.propositions, bits) if bit)
+                letter = frozenset(n for n, bit in zip(alphabet.propositions, bits, strict=True) if bit)
+                yield (edge.target, reached), letter
 
     # The pair before any letter is not a visited node: the empty trace is
     # not compared, but reaching the same pair again after a letter is.

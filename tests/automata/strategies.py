@@ -78,13 +78,16 @@ def assert_minimal(dfa: DFA, props: Sequence[str]) -> None:
                 reached.add(target)
                 frontier.append(target)
     assert reached == set(range(dfa.states)), "unreachable states"
-    apart = {(s, t) for s in range(dfa.states) for t in range(dfa.states) if (s in dfa.accepting) != (t in dfa.accepting)}
+    states = range(dfa.states)
+    apart = {(s, t) for s in states for t in states if (s in dfa.accepting) != (t in dfa.accepting)}
     changed = True
     while changed:
         changed = False
-        for s in range(dfa.states):
-            for t in range(dfa.states):
-                if s != t and (s, t) not in apart and any((delta[s][i], delta[t][i]) in apart for i in range(len(alphabet))):
+        for s in states:
+            for t in states:
+                if s == t or (s, t) in apart:
+                    continue
+                if any((delta[s][i], delta[t][i]) in apart for i in range(len(alphabet))):
                     apart.add((s, t))
                     changed = True
     together = [(s, t) for s in range(dfa.states) for t in range(s + 1, dfa.states) if (s, t) not in apart]

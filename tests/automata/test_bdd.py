@@ -17,10 +17,10 @@ NAMES = ("a", "b", "c", "d")
 
 def _function(alphabet: Alphabet, truth: list[bool]):
     f = alphabet.false
-    for bits, value in zip(itertools.product((False, True), repeat=len(NAMES)), truth):
+    for bits, value in zip(itertools.product((False, True), repeat=len(NAMES)), truth, strict=True):
         if value:
             cube = alphabet.true
-            for name, bit in zip(NAMES, bits):
+            for name, bit in zip(NAMES, bits, strict=True):
                 cube = cube & (alphabet.proposition(name) if bit else ~alphabet.proposition(name))
             f = f | cube
     return f

@@ -51,8 +51,8 @@ def test_round_trip(f):
         machine = reward_machine(translate(f), repeat=repeat)
         back, warnings = read_rm_txt(write_rm_txt(machine), "t.txt")
         assert warnings == ()
-        assert (back.states, back.initial, back.terminal_states) == (machine.states, machine.initial, machine.terminal_states)
-        assert back.accepting_states == machine.accepting_states
+        assert (back.states, back.initial) == (machine.states, machine.initial)
+        assert (back.terminal_states, back.accepting_states) == (machine.terminal_states, machine.accepting_states)
         assert set(back.propositions) <= set(machine.propositions)
         _same_behaviour(back, machine, machine.propositions)
 
@@ -119,6 +119,7 @@ def test_export_refuses_names_the_format_cannot_spell():
 
 
 def test_unsatisfiable_label_is_ignored_with_a_warning():
-    machine, warnings = read_rm_txt("0\n[1]\n(0,1,'a&!a',ConstantRewardFunction(1))\n(0,0,'True',ConstantRewardFunction(0))")
+    text = "0\n[1]\n(0,1,'a&!a',ConstantRewardFunction(1))\n(0,0,'True',ConstantRewardFunction(0))"
+    machine, warnings = read_rm_txt(text)
     assert warnings == ("<string>:3: label 'a & !a' matches no letter; edge ignored",)
     assert all(machine.step(0, set(s)) == (0, 0.0) for s in itertools.chain([()], [("a",)]))
