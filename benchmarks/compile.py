@@ -78,9 +78,10 @@ def _run_ltlf2dfa(text: str) -> int:
     from smc.automata.peer_syntax import to_ltlf2dfa
     from smc.logic.parser import parse_formula
 
-    dot = LTLfParser()(to_ltlf2dfa(parse_formula(text))).to_dfa()
-    if not isinstance(dot, str) or "digraph" not in dot:
-        raise RuntimeError("MONA failed or timed out")
+    try:
+        dot = LTLfParser()(to_ltlf2dfa(parse_formula(text))).to_dfa()
+    except TypeError:  # ltlf2dfa's own 30 s MONA timeout, or MONA dying, surfaces as this
+        raise RuntimeError("no DFA from MONA") from None
     return len({int(n) for n in re.findall(r"(\d+) -> (\d+)", dot) for n in n})
 
 
@@ -147,9 +148,13 @@ def measure(tool: str, text: str, timeout: float, memory_mb: int, budget: float)
         return Result(None, None, None, f"timeout>{timeout:g}s")
     lines = [line for line in done.stdout.splitlines() if line.startswith("{")]
     if done.returncode != 0 or not lines:
-        error = done.stderr.strip().splitlines()[-1] if done.stderr.strip() else f"exit {done.returncode}"
-        kind = "memory" if "MemoryError" in done.stderr or "bad_alloc" in done.stderr else "failed"
-        return Result(None, None, None, f"{kind} ({error[:40]})" if kind == "failed" else f"memory>{memory_mb}MB")
+        if "MemoryError" in done.stderr or "bad_alloc" in done.stderr:
+            return Result(None, None, None, f"memory>{memory_mb}MB")
+        if "no DFA from MONA" in done.stderr:
+            return Result(None, None, None, "no DFA")
+        last = done.stderr.strip().splitlines()[-1:] or [f"exit status {done.returncode}"]
+        print(f"{tool} failed: {last[0]}", file=sys.stderr)
+        return Result(None, None, None, "failed")
     data = json.loads(lines[-1])
     return Result(data["seconds"], data["states"], data["peak_kb"] / 1024)
 

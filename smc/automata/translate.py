@@ -42,11 +42,16 @@ from smc.errors import InputError, LimitError, UnachievableTaskError
 from smc.logic.formula import Formula, propositions
 from smc.logic.transform import nnf, simplify
 
-__all__ = ["translate", "check_task", "DEFAULT_MAX_STATES"]
+__all__ = ["translate", "check_task", "DEFAULT_MAX_STATES", "EDGES_PER_STATE"]
 
 #: Default bound on the states explored while translating. The paper's tasks
 #: need fewer than 20; ``F p1 & ... & F p10`` needs 1024.
 DEFAULT_MAX_STATES = 10_000
+
+#: Edges allowed per allowed state. States can have exponentially many
+#: successors (``F p1 & ... & F pn`` starts with ``2**n``), so the state bound
+#: alone would not keep time and memory in check.
+EDGES_PER_STATE = 100
 
 
 class _Progression:
@@ -187,7 +192,8 @@ def translate(formula: Formula, *, max_states: int = DEFAULT_MAX_STATES) -> DFA:
     Args:
         formula: the task (any LTL formula; read with finite-trace semantics).
         max_states: stop with :class:`~smc.errors.LimitError` once the
-            construction has met more states than this. States are counted
+            construction has met more states than this, or more than
+            :data:`EDGES_PER_STATE` times as many edges. States are counted
             before minimisation, which rarely merges more than a few.
 
     Returns:
@@ -208,9 +214,18 @@ def translate(formula: Formula, *, max_states: int = DEFAULT_MAX_STATES) -> DFA:
     number = {initial: 0}
     found = [initial]
     moves: list[dict[Move, Function]] = []
+    edges = 0
     for state in found:  # grows while iterating: a breadth-first search
         successors = {}
-        for successor, guard in _split(alphabet, progression.advance(state)).items():
+        split = _split(alphabet, progression.advance(state))
+        edges += len(split)
+        if edges > EDGES_PER_STATE * max_states:
+            raise LimitError(
+                f"more than {EDGES_PER_STATE * max_states} edges were needed while building the automaton "
+                f"({EDGES_PER_STATE} per allowed state)",
+                hint="raise --max-states, or split the task into smaller ones",
+            )
+        for successor, guard in split.items():
             target = number.get(successor)
             if target is None:
                 if len(found) >= max_states:

@@ -118,6 +118,9 @@ def test_state_limit():
     assert translate(f, max_states=256).states == 256
     with pytest.raises(InputError):
         translate(f, max_states=0)
+    # 2**8 successors of the initial state alone: the edge bound (100 per state) stops it first.
+    with pytest.raises(LimitError, match="more than 200 edges"):
+        translate(f, max_states=2)
 
 
 def test_unachievable_and_trivial_tasks():
