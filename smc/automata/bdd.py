@@ -115,8 +115,8 @@ class Alphabet:
             ``propositions[i]``).
     """
 
-    def __init__(self, propositions: Sequence[str], manager: Any | None = None) -> None:
-        self.manager = manager if manager is not None else new_manager()
+    def __init__(self, propositions: Sequence[str]) -> None:
+        self.manager = new_manager()
         self.propositions = tuple(propositions)
         self.variables = tuple(f"p{i}" for i in range(len(self.propositions)))
         self._index = {name: i for i, name in enumerate(self.propositions)}

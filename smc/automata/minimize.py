@@ -163,9 +163,9 @@ def to_dfa(machine: SymbolicMachine, formula: Formula | None) -> DFA:
     return DFA(machine.alphabet.propositions, machine.initial, accepting, machine.states, tuple(edges), formula)
 
 
-def from_dfa(dfa: DFA, alphabet: Alphabet | None = None) -> SymbolicMachine:
-    """The symbolic form of ``dfa`` (labels become BDDs)."""
-    alphabet = alphabet if alphabet is not None else Alphabet(dfa.propositions)
+def from_dfa(dfa: DFA) -> SymbolicMachine:
+    """The symbolic form of ``dfa`` (labels become BDDs, in a fresh manager)."""
+    alphabet = Alphabet(dfa.propositions)
     moves: list[dict[Move, Function]] = [{} for _ in range(dfa.states)]
     for edge in dfa.edges:
         key = (edge.target, 0.0)

@@ -196,7 +196,7 @@ def read_rm_txt(text: str, file: str = "<string>") -> tuple[RewardMachine, tuple
             if other_key != key and overlap != alphabet.false:
                 raise FormatError(
                     f"edges on lines {other_line} and {number} both leave state {source} on "
-                    f"'{bx.to_string(alphabet.to_expr(overlap))}' but disagree on target or reward",
+                    f"'{alphabet.letters_text(overlap)}' but disagree on target or reward",
                     file=file,
                     line=number,
                 )

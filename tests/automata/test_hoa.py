@@ -47,5 +47,5 @@ def test_spot_reads_back_an_equivalent_automaton(text):
     aut = spot.automaton(to_hoa(dfa))
     assert aut.num_states() == dfa.states
     assert aut.is_deterministic() and spot.is_complete(aut)
-    assert [str(ap) for ap in aut.ap()] == [spot.formula.ap(p).to_str() for p in dfa.propositions] or True
+    assert [ap.ap_name() for ap in aut.ap()] == list(dfa.propositions)
     assert counterexample(dfa, spot_read(aut)) is None
