@@ -37,6 +37,8 @@ __all__ = [
     "DEFAULT_EMIT",
     "read_input",
     "input_kind",
+    "build_dfa",
+    "build_reward_machine",
     "format_for",
 ]
 
