@@ -11,6 +11,7 @@ from smc.cli import check
 from smc.cli import compile as compile_cmd
 from smc.cli import viz as viz_cmd
 from smc.cli import envs
+from smc.cli import train
 from smc.cli.common import SmcClickError, report_error
 from smc.errors import SmcError
 
@@ -53,6 +54,7 @@ cli.add_command(check.command)
 cli.add_command(compile_cmd.command)
 cli.add_command(viz_cmd.command)
 cli.add_command(envs.command)
+cli.add_command(train.command)
 
 
 def main(argv: list[str] | None = None) -> None:

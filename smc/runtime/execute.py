@@ -1,0 +1,409 @@
+"""Executing a skill machine zero-shot over skill primitives (THEORY.md sections 5 and 7).
+
+Per step, in env observation ``s`` with violated-constraint index ``c`` and
+skill-machine state ``u``:
+
+1. act greedily on the composed skill of ``u``, ``max_g Q_skill(u)(s, c, g, a)``,
+   over the env actions only (the primitives' terminate action is disabled;
+   ties go to the lowest action index);
+2. step the env and read ``l' = info["labels"]``;
+3. update ``c' = c | ((l xor l') & C)`` over the bundle's constraints ``C``;
+4. move ``u' , r = step(u, l')``; when ``u' != u`` the stage starts afresh and
+   ``c`` is reset to the empty set;
+5. stop on a terminal ``u'`` (success if accepting, failure otherwise), when
+   the env terminates (success only if ``u'`` accepts) or truncates
+   (timeout), or at the step cap (timeout).
+
+For tabular primitives each non-terminal state's action table ``(S, K) ->
+action`` is computed once by the fast composition path, so a step costs one
+look-up; ``composition="general"`` instead composes with the general
+operators at every step, as one would for function-approximated WVFs (the
+tests check both choose the same actions).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol, runtime_checkable
+
+import gymnasium
+import numpy as np
+
+from smc.errors import InputError
+from smc.logic.boolexpr import BoolExpr, variables
+from smc.skills.compose import NEGATIONS, compose, compose_fast, skill_values
+from smc.skills.goals import ConstraintSpace, Goal
+from smc.skills.primitive import labels_of_info
+
+__all__ = [
+    "DEFAULT_MAX_STEPS",
+    "OUTCOMES",
+    "START_OPTION",
+    "Episode",
+    "PrimitivesLike",
+    "SkillMachineLike",
+    "ZeroShotPolicy",
+    "check_compatible",
+    "execute",
+]
+
+#: The possible :attr:`Episode.outcome` values.
+OUTCOMES = ("success", "failure", "timeout")
+
+#: Step cap when ``max_steps`` is not given (the env's own time limit may end episodes sooner).
+DEFAULT_MAX_STEPS = 1000
+
+#: ``env.reset(options={START_OPTION: s})`` is how ``start_states`` asks an env to start in ``s``.
+START_OPTION = "start_state"
+
+
+class SkillMachineLike(Protocol):
+    """What the executor needs of a skill machine."""
+
+    propositions: tuple[str, ...]
+    constraints: tuple[str, ...]
+    gamma: float
+    initial: int
+    states: int
+    terminal_states: frozenset[int]
+    accepting_states: frozenset[int]
+
+    def step(self, state: int, labels: frozenset[str]) -> tuple[int, float]:
+        """The next state and the reward of reading ``labels`` in ``state``."""
+        ...
+
+    def skill(self, state: int) -> BoolExpr:
+        """The skill expression (NNF) of a non-terminal state."""
+        ...
+
+
+@runtime_checkable
+class PrimitivesLike(Protocol):
+    """What the executor needs of skill primitives (:class:`smc.skills.Primitives` is one)."""
+
+    propositions: tuple[str, ...]
+    constraints: tuple[str, ...]
+    goals: tuple[Goal, ...]
+    n_actions: int
+    tabular: bool
+
+    def values(self, observation: Any, violated: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(q_max, q_min)`` at an observation and violated index, each ``(G, A + 1)``."""
+        ...
+
+
+@dataclass(frozen=True)
+class Episode:
+    """One run of a skill machine in an env.
+
+    Attributes:
+        start: the observation the episode started from.
+        outcome: ``"success"`` (an accepting state was reached),
+            ``"failure"`` (a terminal non-accepting state, e.g. a decoration
+            broken, or the env ended the episode without acceptance) or
+            ``"timeout"`` (step cap or env truncation).
+        steps: env steps taken.
+        discounted_return: ``sum_t gamma**t * r_(t+1)`` with the machine's gamma.
+        final_machine_state: the skill-machine state at the end.
+        observations: ``s_0 .. s_T`` (only with ``record=True``, else empty).
+        cells: ``info["cell"]`` at each of those, where the env reports cells.
+        actions: ``a_0 .. a_(T-1)`` (recorded).
+        labels: the labels read after each step (recorded).
+        machine_states: ``u_0 .. u_T`` (recorded).
+        rewards: reward-machine rewards after each step (recorded).
+    """
+
+    start: Any
+    outcome: str
+    steps: int
+    discounted_return: float
+    final_machine_state: int
+    observations: tuple[Any, ...] = ()
+    cells: tuple[Any, ...] = ()
+    actions: tuple[int, ...] = ()
+    labels: tuple[frozenset[str], ...] = ()
+    machine_states: tuple[int, ...] = ()
+    rewards: tuple[float, ...] = ()
+
+    @property
+    def success(self) -> bool:
+        return self.outcome == "success"
+
+    def to_json(self) -> dict[str, Any]:
+        """A JSON-ready dict (labels as sorted lists)."""
+        return {
+            "start": _plain(self.start),
+            "outcome": self.outcome,
+            "steps": self.steps,
+            "discounted_return": self.discounted_return,
+            "final_machine_state": self.final_machine_state,
+            "observations": [_plain(o) for o in self.observations],
+            "cells": [_plain(c) for c in self.cells],
+            "actions": list(self.actions),
+            "labels": [sorted(ls) for ls in self.labels],
+            "machine_states": list(self.machine_states),
+            "rewards": list(self.rewards),
+        }
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, tuple):
+        return [_plain(v) for v in value]
+    return value
+
+
+def check_compatible(skill_machine: SkillMachineLike, primitives: PrimitivesLike, env: gymnasium.Env | None = None) -> None:
+    """Refuse a skill machine the primitives (or the env) cannot execute.
+
+    Raises:
+        InputError: a skill mentions a proposition the bundle lacks or a
+            constraint primitive ``@p`` for a constraint the bundle was not
+            trained with; the machine declares a constraint the bundle lacks;
+            the machine reads a proposition the env lacks; or the env's
+            spaces do not match the bundle's.
+    """
+    bundle_props, bundle_constraints = set(primitives.propositions), set(primitives.constraints)
+    trained = ", ".join(primitives.constraints) or "none"
+    for name in skill_machine.constraints:
+        if name not in bundle_constraints:
+            raise InputError(
+                f"the skill machine uses constraint {name!r}, but the bundle was trained with constraints: {trained}",
+                hint=f"retrain: smc train --env ENV --constraints {','.join([*primitives.constraints, name])}",
+            )
+    for state in range(skill_machine.states):
+        if state in skill_machine.terminal_states:
+            continue
+        for variable in variables(skill_machine.skill(state)):
+            if variable.is_constraint and variable.name not in bundle_constraints:
+                raise InputError(
+                    f"the skill of state {state} uses @{variable.name}, but the bundle was trained with constraints: {trained}",
+                    hint=f"retrain: smc train --env ENV --constraints {','.join([*primitives.constraints, variable.name])}",
+                )
+            if not variable.is_constraint and variable.name not in bundle_props:
+                raise InputError(
+                    f"the skill of state {state} needs proposition {variable.name!r}, which the bundle's env lacks "
+                    f"(propositions: {', '.join(primitives.propositions)})"
+                )
+    if env is None:
+        return
+    from smc.envs.model import propositions_of
+
+    env_props = propositions_of(env)
+    if env_props is not None:
+        missing = [p for p in skill_machine.propositions if p not in env_props]
+        if missing:
+            raise InputError(
+                f"the task reads proposition {missing[0]!r}, which the env lacks (propositions: {', '.join(env_props)})"
+            )
+    space = env.action_space
+    if not isinstance(space, gymnasium.spaces.Discrete) or int(space.n) != primitives.n_actions:
+        raise InputError(f"the env's action space {space} does not match the bundle's {primitives.n_actions} actions")
+    if primitives.tabular:
+        n_states = getattr(primitives, "n_states", None)
+        obs_space = env.observation_space
+        if n_states is not None and (not isinstance(obs_space, gymnasium.spaces.Discrete) or int(obs_space.n) != n_states):
+            raise InputError(f"the env's observation space {obs_space} does not match the bundle's {n_states} states")
+
+
+class ZeroShotPolicy:
+    """The skill machine's greedy behaviour: an action for each ``(u, s, c)``.
+
+    Args:
+        skill_machine: the machine whose states' skills are composed.
+        primitives: the skill primitives.
+        composition: ``"table"`` (tabular primitives: precompute an action
+            and value table per state with the fast path) or ``"general"``
+            (compose with the general operators at each call).
+        negation: the general path's negation, ``"boolean"`` or ``"de-morgan"``.
+    """
+
+    def __init__(
+        self,
+        skill_machine: SkillMachineLike,
+        primitives: PrimitivesLike,
+        *,
+        composition: str = "table",
+        negation: str = "boolean",
+    ) -> None:
+        if composition not in ("table", "general"):
+            raise InputError(f"composition must be 'table' or 'general', got {composition!r}")
+        if composition == "table" and not primitives.tabular:
+            raise InputError("action tables need tabular primitives; use composition='general'")
+        if negation not in NEGATIONS:
+            raise InputError(f"negation must be one of {', '.join(NEGATIONS)}, got {negation!r}")
+        self.skill_machine = skill_machine
+        self.primitives = primitives
+        self.composition = composition
+        self.negation = negation
+        self.n_actions = primitives.n_actions
+        self.skills: dict[int, BoolExpr] = {
+            u: skill_machine.skill(u) for u in range(skill_machine.states) if u not in skill_machine.terminal_states
+        }
+        self.value_tables: dict[int, np.ndarray] = {}
+        self.action_tables: dict[int, list[list[int]]] = {}
+        if composition == "table":
+            q_max, q_min = primitives.q_max, primitives.q_min  # type: ignore[attr-defined]
+            for u, skill in self.skills.items():
+                values = skill_values(compose_fast(skill, q_max, q_min, primitives.goals), self.n_actions)
+                self.value_tables[u] = values  # (S, K, A)
+                self.action_tables[u] = values.argmax(axis=-1).tolist()
+
+    def values(self, state: int, observation: Any, violated: int) -> np.ndarray:
+        """The composed skill's values of the env actions, shape ``(A,)``."""
+        if self.composition == "table":
+            return self.value_tables[state][observation, violated]
+        q_max, q_min = self.primitives.values(observation, violated)
+        composed = compose(self.skills[state], q_max, q_min, self.primitives.goals, negation_kind=self.negation)
+        return skill_values(composed, self.n_actions)
+
+    def action(self, state: int, observation: Any, violated: int) -> int:
+        """The greedy env action (lowest index among ties)."""
+        if self.composition == "table":
+            return self.action_tables[state][observation][violated]
+        return int(self.values(state, observation, violated).argmax())
+
+
+def execute(
+    skill_machine: SkillMachineLike,
+    primitives: PrimitivesLike | str | Path,
+    env: gymnasium.Env,
+    *,
+    episodes: int = 1,
+    seed: int | None = None,
+    max_steps: int | None = None,
+    start_states: Sequence[Any] | None = None,
+    record: bool = False,
+    composition: str = "table",
+) -> list[Episode]:
+    """Run ``skill_machine`` zero-shot in ``env`` for ``episodes`` episodes.
+
+    Args:
+        skill_machine: what to do (see :class:`SkillMachineLike`).
+        primitives: :class:`~smc.skills.Primitives`, or a bundle path
+            (loaded and checked against ``env``).
+        env: a labelled env (``info["labels"]`` from reset and step).
+        episodes: how many episodes.
+        seed: seeds the first ``env.reset``; later resets continue its RNG.
+        max_steps: step cap per episode (default :data:`DEFAULT_MAX_STEPS`).
+        start_states: run episode ``i`` from ``start_states[i % len]`` by
+            ``env.reset(options={"start_state": s})``; an env that does not
+            honour the option is refused.
+        record: keep the whole trajectory in each :class:`Episode`.
+        composition: ``"table"`` (precomputed action tables) or ``"general"``.
+
+    Raises:
+        InputError: incompatible machine, primitives and env
+            (:func:`check_compatible`), bad arguments, an env that reports no
+            labels or will not start where asked.
+
+    Example:
+        >>> from smc.automata.translate import translate
+        >>> from smc.envs import make_env, possible_labels_of
+        >>> from smc.logic import parse_formula
+        >>> from smc.machines.reward import reward_machine
+        >>> from smc.machines.skill import Source, skill_machine
+        >>> from smc.skills import default_bundle, load_bundle
+        >>> env = make_env("office", start="classic")
+        >>> text = "F (coffee & X F office) & G !decoration"
+        >>> machine = skill_machine(reward_machine(translate(parse_formula(text))), source=Source(text),
+        ...                         constraints=("decoration",), alphabet=possible_labels_of(env))
+        >>> (episode,) = execute(machine, load_bundle(default_bundle("office"), env), env, seed=0)
+        >>> episode.outcome, episode.steps
+        ('success', 31)
+    """
+    if isinstance(primitives, (str, Path)):
+        from smc.skills.bundle import load_bundle
+
+        primitives = load_bundle(primitives, env)
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+        raise InputError(f"episodes must be a positive integer, got {episodes!r}")
+    cap = DEFAULT_MAX_STEPS if max_steps is None else max_steps
+    if isinstance(cap, bool) or not isinstance(cap, int) or cap < 1:
+        raise InputError(f"max_steps must be a positive integer, got {max_steps!r}")
+    if start_states is not None and len(start_states) == 0:
+        raise InputError("start_states must not be empty")
+    check_compatible(skill_machine, primitives, env)
+    policy = ZeroShotPolicy(skill_machine, primitives, composition=composition)
+    space = ConstraintSpace(tuple(primitives.constraints))
+    bits_of: dict[frozenset[str], int] = {}
+    gamma = float(skill_machine.gamma)
+    terminal, accepting = skill_machine.terminal_states, skill_machine.accepting_states
+    act, step_machine = policy.action, skill_machine.step
+
+    results = []
+    for index in range(episodes):
+        options = None
+        if start_states is not None:
+            options = {START_OPTION: start_states[index % len(start_states)]}
+        observation, info = env.reset(seed=seed if index == 0 else None, options=options)
+        if options is not None and not _same(observation, options[START_OPTION]):
+            raise InputError(
+                f"the env did not start in state {options[START_OPTION]!r} (it started in {observation!r}); "
+                f"it must honour reset(options={{'{START_OPTION}': ...}}) for start_states"
+            )
+        start = observation
+        labels = labels_of_info(info, "reset()")
+        bits = bits_of.get(labels)
+        if bits is None:
+            bits = bits_of[labels] = space.bits(labels)
+        violated, u = 0, skill_machine.initial
+        total, discount, steps = 0.0, 1.0, 0
+        trace_obs, trace_cells, trace_actions, trace_labels, trace_states, trace_rewards = (
+            [observation], [info.get("cell")], [], [], [u], []
+        )
+        outcome = "timeout"
+        if u in terminal:
+            outcome = "success" if u in accepting else "failure"
+        while outcome == "timeout" and steps < cap:
+            action = act(u, observation, violated)
+            observation, _, terminated, truncated, info = env.step(action)
+            steps += 1
+            labels = labels_of_info(info, "step()")
+            new_bits = bits_of.get(labels)
+            if new_bits is None:
+                new_bits = bits_of[labels] = space.bits(labels)
+            violated |= bits ^ new_bits
+            bits = new_bits
+            next_u, reward = step_machine(u, labels)
+            total += discount * reward
+            discount *= gamma
+            if next_u != u:
+                violated = 0
+            u = next_u
+            if record:
+                trace_obs.append(observation)
+                trace_cells.append(info.get("cell"))
+                trace_actions.append(int(action))
+                trace_labels.append(labels)
+                trace_states.append(u)
+                trace_rewards.append(float(reward))
+            if u in terminal or terminated:
+                outcome = "success" if u in accepting else "failure"
+            elif truncated:
+                break
+        if record:
+            results.append(
+                Episode(
+                    start=start, outcome=outcome, steps=steps, discounted_return=total, final_machine_state=u,
+                    observations=tuple(trace_obs),
+                    cells=tuple(trace_cells) if any(c is not None for c in trace_cells) else (),
+                    actions=tuple(trace_actions), labels=tuple(trace_labels),
+                    machine_states=tuple(trace_states), rewards=tuple(trace_rewards),
+                )
+            )
+        else:
+            results.append(Episode(start=start, outcome=outcome, steps=steps, discounted_return=total, final_machine_state=u))
+    return results
+
+
+def _same(observation: Any, wanted: Any) -> bool:
+    try:
+        return bool(np.all(np.asarray(observation) == np.asarray(wanted)))
+    except (TypeError, ValueError):
+        return False

@@ -1,0 +1,63 @@
+"""Skill primitives: task primitives, learning world value functions, bundles, composition.
+
+The pipeline of this package::
+
+    env + labels --(GoalQLearner | value_iteration)--> Primitives --save_bundle--> NAME.wvf/
+    Primitives + skill expression --compose / compose_fast--> composed skill values
+
+See :mod:`smc.skills.bundle` for the array layout and the manifest.
+"""
+
+from __future__ import annotations
+
+from smc.skills.bundle import (
+    SCHEMA,
+    SHIPPED_BUNDLES,
+    EnvFingerprint,
+    Primitives,
+    default_bundle,
+    fingerprint_of,
+    load_bundle,
+    read_learner_state,
+    save_bundle,
+)
+from smc.skills.compose import (
+    compose,
+    compose_fast,
+    goal_mask,
+    greedy_actions,
+    skill_values,
+)
+from smc.skills.exact import exact_values, value_iteration
+from smc.skills.goals import PENALTY, R_MAX, R_MIN, ConstraintSpace, Goal, order_goals
+from smc.skills.learn import GoalQLearner, QLearningConfig
+from smc.skills.primitive import TaskPrimitive, extended_reward
+
+__all__ = [
+    "PENALTY",
+    "R_MAX",
+    "R_MIN",
+    "SCHEMA",
+    "SHIPPED_BUNDLES",
+    "ConstraintSpace",
+    "EnvFingerprint",
+    "Goal",
+    "GoalQLearner",
+    "Primitives",
+    "QLearningConfig",
+    "TaskPrimitive",
+    "compose",
+    "compose_fast",
+    "default_bundle",
+    "exact_values",
+    "extended_reward",
+    "fingerprint_of",
+    "goal_mask",
+    "greedy_actions",
+    "load_bundle",
+    "order_goals",
+    "read_learner_state",
+    "save_bundle",
+    "skill_values",
+    "value_iteration",
+]

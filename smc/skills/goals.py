@@ -1,0 +1,155 @@
+"""Goals, violated-constraint sets and the rewards of task primitives (THEORY.md section 6).
+
+A *goal* is where a task primitive ended: the propositions true in the state
+where it terminated plus the constraints whose truth value changed during the
+episode (``g = l | hat(c)``). It is a pair of sets, never a flat set, so a
+proposition ``p`` and its constraint primitive ``@p`` can both be part of one
+goal without ambiguity. A skill expression ``e`` is true of a goal exactly when
+``evaluate(e, goal.labels, goal.violated)`` is.
+
+The violated set ``c`` is carried as an integer bit mask over the ordered
+constraints (bit ``i`` set: ``constraints[i]`` was violated), so that a
+primitive state is the pair ``(s, c)`` with ``c`` in ``0 .. 2**len(C) - 1``
+and tables can be indexed by it. :class:`ConstraintSpace` does the
+conversions and the update ``c' = c | ((l xor l') & C)``.
+
+Rewards: terminating at a desirable goal pays :data:`R_MAX`, at an undesirable
+one :data:`R_MIN`; world value functions are learned with the *extended*
+reward, which pays :data:`PENALTY` for terminating at a goal other than the
+one being learned about. ``PENALTY = R_MIN - R_MAX = -1``: with discounting
+and rewards in ``[0, 1]`` every return (including never terminating, which
+returns 0) lies in ``[R_MIN, R_MAX]``, so any value strictly below ``R_MIN``
+makes terminating at an unintended goal strictly worse than anything else.
+The thesis' bound ``min(R_MIN, (R_MIN - R_MAX) * D)`` (``D`` the diameter)
+exists for undiscounted returns; taking ``D = 1`` keeps the tables inside
+``[-1, 1]``, one scale for every environment, however large its diameter.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+from smc.errors import FormatError, InputError
+from smc.logic.boolexpr import BoolExpr, evaluate
+
+__all__ = [
+    "PENALTY",
+    "R_MAX",
+    "R_MIN",
+    "ConstraintSpace",
+    "Goal",
+    "order_goals",
+]
+
+#: Reward for terminating at a desirable goal.
+R_MAX = 1.0
+#: Reward for terminating at an undesirable goal.
+R_MIN = 0.0
+#: Extended-reward penalty for terminating at a goal other than the intended one.
+PENALTY = R_MIN - R_MAX
+
+
+@dataclass(frozen=True)
+class Goal:
+    """A terminal outcome of a task primitive.
+
+    Attributes:
+        labels: the propositions true in the state where the primitive ended.
+        violated: the constraints whose truth value changed during the
+            episode (a subset of the bundle's constraints).
+    """
+
+    labels: frozenset[str]
+    violated: frozenset[str] = frozenset()
+
+    def satisfies(self, expression: BoolExpr) -> bool:
+        """Whether the skill expression ``expression`` is true of this goal."""
+        return evaluate(expression, self.labels, self.violated)
+
+    def sort_key(self) -> tuple[tuple[str, ...], tuple[str, ...]]:
+        """The key goal lists are ordered by: (sorted labels, sorted violated)."""
+        return (tuple(sorted(self.labels)), tuple(sorted(self.violated)))
+
+    def to_json(self) -> dict[str, list[str]]:
+        """``{"labels": [...], "violated": [...]}`` with sorted names."""
+        labels, violated = self.sort_key()
+        return {"labels": list(labels), "violated": list(violated)}
+
+    @classmethod
+    def from_json(cls, data: object, where: str = "goal") -> Goal:
+        """Read :meth:`to_json` output, refusing anything else with a FormatError."""
+        if not isinstance(data, dict) or set(data) != {"labels", "violated"}:
+            raise FormatError(f"{where}: expected an object with exactly 'labels' and 'violated'")
+        parts = []
+        for key in ("labels", "violated"):
+            names = data[key]
+            if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+                raise FormatError(f"{where}.{key}: expected a list of names")
+            if len(set(names)) != len(names):
+                raise FormatError(f"{where}.{key}: repeated name")
+            parts.append(frozenset(names))
+        return cls(parts[0], parts[1])
+
+    def __str__(self) -> str:
+        shown = [*sorted(self.labels), *(f"@{c}" for c in sorted(self.violated))]
+        return "{" + ", ".join(shown) + "}"
+
+
+def order_goals(goals: Iterable[Goal]) -> tuple[Goal, ...]:
+    """The distinct goals in the deterministic bundle order (see :meth:`Goal.sort_key`)."""
+    return tuple(sorted(set(goals), key=Goal.sort_key))
+
+
+@dataclass(frozen=True)
+class ConstraintSpace:
+    """The ``2**len(constraints)`` violated sets of a primitive, as bit masks.
+
+    Attributes:
+        constraints: the ordered constraint propositions; bit ``i`` of a
+            violated index stands for ``constraints[i]``.
+    """
+
+    constraints: tuple[str, ...]
+
+    def __post_init__(self) -> None:
+        if len(set(self.constraints)) != len(self.constraints):
+            raise InputError(f"constraints must be distinct, got {', '.join(self.constraints)}")
+        if len(self.constraints) > 8:
+            # The tables grow as 2**|C|; eight already means 256 copies of the env.
+            raise InputError(f"at most 8 constraints are supported, got {len(self.constraints)}")
+
+    @property
+    def size(self) -> int:
+        """How many violated sets there are: ``2**len(constraints)``."""
+        return 1 << len(self.constraints)
+
+    def bits(self, labels: Iterable[str]) -> int:
+        """The mask of the constraints that are true in ``labels``."""
+        present = labels if isinstance(labels, (set, frozenset)) else frozenset(labels)
+        return sum(1 << i for i, name in enumerate(self.constraints) if name in present)
+
+    def index(self, violated: Iterable[str]) -> int:
+        """The index of a violated set given by names (which must be constraints)."""
+        names = frozenset(violated)
+        unknown = names - frozenset(self.constraints)
+        if unknown:
+            raise InputError(f"{min(unknown)!r} is not one of the constraints ({', '.join(self.constraints) or 'none'})")
+        return self.bits(names)
+
+    def subset(self, index: int) -> frozenset[str]:
+        """The violated set named by ``index``."""
+        return frozenset(name for i, name in enumerate(self.constraints) if index >> i & 1)
+
+    def goal(self, labels: Iterable[str], index: int) -> Goal:
+        """The goal of terminating with ``labels`` true and violated set ``index``."""
+        return Goal(frozenset(labels), self.subset(index))
+
+    def goals_of(self, label_sets: Sequence[frozenset[str]]) -> tuple[Goal, ...]:
+        """Every label set paired with every violated set, in bundle order."""
+        return order_goals(self.goal(labels, c) for labels in label_sets for c in range(self.size))
+
+    @staticmethod
+    def step(index: int, before_bits: int, after_bits: int) -> int:
+        """``c' = c | ((l xor l') & C)`` on masks already restricted to the constraints."""
+        return index | (before_bits ^ after_bits)

@@ -1,0 +1,96 @@
+"""Regenerate (or check) the pretrained bundles shipped in ``smc/bundles/``.
+
+Every built-in tabular env ships exact primitives made by value iteration
+over its model, with the env's suggested constraints and gamma 0.9: they are
+optimal, take seconds to make, and are what ``smc run --env NAME`` uses when
+no ``--bundle`` is given. Run from a source checkout::
+
+    python -m smc.skills.ship            # rewrite every bundle
+    python -m smc.skills.ship office     # just one
+    python -m smc.skills.ship --check    # exit 1 if a shipped bundle is stale
+
+Each is equivalent to ``smc train --env NAME --method value-iteration -o
+smc/bundles/NAME.wvf``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from smc.skills.bundle import SHIPPED_BUNDLES, Primitives, load_bundle, save_bundle
+
+__all__ = ["bundle_directory", "main", "make_shipped", "stale_bundles"]
+
+
+def bundle_directory() -> Path:
+    """``smc/bundles`` next to this package."""
+    return Path(__file__).resolve().parents[1] / "bundles"
+
+
+def make_shipped(name: str) -> Primitives:
+    """The exact primitives shipped for the short env name ``name``."""
+    from smc.envs import make_env, suggested_constraints_of
+    from smc.skills.exact import value_iteration
+
+    env = make_env(name)
+    try:
+        return value_iteration(env, suggested_constraints_of(env))
+    finally:
+        env.close()
+
+
+def _same(a: Primitives, b: Primitives) -> bool:
+    import numpy as np
+
+    return (
+        a.env == b.env
+        and a.goals == b.goals
+        and a.constraints == b.constraints
+        and a.gamma == b.gamma
+        and np.array_equal(a.q_max, b.q_max)
+        and np.array_equal(a.q_min, b.q_min)
+    )
+
+
+def stale_bundles(names: list[str] | None = None) -> list[str]:
+    """The shipped bundles that are missing or differ from what :func:`make_shipped` makes now."""
+    stale = []
+    for name in names or list(SHIPPED_BUNDLES):
+        path = bundle_directory() / SHIPPED_BUNDLES[name][1]
+        try:
+            shipped = load_bundle(path)
+        except Exception:  # noqa: BLE001 - any unreadable bundle is stale
+            stale.append(name)
+            continue
+        if not _same(shipped, make_shipped(name)):
+            stale.append(name)
+    return stale
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m smc.skills.ship", description=__doc__.splitlines()[0])
+    parser.add_argument("names", nargs="*", metavar="NAME", help=f"short env names: {', '.join(SHIPPED_BUNDLES)} (default: all)")
+    parser.add_argument("--check", action="store_true", help="only report stale bundles (exit status 1 if any)")
+    args = parser.parse_args(argv)
+    names = args.names or list(SHIPPED_BUNDLES)
+    unknown = [n for n in names if n not in SHIPPED_BUNDLES]
+    if unknown:
+        parser.error(f"unknown env {unknown[0]!r}; choose from {', '.join(SHIPPED_BUNDLES)}")
+    if args.check:
+        stale = stale_bundles(names)
+        for name in stale:
+            print(f"stale: {name}", file=sys.stderr)
+        return 1 if stale else 0
+    directory = bundle_directory()
+    directory.mkdir(exist_ok=True)
+    for name in names:
+        path = save_bundle(make_shipped(name), directory / SHIPPED_BUNDLES[name][1])
+        size = sum(f.stat().st_size for f in path.iterdir())
+        print(f"{path}: {size / 1024:.1f} KiB")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

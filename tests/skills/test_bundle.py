@@ -1,0 +1,212 @@
+"""WVF bundles: round trip, reproducible bytes, refusal of anything damaged or foreign."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from smc.envs import make_env
+from smc.errors import FormatError, InputError
+from smc.skills import (
+    SCHEMA,
+    SHIPPED_BUNDLES,
+    GoalQLearner,
+    default_bundle,
+    load_bundle,
+    read_learner_state,
+    save_bundle,
+    value_iteration,
+)
+from smc.skills.ship import stale_bundles
+
+
+@pytest.fixture(scope="module")
+def office_primitives():
+    env = make_env("office")
+    return value_iteration(env, ("decoration",))
+
+
+@pytest.fixture()
+def bundle(tmp_path, office_primitives):
+    return save_bundle(office_primitives, tmp_path / "office.wvf")
+
+
+def _manifest(path: Path) -> dict:
+    return json.loads((path / "manifest.json").read_text())
+
+
+def _write_manifest(path: Path, manifest: dict) -> None:
+    (path / "manifest.json").write_text(json.dumps(manifest))
+
+
+def test_round_trip(bundle, office_primitives):
+    loaded = load_bundle(bundle, make_env("office"))
+    for name in ("goals", "constraints", "gamma", "env", "method", "steps", "iterations", "seed", "partial"):
+        assert getattr(loaded, name) == getattr(office_primitives, name), name
+    assert np.array_equal(loaded.q_max, office_primitives.q_max)
+    assert np.array_equal(loaded.q_min, office_primitives.q_min)
+    assert not loaded.q_max.flags.writeable
+
+
+def test_manifest_fields(bundle):
+    manifest = _manifest(bundle)
+    assert manifest["schema"] == SCHEMA == "smc.wvf-bundle/1"
+    assert manifest["env"]["id"] == "smc/Office-v0"
+    assert manifest["env"]["fingerprint"].startswith("sha256:")
+    assert manifest["constraints"] == ["decoration"]
+    assert manifest["goals"][:2] == [{"labels": [], "violated": []}, {"labels": [], "violated": ["decoration"]}]
+    assert manifest["rewards"] == {"r_max": 1.0, "r_min": 0.0, "penalty": -1.0}
+    assert manifest["actions"] == {"env": 4, "terminate": 4}
+    assert manifest["arrays"]["q_max"]["shape"] == [108, 2, 18, 5]
+    assert manifest["arrays"]["q_max"]["dtype"] == "float32"
+    assert set(manifest["files"]) == {"arrays.npz"}
+    assert sorted(os.listdir(bundle)) == ["arrays.npz", "manifest.json"]
+
+
+def test_same_primitives_same_bytes(tmp_path, office_primitives):
+    a = save_bundle(office_primitives, tmp_path / "a.wvf")
+    b = save_bundle(office_primitives, tmp_path / "b.wvf")
+    for name in ("arrays.npz", "manifest.json"):
+        assert (a / name).read_bytes() == (b / name).read_bytes()
+
+
+def test_overwrites_a_bundle_atomically_but_nothing_else(tmp_path, office_primitives):
+    target = save_bundle(office_primitives, tmp_path / "x.wvf")
+    save_bundle(office_primitives.replace(partial=True), target)
+    assert load_bundle(target).partial
+    assert [p.name for p in tmp_path.iterdir()] == ["x.wvf"]  # no temporary left behind
+    other = tmp_path / "not-a-bundle"
+    other.mkdir()
+    (other / "precious.txt").write_text("keep me")
+    with pytest.raises(InputError, match="not a WVF bundle"):
+        save_bundle(office_primitives, other)
+    assert (other / "precious.txt").read_text() == "keep me"
+    with pytest.raises(InputError, match="does not exist"):
+        save_bundle(office_primitives, tmp_path / "missing" / "x.wvf")
+
+
+def test_failed_write_keeps_the_old_bundle(tmp_path, office_primitives, monkeypatch):
+    target = save_bundle(office_primitives, tmp_path / "x.wvf")
+    before = (target / "manifest.json").read_bytes()
+    real_rename = os.rename
+
+    def failing_rename(src, dst):
+        if Path(dst) == target and Path(src).name.endswith(".tmp"):
+            raise OSError("disk full")
+        return real_rename(src, dst)
+
+    monkeypatch.setattr(os, "rename", failing_rename)
+    with pytest.raises(OSError):
+        save_bundle(office_primitives.replace(partial=True), target)
+    monkeypatch.undo()
+    assert (target / "manifest.json").read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir()] == ["x.wvf"]
+
+
+def test_truncated_arrays_refused(bundle):
+    data = (bundle / "arrays.npz").read_bytes()
+    (bundle / "arrays.npz").write_bytes(data[: len(data) // 2])
+    with pytest.raises(FormatError, match="arrays.npz does not match its sha256"):
+        load_bundle(bundle)
+
+
+def test_tampered_arrays_refused_even_with_a_matching_file_hash(bundle):
+    # Rewrite the archive with one value changed and fix up the file hash:
+    # the per-array hash still catches it.
+    from smc.skills.bundle import _file_entry, _npz_bytes
+
+    with np.load(bundle / "arrays.npz") as archive:
+        arrays = {k: archive[k].copy() for k in archive.files}
+    arrays["q_max"][0, 0, 0, 0] = 0.5
+    data = _npz_bytes(arrays)
+    (bundle / "arrays.npz").write_bytes(data)
+    manifest = _manifest(bundle)
+    manifest["files"]["arrays.npz"] = _file_entry(data)
+    _write_manifest(bundle, manifest)
+    with pytest.raises(FormatError, match="array q_max does not match its sha256"):
+        load_bundle(bundle)
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda m: m.update(schema="smc.wvf-bundle/2"), "unsupported bundle schema"),
+        (lambda m: m.pop("goals"), "'goals' is missing"),
+        (lambda m: m.update(gamma="0.9"), "'gamma' has the wrong type"),
+        (lambda m: m["goals"].pop(), "has shape"),
+        (lambda m: m.update(constraints=[]), "has shape"),
+        (lambda m: m["env"].update(id="smc/Other-v0"), "fingerprint does not match"),
+        (lambda m: m.update(rewards={"r_max": 1.0, "r_min": 0.0, "penalty": -2.0}), "rewards"),
+        (lambda m: m["arrays"]["q_min"].update(dtype="float64"), "dtype"),
+        (lambda m: m["goals"].reverse(), "bundle order"),
+        (lambda m: m.update(partial="no"), "'partial' has the wrong type"),
+    ],
+)
+def test_manifest_damage_refused(bundle, edit, message):
+    manifest = _manifest(bundle)
+    edit(manifest)
+    _write_manifest(bundle, manifest)
+    with pytest.raises(FormatError, match=message):
+        load_bundle(bundle)
+
+
+def test_unreadable_inputs(tmp_path, bundle):
+    with pytest.raises(InputError, match="does not exist"):
+        load_bundle(tmp_path / "nope.wvf")
+    (tmp_path / "file.wvf").write_text("x")
+    with pytest.raises(FormatError, match="not a bundle directory"):
+        load_bundle(tmp_path / "file.wvf")
+    (bundle / "manifest.json").write_text("{not json")
+    with pytest.raises(FormatError, match="not valid JSON"):
+        load_bundle(bundle)
+    (bundle / "manifest.json").unlink()
+    with pytest.raises(FormatError, match="manifest.json is missing"):
+        load_bundle(bundle)
+
+
+def test_other_env_refused(bundle):
+    with pytest.raises(FormatError, match="trained on another env: env id smc/Office-v0"):
+        load_bundle(bundle, make_env("office-sink"))
+    with pytest.raises(FormatError, match="observation space"):
+        load_bundle(bundle, make_env("four-rooms"))
+
+
+def test_learner_state_round_trip(tmp_path):
+    env = make_env("four-rooms")
+    learner = GoalQLearner(env, (), seed=0)
+    learner.run(500)
+    path = save_bundle(learner.primitives(), tmp_path / "fr.wvf", learner_state=learner.state())
+    state = read_learner_state(path)
+    resumed = GoalQLearner.restore(env, state)
+    assert resumed.steps == 500 and resumed.n_goals == learner.n_goals
+    assert load_bundle(path, env).method == "q-learning"
+    data = (path / "learner.npz").read_bytes()
+    (path / "learner.npz").write_bytes(data[:-10])
+    with pytest.raises(FormatError, match="learner.npz does not match"):
+        read_learner_state(path)
+
+
+def test_default_bundles_ship_load_and_are_fresh():
+    for short, (env_id, _) in SHIPPED_BUNDLES.items():
+        assert default_bundle(short) == default_bundle(env_id)
+        primitives = load_bundle(default_bundle(short), make_env(short))
+        assert primitives.method == "value-iteration" and not primitives.partial
+        size = sum(f.stat().st_size for f in default_bundle(short).iterdir())
+        assert size < 300_000, short
+    with pytest.raises(InputError, match="no shipped bundle"):
+        default_bundle("CartPole-v1")
+
+
+def test_shipped_bundles_are_up_to_date():
+    assert stale_bundles() == []
+
+
+def test_copy_of_a_bundle_still_loads(tmp_path, bundle):
+    copy = tmp_path / "copy.wvf"
+    shutil.copytree(bundle, copy)
+    assert load_bundle(copy).n_goals == 18

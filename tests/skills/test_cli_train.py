@@ -1,0 +1,151 @@
+"""``smc train`` end to end: both methods, resume, Ctrl-C, FrozenLake with a labeller, errors, man page."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from smc.cli.main import cli
+from smc.envs import make_env
+from smc.skills import load_bundle
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _run(*args: str):
+    return CliRunner().invoke(cli, list(args), catch_exceptions=False)
+
+
+def test_value_iteration(tmp_path):
+    out = tmp_path / "office.wvf"
+    result = _run("train", "--env", "office", "--method", "value-iteration", "-o", str(out))
+    assert result.exit_code == 0, result.output
+    assert result.stdout == ""
+    assert "solved 18 goals exactly" in result.stderr
+    primitives = load_bundle(out, make_env("office"))
+    assert primitives.method == "value-iteration" and primitives.constraints == ("decoration",)
+
+
+def test_q_learning_then_resume(tmp_path):
+    out = tmp_path / "office.wvf"
+    result = _run("train", "--env", "office", "--steps", "3000", "--seed", "4", "-o", str(out))
+    assert result.exit_code == 0, result.output
+    assert "learned 18 goals from 3,000 steps" in result.stderr
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["steps"] == 3000 and manifest["partial"] is False and manifest["seed"] == 4
+    assert manifest["hyperparameters"]["epsilon"] == 0.5
+    result = _run("train", "--env", "office", "--steps", "5000", "-o", str(out), "--resume", "--epsilon", "0.2")
+    assert result.exit_code == 0, result.output
+    assert "ignoring --epsilon" in result.stderr
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["steps"] == 5000 and manifest["hyperparameters"]["epsilon"] == 0.5
+
+
+def test_checkpoints_resume_to_the_same_bytes(tmp_path):
+    straight, split = tmp_path / "straight.wvf", tmp_path / "split.wvf"
+    assert _run("train", "--env", "four-rooms", "--steps", "4000", "-o", str(straight)).exit_code == 0
+    # A checkpoint is written at the first episode boundary after 2000 steps;
+    # take it as if the run had been killed there, and resume.
+    assert _run("train", "--env", "four-rooms", "--steps", "4000", "--checkpoint-every", "2000", "-o", str(split)).exit_code == 0
+    checkpoint = tmp_path / "checkpoint.wvf"
+    from smc.skills import GoalQLearner, save_bundle
+
+    learner = GoalQLearner(make_env("four-rooms"), (), seed=0)
+    learner.run(4000, on_episode=lambda current: current.steps >= 2000)
+    save_bundle(learner.primitives(steps_requested=4000, partial=True), checkpoint, learner_state=learner.state())
+    assert _run("train", "--env", "four-rooms", "--steps", "4000", "-o", str(checkpoint), "--resume").exit_code == 0
+    for name in ("arrays.npz", "learner.npz", "manifest.json"):
+        assert (checkpoint / name).read_bytes() == (straight / name).read_bytes() == (split / name).read_bytes()
+
+
+def test_frozen_lake_with_a_labeller(tmp_path):
+    out = tmp_path / "lake.wvf"
+    result = _run(
+        "train", "--env", "FrozenLake-v1", "--labeller", "smc.envs.frozenlake:frozenlake_labeller",
+        "--propositions", "goal,hole", "--learning-rate", "0.05", "--steps", "20000", "-o", str(out),
+    )
+    assert result.exit_code == 0, result.output
+    env = make_env("FrozenLake-v1", labeller="smc.envs.frozenlake:frozenlake_labeller", propositions=("goal", "hole"))
+    primitives = load_bundle(out, env)
+    assert [sorted(g.labels) for g in primitives.goals] == [[], ["goal"], ["hole"]]
+    from smc.envs import model_of
+    from smc.skills.evaluate import primitive_success
+
+    success = primitive_success(primitives, model_of(env))
+    assert success["hole"] == pytest.approx(1.0) and success["goal"] > 0.6
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--env", "offfice"], "unknown environment"),
+        (["--env", "office", "--constraints", "coffe"], "not a proposition"),
+        (["--env", "office", "--method", "value-iteration", "--steps", "10"], "q-learning only"),
+        (["--env", "office", "--resume", "-o", "nowhere.wvf"], "not a bundle to resume"),
+        (["--env", "CartPole-v1", "--labeller", "smc.envs.frozenlake:frozenlake_labeller"], "Discrete"),
+    ],
+)
+def test_bad_input_exits_2(tmp_path, monkeypatch, args, message):
+    monkeypatch.chdir(tmp_path)
+    result = CliRunner().invoke(cli, ["train", *args])
+    assert result.exit_code == 2, result.output
+    assert message in result.stderr
+    assert not list(tmp_path.iterdir())
+
+
+def test_resume_needs_more_steps(tmp_path):
+    out = tmp_path / "fr.wvf"
+    assert _run("train", "--env", "four-rooms", "--steps", "1000", "-o", str(out)).exit_code == 0
+    result = CliRunner().invoke(cli, ["train", "--env", "four-rooms", "--steps", "1000", "-o", str(out), "--resume"])
+    assert result.exit_code == 2 and "already has 1000 steps" in result.stderr
+
+
+def test_ctrl_c_leaves_a_valid_partial_bundle(tmp_path):
+    out = tmp_path / "office.wvf"
+    process = subprocess.Popen(
+        [sys.executable, "-m", "smc", "train", "--env", "office", "--steps", "100000000", "--checkpoint-every", "5000",
+         "-o", str(out)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
+        env={**os.environ, "COLUMNS": "200"},
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while not (out / "manifest.json").exists() and time.monotonic() < deadline:
+            time.sleep(0.2)  # the first checkpoint proves it is learning
+        process.send_signal(signal.SIGINT)
+        _, stderr = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 130, stderr
+    assert "interrupted after" in stderr and "--resume" in stderr
+    primitives = load_bundle(out, make_env("office"))
+    assert primitives.partial and 5_000 <= primitives.steps < 100_000_000
+    assert primitives.steps_requested == 100_000_000
+    assert np.all(np.isfinite(primitives.q_max))
+    assert [p.name for p in tmp_path.iterdir()] == ["office.wvf"]
+
+
+@pytest.mark.skipif(shutil.which("groff") is None, reason="groff is not installed")
+def test_man_page_renders_cleanly():
+    result = subprocess.run(
+        ["groff", "-man", "-Tutf8", "-ww", "-z", str(ROOT / "man" / "smc-train.1")],
+        capture_output=True, text=True, check=False,
+    )
+    assert result.returncode == 0 and result.stdout == result.stderr == ""
+
+
+def test_help_lists_the_options():
+    result = _run("train", "--help")
+    for option in ("--env", "--method", "--steps", "--constraints", "--seed", "--resume", "--labeller", "--propositions"):
+        assert option in result.output

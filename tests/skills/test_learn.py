@@ -1,0 +1,125 @@
+"""Goal-oriented Q-learning: convergence to the exact values, reproducibility, resume."""
+
+from __future__ import annotations
+
+import gymnasium
+import numpy as np
+import pytest
+
+from smc.envs import make_env
+from smc.errors import FormatError, InputError
+from smc.skills import GoalQLearner, QLearningConfig, value_iteration
+from smc.skills.bundle import _npz_bytes
+
+
+def _greedy(table):
+    return table[..., :-1].argmax(axis=-1)
+
+
+def test_converges_to_exact_values_on_deterministic_frozen_lake():
+    env = make_env("frozen-lake", is_slippery=False)
+    exact = value_iteration(env)
+    learner = GoalQLearner(env, (), seed=0)
+    learner.run(4000)
+    learned = learner.primitives()
+    assert learned.goals == exact.goals
+    np.testing.assert_allclose(learned.q_max, exact.q_max, atol=1e-6)
+    np.testing.assert_allclose(learned.q_min, exact.q_min, atol=1e-6)
+    assert np.array_equal(_greedy(learned.q_max), _greedy(exact.q_max))
+
+
+def test_office_learned_equals_exact_with_constraints():
+    env = make_env("office")
+    exact = value_iteration(env, ("decoration",))
+    learner = GoalQLearner(env, ("decoration",), seed=0)
+    learner.run(20_000)
+    learned = learner.primitives()
+    assert learned.goals == exact.goals
+    # A learning rate of 1 on a deterministic env backs up exactly what value
+    # iteration computes, so the converged tables agree to the last bit.
+    assert np.array_equal(learned.q_max, exact.q_max)
+    assert np.array_equal(learned.q_min, exact.q_min)
+
+
+def test_stochastic_frozen_lake_approaches_exact_values():
+    env = make_env("frozen-lake")
+    exact = value_iteration(env)
+    config = QLearningConfig(learning_rate=0.05)
+    learner = GoalQLearner(env, (), config, seed=0)
+    learner.run(20_000)
+    learned = learner.primitives()
+    assert learned.goals == exact.goals
+    goal = next(i for i, g in enumerate(exact.goals) if g.labels == frozenset({"goal"}))
+    # State values of the primitive "reach the goal": Q-learning's max over
+    # noisy estimates overestimates a little on a slippery lake.
+    error = learned.q_max[:, 0, goal].max(axis=-1) - exact.q_max[:, 0, goal].max(axis=-1)
+    assert np.abs(error).mean() < 0.06
+    assert np.abs(error).max() < 0.25
+
+
+def test_same_seed_same_bytes_other_seed_other_bytes():
+    def run(seed):
+        learner = GoalQLearner(make_env("four-rooms"), (), seed=seed)
+        learner.run(1500)
+        return _npz_bytes(learner.state())
+
+    assert run(5) == run(5)
+    assert run(5) != run(6)
+
+
+def test_resume_from_an_episode_boundary_is_bit_identical():
+    env = make_env("office")
+    straight = GoalQLearner(env, ("decoration",), seed=2)
+    straight.run(3000)
+
+    first = GoalQLearner(make_env("office"), ("decoration",), seed=2)
+    first.run(3000, on_episode=lambda learner: learner.steps >= 1200)
+    assert 1200 <= first.steps < 3000
+    saved = {k: np.array(v) for k, v in first.state().items()}
+    resumed = GoalQLearner.restore(make_env("office"), saved)
+    resumed.run(3000)
+    assert _npz_bytes(resumed.state()) == _npz_bytes(straight.state())
+
+
+def test_should_stop_stops_mid_episode():
+    learner = GoalQLearner(make_env("office"), (), seed=0)
+    calls = []
+    learner.run(10_000, should_stop=lambda: len(calls) > 50 or calls.append(1))
+    assert 0 < learner.steps < 100
+    primitives = learner.primitives(steps_requested=10_000, partial=True)
+    assert primitives.partial and primitives.steps == learner.steps
+
+
+def test_unvisited_states_have_penalty_terminate_values():
+    learner = GoalQLearner(make_env("office", start="classic"), (), QLearningConfig(episode_length=3), seed=0)
+    learner.run(3)
+    primitives = learner.primitives()
+    far = make_env("office").unwrapped.state_of((11, 8))
+    assert np.all(primitives.q_max[far, :, :, -1] == -1.0)
+
+
+def test_errors():
+    with pytest.raises(InputError, match="Discrete"):
+        GoalQLearner(_Boxed(), ())
+    with pytest.raises(InputError, match="not a proposition"):
+        GoalQLearner(make_env("office"), ("coffe",))
+    with pytest.raises(InputError, match="learning rate"):
+        QLearningConfig(learning_rate=0.0)
+    with pytest.raises(InputError, match="gamma"):
+        QLearningConfig(gamma=1.0)
+    learner = GoalQLearner(make_env("office"), (), seed=0)
+    learner.run(200)
+    state = learner.state()
+    state["q_max"] = state["q_max"][:, :, :1]
+    with pytest.raises(FormatError, match="shape"):
+        GoalQLearner.restore(make_env("office"), state)
+    with pytest.raises(FormatError, match="another env"):
+        GoalQLearner.restore(make_env("office-sink"), learner.state())
+
+
+class _Boxed(gymnasium.Env):
+    """A labelled env with a continuous observation space."""
+
+    observation_space = gymnasium.spaces.Box(0.0, 1.0, (2,))
+    action_space = gymnasium.spaces.Discrete(2)
+    propositions = ("p",)
