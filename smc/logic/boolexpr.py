@@ -83,6 +83,9 @@ class BoolExpr:
     def __setattr__(self, key: str, value: object) -> None:
         raise AttributeError("BoolExpr objects are immutable")
 
+    def __delattr__(self, key: str) -> None:
+        raise AttributeError("BoolExpr objects are immutable")
+
     def __hash__(self) -> int:
         return self._hash
 

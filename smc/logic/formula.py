@@ -87,6 +87,9 @@ class Formula:
     def __setattr__(self, key: str, value: object) -> None:
         raise AttributeError("Formula objects are immutable")
 
+    def __delattr__(self, key: str) -> None:
+        raise AttributeError("Formula objects are immutable")
+
     def __hash__(self) -> int:
         return self._hash
 
@@ -122,9 +125,11 @@ FALSE = Formula("false")
 
 
 def prop(name: str) -> Formula:
-    """The atomic proposition called ``name``."""
+    """The atomic proposition called ``name`` (any text but a line break)."""
     if not isinstance(name, str) or not name:
         raise ValueError("a proposition needs a non-empty name")
+    if "\n" in name:  # the task language cannot spell it, so it would not round-trip
+        raise ValueError(f"a proposition name cannot contain a line break: {name!r}")
     return Formula("ap", (), name)
 
 

@@ -41,6 +41,8 @@ _DESCRIPTIONS = {
     "LPAR": "'('", "RPAR": "')'", "$END": "end of input",
 }
 _UPPER_WORD = re.compile(r"[A-Z][A-Za-z0-9_]*")
+# A comment, or a quoted name (which may contain '#') to step over.
+_COMMENT = re.compile(r'"(?:[^"\\\n]|\\["\\])+"|#.*')
 
 
 def grammar_text() -> str:
@@ -62,9 +64,47 @@ class _TooDeep(Exception):
 
 
 def _checked(node: Formula, token: Token) -> Formula:
-    if node.depth > MAX_DEPTH:
+    if node.depth - 1 > MAX_DEPTH:  # depth counts the proposition too
         raise _TooDeep(token)
     return node
+
+
+class _Chain:
+    """An ``&`` or ``|`` chain the parser has read but not built yet.
+
+    Formulas flatten ``&`` and ``|``, so building ``a | b | c | ...`` or
+    ``a & (b & (c & ...))`` one binary step at a time would copy the growing
+    operand tuple at every step: quadratic, hours for a 1 MB formula. The
+    transformer instead links same-operator steps (also through parentheses)
+    and builds the node once, when an enclosing operator or the end of the
+    input needs it. Invariant: ``parts`` holds built nodes and chains of the
+    same operator.
+    """
+
+    __slots__ = ("op", "parts", "token")
+
+    def __init__(self, op: str, left: object, token: Token, right: object) -> None:
+        self.op = op
+        self.token = token
+        self.parts = tuple(x if isinstance(x, _Chain) and x.op == op else _built(x) for x in (left, right))
+
+
+def _built(value):
+    """The node for a transformer value: itself, or a pending chain built now."""
+    if not isinstance(value, _Chain):
+        return value
+    operands: list = []
+    stack: list = [value]
+    while stack:  # iterative: left-recursive chains nest as deep as they are long
+        item = stack.pop()
+        if isinstance(item, _Chain):
+            stack.extend(reversed(item.parts))
+        else:
+            operands.append(item)
+    if isinstance(operands[0], Formula):
+        return _checked(fm.And(*operands) if value.op == "&" else fm.Or(*operands), value.token)
+    flat = [part for e in operands for part in (e.args if e.op == value.op else (e,))]
+    return bx.BoolExpr(value.op, tuple(flat))
 
 
 @v_args(inline=True)
@@ -84,46 +124,46 @@ class _BuildFormula(Transformer):
         return fm.prop(_unquote(str(token)))
 
     def not_(self, token: Token, f: Formula) -> Formula:
-        return _checked(fm.Not(f), token)
+        return _checked(fm.Not(_built(f)), token)
 
     def next(self, token: Token, f: Formula) -> Formula:
-        return _checked(fm.Next(f), token)
+        return _checked(fm.Next(_built(f)), token)
 
     def weak_next(self, token: Token, f: Formula) -> Formula:
-        return _checked(fm.WeakNext(f), token)
+        return _checked(fm.WeakNext(_built(f)), token)
 
     def eventually(self, token: Token, f: Formula) -> Formula:
-        return _checked(fm.Eventually(f), token)
+        return _checked(fm.Eventually(_built(f)), token)
 
     def always(self, token: Token, f: Formula) -> Formula:
-        return _checked(fm.Always(f), token)
+        return _checked(fm.Always(_built(f)), token)
 
-    def and_(self, f: Formula, token: Token, g: Formula) -> Formula:
-        return _checked(fm.And(f, g), token)
+    def and_(self, f: Formula, token: Token, g: Formula) -> _Chain:
+        return _Chain("&", f, token, g)
 
-    def or_(self, f: Formula, token: Token, g: Formula) -> Formula:
-        return _checked(fm.Or(f, g), token)
+    def or_(self, f: Formula, token: Token, g: Formula) -> _Chain:
+        return _Chain("|", f, token, g)
 
     def xor(self, f: Formula, token: Token, g: Formula) -> Formula:
-        return _checked(fm.Xor(f, g), token)
+        return _checked(fm.Xor(_built(f), _built(g)), token)
 
     def implies(self, f: Formula, token: Token, g: Formula) -> Formula:
-        return _checked(fm.Implies(f, g), token)
+        return _checked(fm.Implies(_built(f), _built(g)), token)
 
     def equiv(self, f: Formula, token: Token, g: Formula) -> Formula:
-        return _checked(fm.Equiv(f, g), token)
+        return _checked(fm.Equiv(_built(f), _built(g)), token)
 
     def until(self, f: Formula, token: Token, g: Formula) -> Formula:
-        return _checked(fm.Until(f, g), token)
+        return _checked(fm.Until(_built(f), _built(g)), token)
 
     def release(self, f: Formula, token: Token, g: Formula) -> Formula:
-        return _checked(fm.Release(f, g), token)
+        return _checked(fm.Release(_built(f), _built(g)), token)
 
     def weak_until(self, f: Formula, token: Token, g: Formula) -> Formula:
-        return _checked(fm.WeakUntil(f, g), token)
+        return _checked(fm.WeakUntil(_built(f), _built(g)), token)
 
     def strong_release(self, f: Formula, token: Token, g: Formula) -> Formula:
-        return _checked(fm.StrongRelease(f, g), token)
+        return _checked(fm.StrongRelease(_built(f), _built(g)), token)
 
 
 @v_args(inline=True)
@@ -147,13 +187,13 @@ class _BuildLabel(Transformer):
         return bx.constraint(_unquote(name) if name.startswith('"') else name)
 
     def not_(self, _token: Token, e: BoolExpr) -> BoolExpr:
-        return bx.BoolExpr("!", (e,))
+        return bx.BoolExpr("!", (_built(e),))
 
-    def and_(self, e: BoolExpr, _token: Token, f: BoolExpr) -> BoolExpr:
-        return bx.BoolExpr("&", (*(e.args if e.op == "&" else (e,)), *(f.args if f.op == "&" else (f,))))
+    def and_(self, e: BoolExpr, token: Token, f: BoolExpr) -> _Chain:
+        return _Chain("&", e, token, f)
 
-    def or_(self, e: BoolExpr, _token: Token, f: BoolExpr) -> BoolExpr:
-        return bx.BoolExpr("|", (*(e.args if e.op == "|" else (e,)), *(f.args if f.op == "|" else (f,))))
+    def or_(self, e: BoolExpr, token: Token, f: BoolExpr) -> _Chain:
+        return _Chain("|", e, token, f)
 
 
 @functools.lru_cache(maxsize=None)
@@ -169,16 +209,33 @@ def _parser(start: str) -> Lark:
     )
 
 
+def _lines(text: str) -> list[str]:
+    # Lines as Lark counts them: only "\n" ends a line (str.splitlines would
+    # also split at form feeds, lone "\r", U+2028, ..., and the caret would
+    # then sit under the wrong text).
+    return [line.removesuffix("\r") for line in text.split("\n")]
+
+
+def _displayable(line: str) -> str:
+    """``line`` with control and other unprintable characters shown as U+FFFD.
+
+    One character for one, so a column still points at the same place; the
+    error context of a binary file must not send raw control bytes to a
+    terminal.
+    """
+    return "".join(ch if ch.isprintable() or ch == "\t" else "\ufffd" for ch in line)
+
+
 def _line_of(text: str, line: int) -> str:
-    lines = text.splitlines() or [""]
-    return lines[min(max(line, 1), len(lines)) - 1]
+    lines = _lines(text)
+    return _displayable(lines[min(max(line, 1), len(lines)) - 1])
 
 
 def _end_position(text: str) -> tuple[int, int]:
     """Line and column just past the last non-blank, non-comment character."""
-    lines = text.splitlines() or [""]
+    lines = _lines(text)
     for number in range(len(lines), 0, -1):
-        content = lines[number - 1].split("#", 1)[0].rstrip()
+        content = _COMMENT.sub(lambda m: m.group() if m.group().startswith('"') else "", lines[number - 1]).rstrip()
         if content:
             return number, len(content) + 1
     return 1, 1
@@ -273,7 +330,7 @@ def _translate(exc: UnexpectedInput, text: str, file: str, what: str) -> ParseEr
 
 def _parse(text: str, start: str, file: str, what: str):
     try:
-        return _parser(start).parse(text)
+        return _built(_parser(start).parse(text))
     except UnexpectedInput as exc:
         raise _translate(exc, text, file, what) from None
     except _TooDeep as deep:

@@ -15,9 +15,9 @@ from pathlib import Path
 
 from smc.errors import InputError, ParseError
 from smc.logic.formula import Formula, propositions
-from smc.logic.parser import parse_formula
+from smc.logic.parser import _displayable, parse_formula
 
-__all__ = ["Task", "read_task", "parse_task", "parse_name_list"]
+__all__ = ["Task", "read_task", "decode_task", "parse_task", "parse_name_list"]
 
 _HEADER = re.compile(r"#\s*([A-Za-z][\w-]*)\s*:\s*(.*?)\s*\Z")
 _NAME = re.compile(r'[a-z_][a-zA-Z0-9_]*\Z|"([^"\\]|\\["\\])+"\Z')
@@ -78,7 +78,13 @@ def parse_task(text: str, path: str = "<string>") -> Task:
             header_lines[key] = number
     if not any(line.split("#", 1)[0].strip() for line in text.splitlines()):
         what = "comment-only" if text.strip() else "empty"
-        raise ParseError(f"{what} task file: expected one LTL formula", file=path, line=1, column=1)
+        raise ParseError(
+            f"{what} task file: expected one LTL formula",
+            file=path,
+            line=1,
+            column=1,
+            source_line=_displayable(text.split("\n", 1)[0].removesuffix("\r")),
+        )
     formula = parse_formula(text, file=path)
     constraints = parse_name_list(
         headers.get("constraints", ""), what="constraint", file=path, line=header_lines.get("constraints")
@@ -119,23 +125,43 @@ def read_task(path: str | Path) -> Task:
         raise InputError("is a directory, expected a task file", file=name) from None
     except OSError as error:
         raise InputError(f"cannot read: {error.strerror}", file=name) from None
+    return parse_task(decode_task(data, name), name)
+
+
+def decode_task(data: bytes, name: str = "<stdin>") -> str:
+    """The text of a task file's bytes, refusing binary data with a located error.
+
+    Use it for any byte source (a file, standard input) before :func:`parse_task`.
+
+    Raises:
+        InputError: the bytes are not UTF-8 or contain NUL; the error names
+            line and column (in characters) and carries the line for a caret.
+    """
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as error:
-        line = data[: error.start].count(b"\n") + 1
-        column = error.start - (data.rfind(b"\n", 0, error.start) + 1) + 1
+        start = data.rfind(b"\n", 0, error.start) + 1
+        end = data.find(b"\n", error.start)
+        # Everything before the first bad byte is valid UTF-8, so the column
+        # counts characters, like the parser's columns.
+        column = len(data[start : error.start].decode("utf-8")) + 1
+        shown = data[start : end if end >= 0 else len(data)].decode("utf-8", errors="replace")
         raise InputError(
             f"not UTF-8 text (byte 0x{data[error.start]:02x} at offset {error.start}); is this a binary file?",
             file=name,
-            line=line,
+            line=data[: error.start].count(b"\n") + 1,
             column=column,
+            source_line=_displayable(shown.removesuffix("\r")),
         ) from None
     if "\x00" in text:
         offset = text.index("\x00")
+        start = text.rfind("\n", 0, offset) + 1
+        end = text.find("\n", offset)
         raise InputError(
             "contains NUL bytes; is this a binary file?",
             file=name,
             line=text.count("\n", 0, offset) + 1,
-            column=offset - (text.rfind("\n", 0, offset) + 1) + 1,
+            column=offset - start + 1,
+            source_line=_displayable(text[start : end if end >= 0 else len(text)].removesuffix("\r")),
         )
-    return parse_task(text, name)
+    return text
