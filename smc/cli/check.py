@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 
 import click
 
@@ -11,7 +12,7 @@ from smc.errors import InputError
 from smc.logic.classify import classify
 from smc.logic.formula import propositions
 from smc.logic.printer import to_string, to_unicode
-from smc.logic.taskfile import Task, parse_task, read_task
+from smc.logic.taskfile import Task, decode_task, parse_task, read_task
 
 __all__ = ["command", "check_report"]
 
@@ -53,7 +54,7 @@ def command(task: str | None, formula_text: str | None, as_json: bool) -> None:
     if formula_text is not None:
         parsed = parse_task(formula_text, "<formula>")
     elif task == "-":
-        parsed = parse_task(click.get_text_stream("stdin").read(), "<stdin>")
+        parsed = parse_task(decode_task(sys.stdin.buffer.read(), "<stdin>"), "<stdin>")
     else:
         parsed = read_task(task)  # type: ignore[arg-type]
     report = check_report(parsed)

@@ -1,9 +1,8 @@
-"""``smc compile``: a task (or a machine file) to a DFA or reward machine, in one of several formats.
+"""``smc compile``: a task (or a machine file) to a skill machine, reward machine or DFA.
 
-The command is a table: each ``--emit`` kind says how to build its object from
-the input and which ``--format`` writers it has. A new kind (the skill
-machine) is one more :class:`Emit` entry in :data:`EMITS`, and a new option
-one more field of :class:`CompileOptions`.
+The command is a table: each ``--emit`` kind says how to build its object
+(through :mod:`smc.pipeline`, the library) and which ``--format`` writers it
+has. Options that change what is built travel in :class:`CompileOptions`.
 """
 
 from __future__ import annotations
@@ -15,53 +14,42 @@ from pathlib import Path
 from typing import Any
 
 import click
+from rich.console import Console
+from rich.table import Table
 
-from smc.automata import DEFAULT_MAX_STATES, DFA, check_task, translate
+from smc.automata import DEFAULT_MAX_STATES
 from smc.automata.hoa import to_hoa
 from smc.cli.common import warn, write_output
 from smc.errors import InputError
-from smc.logic.formula import Formula
-from smc.logic.taskfile import Task, decode_task, parse_task, read_task
-from smc.machines.formats import dump_dfa, dump_reward_machine, load_machine
-from smc.machines.reward import RewardMachine, reward_machine
-from smc.machines.rmtxt import read_rm_txt, write_rm_txt
-from smc.machines.skill import Source
-from smc.viz.dot import dfa_graph, reward_machine_graph
+from smc.logic.formula import propositions
+from smc.logic.taskfile import decode_task
+from smc.machines.explain import explain
+from smc.machines.formats import dump_dfa, dump_reward_machine
+from smc.machines.plan import DEFAULT_GAMMA
+from smc.machines.rmtxt import write_rm_txt
+from smc.machines.skill import SkillMachine, Source, dump_skill_machine
+from smc.pipeline import (
+    CompileInput,
+    build_dfa,
+    build_reward_machine,
+    build_skill_machine,
+    parse_constraints,
+    read_alphabet,
+    read_compile_input,
+    text_compile_input,
+)
+from smc.viz.dot import dfa_graph, reward_machine_graph, skill_machine_graph
 
 __all__ = [
     "command",
-    "CompileInput",
     "CompileOptions",
     "Emit",
     "EMITS",
     "DEFAULT_EMIT",
     "read_input",
-    "input_kind",
-    "build_dfa",
-    "build_reward_machine",
     "format_for",
+    "env_alphabet",
 ]
-
-
-@dataclass(frozen=True)
-class CompileInput:
-    """What the user asked to compile, read and checked.
-
-    Exactly one of ``task``, ``dfa`` and ``reward_machine`` is set, by kind:
-    ``"ltl"`` (a task), ``"rm-txt"`` (a reward machine in the public text
-    format), ``"machine"`` (an smc DFA or reward-machine JSON/YAML file).
-    """
-
-    kind: str
-    source: Source | None
-    task: Task | None = None
-    dfa: DFA | None = None
-    reward_machine: RewardMachine | None = None
-    warnings: tuple[str, ...] = ()
-
-    @property
-    def formula(self) -> Formula | None:
-        return self.task.formula if self.task is not None else None
 
 
 @dataclass(frozen=True)
@@ -70,104 +58,46 @@ class CompileOptions:
 
     max_states: int = DEFAULT_MAX_STATES
     repeat: bool = False
-    file: str | None = None
+    gamma: float = DEFAULT_GAMMA
+    constraints: tuple[str, ...] | None = None
+    alphabet: tuple[frozenset[str], ...] | None = None
 
 
 @dataclass(frozen=True)
 class Emit:
     """One ``--emit`` kind: how to build it and how to write it in each format."""
 
-    build: Callable[[CompileInput, CompileOptions], Any]
+    build: Callable[[CompileInput, CompileOptions], tuple[Any, CompileInput]]
     writers: Mapping[str, Callable[[Any, Source | None], str]]
     help: str = ""
 
 
-def input_kind(path: str) -> str:
-    """The kind of an input file, by name: ``rm-txt``, ``machine`` (JSON/YAML) or ``ltl``."""
-    name = path.lower()
-    if name.endswith(".txt"):
-        return "rm-txt"
-    if name.endswith((".json", ".yaml", ".yml")):
-        return "machine"
-    return "ltl"
-
-
 def read_input(task: str | None, formula_text: str | None = None) -> CompileInput:
-    """Read TASK (a file or ``-`` for stdin) or ``--formula`` text into a :class:`CompileInput`."""
+    """Read TASK (a file, or ``-`` for stdin) or ``--formula`` text."""
     if (task is None) == (formula_text is None):
         raise InputError("give exactly one of TASK or --formula")
     if formula_text is not None:
-        parsed = parse_task(formula_text, "<formula>")
-        return CompileInput("ltl", Source(formula_text), task=parsed)
+        return text_compile_input(formula_text, "<formula>")
     if task == "-":
-        text = decode_task(sys.stdin.buffer.read(), "<stdin>")
-        return CompileInput("ltl", Source(text, "<stdin>"), task=parse_task(text, "<stdin>"))
-    kind = input_kind(task)  # type: ignore[arg-type]
-    if kind == "ltl":
-        parsed = read_task(task)  # type: ignore[arg-type]
-        return CompileInput(kind, Source(parsed.text, parsed.path), task=parsed)
-    if kind == "rm-txt":
-        text = _read_text(task)  # type: ignore[arg-type]
-        machine, warnings = read_rm_txt(text, task)  # type: ignore[arg-type]
-        return CompileInput(kind, Source(text, task), reward_machine=machine, warnings=warnings)
-    loaded = load_machine(task)  # type: ignore[arg-type]
-    if isinstance(loaded, DFA):
-        return CompileInput(kind, None, dfa=loaded)
-    return CompileInput(kind, None, reward_machine=loaded)
-
-
-def _read_text(path: str) -> str:
-    try:
-        data = Path(path).read_bytes()
-    except FileNotFoundError:
-        raise InputError("no such file", file=path) from None
-    except IsADirectoryError:
-        raise InputError("is a directory, expected a file", file=path) from None
-    except OSError as error:
-        raise InputError(f"cannot read: {error.strerror}", file=path) from None
-    return decode_task(data, path)
-
-
-def build_dfa(given: CompileInput, options: CompileOptions) -> DFA:
-    """The task's minimal DFA; refuses tasks that can never be achieved, warns about trivial ones."""
-    if given.dfa is not None:
-        dfa = given.dfa
-    elif given.task is not None:
-        dfa = translate(given.task.formula, max_states=options.max_states)
-    else:
-        raise InputError(
-            "this input is a reward machine; a DFA can only be compiled from a task or a DFA file",
-            file=options.file,
-            hint="use --emit rm",
-        )
-    where = given.task.path if given.task is not None else options.file
-    for message in check_task(dfa, file=where):
-        warn(f"{where}: {message}")
-    return dfa
-
-
-def build_reward_machine(given: CompileInput, options: CompileOptions) -> RewardMachine:
-    """The reward machine: read from the input, or built from the task's DFA."""
-    if given.reward_machine is not None:
-        if options.repeat and not given.reward_machine.repeat:
-            raise InputError("--repeat applies to tasks and DFAs, not to a reward machine", file=options.file)
-        return given.reward_machine
-    return reward_machine(build_dfa(given, options), repeat=options.repeat)
+        return text_compile_input(decode_task(sys.stdin.buffer.read(), "<stdin>"), "<stdin>")
+    return read_compile_input(task)  # type: ignore[arg-type]
 
 
 EMITS: dict[str, Emit] = {
-    "dfa": Emit(
-        build=build_dfa,
+    "sm": Emit(
+        build=lambda given, o: build_skill_machine(
+            given, gamma=o.gamma, constraints=o.constraints, alphabet=o.alphabet,
+            repeat=o.repeat, max_states=o.max_states,
+        ),
         writers={
-            "json": lambda dfa, source: dump_dfa(dfa, "json", source),
-            "yaml": lambda dfa, source: dump_dfa(dfa, "yaml", source),
-            "hoa": lambda dfa, source: to_hoa(dfa),
-            "dot": lambda dfa, source: dfa_graph(dfa).source,
+            "json": lambda sm, source: dump_skill_machine(sm, "json"),
+            "yaml": lambda sm, source: dump_skill_machine(sm, "yaml"),
+            "dot": lambda sm, source: skill_machine_graph(sm).source,
         },
-        help="the minimal DFA",
+        help="the skill machine (default)",
     ),
     "rm": Emit(
-        build=build_reward_machine,
+        build=lambda given, o: build_reward_machine(given, repeat=o.repeat, max_states=o.max_states),
         writers={
             "json": lambda rm, source: dump_reward_machine(rm, "json", source),
             "yaml": lambda rm, source: dump_reward_machine(rm, "yaml", source),
@@ -176,12 +106,20 @@ EMITS: dict[str, Emit] = {
         },
         help="the reward machine",
     ),
+    "dfa": Emit(
+        build=lambda given, o: build_dfa(given, max_states=o.max_states),
+        writers={
+            "json": lambda dfa, source: dump_dfa(dfa, "json", source),
+            "yaml": lambda dfa, source: dump_dfa(dfa, "yaml", source),
+            "hoa": lambda dfa, source: to_hoa(dfa),
+            "dot": lambda dfa, source: dfa_graph(dfa).source,
+        },
+        help="the minimal DFA",
+    ),
 }
-DEFAULT_EMIT = "rm"
+DEFAULT_EMIT = "sm"
 
-_SUFFIX_FORMATS = {
-    ".json": "json", ".yaml": "yaml", ".yml": "yaml", ".hoa": "hoa", ".dot": "dot", ".gv": "dot", ".txt": "rm-txt",
-}
+_SUFFIX_FORMATS = {".json": "json", ".yaml": "yaml", ".yml": "yaml", ".hoa": "hoa", ".dot": "dot", ".gv": "dot", ".txt": "rm-txt"}
 _ALL_FORMATS = sorted({name for emit in EMITS.values() for name in emit.writers})
 
 
@@ -197,6 +135,45 @@ def format_for(emit: str, requested: str | None, output: str | None) -> str:
             f"--emit {emit} cannot be written as {chosen}; choose one of {', '.join(writers)}",
         )
     return chosen
+
+
+def env_alphabet(env_name: str, task_propositions: tuple[str, ...]) -> tuple[frozenset[str], ...]:
+    """The label sets env ``env_name`` can produce, after checking it knows every proposition."""
+    from smc.envs import make_env, possible_labels_of, propositions_of
+
+    env = make_env(env_name)
+    try:
+        known = propositions_of(env) or ()
+        unknown = [p for p in task_propositions if p not in known]
+        if unknown:
+            raise InputError(
+                f"proposition {unknown[0]!r} does not exist in env {env_name} "
+                f"(its propositions: {', '.join(known) or 'none'})"
+            )
+        letters = possible_labels_of(env)
+        if letters is None:
+            raise InputError(f"env {env_name} cannot list its possible labels; give --alphabet FILE instead")
+        return tuple(sorted(letters, key=sorted))
+    finally:
+        env.close()
+
+
+def print_explanation(sm: SkillMachine) -> None:
+    """The ``--explain`` table, on stderr (stdout stays the machine file)."""
+    console = Console(stderr=True, highlight=False)
+    if not console.is_terminal:  # a log file or pipe: do not squeeze rows into 80 columns
+        console.width = 160
+    table = Table(title=f"skill machine of {sm.source.file or 'the task'}", title_justify="left")
+    for header in ("state", "kind", "achieve", "avoid", "skill", "value"):
+        table.add_column(header, overflow="fold")
+    for row in explain(sm):
+        value = "" if row.value is None else f"{row.value:.4g}"
+        if row.value is None:  # a terminal state
+            table.add_row(str(row.state), row.kind, row.note, "", "", "")
+            continue
+        achieve = row.achieve + (f" ({row.note})" if row.note else "")
+        table.add_row(str(row.state), row.kind, achieve, row.avoid, row.skill, value)
+    console.print(table, markup=False)
 
 
 @click.command("compile")
@@ -216,7 +193,16 @@ def format_for(emit: str, requested: str | None, output: str | None) -> str:
     type=click.Choice(_ALL_FORMATS),
     help="Output format (default: from the -o suffix, else json).",
 )
-@click.option("--repeat", is_flag=True, help="Reward machine that starts over each time the task is achieved.")
+@click.option("--gamma", type=float, default=DEFAULT_GAMMA, show_default=True,
+              help="Discount factor of value iteration over the reward machine.")
+@click.option("--constraints", "constraints_text", metavar="A,B",
+              help="Constraint propositions (default: the task's '# constraints:' header).")
+@click.option("--alphabet", "alphabet_file", type=click.Path(dir_okay=False), metavar="FILE",
+              help="JSON list of the label sets that can occur; planning ignores edges none satisfies.")
+@click.option("--env", "env_name", metavar="NAME",
+              help="Plan with this env's possible labels as the alphabet, and check the task's propositions exist in it.")
+@click.option("--explain", is_flag=True, help="Print a table of what the agent achieves and avoids in each state (stderr).")
+@click.option("--repeat", is_flag=True, help="Start the task over each time it is achieved.")
 @click.option(
     "--max-states",
     type=click.IntRange(min=1),
@@ -230,20 +216,38 @@ def command(
     output: str | None,
     emit: str,
     format_name: str | None,
+    gamma: float,
+    constraints_text: str | None,
+    alphabet_file: str | None,
+    env_name: str | None,
+    explain: bool,
     repeat: bool,
     max_states: int,
 ) -> None:
-    """Compile TASK into a DFA or reward machine.
+    """Compile TASK into a skill machine (default), reward machine or DFA.
 
     TASK is an LTL task file (.ltl, or - for stdin), a reward machine in the
     reward-machines text format (*.txt), or an smc DFA/reward-machine file
     (*.json, *.yaml). Output is byte-for-byte reproducible. See
-    `man smc-compile` for the formats.
+    `man smc-compile` and `man 5 smc-formats` for the formats.
     """
     chosen_format = format_for(emit, format_name, output)
+    if alphabet_file is not None and env_name is not None:
+        raise InputError("give --alphabet or --env, not both")
+    if explain and emit != "sm":
+        raise InputError("--explain describes skill machines; drop --emit or use --emit sm")
     given = read_input(task, formula_text)
-    options = CompileOptions(max_states=max_states, repeat=repeat, file=task)
-    built = EMITS[emit].build(given, options)
-    for message in given.warnings:  # only once the input is known to be usable
+    alphabet = read_alphabet(alphabet_file) if alphabet_file is not None else None
+    if env_name is not None:
+        alphabet = env_alphabet(env_name, given.propositions)
+    constraints = parse_constraints(constraints_text) if constraints_text is not None else None
+    options = CompileOptions(
+        max_states=max_states, repeat=repeat, gamma=gamma, constraints=constraints, alphabet=alphabet
+    )
+    built, given = EMITS[emit].build(given, options)
+    text = EMITS[emit].writers[chosen_format](built, given.source)
+    for message in given.warnings:
         warn(message)
-    write_output(EMITS[emit].writers[chosen_format](built, given.source), output)
+    if explain:
+        print_explanation(built)
+    write_output(text, output)

@@ -1,15 +1,23 @@
-"""``smc viz``: draw a task's DFA or reward machine (DOT text, or SVG/PNG through Graphviz).
+"""``smc viz``: draw any stage of the pipeline.
 
-What gets drawn depends on the input, through the :data:`INPUT_KINDS` table:
-each :class:`InputKind` says which inputs it recognises and how it turns one
-into a DOT graph. Today there is one kind, tasks and machine files (anything
-``smc compile`` reads); skill-machine files, world-value-function bundles and
-environment pictures are added as further entries *before* it, since it
-accepts every file.
+What gets drawn depends on the input, through the :data:`INPUT_KINDS` table
+(first match wins):
+
+* no input, ``--env NAME``: the env's picture (walls, rooms, objects);
+* a WVF bundle directory (``NAME.wvf/``): the primitives' value maps, one panel
+  per primitive, over the env picture (``--env`` defaults to the bundle's env);
+* a skill-machine file (``*.sm.json``, ``*.sm.yaml``): the paper's figure, each
+  state with its skill expression;
+* anything ``smc compile`` reads (a task, an rm-txt or smc machine file): its
+  DFA, reward machine or skill machine (``--emit``).
+
+Machines become DOT text (or, with ``--render``, SVG/PNG through Graphviz's
+``dot``); env and value pictures are drawn by smc itself as SVG or PNG.
 """
 
 from __future__ import annotations
 
+import io
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -22,9 +30,14 @@ from smc.automata import DEFAULT_MAX_STATES
 from smc.cli.common import atomic_writer, warn, write_output
 from smc.cli.compile import EMITS, CompileOptions, read_input
 from smc.errors import InputError
-from smc.viz.dot import RENDER_FORMATS, dfa_graph, render, reward_machine_graph
+from smc.machines.skill import load_skill_machine
+from smc.viz.dot import RENDER_FORMATS, dfa_graph, render, reward_machine_graph, skill_machine_graph
+from smc.viz.grid import Drawing, draw_grid, save_picture
 
-__all__ = ["command", "InputKind", "INPUT_KINDS", "VizOptions"]
+__all__ = ["command", "InputKind", "INPUT_KINDS", "VizOptions", "Figure"]
+
+#: What a drawing is: a DOT graph, or a picture smc draws itself.
+Figure = graphviz.Digraph | Drawing
 
 
 @dataclass(frozen=True)
@@ -34,6 +47,7 @@ class VizOptions:
     emit: str = "rm"
     repeat: bool = False
     max_states: int = DEFAULT_MAX_STATES
+    env: str | None = None
 
 
 @dataclass(frozen=True)
@@ -42,71 +56,147 @@ class InputKind:
 
     Attributes:
         name: shown in messages.
-        matches: whether an input path is of this kind.
-        draw: the DOT graph of such an input.
+        matches: whether an input (a path, or ``None`` for no input) is of this kind.
+        draw: the figure of such an input.
     """
 
     name: str
-    matches: Callable[[str], bool]
-    draw: Callable[[str, VizOptions], graphviz.Digraph]
+    matches: Callable[[str | None, VizOptions], bool]
+    draw: Callable[[str | None, VizOptions], Figure]
 
 
-_GRAPHS = {"dfa": dfa_graph, "rm": reward_machine_graph}
+_GRAPHS = {"dfa": dfa_graph, "rm": reward_machine_graph, "sm": skill_machine_graph}
 
 
-def _draw_machine(path: str, options: VizOptions) -> graphviz.Digraph:
+def _draw_env(_: str | None, options: VizOptions) -> Figure:
+    from smc.envs import make_env
+
+    env = make_env(options.env)  # type: ignore[arg-type]
+    try:
+        return draw_grid(env, show_agent=False)
+    finally:
+        env.close()
+
+
+def _is_bundle(path: str | None, _: VizOptions) -> bool:
+    return path is not None and Path(path).is_dir()
+
+
+def _draw_bundle(path: str | None, options: VizOptions) -> Figure:
+    from smc.envs import make_env
+    from smc.skills import load_bundle
+    from smc.viz.values import value_map_drawing
+
+    if options.env is None:  # the bundle names its env
+        primitives = load_bundle(path)  # type: ignore[arg-type]
+        env = make_env(primitives.env.env_id)
+    else:
+        env = make_env(options.env)
+        primitives = load_bundle(path, env)  # type: ignore[arg-type]
+    try:
+        return value_map_drawing(primitives, env)
+    finally:
+        env.close()
+
+
+def _is_skill_machine(path: str | None, _: VizOptions) -> bool:
+    return path is not None and path.lower().endswith((".sm.json", ".sm.yaml", ".sm.yml"))
+
+
+def _draw_skill_machine(path: str | None, _: VizOptions) -> Figure:
+    return skill_machine_graph(load_skill_machine(path))  # type: ignore[arg-type]
+
+
+def _draw_machine(path: str | None, options: VizOptions) -> Figure:
     given = read_input(path)
-    compile_options = CompileOptions(max_states=options.max_states, repeat=options.repeat, file=path)
-    graph = _GRAPHS[options.emit](EMITS[options.emit].build(given, compile_options))
+    compile_options = CompileOptions(max_states=options.max_states, repeat=options.repeat)
+    built, given = EMITS[options.emit].build(given, compile_options)
     for message in given.warnings:
         warn(message)
-    return graph
+    return _GRAPHS[options.emit](built)
 
 
 INPUT_KINDS: list[InputKind] = [
-    InputKind("task or machine file", lambda path: True, _draw_machine),
+    InputKind("env picture", lambda path, options: path is None, _draw_env),
+    InputKind("WVF bundle", _is_bundle, _draw_bundle),
+    InputKind("skill-machine file", _is_skill_machine, _draw_skill_machine),
+    InputKind("task or machine file", lambda path, options: True, _draw_machine),
 ]
 
 
-@click.command("viz")
-@click.argument("source", metavar="TASK|FILE", type=click.Path(allow_dash=True))
-@click.option(
-    "--emit", type=click.Choice(list(_GRAPHS)), default="rm", show_default=True, help="Which machine to draw."
-)
-@click.option("-o", "--output", metavar="PATH", help="Write here (atomically) instead of stdout.")
-@click.option(
-    "--render",
-    "render_format",
-    type=click.Choice(RENDER_FORMATS),
-    help="Draw an image with Graphviz's dot instead of writing DOT (default: from an .svg/.png -o suffix).",
-)
-@click.option("--repeat", is_flag=True, help="Draw the repeating reward machine.")
-@click.option("--max-states", type=click.IntRange(min=1), default=DEFAULT_MAX_STATES, show_default=True,
-              help="Stop with an error if the automaton needs more states.")
-def command(
-    source: str, emit: str, output: str | None, render_format: str | None, repeat: bool, max_states: int
-) -> None:
-    """Draw TASK|FILE: a task (.ltl), a reward machine (.txt) or an smc DFA/RM file.
-
-    Writes DOT text (no Graphviz needed), or with --render an SVG or PNG
-    picture (needs Graphviz's dot). Initial state: arrow from a dot;
-    accepting: green double circle; failure sink: grey, dashed; reward
-    machine edges show `label / reward`.
-    """
-    if render_format is None and output not in (None, "-"):
-        suffix = Path(output).suffix.lower().lstrip(".")  # type: ignore[arg-type]
-        render_format = suffix if suffix in RENDER_FORMATS else None
-    if render_format == "png" and output in (None, "-") and sys.stdout.isatty():
-        raise InputError("refusing to write a PNG to the terminal", hint="give -o FILE.png")
-    kind = next(k for k in INPUT_KINDS if k.matches(source))
-    graph = kind.draw(source, VizOptions(emit=emit, repeat=repeat, max_states=max_states))
-    if render_format is None:
-        write_output(graph.source, output)
+def _write_figure(figure: Figure, output: str | None, render_format: str | None) -> None:
+    if isinstance(figure, Drawing):
+        if output not in (None, "-"):
+            save_picture(figure, output)  # type: ignore[arg-type]
+            return
+        if render_format == "png":
+            stream = io.BytesIO()
+            figure.to_image().save(stream, format="PNG")
+            sys.stdout.buffer.write(stream.getvalue())
+            sys.stdout.buffer.flush()
+            return
+        write_output(figure.to_svg(), None)
         return
-    picture = render(graph, render_format)
+    if render_format is None:
+        write_output(figure.source, output)
+        return
+    picture = render(figure, render_format)
     if output in (None, "-"):
         sys.stdout.buffer.write(picture)
         sys.stdout.buffer.flush()
         return
     with atomic_writer(output, "wb") as handle:
         handle.write(picture)
+
+
+@click.command("viz")
+@click.argument("source", metavar="[TASK|FILE|BUNDLE]", required=False, type=click.Path(allow_dash=True))
+@click.option(
+    "--emit", type=click.Choice(list(_GRAPHS)), default="rm", show_default=True,
+    help="Which machine to draw from a task or machine file.",
+)
+@click.option("--env", "env_name", metavar="NAME",
+              help="Draw this env (no input), or the env a bundle's value maps are drawn over.")
+@click.option("-o", "--output", metavar="PATH", help="Write here (atomically) instead of stdout.")
+@click.option(
+    "--render",
+    "render_format",
+    type=click.Choice(RENDER_FORMATS),
+    help="Draw an image instead of DOT text (default: from an .svg/.png -o suffix).",
+)
+@click.option("--repeat", is_flag=True, help="Draw the repeating reward machine.")
+@click.option("--max-states", type=click.IntRange(min=1), default=DEFAULT_MAX_STATES, show_default=True,
+              help="Stop with an error if the automaton needs more states.")
+def command(
+    source: str | None,
+    emit: str,
+    env_name: str | None,
+    output: str | None,
+    render_format: str | None,
+    repeat: bool,
+    max_states: int,
+) -> None:
+    """Draw a task's machine, a skill-machine file, a bundle's value maps, or an env.
+
+    \b
+    smc viz task.ltl [--emit dfa|rm|sm] [-o task.dot|.svg|.png]
+    smc viz task.sm.json -o sm.svg
+    smc viz office.wvf [--env office] -o values.png
+    smc viz --env office -o office.png
+
+    Machines are DOT text (no Graphviz needed), or with --render an SVG or
+    PNG picture (needs Graphviz's dot). Initial state: arrow from a dot;
+    accepting: green double circle; failure sink: grey, dashed; reward
+    machine edges show `label / reward`; skill machines show each state's
+    skill expression.
+    """
+    if source is None and env_name is None:
+        raise InputError("give a TASK, FILE or BUNDLE to draw, or --env NAME for an env picture")
+    if render_format is None and output not in (None, "-"):
+        suffix = Path(output).suffix.lower().lstrip(".")  # type: ignore[arg-type]
+        render_format = suffix if suffix in RENDER_FORMATS else None
+    if render_format == "png" and output in (None, "-") and sys.stdout.isatty():
+        raise InputError("refusing to write a PNG to the terminal", hint="give -o FILE.png")
+    options = VizOptions(emit=emit, repeat=repeat, max_states=max_states, env=env_name)
+    kind = next(k for k in INPUT_KINDS if k.matches(source, options))
+    _write_figure(kind.draw(source, options), output, render_format)

@@ -23,8 +23,9 @@ from smc.errors import SmcError
 from smc.logic.boolexpr import to_string
 from smc.logic.printer import to_string as formula_text
 from smc.machines.reward import RewardMachine
+from smc.machines.skill import SkillMachine
 
-__all__ = ["machine_graph", "dfa_graph", "reward_machine_graph", "render", "RENDER_FORMATS"]
+__all__ = ["machine_graph", "dfa_graph", "reward_machine_graph", "skill_machine_graph", "render", "RENDER_FORMATS"]
 
 #: Image formats :func:`render` offers.
 RENDER_FORMATS = ("svg", "png")
@@ -69,8 +70,10 @@ def machine_graph(
     graph.attr("edge", fontname=_FONT, fontsize="11")
     graph.node("start", label="", shape="point", width="0.08")
     for state in range(states):
-        lines = [str(state)] + ([notes[state]] if notes and state in notes else [])
-        attributes: dict[str, str] = {}
+        noted = bool(notes and state in notes)
+        lines = [str(state)] + ([notes[state]] if noted else [])  # type: ignore[index]
+        # A long note would swell a circle; a rounded box fits it snugly.
+        attributes: dict[str, str] = {"shape": "box", "style": "rounded,filled"} if noted else {}
         if state in accepting_set:
             attributes.update(shape="doublecircle", fillcolor="#d9f2d9", color="#2e7d32")
         elif state in failure_set:
@@ -100,8 +103,13 @@ def _reward_text(reward: float) -> str:
     return str(int(reward)) if reward.is_integer() else f"{reward:g}"
 
 
-def reward_machine_graph(machine: RewardMachine) -> graphviz.Digraph:
-    """The DOT graph of a reward machine; terminal states' own loops are left out (episodes end there)."""
+def reward_machine_graph(
+    machine: RewardMachine, *, notes: Mapping[int, str] | None = None, name: str = "reward_machine"
+) -> graphviz.Digraph:
+    """The DOT graph of a reward machine; terminal states' own loops are left out (episodes end there).
+
+    ``notes`` adds a line under a state's number (a skill machine's skills).
+    """
     edges = (
         (e.source, e.target, f"{to_string(e.label)} / {_reward_text(e.reward)}")
         for e in machine.edges
@@ -116,9 +124,16 @@ def reward_machine_graph(machine: RewardMachine) -> graphviz.Digraph:
         edges=edges,
         accepting=machine.accepting_states,
         failure=machine.failure_states,
+        notes=notes,
         title=title,
-        name="reward_machine",
+        name=name,
     )
+
+
+def skill_machine_graph(sm: SkillMachine) -> graphviz.Digraph:
+    """The paper's skill-machine figure: the reward machine with each state's skill expression."""
+    notes = {p.state: to_string(p.skill) for p in sm.plan.state_plans if p is not None}
+    return reward_machine_graph(sm.reward_machine, notes=notes, name="skill_machine")
 
 
 def render(graph: graphviz.Digraph, format: str) -> bytes:

@@ -36,8 +36,8 @@ def coffee(tmp_path):
     return path
 
 
-def test_default_is_the_reward_machine_as_json(coffee):
-    result = run(str(coffee))
+def test_rm_json(coffee):
+    result = run(str(coffee), "--emit", "rm")
     assert result.exit_code == 0 and result.stderr == ""
     machine = reward_machine(translate(parse_formula(TASK)))
     assert result.stdout == dump_reward_machine(machine, source=Source(coffee.read_text(), str(coffee)))
@@ -144,7 +144,7 @@ RM_TXT = """0 # initial state
 def test_rm_txt_input_is_completed_with_warnings(tmp_path):
     path = tmp_path / "t1.txt"
     path.write_text(RM_TXT)
-    result = run(str(path), "--format", "rm-txt")
+    result = run(str(path), "--emit", "rm", "--format", "rm-txt")
     assert result.exit_code == 0
     assert result.stderr.count("smc: warning:") == 2 and "no edge for 'n'" in result.stderr
     assert "(1,3,'n',ConstantRewardFunction(0))" in result.stdout
@@ -178,7 +178,7 @@ def test_machine_files_convert(tmp_path):
 
 
 def test_repeat_flag():
-    document = json.loads(run("-e", TASK, "--repeat").stdout)
+    document = json.loads(run("-e", TASK, "--repeat", "--emit", "rm").stdout)
     assert document["repeat"] is True and document["terminal"] == [2] and document["accepting"] == []
 
 
@@ -196,7 +196,7 @@ def test_bytes_are_reproducible_across_processes(tmp_path):
 
 def test_paper_tasks_compile():
     for path in sorted((ROOT / "tasks").rglob("*.ltl")):
-        result = run(str(path), "--format", "rm-txt" if path.parent.name != "office-long" else "json")
+        result = run(str(path), "--emit", "rm", "--format", "rm-txt" if path.parent.name != "office-long" else "json")
         assert result.exit_code == 0, (path, result.stderr)
 
 
