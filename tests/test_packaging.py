@@ -1,0 +1,69 @@
+"""The built wheel carries the grammar, and an installed smc finds it (not the source checkout)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("wheel")
+    # No build isolation: the build backend (hatchling) is already installed,
+    # and the test must not need the network.
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-deps", "--no-build-isolation", "-q", "-w", str(out)],
+        check=True,
+        capture_output=True,
+    )
+    (built,) = out.glob("smc-*.whl")
+    return built
+
+
+def test_wheel_contents(wheel: Path) -> None:
+    names = set(zipfile.ZipFile(wheel).namelist())
+    assert "smc/grammars/ltl.lark" in names
+    assert {"smc/__init__.py", "smc/logic/parser.py", "smc/cli/main.py"} <= names
+    shipped = zipfile.ZipFile(wheel).read("smc/grammars/ltl.lark").decode("utf-8")
+    assert shipped == (ROOT / "grammars" / "ltl.lark").read_text(encoding="utf-8")
+    (entry_points,) = [n for n in names if n.endswith(".dist-info/entry_points.txt")]
+    assert "smc = smc.cli.main:main" in zipfile.ZipFile(wheel).read(entry_points).decode()
+
+
+def test_installed_package_finds_its_grammar(wheel: Path, tmp_path: Path) -> None:
+    target = tmp_path / "site"
+    subprocess.run(
+        [sys.executable, "-m", "pip", "install", "--no-deps", "--no-index", "-q", "--target", str(target), str(wheel)],
+        check=True,
+        capture_output=True,
+    )
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    (elsewhere / "t.ltl").write_text((ROOT / "tasks" / "office" / "coffee.ltl").read_text(encoding="utf-8"))
+    code = (
+        "import importlib.resources as r, smc, smc.logic.parser as p\n"
+        "print(smc.__file__)\n"
+        "print(r.files('smc').joinpath('grammars/ltl.lark').is_file())\n"
+        "print(p.grammar_text() == r.files('smc').joinpath('grammars/ltl.lark').read_text('utf-8'))\n"
+        "print(p.parse_formula('F (coffee & X F office) & G !decoration'))\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(target)}
+    result = subprocess.run(
+        [sys.executable, "-c", code], cwd=elsewhere, env=env, capture_output=True, text=True, check=True
+    )
+    location, packaged, same, formula = result.stdout.splitlines()
+    assert Path(location).is_relative_to(target), "imported the checkout, not the installed wheel"
+    assert packaged == "True" and same == "True"
+    assert formula == "F (coffee & X F office) & G !decoration"
+    check = subprocess.run(
+        [sys.executable, "-m", "smc", "check", "t.ltl"], cwd=elsewhere, env=env, capture_output=True, text=True
+    )
+    assert check.returncode == 0, check.stderr
+    assert "class         neither" in check.stdout
