@@ -43,6 +43,8 @@ __all__ = [
     "build_skill_machine",
     "compile_task",
     "read_alphabet",
+    "env_alphabet",
+    "skill_machine_for_env",
     "parse_constraints",
 ]
 
@@ -222,6 +224,29 @@ def compile_task(
     return sm
 
 
+def env_alphabet(env: Any, task_propositions: Sequence[str], *, name: str | None = None) -> tuple[frozenset[str], ...]:
+    """The label sets ``env`` can produce, after checking it knows every task proposition.
+
+    Raises:
+        InputError: a proposition the env lacks (naming it and listing the
+            env's), or an env that cannot list its possible labels.
+    """
+    from smc.envs import possible_labels_of, propositions_of
+
+    called = name or getattr(getattr(env, "spec", None), "id", None) or type(env.unwrapped).__name__
+    known = propositions_of(env) or ()
+    unknown = [p for p in task_propositions if p not in known]
+    if unknown:
+        raise InputError(
+            f"proposition {unknown[0]!r} does not exist in env {called} "
+            f"(its propositions: {', '.join(known) or 'none'})"
+        )
+    letters = possible_labels_of(env)
+    if letters is None:
+        raise InputError(f"env {called} cannot list its possible labels; give --alphabet FILE instead")
+    return tuple(sorted(letters, key=sorted))
+
+
 def read_alphabet(path: str | Path) -> tuple[frozenset[str], ...]:
     """An alphabet file: a JSON list of label sets, each a list of proposition names.
 
@@ -243,3 +268,42 @@ def read_alphabet(path: str | Path) -> tuple[frozenset[str], ...]:
             raise FormatError(f"[{index}]: expected a list of proposition names, got {json.dumps(entry)}", file=name)
         letters.append(frozenset(entry))
     return tuple(letters)
+
+
+def skill_machine_for_env(
+    path: str | Path,
+    env: Any,
+    *,
+    bundle_constraints: Sequence[str],
+    gamma: float = DEFAULT_GAMMA,
+    constraints: Sequence[str] | None = None,
+    use_alphabet: bool = True,
+    repeat: bool = False,
+) -> tuple[SkillMachine, tuple[str, ...]]:
+    """The skill machine to run in ``env``: loaded (``*.sm.json``/``*.sm.yaml``) or compiled for it.
+
+    A task is compiled with the env's possible labels as the alphabet (unless
+    ``use_alphabet`` is false) and with the constraints of its
+    ``# constraints:`` header, or, without one, the bundle's constraints that
+    the task mentions. Returns the machine and any warnings.
+
+    Raises:
+        InputError: the task reads a proposition the env lacks.
+    """
+    from smc.machines.skill import load_skill_machine
+
+    name = str(path)
+    if name.lower().endswith((".sm.json", ".sm.yaml", ".sm.yml")):
+        sm = load_skill_machine(name)
+        env_alphabet(env, sm.propositions)  # the same proposition check as for tasks
+        return sm, ()
+    given = read_compile_input(name)
+    task_props = given.propositions
+    letters = env_alphabet(env, task_props)
+    if constraints is None:
+        header = given.task.constraints if given.task is not None else ()
+        constraints = header or tuple(c for c in bundle_constraints if c in task_props)
+    sm, given = build_skill_machine(
+        given, gamma=gamma, constraints=constraints, alphabet=letters if use_alphabet else None, repeat=repeat
+    )
+    return sm, given.warnings

@@ -33,6 +33,7 @@ from smc.pipeline import (
     build_dfa,
     build_reward_machine,
     build_skill_machine,
+    env_alphabet,
     parse_constraints,
     read_alphabet,
     read_compile_input,
@@ -48,7 +49,6 @@ __all__ = [
     "DEFAULT_EMIT",
     "read_input",
     "format_for",
-    "env_alphabet",
 ]
 
 
@@ -137,27 +137,6 @@ def format_for(emit: str, requested: str | None, output: str | None) -> str:
     return chosen
 
 
-def env_alphabet(env_name: str, task_propositions: tuple[str, ...]) -> tuple[frozenset[str], ...]:
-    """The label sets env ``env_name`` can produce, after checking it knows every proposition."""
-    from smc.envs import make_env, possible_labels_of, propositions_of
-
-    env = make_env(env_name)
-    try:
-        known = propositions_of(env) or ()
-        unknown = [p for p in task_propositions if p not in known]
-        if unknown:
-            raise InputError(
-                f"proposition {unknown[0]!r} does not exist in env {env_name} "
-                f"(its propositions: {', '.join(known) or 'none'})"
-            )
-        letters = possible_labels_of(env)
-        if letters is None:
-            raise InputError(f"env {env_name} cannot list its possible labels; give --alphabet FILE instead")
-        return tuple(sorted(letters, key=sorted))
-    finally:
-        env.close()
-
-
 def print_explanation(sm: SkillMachine) -> None:
     """The ``--explain`` table, on stderr (stdout stays the machine file)."""
     console = Console(stderr=True, highlight=False)
@@ -239,7 +218,13 @@ def command(
     given = read_input(task, formula_text)
     alphabet = read_alphabet(alphabet_file) if alphabet_file is not None else None
     if env_name is not None:
-        alphabet = env_alphabet(env_name, given.propositions)
+        from smc.envs import make_env
+
+        env = make_env(env_name)
+        try:
+            alphabet = env_alphabet(env, given.propositions, name=env_name)
+        finally:
+            env.close()
     constraints = parse_constraints(constraints_text) if constraints_text is not None else None
     options = CompileOptions(
         max_states=max_states, repeat=repeat, gamma=gamma, constraints=constraints, alphabet=alphabet

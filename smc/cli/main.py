@@ -12,6 +12,7 @@ from smc.cli import compile as compile_cmd
 from smc.cli import viz as viz_cmd
 from smc.cli import envs
 from smc.cli import train
+from smc.cli import run as run_cmd
 from smc.cli.common import SmcClickError, report_error
 from smc.errors import SmcError
 
@@ -19,7 +20,30 @@ __all__ = ["cli", "main"]
 
 
 class _Group(click.Group):
-    """A group that turns library errors into one clean line, never a traceback."""
+    """A group that turns every error into one clean line, never a traceback.
+
+    Library errors (:class:`SmcError`) keep their exit status (2 for bad
+    input, 1 for failures); click's usage errors become
+    ``smc: error: message`` plus a hint, with status 2.
+    """
+
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):  # type: ignore[override]
+        if not standalone_mode:
+            return super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        try:
+            status = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        except click.UsageError as error:
+            where = error.ctx.command_path if error.ctx is not None else "smc"
+            click.echo(f"smc: error: {error.format_message()}", err=True)
+            click.echo(f"  hint: see '{where} --help'", err=True)
+            sys.exit(2)
+        except click.ClickException as error:
+            error.show()
+            sys.exit(error.exit_code)
+        except click.Abort:
+            click.echo("smc: interrupted", err=True)
+            sys.exit(130)
+        sys.exit(status if isinstance(status, int) else 0)
 
     def invoke(self, ctx: click.Context):  # type: ignore[override]
         try:
@@ -55,15 +79,12 @@ cli.add_command(compile_cmd.command)
 cli.add_command(viz_cmd.command)
 cli.add_command(envs.command)
 cli.add_command(train.command)
+cli.add_command(run_cmd.command)
 
 
 def main(argv: list[str] | None = None) -> None:
     """Console-script entry point."""
-    try:
-        cli.main(args=argv, prog_name="smc", standalone_mode=True)
-    except KeyboardInterrupt:
-        click.echo("smc: interrupted", err=True)
-        sys.exit(130)
+    cli.main(args=argv, prog_name="smc", standalone_mode=True)
 
 
 if __name__ == "__main__":  # pragma: no cover

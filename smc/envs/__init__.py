@@ -25,6 +25,7 @@ from smc.envs.frozenlake import frozenlake_labeller, labeller_for_map
 from smc.envs.grid import GridEnv, GridLayout
 from smc.envs.labelled import Labelled, Labeller, load_labeller
 from smc.envs.model import (
+    START_OPTION,
     TabularModel,
     model_of,
     possible_labels_of,
@@ -36,6 +37,7 @@ from smc.envs.registry import SHORT_NAMES, describe_envs, make_env, register_env
 from smc.envs.solve import RewardMachineLike, Solution, solve
 
 __all__ = [
+    "START_OPTION",
     "FourRoomsEnv",
     "GridEnv",
     "GridLayout",

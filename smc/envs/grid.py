@@ -28,7 +28,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from smc.envs.model import Successors, TabularModel, reachable_labels
+from smc.envs.model import START_OPTION, Successors, TabularModel, reachable_labels
 from smc.errors import InputError
 
 __all__ = [
@@ -287,10 +287,16 @@ class GridEnv(gymnasium.Env[int, int]):
         """Start an episode in a start cell, with every counter back at its initial value.
 
         ``info["labels"]`` holds the start state's labels; reward machines do
-        not read them (THEORY.md section 1).
+        not read them (THEORY.md section 1). ``options={"start_state": s}``
+        starts in state ``s`` instead of a random start cell.
         """
         super().reset(seed=seed)
         self._state = self._start_states[int(self.np_random.integers(len(self._start_states)))]
+        if options and START_OPTION in options:  # start exactly here (evaluations "from every start")
+            wanted = options[START_OPTION]
+            if isinstance(wanted, bool) or not isinstance(wanted, (int, np.integer)) or not 0 <= wanted < self.observation_space.n:
+                raise InputError(f"reset option {START_OPTION!r} must be a state in 0..{self.observation_space.n - 1}, got {wanted!r}")
+            self._state = int(wanted)
         return self._state, self._info()
 
     def step(self, action: int) -> tuple[int, float, bool, bool, dict[str, Any]]:

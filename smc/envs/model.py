@@ -24,6 +24,7 @@ import numpy as np
 from smc.errors import InputError
 
 __all__ = [
+    "START_OPTION",
     "TabularModel",
     "Successors",
     "model_of",
@@ -33,6 +34,10 @@ __all__ = [
     "reachable_labels",
     "toy_text_model",
 ]
+
+
+#: ``env.reset(options={START_OPTION: s})`` asks a tabular env to start in state ``s``.
+START_OPTION = "start_state"
 
 
 @dataclass(frozen=True)

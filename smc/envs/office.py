@@ -207,7 +207,11 @@ class OfficeLongEnv(OfficeEnv):
     * Entering the mail cell with no letter in hand, while letters wait,
       picks one up.
     * Entering a coffee cell with no cup in hand, while someone wants
-      coffee, takes a cup.
+      coffee *and all the mail is delivered*, takes a cup. People ask for
+      coffee only once the mail round is over; without this rule an agent
+      crossing a coffee cell on a mail errand would carry a cup along,
+      serve it with the last letter, and leave ``people U ...`` of task 4
+      unsatisfiable (the task's stages are mail first, then coffee).
     * Entering the office delivers the letter in hand and serves the cup in
       hand (both, if the agent carries both).
 
@@ -295,7 +299,7 @@ class OfficeLongEnv(OfficeEnv):
         carrying_mail, carrying_coffee = mail % 2 == 1, coffee % 2 == 1
         if cell == MAIL and not carrying_mail and mail < 2 * self.letters:
             mail += 1
-        elif cell in COFFEE and not carrying_coffee and coffee < 2 * self.people:
+        elif cell in COFFEE and not carrying_coffee and coffee < 2 * self.people and mail == 2 * self.letters:
             coffee += 1
         elif cell == OFFICE:
             mail += carrying_mail

@@ -38,7 +38,7 @@ import numpy as np
 from smc.envs.model import TabularModel
 from smc.errors import InputError, SmcError
 
-__all__ = ["RewardMachineLike", "Solution", "solve"]
+__all__ = ["RewardMachineLike", "Solution", "ProductMDP", "product_mdp", "solve"]
 
 
 class RewardMachineLike(Protocol):
@@ -97,8 +97,12 @@ class Solution:
 
 
 @dataclass(frozen=True)
-class _Product:
-    """The product MDP, as arrays indexed by entered env state and machine state."""
+class ProductMDP:
+    """The product MDP, as arrays indexed by entered env state and machine state.
+
+    Built by :func:`product_mdp`; the machine is evaluated once per distinct
+    label set of the model.
+    """
 
     next_machine: np.ndarray  # (S, U): u' after entering s' from u
     reward: np.ndarray  # (S, U): reward of that transition
@@ -122,7 +126,8 @@ class _Product:
         return expected.transpose(0, 2, 1)
 
 
-def _product(model: TabularModel, machine: RewardMachineLike) -> _Product:
+def product_mdp(model: TabularModel, machine: RewardMachineLike) -> ProductMDP:
+    """The product of a model and a reward machine as arrays (what solvers and learners step through)."""
     n_machine = int(machine.states)
     terminal = np.zeros(n_machine, dtype=bool)
     accepting = np.zeros(n_machine, dtype=bool)
@@ -154,7 +159,7 @@ def _product(model: TabularModel, machine: RewardMachineLike) -> _Product:
             reward_by_label[u, k] = reward
     label_of = np.array([index[labels] for labels in model.labels])
     successors = model.successors
-    return _Product(
+    return ProductMDP(
         next_machine=next_by_label[:, label_of].T,
         reward=reward_by_label[:, label_of].T,
         accepting=accepting,
@@ -214,7 +219,7 @@ def solve(
     """
     if not 0.0 < gamma < 1.0:
         raise InputError(f"gamma must be in (0, 1), got {gamma}")
-    product = _product(model, machine)
+    product = product_mdp(model, machine)
     n_states = model.n_states
     acting = ~product.env_terminal[:, None] & ~product.terminal[None, :]  # (S, U): where an agent acts
 

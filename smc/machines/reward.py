@@ -94,18 +94,22 @@ class RewardMachine:
         return self._outgoing[state]
 
     def step(self, state: int, labels: Iterable[str]) -> tuple[int, float]:
-        """``(next state, reward)`` on the letter ``labels`` (other names are ignored)."""
-        letter = frozenset(labels).intersection(self.propositions)
-        key = (state, letter)
-        result = self._memo.get(key)
+        """``(next state, reward)`` on the letter ``labels`` (other names are ignored).
+
+        Memoised on the label set as given, so an agent stepping the same few
+        label sets pays one dictionary look-up per step.
+        """
+        given = labels if isinstance(labels, frozenset) else frozenset(labels)
+        result = self._memo.get((state, given))
         if result is None:
+            letter = given.intersection(self.propositions)
             for edge in self._outgoing[state]:
                 if evaluate(edge.label, letter):
                     result = (edge.target, edge.reward)
                     break
             else:
                 raise SmcError(f"reward machine state {state} has no edge for {sorted(letter)}: it is incomplete")
-            self._memo[key] = result
+            self._memo[(state, given)] = result
         return result
 
     @property

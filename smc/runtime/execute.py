@@ -23,7 +23,7 @@ tests check both choose the same actions).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
@@ -31,6 +31,7 @@ from typing import Any, Protocol, runtime_checkable
 import gymnasium
 import numpy as np
 
+from smc.envs.model import START_OPTION
 from smc.errors import InputError
 from smc.logic.boolexpr import BoolExpr, variables
 from smc.skills.compose import NEGATIONS, compose, compose_fast, skill_values
@@ -55,8 +56,6 @@ OUTCOMES = ("success", "failure", "timeout")
 #: Step cap when ``max_steps`` is not given (the env's own time limit may end episodes sooner).
 DEFAULT_MAX_STEPS = 1000
 
-#: ``env.reset(options={START_OPTION: s})`` is how ``start_states`` asks an env to start in ``s``.
-START_OPTION = "start_state"
 
 
 class SkillMachineLike(Protocol):
@@ -280,6 +279,7 @@ def execute(
     start_states: Sequence[Any] | None = None,
     record: bool = False,
     composition: str = "table",
+    on_episode: Callable[[Episode], None] | None = None,
 ) -> list[Episode]:
     """Run ``skill_machine`` zero-shot in ``env`` for ``episodes`` episodes.
 
@@ -296,6 +296,7 @@ def execute(
             honour the option is refused.
         record: keep the whole trajectory in each :class:`Episode`.
         composition: ``"table"`` (precomputed action tables) or ``"general"``.
+        on_episode: called with each episode as it ends (progress bars).
 
     Raises:
         InputError: incompatible machine, primitives and env
@@ -399,6 +400,8 @@ def execute(
             )
         else:
             results.append(Episode(start=start, outcome=outcome, steps=steps, discounted_return=total, final_machine_state=u))
+        if on_episode is not None:
+            on_episode(results[-1])
     return results
 
 

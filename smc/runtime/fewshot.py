@@ -23,11 +23,11 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from smc.envs.model import TabularModel
-from smc.envs.solve import _product
+from smc.envs.solve import product_mdp
 from smc.errors import InputError
 from smc.machines.skill import SkillMachine
 from smc.skills.bundle import Primitives
-from smc.skills.compose import compose_fast, skill_values
+from smc.runtime.execute import ZeroShotPolicy
 from smc.skills.goals import ConstraintSpace
 
 __all__ = [
@@ -46,10 +46,11 @@ class FewShotConfig:
 
     steps: int = 100_000
     """Environment steps of learning."""
-    learning_rate: float = 0.1
-    """Q-learning step size (the paper does not state one; 0.1 is the tabular classic)."""
-    epsilon: float = 0.1
-    """Exploration rate of the epsilon-greedy behaviour policy."""
+    learning_rate: float | None = None
+    """Q-learning step size; ``None`` picks 1.0 for deterministic models (exact
+    in one update) and 0.1 for stochastic ones (the paper does not state one)."""
+    epsilon: float = 0.5
+    """Exploration rate of the epsilon-greedy behaviour policy (the paper's 0.5)."""
     eval_every: int = 1_000
     """Evaluate the greedy policy every this many steps (and once before learning)."""
     max_episode_steps: int = 1_000
@@ -66,7 +67,7 @@ class FewShotConfig:
     def __post_init__(self) -> None:
         if self.steps < 0:
             raise InputError(f"learning steps must be non-negative, got {self.steps}")
-        if not 0.0 < self.learning_rate <= 1.0:
+        if self.learning_rate is not None and not 0.0 < self.learning_rate <= 1.0:
             raise InputError(f"learning rate must be in (0, 1], got {self.learning_rate}")
         if not 0.0 <= self.epsilon <= 1.0:
             raise InputError(f"epsilon must be in [0, 1], got {self.epsilon}")
@@ -125,17 +126,13 @@ class FewShotResult:
 def skill_value_table(sm: SkillMachine, primitives: Primitives) -> np.ndarray:
     """``delta_Q(u)((s, c), a)`` for every machine state: float64 ``(U, S, K, A)``.
 
-    Terminal machine states get zeros (no skill is ever asked of them).
+    The executor's own tables (:class:`~smc.runtime.execute.ZeroShotPolicy`),
+    stacked; terminal machine states get zeros (no skill is asked of them).
     """
-    missing = [c for c in sm.constraints if c not in primitives.constraints]
-    if missing:
-        raise InputError(f"the bundle has no constraint primitive for {missing[0]!r}")
+    policy = ZeroShotPolicy(sm, primitives)
     table = np.zeros((sm.states, primitives.n_states, primitives.n_violated, primitives.n_actions))
-    for u in range(sm.states):
-        if u in sm.terminal_states:
-            continue
-        composed = compose_fast(sm.skill(u), primitives.q_max, primitives.q_min, primitives.goals)
-        table[u] = skill_values(composed, primitives.n_actions)
+    for u, values in policy.value_tables.items():
+        table[u] = values
     return table
 
 
@@ -143,7 +140,7 @@ class _Product:
     """The arrays the learner and the evaluator step through."""
 
     def __init__(self, model: TabularModel, sm: SkillMachine, constraints: tuple[str, ...]) -> None:
-        product = _product(model, sm)
+        product = product_mdp(model, sm)
         self.next_machine = product.next_machine
         self.reward = product.reward
         self.ends = product.terminal[None, :] | product.env_terminal[:, None]  # (S, U) on entering (s', u')
@@ -221,6 +218,7 @@ def learn_few_shot(
             f"the env has {model.n_states} x {model.n_actions}"
         )
     product = _Product(model, sm, primitives.constraints)
+    step_size = config.learning_rate if config.learning_rate is not None else (1.0 if product.deterministic else 0.1)
     gamma = sm.gamma
     delta = (1.0 - gamma) * skill_value_table(sm, primitives) if config.use_skill_machine else None
     q = np.zeros((model.n_states, sm.states, model.n_actions))
@@ -242,9 +240,9 @@ def learn_few_shot(
         )
 
     curve_steps, curve_returns, curve_success = [0], [], []
-    value, rate = evaluate()
+    value, success = evaluate()
     curve_returns.append(value)
-    curve_success.append(rate)
+    curve_success.append(success)
 
     chunk = 4096
     draws = rng.random((chunk, 3))
@@ -272,15 +270,15 @@ def learn_few_shot(
         reward = float(product.reward[s2, u])
         ended = bool(product.ends[s2, u2])
         target = reward if ended else reward + gamma * float(q[s2, u2].max())
-        q[s, u, a] += config.learning_rate * (target - q[s, u, a])
+        q[s, u, a] += step_size * (target - q[s, u, a])
         c = c | int(product.constraint_bits[s] ^ product.constraint_bits[s2]) if u2 == u else 0
         s, u, t = s2, u2, t + 1
         done = ended or t >= config.max_episode_steps
         if step % config.eval_every == 0:
-            value, rate = evaluate()
+            value, success = evaluate()
             curve_steps.append(step)
             curve_returns.append(value)
-            curve_success.append(rate)
+            curve_success.append(success)
             if on_progress is not None:
                 on_progress(step)
     q.setflags(write=False)

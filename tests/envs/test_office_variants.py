@@ -45,15 +45,28 @@ def test_letters_are_delivered_one_round_trip_at_a_time() -> None:
     assert info["labels"] == {"mail", "people"} and not info["carrying_mail"]
 
 
-def test_people_are_served_one_cup_at_a_time() -> None:
+# From the office, the mail round for one letter and back.
+ONE_LETTER = OFFICE_TO_MAIL + MAIL_TO_OFFICE
+
+
+def test_coffee_waits_for_the_mail_round() -> None:
     env = OfficeLongEnv(start=(4, 5), letters=1, people=2)
     env.reset(seed=0)
     info = _walk(env, [DOWN, *OFFICE_TO_COFFEE])
-    assert info["labels"] == {"coffee", "mail_left", "people"} and info["carrying_coffee"]
+    assert info["labels"] == {"coffee", "mail_left", "people"} and not info["carrying_coffee"]
+
+
+def test_people_are_served_one_cup_at_a_time() -> None:
+    env = OfficeLongEnv(start=(4, 5), letters=1, people=2)
+    env.reset(seed=0)
+    info = _walk(env, [DOWN, *ONE_LETTER])
+    assert info["labels"] == {"office", "people"}
+    info = _walk(env, OFFICE_TO_COFFEE)
+    assert info["labels"] == {"coffee", "people"} and info["carrying_coffee"]
     info = _walk(env, COFFEE_TO_OFFICE)
     assert info["people_waiting"] == 1 and "people" in info["labels"]
     info = _walk(env, OFFICE_TO_COFFEE + COFFEE_TO_OFFICE)
-    assert info["labels"] == {"office", "mail_left"} and info["people_waiting"] == 0
+    assert info["labels"] == {"office"} and info["people_waiting"] == 0
     info = _walk(env, OFFICE_TO_COFFEE)
     assert not info["carrying_coffee"], "nobody wants coffee any more"
 

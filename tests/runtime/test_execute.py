@@ -165,25 +165,22 @@ def test_violations_reset_when_the_stage_changes(office):
     assert episode.success and (4, 1) not in episode.cells
 
 
-class _Startable(gymnasium.Wrapper):
-    """Honours reset(options={"start_state": s}) by resetting until it starts there."""
+class _IgnoresStartOption(gymnasium.Wrapper):
+    """An env that drops reset options, as most third-party envs do."""
 
     def reset(self, *, seed=None, options=None):
-        wanted = (options or {}).get(START_OPTION)
-        obs, info = self.env.reset(seed=seed)
-        while wanted is not None and obs != wanted:
-            obs, info = self.env.reset()
-        return obs, info
+        return self.env.reset(seed=seed)
 
 
 def test_start_states(office):
-    env = _Startable(make_env("office"))
     starts = [14, 50, 100]
-    episodes = execute(COFFEE, office, env, episodes=6, seed=0, start_states=starts)
+    episodes = execute(COFFEE, office, make_env("office"), episodes=6, seed=0, start_states=starts)
     assert [e.start for e in episodes] == starts * 2
     assert all(e.success for e in episodes)
     with pytest.raises(InputError, match="did not start in state"):
-        execute(COFFEE, office, make_env("office"), episodes=5, seed=0, start_states=[14])
+        execute(COFFEE, office, _IgnoresStartOption(make_env("office")), episodes=5, seed=0, start_states=[14])
+    with pytest.raises(InputError, match=START_OPTION):
+        make_env("office").reset(options={START_OPTION: 108})
 
 
 def test_seeded_runs_repeat(office):

@@ -1,0 +1,300 @@
+"""``smc run``: execute a task zero-shot (or few-shot) in an env and measure it against the optimum."""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import click
+import gymnasium
+import numpy as np
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from smc.cli.common import atomic_writer, stderr, warn, write_output
+from smc.errors import InputError
+from smc.machines.plan import DEFAULT_GAMMA
+from smc.machines.skill import SkillMachine
+from smc.pipeline import parse_constraints, skill_machine_for_env
+
+__all__ = ["command", "AnsiAnimation"]
+
+
+class AnsiAnimation(gymnasium.Wrapper):
+    """Prints the env's ``ansi`` rendering to a stream after every reset and step."""
+
+    def __init__(self, env: gymnasium.Env, stream: Any, delay: float) -> None:
+        super().__init__(env)
+        self.stream = stream
+        self.delay = delay
+
+    def _show(self, caption: str) -> None:
+        frame = self.env.render()
+        if isinstance(frame, str):
+            self.stream.write(f"\x1b[H\x1b[2J{caption}\n{frame}\n" if self.stream.isatty() else f"{caption}\n{frame}\n")
+            self.stream.flush()
+            time.sleep(self.delay)
+
+    def reset(self, **kwargs: Any):
+        result = super().reset(**kwargs)
+        self._show("reset")
+        return result
+
+    def step(self, action: Any):
+        result = super().step(action)
+        labels = ", ".join(sorted(result[4].get("labels", ()))) or "-"
+        self._show(f"action {action}  labels: {labels}")
+        return result
+
+
+def _progress() -> Progress:
+    return Progress(
+        TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+        console=stderr, transient=True,
+    )
+
+
+def _start_kwargs(start: str | None) -> dict[str, Any]:
+    if start is None:
+        return {}
+    if start in ("uniform", "classic"):
+        return {"start": start}
+    try:
+        x, y = (int(part) for part in start.split(","))
+    except ValueError:
+        raise InputError(f"--start must be 'uniform', 'classic' or X,Y, got {start!r}") from None
+    return {"start": (x, y)}
+
+
+def _table(title: str, rows: list[tuple[str, str]]) -> Table:
+    table = Table(title=title, title_justify="left", show_header=False)
+    table.add_column(style="bold")
+    table.add_column(justify="right")
+    for key, value in rows:
+        table.add_row(key, value)
+    return table
+
+
+def _fmt(value: float | None, digits: int = 4) -> str:
+    return "-" if value is None else f"{value:.{digits}g}"
+
+
+@click.command("run")
+@click.argument("task", type=click.Path(dir_okay=False))
+@click.option("--env", "env_name", metavar="NAME", help="Env short name or Gymnasium id (default: the task's '# env:' header).")
+@click.option("--bundle", "bundle_path", type=click.Path(), metavar="PATH",
+              help="WVF bundle (default: the one shipped for the env).")
+@click.option("--episodes", type=click.IntRange(min=1), default=100, show_default=True, help="Episodes to run.")
+@click.option("--all-starts", is_flag=True, help="Run one episode from every start state of the env's model instead.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seeds the env's first reset.")
+@click.option("--max-steps", type=click.IntRange(min=1), default=1000, show_default=True, help="Step cap per episode.")
+@click.option("--start", metavar="uniform|classic|X,Y", help="Where grid episodes start (default: the env's own).")
+@click.option("--gamma", type=float, default=DEFAULT_GAMMA, show_default=True, help="Discount when compiling a task.")
+@click.option("--constraints", "constraints_text", metavar="A,B",
+              help="Constraints when compiling a task (default: its header, else the bundle's it mentions).")
+@click.option("--no-alphabet", is_flag=True, help="Plan without the env's possible labels (the paper's planner).")
+@click.option("--repeat", is_flag=True, help="Compile the task to start over each time it is achieved.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object (schema smc.run/1) on stdout.")
+@click.option("--render", "render_mode", type=click.Choice(["ansi"]), help="Animate the episodes in the terminal (stderr).")
+@click.option("--delay", type=float, default=0.15, show_default=True, help="Seconds between frames with --render.")
+@click.option("--record", "record_path", type=click.Path(dir_okay=False), metavar="PATH.svg|.png",
+              help="Draw the first episode's path over the env picture.")
+@click.option("--learn", "learn_steps", type=click.IntRange(min=1), metavar="STEPS",
+              help="Few-shot: learn a task Q-function with the skill machine in the behaviour policy (QL-SM).")
+@click.option("--compare-ql", is_flag=True, help="With --learn, also run plain Q-learning on the same budget.")
+@click.option("--eval-every", type=click.IntRange(min=1), default=1000, show_default=True, help="With --learn: evaluate every K steps.")
+@click.option("--curve", "curve_path", type=click.Path(dir_okay=False), metavar="PATH.csv|.json",
+              help="With --learn: write the learning curve here.")
+@click.option("--save-q", "q_path", type=click.Path(dir_okay=False), metavar="PATH.npy",
+              help="With --learn: save the learned Q_T(s, u, a) here.")
+@click.option("--labeller", metavar="MODULE:FUNCTION", help="Label a third-party env with this function.")
+@click.option("--propositions", "propositions_text", metavar="A,B", help="The labeller's propositions.")
+def command(
+    task: str,
+    env_name: str | None,
+    bundle_path: str | None,
+    episodes: int,
+    all_starts: bool,
+    seed: int,
+    max_steps: int,
+    start: str | None,
+    gamma: float,
+    constraints_text: str | None,
+    no_alphabet: bool,
+    repeat: bool,
+    as_json: bool,
+    render_mode: str | None,
+    delay: float,
+    record_path: str | None,
+    learn_steps: int | None,
+    compare_ql: bool,
+    eval_every: int,
+    curve_path: str | None,
+    q_path: str | None,
+    labeller: str | None,
+    propositions_text: str | None,
+) -> None:
+    """Run TASK (.ltl, .sm.json, or a reward-machine file) in an env, zero-shot.
+
+    Compiles a task on the fly with the env's possible labels, executes it
+    with the env's WVF bundle, and prints success, failure and timeout rates,
+    mean steps and mean discounted return, and, where the env has a model,
+    the optimal return from the same starts and the ratio. With --learn,
+    continues few-shot with QL-SM and reports the learning curve.
+    """
+    from smc.envs import make_env, model_of
+    from smc.logic.taskfile import read_task
+    from smc.runtime import check_compatible, execute
+    from smc.runtime.report import summarize
+    from smc.skills import default_bundle, load_bundle
+
+    for flag, value in (("--compare-ql", compare_ql), ("--curve", curve_path), ("--save-q", q_path)):
+        if value and learn_steps is None:
+            raise InputError(f"{flag} needs --learn STEPS")
+    if env_name is None:
+        env_name = read_task(task).env if task.lower().endswith(".ltl") else None
+        if env_name is None:
+            raise InputError("give --env NAME (the task file has no '# env:' header)")
+    propositions = parse_constraints(propositions_text, what="--propositions") if propositions_text else None
+    kwargs = _start_kwargs(start)
+    if render_mode is not None:
+        kwargs["render_mode"] = render_mode
+    env = make_env(env_name, labeller=labeller, propositions=propositions, **kwargs)
+    try:
+        primitives = load_bundle(bundle_path or default_bundle(env_name), env)
+        constraints = parse_constraints(constraints_text) if constraints_text is not None else None
+        sm, warnings = skill_machine_for_env(
+            task, env, bundle_constraints=primitives.constraints, gamma=gamma,
+            constraints=constraints, use_alphabet=not no_alphabet, repeat=repeat,
+        )
+        for message in warnings:
+            warn(message)
+        model = model_of(env)
+        starts = None
+        if all_starts:
+            if model is None:
+                raise InputError(f"--all-starts needs an env with a tabular model; {env_name} has none")
+            starts = list(model.start_states)
+            episodes = len(starts)
+        check_compatible(sm, primitives, env)  # before any progress bar is on screen
+        runner = AnsiAnimation(env, sys.stderr, delay) if render_mode else env
+        with _progress() as progress:
+            bar = progress.add_task("episodes", total=episodes)
+            results = execute(
+                sm, primitives, runner, episodes=episodes, seed=seed, max_steps=max_steps,
+                start_states=starts, record=record_path is not None,
+                on_episode=lambda _: progress.advance(bar),
+            )
+        summary = summarize(results, model=model, machine=sm if model is not None else None)
+        learning = None
+        if learn_steps is not None:
+            learning = _learn(sm, primitives, model, env_name, learn_steps, eval_every, seed, compare_ql)
+        if record_path is not None:
+            _record(env, results[0], record_path)
+        if learning is not None:
+            _write_learning_files(learning, curve_path, q_path)
+    finally:
+        env.close()
+    report = {
+        "schema": "smc.run/1",
+        "task": task,
+        "env": env_name,
+        "bundle": str(bundle_path or default_bundle(env_name)),
+        "formula": None if sm.formula is None else str(sm.formula),
+        "alphabet": sm.plan.alphabet is not None,
+        "summary": summary.to_json(),
+        "learning": None if learning is None else {name: r.to_json() | _curve_facts(r, summary) for name, r in learning.items()},
+    }
+    if as_json:
+        write_output(json.dumps(report, indent=2) + "\n", None)
+        return
+    _print_report(sm, summary, learning, env_name)
+
+
+def _learn(sm: SkillMachine, primitives: Any, model: Any, env_name: str, steps: int, eval_every: int,
+           seed: int, compare_ql: bool) -> dict[str, Any]:
+    from smc.runtime.fewshot import FewShotConfig, learn_few_shot
+
+    if model is None:
+        raise InputError(f"--learn needs an env with a tabular model; {env_name} has none")
+    methods = {"ql-sm": True, **({"ql": False} if compare_ql else {})}
+    results = {}
+    with _progress() as progress:
+        for name, use_sm in methods.items():
+            bar = progress.add_task(f"learning ({name})", total=steps)
+            config = FewShotConfig(steps=steps, eval_every=eval_every, use_skill_machine=use_sm, seed=seed)
+            results[name] = learn_few_shot(
+                sm, primitives, model, config, on_progress=lambda done, bar=bar: progress.update(bar, completed=done)
+            )
+    return results
+
+
+def _curve_facts(result: Any, summary: Any) -> dict[str, Any]:
+    curve = result.curve
+    target = None if summary.optimal_return is None else 0.95 * summary.optimal_return
+    return {
+        "initial_return": curve.mean_return[0],
+        "final_return": curve.mean_return[-1],
+        "steps_to_95_percent_of_optimal": None if target is None else curve.steps_to_reach(target),
+    }
+
+
+def _record(env: gymnasium.Env, episode: Any, path: str) -> None:
+    from smc.viz.grid import draw_grid, save_picture
+
+    cells = [c for c in episode.cells if c is not None]
+    if not cells:
+        raise InputError("--record needs a grid env that reports info['cell']")
+    save_picture(draw_grid(env, agent=cells[-1], path=cells), path)
+
+
+def _write_learning_files(learning: dict[str, Any], curve_path: str | None, q_path: str | None) -> None:
+    main = learning["ql-sm"]
+    if curve_path is not None:
+        if curve_path.lower().endswith(".json"):
+            text = json.dumps({name: r.to_json() for name, r in learning.items()}, indent=2) + "\n"
+        else:
+            header, *rows = main.curve.to_csv().splitlines()
+            lines = ["method," + header]
+            for name, result in learning.items():
+                lines += [f"{name},{row}" for row in result.curve.to_csv().splitlines()[1:]]
+            text = "\n".join(lines) + "\n"
+        write_output(text, curve_path)
+    if q_path is not None:
+        with atomic_writer(q_path, "wb") as handle:
+            np.save(handle, np.asarray(main.q), allow_pickle=False)
+
+
+def _print_report(sm: SkillMachine, summary: Any, learning: dict[str, Any] | None, env_name: str) -> None:
+    console = Console(highlight=False)
+    rows = [
+        ("episodes", str(summary.episodes)),
+        ("success rate", f"{summary.success_rate:.1%}"),
+        ("failure rate", f"{summary.failure_rate:.1%}"),
+        ("timeout rate", f"{summary.timeout_rate:.1%}"),
+        ("mean steps", _fmt(summary.mean_steps)),
+        ("mean discounted return", _fmt(summary.mean_return)),
+    ]
+    if summary.optimal_return is not None:
+        rows += [
+            ("optimal return (same starts)", _fmt(summary.optimal_return)),
+            ("return / optimal", _fmt(summary.return_ratio, 3)),
+        ]
+    if summary.optimal_steps is not None:
+        rows.append(("optimal mean steps", _fmt(summary.optimal_steps)))
+    title = f"{sm.formula if sm.formula is not None else 'task'}  on {env_name}"
+    console.print(_table(title, rows), markup=False)
+    if learning:
+        table = Table(title="few-shot learning", title_justify="left")
+        for header in ("method", "steps", "initial return", "final return", "steps to 95% of optimal"):
+            table.add_column(header, justify="right")
+        for name, result in learning.items():
+            facts = _curve_facts(result, summary)
+            reached = facts["steps_to_95_percent_of_optimal"]
+            table.add_row(name, str(result.config.steps), _fmt(facts["initial_return"]), _fmt(facts["final_return"]),
+                          "-" if reached is None else str(reached))
+        console.print(table, markup=False)

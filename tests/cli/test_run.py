@@ -1,0 +1,185 @@
+"""``smc run`` as a user meets it: the table, JSON, pictures, few-shot, and every bad input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from smc.cli.main import cli
+from smc.envs import make_env
+from smc.skills import save_bundle, value_iteration
+
+ROOT = Path(__file__).resolve().parents[2]
+TASKS = ROOT / "tasks"
+COFFEE = str(TASKS / "office" / "coffee.ltl")
+LAKE = str(TASKS / "frozen-lake" / "goal.ltl")
+LABELLER = "smc.envs.frozenlake:frozenlake_labeller"
+
+
+def run(*args: str):
+    return CliRunner().invoke(cli, ["run", *args], catch_exceptions=False)
+
+
+def summary_of(result) -> dict:
+    assert result.exit_code == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["schema"] == "smc.run/1"
+    return report["summary"]
+
+
+def test_main_job_prints_the_table():
+    result = run(COFFEE, "--env", "office", "--episodes", "20")
+    assert result.exit_code == 0, result.stderr
+    for row in ("success rate", "failure rate", "timeout rate", "mean steps", "mean discounted return",
+                "optimal return (same starts)", "return / optimal"):
+        assert row in result.stdout
+
+
+def test_env_defaults_to_the_task_header():
+    assert summary_of(run(COFFEE, "--episodes", "5", "--json"))["success_rate"] == 1.0
+
+
+@pytest.mark.parametrize(("task", "minimum_ratio"), [("coffee", 0.85), ("patrol", 0.99), ("coffee-mail", 0.6), ("mail", 0.99)])
+def test_office_tasks_from_every_start(task, minimum_ratio):
+    summary = summary_of(run(str(TASKS / "office" / f"{task}.ltl"), "--all-starts", "--json"))
+    assert summary["episodes"] == 94
+    assert summary["success_rate"] == 1.0
+    assert summary["return_ratio"] >= minimum_ratio
+
+
+def test_long_task_on_office_long():
+    summary = summary_of(run(str(TASKS / "office-long" / "long.ltl"), "--episodes", "40", "--seed", "3", "--json"))
+    assert summary["success_rate"] >= 0.95
+
+
+def test_robustness_task_needs_the_alphabet():
+    task = str(TASKS / "office-sink" / "office-until-coffee.ltl")
+    aware = summary_of(run(task, "--all-starts", "--json"))
+    blind = summary_of(run(task, "--all-starts", "--no-alphabet", "--max-steps", "100", "--json"))
+    assert blind["success_rate"] == 0.0
+    assert aware["success_rate"] > 0.5
+    # What still fails is the absorbing coffee: those episodes time out, stuck.
+    assert aware["success_rate"] + aware["timeout_rate"] + aware["failure_rate"] == pytest.approx(1.0)
+
+
+def test_record_draws_the_path(tmp_path):
+    picture = tmp_path / "coffee.png"
+    result = run(COFFEE, "--start", "classic", "--episodes", "1", "--record", str(picture))
+    assert result.exit_code == 0, result.stderr
+    assert picture.read_bytes()[:4] == b"\x89PNG"
+    svg = tmp_path / "coffee.svg"
+    run(COFFEE, "--start", "classic", "--episodes", "1", "--record", str(svg))
+    assert svg.read_text().startswith("<svg") and "polyline" in svg.read_text()
+
+
+def test_render_ansi_animates_on_stderr():
+    result = run(COFFEE, "--start", "classic", "--episodes", "1", "--render", "ansi", "--delay", "0")
+    assert result.exit_code == 0
+    assert result.stderr.count("action ") == 31
+    assert "labels: coffee" in result.stderr
+
+
+def test_few_shot_learning_writes_the_curve_and_q(tmp_path):
+    curve, q = tmp_path / "curve.csv", tmp_path / "q.npy"
+    result = run(COFFEE, "--episodes", "5", "--learn", "4000", "--compare-ql", "--eval-every", "2000",
+                 "--curve", str(curve), "--save-q", str(q), "--json")
+    learning = json.loads(result.stdout)["learning"]
+    assert set(learning) == {"ql-sm", "ql"}
+    assert learning["ql-sm"]["initial_return"] > learning["ql"]["initial_return"] == 0.0
+    lines = curve.read_text().splitlines()
+    assert lines[0] == "method,steps,mean_return,success_rate" and len(lines) == 1 + 2 * 3
+    assert np.load(q, allow_pickle=False).shape == (108, 4, 4)
+
+
+def test_bring_your_own_env_end_to_end(tmp_path):
+    bundle = tmp_path / "lake.wvf"
+    trained = CliRunner().invoke(cli, ["train", "--env", "FrozenLake-v1", "--labeller", LABELLER,
+                                       "--method", "value-iteration", "-o", str(bundle)])
+    assert trained.exit_code == 0, trained.stderr
+    machine = tmp_path / "lake.sm.json"
+    compiled = CliRunner().invoke(cli, ["compile", LAKE, "--env", "frozen-lake", "-o", str(machine)])
+    assert compiled.exit_code == 0, compiled.stderr
+    summary = summary_of(run(str(machine), "--env", "FrozenLake-v1", "--labeller", LABELLER,
+                             "--bundle", str(bundle), "--episodes", "100", "--json"))
+    assert summary["success_rate"] > 0.5 and summary["optimal_return"] is not None
+    assert summary["success_rate"] + summary["failure_rate"] + summary["timeout_rate"] == pytest.approx(1.0)
+
+
+def one_line_error(result, status: int = 2) -> str:
+    assert result.exit_code == status, (result.stdout, result.stderr)
+    assert "Traceback" not in result.stderr
+    first = result.stderr.splitlines()[0]
+    assert first.startswith("smc: error: ")
+    return first
+
+
+def test_bundle_of_another_env(tmp_path):
+    line = one_line_error(run(COFFEE, "--bundle", str(ROOT / "smc" / "bundles" / "four-rooms.wvf")))
+    assert "env" in line
+
+
+def test_bundle_with_other_constraints(tmp_path):
+    env = make_env("office")
+    bundle = save_bundle(value_iteration(env, ()), tmp_path / "plain.wvf")
+    line = one_line_error(run(COFFEE, "--bundle", str(bundle)))
+    assert "constraint 'decoration'" in line
+
+
+def test_task_proposition_the_env_lacks(tmp_path):
+    task = tmp_path / "tea.ltl"
+    task.write_text("F tea\n")
+    line = one_line_error(run(str(task), "--env", "office"))
+    assert "'tea' does not exist in env" in line
+
+
+def test_skill_machine_of_an_unknown_schema(tmp_path):
+    machine = tmp_path / "future.sm.json"
+    CliRunner().invoke(cli, ["compile", COFFEE, "-o", str(machine)])
+    document = json.loads(machine.read_text())
+    document["schema"] = "smc.skill-machine/9"
+    machine.write_text(json.dumps(document))
+    line = one_line_error(run(str(machine), "--env", "office"))
+    assert "schema" in line and "newer" in line
+
+
+def test_zero_episodes():
+    one_line_error(run(COFFEE, "--episodes", "0"))
+
+
+def test_env_is_needed_for_a_machine_file(tmp_path):
+    machine = tmp_path / "coffee.sm.json"
+    CliRunner().invoke(cli, ["compile", COFFEE, "-o", str(machine)])
+    assert "--env" in one_line_error(run(str(machine)))
+
+
+@pytest.mark.parametrize(
+    ("body", "message"),
+    [
+        ("def label(obs, info):\n    raise RuntimeError('boom')\nlabel.propositions = ('goal', 'hole')\n", "boom"),
+        ("def label(obs, info):\n    return {'lava'}\nlabel.propositions = ('goal', 'hole')\n", "lava"),
+    ],
+)
+def test_bad_labellers(tmp_path, body, message):
+    module = tmp_path / "badlabels.py"
+    module.write_text(body)
+    curve = tmp_path / "curve.csv"
+    result = run(LAKE, "--env", "FrozenLake-v1", "--labeller", f"{module}:label",
+                 "--bundle", str(ROOT / "smc" / "bundles" / "frozen-lake.wvf"), "--learn", "100", "--curve", str(curve))
+    assert message in one_line_error(result)
+    assert not curve.exists()
+
+
+def test_learning_options_need_learn():
+    assert "--learn" in one_line_error(run(COFFEE, "--curve", "x.csv"))
+
+
+def test_real_process_has_no_traceback(tmp_path):
+    done = subprocess.run([sys.executable, "-m", "smc", "run", COFFEE, "--episodes", "0"],
+                          capture_output=True, text=True, check=False)
+    assert done.returncode == 2 and "Traceback" not in done.stderr
