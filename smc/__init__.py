@@ -1,4 +1,18 @@
-"""smc: compile LTL tasks into skill machines and execute them zero-shot."""
+"""smc: compile LTL tasks into skill machines and execute them zero-shot.
+
+The pipeline, one call per stage (heavier modules load on first use)::
+
+    import smc
+    sm = smc.compile_task("tasks/office/coffee.ltl")          # task -> skill machine
+    env = smc.make_env("office")
+    primitives = smc.load_bundle(smc.default_bundle("office"), env)
+    episodes = smc.execute(sm, primitives, env, episodes=10, seed=0)
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
 
 from smc._version import __version__
 from smc.errors import InputError, ParseError, SmcError
@@ -13,4 +27,40 @@ __all__ = [
     "SmcError",
     "parse_formula",
     "parse_label",
+    "read_task",
+    "translate",
+    "reward_machine",
+    "compile_task",
+    "load_skill_machine",
+    "dump_skill_machine",
+    "make_env",
+    "load_bundle",
+    "default_bundle",
+    "execute",
+    "learn_few_shot",
 ]
+
+# Lazy re-exports: `import smc` stays cheap for users of the parser alone,
+# while every stage is still one attribute away.
+_LAZY = {
+    "read_task": "smc.logic.taskfile",
+    "translate": "smc.automata",
+    "reward_machine": "smc.machines.reward",
+    "compile_task": "smc.pipeline",
+    "load_skill_machine": "smc.machines.skill",
+    "dump_skill_machine": "smc.machines.skill",
+    "make_env": "smc.envs",
+    "load_bundle": "smc.skills",
+    "default_bundle": "smc.skills",
+    "execute": "smc.runtime",
+    "learn_few_shot": "smc.runtime.fewshot",
+}
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'smc' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value

@@ -51,7 +51,7 @@ class _Group(click.Group):
         except SmcError as error:
             if ctx.obj and ctx.obj.get("debug"):
                 raise
-            raise SmcClickError(error) from None
+            raise SmcClickError(error.with_traceback(None)) from None
         except RecursionError:
             if ctx.obj and ctx.obj.get("debug"):
                 raise
