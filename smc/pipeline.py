@@ -25,6 +25,7 @@ from typing import Any
 
 from smc.automata import DEFAULT_MAX_STATES, DFA, check_task, translate
 from smc.errors import FormatError, InputError
+from smc.fileio import read_bytes
 from smc.logic.formula import Formula, propositions
 from smc.logic.taskfile import Task, decode_task, parse_name_list, parse_task, read_task
 from smc.machines.formats import load_machine
@@ -97,15 +98,7 @@ def input_kind(path: str) -> str:
 
 
 def _read_text(path: str) -> str:
-    try:
-        data = Path(path).read_bytes()
-    except FileNotFoundError:
-        raise InputError("no such file", file=path) from None
-    except IsADirectoryError:
-        raise InputError("is a directory, expected a file", file=path) from None
-    except OSError as error:
-        raise InputError(f"cannot read: {error.strerror}", file=path) from None
-    return decode_task(data, path)
+    return decode_task(read_bytes(path), path)
 
 
 def text_compile_input(text: str, file: str = "<formula>") -> CompileInput:

@@ -2,18 +2,14 @@
 
 from __future__ import annotations
 
-import contextlib
-import os
 import sys
-import tempfile
-from collections.abc import Iterator
-from pathlib import Path
 from typing import IO
 
 import click
 from rich.console import Console
 
-from smc.errors import InputError, SmcError
+from smc.errors import SmcError
+from smc.fileio import atomic_writer
 
 __all__ = [
     "stderr",
@@ -54,29 +50,6 @@ class SmcClickError(click.ClickException):
 
     def show(self, file: IO[str] | None = None) -> None:
         report_error(self.error)
-
-
-@contextlib.contextmanager
-def atomic_writer(path: str | Path, mode: str = "w") -> Iterator[IO]:
-    """Open a temporary file next to ``path``; rename it over ``path`` on success.
-
-    A failure (an exception, Ctrl-C) removes the temporary file, so a command
-    never leaves a half-written output behind.
-    """
-    target = Path(path)
-    directory = target.parent if str(target.parent) else Path(".")
-    if not directory.is_dir():
-        raise InputError(f"cannot write {target}: directory {directory} does not exist")
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
-    try:
-        encoding = None if "b" in mode else "utf-8"
-        with os.fdopen(fd, mode, encoding=encoding) as handle:
-            yield handle
-        os.replace(tmp_name, target)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp_name)
-        raise
 
 
 def write_output(text: str, output: str | None) -> None:

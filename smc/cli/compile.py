@@ -21,7 +21,6 @@ from smc.automata import DEFAULT_MAX_STATES
 from smc.automata.hoa import to_hoa
 from smc.cli.common import warn, write_output
 from smc.errors import InputError
-from smc.logic.formula import propositions
 from smc.logic.taskfile import decode_task
 from smc.machines.explain import explain
 from smc.machines.formats import dump_dfa, dump_reward_machine

@@ -13,7 +13,7 @@ from smc.cli import viz as viz_cmd
 from smc.cli import envs
 from smc.cli import train
 from smc.cli import run as run_cmd
-from smc.cli.common import SmcClickError, report_error
+from smc.cli.common import SmcClickError
 from smc.errors import SmcError
 
 __all__ = ["cli", "main"]

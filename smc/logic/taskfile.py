@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from smc.errors import InputError, ParseError
+from smc.fileio import read_bytes
 from smc.logic.formula import Formula, propositions
 from smc.logic.parser import _displayable, parse_formula
 
@@ -117,15 +118,7 @@ def read_task(path: str | Path) -> Task:
         ParseError: the formula is malformed, missing, or there are two.
     """
     name = str(path)
-    try:
-        data = Path(path).read_bytes()
-    except FileNotFoundError:
-        raise InputError("no such file", file=name) from None
-    except IsADirectoryError:
-        raise InputError("is a directory, expected a task file", file=name) from None
-    except OSError as error:
-        raise InputError(f"cannot read: {error.strerror}", file=name) from None
-    return parse_task(decode_task(data, name), name)
+    return parse_task(decode_task(read_bytes(path), name), name)
 
 
 def decode_task(data: bytes, name: str = "<stdin>") -> str:

@@ -20,7 +20,6 @@ from typing import Any, Literal
 import yaml
 
 from smc._version import __version__
-from smc.errors import FormatError
 from smc.logic.boolexpr import BoolExpr, to_string
 from smc.logic.formula import Formula
 from smc.logic.parser import parse_formula, parse_label

@@ -14,7 +14,8 @@ from typing import Any, TypeVar
 
 import yaml
 
-from smc.errors import FormatError, InputError, SmcError
+from smc.errors import FormatError, SmcError
+from smc.fileio import read_bytes
 
 __all__ = ["Fields", "read_document", "check_schema"]
 
@@ -25,13 +26,9 @@ def read_document(path: str | Path) -> Any:
     """Parse a JSON (or, by suffix ``.yaml``/``.yml``, YAML) file, with positioned errors."""
     name = str(path)
     try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError("no such file", file=name) from None
+        text = read_bytes(path).decode("utf-8")
     except UnicodeDecodeError:
         raise FormatError("not UTF-8 text", file=name) from None
-    except OSError as error:
-        raise InputError(f"cannot read: {error.strerror}", file=name) from None
     if name.endswith((".yaml", ".yml")):
         try:
             return yaml.safe_load(text)

@@ -21,11 +21,8 @@ Example:
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import io
-import os
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,6 +32,7 @@ from xml.sax.saxutils import escape, quoteattr
 from PIL import Image, ImageDraw, ImageFont
 
 from smc.errors import InputError
+from smc.fileio import atomic_writer
 
 if TYPE_CHECKING:
     from smc.envs.grid import Cell, GridLayout
@@ -430,15 +428,5 @@ def save_picture(picture: Image.Image | Drawing, path: str | Path) -> None:
         data = buffer.getvalue()
     else:
         raise InputError(f"cannot write {target}: picture files end in .png or .svg")
-    directory = target.parent
-    if not directory.is_dir():
-        raise InputError(f"cannot write {target}: directory {directory} does not exist")
-    fd, temporary = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(data)
-        os.replace(temporary, target)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(temporary)
-        raise
+    with atomic_writer(target, "wb") as handle:
+        handle.write(data)
