@@ -52,7 +52,8 @@ class FewShotConfig:
     epsilon: float = 0.5
     """Exploration rate of the epsilon-greedy behaviour policy (the paper's 0.5)."""
     eval_every: int = 1_000
-    """Evaluate the greedy policy every this many steps (and once before learning)."""
+    """Evaluate the greedy policy every this many steps (and once before learning,
+    and once after the last step when ``steps`` is not a multiple)."""
     max_episode_steps: int = 1_000
     """Learning episodes are cut after this many steps (the office's time limit)."""
     eval_max_steps: int = 200
@@ -223,6 +224,9 @@ def learn_few_shot(
     delta = (1.0 - gamma) * skill_value_table(sm, primitives) if config.use_skill_machine else None
     q = np.zeros((model.n_states, sm.states, model.n_actions))
     rng = np.random.default_rng(config.seed)
+    # Evaluation draws from its own stream, so how often the curve is measured
+    # never changes what is learned.
+    eval_rng = np.random.default_rng(np.random.SeedSequence(config.seed, spawn_key=(1,)))
     n_actions = model.n_actions
 
     def choose(s: np.ndarray, u: np.ndarray, c: np.ndarray) -> np.ndarray:
@@ -236,7 +240,7 @@ def learn_few_shot(
             product, sm, choose,
             max_steps=config.eval_max_steps,
             episodes_per_start=config.eval_episodes_per_start,
-            rng=rng,
+            rng=eval_rng,
         )
 
     curve_steps, curve_returns, curve_success = [0], [], []
@@ -258,7 +262,12 @@ def learn_few_shot(
             s = int(product.starts[int(pick * len(product.starts))])
             u, c, t, done = sm.initial, 0, 0, False
         if explore < config.epsilon:
-            a = int(dice * n_actions)
+            scaled = dice * n_actions
+            a = min(int(scaled), n_actions - 1)
+            # The transition needs a draw independent of the action: the
+            # fractional part is uniform on [0, 1) whatever ``a`` is (reusing
+            # ``dice`` itself would tie each random action to one successor).
+            dice = scaled - a
         else:
             row = gamma * q[s, u]
             if delta is not None:
@@ -281,6 +290,13 @@ def learn_few_shot(
             curve_success.append(success)
             if on_progress is not None:
                 on_progress(step)
+    if config.steps % config.eval_every:  # the curve always ends at the learned Q_T
+        value, success = evaluate()
+        curve_steps.append(config.steps)
+        curve_returns.append(value)
+        curve_success.append(success)
+        if on_progress is not None:
+            on_progress(config.steps)
     q.setflags(write=False)
     curve = LearningCurve(tuple(curve_steps), tuple(curve_returns), tuple(curve_success))
     return FewShotResult(curve=curve, q=q, config=config)

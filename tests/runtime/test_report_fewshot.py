@@ -141,3 +141,47 @@ def test_plain_q_learning_learns_too(office):
     result = learn_few_shot(sm, primitives, model,
                             FewShotConfig(steps=30_000, eval_every=10_000, seed=0, use_skill_machine=False))
     assert result.curve.mean_return[0] == 0.0 and result.curve.mean_return[-1] > 0.2
+
+
+def test_exploration_samples_transitions_independently_of_the_random_action():
+    # Regression: the draw that picked a random action also picked its
+    # successor, so exploring action 0 here always "slipped" back to the start
+    # and Q-learning never saw the goal (Q stayed 0).
+    from types import SimpleNamespace
+
+    from smc.envs.model import TabularModel
+    from smc.pipeline import build_skill_machine, text_compile_input
+
+    transitions = np.zeros((2, 2, 2))
+    transitions[0, 0] = [0.5, 0.5]  # action 0: half the time to the goal
+    transitions[0, 1] = [1.0, 0.0]  # action 1: stay
+    transitions[1, :, 1] = 1.0
+    model = TabularModel(transitions, [frozenset(), frozenset({"goal"})], [0], np.array([False, True]), ("goal",))
+    sm, _ = build_skill_machine(text_compile_input("F goal"))
+    bundle = SimpleNamespace(n_states=2, n_actions=2, constraints=())
+    config = FewShotConfig(steps=20_000, epsilon=1.0, learning_rate=0.02, eval_every=5000, use_skill_machine=False)
+    q = learn_few_shot(sm, bundle, model, config).q[0, sm.initial]
+    optimal = 0.5 / (1 - 0.5 * sm.gamma)  # Q*(start, 0) = 0.5 + 0.5 gamma Q*(start, 0)
+    assert q[0] == pytest.approx(optimal, abs=0.1)
+    assert q[1] == pytest.approx(sm.gamma * optimal, abs=0.1)
+
+
+def test_evaluation_does_not_change_what_is_learned(office):
+    # Regression: evaluation drew from the learner's random stream, so
+    # --eval-every changed the learned Q_T and the curve itself.
+    _, model, primitives = office
+    sm = machine(office, "coffee")
+    often = learn_few_shot(sm, primitives, model, FewShotConfig(steps=10_000, eval_every=2500, seed=2))
+    rarely = learn_few_shot(sm, primitives, model, FewShotConfig(steps=10_000, eval_every=5000, seed=2))
+    assert np.array_equal(often.q, rarely.q)
+    assert often.curve.mean_return[::2] == rarely.curve.mean_return
+
+
+def test_curve_ends_at_the_last_step(office):
+    # Regression: with steps not a multiple of eval_every the curve stopped at
+    # the last multiple, so "final return" was not that of the learned Q_T.
+    _, model, primitives = office
+    sm = machine(office, "coffee")
+    result = learn_few_shot(sm, primitives, model, FewShotConfig(steps=1500, eval_every=1000))
+    assert result.curve.steps == (0, 1000, 1500)
+    assert len(result.curve.mean_return) == len(result.curve.success_rate) == 3
