@@ -99,7 +99,7 @@ def _fmt(value: float | None, digits: int = 4) -> str:
 @click.option("--repeat", is_flag=True, help="Compile the task to start over each time it is achieved.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object (schema smc.run/1) on stdout.")
 @click.option("--render", "render_mode", type=click.Choice(["ansi"]), help="Animate the episodes in the terminal (stderr).")
-@click.option("--delay", type=float, default=0.15, show_default=True, help="Seconds between frames with --render.")
+@click.option("--delay", type=click.FloatRange(min=0), default=0.15, show_default=True, help="Seconds between frames with --render.")
 @click.option("--record", "record_path", type=click.Path(dir_okay=False), metavar="PATH.svg|.png",
               help="Draw the first episode's path over the env picture.")
 @click.option("--learn", "learn_steps", type=click.IntRange(min=1), metavar="STEPS",
@@ -154,6 +154,7 @@ def command(
     for flag, value in (("--compare-ql", compare_ql), ("--curve", curve_path), ("--save-q", q_path)):
         if value and learn_steps is None:
             raise InputError(f"{flag} needs --learn STEPS")
+    _check_outputs(record_path, curve_path, q_path)  # before any work, so no output is left half done
     if env_name is None:
         env_name = read_task(task).env if task.lower().endswith(".ltl") else None
         if env_name is None:
@@ -190,8 +191,10 @@ def command(
             )
         summary = summarize(results, model=model, machine=sm if model is not None else None)
         learning = None
+        learning_optimum = None
         if learn_steps is not None:
             learning = _learn(sm, primitives, model, env_name, learn_steps, eval_every, seed, compare_ql)
+            learning_optimum = _learning_optimum(model, sm)
         if record_path is not None:
             _record(env, results[0], record_path)
         if learning is not None:
@@ -206,12 +209,14 @@ def command(
         "formula": None if sm.formula is None else str(sm.formula),
         "alphabet": sm.plan.alphabet is not None,
         "summary": summary.to_json(),
-        "learning": None if learning is None else {name: r.to_json() | _curve_facts(r, summary) for name, r in learning.items()},
+        "learning": None if learning is None else {
+            name: r.to_json() | _curve_facts(r, learning_optimum) for name, r in learning.items()
+        },
     }
     if as_json:
         write_output(json.dumps(report, indent=2) + "\n", None)
         return
-    _print_report(sm, summary, learning, env_name)
+    _print_report(sm, summary, learning, learning_optimum, env_name)
 
 
 def _learn(sm: SkillMachine, primitives: Any, model: Any, env_name: str, steps: int, eval_every: int,
@@ -232,9 +237,30 @@ def _learn(sm: SkillMachine, primitives: Any, model: Any, env_name: str, steps: 
     return results
 
 
-def _curve_facts(result: Any, summary: Any) -> dict[str, Any]:
+def _check_outputs(record_path: str | None, curve_path: str | None, q_path: str | None) -> None:
+    from pathlib import Path
+
+    for path in (record_path, curve_path, q_path):
+        if path is None:
+            continue
+        directory = Path(path).parent
+        if not directory.is_dir():
+            raise InputError(f"cannot write {path}: directory {directory} does not exist")
+    if record_path is not None and Path(record_path).suffix.lower() not in (".png", ".svg"):
+        raise InputError(f"cannot write {record_path}: picture files end in .png or .svg")
+
+
+def _learning_optimum(model: Any, sm: SkillMachine) -> float:
+    """The mean optimal return over every start state: what the learning curve is measured over."""
+    from smc.runtime.report import optimal_returns
+
+    values, _ = optimal_returns(model, sm, model.start_states)
+    return float(values.mean())
+
+
+def _curve_facts(result: Any, optimum: float | None) -> dict[str, Any]:
     curve = result.curve
-    target = None if summary.optimal_return is None else 0.95 * summary.optimal_return
+    target = None if optimum is None else 0.95 * optimum
     return {
         "initial_return": curve.mean_return[0],
         "final_return": curve.mean_return[-1],
@@ -268,7 +294,8 @@ def _write_learning_files(learning: dict[str, Any], curve_path: str | None, q_pa
             np.save(handle, np.asarray(main.q), allow_pickle=False)
 
 
-def _print_report(sm: SkillMachine, summary: Any, learning: dict[str, Any] | None, env_name: str) -> None:
+def _print_report(sm: SkillMachine, summary: Any, learning: dict[str, Any] | None, learning_optimum: float | None,
+                  env_name: str) -> None:
     console = Console(highlight=False)
     rows = [
         ("episodes", str(summary.episodes)),
@@ -292,7 +319,7 @@ def _print_report(sm: SkillMachine, summary: Any, learning: dict[str, Any] | Non
         for header in ("method", "steps", "initial return", "final return", "steps to 95% of optimal"):
             table.add_column(header, justify="right")
         for name, result in learning.items():
-            facts = _curve_facts(result, summary)
+            facts = _curve_facts(result, learning_optimum)
             reached = facts["steps_to_95_percent_of_optimal"]
             table.add_row(name, str(result.config.steps), _fmt(facts["initial_return"]), _fmt(facts["final_return"]),
                           "-" if reached is None else str(reached))

@@ -183,3 +183,40 @@ def test_real_process_has_no_traceback(tmp_path):
     done = subprocess.run([sys.executable, "-m", "smc", "run", COFFEE, "--episodes", "0"],
                           capture_output=True, text=True, check=False)
     assert done.returncode == 2 and "Traceback" not in done.stderr
+
+
+def test_negative_delay_is_a_usage_error():
+    # Regression: time.sleep(-1) raised ValueError with a traceback.
+    assert "--delay" in one_line_error(run(COFFEE, "--episodes", "1", "--render", "ansi", "--delay", "-1"))
+
+
+def test_a_bad_output_path_leaves_no_other_output(tmp_path):
+    # Regression: the picture was written, then the curve's missing directory failed.
+    picture = tmp_path / "path.svg"
+    result = run(COFFEE, "--episodes", "1", "--record", str(picture), "--learn", "100",
+                 "--curve", str(tmp_path / "missing" / "curve.csv"))
+    assert "does not exist" in one_line_error(result)
+    assert not picture.exists()
+    assert ".png or .svg" in one_line_error(run(COFFEE, "--episodes", "1", "--record", str(tmp_path / "path.jpg")))
+
+
+def test_steps_to_95_percent_uses_the_optimum_the_curve_is_measured_on():
+    # Regression: the target was 95% of the optimum from the episodes' starts
+    # (here one start), but the curve is the mean over every start state, so
+    # the target could be out of reach (None) or too easy.
+    from smc.envs import model_of
+    from smc.envs.solve import solve
+    from smc.pipeline import skill_machine_for_env
+    from smc.runtime.fewshot import LearningCurve
+    from smc.skills import default_bundle, load_bundle
+
+    result = run(COFFEE, "--episodes", "1", "--seed", "3", "--learn", "20000", "--json")
+    report = json.loads(result.stdout)
+    env = make_env("office")
+    sm, _ = skill_machine_for_env(COFFEE, env, bundle_constraints=load_bundle(default_bundle("office"), env).constraints)
+    optimum = float(solve(model_of(env), sm, sm.gamma).values.mean())
+    assert report["summary"]["optimal_return"] > optimum  # one lucky start: an easier-looking task
+    learned = report["learning"]["ql-sm"]
+    curve = LearningCurve(tuple(learned["steps"]), tuple(learned["mean_return"]), tuple(learned["success_rate"]))
+    assert learned["steps_to_95_percent_of_optimal"] == curve.steps_to_reach(0.95 * optimum)
+    assert learned["steps_to_95_percent_of_optimal"] is not None
