@@ -97,6 +97,11 @@ def broken(edit) -> dict:
         (lambda d: d["plans"][1].update(state=0), "plans[1].state: state 0 has two plans"),
         (lambda d: d.update(constraints=["tea"]), "constraints: 'tea' is not one of the propositions"),
         (lambda d: d.update(alphabet=[["coffee"], 3]), "alphabet"),
+        # Regressions: these were accepted.
+        (lambda d: d["terminal"].append({"state": 2, "kind": "reject"}), r"terminal[2].state: state 2 is listed twice"),
+        (lambda d: d["plans"][0].update(sigma_p="tea"), "plans[0].sigma_p: tea is not a proposition"),
+        (lambda d: d["plans"][0].update(sigma_c="@decoration"), "plans[0].sigma_c: @decoration is not a proposition"),
+        (lambda d: d["plans"][0].update(best_edge=4), "plans[0].best_edge: edge 4 does not leave state 0"),
     ],
 )
 def test_loader_names_the_bad_field(edit, message):
