@@ -230,6 +230,8 @@ def parse_skill_machine(data: Any, file: str = "<string>") -> SkillMachine:
         kind = entry.get("kind", str)
         if kind not in ("accept", "reject"):
             raise entry.fail("kind", f"expected 'accept' or 'reject', got {kind!r}")
+        if state in terminal:
+            raise entry.fail("state", f"state {state} is listed twice")
         terminal.add(state)
         if kind == "accept":
             accepting.add(state)
@@ -274,10 +276,18 @@ def parse_skill_machine(data: Any, file: str = "<string>") -> SkillMachine:
         best_edge = entry.get("best_edge", int)
         if not -1 <= best_edge < len(edges):
             raise entry.fail("best_edge", f"edge {best_edge} does not exist")
+        if best_edge >= 0 and edges[best_edge].source != state:
+            raise entry.fail("best_edge", f"edge {best_edge} does not leave state {state}")
+        labels = {}
+        for key in ("sigma_p", "sigma_c"):
+            labels[key] = entry.convert(key, _label)
+            stray = [v for v in _variables(labels[key]) if v.name not in propositions or v.is_constraint]
+            if stray:
+                raise entry.fail(key, f"{'@' if stray[0].is_constraint else ''}{stray[0].name} is not a proposition of the machine")
         state_plans[state] = StatePlan(
             state=state,
-            sigma_p=entry.convert("sigma_p", _label),
-            sigma_c=entry.convert("sigma_c", _label),
+            sigma_p=labels["sigma_p"],
+            sigma_c=labels["sigma_c"],
             skill=skill,
             value=entry.get("value", float),
             best_edge=best_edge,
