@@ -23,6 +23,7 @@ from smc.errors import InputError
 from smc.skills.bundle import (
     MANIFEST,
     Primitives,
+    check_bundle_target,
     fingerprint_of,
     load_bundle,
     read_learner_state,
@@ -153,6 +154,7 @@ def command(
     if chosen is None:
         chosen = suggested_constraints_of(env)
     target = Path(output or _default_output(env_name))
+    check_bundle_target(target)  # before training, not after it: a bad -o must not waste the run
     model = model_of(env)
 
     if method == "value-iteration":

@@ -61,6 +61,7 @@ import contextlib
 import hashlib
 import io
 import json
+import lzma
 import os
 import shutil
 import tempfile
@@ -334,6 +335,21 @@ def _file_entry(data: bytes) -> dict[str, Any]:
     return {"sha256": "sha256:" + hashlib.sha256(data).hexdigest(), "bytes": len(data)}
 
 
+def check_bundle_target(path: str | Path) -> Path:
+    """Refuse a bundle path :func:`save_bundle` could not write, before any work is done.
+
+    The parent directory must exist, and ``path`` must be absent or a bundle
+    (a directory with a ``manifest.json``), which is then replaced.
+    """
+    target = Path(path)
+    parent = target.parent if str(target.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(f"cannot write {target}: directory {parent} does not exist")
+    if target.exists() and not (target.is_dir() and (target / MANIFEST).is_file()):
+        raise InputError(f"cannot write {target}: it exists and is not a WVF bundle (no {MANIFEST})")
+    return target
+
+
 def save_bundle(
     primitives: Primitives,
     path: str | Path,
@@ -352,12 +368,8 @@ def save_bundle(
         path: the bundle directory (conventionally ``NAME.wvf``).
         learner_state: extra arrays for ``--resume`` (written as ``learner.npz``).
     """
-    target = Path(path)
-    parent = target.parent if str(target.parent) else Path(".")
-    if not parent.is_dir():
-        raise InputError(f"cannot write {target}: directory {parent} does not exist")
-    if target.exists() and not (target.is_dir() and (target / MANIFEST).is_file()):
-        raise InputError(f"cannot write {target}: it exists and is not a WVF bundle (no {MANIFEST})")
+    target = check_bundle_target(path)
+    parent = target.parent
     files = {ARRAYS: _npz_bytes({"q_max": primitives.q_max, "q_min": primitives.q_min})}
     if learner_state is not None:
         files[LEARNER] = _npz_bytes(learner_state)
@@ -426,6 +438,8 @@ def _names(manifest: Mapping[str, Any], name: str, where: str) -> tuple[str, ...
 def _read_npz(path: Path, expected: Mapping[str, Any], where: str) -> dict[str, np.ndarray]:
     data = path.read_bytes()
     entry = expected
+    if not isinstance(entry, Mapping):
+        raise FormatError(f"manifest field 'files.{path.name}' must be an object with sha256 and bytes", file=where)
     if len(data) != entry.get("bytes") or "sha256:" + hashlib.sha256(data).hexdigest() != entry.get("sha256"):
         raise FormatError(
             f"{path.name} does not match its sha256 in the manifest (truncated or modified)",
@@ -435,7 +449,7 @@ def _read_npz(path: Path, expected: Mapping[str, Any], where: str) -> dict[str, 
     try:
         with np.load(io.BytesIO(data), allow_pickle=False) as archive:
             return {name: archive[name] for name in archive.files}
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as error:
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError, lzma.LZMAError) as error:
         raise FormatError(f"{path.name} is not a readable .npz archive: {error}", file=where) from None
 
 

@@ -56,6 +56,12 @@ from smc.skills.primitive import TaskPrimitive
 
 __all__ = ["GoalQLearner", "QLearningConfig"]
 
+#: The arrays of :meth:`GoalQLearner.state` (``learner.npz``).
+_STATE_ARRAYS = (
+    "scalars", "q_max", "q_min", "label_id", "terminal",
+    "replay_states", "replay_actions", "replay_next", "replay_terminal",
+)
+
 
 @dataclass(frozen=True)
 class QLearningConfig:
@@ -382,22 +388,54 @@ class GoalQLearner:
 
     @classmethod
     def restore(cls, env: gymnasium.Env, state: dict[str, np.ndarray], *, where: str = "learner.npz") -> GoalQLearner:
-        """A learner continuing from :meth:`state` (checked against ``env``)."""
+        """A learner continuing from :meth:`state` (checked against ``env``).
+
+        Everything is validated before use (names, shapes, index ranges, the
+        generator state), so a modified ``learner.npz`` is refused with a
+        :class:`FormatError` instead of failing later or being half-used.
+        """
+        missing = [name for name in _STATE_ARRAYS if name not in state]
+        if missing:
+            raise FormatError(f"learner state lacks the array {missing[0]!r}", file=where)
         try:
             scalars = json.loads(str(state["scalars"][()]))
             config = QLearningConfig(**scalars["config"])
             learner = cls(env, scalars["constraints"], config, seed=scalars["seed"])
-        except (KeyError, TypeError, ValueError) as error:
+            version, fingerprint = scalars.get("version"), scalars["fingerprint"]
+            label_sets = [frozenset(s) for s in scalars["label_sets"]]
+            if any(not isinstance(name, str) for s in scalars["label_sets"] for name in s):
+                raise ValueError("label sets must hold names")
+            size, position = int(scalars["replay_size"]), int(scalars["replay_position"])
+            steps, episodes = int(scalars["steps"]), int(scalars["episodes"])
+            learner.rng.bit_generator.state = scalars["rng"]
+        except (KeyError, TypeError, ValueError, AttributeError) as error:
             raise FormatError(f"learner state is malformed: {error}", file=where) from None
-        if scalars.get("version") != 1:
+        if version != 1:
             raise FormatError("learner state has an unknown version", file=where)
-        if scalars["fingerprint"] != learner.fingerprint.digest:
+        if fingerprint != learner.fingerprint.digest:
             raise FormatError("learner state belongs to another env", file=where)
-        label_sets = [frozenset(s) for s in scalars["label_sets"]]
+        known = frozenset(learner.fingerprint.propositions)
+        if len(set(label_sets)) != len(label_sets) or any(not labels <= known for labels in label_sets):
+            raise FormatError("learner state label sets are repeated or name unknown propositions", file=where)
         g = len(label_sets) * learner.k
         expected = (learner.n_states, learner.k, g, learner.n_actions)
         if state["q_max"].shape != expected or state["q_min"].shape != expected or state["label_id"].shape != (learner.n_states,):
             raise FormatError(f"learner state arrays do not have shape {expected}", file=where)
+        if state["terminal"].shape != (learner.n_states,):
+            raise FormatError(f"learner state 'terminal' does not have shape ({learner.n_states},)", file=where)
+        label_id = state["label_id"]
+        if label_id.dtype.kind not in "iu" or label_id.size and not (-1 <= label_id.min() and label_id.max() < len(label_sets)):
+            raise FormatError("learner state 'label_id' names label sets it does not have", file=where)
+        replay = [state[name] for name in ("replay_states", "replay_actions", "replay_next", "replay_terminal")]
+        if not (0 <= size <= config.replay_capacity and 0 <= position < config.replay_capacity) or any(
+            array.shape != (size,) for array in replay
+        ):
+            raise FormatError("learner state replay buffer is inconsistent", file=where)
+        for array, bound in ((replay[0], learner.n_states), (replay[1], learner.n_actions), (replay[2], learner.n_states)):
+            if array.dtype.kind not in "iu" or size and not (0 <= array.min() and array.max() < bound):
+                raise FormatError("learner state replay buffer holds states or actions out of range", file=where)
+        if steps < 0 or episodes < 0:
+            raise FormatError("learner state has negative step or episode counts", file=where)
         while learner._capacity < len(label_sets):
             learner._capacity *= 2
         shape = (learner.n_states, learner.k, learner._capacity * learner.k, learner.n_actions)
@@ -406,18 +444,14 @@ class GoalQLearner:
         learner.q_min[:, :, :g, :] = state["q_min"]
         learner.label_sets = label_sets
         learner._label_index = {labels: i for i, labels in enumerate(label_sets)}
-        learner.label_id = state["label_id"].astype(np.int64)
+        learner.label_id = label_id.astype(np.int64)
         learner.terminal = state["terminal"].astype(bool)
         for i in np.flatnonzero(learner.label_id >= 0):
             learner.bits[i] = learner.space.bits(label_sets[learner.label_id[i]])
-        size = int(scalars["replay_size"])
-        if size > config.replay_capacity or state["replay_states"].shape != (size,):
-            raise FormatError("learner state replay buffer is inconsistent", file=where)
-        learner.replay_states[:size] = state["replay_states"]
-        learner.replay_actions[:size] = state["replay_actions"]
-        learner.replay_next[:size] = state["replay_next"]
-        learner.replay_terminal[:size] = state["replay_terminal"]
-        learner.replay_size, learner.replay_position = size, int(scalars["replay_position"])
-        learner.steps, learner.episodes = int(scalars["steps"]), int(scalars["episodes"])
-        learner.rng.bit_generator.state = scalars["rng"]
+        learner.replay_states[:size] = replay[0]
+        learner.replay_actions[:size] = replay[1]
+        learner.replay_next[:size] = replay[2]
+        learner.replay_terminal[:size] = replay[3]
+        learner.replay_size, learner.replay_position = size, position
+        learner.steps, learner.episodes = steps, episodes
         return learner

@@ -132,6 +132,28 @@ def test_tampered_arrays_refused_even_with_a_matching_file_hash(bundle):
         load_bundle(bundle)
 
 
+def test_corrupt_archive_with_a_matching_file_hash_refused(bundle):
+    # Damage the LZMA stream of a member and fix up the file hash: reading the
+    # member fails inside the decompressor, which must still be a FormatError.
+    import io
+    import zipfile
+
+    from smc.skills.bundle import _file_entry
+
+    data = bytearray((bundle / "arrays.npz").read_bytes())
+    with zipfile.ZipFile(io.BytesIO(bytes(data))) as archive:
+        member = archive.infolist()[0]
+    start = member.header_offset + 30 + len(member.filename) + len(member.extra) + 20
+    for i in range(start, start + 40):
+        data[i] ^= 0x5A
+    (bundle / "arrays.npz").write_bytes(bytes(data))
+    manifest = _manifest(bundle)
+    manifest["files"]["arrays.npz"] = _file_entry(bytes(data))
+    _write_manifest(bundle, manifest)
+    with pytest.raises(FormatError, match="not a readable .npz archive"):
+        load_bundle(bundle)
+
+
 @pytest.mark.parametrize(
     ("edit", "message"),
     [
@@ -145,6 +167,7 @@ def test_tampered_arrays_refused_even_with_a_matching_file_hash(bundle):
         (lambda m: m["arrays"]["q_min"].update(dtype="float64"), "dtype"),
         (lambda m: m["goals"].reverse(), "bundle order"),
         (lambda m: m.update(partial="no"), "'partial' has the wrong type"),
+        (lambda m: m["files"].update({"arrays.npz": "sha256:0"}), "'files.arrays.npz' must be an object"),
     ],
 )
 def test_manifest_damage_refused(bundle, edit, message):

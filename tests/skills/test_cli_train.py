@@ -103,6 +103,24 @@ def test_bad_input_exits_2(tmp_path, monkeypatch, args, message):
     assert not list(tmp_path.iterdir())
 
 
+@pytest.mark.parametrize("where", ["missing/out.wvf", "file.txt", "plain-dir"])
+def test_bad_output_is_refused_before_training(tmp_path, monkeypatch, where):
+    # An unwritable -o used to surface only at the first write, after the
+    # whole (possibly hours-long) run.
+    (tmp_path / "file.txt").write_text("keep me")
+    (tmp_path / "plain-dir").mkdir()
+    from smc.skills import GoalQLearner
+
+    def no_training(*args, **kwargs):
+        raise AssertionError("trained although the output cannot be written")
+
+    monkeypatch.setattr(GoalQLearner, "run", no_training)
+    result = CliRunner().invoke(cli, ["train", "--env", "office", "--steps", "1000", "-o", str(tmp_path / where)])
+    assert result.exit_code == 2, result.output
+    assert "cannot write" in result.stderr
+    assert (tmp_path / "file.txt").read_text() == "keep me" and not list((tmp_path / "plain-dir").iterdir())
+
+
 def test_resume_needs_more_steps(tmp_path):
     out = tmp_path / "fr.wvf"
     assert _run("train", "--env", "four-rooms", "--steps", "1000", "-o", str(out)).exit_code == 0

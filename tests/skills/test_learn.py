@@ -123,3 +123,35 @@ class _Boxed(gymnasium.Env):
     observation_space = gymnasium.spaces.Box(0.0, 1.0, (2,))
     action_space = gymnasium.spaces.Discrete(2)
     propositions = ("p",)
+
+
+def _scalars(state, **changes):
+    import json
+
+    scalars = json.loads(str(state["scalars"][()]))
+    scalars.update(changes)
+    return np.array(json.dumps(scalars))
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda s: s.pop("q_min"), "lacks the array 'q_min'"),
+        (lambda s: s.update(terminal=np.zeros(3, dtype=bool)), "'terminal' does not have shape"),
+        (lambda s: s.update(label_id=s["label_id"] + 100), "'label_id' names label sets"),
+        (lambda s: s.update(replay_next=s["replay_next"] + 1000), "out of range"),
+        (lambda s: s.update(replay_actions=s["replay_actions"][:5]), "replay buffer is inconsistent"),
+        (lambda s: s.update(scalars=_scalars(s, replay_position=10**9)), "replay buffer is inconsistent"),
+        (lambda s: s.update(scalars=_scalars(s, rng={"bit_generator": "MT19937"})), "malformed"),
+        (lambda s: s.update(scalars=_scalars(s, label_sets=[["nope"]])), "unknown propositions"),
+    ],
+)
+def test_restore_refuses_a_modified_state(edit, message):
+    # learner.npz is hash-checked, but a consistent edit (hash fixed up) must
+    # still be refused with a FormatError, never an IndexError or half-used.
+    learner = GoalQLearner(make_env("office"), ("decoration",), seed=0)
+    learner.run(300)
+    state = {k: np.array(v) for k, v in learner.state().items()}
+    edit(state)
+    with pytest.raises(FormatError, match=message):
+        GoalQLearner.restore(make_env("office"), state)
