@@ -37,6 +37,12 @@ def read_bytes(path: str | Path) -> bytes:
         raise InputError(f"cannot read: {error.strerror}", file=name) from None
 
 
+def _umask() -> int:
+    current = os.umask(0)
+    os.umask(current)
+    return current
+
+
 @contextlib.contextmanager
 def atomic_writer(path: str | Path, mode: str = "w") -> Iterator[IO]:
     """Open a temporary file next to ``path``; rename it over ``path`` on success.
@@ -53,6 +59,9 @@ def atomic_writer(path: str | Path, mode: str = "w") -> Iterator[IO]:
         encoding = None if "b" in mode else "utf-8"
         with os.fdopen(fd, mode, encoding=encoding) as handle:
             yield handle
+        # mkstemp creates 0600 files; give the result the permissions of an
+        # ordinary new file (0666 less the umask), as `open` would have.
+        os.chmod(tmp_name, 0o666 & ~_umask())
         os.replace(tmp_name, target)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):

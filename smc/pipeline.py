@@ -59,6 +59,9 @@ class CompileInput:
     format), ``"machine"`` (an smc DFA or reward-machine JSON/YAML file).
 
     Attributes:
+        declared_constraints: constraints the input itself names (a task's
+            ``# constraints:`` header, a skill machine's constraints), the
+            default for planning.
         warnings: messages for the user, collected as stages run.
     """
 
@@ -68,6 +71,7 @@ class CompileInput:
     task: Task | None = None
     dfa: DFA | None = None
     reward_machine: RewardMachine | None = None
+    declared_constraints: tuple[str, ...] = ()
     warnings: tuple[str, ...] = field(default=(), compare=False)
 
     @property
@@ -103,7 +107,9 @@ def _read_text(path: str) -> str:
 
 def text_compile_input(text: str, file: str = "<formula>") -> CompileInput:
     """A task given as text (``--formula``, or a file read from stdin)."""
-    return CompileInput("ltl", Source(text, None if file.startswith("<") else file), file=file, task=parse_task(text, file))
+    task = parse_task(text, file)
+    return CompileInput("ltl", Source(text, None if file.startswith("<") else file), file=file, task=task,
+                        declared_constraints=task.constraints)
 
 
 def read_compile_input(path: str | Path) -> CompileInput:
@@ -112,11 +118,19 @@ def read_compile_input(path: str | Path) -> CompileInput:
     kind = input_kind(name)
     if kind == "ltl":
         parsed = read_task(name)
-        return CompileInput(kind, Source(parsed.text, parsed.path), file=name, task=parsed)
+        return CompileInput(kind, Source(parsed.text, parsed.path), file=name, task=parsed,
+                            declared_constraints=parsed.constraints)
     if kind == "rm-txt":
         text = _read_text(name)
         machine, warnings = read_rm_txt(text, name)
         return CompileInput(kind, Source(text, name), file=name, reward_machine=machine, warnings=tuple(warnings))
+    if name.lower().endswith((".sm.json", ".sm.yaml", ".sm.yml")):
+        # A skill machine's reward machine can be re-planned or exported.
+        from smc.machines.skill import load_skill_machine
+
+        sm = load_skill_machine(name)
+        return CompileInput(kind, sm.source, file=name, reward_machine=sm.reward_machine,
+                            declared_constraints=sm.constraints)
     loaded = load_machine(name)
     if isinstance(loaded, DFA):
         return CompileInput(kind, None, file=name, dfa=loaded)
@@ -175,13 +189,14 @@ def build_skill_machine(
 
     Args:
         constraints: propositions whose constraint primitives skills use;
-            ``None`` takes the task file's ``# constraints:`` header.
+            ``None`` takes the input's own (a task file's ``# constraints:``
+            header, a skill machine's constraints).
         alphabet: the label sets that can occur (e.g. an env's
             ``possible_labels()``); it is projected onto the task's
             propositions, and edges no set satisfies are ignored by planning.
     """
     machine, given = build_reward_machine(given, repeat=repeat, max_states=max_states)
-    chosen = tuple(constraints) if constraints is not None else (given.task.constraints if given.task else ())
+    chosen = tuple(constraints) if constraints is not None else given.declared_constraints
     letters = None
     if alphabet is not None:
         known = frozenset(machine.propositions)
@@ -208,7 +223,7 @@ def compile_task(
     """
     if isinstance(task, Task):
         given = CompileInput("ltl", Source(task.text, None if task.path.startswith("<") else task.path),
-                             file=task.path, task=task)
+                             file=task.path, task=task, declared_constraints=task.constraints)
     else:
         given = read_compile_input(task)
     sm, _ = build_skill_machine(
@@ -294,8 +309,7 @@ def skill_machine_for_env(
     task_props = given.propositions
     letters = env_alphabet(env, task_props)
     if constraints is None:
-        header = given.task.constraints if given.task is not None else ()
-        constraints = header or tuple(c for c in bundle_constraints if c in task_props)
+        constraints = given.declared_constraints or tuple(c for c in bundle_constraints if c in task_props)
     sm, given = build_skill_machine(
         given, gamma=gamma, constraints=constraints, alphabet=letters if use_alphabet else None, repeat=repeat
     )

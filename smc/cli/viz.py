@@ -192,9 +192,12 @@ def command(
     """
     if source is None and env_name is None:
         raise InputError("give a TASK, FILE or BUNDLE to draw, or --env NAME for an env picture")
-    if render_format is None and output not in (None, "-"):
+    if output not in (None, "-"):
         suffix = Path(output).suffix.lower().lstrip(".")  # type: ignore[arg-type]
-        render_format = suffix if suffix in RENDER_FORMATS else None
+        if render_format is not None and suffix in RENDER_FORMATS and suffix != render_format:
+            raise InputError(f"--render {render_format} disagrees with the output name {output}")
+        if render_format is None:
+            render_format = suffix if suffix in RENDER_FORMATS else None
     if render_format == "png" and output in (None, "-") and sys.stdout.isatty():
         raise InputError("refusing to write a PNG to the terminal", hint="give -o FILE.png")
     options = VizOptions(emit=emit, repeat=repeat, max_states=max_states, env=env_name)

@@ -146,3 +146,32 @@ def test_viz_env_picture(tmp_path):
 def test_viz_needs_something_to_draw():
     result = run("viz")
     assert result.exit_code == 2 and "--env NAME" in result.stderr
+
+
+def test_a_skill_machine_file_can_be_replanned_or_exported(tmp_path):
+    machine = tmp_path / "coffee.sm.json"
+    run("compile", str(COFFEE), "-o", str(machine))
+    replanned = parse_skill_machine(json.loads(run("compile", str(machine), "--gamma", "0.5").stdout))
+    assert replanned.gamma == 0.5 and replanned.constraints == ("decoration",)
+    assert str(replanned.skill(replanned.initial)) == "coffee & !decoration & !@decoration"
+    exported = run("compile", str(machine), "--emit", "rm", "--format", "rm-txt")
+    assert exported.exit_code == 0 and "ConstantRewardFunction(1)" in exported.stdout
+
+
+def test_outputs_get_ordinary_file_permissions(tmp_path):
+    import os
+
+    target = tmp_path / "coffee.sm.json"
+    old = os.umask(0o022)
+    try:
+        run("compile", str(COFFEE), "-o", str(target))
+    finally:
+        os.umask(old)
+    assert target.stat().st_mode & 0o777 == 0o644
+
+
+def test_viz_render_must_agree_with_the_output_name(tmp_path):
+    machine = tmp_path / "coffee.sm.json"
+    run("compile", str(COFFEE), "-o", str(machine))
+    result = run("viz", str(machine), "--render", "png", "-o", str(tmp_path / "v.svg"))
+    assert result.exit_code == 2 and "disagrees" in result.stderr
