@@ -43,6 +43,7 @@ _HYPERPARAMETERS = {
     "learning_rate": "learning_rate",
     "episode_length": "episode_length",
     "replay": "replay",
+    "seed": "seed",  # the saved generator state continues; a new seed would be silently unused
 }
 
 

@@ -49,6 +49,10 @@ def test_q_learning_then_resume(tmp_path):
     assert "ignoring --epsilon" in result.stderr
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["steps"] == 5000 and manifest["hyperparameters"]["epsilon"] == 0.5
+    result = _run("train", "--env", "office", "--steps", "6000", "-o", str(out), "--resume", "--seed", "9")
+    assert result.exit_code == 0, result.output
+    assert "ignoring --seed" in result.stderr
+    assert json.loads((out / "manifest.json").read_text())["seed"] == 4
 
 
 def test_checkpoints_resume_to_the_same_bytes(tmp_path):
