@@ -118,6 +118,7 @@ def value_iteration(
     Raises:
         InputError: the env has no model (use q-learning), or bad arguments.
     """
+    constraints = tuple(constraints)  # read twice below: a generator would be empty the second time
     model = model_of(env)
     if model is None:
         raise InputError(

@@ -100,3 +100,10 @@ def test_errors():
 
     with pytest.raises(InputError, match="no tabular model"):
         value_iteration(gymnasium.make("CartPole-v1"), ())
+
+
+def test_constraints_may_be_any_iterable():
+    # value_iteration reads the constraints twice (values, then the bundle
+    # fields); a generator used to leave the bundle with none.
+    primitives = value_iteration(make_env("office"), (name for name in ["decoration"]))
+    assert primitives.constraints == ("decoration",) and primitives.n_violated == 2
