@@ -8,11 +8,10 @@ from __future__ import annotations
 
 import pytest
 
+from smc.automata.translate import translate
 from smc.envs import make_env, model_of, solve
-
-parse_formula = pytest.importorskip("smc.logic").parse_formula
-translate = pytest.importorskip("smc.automata.translate").translate
-reward_machine = pytest.importorskip("smc.machines").reward_machine
+from smc.logic import parse_formula
+from smc.machines import reward_machine
 
 # TASKS.md task 4 with its one surplus closing parenthesis removed (the
 # reconstruction there has 12 "(" and 13 ")").
