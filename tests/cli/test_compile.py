@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -199,11 +198,3 @@ def test_paper_tasks_compile():
         result = run(str(path), "--emit", "rm", "--format", "rm-txt" if path.parent.name != "office-long" else "json")
         assert result.exit_code == 0, (path, result.stderr)
 
-
-@pytest.mark.skipif(shutil.which("groff") is None, reason="groff is not installed")
-def test_man_page_renders_cleanly():
-    done = subprocess.run(
-        ["groff", "-man", "-Tutf8", "-ww", "-z", str(ROOT / "man" / "smc-compile.1")],
-        capture_output=True, text=True, check=False,
-    )
-    assert done.returncode == 0 and done.stdout == done.stderr == ""

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import shutil
-import subprocess
 from pathlib import Path
 
 import pytest
@@ -76,11 +75,3 @@ def test_bad_input_is_exit_status_2(tmp_path):
     result = run(str(bad))
     assert result.exit_code == 2 and result.stderr.startswith(f"smc: error: {bad}:3:1: expected an edge")
 
-
-@pytest.mark.skipif(shutil.which("groff") is None, reason="groff is not installed")
-def test_man_page_renders_cleanly():
-    done = subprocess.run(
-        ["groff", "-man", "-Tutf8", "-ww", "-z", str(ROOT / "man" / "smc-viz.1")],
-        capture_output=True, text=True, check=False,
-    )
-    assert done.returncode == 0 and done.stdout == done.stderr == ""

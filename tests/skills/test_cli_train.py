@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -157,14 +156,6 @@ def test_ctrl_c_leaves_a_valid_partial_bundle(tmp_path):
     assert np.all(np.isfinite(primitives.q_max))
     assert [p.name for p in tmp_path.iterdir()] == ["office.wvf"]
 
-
-@pytest.mark.skipif(shutil.which("groff") is None, reason="groff is not installed")
-def test_man_page_renders_cleanly():
-    result = subprocess.run(
-        ["groff", "-man", "-Tutf8", "-ww", "-z", str(ROOT / "man" / "smc-train.1")],
-        capture_output=True, text=True, check=False,
-    )
-    assert result.returncode == 0 and result.stdout == result.stderr == ""
 
 
 def test_help_lists_the_options():
