@@ -8,6 +8,7 @@ import time
 from typing import Any
 
 import click
+from click.core import ParameterSource
 import gymnasium
 import numpy as np
 from rich.console import Console
@@ -154,6 +155,15 @@ def command(
     for flag, value in (("--compare-ql", compare_ql), ("--curve", curve_path), ("--save-q", q_path)):
         if value and learn_steps is None:
             raise InputError(f"{flag} needs --learn STEPS")
+    if task.lower().endswith((".sm.json", ".sm.yaml", ".sm.yml")):
+        given = click.get_current_context().get_parameter_source
+        for name, flag in (("gamma", "--gamma"), ("constraints_text", "--constraints"),
+                           ("no_alphabet", "--no-alphabet"), ("repeat", "--repeat")):
+            if given(name) is ParameterSource.COMMANDLINE:
+                raise InputError(
+                    f"{flag} applies when a task is compiled, and {task} is a compiled skill machine",
+                    hint=f"recompile it: smc compile {task} {flag} ... -o NEW.sm.json",
+                )
     _check_outputs(record_path, curve_path, q_path)  # before any work, so no output is left half done
     if env_name is None:
         env_name = read_task(task).env if task.lower().endswith(".ltl") else None

@@ -220,3 +220,12 @@ def test_steps_to_95_percent_uses_the_optimum_the_curve_is_measured_on():
     curve = LearningCurve(tuple(learned["steps"]), tuple(learned["mean_return"]), tuple(learned["success_rate"]))
     assert learned["steps_to_95_percent_of_optimal"] == curve.steps_to_reach(0.95 * optimum)
     assert learned["steps_to_95_percent_of_optimal"] is not None
+
+
+def test_compile_options_are_refused_for_a_compiled_machine(tmp_path):
+    machine = tmp_path / "coffee.sm.json"
+    CliRunner().invoke(cli, ["compile", COFFEE, "-o", str(machine)])
+    for option in (["--gamma", "0.5"], ["--no-alphabet"], ["--repeat"], ["--constraints", ""]):
+        line = one_line_error(run(str(machine), "--env", "office", *option))
+        assert option[0] in line and "compiled skill machine" in line
+    assert run(str(machine), "--env", "office", "--episodes", "3").exit_code == 0
