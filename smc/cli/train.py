@@ -96,7 +96,7 @@ def _primitive_report(primitives: Primitives, model) -> str:
 @click.option("--constraints", metavar="A,B", default=None,
               help="Constraint propositions (default: the env's suggestion; '' for none).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the learner (same seed, same bundle bytes).")
-@click.option("--resume", is_flag=True, help="Continue the q-learning bundle at -o PATH up to --steps.")
+@click.option("--resume", is_flag=True, help="Continue the q-learning bundle at -o PATH up to --steps (default: its own budget).")
 @click.option("--gamma", type=click.FloatRange(0, 1, min_open=True, max_open=True), default=_DEFAULTS.gamma, show_default=True,
               help="Discount factor.")
 @click.option("--epsilon", type=click.FloatRange(0, 1), default=_DEFAULTS.epsilon, show_default=True,
@@ -188,6 +188,8 @@ def command(
         given = [name for name in _HYPERPARAMETERS if ctx.get_parameter_source(name) == click.core.ParameterSource.COMMANDLINE]
         if given:
             warn(f"--resume keeps the bundle's hyper-parameters; ignoring --{', --'.join(n.replace('_', '-') for n in given)}")
+        if steps is None:  # finish the run that was interrupted, not the default budget
+            total = previous.steps_requested or total
         if learner.steps >= total:
             raise InputError(
                 f"--resume: {target} already has {learner.steps} steps; ask for more with --steps N (N > {learner.steps})"

@@ -66,7 +66,8 @@ def test_checkpoints_resume_to_the_same_bytes(tmp_path):
     learner = GoalQLearner(make_env("four-rooms"), (), seed=0)
     learner.run(4000, on_episode=lambda current: current.steps >= 2000)
     save_bundle(learner.primitives(steps_requested=4000, partial=True), checkpoint, learner_state=learner.state())
-    assert _run("train", "--env", "four-rooms", "--steps", "4000", "-o", str(checkpoint), "--resume").exit_code == 0
+    # Without --steps, resuming finishes the interrupted run's own budget.
+    assert _run("train", "--env", "four-rooms", "-o", str(checkpoint), "--resume").exit_code == 0
     for name in ("arrays.npz", "learner.npz", "manifest.json"):
         assert (checkpoint / name).read_bytes() == (straight / name).read_bytes() == (split / name).read_bytes()
 
