@@ -229,3 +229,9 @@ def test_compile_options_are_refused_for_a_compiled_machine(tmp_path):
         line = one_line_error(run(str(machine), "--env", "office", *option))
         assert option[0] in line and "compiled skill machine" in line
     assert run(str(machine), "--env", "office", "--episodes", "3").exit_code == 0
+
+
+@pytest.mark.parametrize("task", sorted((TASKS / "four-rooms").glob("*.ltl")), ids=lambda p: p.stem)
+def test_four_rooms_compositions_are_optimal(task):
+    summary = summary_of(run(str(task), "--all-starts", "--json"))
+    assert summary["success_rate"] == 1.0 and summary["return_ratio"] >= 0.99
