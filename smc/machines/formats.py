@@ -28,8 +28,7 @@ from smc.logic.formula import Formula
 from smc.logic.parser import parse_formula, parse_label
 from smc.logic.printer import to_string as formula_text
 from smc.machines.reward import RewardMachine, RMEdge
-from smc.machines.skill import Source
-from smc.machines.validate import Fields, check_schema, read_document
+from smc.machines.validate import Fields, Source, check_schema, read_document
 
 __all__ = [
     "DFA_SCHEMA",
@@ -53,7 +52,8 @@ RM_SCHEMA = "smc.reward-machine/1"
 TextFormat = Literal["json", "yaml"]
 
 
-def _header(schema: str, formula: Formula | None, source: Source | None) -> dict[str, Any]:
+def document_header(schema: str, formula: Formula | None, source: Source | None) -> dict[str, Any]:
+    """The keys every machine file starts with: schema, smc version, source block, formula."""
     document: dict[str, Any] = {"schema": schema, "smc_version": __version__}
     if source is not None:  # the same provenance block as skill-machine files
         document["source"] = {"file": source.file, "sha256": source.sha256, "text": source.text}
@@ -63,7 +63,7 @@ def _header(schema: str, formula: Formula | None, source: Source | None) -> dict
 
 def dfa_document(dfa: DFA, source: Source | None = None) -> dict[str, Any]:
     """The ``smc.dfa/1`` document of ``dfa``, keys in their documented order."""
-    document = _header(DFA_SCHEMA, dfa.formula, source)
+    document = document_header(DFA_SCHEMA, dfa.formula, source)
     document.update(
         propositions=list(dfa.propositions),
         initial=dfa.initial,
@@ -77,7 +77,7 @@ def dfa_document(dfa: DFA, source: Source | None = None) -> dict[str, Any]:
 
 def reward_machine_document(machine: RewardMachine, source: Source | None = None) -> dict[str, Any]:
     """The ``smc.reward-machine/1`` document of ``machine``, keys in their documented order."""
-    document = _header(RM_SCHEMA, machine.formula, source)
+    document = document_header(RM_SCHEMA, machine.formula, source)
     document.update(
         repeat=machine.repeat,
         propositions=list(machine.propositions),
@@ -112,7 +112,8 @@ def dump_reward_machine(machine: RewardMachine, format: TextFormat = "json", sou
 # ---------------------------------------------------------------- loading
 
 
-def _label(value: Any) -> BoolExpr:
+def label_field(value: Any) -> BoolExpr:
+    """Label text parsed as a :class:`BoolExpr` (for ``Fields.convert``)."""
     if not isinstance(value, str):
         raise ValueError("expected label text")
     return parse_label(value)
@@ -124,7 +125,8 @@ def _formula(value: Any) -> Formula:
     return parse_formula(value)
 
 
-def _names(value: Any) -> tuple[str, ...]:
+def name_list(value: Any) -> tuple[str, ...]:
+    """A JSON list of distinct, non-empty names (for ``Fields.convert``)."""
     if not isinstance(value, list) or not all(isinstance(n, str) and n for n in value):
         raise ValueError("expected a list of non-empty names")
     if len(set(value)) != len(value):
@@ -143,30 +145,30 @@ def _state_set(fields: Fields, key: str, states: int) -> frozenset[int]:
     return frozenset(found)
 
 
-def _header_fields(fields: Fields, schema: str) -> tuple[Formula | None, tuple[str, ...], int, int]:
-    """Check the shared header; return formula, propositions, number of states, initial state."""
+def header_fields(fields: Fields, schema: str) -> tuple[Source | None, Formula | None, tuple[str, ...], int, int]:
+    """Check the shared header; return source, formula, propositions, number of states, initial state."""
     family, version = schema.split("/")
     check_schema(fields, family, int(version))
     fields.get("smc_version", str)
-    source = fields.get("source", dict, optional=True)
-    if source is not None:
-        block = Fields(source, fields.file, "source")
-        text = block.get("text", str)
-        block.get("file", str, optional=True)
-        if block.get("sha256", str) != Source(text).sha256:
+    source = None
+    block_data = fields.get("source", dict, optional=True)
+    if block_data is not None:
+        block = Fields(block_data, fields.file, "source")
+        source = Source(block.get("text", str), block.get("file", str, optional=True))
+        if block.get("sha256", str) != source.sha256:
             raise block.fail("sha256", "does not match source.text (the file was edited)")
     formula = fields.convert("formula", _formula, optional=True)
-    propositions = fields.convert("propositions", _names)
+    propositions = fields.convert("propositions", name_list)
     states = fields.get("states", int)
     if states < 1:
         raise fields.fail("states", "a machine has at least one state")
-    return formula, propositions, states, fields.state("initial", states)
+    return source, formula, propositions, states, fields.state("initial", states)
 
 
-def _edges(
+def parse_edges(
     fields: Fields, propositions: tuple[str, ...], states: int, *, rewards: bool
 ) -> list[tuple[int, int, BoolExpr, float]]:
-    """Parse the edges and check that each state's labels partition the letters."""
+    """Parse the edges, in file order, and check that each state's labels partition the letters."""
     alphabet = Alphabet(propositions)
     parsed: list[tuple[int, int, BoolExpr, float]] = []
     seen: dict[tuple[int, int, float], int] = {}
@@ -176,7 +178,7 @@ def _edges(
         if entry is None:
             raise fields.fail("edges", f"entry {index}: expected an object")
         source, target = entry.state("from", states), entry.state("to", states)
-        label = entry.convert("label", _label)
+        label = entry.convert("label", label_field)
         try:
             guard = alphabet.from_expr(label)
         except FormatError as error:  # a name that is not a proposition, or a constraint primitive
@@ -210,9 +212,9 @@ def _edges(
 def parse_dfa(data: Any, file: str = "<string>") -> DFA:
     """Check a parsed ``smc.dfa/1`` document and build its :class:`DFA`."""
     fields = Fields(data, file)
-    formula, propositions, states, initial = _header_fields(fields, DFA_SCHEMA)
+    _, formula, propositions, states, initial = header_fields(fields, DFA_SCHEMA)
     accepting = _state_set(fields, "accepting", states)
-    edges = sorted(_edges(fields, propositions, states, rewards=False), key=lambda e: (e[0], e[1]))
+    edges = sorted(parse_edges(fields, propositions, states, rewards=False), key=lambda e: (e[0], e[1]))
     dfa = DFA(propositions, initial, accepting, states, tuple(Edge(s, t, label) for s, t, label, _ in edges), formula)
     sink = fields.get("rejecting_sink", int, optional=True)
     if sink != dfa.rejecting_sink:
@@ -224,13 +226,13 @@ def parse_dfa(data: Any, file: str = "<string>") -> DFA:
 def parse_reward_machine(data: Any, file: str = "<string>") -> RewardMachine:
     """Check a parsed ``smc.reward-machine/1`` document and build its :class:`RewardMachine`."""
     fields = Fields(data, file)
-    formula, propositions, states, initial = _header_fields(fields, RM_SCHEMA)
+    _, formula, propositions, states, initial = header_fields(fields, RM_SCHEMA)
     repeat = fields.get("repeat", bool)
     terminal = _state_set(fields, "terminal", states)
     accepting = _state_set(fields, "accepting", states)
     if not accepting <= terminal:
         raise fields.fail("accepting", "every accepting state must also be terminal")
-    edges = sorted(_edges(fields, propositions, states, rewards=True), key=lambda e: (e[0], e[1], e[3]))
+    edges = sorted(parse_edges(fields, propositions, states, rewards=True), key=lambda e: (e[0], e[1], e[3]))
     return RewardMachine(
         propositions=propositions,
         initial=initial,

@@ -10,23 +10,18 @@ writes by default and what the runtime executes. The file format
 
 from __future__ import annotations
 
-import hashlib
-import json
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-import yaml
-
-from smc._version import __version__
-from smc.logic.boolexpr import BoolExpr, to_string
+from smc.automata.bdd import releases_bdds
+from smc.logic.boolexpr import BoolExpr, to_string, variables
 from smc.logic.formula import Formula
-from smc.logic.parser import parse_formula, parse_label
-from smc.logic.printer import to_string as formula_text
 from smc.machines.plan import DEFAULT_GAMMA, DEFAULT_TOLERANCE, Plan, StatePlan, plan_machine
 from smc.machines.reward import RewardMachine, RMEdge
-from smc.machines.validate import Fields, check_schema, read_document
+from smc.machines.formats import document_header, header_fields, label_field, name_list, parse_edges, render
+from smc.machines.validate import Fields, Source, read_document
 
 __all__ = [
     "SCHEMA",
@@ -40,20 +35,6 @@ __all__ = [
 ]
 
 SCHEMA = "smc.skill-machine/1"
-_FAMILY, _VERSION = SCHEMA.split("/")
-
-
-@dataclass(frozen=True)
-class Source:
-    """Where a machine came from: the task text, its file and its sha256."""
-
-    text: str
-    file: str | None = None
-
-    @property
-    def sha256(self) -> str:
-        """Hex digest of the UTF-8 source text."""
-        return hashlib.sha256(self.text.encode("utf-8")).hexdigest()
 
 
 @dataclass(frozen=True)
@@ -142,10 +123,7 @@ def skill_machine_document(sm: SkillMachine) -> dict[str, Any]:
     """The ``smc.skill-machine/1`` document of ``sm``, keys in a fixed order."""
     rm, plan = sm.reward_machine, sm.plan
     return {
-        "schema": SCHEMA,
-        "smc_version": __version__,
-        "source": {"file": sm.source.file, "sha256": sm.source.sha256, "text": sm.source.text},
-        "formula": None if sm.formula is None else formula_text(sm.formula),
+        **document_header(SCHEMA, sm.formula, sm.source),
         "propositions": list(rm.propositions),
         "constraints": list(plan.constraints),
         "gamma": plan.gamma,
@@ -178,18 +156,10 @@ def skill_machine_document(sm: SkillMachine) -> dict[str, Any]:
 
 def dump_skill_machine(sm: SkillMachine, fmt: Literal["json", "yaml"] = "json") -> str:
     """The file text of ``sm``: byte-for-byte the same for the same machine and smc version."""
-    document = skill_machine_document(sm)
-    if fmt == "yaml":
-        return yaml.safe_dump(document, sort_keys=False, allow_unicode=True, width=100)
-    return json.dumps(document, indent=2, ensure_ascii=False) + "\n"
+    return render(skill_machine_document(sm), fmt)
 
 
-def _label(value: Any) -> BoolExpr:
-    if not isinstance(value, str):
-        raise ValueError("expected a label string")
-    return parse_label(value)
-
-
+@releases_bdds
 def parse_skill_machine(data: Any, file: str = "<string>") -> SkillMachine:
     """Rebuild a :class:`SkillMachine` from a parsed document, validating every field.
 
@@ -198,15 +168,10 @@ def parse_skill_machine(data: Any, file: str = "<string>") -> SkillMachine:
             inconsistent, or of a schema newer than this smc.
     """
     top = Fields(data, file)
-    check_schema(top, _FAMILY, int(_VERSION))
-    top.get("smc_version", str)
-    source_fields = Fields(top.get("source", dict), file, "source")
-    source = Source(text=source_fields.get("text", str), file=source_fields.get("file", str, optional=True))
-    if source_fields.get("sha256", str) != source.sha256:
-        raise source_fields.fail("sha256", "does not match source.text (the file was edited)")
-    formula = top.convert("formula", lambda v: parse_formula(v) if isinstance(v, str) else _bad("a string"), optional=True)
-    propositions = tuple(top.convert("propositions", _names))
-    constraints = tuple(top.convert("constraints", _names))
+    source, formula, propositions, states, initial = header_fields(top, SCHEMA)
+    if source is None:
+        raise top.fail("source", "missing")
+    constraints = top.convert("constraints", name_list)
     for c in constraints:
         if c not in propositions:
             raise top.fail("constraints", f"{c!r} is not one of the propositions")
@@ -216,11 +181,7 @@ def parse_skill_machine(data: Any, file: str = "<string>") -> SkillMachine:
     tolerance = top.get("tolerance", float)
     iterations = top.get("iterations", int)
     repeat = top.get("repeat", bool)
-    alphabet = top.convert("alphabet", lambda v: tuple(frozenset(_names(x)) for x in _list(v)), optional=True)
-    states = top.get("states", int)
-    if states < 1:
-        raise top.fail("states", "a machine has at least one state")
-    initial = top.state("initial", states)
+    alphabet = top.convert("alphabet", lambda v: tuple(frozenset(name_list(x)) for x in _list(v)), optional=True)
     accepting: set[int] = set()
     terminal: set[int] = set()
     for _, _, entry in top.items("terminal"):
@@ -235,17 +196,10 @@ def parse_skill_machine(data: Any, file: str = "<string>") -> SkillMachine:
         terminal.add(state)
         if kind == "accept":
             accepting.add(state)
-    edges: list[RMEdge] = []
-    edge_values: list[float | None] = []
-    for _, _, entry in top.items("edges"):
-        if entry is None:
-            raise top.fail("edges", "expected a list of objects")
-        edge = RMEdge(entry.state("from", states), entry.state("to", states), entry.convert("label", _label), entry.get("reward", float))
-        unknown = [v.name for v in _variables(edge.label) if v.name not in propositions or v.is_constraint]
-        if unknown:
-            raise entry.fail("label", f"{unknown[0]!r} is not a proposition of the machine")
-        edges.append(edge)
-        edge_values.append(entry.get("value", float, optional=True))
+    # The same checks as reward-machine files: known names, labels that
+    # partition the letters of every state.
+    edges = [RMEdge(*edge) for edge in parse_edges(top, propositions, states, rewards=True)]
+    edge_values = [entry.get("value", float, optional=True) for _, _, entry in top.items("edges")]
     try:
         rm = RewardMachine(
             propositions=propositions,
@@ -268,8 +222,8 @@ def parse_skill_machine(data: Any, file: str = "<string>") -> SkillMachine:
             raise entry.fail("state", f"state {state} is terminal and cannot have a plan")
         if state_plans[state] is not None:
             raise entry.fail("state", f"state {state} has two plans")
-        skill = entry.convert("skill", _label)
-        for v in _variables(skill):
+        skill = entry.convert("skill", label_field)
+        for v in variables(skill):
             if v.name not in propositions or (v.is_constraint and v.name not in constraints):
                 raise entry.fail("skill", f"{'@' if v.is_constraint else ''}{v.name} is not a declared "
                                  f"{'constraint' if v.is_constraint else 'proposition'}")
@@ -280,8 +234,8 @@ def parse_skill_machine(data: Any, file: str = "<string>") -> SkillMachine:
             raise entry.fail("best_edge", f"edge {best_edge} does not leave state {state}")
         labels = {}
         for key in ("sigma_p", "sigma_c"):
-            labels[key] = entry.convert(key, _label)
-            stray = [v for v in _variables(labels[key]) if v.name not in propositions or v.is_constraint]
+            labels[key] = entry.convert(key, label_field)
+            stray = [v for v in variables(labels[key]) if v.name not in propositions or v.is_constraint]
             if stray:
                 raise entry.fail(key, f"{'@' if stray[0].is_constraint else ''}{stray[0].name} is not a proposition of the machine")
         state_plans[state] = StatePlan(
@@ -312,26 +266,7 @@ def load_skill_machine(path: str | Path) -> SkillMachine:
     return parse_skill_machine(read_document(path), str(path))
 
 
-def _bad(what: str):
-    raise ValueError(f"expected {what}")
-
-
 def _list(value: Any) -> list:
     if not isinstance(value, list):
         raise ValueError("expected a list")
     return value
-
-
-def _names(value: Any) -> list[str]:
-    names = _list(value)
-    if not all(isinstance(n, str) and n for n in names):
-        raise ValueError("expected a list of non-empty strings")
-    if len(set(names)) != len(names):
-        raise ValueError("names repeat")
-    return names
-
-
-def _variables(expr: BoolExpr):
-    from smc.logic.boolexpr import variables
-
-    return variables(expr)

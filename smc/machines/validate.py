@@ -7,7 +7,9 @@ the field written as a path (``plans[2].skill``).
 
 from __future__ import annotations
 
+import hashlib
 import json
+from dataclasses import dataclass
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, TypeVar
@@ -17,9 +19,26 @@ import yaml
 from smc.errors import FormatError, SmcError
 from smc.fileio import read_bytes
 
-__all__ = ["Fields", "read_document", "check_schema"]
+__all__ = ["Fields", "Source", "read_document", "check_schema"]
 
 T = TypeVar("T")
+
+
+@dataclass(frozen=True)
+class Source:
+    """Where a machine came from: the task text, its file and its sha256.
+
+    Every machine file (DFA, reward machine, skill machine) carries it as its
+    ``source`` block, so a file can always be traced to the task it compiles.
+    """
+
+    text: str
+    file: str | None = None
+
+    @property
+    def sha256(self) -> str:
+        """Hex digest of the UTF-8 source text."""
+        return hashlib.sha256(self.text.encode("utf-8")).hexdigest()
 
 
 def read_document(path: str | Path) -> Any:

@@ -89,7 +89,10 @@ def broken(edit) -> dict:
         (lambda d: d.update(initial=9), "initial: state 9 is out of range"),
         (lambda d: d["source"].update(text="F a"), "source.sha256: does not match"),
         (lambda d: d["edges"][1].update(label="coffee &"), "edges[1].label"),
-        (lambda d: d["edges"][1].update(label="tea"), "edges[1].label: 'tea' is not a proposition"),
+        (lambda d: d["edges"][1].update(label="tea"), "edges[1].label: label uses 'tea', which is not a declared proposition"),
+        # Shared with reward-machine files: a state's labels must partition the letters.
+        (lambda d: d["edges"][1].update(label="coffee"), "edges[2].label: overlaps edges[1]"),
+        (lambda d: d["edges"][1].update(label="coffee & office & !decoration"), "edges: state 0 has no edge for"),
         (lambda d: d["edges"][0].update(to=17), "edges[0].to: state 17 is out of range"),
         (lambda d: d["terminal"][0].update(kind="maybe"), "terminal[0].kind"),
         (lambda d: d["plans"][0].update(skill="coffee & !@office"), "plans[0].skill: @office is not a declared constraint"),
