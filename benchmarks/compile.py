@@ -53,7 +53,7 @@ def conjunction(n: int) -> str:
 
 def paper_tasks() -> list[tuple[str, str]]:
     sys.path.insert(0, str(ROOT))
-    from smc.logic.printer import to_string
+    from smc.logic.formula import to_string
     from smc.logic.taskfile import read_task
 
     tasks = []

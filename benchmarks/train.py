@@ -13,7 +13,7 @@ It prints, in one run:
    (:class:`LoopLearner` below), on the office, and checks both learn the
    same tables.
 2. **Sample efficiency**: env steps of Q-learning until skill machines built
-   from the learned bundle (compiled from TASKS.md tasks 1-3 with the
+   from the learned bundle (compiled from docs/TASKS.md tasks 1-3 with the
    office's alphabet) succeed zero-shot from every one of the 94 start
    cells, run with :func:`smc.runtime.execute`. Compared with the paper's
    1e6 pretraining steps, for smc's learner, its online variant (no replay)

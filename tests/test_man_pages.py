@@ -121,3 +121,13 @@ def test_check_page_documents_the_json_schema() -> None:
     # The example in the page is the real output, compacted.
     assert f'"unicode": "{report["unicode"]}"' in schema
     assert f'"formula": "{report["formula"]}"' in schema
+
+
+def test_office_long_coffee_rule_is_the_one_the_env_implements() -> None:
+    # OfficeLong hands out a cup only once the mail round is over
+    # (test_office_variants.test_coffee_waits_for_the_mail_round); the page
+    # used to say any coffee visit while someone waits takes one.
+    text = (MAN / "smc-envs.7").read_text()
+    section = text[text.index(".SS smc/OfficeLong"): text.index(".SS smc/OfficeSink")]
+    rule = " ".join(section[section.index("entering a coffee cell"):].split())
+    assert rule.startswith("entering a coffee cell with no cup in hand, while someone wants coffee and all the mail is delivered")

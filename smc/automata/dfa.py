@@ -6,7 +6,7 @@ thirty propositions has a handful of edges rather than ``2**30``. The
 automata :func:`smc.automata.translate` builds are complete, minimal and
 numbered canonically; the invariants that make them usable (one edge per
 ``(source, target)`` pair, labels of a state pairwise disjoint and covering
-every letter) are checked by :func:`smc.automata.labels.check_partition` when
+every letter) are checked by :func:`smc.machines.formats.parse_edges` when
 an automaton comes from a file.
 """
 
@@ -35,7 +35,7 @@ class Edge:
 class DFA:
     """A complete deterministic automaton over the letters ``2**propositions``.
 
-    Semantics (finite traces, THEORY.md §2): the automaton starts in
+    Semantics (finite traces, docs/THEORY.md §2): the automaton starts in
     ``initial`` *before* reading anything and accepts a non-empty trace when
     the state reached after its last label set is in ``accepting``. The
     initial state of a translated automaton is never accepting, because the

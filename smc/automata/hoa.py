@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from smc.automata.dfa import DFA
 from smc.logic.boolexpr import BoolExpr
-from smc.logic.printer import to_string as formula_text
+from smc.logic.formula import to_string as formula_text
 
 __all__ = ["to_hoa"]
 

@@ -40,6 +40,7 @@ from smc.automata.dfa import DFA
 from smc.automata.minimize import Move, SymbolicMachine, canonical, refine, to_dfa
 from smc.errors import InputError, LimitError, UnachievableTaskError
 from smc.logic.formula import Formula, propositions
+from smc.logic.recursion import deep_recursion
 from smc.logic.transform import nnf, simplify
 
 __all__ = ["translate", "check_task", "DEFAULT_MAX_STATES", "EDGES_PER_STATE"]
@@ -186,6 +187,7 @@ def _split(alphabet: Alphabet, advanced: Function) -> dict[Function, Function]:
 
 
 @releases_bdds
+@deep_recursion
 def translate(formula: Formula, *, max_states: int = DEFAULT_MAX_STATES) -> DFA:
     """The minimal complete DFA of ``formula`` over non-empty finite traces.
 

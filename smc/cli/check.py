@@ -10,8 +10,7 @@ import click
 from smc.cli.common import write_output
 from smc.errors import InputError
 from smc.logic.classify import classify
-from smc.logic.formula import propositions
-from smc.logic.printer import to_string, to_unicode
+from smc.logic.formula import propositions, to_string, to_unicode
 from smc.logic.taskfile import Task, decode_task, parse_task, read_task
 
 __all__ = ["command", "check_report"]

@@ -8,11 +8,17 @@ import time
 from typing import Any
 
 import click
-from click.core import ParameterSource
 import gymnasium
 import numpy as np
+from click.core import ParameterSource
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+)
 from rich.table import Table
 
 from smc.cli.common import atomic_writer, stderr, warn, write_output
@@ -279,7 +285,8 @@ def _curve_facts(result: Any, optimum: float | None) -> dict[str, Any]:
 
 
 def _record(env: gymnasium.Env, episode: Any, path: str) -> None:
-    from smc.viz.grid import draw_grid, save_picture
+    from smc.canvas import save_picture
+    from smc.envs import draw_grid
 
     cells = [c for c in episode.cells if c is not None]
     if not cells:

@@ -27,12 +27,18 @@ import click
 import graphviz
 
 from smc.automata import DEFAULT_MAX_STATES
+from smc.canvas import Drawing, save_picture
 from smc.cli.common import atomic_writer, warn, write_output
 from smc.cli.compile import EMITS, CompileOptions, read_input
 from smc.errors import InputError
 from smc.machines.skill import load_skill_machine
-from smc.viz.dot import RENDER_FORMATS, dfa_graph, render, reward_machine_graph, skill_machine_graph
-from smc.viz.grid import Drawing, draw_grid, save_picture
+from smc.viz.dot import (
+    RENDER_FORMATS,
+    dfa_graph,
+    render,
+    reward_machine_graph,
+    skill_machine_graph,
+)
 
 __all__ = ["command", "InputKind", "INPUT_KINDS", "VizOptions", "Figure"]
 
@@ -69,7 +75,7 @@ _GRAPHS = {"dfa": dfa_graph, "rm": reward_machine_graph, "sm": skill_machine_gra
 
 
 def _draw_env(_: str | None, options: VizOptions) -> Figure:
-    from smc.envs import make_env
+    from smc.envs import draw_grid, make_env
 
     env = make_env(options.env)  # type: ignore[arg-type]
     try:

@@ -22,8 +22,10 @@ from __future__ import annotations
 
 from smc.envs.four_rooms import FourRoomsEnv
 from smc.envs.frozenlake import frozenlake_labeller, labeller_for_map
-from smc.envs.grid import GridEnv, GridLayout
+from smc.envs.grid import GridEnv
+from smc.envs.grid_picture import draw_grid
 from smc.envs.labelled import Labelled, Labeller, load_labeller
+from smc.envs.layout import GridLayout
 from smc.envs.model import (
     START_OPTION,
     TabularModel,
@@ -33,7 +35,13 @@ from smc.envs.model import (
     suggested_constraints_of,
 )
 from smc.envs.office import OfficeEnv, OfficeLongEnv, OfficeSinkEnv
-from smc.envs.registry import SHORT_NAMES, describe_envs, make_env, register_envs, resolve_env_id
+from smc.envs.registry import (
+    SHORT_NAMES,
+    describe_envs,
+    make_env,
+    register_envs,
+    resolve_env_id,
+)
 from smc.envs.solve import RewardMachineLike, Solution, solve
 
 __all__ = [
@@ -51,6 +59,7 @@ __all__ = [
     "Solution",
     "TabularModel",
     "describe_envs",
+    "draw_grid",
     "frozenlake_labeller",
     "labeller_for_map",
     "load_labeller",

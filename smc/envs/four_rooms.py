@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from smc.envs.grid import Cell, GridEnv, GridLayout, Start
+from smc.envs.grid import GridEnv
+from smc.envs.layout import Cell, GridLayout, Start
 
 __all__ = ["FOUR_ROOMS_LAYOUT", "four_rooms_layout", "FourRoomsEnv"]
 

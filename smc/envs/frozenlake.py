@@ -18,15 +18,27 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
+from smc.envs.layout import Cell, GridLayout
 from smc.errors import InputError
 
-__all__ = ["FROZENLAKE_PROPOSITIONS", "labeller_for_map", "frozenlake_labeller"]
+__all__ = ["FROZENLAKE_MOVES", "FROZENLAKE_PROPOSITIONS", "frozenlake_labeller", "frozenlake_layout", "labeller_for_map"]
 
 #: The propositions of every FrozenLake labeller, in order.
 FROZENLAKE_PROPOSITIONS: tuple[str, ...] = ("goal", "hole")
 
+#: ``(dx, dy)`` of FrozenLake's actions 0 left, 1 down, 2 right, 3 up (``y`` upwards).
+FROZENLAKE_MOVES: tuple[Cell, ...] = ((-1, 0), (0, -1), (1, 0), (0, 1))
+
 #: FrozenLake's default 4 x 4 map (``gymnasium.envs.toy_text.frozen_lake.MAPS["4x4"]``).
 _DEFAULT_MAP = ("SFFF", "FHFH", "FFFH", "HFFG")
+
+
+def _rows(desc: Sequence[str] | Sequence[bytes] | Any) -> list[str]:
+    """The map as row strings, top row first, checked to be a rectangle."""
+    rows = ["".join(c.decode() if isinstance(c, bytes) else str(c) for c in row) for row in desc]
+    if not rows or any(len(row) != len(rows[0]) for row in rows):
+        raise InputError("a FrozenLake map must be a non-empty list of rows of equal length")
+    return rows
 
 
 def labeller_for_map(desc: Sequence[str] | Sequence[bytes] | Any) -> Callable[[Any, dict[str, Any]], Iterable[str]]:
@@ -35,9 +47,7 @@ def labeller_for_map(desc: Sequence[str] | Sequence[bytes] | Any) -> Callable[[A
     Args:
         desc: the map, as FrozenLake's ``desc`` array or a list of row strings.
     """
-    rows = ["".join(c.decode() if isinstance(c, bytes) else str(c) for c in row) for row in desc]
-    if not rows or any(len(row) != len(rows[0]) for row in rows):
-        raise InputError("a FrozenLake map must be a non-empty list of rows of equal length")
+    rows = _rows(desc)
     cells = "".join(rows)
     labels = tuple(frozenset({"goal"}) if c == "G" else frozenset({"hole"}) if c == "H" else frozenset() for c in cells)
 
@@ -51,3 +61,19 @@ def labeller_for_map(desc: Sequence[str] | Sequence[bytes] | Any) -> Callable[[A
 
 #: The labeller of the default 4 x 4 map, for ``--labeller smc.envs.frozenlake:frozenlake_labeller``.
 frozenlake_labeller = labeller_for_map(_DEFAULT_MAP)
+
+
+def frozenlake_layout(desc: Sequence[str] | Sequence[bytes] | Any) -> GridLayout:
+    """A FrozenLake map as a :class:`~smc.envs.layout.GridLayout`, for pictures (row 0 is the top)."""
+    rows = _rows(desc)
+    height = len(rows)
+    objects = {
+        (col, height - 1 - row): frozenset({"goal" if char == "G" else "hole"})
+        for row, text in enumerate(rows)
+        for col, char in enumerate(text)
+        if char in "GH"
+    }
+    return GridLayout(
+        width=len(rows[0]), height=height, propositions=FROZENLAKE_PROPOSITIONS, objects=objects,
+        symbols={"goal": "G", "hole": "H"},
+    )

@@ -3,7 +3,7 @@
 The protocol: an smc-ready env has an ordered ``propositions`` tuple and puts
 the true ones, as a ``frozenset[str]``, in ``info["labels"]`` after ``reset``
 and after every ``step``. The labels from ``reset`` are those of the start
-state, which reward machines do not read (THEORY.md section 1); they are
+state, which reward machines do not read (docs/THEORY.md section 1); they are
 there so that a runtime can show them and track constraints from the start.
 
 :class:`Labelled` adds the protocol to an env that lacks it, given a
@@ -22,7 +22,13 @@ from typing import Any, SupportsFloat
 
 import gymnasium
 
-from smc.envs.model import TabularModel, model_of, reachable_labels, toy_text_model
+from smc.envs.model import (
+    LabellingWrapper,
+    TabularModel,
+    model_of,
+    reachable_labels,
+    toy_text_model,
+)
 from smc.errors import InputError
 
 __all__ = ["Labeller", "Labelled", "load_labeller", "labeller_name", "check_propositions"]
@@ -43,7 +49,7 @@ def labeller_name(labeller: Callable[..., Any]) -> str:
 def check_propositions(propositions: Iterable[str], *, source: str) -> tuple[str, ...]:
     """Validate an ordered list of proposition names and return it as a tuple.
 
-    Names are lowercase identifiers (TASKS.md), so they can never be read as
+    Names are lowercase identifiers (docs/TASKS.md), so they can never be read as
     an LTL operator (``X``, ``F``, ``G``, ``U`` ...); ``true`` and ``false``
     are constants, not propositions.
     """
@@ -64,7 +70,7 @@ def check_propositions(propositions: Iterable[str], *, source: str) -> tuple[str
     return names
 
 
-class Labelled(gymnasium.Wrapper):
+class Labelled(LabellingWrapper):
     """Add ``propositions`` and ``info["labels"]`` to any env, from a labeller.
 
     Args:

@@ -10,7 +10,7 @@ whichever applies, so callers never walk wrapper chains themselves.
 
 Convention: the observation of a tabular env *is* the model state index, and a
 reward machine reads the labels of the state each step *enters*; the labels of
-the start state are never read (THEORY.md section 1).
+the start state are never read (docs/THEORY.md section 1).
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ from smc.errors import InputError
 
 __all__ = [
     "START_OPTION",
+    "LabellingWrapper",
     "TabularModel",
     "Successors",
     "model_of",
@@ -273,6 +274,18 @@ def toy_text_model(env: gymnasium.Env) -> TabularModel | None:
     )
 
 
+class LabellingWrapper(gymnasium.Wrapper):
+    """A wrapper that answers smc's questions for the env it wraps.
+
+    :func:`model_of`, :func:`possible_labels_of` and :func:`propositions_of`
+    ask only wrappers of this class (:class:`~smc.envs.labelled.Labelled` is
+    one) and the unwrapped env: other wrappers, third-party ones included,
+    may use the names ``model``, ``possible_labels`` or ``propositions`` for
+    unrelated things. A base class rather than a name check keeps this module
+    free of any wrapper it does not need to know.
+    """
+
+
 def _layers(env: gymnasium.Env) -> list[gymnasium.Env]:
     """The wrapper chain from the outside in, ending with ``env.unwrapped``."""
     layers = [env]
@@ -284,14 +297,10 @@ def _layers(env: gymnasium.Env) -> list[gymnasium.Env]:
 def _first_offering(env: gymnasium.Env, method: str):
     """Call ``method`` on the outermost smc layer that has it, or return None.
 
-    Only the :class:`~smc.envs.labelled.Labelled` wrapper and the unwrapped
-    env are asked: other wrappers (third-party ones included) may use the same
-    names for unrelated things.
+    Only :class:`LabellingWrapper` layers and the unwrapped env are asked.
     """
-    from smc.envs.labelled import Labelled
-
     for layer in _layers(env):
-        if isinstance(layer, Labelled) or layer is env.unwrapped:
+        if isinstance(layer, LabellingWrapper) or layer is env.unwrapped:
             offered = getattr(layer, method, None)
             if callable(offered):
                 return offered()
@@ -310,11 +319,9 @@ def possible_labels_of(env: gymnasium.Env) -> frozenset[frozenset[str]] | None:
 
 
 def propositions_of(env: gymnasium.Env) -> tuple[str, ...] | None:
-    """The env's ordered propositions (from a Labelled wrapper or the env itself)."""
-    from smc.envs.labelled import Labelled
-
+    """The env's ordered propositions (from a labelling wrapper or the env itself)."""
     for layer in _layers(env):
-        if isinstance(layer, Labelled) or layer is env.unwrapped:
+        if isinstance(layer, LabellingWrapper) or layer is env.unwrapped:
             propositions = getattr(layer, "propositions", None)
             if propositions is not None:
                 return tuple(propositions)

@@ -1,6 +1,6 @@
 """The office gridworld of the reward-machines literature, and two variants.
 
-The layout is the corrected one of OFFICE.md (rooms B and D where the
+The layout is the corrected one of docs/OFFICE.md (rooms B and D where the
 published figures have them). :class:`OfficeEnv` is the plain world;
 :class:`OfficeLongEnv` adds letters and coffee drinkers for the thesis' long
 task; :class:`OfficeSinkEnv` makes one coffee cell absorbing for the paper's
@@ -11,7 +11,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from smc.envs.grid import Cell, GridEnv, GridLayout, Start
+from smc.envs.grid import GridEnv
+from smc.envs.layout import Cell, GridLayout, Start
+from smc.envs.office_icons import OFFICE_ICONS
 from smc.errors import InputError
 
 __all__ = ["OFFICE_LAYOUT", "office_layout", "OfficeEnv", "OfficeLongEnv", "OfficeSinkEnv"]
@@ -22,7 +24,7 @@ COFFEE: tuple[Cell, ...] = ((8, 2), (3, 6))
 
 
 def office_layout() -> GridLayout:
-    """Build the 12 x 9 office from the door rules of OFFICE.md.
+    """Build the 12 x 9 office from the door rules of docs/OFFICE.md.
 
     Twelve 3 x 3 rooms. The column boundaries 2|3, 5|6 and 8|9 are walls
     except in rows 1 and 7; the row boundary 5|6 is a wall except at
@@ -53,10 +55,11 @@ def office_layout() -> GridLayout:
         height=9,
         propositions=("a", "b", "c", "d", "coffee", "mail", "office", "decoration"),
         objects=objects,
-        # The letters of the original reward-machines code and of OFFICE.md.
+        # The letters of the original reward-machines code and of docs/OFFICE.md.
         symbols={"a": "a", "b": "b", "c": "c", "d": "d", "mail": "e", "coffee": "f", "office": "g", "decoration": "n"},
         walls=frozenset(walls),
         classic_start=(2, 1),
+        icons=OFFICE_ICONS,
     )
 
 
@@ -254,7 +257,7 @@ class OfficeLongEnv(OfficeEnv):
     * ``people``: someone still wants coffee; turns false on the step that
       serves the last person, in the office.
 
-    The TASKS.md reconstruction of task 4 is solvable as written when
+    The docs/TASKS.md reconstruction of task 4 is solvable as written when
     ``letters >= 2`` and ``people >= 2`` (the defaults): its
     ``X (mail_left U (!mail_left & office & ...))`` starts the step *after*
     an office visit, so that visit must leave mail behind, and with no

@@ -3,7 +3,7 @@
 A :class:`BoolExpr` is a Boolean formula over two kinds of variable: a
 proposition ``p`` (true when the environment reports ``p``) and a *constraint
 primitive* ``@p`` (true when constraint ``p`` has been violated, i.e. its truth
-value changed, during the current stage; THEORY.md §6). ``@`` is not an LTL
+value changed, during the current stage; docs/THEORY.md §6). ``@`` is not an LTL
 operator, so ``@p`` can never be misread as part of a task; we use that one
 spelling everywhere: in files, tables and pictures.
 
@@ -14,12 +14,12 @@ flatten, so machine files never show ``true & x``.
 
 from __future__ import annotations
 
-import re
 import weakref
 from collections.abc import Iterable
 from typing import ClassVar
 
-from smc.logic.formula import Formula
+from smc.logic.formula import Formula, quote_name
+from smc.logic.recursion import deep_recursion
 
 __all__ = [
     "BoolExpr",
@@ -35,13 +35,8 @@ __all__ = [
     "nnf",
     "from_formula",
     "to_string",
-    "quote_name",
     "replace_constraints",
 ]
-
-_IDENTIFIER = re.compile(r"[a-z_][a-zA-Z0-9_]*\Z")
-_RESERVED = {"true", "false", "xor"}
-
 
 class BoolExpr:
     """A node of a propositional expression.
@@ -153,6 +148,7 @@ def disj(*operands: BoolExpr) -> BoolExpr:
     return _junction("|", B_FALSE, B_TRUE, operands)
 
 
+@deep_recursion
 def evaluate(e: BoolExpr, labels: Iterable[str], violated: Iterable[str] = ()) -> bool:
     """Whether ``e`` holds when ``labels`` are true and ``violated`` constraints were violated."""
     true_props = labels if isinstance(labels, (set, frozenset)) else frozenset(labels)
@@ -186,6 +182,7 @@ def variables(e: BoolExpr) -> tuple[BoolExpr, ...]:
     return tuple(found)
 
 
+@deep_recursion
 def nnf(e: BoolExpr, negate: bool = False) -> BoolExpr:
     """Negation normal form: ``!`` only directly above variables."""
     op = e.op
@@ -199,6 +196,7 @@ def nnf(e: BoolExpr, negate: bool = False) -> BoolExpr:
     return neg(e) if negate else e
 
 
+@deep_recursion
 def from_formula(f: Formula) -> BoolExpr:
     """Convert a propositional :class:`Formula` (no temporal operator) to a BoolExpr."""
     op = f.op
@@ -223,13 +221,7 @@ def from_formula(f: Formula) -> BoolExpr:
     raise ValueError(f"not a propositional formula: operator {op}")
 
 
-def quote_name(name: str) -> str:
-    """A proposition name as the grammar reads it: bare if an identifier, else quoted."""
-    if _IDENTIFIER.match(name) and name not in _RESERVED:
-        return name
-    return '"' + name.replace("\\", "\\\\").replace('"', '\\"') + '"'
-
-
+@deep_recursion
 def to_string(e: BoolExpr) -> str:
     """Canonical text using only ``! & | ( ) true false``, names and ``@`` primitives."""
 
@@ -249,6 +241,7 @@ def to_string(e: BoolExpr) -> str:
     return show(e, None)
 
 
+@deep_recursion
 def replace_constraints(e: BoolExpr, constraints: Iterable[str]) -> BoolExpr:
     """``hat(e)``: every proposition in ``constraints`` becomes its constraint primitive."""
     chosen = frozenset(constraints)

@@ -14,8 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-from smc.logic.formula import Formula, subformulas
-from smc.logic.printer import to_string
+from smc.logic.formula import Formula, subformulas, to_string
 from smc.logic.transform import nnf
 
 __all__ = ["Classification", "classify", "fragment"]

@@ -17,6 +17,7 @@ import functools
 from collections.abc import Iterable, Sequence
 
 from smc.logic.formula import Formula
+from smc.logic.recursion import deep_recursion
 
 __all__ = ["holds", "Trace"]
 
@@ -24,6 +25,7 @@ __all__ = ["holds", "Trace"]
 Trace = Sequence[frozenset[str]]
 
 
+@deep_recursion
 def holds(formula: Formula, trace: Iterable[Iterable[str]], i: int = 0) -> bool:
     """Whether ``trace`` satisfies ``formula`` at position ``i`` under LTLf semantics.
 

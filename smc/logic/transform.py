@@ -11,12 +11,14 @@ from __future__ import annotations
 
 from smc.logic import formula as fm
 from smc.logic.formula import FALSE, TRUE, Formula
+from smc.logic.recursion import deep_recursion
 
 __all__ = ["nnf", "simplify", "negate"]
 
 _DUAL = {"X": "WX", "WX": "X", "F": "G", "G": "F", "U": "R", "R": "U", "W": "M", "M": "W"}
 
 
+@deep_recursion
 def nnf(f: Formula) -> Formula:
     """Negation normal form: negation only on propositions; ``->``, ``<->``, ``xor`` expanded.
 
@@ -166,6 +168,7 @@ def _step(node: Formula) -> Formula:
     return node
 
 
+@deep_recursion
 def simplify(f: Formula) -> Formula:
     """Apply the obvious identities bottom-up until none applies.
 

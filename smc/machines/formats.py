@@ -26,7 +26,7 @@ from smc.errors import FormatError
 from smc.logic.boolexpr import BoolExpr, to_string
 from smc.logic.formula import Formula
 from smc.logic.parser import parse_formula, parse_label
-from smc.logic.printer import to_string as formula_text
+from smc.logic.formula import to_string as formula_text
 from smc.machines.reward import RewardMachine, RMEdge
 from smc.machines.validate import Fields, Source, check_schema, read_document
 

@@ -1,4 +1,4 @@
-"""Reward machines (THEORY.md §3): a task's DFA with rewards and terminal states.
+"""Reward machines (docs/THEORY.md §3): a task's DFA with rewards and terminal states.
 
 The reward machine of a task stops at the *first* step where the trace
 satisfies the task: accepting states become terminal, so the machine is built

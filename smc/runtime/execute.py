@@ -1,4 +1,4 @@
-"""Executing a skill machine zero-shot over skill primitives (THEORY.md sections 5 and 7).
+"""Executing a skill machine zero-shot over skill primitives (docs/THEORY.md sections 5 and 7).
 
 Per step, in env observation ``s`` with violated-constraint index ``c`` and
 skill-machine state ``u``:

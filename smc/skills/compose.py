@@ -1,4 +1,4 @@
-"""Boolean composition of world value functions (THEORY.md section 7, thesis chapter 6).
+"""Boolean composition of world value functions (docs/THEORY.md section 7, thesis chapter 6).
 
 Arrays have the goal axis second to last and the action axis last
 (``(..., G, A + 1)``): whole bundles ``(S, K, G, A + 1)`` and single states

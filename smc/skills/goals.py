@@ -1,4 +1,4 @@
-"""Goals, violated-constraint sets and the rewards of task primitives (THEORY.md section 6).
+"""Goals, violated-constraint sets and the rewards of task primitives (docs/THEORY.md section 6).
 
 A *goal* is where a task primitive ended: the propositions true in the state
 where it terminated plus the constraints whose truth value changed during the

@@ -21,7 +21,7 @@ import graphviz
 from smc.automata.dfa import DFA
 from smc.errors import SmcError
 from smc.logic.boolexpr import to_string
-from smc.logic.printer import to_string as formula_text
+from smc.logic.formula import to_string as formula_text
 from smc.machines.reward import RewardMachine
 from smc.machines.skill import SkillMachine
 

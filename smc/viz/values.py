@@ -5,11 +5,11 @@ One panel per primitive ``p`` (a proposition, or a constraint primitive
 Q_p(s, c, g, a)`` (terminate included, so the cells where ``p`` holds are the
 brightest), and carries the greedy env action as an arrow (terminate
 disabled, ties to the lowest action, as a skill machine acts) or a dot where
-terminating is best. The panels are drawn over the env picture of
-:mod:`smc.viz.grid`, so walls and objects stay visible.
+terminating is best. The panels are drawn over the env's own picture
+(:mod:`smc.envs.grid_picture`), so walls and objects stay visible.
 
-Works for smc gridworlds (any :class:`~smc.envs.grid.GridEnv`, one mode at a
-time) and for Gymnasium's FrozenLake (its map becomes a layout).
+Works for every env :func:`smc.envs.grid_picture.grid_geometry` can place:
+smc gridworlds (one mode at a time) and Gymnasium's FrozenLake.
 
 Example:
     >>> from smc.envs import make_env
@@ -29,69 +29,21 @@ import gymnasium
 import numpy as np
 from PIL import Image
 
+from smc.canvas import Drawing, Ellipse, Polygon, Rect, Shape, Text
+from smc.envs.grid_picture import draw_layout, grid_geometry
 from smc.errors import InputError
 from smc.logic.boolexpr import BoolExpr, constraint, to_string, var
+from smc.logic.parser import parse_label
 from smc.skills.bundle import Primitives
 from smc.skills.compose import compose_fast
 
-__all__ = ["GridGeometry", "grid_geometry", "value_map_drawing", "value_map_picture"]
+__all__ = ["value_map_drawing", "value_map_picture"]
 
 # A light-to-dark sequential palette (ColorBrewer YlOrRd), so icons and walls
 # drawn on top stay readable at both ends.
 _PALETTE = ("#ffffcc", "#ffeda0", "#fed976", "#feb24c", "#fd8d3c", "#fc4e2a", "#e31a1c", "#b10026")
 _ARROW = "#1f1f1f"
 _UNREACHED = "#e9e7e1"
-
-
-@dataclasses.dataclass(frozen=True)
-class GridGeometry:
-    """Where each env state is drawn and which way each action points.
-
-    Attributes:
-        layout: the grid layout (walls and objects) to draw under the values.
-        cells: for each state index, its ``(x, y)`` cell, or None when the
-            state is not shown (another mode).
-        moves: ``(dx, dy)`` per env action (``y`` grows upwards).
-    """
-
-    layout: Any
-    cells: tuple[tuple[int, int] | None, ...]
-    moves: tuple[tuple[int, int], ...]
-
-
-def grid_geometry(env: gymnasium.Env, mode: int = 0) -> GridGeometry:
-    """The :class:`GridGeometry` of an smc gridworld or a FrozenLake env.
-
-    Raises:
-        InputError: the env is not a grid that can be drawn.
-    """
-    unwrapped = env.unwrapped
-    layout = getattr(unwrapped, "layout", None)
-    if layout is not None and hasattr(unwrapped, "cell_of"):
-        from smc.envs.grid import MOVES
-
-        n = int(unwrapped.observation_space.n)
-        cells = tuple(unwrapped.cell_of(s) if unwrapped.mode_of(s) == mode else None for s in range(n))
-        if not any(cells):
-            raise InputError(f"the env has no mode {mode}")
-        return GridGeometry(layout, cells, tuple(MOVES))
-    desc = getattr(unwrapped, "desc", None)
-    if desc is not None:  # Gymnasium's FrozenLake: actions left, down, right, up
-        from smc.envs.grid import GridLayout
-
-        rows = ["".join(c.decode() if isinstance(c, bytes) else str(c) for c in row) for row in desc]
-        height, width = len(rows), len(rows[0])
-        objects = {}
-        for row, text in enumerate(rows):
-            for col, char in enumerate(text):
-                if char in "GH":
-                    objects[(col, height - 1 - row)] = frozenset({"goal" if char == "G" else "hole"})
-        layout = GridLayout(
-            width=width, height=height, propositions=("goal", "hole"), objects=objects, symbols={"goal": "G", "hole": "H"}
-        )
-        cells = tuple((s % width, height - 1 - s // width) for s in range(width * height))
-        return GridGeometry(layout, cells, ((-1, 0), (0, -1), (1, 0), (0, 1)))
-    raise InputError(f"cannot draw values for {type(unwrapped).__name__}: it is not a gridworld")
 
 
 def _colour(value: float) -> str:
@@ -105,9 +57,7 @@ def _colour(value: float) -> str:
     return "#" + "".join(f"{round(x + (y - x) * frac):02x}" for x, y in zip(a, b))
 
 
-def _shift(shape: Any, dx: float, dy: float) -> Any:
-    from smc.viz.grid import Ellipse, Polygon, Rect
-
+def _shift(shape: Shape, dx: float, dy: float) -> Shape:
     if isinstance(shape, (Rect, Ellipse)):
         x0, y0, x1, y1 = shape.box
         return dataclasses.replace(shape, box=(x0 + dx, y0 + dy, x1 + dx, y1 + dy))
@@ -116,10 +66,8 @@ def _shift(shape: Any, dx: float, dy: float) -> Any:
     return dataclasses.replace(shape, at=(shape.at[0] + dx, shape.at[1] + dy))
 
 
-def _arrow(cx: float, cy: float, dx: int, dy: int, size: float) -> Any:
+def _arrow(cx: float, cy: float, dx: int, dy: int, size: float) -> Polygon:
     """A filled arrow centred on (cx, cy) pointing along (dx, dy) in grid coordinates."""
-    from smc.viz.grid import Polygon
-
     ux, uy = dx, -dy  # screen y grows downwards
     px, py = -uy, ux
     tail, head, half, barb = size * 0.24, size * 0.27, size * 0.045, size * 0.13
@@ -146,7 +94,7 @@ def value_map_drawing(
     cell_size: int = 40,
     columns: int = 4,
 ):
-    """The value maps as a :class:`~smc.viz.grid.Drawing` (PNG or SVG via ``save_picture``).
+    """The value maps as a :class:`~smc.canvas.Drawing` (PNG or SVG via ``save_picture``).
 
     Args:
         primitives: the bundle's values.
@@ -158,9 +106,6 @@ def value_map_drawing(
         cell_size: pixels per cell.
         columns: panels per row.
     """
-    from smc.logic.parser import parse_label
-    from smc.viz.grid import Drawing, Ellipse, Rect, Text, draw_grid
-
     if not 0 <= violated < primitives.n_violated:
         raise InputError(f"violated index must be in 0..{primitives.n_violated - 1}, got {violated}")
     if columns < 1:
@@ -178,7 +123,7 @@ def value_map_drawing(
     if not expressions:
         raise InputError("nothing to draw: no skills given")
 
-    base = draw_grid(geometry.layout, cell_size=cell_size, show_agent=False)
+    base = draw_layout(geometry.layout, cell_size=cell_size, show_agent=False)
     margin = cell_size // 4
     height_of_grid = geometry.layout.height
     title_height = int(cell_size * 0.7)
@@ -188,7 +133,7 @@ def value_map_drawing(
     n_cols = min(columns, len(expressions))
     width, height = n_cols * panel_w, rows * panel_h + legend_h
 
-    shapes: list[Any] = []
+    shapes: list[Shape] = []
     for index, expression in enumerate(expressions):
         composed = compose_fast(expression, primitives.q_max[:, violated], primitives.q_min[:, violated], primitives.goals)
         best = composed.max(axis=-2)  # (S, A + 1)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from smc.envs import OfficeEnv, make_env
-from smc.envs.grid import MOVES
+from smc.envs.layout import MOVES
 from smc.envs.office import OFFICE_LAYOUT
 
 # Copied from OFFICE.md (the corrected layout): `|` is a wall between two

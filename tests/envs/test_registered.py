@@ -117,4 +117,4 @@ def test_episode_state_lives_on_the_instance(env_id: str) -> None:
     obs, _ = second.reset(seed=0)
     for action in [0, 1, 2, 3] * 10:
         first.step(action)
-    assert second.unwrapped._state == obs
+    assert second.unwrapped.agent_cell == second.unwrapped.cell_of(obs)

@@ -15,7 +15,7 @@ from smc.errors import ParseError
 from smc.logic import formula as fm
 from smc.logic.parser import MAX_DEPTH
 from smc.logic.parser import parse_formula as parse
-from smc.logic.printer import to_string
+from smc.logic.formula import to_string
 
 from .strategies import SETTINGS, formulas, names
 
@@ -91,7 +91,7 @@ def test_pickling_and_copying_give_back_the_same_object(f: fm.Formula) -> None:
 def test_pickles_cross_processes() -> None:
     f = parse('F ("room A" & X F office) & G !decoration')
     code = (
-        "import pickle, sys; from smc.logic.printer import to_string; "
+        "import pickle, sys; from smc.logic.formula import to_string; "
         "print(to_string(pickle.loads(sys.stdin.buffer.read())))"
     )
     out = subprocess.run([sys.executable, "-c", code], input=pickle.dumps(f), capture_output=True, check=True)

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from smc.errors import ParseError
 from smc.logic import formula as fm
 from smc.logic.parser import parse_formula
-from smc.logic.printer import to_string, to_unicode
+from smc.logic.formula import to_string, to_unicode
 
 from .strategies import SETTINGS, formulas, grammar_strings, names
 

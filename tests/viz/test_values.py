@@ -5,11 +5,12 @@ from __future__ import annotations
 import gymnasium
 import pytest
 
+from smc.canvas import save_picture
 from smc.envs import make_env
+from smc.envs.grid_picture import grid_geometry
 from smc.errors import InputError
 from smc.skills import default_bundle, load_bundle, value_iteration
-from smc.viz.grid import save_picture
-from smc.viz.values import grid_geometry, value_map_drawing, value_map_picture
+from smc.viz.values import value_map_drawing, value_map_picture
 
 CELL = 40
 MARGIN = CELL // 4

@@ -1,0 +1,41 @@
+"""Every ``Example:`` in the package's docstrings runs as written.
+
+The modules are found, not listed, so a new example is tested the day it is
+written. Examples run in a scratch directory (some save pictures) that sees
+the repository's ``tasks/`` (some read a task file by its relative path).
+"""
+
+from __future__ import annotations
+
+import doctest
+import importlib
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _modules_with_examples() -> list[str]:
+    found = []
+    for path in sorted((ROOT / "smc").rglob("*.py")):
+        if ">>>" in path.read_text(encoding="utf-8"):
+            parts = path.relative_to(ROOT).with_suffix("").parts
+            found.append(".".join(parts[:-1] if parts[-1] == "__init__" else parts))
+    return found
+
+
+MODULES = _modules_with_examples()
+
+
+def test_examples_are_found() -> None:
+    assert {"smc.pipeline", "smc.runtime.execute", "smc.envs", "smc.logic.parser"} <= set(MODULES)
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_docstring_examples(name: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    (tmp_path / "tasks").symlink_to(ROOT / "tasks")
+    monkeypatch.chdir(tmp_path)
+    results = doctest.testmod(importlib.import_module(name), optionflags=doctest.ELLIPSIS)
+    assert results.failed == 0
+    assert results.attempted > 0
