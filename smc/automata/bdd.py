@@ -16,7 +16,7 @@ switched off to keep it.
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from typing import Any, TypeVar
 
 from smc.errors import FormatError, SmcError
@@ -92,6 +92,11 @@ def cofactors(f: Function) -> tuple[Function, Function]:
     """
     low, high = f.low, f.high
     return (~low, ~high) if f.negated else (low, high)
+
+
+def _level(f: Function) -> int:
+    """The level of ``f``'s top variable (constants are deepest)."""
+    return int(f.level)
 
 
 def _junction(op: str, parts: list[BoolExpr]) -> BoolExpr:
@@ -173,11 +178,30 @@ class Alphabet:
         elif op == "!":
             result = ~self._from_expr(node.args[0], memo, what)
         else:
-            result = self.manager.true if op == "&" else self.manager.false
-            for a in node.args:
-                part = self._from_expr(a, memo, what)
-                result = result & part if op == "&" else result | part
+            parts = [self._from_expr(a, memo, what) for a in node.args]
+            result = self.conjunction(parts) if op == "&" else self.disjunction(parts)
         memo[node] = result
+        return result
+
+    def conjunction(self, parts: Iterable[Function]) -> Function:
+        """The ``&`` of ``parts``, folded from the deepest top variable up (see :meth:`disjunction`)."""
+        result = self.manager.true
+        for part in sorted(parts, key=_level, reverse=True):
+            result = result & part
+        return result
+
+    def disjunction(self, parts: Iterable[Function]) -> Function:
+        """The ``|`` of ``parts``, folded from the deepest top variable up.
+
+        Folding ``p0 | p1 | ... | pn`` left to right rebuilds the growing
+        result under each new, deeper variable: quadratic in ``n``, minutes
+        for the thousands of propositions a generated file may have. Adding
+        the deepest operands first puts each new one above the result, one
+        node per step.
+        """
+        result = self.manager.false
+        for part in sorted(parts, key=_level, reverse=True):
+            result = result | part
         return result
 
     def to_expr(self, f: Function) -> BoolExpr:

@@ -12,20 +12,35 @@ A file looks like this (``#`` starts a comment)::
 Line 1 is the initial state, line 2 the list of terminal states, and every
 other line an edge ``(from, to, 'label', ConstantRewardFunction(reward))``
 whose label is a DNF over propositions: ``|`` between terms, ``&`` between
-literals, ``!`` for negation, ``True`` and ``False``. The public code reads
-these files with ``eval``; smc parses them with regular expressions and
-checks them: an edge whose label overlaps another edge of the same state
-with a different target or reward is an error naming both lines, and a
-non-terminal state whose labels do not cover every letter is completed with
-an explicit failure state (terminal, reward 0), with a warning naming the
-letters that were missing. (The public code silently sends such letters to
-its terminal state.)
+literals, ``!`` for negation, ``True`` and ``False``.
+
+The format has no specification beyond the code that reads it, so smc reads
+a file the way that loader does, and warns wherever the loader's reading is
+not the obvious one:
+
+* it tries a state's edges in order and takes the *first* whose label
+  matches, so overlapping labels are legal: the earlier line wins (a warning
+  names both lines);
+* it keeps one edge per source and target (a later line replaces an earlier
+  one) and treats every terminal state as the same state; smc keeps both
+  lines and warns;
+* a letter no edge matches ends the episode there, paying the reward of an
+  edge into a terminal state; smc completes the state with an explicit
+  failure state (terminal, reward 0) instead, and warns.
+
+:func:`write_rm_txt` writes files that loader reads as the same machine: one
+line per source and target, failure states as ordinary absorbing states
+(only accepting states are listed as terminal), and a copy of a state where
+one source reaches it with two different rewards. On reading, smc turns such
+an absorbing state without reward back into a failure state.
 """
 
 from __future__ import annotations
 
 import math
 import re
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 from smc.automata.bdd import Alphabet, Function, releases_bdds
 from smc.errors import FormatError
@@ -33,7 +48,12 @@ from smc.logic import boolexpr as bx
 from smc.logic.boolexpr import BoolExpr
 from smc.machines.reward import RewardMachine, RMEdge
 
-__all__ = ["read_rm_txt", "write_rm_txt"]
+__all__ = ["read_rm_txt", "write_rm_txt", "MAX_OVERLAP_WARNINGS"]
+
+#: At most this many overlap warnings per file; the rest are counted in one line.
+MAX_OVERLAP_WARNINGS = 10
+#: Letter descriptions in messages are cut to this many characters.
+_MAX_LETTERS_TEXT = 120
 
 _INTEGER = r"[+-]?\d+"
 _NUMBER = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
@@ -58,6 +78,21 @@ def _strip_comment(line: str) -> str:
         elif ch == "#":
             return line[:i]
     return line
+
+
+@dataclass(frozen=True)
+class _Line:
+    """One edge line as written."""
+
+    number: int
+    source: int
+    target: int
+    label: BoolExpr
+    reward: float
+
+    @property
+    def key(self) -> tuple[int, float]:
+        return (self.target, self.reward)
 
 
 class _Reader:
@@ -119,23 +154,158 @@ class _Reader:
             terms.append(bx.conj(*literals))
         return bx.disj(*terms)
 
+    def edges(self, content: list[tuple[int, str, int]]) -> list[_Line]:
+        parsed = []
+        for number, body, column in content:
+            match = _EDGE.match(body)
+            if not match:
+                raise self.error(
+                    number,
+                    "expected an edge (FROM, TO, 'LABEL', ConstantRewardFunction(REWARD))",
+                    column=column,
+                    hint="only constant rewards are supported",
+                )
+            reward = float(match.group("reward"))
+            if not math.isfinite(reward):
+                raise self.error(number, "the reward is not a finite number", column=column + match.start("reward"))
+            label = self.label(match.group("label"), number, column + match.start("label"))
+            parsed.append(_Line(number, int(match.group("source")), int(match.group("target")), label, reward))
+        return parsed
+
+
+def _reward_text(reward: float) -> str:
+    return str(int(reward)) if reward.is_integer() else repr(reward)
+
+
+class _StateReading:
+    """The edges of one non-terminal state, read first-match as the reference loader does."""
+
+    def __init__(self, alphabet: Alphabet, file: str, source: int, terminal: set[int]) -> None:
+        self.alphabet = alphabet
+        self.file = file
+        self.source = source
+        self.terminal = terminal
+        self.lines: list[_Line] = []
+        self.guards: list[Function] = []
+
+    def add(self, line: _Line, guard: Function) -> None:
+        self.lines.append(line)
+        self.guards.append(guard)
+
+    def _letters(self, f: Function) -> str:
+        text = self.alphabet.letters_text(f)
+        return text if len(text) <= _MAX_LETTERS_TEXT else text[: _MAX_LETTERS_TEXT - 3] + "..."
+
+    def replaced_lines(self) -> list[str]:
+        """Warnings for lines the reference loader drops: one edge per source and target, one terminal."""
+        groups: dict[int | None, list[_Line]] = {}
+        for line in self.lines:
+            # The loader keys a state's edges by target, every terminal state being one.
+            groups.setdefault(None if line.target in self.terminal else line.target, []).append(line)
+        warnings = []
+        for target_key, group in groups.items():
+            if len(group) < 2:
+                continue
+            last = group[-1]
+            numbers = [str(line.number) for line in group]
+            listed = (
+                " and ".join(numbers) if len(group) == 2 else
+                ", ".join(numbers[:-1]) + " and " + numbers[-1] if len(group) <= 5 else
+                f"{', '.join(numbers[:3])}, ... and {numbers[-1]} ({len(group)} lines)"
+            )
+            targets = sorted({line.target for line in group})
+            where = (
+                f"enter a terminal state from state {self.source} (states "
+                f"{', '.join(map(str, targets))}, one state to the reward-machines code)"
+                if target_key is None and len(targets) > 1
+                else f"lead from state {self.source} to state {last.target}"
+            )
+            warnings.append(
+                f"{self.file}:{last.number}: lines {listed} {'both' if len(group) == 2 else 'all'} {where}; "
+                f"the reward-machines code keeps only line {last.number} (its label and reward), "
+                "smc reads every line"
+            )
+        return warnings
+
+    def effective(self) -> tuple[dict[tuple[int, float], Function], list[str]]:
+        """The letters each (target, reward) gets, earlier lines first, and the overlap warnings."""
+        alphabet = self.alphabet
+        by_key: dict[tuple[int, float], list[Function]] = {}
+        for line, guard in zip(self.lines, self.guards, strict=True):
+            by_key.setdefault(line.key, []).append(guard)
+        unions = {key: alphabet.disjunction(parts) for key, parts in by_key.items()}
+        if self._disjoint(list(unions.values())):
+            return unions, []
+        # Some lines of different targets or rewards overlap: the first line wins.
+        warnings = []
+        assigned = alphabet.false
+        won: dict[tuple[int, float], Function] = {key: alphabet.false for key in by_key}
+        for index, (line, guard) in enumerate(zip(self.lines, self.guards, strict=True)):
+            lost = guard & assigned & ~won[line.key]
+            if lost != alphabet.false:
+                earlier = next(
+                    i for i in range(index)
+                    if self.lines[i].key != line.key and (self.guards[i] & lost) != alphabet.false
+                )
+                shown = self._letters(self.guards[earlier] & lost)
+                if (guard & ~assigned) == alphabet.false:
+                    fate = f"line {line.number} is never taken"
+                else:
+                    fate = f"line {self.lines[earlier].number} takes those letters"
+                warnings.append(
+                    f"{self.file}:{line.number}: lines {self.lines[earlier].number} and {line.number} both leave "
+                    f"state {self.source} on '{shown}'; {fate} (the first matching line wins, as in the "
+                    "reward-machines code)"
+                )
+            won[line.key] = won[line.key] | (guard & ~assigned)
+            assigned = assigned | guard
+        return won, warnings
+
+    def _disjoint(self, parts: list[Function]) -> bool:
+        """Whether the functions are pairwise disjoint (deepest first keeps every step small)."""
+        union = self.alphabet.false
+        for part in sorted(parts, key=lambda f: int(f.level), reverse=True):
+            if (part & union) != self.alphabet.false:
+                return False
+            union = union | part
+        return True
+
+    def uncovered_message(self, missing: BoolExpr) -> str:
+        """The warning for letters no line matches, saying what the reference loader does with them."""
+        message = (
+            f"{self.file}: state {self.source} has no edge for '{bx.to_string(missing)}'; "
+            "added an edge to a failure state (reward 0)"
+        )
+        into_terminal = [line for line in self.lines if line.target in self.terminal]
+        paid = into_terminal[-1].reward if into_terminal else 0.0
+        if paid != 0.0:
+            message += (
+                f"; the reward-machines code ends the episode on those letters paying {_reward_text(paid)} "
+                f"(the reward of line {into_terminal[-1].number})"
+            )
+        return message
+
 
 @releases_bdds
 def read_rm_txt(text: str, file: str = "<string>") -> tuple[RewardMachine, tuple[str, ...]]:
     """Parse a reward-machines text file into a complete :class:`RewardMachine`.
 
     States keep their relative order (sorted by number) and are renumbered
-    ``0 ..``; an added failure state comes last. Accepting states are the
-    terminal states some transition with a positive reward enters. Labels are
-    re-simplified, and edges with the same source, target and reward merged.
+    ``0 ..``; an added failure state comes last. A state's lines are read
+    first-match (an earlier line takes the letters it shares with a later
+    one); lines with the same source, target and reward are joined. A
+    non-terminal state that loops on every letter with reward 0 is a failure
+    state (:func:`write_rm_txt` writes failure states that way). Accepting
+    states are the terminal states some transition with a positive reward
+    enters. Labels are re-simplified.
 
     Returns:
-        The machine and the warnings a user should see (completed states,
+        The machine and the warnings a user should see (overlapping lines,
+        lines the reward-machines code would drop, completed states,
         ignored edges).
 
     Raises:
-        FormatError: malformed lines (with line and column), or conflicting
-            edges (naming both lines).
+        FormatError: malformed lines, with line and column.
     """
     reader = _Reader(text, file)
     content = reader.content()
@@ -154,76 +324,56 @@ def read_rm_txt(text: str, file: str = "<string>") -> tuple[RewardMachine, tuple
         )
     initial = int(initial_text)
     terminal = {int(x) for x in re.findall(_INTEGER, terminal_text)}
-
-    parsed: list[tuple[int, int, int, BoolExpr, float]] = []
-    for number, body, column in content[2:]:
-        match = _EDGE.match(body)
-        if not match:
-            raise reader.error(
-                number,
-                "expected an edge (FROM, TO, 'LABEL', ConstantRewardFunction(REWARD))",
-                column=column,
-                hint="only constant rewards are supported",
-            )
-        label_column = column + match.start("label")
-        reward = float(match.group("reward"))
-        if not math.isfinite(reward):
-            raise reader.error(number, "the reward is not a finite number", column=column + match.start("reward"))
-        label = reader.label(match.group("label"), number, label_column)
-        parsed.append((number, int(match.group("source")), int(match.group("target")), label, reward))
+    parsed = reader.edges(content[2:])
 
     names: dict[str, None] = {}
-    for *_, label, _ in parsed:
-        for v in bx.variables(label):
+    for line in parsed:
+        for v in bx.variables(line.label):
             names.setdefault(v.name, None)  # type: ignore[arg-type]
     alphabet = Alphabet(tuple(names))
-    ids = sorted({initial, *terminal, *(p[1] for p in parsed), *(p[2] for p in parsed)})
+    ids = sorted({initial, *terminal, *(line.source for line in parsed), *(line.target for line in parsed)})
     index = {state: i for i, state in enumerate(ids)}
     warnings: list[str] = []
 
-    moves: list[dict[tuple[int, float], tuple[Function, int]]] = [{} for _ in ids]
-    for number, source, target, label, reward in parsed:
-        if source in terminal:
-            warnings.append(f"{file}:{number}: edge out of terminal state {source} ignored")
+    readings = {state: _StateReading(alphabet, file, state, terminal) for state in ids if state not in terminal}
+    for line in parsed:
+        if line.source in terminal:
+            warnings.append(f"{file}:{line.number}: edge out of terminal state {line.source} ignored")
             continue
-        guard = alphabet.from_expr(label)
+        guard = alphabet.from_expr(line.label)
         if guard == alphabet.false:
-            warnings.append(f"{file}:{number}: label '{bx.to_string(label)}' matches no letter; edge ignored")
+            warnings.append(f"{file}:{line.number}: label '{bx.to_string(line.label)}' matches no letter; edge ignored")
             continue
-        key = (index[target], reward)
-        for other_key, (other_guard, other_line) in moves[index[source]].items():
-            overlap = guard & other_guard
-            if other_key != key and overlap != alphabet.false:
-                raise FormatError(
-                    f"edges on lines {other_line} and {number} both leave state {source} on "
-                    f"'{alphabet.letters_text(overlap)}' but disagree on target or reward",
-                    file=file,
-                    line=number,
-                )
-        previous = moves[index[source]].get(key)
-        moves[index[source]][key] = (guard if previous is None else previous[0] | guard, number)
+        readings[line.source].add(line, guard)
 
+    overlaps: list[str] = []
     failure = len(ids)
     needs_failure = False
     edges: list[RMEdge] = []
+    terminal_states = {index[s] for s in terminal}
     for state, source_id in enumerate(ids):
         if source_id in terminal:
             edges.append(RMEdge(state, state, bx.B_TRUE, 0.0))
             continue
-        covered = alphabet.false
-        for (target, reward), (guard, _) in sorted(moves[state].items()):
-            covered = covered | guard
-            edges.append(RMEdge(state, target, alphabet.to_expr(guard), reward))
+        reading = readings[source_id]
+        warnings.extend(reading.replaced_lines())
+        won, overlap_warnings = reading.effective()
+        overlaps.extend(overlap_warnings)
+        covered = alphabet.disjunction(list(won.values()))
+        for (target, reward), guard in sorted(won.items()):
+            if guard != alphabet.false:
+                edges.append(RMEdge(state, index[target], alphabet.to_expr(guard), reward))
         if covered != alphabet.true:
             needs_failure = True
             missing = alphabet.to_expr(~covered)
             edges.append(RMEdge(state, failure, missing, 0.0))
-            warnings.append(
-                f"{file}: state {source_id} has no edge for '{bx.to_string(missing)}'; "
-                f"added an edge to a failure state (reward 0)"
-            )
+            warnings.append(reading.uncovered_message(missing))
+        elif len(won) == 1 and next(iter(won)) == (source_id, 0.0):
+            terminal_states.add(state)  # absorbing and never paying: how failure states are written
+    warnings.extend(overlaps[:MAX_OVERLAP_WARNINGS])
+    if len(overlaps) > MAX_OVERLAP_WARNINGS:
+        warnings.append(f"{file}: {len(overlaps) - MAX_OVERLAP_WARNINGS} more lines overlap earlier ones")
     states = len(ids) + needs_failure
-    terminal_states = {index[s] for s in terminal}
     if needs_failure:
         edges.append(RMEdge(failure, failure, bx.B_TRUE, 0.0))
         terminal_states.add(failure)
@@ -242,34 +392,79 @@ def read_rm_txt(text: str, file: str = "<string>") -> tuple[RewardMachine, tuple
     return machine, tuple(warnings)
 
 
-def _reward_text(reward: float) -> str:
-    return str(int(reward)) if reward.is_integer() else repr(reward)
-
-
 @releases_bdds
 def write_rm_txt(machine: RewardMachine) -> str:
-    """The machine in the reward-machines text format.
+    """The machine in the reward-machines text format, as that code's loader reads it.
 
-    Labels are rewritten as DNF without spaces, as the public code's
-    evaluator expects. Edges out of terminal states are left out (that code
-    ignores them).
+    The loader keeps one edge per source and target and merges every terminal
+    state into one, so: only accepting states are listed as terminal;
+    failure states are written as ordinary states looping on ``True`` with
+    reward 0; each source gets one line per target, its labels merged; and
+    where one source reaches a state with two different rewards (a repeating
+    task going back to its start with and without reward), the second reward
+    leads to a copy of that state, numbered after the machine's states.
+    Labels are DNF without spaces, ``True`` and ``False`` spelled as there.
 
     Raises:
         FormatError: a proposition name is not made of letters, digits and
-            ``_`` (the format has no quoting), or is ``True``/``False``.
+            ``_`` (the format has no quoting) or is ``True``/``False``; or a
+            state enters accepting states with two different rewards, which
+            the loader cannot tell apart.
     """
     for name in machine.propositions:
         if not _NAME.match(name) or name in ("True", "False"):
             raise FormatError(f"proposition {name!r} cannot be written in the rm-txt format (no quoting there)")
     alphabet = Alphabet(machine.propositions)
-    terminal = sorted(machine.terminal_states)
-    lines = [f"{machine.initial} # initial state", f"[{', '.join(map(str, terminal))}] # terminal states"]
-    for edge in machine.edges:
-        if edge.source in machine.terminal_states:
-            continue
-        dnf = alphabet.to_expr(alphabet.from_expr(edge.label))
-        lines.append(f"({edge.source},{edge.target},'{_dnf_text(dnf)}',ConstantRewardFunction({_reward_text(edge.reward)}))")
-    return "\n".join(lines) + "\n"
+    accepting = machine.accepting_states
+    # (state, reward) -> the number of the copy of ``state`` entered with that reward.
+    copies: dict[tuple[int, float], int] = {}
+
+    def lines_of(source: int, written_source: int) -> list[str]:
+        """The lines of ``source``'s edges, written as leaving ``written_source``."""
+        if source in machine.failure_states:
+            return [f"({written_source},{written_source},'True',ConstantRewardFunction(0))"]
+        merged: dict[int, list[Function]] = {}
+        reward_of: dict[int, float] = {}
+        into_accepting: list[RMEdge] = []
+        for edge in machine.successors(source):
+            guard = alphabet.from_expr(edge.label)
+            if guard == alphabet.false:
+                continue
+            if edge.target in accepting:
+                into_accepting.append(edge)
+                continue
+            target = edge.target
+            if target in reward_of and reward_of[target] != edge.reward:
+                target = copies.setdefault((edge.target, edge.reward), machine.states + len(copies))
+            reward_of.setdefault(target, edge.reward)
+            merged.setdefault(target, []).append(guard)
+        if len({e.reward for e in into_accepting}) > 1:
+            raise FormatError(
+                f"state {source} enters accepting states with different rewards "
+                f"({', '.join(sorted({_reward_text(e.reward) for e in into_accepting}))}); the reward-machines "
+                "code treats every terminal state as one, so this machine cannot be written as rm-txt"
+            )
+        if into_accepting:
+            target = into_accepting[0].target
+            reward_of[target] = into_accepting[0].reward
+            merged[target] = [alphabet.from_expr(e.label) for e in into_accepting]
+        return [
+            f"({written_source},{target},'{_dnf_text(alphabet.to_expr(alphabet.disjunction(merged[target])))}',"
+            f"ConstantRewardFunction({_reward_text(reward_of[target])}))"
+            for target in sorted(merged)
+        ]
+
+    body: list[str] = []
+    for state in range(machine.states):
+        if state not in accepting:
+            body.extend(lines_of(state, state))
+    written = 0
+    while written < len(copies):  # a copy's own lines may call for further copies
+        for (original, _), number in list(copies.items())[written:]:
+            body.extend(lines_of(original, number))
+            written += 1
+    header = [f"{machine.initial} # initial state", f"[{', '.join(map(str, sorted(accepting)))}] # terminal states"]
+    return "\n".join(header + body) + "\n"
 
 
 def _dnf_text(e: BoolExpr) -> str:
@@ -278,7 +473,7 @@ def _dnf_text(e: BoolExpr) -> str:
         return "True"
     if e is bx.B_FALSE:
         return "False"
-    terms = e.args if e.op == "|" else (e,)
+    terms: Sequence[BoolExpr] = e.args if e.op == "|" else (e,)
     out = []
     for term in terms:
         literals = term.args if term.op == "&" else (term,)

@@ -60,7 +60,7 @@ def test_dfa_json_carries_provenance(coffee):
         ("dfa", ".hoa", lambda text: text == to_hoa(translate(parse_formula(TASK)))),
         ("dfa", ".yaml", lambda text: text.startswith("schema: smc.dfa/1\n")),
         ("dfa", ".dot", lambda text: text.startswith("digraph dfa {")),
-        ("rm", ".txt", lambda text: text.startswith("0 # initial state\n[2, 3] # terminal states\n")),
+        ("rm", ".txt", lambda text: text.startswith("0 # initial state\n[2] # terminal states\n")),
         ("rm", ".yml", lambda text: text.startswith("schema: smc.reward-machine/1\n")),
         ("rm", ".gv", lambda text: "office & !decoration / 1" in text),
         ("rm", ".out", lambda text: json.loads(text)["schema"] == "smc.reward-machine/1"),
@@ -152,14 +152,20 @@ def test_rm_txt_input_is_completed_with_warnings(tmp_path):
     assert "this input is a reward machine" in line
 
 
+def test_overlapping_rm_txt_lines_are_read_first_match_with_a_warning(tmp_path):
+    path = tmp_path / "overlap.txt"
+    path.write_text(RM_TXT + "(0,2,'f',ConstantRewardFunction(1))\n")
+    result = run(str(path), "--emit", "rm", "--format", "rm-txt")
+    assert result.exit_code == 0
+    assert (f"smc: warning: {path}:7: lines 4 and 7 both leave state 0 on 'f & !n'; line 4 takes those letters "
+            "(the first matching line wins, as in the reward-machines code)") in result.stderr.splitlines()
+
+
 def test_bad_rm_txt_names_file_and_line(tmp_path):
     path = tmp_path / "bad.txt"
-    path.write_text(RM_TXT + "(0,2,'f',ConstantRewardFunction(1))\n")
+    path.write_text(RM_TXT + "(0,2,'f|',ConstantRewardFunction(1))\n")
     line = _one_line_error(run(str(path)))
-    assert line == (
-        f"smc: error: {path}:7: edges on lines 4 and 7 both leave state 0 on 'f & !n' "
-        "but disagree on target or reward"
-    )
+    assert line == f"smc: error: {path}:7:9: expected a proposition, True or False in the label, found 'nothing'"
 
 
 def test_machine_files_convert(tmp_path):
@@ -167,7 +173,7 @@ def test_machine_files_convert(tmp_path):
     path = tmp_path / "coffee.dfa.json"
     path.write_text(dump_dfa(dfa))
     result = run(str(path), "--emit", "rm", "--format", "rm-txt")
-    assert result.exit_code == 0 and result.stdout.startswith("0 # initial state\n[2, 3]")
+    assert result.exit_code == 0 and result.stdout.startswith("0 # initial state\n[2] #")
     assert run(str(path), "--emit", "dfa").stdout == dump_dfa(dfa)
     rm_path = tmp_path / "coffee.rm.json"
     rm_path.write_text(dump_reward_machine(reward_machine(dfa)))
