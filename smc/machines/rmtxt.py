@@ -46,9 +46,14 @@ from smc.automata.bdd import Alphabet, Function, releases_bdds
 from smc.errors import FormatError
 from smc.logic import boolexpr as bx
 from smc.logic.boolexpr import BoolExpr
+from smc.logic.recursion import deep_recursion
 from smc.machines.reward import RewardMachine, RMEdge
 
-__all__ = ["read_rm_txt", "write_rm_txt", "MAX_OVERLAP_WARNINGS"]
+__all__ = ["read_rm_txt", "write_rm_txt", "MAX_OVERLAP_WARNINGS", "MAX_PROPOSITIONS"]
+
+#: Most propositions a file may use: labels are simplified by a walk one
+#: Python frame deep per proposition, within :data:`smc.logic.recursion.FRAMES`.
+MAX_PROPOSITIONS = 16_000
 
 #: At most this many overlap warnings per file; the rest are counted in one line.
 MAX_OVERLAP_WARNINGS = 10
@@ -287,6 +292,7 @@ class _StateReading:
 
 
 @releases_bdds
+@deep_recursion
 def read_rm_txt(text: str, file: str = "<string>") -> tuple[RewardMachine, tuple[str, ...]]:
     """Parse a reward-machines text file into a complete :class:`RewardMachine`.
 
@@ -305,7 +311,8 @@ def read_rm_txt(text: str, file: str = "<string>") -> tuple[RewardMachine, tuple
         ignored edges).
 
     Raises:
-        FormatError: malformed lines, with line and column.
+        FormatError: malformed lines, with line and column; more than
+            :data:`MAX_PROPOSITIONS` propositions.
     """
     reader = _Reader(text, file)
     content = reader.content()
@@ -330,6 +337,8 @@ def read_rm_txt(text: str, file: str = "<string>") -> tuple[RewardMachine, tuple
     for line in parsed:
         for v in bx.variables(line.label):
             names.setdefault(v.name, None)  # type: ignore[arg-type]
+            if len(names) > MAX_PROPOSITIONS:
+                raise reader.error(line.number, f"more than {MAX_PROPOSITIONS} propositions (the most smc reads)")
     alphabet = Alphabet(tuple(names))
     ids = sorted({initial, *terminal, *(line.source for line in parsed), *(line.target for line in parsed)})
     index = {state: i for i, state in enumerate(ids)}
@@ -393,6 +402,7 @@ def read_rm_txt(text: str, file: str = "<string>") -> tuple[RewardMachine, tuple
 
 
 @releases_bdds
+@deep_recursion
 def write_rm_txt(machine: RewardMachine) -> str:
     """The machine in the reward-machines text format, as that code's loader reads it.
 

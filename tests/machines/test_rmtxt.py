@@ -25,7 +25,7 @@ from smc.logic.parser import parse_formula
 from smc.logic.taskfile import read_task
 from smc.machines import reward_machine
 from smc.machines.reward import RewardMachine, RMEdge
-from smc.machines.rmtxt import MAX_OVERLAP_WARNINGS, read_rm_txt, write_rm_txt
+from smc.machines.rmtxt import MAX_OVERLAP_WARNINGS, MAX_PROPOSITIONS, read_rm_txt, write_rm_txt
 
 from .reference_rm import TERMINAL, ReferenceMachine, evaluate_dnf, parse_edge, parse_literal
 
@@ -410,6 +410,13 @@ def test_thousands_of_lines_into_one_target():
     assert len(warnings) == 2 and f"({N} lines) all lead from state 0 to state 1" in warnings[0]
     assert "no edge for" in warnings[1]
     assert machine.step(0, {f"p{N - 1}"}) == (1, 1.0) and machine.step(0, set()) == (2, 0.0)
+
+
+def test_more_propositions_than_the_bound_are_refused():
+    text = "0\n[1]\n" + "\n".join(f"(0,1,'p{i}',ConstantRewardFunction(1))" for i in range(MAX_PROPOSITIONS + 1))
+    with pytest.raises(FormatError, match=f"more than {MAX_PROPOSITIONS} propositions") as caught:
+        read_rm_txt(text, "big.txt")
+    assert caught.value.line == MAX_PROPOSITIONS + 3
 
 
 def test_a_chain_of_thousands_of_states():
