@@ -36,10 +36,12 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from smc.automata.translate import translate
+from smc.discount import DEFAULT_GAMMA
 from smc.envs import make_env, possible_labels_of
 from smc.logic.parser import parse_formula
 from smc.machines.reward import reward_machine
-from smc.machines.skill import Source, skill_machine
+from smc.documents import Source
+from smc.machines.skill import skill_machine
 from smc.runtime import execute
 from smc.skills import (
     PENALTY,
@@ -50,7 +52,7 @@ from smc.skills import (
     QLearningConfig,
     value_iteration,
 )
-from smc.skills.bundle import fingerprint_of
+from smc.skills.protocol import fingerprint_of
 
 TASKS = {
     "coffee": "F (coffee & X F office) & G !decoration",
@@ -94,7 +96,7 @@ class Algorithm9Learner:
     only; entering an env-terminal state ends the episode with reward 0.
     """
 
-    def __init__(self, env, constraints, *, seed=0, gamma=0.9, epsilon=0.5, learning_rate=1.0, episode_length=100):
+    def __init__(self, env, constraints, *, seed=0, gamma=DEFAULT_GAMMA, epsilon=0.5, learning_rate=1.0, episode_length=100):
         from smc.skills.goals import ConstraintSpace
 
         self.env, self.constraints = env, tuple(constraints)

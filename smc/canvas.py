@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 from xml.sax.saxutils import escape, quoteattr
 
+from smc.documents import syntax_of
 from smc.errors import InputError
 from smc.fileio import atomic_writer
 
@@ -190,12 +191,12 @@ def save_picture(picture: Image.Image | Drawing, path: str | Path) -> None:
     place, so a failure never leaves half a picture behind.
     """
     target = Path(path)
-    suffix = target.suffix.lower()
-    if suffix == ".svg":
+    suffix = syntax_of(target)
+    if suffix == "svg":
         if not isinstance(picture, Drawing):
             raise InputError(f"cannot write {target} as SVG from a raster image; pass draw_grid(...) instead")
         data = picture.to_svg().encode("utf-8")
-    elif suffix == ".png":
+    elif suffix == "png":
         image = picture.to_image() if isinstance(picture, Drawing) else picture
         buffer = io.BytesIO()
         image.save(buffer, format="PNG")

@@ -2,11 +2,15 @@
 
 ``task.ltl -> Formula -> DFA -> RewardMachine -> SkillMachine``. Each stage is
 also available on its own (:func:`build_dfa`, :func:`build_reward_machine`,
-:func:`build_skill_machine`), starting from a :class:`CompileInput` that says
-what was read: a task, a reward machine in the public text format, or an smc
-DFA / reward-machine file. Warnings (a task achieved by any first step, an
-imported machine that had to be completed) are collected on the result, never
-printed: only :mod:`smc.cli` prints.
+:func:`build_skill_machine`, or :func:`build` by name), starting from a
+:class:`CompileInput`: one value read from a file or text (a task, a DFA, a
+reward machine or a skill machine) plus where it came from. Which value a
+file holds is decided once: its suffix picks the parser
+(:func:`smc.documents.syntax_of`), and a JSON/YAML document's ``schema``
+picks the machine (:func:`smc.machines.load.parse_machine`). Warnings (a
+task achieved by any first step, an imported machine that had to be
+completed) are collected on the result, never printed: only :mod:`smc.cli`
+prints.
 
 Example:
     >>> import smc
@@ -21,84 +25,91 @@ import json
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from smc.automata import DEFAULT_MAX_STATES, DFA, check_task, translate
+from smc.discount import DEFAULT_GAMMA
+from smc.documents import Source, parse_document, syntax_of
 from smc.errors import FormatError, InputError
 from smc.fileio import read_bytes
 from smc.logic.formula import Formula, propositions
 from smc.logic.taskfile import Task, decode_task, parse_name_list, parse_task, read_task
-from smc.machines.formats import load_machine
-from smc.machines.plan import DEFAULT_GAMMA
+from smc.machines.load import Machine, load_machine
 from smc.machines.reward import RewardMachine, reward_machine
 from smc.machines.rmtxt import read_rm_txt
-from smc.machines.skill import SkillMachine, Source, skill_machine
+from smc.machines.skill import SkillMachine, skill_machine
 
 __all__ = [
+    "BUILDS",
+    "Compilable",
     "CompileInput",
-    "input_kind",
-    "read_compile_input",
-    "text_compile_input",
+    "CompileOptions",
+    "build",
     "build_dfa",
     "build_reward_machine",
     "build_skill_machine",
     "compile_task",
-    "read_alphabet",
     "env_alphabet",
-    "skill_machine_for_env",
     "parse_constraints",
+    "read_alphabet",
+    "read_compile_input",
+    "skill_machine_for_env",
+    "task_input",
+    "text_compile_input",
 ]
+
+#: What can be compiled: a parsed task, or a machine read from a file.
+Compilable = Task | Machine
+
+#: The stages :func:`build` can stop at: the DFA, the reward machine, the skill machine.
+BUILDS = ("dfa", "rm", "sm")
 
 
 @dataclass(frozen=True)
 class CompileInput:
-    """What the user asked to compile, read and checked.
-
-    Exactly one of ``task``, ``dfa`` and ``reward_machine`` is set, by kind:
-    ``"ltl"`` (a task), ``"rm-txt"`` (a reward machine in the public text
-    format), ``"machine"`` (an smc DFA or reward-machine JSON/YAML file).
+    """What the user asked to compile, read and checked: one value and its provenance.
 
     Attributes:
-        declared_constraints: constraints the input itself names (a task's
-            ``# constraints:`` header, a skill machine's constraints), the
-            default for planning.
+        value: the task, DFA, reward machine or skill machine that was read.
+        source: the text it was compiled from, when known (a task's file, a
+            reward-machine text file, a skill machine's own source block).
+        file: the name it was read from, for messages.
         warnings: messages for the user, collected as stages run.
     """
 
-    kind: str
-    source: Source | None
+    value: Compilable
+    source: Source | None = None
     file: str | None = None
-    task: Task | None = None
-    dfa: DFA | None = None
-    reward_machine: RewardMachine | None = None
-    declared_constraints: tuple[str, ...] = ()
     warnings: tuple[str, ...] = field(default=(), compare=False)
 
     @property
     def formula(self) -> Formula | None:
-        return self.task.formula if self.task is not None else None
+        """The task's formula, when a task (or a machine that records one) was read."""
+        return self.value.formula
 
     @property
     def propositions(self) -> tuple[str, ...]:
         """The alphabet of whatever was read."""
-        if self.task is not None:
-            return propositions(self.task.formula)
-        machine = self.dfa if self.dfa is not None else self.reward_machine
-        return machine.propositions  # type: ignore[union-attr]
+        if isinstance(self.value, Task):
+            return propositions(self.value.formula)
+        return self.value.propositions
+
+    @property
+    def declared_constraints(self) -> tuple[str, ...]:
+        """Constraints the input itself names (a task's ``# constraints:`` header, a skill machine's), the planning default."""
+        if isinstance(self.value, (Task, SkillMachine)):
+            return self.value.constraints
+        return ()
 
     def warn(self, message: str) -> CompileInput:
         """A copy with one more warning."""
         return replace(self, warnings=self.warnings + (message,))
 
 
-def input_kind(path: str) -> str:
-    """The kind of an input file, by name: ``rm-txt``, ``machine`` (JSON/YAML) or ``ltl``."""
-    name = path.lower()
-    if name.endswith(".txt"):
-        return "rm-txt"
-    if name.endswith((".json", ".yaml", ".yml")):
-        return "machine"
-    return "ltl"
+def task_input(task: Task) -> CompileInput:
+    """A parsed task as a compile input (its text is the provenance)."""
+    file = None if task.path.startswith("<") else task.path
+    return CompileInput(task, Source(task.text, file), file=task.path)
 
 
 def _read_text(path: str) -> str:
@@ -107,50 +118,45 @@ def _read_text(path: str) -> str:
 
 def text_compile_input(text: str, file: str = "<formula>") -> CompileInput:
     """A task given as text (``--formula``, or a file read from stdin)."""
-    task = parse_task(text, file)
-    return CompileInput("ltl", Source(text, None if file.startswith("<") else file), file=file, task=task,
-                        declared_constraints=task.constraints)
+    return task_input(parse_task(text, file))
 
 
 def read_compile_input(path: str | Path) -> CompileInput:
-    """Read a task file, a reward-machine text file or an smc machine file, by suffix."""
+    """Read a task (``.ltl`` or any other name), a reward-machine text file (``.txt``) or a machine file.
+
+    The suffix, in any case, picks the parser; a JSON/YAML file's ``schema``
+    says whether it is a DFA, a reward machine or a skill machine.
+    """
     name = str(path)
-    kind = input_kind(name)
-    if kind == "ltl":
-        parsed = read_task(name)
-        return CompileInput(kind, Source(parsed.text, parsed.path), file=name, task=parsed,
-                            declared_constraints=parsed.constraints)
-    if kind == "rm-txt":
+    syntax = syntax_of(name)
+    if syntax == "rm-txt":
         text = _read_text(name)
         machine, warnings = read_rm_txt(text, name)
-        return CompileInput(kind, Source(text, name), file=name, reward_machine=machine, warnings=tuple(warnings))
-    if name.lower().endswith((".sm.json", ".sm.yaml", ".sm.yml")):
-        # A skill machine's reward machine can be re-planned or exported.
-        from smc.machines.skill import load_skill_machine
-
-        sm = load_skill_machine(name)
-        return CompileInput(kind, sm.source, file=name, reward_machine=sm.reward_machine,
-                            declared_constraints=sm.constraints)
-    loaded = load_machine(name)
-    if isinstance(loaded, DFA):
-        return CompileInput(kind, None, file=name, dfa=loaded)
-    return CompileInput(kind, None, file=name, reward_machine=loaded)
+        return CompileInput(machine, Source(text, name), file=name, warnings=tuple(warnings))
+    if syntax in ("json", "yaml"):
+        loaded = load_machine(name)
+        # A skill machine keeps its task's provenance; DFA and reward-machine files are their own source.
+        return CompileInput(loaded, loaded.source if isinstance(loaded, SkillMachine) else None, file=name)
+    return task_input(read_task(name))
 
 
 def build_dfa(given: CompileInput, *, max_states: int = DEFAULT_MAX_STATES) -> tuple[DFA, CompileInput]:
     """The task's minimal DFA (and the input with any new warnings).
 
     Raises:
+        InputError: the input is a reward or skill machine, which has no DFA.
         UnachievableTaskError: the task can never be achieved.
         LimitError: more than ``max_states`` states would be needed.
     """
-    if given.dfa is not None:
-        dfa = given.dfa
-    elif given.task is not None:
-        dfa = translate(given.task.formula, max_states=max_states)
+    value = given.value
+    if isinstance(value, DFA):
+        dfa = value
+    elif isinstance(value, Task):
+        dfa = translate(value.formula, max_states=max_states)
     else:
+        what = "a skill machine" if isinstance(value, SkillMachine) else "a reward machine"
         raise InputError(
-            "this input is a reward machine; a DFA can only be compiled from a task or a DFA file",
+            f"this input is {what}; a DFA can only be compiled from a task or a DFA file",
             file=given.file,
             hint="use --emit rm",
         )
@@ -162,11 +168,13 @@ def build_dfa(given: CompileInput, *, max_states: int = DEFAULT_MAX_STATES) -> t
 def build_reward_machine(
     given: CompileInput, *, repeat: bool = False, max_states: int = DEFAULT_MAX_STATES
 ) -> tuple[RewardMachine, CompileInput]:
-    """The reward machine: read from the input, or built from the task's DFA."""
-    if given.reward_machine is not None:
-        if repeat and not given.reward_machine.repeat:
+    """The reward machine: read from the input (a skill machine's own), or built from the task's DFA."""
+    value = given.value
+    machine = value.reward_machine if isinstance(value, SkillMachine) else value
+    if isinstance(machine, RewardMachine):
+        if repeat and not machine.repeat:
             raise InputError("--repeat applies to tasks and DFAs, not to a reward machine", file=given.file)
-        return given.reward_machine, given
+        return machine, given
     dfa, given = build_dfa(given, max_states=max_states)
     return reward_machine(dfa, repeat=repeat), given
 
@@ -208,6 +216,37 @@ def build_skill_machine(
     return sm, given
 
 
+@dataclass(frozen=True)
+class CompileOptions:
+    """The options that change what is built (not how it is written).
+
+    ``constraints`` ``None`` takes the input's own; ``alphabet`` ``None``
+    plans over every letter.
+    """
+
+    max_states: int = DEFAULT_MAX_STATES
+    repeat: bool = False
+    gamma: float = DEFAULT_GAMMA
+    constraints: tuple[str, ...] | None = None
+    alphabet: tuple[frozenset[str], ...] | None = None
+
+
+def build(
+    kind: Literal["dfa", "rm", "sm"], given: CompileInput, options: CompileOptions = CompileOptions()
+) -> tuple[DFA | RewardMachine | SkillMachine, CompileInput]:
+    """Compile ``given`` up to the stage ``kind`` names (one of :data:`BUILDS`), with ``options``."""
+    if kind == "dfa":
+        return build_dfa(given, max_states=options.max_states)
+    if kind == "rm":
+        return build_reward_machine(given, repeat=options.repeat, max_states=options.max_states)
+    if kind == "sm":
+        return build_skill_machine(
+            given, gamma=options.gamma, constraints=options.constraints, alphabet=options.alphabet,
+            repeat=options.repeat, max_states=options.max_states,
+        )
+    raise InputError(f"unknown stage {kind!r}; expected one of {', '.join(BUILDS)}")
+
+
 def compile_task(
     task: str | Path | Task,
     *,
@@ -221,11 +260,7 @@ def compile_task(
 
     Warnings are dropped; use :func:`build_skill_machine` to see them.
     """
-    if isinstance(task, Task):
-        given = CompileInput("ltl", Source(task.text, None if task.path.startswith("<") else task.path),
-                             file=task.path, task=task, declared_constraints=task.constraints)
-    else:
-        given = read_compile_input(task)
+    given = task_input(task) if isinstance(task, Task) else read_compile_input(task)
     sm, _ = build_skill_machine(
         given, gamma=gamma, constraints=constraints, alphabet=alphabet, repeat=repeat, max_states=max_states
     )
@@ -263,11 +298,7 @@ def read_alphabet(path: str | Path) -> tuple[frozenset[str], ...]:
             index of the first entry that is not a list of names.
     """
     name = str(path)
-    text = _read_text(name)
-    try:
-        data: Any = json.loads(text)
-    except json.JSONDecodeError as error:
-        raise FormatError(f"invalid JSON: {error.msg}", file=name, line=error.lineno, column=error.colno) from None
+    data = parse_document(_read_text(name), "json", name)
     if not isinstance(data, list) or not data:
         raise FormatError("an alphabet is a non-empty JSON list of label sets (lists of names)", file=name)
     letters = []
@@ -279,7 +310,7 @@ def read_alphabet(path: str | Path) -> tuple[frozenset[str], ...]:
 
 
 def skill_machine_for_env(
-    path: str | Path,
+    path: CompileInput | str | Path,
     env: Any,
     *,
     bundle_constraints: Sequence[str],
@@ -288,7 +319,7 @@ def skill_machine_for_env(
     use_alphabet: bool = True,
     repeat: bool = False,
 ) -> tuple[SkillMachine, tuple[str, ...]]:
-    """The skill machine to run in ``env``: loaded (``*.sm.json``/``*.sm.yaml``) or compiled for it.
+    """The skill machine to run in ``env``: a skill-machine file as it is, anything else compiled for it.
 
     A task is compiled with the env's possible labels as the alphabet (unless
     ``use_alphabet`` is false) and with the constraints of its
@@ -298,14 +329,10 @@ def skill_machine_for_env(
     Raises:
         InputError: the task reads a proposition the env lacks.
     """
-    from smc.machines.skill import load_skill_machine
-
-    name = str(path)
-    if name.lower().endswith((".sm.json", ".sm.yaml", ".sm.yml")):
-        sm = load_skill_machine(name)
-        env_alphabet(env, sm.propositions)  # the same proposition check as for tasks
-        return sm, ()
-    given = read_compile_input(name)
+    given = path if isinstance(path, CompileInput) else read_compile_input(path)
+    if isinstance(given.value, SkillMachine):
+        env_alphabet(env, given.value.propositions)  # the same proposition check as for tasks
+        return given.value, ()
     task_props = given.propositions
     letters = env_alphabet(env, task_props)
     if constraints is None:

@@ -8,8 +8,10 @@ from typing import IO
 import click
 from rich.console import Console
 
-from smc.errors import SmcError
+from smc.errors import InputError, SmcError
 from smc.fileio import atomic_writer
+from smc.logic.taskfile import decode_task
+from smc.pipeline import CompileInput, read_compile_input, text_compile_input
 
 __all__ = [
     "stderr",
@@ -18,6 +20,7 @@ __all__ = [
     "atomic_writer",
     "warn",
     "SmcClickError",
+    "read_input",
 ]
 
 #: Everything human-facing (progress bars, warnings, tables for people) goes to
@@ -60,3 +63,15 @@ def write_output(text: str, output: str | None) -> None:
         return
     with atomic_writer(output) as handle:
         handle.write(text)
+
+
+def read_input(task: str | None, formula_text: str | None = None) -> CompileInput:
+    """Read TASK (a file, or ``-`` for stdin) or ``--formula`` text: the input of compile and viz."""
+    if (task is None) == (formula_text is None):
+        raise InputError("give exactly one of TASK or --formula")
+    if formula_text is not None:
+        return text_compile_input(formula_text, "<formula>")
+    if task == "-":
+        return text_compile_input(decode_task(sys.stdin.buffer.read(), "<stdin>"), "<stdin>")
+    assert task is not None
+    return read_compile_input(task)

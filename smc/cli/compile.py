@@ -1,16 +1,15 @@
 """``smc compile``: a task (or a machine file) to a skill machine, reward machine or DFA.
 
-The command is a table: each ``--emit`` kind says how to build its object
-(through :mod:`smc.pipeline`, the library) and which ``--format`` writers it
-has. Options that change what is built travel in :class:`CompileOptions`.
+The command is a table: each ``--emit`` kind names the stage
+:func:`smc.pipeline.build` stops at and the ``--format`` writers it has.
+Options that change what is built travel in
+:class:`~smc.pipeline.CompileOptions`.
 """
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import click
@@ -19,75 +18,36 @@ from rich.table import Table
 
 from smc.automata import DEFAULT_MAX_STATES
 from smc.automata.hoa import to_hoa
-from smc.cli.common import warn, write_output
+from smc.cli.common import read_input, warn, write_output
+from smc.discount import DEFAULT_GAMMA
+from smc.documents import Source, syntax_of
 from smc.errors import InputError
-from smc.logic.taskfile import decode_task
 from smc.machines.explain import explain
 from smc.machines.formats import dump_dfa, dump_reward_machine
-from smc.machines.plan import DEFAULT_GAMMA
 from smc.machines.rmtxt import write_rm_txt
-from smc.machines.skill import SkillMachine, Source, dump_skill_machine
-from smc.pipeline import (
-    CompileInput,
-    build_dfa,
-    build_reward_machine,
-    build_skill_machine,
-    env_alphabet,
-    parse_constraints,
-    read_alphabet,
-    read_compile_input,
-    text_compile_input,
-)
+from smc.machines.skill import SkillMachine, dump_skill_machine
+from smc.pipeline import CompileOptions, build, env_alphabet, parse_constraints, read_alphabet
 from smc.viz.dot import dfa_graph, reward_machine_graph, skill_machine_graph
 
 __all__ = [
     "command",
-    "CompileOptions",
     "Emit",
     "EMITS",
     "DEFAULT_EMIT",
-    "read_input",
     "format_for",
 ]
 
 
 @dataclass(frozen=True)
-class CompileOptions:
-    """The options that change what is built (not how it is written)."""
-
-    max_states: int = DEFAULT_MAX_STATES
-    repeat: bool = False
-    gamma: float = DEFAULT_GAMMA
-    constraints: tuple[str, ...] | None = None
-    alphabet: tuple[frozenset[str], ...] | None = None
-
-
-@dataclass(frozen=True)
 class Emit:
-    """One ``--emit`` kind: how to build it and how to write it in each format."""
+    """One ``--emit`` kind: how to write what :func:`smc.pipeline.build` makes, in each format."""
 
-    build: Callable[[CompileInput, CompileOptions], tuple[Any, CompileInput]]
     writers: Mapping[str, Callable[[Any, Source | None], str]]
     help: str = ""
 
 
-def read_input(task: str | None, formula_text: str | None = None) -> CompileInput:
-    """Read TASK (a file, or ``-`` for stdin) or ``--formula`` text."""
-    if (task is None) == (formula_text is None):
-        raise InputError("give exactly one of TASK or --formula")
-    if formula_text is not None:
-        return text_compile_input(formula_text, "<formula>")
-    if task == "-":
-        return text_compile_input(decode_task(sys.stdin.buffer.read(), "<stdin>"), "<stdin>")
-    return read_compile_input(task)  # type: ignore[arg-type]
-
-
 EMITS: dict[str, Emit] = {
     "sm": Emit(
-        build=lambda given, o: build_skill_machine(
-            given, gamma=o.gamma, constraints=o.constraints, alphabet=o.alphabet,
-            repeat=o.repeat, max_states=o.max_states,
-        ),
         writers={
             "json": lambda sm, source: dump_skill_machine(sm, "json"),
             "yaml": lambda sm, source: dump_skill_machine(sm, "yaml"),
@@ -96,7 +56,6 @@ EMITS: dict[str, Emit] = {
         help="the skill machine (default)",
     ),
     "rm": Emit(
-        build=lambda given, o: build_reward_machine(given, repeat=o.repeat, max_states=o.max_states),
         writers={
             "json": lambda rm, source: dump_reward_machine(rm, "json", source),
             "yaml": lambda rm, source: dump_reward_machine(rm, "yaml", source),
@@ -106,7 +65,6 @@ EMITS: dict[str, Emit] = {
         help="the reward machine",
     ),
     "dfa": Emit(
-        build=lambda given, o: build_dfa(given, max_states=o.max_states),
         writers={
             "json": lambda dfa, source: dump_dfa(dfa, "json", source),
             "yaml": lambda dfa, source: dump_dfa(dfa, "yaml", source),
@@ -118,16 +76,16 @@ EMITS: dict[str, Emit] = {
 }
 DEFAULT_EMIT = "sm"
 
-_SUFFIX_FORMATS = {".json": "json", ".yaml": "yaml", ".yml": "yaml", ".hoa": "hoa", ".dot": "dot", ".gv": "dot", ".txt": "rm-txt"}
 _ALL_FORMATS = sorted({name for emit in EMITS.values() for name in emit.writers})
 
 
 def format_for(emit: str, requested: str | None, output: str | None) -> str:
     """The format to write: as requested, else from the output's suffix, else JSON."""
-    chosen = requested
-    if chosen is None and output not in (None, "-"):
-        chosen = _SUFFIX_FORMATS.get(Path(output).suffix.lower())  # type: ignore[arg-type]
-    chosen = chosen or "json"
+    chosen: str | None = requested
+    if chosen is None and output is not None and output != "-":
+        chosen = syntax_of(output)
+    if chosen is None or (requested is None and chosen not in _ALL_FORMATS):
+        chosen = "json"
     writers = EMITS[emit].writers
     if chosen not in writers:
         raise InputError(
@@ -228,7 +186,7 @@ def command(
     options = CompileOptions(
         max_states=max_states, repeat=repeat, gamma=gamma, constraints=constraints, alphabet=alphabet
     )
-    built, given = EMITS[emit].build(given, options)
+    built, given = build(emit, given, options)
     text = EMITS[emit].writers[chosen_format](built, given.source)
     for message in given.warnings:
         warn(message)

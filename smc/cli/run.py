@@ -22,10 +22,12 @@ from rich.progress import (
 from rich.table import Table
 
 from smc.cli.common import atomic_writer, stderr, warn, write_output
+from smc.discount import DEFAULT_GAMMA
+from smc.documents import syntax_of
 from smc.errors import InputError
-from smc.machines.plan import DEFAULT_GAMMA
+from smc.logic.taskfile import Task
 from smc.machines.skill import SkillMachine
-from smc.pipeline import parse_constraints, skill_machine_for_env
+from smc.pipeline import parse_constraints, read_compile_input, skill_machine_for_env
 
 __all__ = ["command", "AnsiAnimation"]
 
@@ -153,7 +155,6 @@ def command(
     continues few-shot with QL-SM and reports the learning curve.
     """
     from smc.envs import make_env, model_of
-    from smc.logic.taskfile import read_task
     from smc.runtime import check_compatible, execute
     from smc.runtime.report import summarize
     from smc.skills import default_bundle, load_bundle
@@ -161,18 +162,19 @@ def command(
     for flag, value in (("--compare-ql", compare_ql), ("--curve", curve_path), ("--save-q", q_path)):
         if value and learn_steps is None:
             raise InputError(f"{flag} needs --learn STEPS")
-    if task.lower().endswith((".sm.json", ".sm.yaml", ".sm.yml")):
-        given = click.get_current_context().get_parameter_source
+    given = read_compile_input(task)
+    if isinstance(given.value, SkillMachine):
+        source_of = click.get_current_context().get_parameter_source
         for name, flag in (("gamma", "--gamma"), ("constraints_text", "--constraints"),
                            ("no_alphabet", "--no-alphabet"), ("repeat", "--repeat")):
-            if given(name) is ParameterSource.COMMANDLINE:
+            if source_of(name) is ParameterSource.COMMANDLINE:
                 raise InputError(
                     f"{flag} applies when a task is compiled, and {task} is a compiled skill machine",
                     hint=f"recompile it: smc compile {task} {flag} ... -o NEW.sm.json",
                 )
     _check_outputs(record_path, curve_path, q_path)  # before any work, so no output is left half done
     if env_name is None:
-        env_name = read_task(task).env if task.lower().endswith(".ltl") else None
+        env_name = given.value.env if isinstance(given.value, Task) else None
         if env_name is None:
             raise InputError("give --env NAME (the task file has no '# env:' header)")
     propositions = parse_constraints(propositions_text, what="--propositions") if propositions_text else None
@@ -184,7 +186,7 @@ def command(
         primitives = load_bundle(bundle_path or default_bundle(env_name), env)
         constraints = parse_constraints(constraints_text) if constraints_text is not None else None
         sm, warnings = skill_machine_for_env(
-            task, env, bundle_constraints=primitives.constraints, gamma=gamma,
+            given, env, bundle_constraints=primitives.constraints, gamma=gamma,
             constraints=constraints, use_alphabet=not no_alphabet, repeat=repeat,
         )
         for message in warnings:
@@ -262,7 +264,7 @@ def _check_outputs(record_path: str | None, curve_path: str | None, q_path: str 
         directory = Path(path).parent
         if not directory.is_dir():
             raise InputError(f"cannot write {path}: directory {directory} does not exist")
-    if record_path is not None and Path(record_path).suffix.lower() not in (".png", ".svg"):
+    if record_path is not None and syntax_of(record_path) not in ("png", "svg"):
         raise InputError(f"cannot write {record_path}: picture files end in .png or .svg")
 
 

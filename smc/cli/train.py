@@ -20,16 +20,10 @@ from rich.progress import (
 
 from smc.cli.common import stderr, warn
 from smc.errors import InputError
-from smc.skills.bundle import (
-    MANIFEST,
-    Primitives,
-    check_bundle_target,
-    fingerprint_of,
-    load_bundle,
-    read_learner_state,
-    save_bundle,
-)
+from smc.skills.bundle import MANIFEST, check_bundle_target, load_bundle, read_learner_state, save_bundle
 from smc.skills.learn import GoalQLearner, QLearningConfig
+from smc.skills.primitives import Primitives
+from smc.skills.protocol import fingerprint_of
 
 __all__ = ["DEFAULT_STEPS", "command"]
 

@@ -6,10 +6,11 @@ What gets drawn depends on the input, through the :data:`INPUT_KINDS` table
 * no input, ``--env NAME``: the env's picture (walls, rooms, objects);
 * a WVF bundle directory (``NAME.wvf/``): the primitives' value maps, one panel
   per primitive, over the env picture (``--env`` defaults to the bundle's env);
-* a skill-machine file (``*.sm.json``, ``*.sm.yaml``): the paper's figure, each
-  state with its skill expression;
-* anything ``smc compile`` reads (a task, an rm-txt or smc machine file): its
-  DFA, reward machine or skill machine (``--emit``).
+* anything ``smc compile`` reads (a task, an rm-txt file, a DFA,
+  reward-machine or skill-machine file, whatever its name: the document's
+  schema says which): its DFA, reward machine or skill machine (``--emit``;
+  by default a skill-machine file draws as itself, the paper's figure with
+  each state's skill expression, and anything else as its reward machine).
 
 Machines become DOT text (or, with ``--render``, SVG/PNG through Graphviz's
 ``dot``); env and value pictures are drawn by smc itself as SVG or PNG.
@@ -28,10 +29,11 @@ import graphviz
 
 from smc.automata import DEFAULT_MAX_STATES
 from smc.canvas import Drawing, save_picture
-from smc.cli.common import atomic_writer, warn, write_output
-from smc.cli.compile import EMITS, CompileOptions, read_input
+from smc.cli.common import atomic_writer, read_input, warn, write_output
+from smc.documents import syntax_of
 from smc.errors import InputError
-from smc.machines.skill import load_skill_machine
+from smc.machines.skill import SkillMachine
+from smc.pipeline import CompileOptions, build
 from smc.viz.dot import (
     RENDER_FORMATS,
     dfa_graph,
@@ -50,7 +52,7 @@ Figure = graphviz.Digraph | Drawing
 class VizOptions:
     """What a drawing may depend on besides the input."""
 
-    emit: str = "rm"
+    emit: str | None = None
     repeat: bool = False
     max_states: int = DEFAULT_MAX_STATES
     env: str | None = None
@@ -105,27 +107,19 @@ def _draw_bundle(path: str | None, options: VizOptions) -> Figure:
         env.close()
 
 
-def _is_skill_machine(path: str | None, _: VizOptions) -> bool:
-    return path is not None and path.lower().endswith((".sm.json", ".sm.yaml", ".sm.yml"))
-
-
-def _draw_skill_machine(path: str | None, _: VizOptions) -> Figure:
-    return skill_machine_graph(load_skill_machine(path))  # type: ignore[arg-type]
-
-
 def _draw_machine(path: str | None, options: VizOptions) -> Figure:
     given = read_input(path)
+    emit = options.emit or ("sm" if isinstance(given.value, SkillMachine) else "rm")
     compile_options = CompileOptions(max_states=options.max_states, repeat=options.repeat)
-    built, given = EMITS[options.emit].build(given, compile_options)
+    built, given = build(emit, given, compile_options)  # type: ignore[arg-type]
     for message in given.warnings:
         warn(message)
-    return _GRAPHS[options.emit](built)
+    return _GRAPHS[emit](built)
 
 
 INPUT_KINDS: list[InputKind] = [
     InputKind("env picture", lambda path, options: path is None, _draw_env),
     InputKind("WVF bundle", _is_bundle, _draw_bundle),
-    InputKind("skill-machine file", _is_skill_machine, _draw_skill_machine),
     InputKind("task or machine file", lambda path, options: True, _draw_machine),
 ]
 
@@ -158,8 +152,8 @@ def _write_figure(figure: Figure, output: str | None, render_format: str | None)
 @click.command("viz")
 @click.argument("source", metavar="[TASK|FILE|BUNDLE]", required=False, type=click.Path(allow_dash=True))
 @click.option(
-    "--emit", type=click.Choice(list(_GRAPHS)), default="rm", show_default=True,
-    help="Which machine to draw from a task or machine file.",
+    "--emit", type=click.Choice(list(_GRAPHS)), default=None,
+    help="Which machine to draw from a task or machine file (default: a skill machine as itself, else rm).",
 )
 @click.option("--env", "env_name", metavar="NAME",
               help="Draw this env (no input), or the env a bundle's value maps are drawn over.")
@@ -175,7 +169,7 @@ def _write_figure(figure: Figure, output: str | None, render_format: str | None)
               help="Stop with an error if the automaton needs more states.")
 def command(
     source: str | None,
-    emit: str,
+    emit: str | None,
     env_name: str | None,
     output: str | None,
     render_format: str | None,
@@ -199,7 +193,7 @@ def command(
     if source is None and env_name is None:
         raise InputError("give a TASK, FILE or BUNDLE to draw, or --env NAME for an env picture")
     if output not in (None, "-"):
-        suffix = Path(output).suffix.lower().lstrip(".")  # type: ignore[arg-type]
+        suffix = syntax_of(output)
         if render_format is not None and suffix in RENDER_FORMATS and suffix != render_format:
             raise InputError(f"--render {render_format} disagrees with the output name {output}")
         if render_format is None:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import difflib
 import importlib
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium
@@ -22,32 +23,67 @@ from smc.envs.labelled import Labelled, Labeller, labeller_name, load_labeller
 from smc.envs.model import propositions_of, suggested_constraints_of
 from smc.errors import InputError
 
-__all__ = ["SHORT_NAMES", "register_envs", "resolve_env_id", "make_env", "describe_envs"]
+__all__ = [
+    "BUILT_IN",
+    "SHORT_NAMES",
+    "BuiltInEnv",
+    "describe_envs",
+    "make_env",
+    "register_envs",
+    "resolve_env_id",
+    "short_name_of",
+]
+
+
+@dataclass(frozen=True)
+class BuiltInEnv:
+    """One env smc knows by a short name.
+
+    Attributes:
+        name: the short name ``--env`` takes (also the name of its shipped
+            bundle, ``smc/bundles/NAME.wvf``).
+        env_id: the Gymnasium id.
+        entry_point: ``module:Class`` for envs smc registers, or None for an
+            env Gymnasium registers itself (FrozenLake).
+        max_episode_steps: the time limit smc registers it with.
+    """
+
+    name: str
+    env_id: str
+    entry_point: str | None = None
+    max_episode_steps: int | None = None
+
+
+#: The built-in envs, in the order ``smc envs`` lists them: the one table
+#: every list of env names (short names, registrations, shipped bundles) is
+#: derived from.
+BUILT_IN: tuple[BuiltInEnv, ...] = (
+    BuiltInEnv("office", "smc/Office-v0", "smc.envs.office:OfficeEnv", 1000),
+    BuiltInEnv("office-long", "smc/OfficeLong-v0", "smc.envs.office:OfficeLongEnv", 1000),
+    BuiltInEnv("office-sink", "smc/OfficeSink-v0", "smc.envs.office:OfficeSinkEnv", 1000),
+    BuiltInEnv("four-rooms", "smc/FourRooms-v0", "smc.envs.four_rooms:FourRoomsEnv", 500),
+    BuiltInEnv("frozen-lake", "FrozenLake-v1"),
+)
 
 #: Short name -> Gymnasium id, for ``--env``.
-SHORT_NAMES: dict[str, str] = {
-    "office": "smc/Office-v0",
-    "office-long": "smc/OfficeLong-v0",
-    "office-sink": "smc/OfficeSink-v0",
-    "four-rooms": "smc/FourRooms-v0",
-    "frozen-lake": "FrozenLake-v1",
-}
-
-_REGISTRATIONS: tuple[tuple[str, str, int], ...] = (
-    ("smc/Office-v0", "smc.envs.office:OfficeEnv", 1000),
-    ("smc/OfficeLong-v0", "smc.envs.office:OfficeLongEnv", 1000),
-    ("smc/OfficeSink-v0", "smc.envs.office:OfficeSinkEnv", 1000),
-    ("smc/FourRooms-v0", "smc.envs.four_rooms:FourRoomsEnv", 500),
-)
+SHORT_NAMES: dict[str, str] = {env.name: env.env_id for env in BUILT_IN}
 
 _FROZEN_LAKE = "FrozenLake-v1"
 
 
+def short_name_of(name: str) -> str | None:
+    """The short name of a built-in env given by short name or Gymnasium id, else None."""
+    for env in BUILT_IN:
+        if name in (env.name, env.env_id):
+            return env.name
+    return None
+
+
 def register_envs() -> None:
     """Register the built-in envs with Gymnasium (idempotent: safe on re-import)."""
-    for env_id, entry_point, max_episode_steps in _REGISTRATIONS:
-        if env_id not in gymnasium.registry:
-            gymnasium.register(id=env_id, entry_point=entry_point, max_episode_steps=max_episode_steps)
+    for env in BUILT_IN:
+        if env.entry_point is not None and env.env_id not in gymnasium.registry:
+            gymnasium.register(id=env.env_id, entry_point=env.entry_point, max_episode_steps=env.max_episode_steps)
 
 
 def resolve_env_id(name: str) -> str:

@@ -35,6 +35,7 @@ from typing import Protocol
 
 import numpy as np
 
+from smc.discount import DEFAULT_GAMMA, check_gamma
 from smc.envs.model import TabularModel
 from smc.errors import InputError, SmcError
 
@@ -188,7 +189,7 @@ def _iterate(
 def solve(
     model: TabularModel,
     machine: RewardMachineLike,
-    gamma: float = 0.9,
+    gamma: float = DEFAULT_GAMMA,
     *,
     tolerance: float = 1e-10,
     max_iterations: int = 100_000,
@@ -217,8 +218,7 @@ def solve(
         >>> solution.steps
         (6,)
     """
-    if not 0.0 < gamma < 1.0:
-        raise InputError(f"gamma must be in (0, 1), got {gamma}")
+    gamma = check_gamma(gamma)
     product = product_mdp(model, machine)
     n_states = model.n_states
     acting = ~product.env_terminal[:, None] & ~product.terminal[None, :]  # (S, U): where an agent acts

@@ -11,45 +11,40 @@ state (pairwise disjoint, covering every letter); a problem is a
 
 from __future__ import annotations
 
-import json
 import math
-from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Literal
-
-import yaml
+from typing import Any
 
 from smc._version import __version__
 from smc.automata.bdd import Alphabet, releases_bdds
 from smc.automata.dfa import DFA, Edge
+from smc.documents import Fields, Source, TextFormat, check_schema, read_document, render_document
 from smc.errors import FormatError
 from smc.logic.boolexpr import BoolExpr, to_string
 from smc.logic.formula import Formula
-from smc.logic.parser import parse_formula, parse_label
 from smc.logic.formula import to_string as formula_text
+from smc.logic.parser import parse_formula, parse_label
 from smc.machines.reward import RewardMachine, RMEdge
-from smc.machines.validate import Fields, Source, check_schema, read_document
 
 __all__ = [
     "DFA_SCHEMA",
     "RM_SCHEMA",
-    "TextFormat",
+    "document_header",
     "dfa_document",
     "reward_machine_document",
-    "render",
     "dump_dfa",
     "dump_reward_machine",
+    "header_fields",
+    "label_field",
+    "parse_edges",
     "parse_dfa",
     "parse_reward_machine",
-    "load_machine",
     "load_dfa",
     "load_reward_machine",
 ]
 
 DFA_SCHEMA = "smc.dfa/1"
 RM_SCHEMA = "smc.reward-machine/1"
-
-TextFormat = Literal["json", "yaml"]
 
 
 def document_header(schema: str, formula: Formula | None, source: Source | None) -> dict[str, Any]:
@@ -92,21 +87,14 @@ def reward_machine_document(machine: RewardMachine, source: Source | None = None
     return document
 
 
-def render(document: Mapping[str, Any], format: TextFormat) -> str:
-    """A document as JSON (indent 2) or YAML (block style), ending with a newline."""
-    if format == "json":
-        return json.dumps(document, indent=2, sort_keys=False, ensure_ascii=False) + "\n"
-    return yaml.safe_dump(dict(document), sort_keys=False, allow_unicode=True, default_flow_style=False, width=1000)
-
-
 def dump_dfa(dfa: DFA, format: TextFormat = "json", source: Source | None = None) -> str:
     """``dfa`` as an ``smc.dfa/1`` JSON or YAML file."""
-    return render(dfa_document(dfa, source), format)
+    return render_document(dfa_document(dfa, source), format)
 
 
 def dump_reward_machine(machine: RewardMachine, format: TextFormat = "json", source: Source | None = None) -> str:
     """``machine`` as an ``smc.reward-machine/1`` JSON or YAML file."""
-    return render(reward_machine_document(machine, source), format)
+    return render_document(reward_machine_document(machine, source), format)
 
 
 # ---------------------------------------------------------------- loading
@@ -123,15 +111,6 @@ def _formula(value: Any) -> Formula:
     if not isinstance(value, str):
         raise ValueError("expected the task's formula as text")
     return parse_formula(value)
-
-
-def name_list(value: Any) -> tuple[str, ...]:
-    """A JSON list of distinct, non-empty names (for ``Fields.convert``)."""
-    if not isinstance(value, list) or not all(isinstance(n, str) and n for n in value):
-        raise ValueError("expected a list of non-empty names")
-    if len(set(value)) != len(value):
-        raise ValueError("lists a name twice")
-    return tuple(value)
 
 
 def _state_set(fields: Fields, key: str, states: int) -> frozenset[int]:
@@ -158,7 +137,7 @@ def header_fields(fields: Fields, schema: str) -> tuple[Source | None, Formula |
         if block.get("sha256", str) != source.sha256:
             raise block.fail("sha256", "does not match source.text (the file was edited)")
     formula = fields.convert("formula", _formula, optional=True)
-    propositions = fields.convert("propositions", name_list)
+    propositions = fields.names("propositions")
     states = fields.get("states", int)
     if states < 1:
         raise fields.fail("states", "a machine has at least one state")
@@ -245,20 +224,11 @@ def parse_reward_machine(data: Any, file: str = "<string>") -> RewardMachine:
     )
 
 
-def load_machine(path: str | Path) -> DFA | RewardMachine:
-    """Read a DFA or reward-machine file (JSON, or YAML by suffix), whichever its schema says."""
-    data = read_document(path)
-    schema = data.get("schema") if isinstance(data, dict) else None
-    if isinstance(schema, str) and schema.startswith(RM_SCHEMA.split("/")[0] + "/"):
-        return parse_reward_machine(data, str(path))
-    return parse_dfa(data, str(path))
-
-
 def load_dfa(path: str | Path) -> DFA:
-    """Read an ``smc.dfa/1`` file."""
+    """Read an ``smc.dfa/1`` file (JSON, or YAML by suffix)."""
     return parse_dfa(read_document(path), str(path))
 
 
 def load_reward_machine(path: str | Path) -> RewardMachine:
-    """Read an ``smc.reward-machine/1`` file."""
+    """Read an ``smc.reward-machine/1`` file (JSON, or YAML by suffix)."""
     return parse_reward_machine(read_document(path), str(path))

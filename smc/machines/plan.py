@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from smc.automata.bdd import Alphabet
+from smc.discount import DEFAULT_GAMMA, check_gamma
 from smc.errors import InputError, UnachievableTaskError
 from smc.logic import boolexpr as bx
 from smc.logic.boolexpr import B_FALSE, BoolExpr, conj, disj, evaluate, neg, replace_constraints
@@ -31,12 +32,9 @@ __all__ = [
     "StatePlan",
     "Plan",
     "plan_machine",
-    "DEFAULT_GAMMA",
     "DEFAULT_TOLERANCE",
 ]
 
-#: The paper's discount factor.
-DEFAULT_GAMMA = 0.9
 #: Value iteration stops when no value moves by more than this.
 DEFAULT_TOLERANCE = 1e-12
 
@@ -173,8 +171,7 @@ def plan_machine(
         UnachievableTaskError: with an alphabet, when the initial state can no
             longer reach a reward; the message names the blocked state.
     """
-    if not 0.0 < gamma < 1.0:
-        raise InputError(f"gamma must be strictly between 0 and 1, got {gamma}")
+    gamma = check_gamma(gamma)
     chosen = tuple(constraints)
     unknown = [c for c in chosen if c not in machine.propositions]
     if unknown:

@@ -16,16 +16,16 @@ from pathlib import Path
 from typing import Any, Literal
 
 from smc.automata.bdd import releases_bdds
+from smc.discount import DEFAULT_GAMMA, is_discount
+from smc.documents import Fields, Source, TextFormat, name_list, read_document, render_document
 from smc.logic.boolexpr import BoolExpr, to_string, variables
 from smc.logic.formula import Formula
-from smc.machines.plan import DEFAULT_GAMMA, DEFAULT_TOLERANCE, Plan, StatePlan, plan_machine
+from smc.machines.formats import document_header, header_fields, label_field, parse_edges
+from smc.machines.plan import DEFAULT_TOLERANCE, Plan, StatePlan, plan_machine
 from smc.machines.reward import RewardMachine, RMEdge
-from smc.machines.formats import document_header, header_fields, label_field, name_list, parse_edges, render
-from smc.machines.validate import Fields, Source, read_document
 
 __all__ = [
     "SCHEMA",
-    "Source",
     "SkillMachine",
     "skill_machine",
     "skill_machine_document",
@@ -154,9 +154,9 @@ def skill_machine_document(sm: SkillMachine) -> dict[str, Any]:
     }
 
 
-def dump_skill_machine(sm: SkillMachine, fmt: Literal["json", "yaml"] = "json") -> str:
+def dump_skill_machine(sm: SkillMachine, fmt: TextFormat = "json") -> str:
     """The file text of ``sm``: byte-for-byte the same for the same machine and smc version."""
-    return render(skill_machine_document(sm), fmt)
+    return render_document(skill_machine_document(sm), fmt)
 
 
 @releases_bdds
@@ -171,12 +171,12 @@ def parse_skill_machine(data: Any, file: str = "<string>") -> SkillMachine:
     source, formula, propositions, states, initial = header_fields(top, SCHEMA)
     if source is None:
         raise top.fail("source", "missing")
-    constraints = top.convert("constraints", name_list)
+    constraints = top.names("constraints")
     for c in constraints:
         if c not in propositions:
             raise top.fail("constraints", f"{c!r} is not one of the propositions")
     gamma = top.get("gamma", float)
-    if not 0.0 < gamma < 1.0:
+    if not is_discount(gamma):
         raise top.fail("gamma", f"must be strictly between 0 and 1, got {gamma}")
     tolerance = top.get("tolerance", float)
     iterations = top.get("iterations", int)
@@ -270,3 +270,4 @@ def _list(value: Any) -> list:
     if not isinstance(value, list):
         raise ValueError("expected a list")
     return value
+

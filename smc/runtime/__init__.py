@@ -12,10 +12,10 @@ from smc.runtime.execute import (
     OUTCOMES,
     START_OPTION,
     Episode,
-    PrimitivesLike,
     SkillMachineLike,
     ZeroShotPolicy,
     check_compatible,
+    compatibility_warnings,
     execute,
 )
 
@@ -24,9 +24,9 @@ __all__ = [
     "OUTCOMES",
     "START_OPTION",
     "Episode",
-    "PrimitivesLike",
     "SkillMachineLike",
     "ZeroShotPolicy",
     "check_compatible",
+    "compatibility_warnings",
     "execute",
 ]

@@ -14,11 +14,15 @@ skill-machine state ``u``:
    the env terminates (success only if ``u'`` accepts) or truncates
    (timeout), or at the step cap (timeout).
 
-For tabular primitives each non-terminal state's action table ``(S, K) ->
-action`` is computed once by the fast composition path, so a step costs one
-look-up; ``composition="general"`` instead composes with the general
-operators at every step, as one would for function-approximated WVFs (the
-tests check both choose the same actions).
+The executor reads primitives only through
+:class:`~smc.skills.protocol.SkillPrimitives`: any kind that gives both world
+value functions at an observation runs here unchanged, composed with the
+general operators at every step (``composition="general"``). For
+:class:`~smc.skills.protocol.TabularSkillPrimitives` each non-terminal
+state's action table ``(S, K) -> action`` is computed once by the fast
+composition path instead (``composition="table"``, the default where it
+applies), so a step costs one look-up; the tests check both choose the same
+actions.
 """
 
 from __future__ import annotations
@@ -26,7 +30,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Protocol
 
 import gymnasium
 import numpy as np
@@ -35,18 +39,19 @@ from smc.envs.model import START_OPTION
 from smc.errors import InputError
 from smc.logic.boolexpr import BoolExpr, variables
 from smc.skills.compose import NEGATIONS, compose, compose_fast, skill_values
-from smc.skills.goals import ConstraintSpace, Goal
-from smc.skills.primitive import labels_of_info
+from smc.skills.goals import ConstraintSpace
+from smc.skills.protocol import SkillPrimitives, TabularSkillPrimitives, tabular
+from smc.skills.task_primitive import labels_of_info
 
 __all__ = [
     "DEFAULT_MAX_STEPS",
     "OUTCOMES",
     "START_OPTION",
     "Episode",
-    "PrimitivesLike",
     "SkillMachineLike",
     "ZeroShotPolicy",
     "check_compatible",
+    "compatibility_warnings",
     "execute",
 ]
 
@@ -59,15 +64,22 @@ DEFAULT_MAX_STEPS = 1000
 
 
 class SkillMachineLike(Protocol):
-    """What the executor needs of a skill machine."""
+    """What the executor needs of a skill machine (:class:`smc.machines.skill.SkillMachine` is one)."""
 
-    propositions: tuple[str, ...]
-    constraints: tuple[str, ...]
-    gamma: float
-    initial: int
-    states: int
-    terminal_states: frozenset[int]
-    accepting_states: frozenset[int]
+    @property
+    def propositions(self) -> tuple[str, ...]: ...
+    @property
+    def constraints(self) -> tuple[str, ...]: ...
+    @property
+    def gamma(self) -> float: ...
+    @property
+    def initial(self) -> int: ...
+    @property
+    def states(self) -> int: ...
+    @property
+    def terminal_states(self) -> frozenset[int]: ...
+    @property
+    def accepting_states(self) -> frozenset[int]: ...
 
     def step(self, state: int, labels: frozenset[str]) -> tuple[int, float]:
         """The next state and the reward of reading ``labels`` in ``state``."""
@@ -75,21 +87,6 @@ class SkillMachineLike(Protocol):
 
     def skill(self, state: int) -> BoolExpr:
         """The skill expression (NNF) of a non-terminal state."""
-        ...
-
-
-@runtime_checkable
-class PrimitivesLike(Protocol):
-    """What the executor needs of skill primitives (:class:`smc.skills.Primitives` is one)."""
-
-    propositions: tuple[str, ...]
-    constraints: tuple[str, ...]
-    goals: tuple[Goal, ...]
-    n_actions: int
-    tabular: bool
-
-    def values(self, observation: Any, violated: int) -> tuple[np.ndarray, np.ndarray]:
-        """``(q_max, q_min)`` at an observation and violated index, each ``(G, A + 1)``."""
         ...
 
 
@@ -157,7 +154,7 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def check_compatible(skill_machine: SkillMachineLike, primitives: PrimitivesLike, env: gymnasium.Env | None = None) -> None:
+def check_compatible(skill_machine: SkillMachineLike, primitives: SkillPrimitives, env: gymnasium.Env | None = None) -> None:
     """Refuse a skill machine the primitives (or the env) cannot execute.
 
     Raises:
@@ -203,11 +200,29 @@ def check_compatible(skill_machine: SkillMachineLike, primitives: PrimitivesLike
     space = env.action_space
     if not isinstance(space, gymnasium.spaces.Discrete) or int(space.n) != primitives.n_actions:
         raise InputError(f"the env's action space {space} does not match the bundle's {primitives.n_actions} actions")
-    if primitives.tabular:
-        n_states = getattr(primitives, "n_states", None)
-        obs_space = env.observation_space
-        if n_states is not None and (not isinstance(obs_space, gymnasium.spaces.Discrete) or int(obs_space.n) != n_states):
+    obs_space = env.observation_space
+    if isinstance(primitives, TabularSkillPrimitives):
+        n_states = primitives.n_states
+        if not isinstance(obs_space, gymnasium.spaces.Discrete) or int(obs_space.n) != n_states:
             raise InputError(f"the env's observation space {obs_space} does not match the bundle's {n_states} states")
+    elif str(obs_space) != primitives.env.observation_space:
+        raise InputError(
+            f"the env's observation space {obs_space} does not match the bundle's {primitives.env.observation_space}"
+        )
+
+
+def compatibility_warnings(skill_machine: SkillMachineLike, primitives: SkillPrimitives) -> tuple[str, ...]:
+    """What is legal but probably unintended about running ``skill_machine`` on ``primitives``.
+
+    A machine planned with one discount over primitives learned with another
+    runs, but its plan and the skills it composes rank goals differently.
+    """
+    if abs(skill_machine.gamma - primitives.gamma) > 1e-12:
+        return (
+            f"the skill machine was planned with gamma {skill_machine.gamma:g} but the bundle was learned "
+            f"with gamma {primitives.gamma:g}; recompile with --gamma {primitives.gamma:g}",
+        )
+    return ()
 
 
 class ZeroShotPolicy:
@@ -217,22 +232,25 @@ class ZeroShotPolicy:
         skill_machine: the machine whose states' skills are composed.
         primitives: the skill primitives.
         composition: ``"table"`` (tabular primitives: precompute an action
-            and value table per state with the fast path) or ``"general"``
-            (compose with the general operators at each call).
+            and value table per state with the fast path), ``"general"``
+            (compose with the general operators at each call), or ``None``:
+            the table where the primitives are tabular, else general.
         negation: the general path's negation, ``"boolean"`` or ``"de-morgan"``.
     """
 
     def __init__(
         self,
         skill_machine: SkillMachineLike,
-        primitives: PrimitivesLike,
+        primitives: SkillPrimitives,
         *,
-        composition: str = "table",
+        composition: str | None = None,
         negation: str = "boolean",
     ) -> None:
+        if composition is None:
+            composition = "table" if tabular(primitives) else "general"
         if composition not in ("table", "general"):
             raise InputError(f"composition must be 'table' or 'general', got {composition!r}")
-        if composition == "table" and not primitives.tabular:
+        if composition == "table" and not isinstance(primitives, TabularSkillPrimitives):
             raise InputError("action tables need tabular primitives; use composition='general'")
         if negation not in NEGATIONS:
             raise InputError(f"negation must be one of {', '.join(NEGATIONS)}, got {negation!r}")
@@ -246,8 +264,8 @@ class ZeroShotPolicy:
         }
         self.value_tables: dict[int, np.ndarray] = {}
         self.action_tables: dict[int, list[list[int]]] = {}
-        if composition == "table":
-            q_max, q_min = primitives.q_max, primitives.q_min  # type: ignore[attr-defined]
+        if isinstance(primitives, TabularSkillPrimitives) and composition == "table":
+            q_max, q_min = primitives.q_max, primitives.q_min
             for u, skill in self.skills.items():
                 values = skill_values(compose_fast(skill, q_max, q_min, primitives.goals), self.n_actions)
                 self.value_tables[u] = values  # (S, K, A)
@@ -270,7 +288,7 @@ class ZeroShotPolicy:
 
 def execute(
     skill_machine: SkillMachineLike,
-    primitives: PrimitivesLike | str | Path,
+    primitives: SkillPrimitives | str | Path,
     env: gymnasium.Env,
     *,
     episodes: int = 1,
@@ -278,15 +296,15 @@ def execute(
     max_steps: int | None = None,
     start_states: Sequence[Any] | None = None,
     record: bool = False,
-    composition: str = "table",
+    composition: str | None = None,
     on_episode: Callable[[Episode], None] | None = None,
 ) -> list[Episode]:
     """Run ``skill_machine`` zero-shot in ``env`` for ``episodes`` episodes.
 
     Args:
         skill_machine: what to do (see :class:`SkillMachineLike`).
-        primitives: :class:`~smc.skills.Primitives`, or a bundle path
-            (loaded and checked against ``env``).
+        primitives: any :class:`~smc.skills.protocol.SkillPrimitives`, or a
+            bundle path (loaded and checked against ``env``).
         env: a labelled env (``info["labels"]`` from reset and step).
         episodes: how many episodes.
         seed: seeds the first ``env.reset``; later resets continue its RNG.
@@ -295,7 +313,8 @@ def execute(
             ``env.reset(options={"start_state": s})``; an env that does not
             honour the option is refused.
         record: keep the whole trajectory in each :class:`Episode`.
-        composition: ``"table"`` (precomputed action tables) or ``"general"``.
+        composition: ``"table"`` (precomputed action tables), ``"general"``,
+            or ``None`` (tables where the primitives are tabular).
         on_episode: called with each episode as it ends (progress bars).
 
     Raises:
@@ -308,7 +327,8 @@ def execute(
         >>> from smc.envs import make_env, possible_labels_of
         >>> from smc.logic import parse_formula
         >>> from smc.machines.reward import reward_machine
-        >>> from smc.machines.skill import Source, skill_machine
+        >>> from smc.documents import Source
+        >>> from smc.machines.skill import skill_machine
         >>> from smc.skills import default_bundle, load_bundle
         >>> env = make_env("office", start="classic")
         >>> text = "F (coffee & X F office) & G !decoration"
@@ -335,7 +355,7 @@ def execute(
     bits_of: dict[frozenset[str], int] = {}
     gamma = float(skill_machine.gamma)
     terminal, accepting = skill_machine.terminal_states, skill_machine.accepting_states
-    act, step_machine = policy.action, skill_machine.step
+    act, step_machine, stage_step = policy.action, skill_machine.step, space.stage_step
 
     results = []
     for index in range(episodes):
@@ -369,13 +389,11 @@ def execute(
             new_bits = bits_of.get(labels)
             if new_bits is None:
                 new_bits = bits_of[labels] = space.bits(labels)
-            violated |= bits ^ new_bits
-            bits = new_bits
             next_u, reward = step_machine(u, labels)
+            violated = stage_step(violated, bits, new_bits, next_u == u)
+            bits = new_bits
             total += discount * reward
             discount *= gamma
-            if next_u != u:
-                violated = 0
             u = next_u
             if record:
                 trace_obs.append(observation)

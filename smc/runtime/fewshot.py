@@ -25,10 +25,9 @@ import numpy as np
 from smc.envs.model import TabularModel
 from smc.envs.solve import product_mdp
 from smc.errors import InputError
-from smc.machines.skill import SkillMachine
-from smc.skills.bundle import Primitives
-from smc.runtime.execute import ZeroShotPolicy
+from smc.runtime.execute import SkillMachineLike, ZeroShotPolicy
 from smc.skills.goals import ConstraintSpace
+from smc.skills.protocol import SkillPrimitives, TabularSkillPrimitives, require_tabular
 
 __all__ = [
     "FewShotConfig",
@@ -124,7 +123,7 @@ class FewShotResult:
         }
 
 
-def skill_value_table(sm: SkillMachine, primitives: Primitives) -> np.ndarray:
+def skill_value_table(sm: SkillMachineLike, primitives: TabularSkillPrimitives) -> np.ndarray:
     """``delta_Q(u)((s, c), a)`` for every machine state: float64 ``(U, S, K, A)``.
 
     The executor's own tables (:class:`~smc.runtime.execute.ZeroShotPolicy`),
@@ -140,7 +139,7 @@ def skill_value_table(sm: SkillMachine, primitives: Primitives) -> np.ndarray:
 class _Product:
     """The arrays the learner and the evaluator step through."""
 
-    def __init__(self, model: TabularModel, sm: SkillMachine, constraints: tuple[str, ...]) -> None:
+    def __init__(self, model: TabularModel, sm: SkillMachineLike, constraints: tuple[str, ...]) -> None:
         product = product_mdp(model, sm)
         self.next_machine = product.next_machine
         self.reward = product.reward
@@ -150,8 +149,8 @@ class _Product:
         self.probabilities = product.probabilities
         self.cumulative = np.cumsum(product.probabilities, axis=2)
         self.deterministic = product.successors.shape[2] == 1
-        space = ConstraintSpace(constraints)
-        self.constraint_bits = np.array([space.bits(labels) for labels in model.labels], dtype=np.int64)
+        self.space = ConstraintSpace(constraints)
+        self.constraint_bits = self.space.bits_table(model.labels)
         self.starts = np.array(model.start_states, dtype=np.int64)
 
     def sample(self, s: np.ndarray | int, a: np.ndarray | int, draw: np.ndarray | float):
@@ -165,7 +164,7 @@ class _Product:
 
 def evaluate_greedy(
     product: _Product,
-    sm: SkillMachine,
+    sm: SkillMachineLike,
     choose: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray],
     *,
     max_steps: int,
@@ -190,15 +189,15 @@ def evaluate_greedy(
         discount *= sm.gamma
         ended = product.ends[s2, u2]
         success |= alive & product.accepting[u2]
-        c = np.where(u2 == u, c | (product.constraint_bits[s] ^ product.constraint_bits[s2]), 0)
+        c = product.space.stage_step(c, product.constraint_bits[s], product.constraint_bits[s2], u2 == u)
         alive &= ~ended
         s, u = np.where(alive, s2, s), np.where(alive, u2, u)
     return float(returns.mean()), float(success.mean())
 
 
 def learn_few_shot(
-    sm: SkillMachine,
-    primitives: Primitives,
+    sm: SkillMachineLike,
+    primitives: SkillPrimitives,
     model: TabularModel,
     config: FewShotConfig = FewShotConfig(),
     *,
@@ -208,20 +207,29 @@ def learn_few_shot(
 
     Args:
         sm: the task's skill machine (its ``gamma`` is the task discount).
-        primitives: the env's WVF bundle (used only with ``use_skill_machine``).
+        primitives: the env's WVF bundle: its constraints, and with
+            ``use_skill_machine`` its tables.
         model: the env's tabular model; its states must be the bundle's.
         config: hyper-parameters.
         on_progress: called with the number of steps done, now and then.
+
+    Raises:
+        InputError: primitives that are not tables, or tables of another env.
     """
-    if primitives.n_states != model.n_states or primitives.n_actions != model.n_actions:
-        raise InputError(
-            f"bundle is for {primitives.n_states} states x {primitives.n_actions} actions, "
-            f"the env has {model.n_states} x {model.n_actions}"
-        )
+    if primitives.n_actions != model.n_actions:
+        raise InputError(f"bundle is for {primitives.n_actions} actions, the env has {model.n_actions}")
+    delta = None
+    if config.use_skill_machine:
+        table = require_tabular(primitives, "few-shot learning with the skill machine")
+        if table.n_states != model.n_states:
+            raise InputError(
+                f"bundle is for {table.n_states} states x {table.n_actions} actions, "
+                f"the env has {model.n_states} x {model.n_actions}"
+            )
+        delta = (1.0 - sm.gamma) * skill_value_table(sm, table)
     product = _Product(model, sm, primitives.constraints)
     step_size = config.learning_rate if config.learning_rate is not None else (1.0 if product.deterministic else 0.1)
     gamma = sm.gamma
-    delta = (1.0 - gamma) * skill_value_table(sm, primitives) if config.use_skill_machine else None
     q = np.zeros((model.n_states, sm.states, model.n_actions))
     rng = np.random.default_rng(config.seed)
     # Evaluation draws from its own stream, so how often the curve is measured
@@ -280,7 +288,7 @@ def learn_few_shot(
         ended = bool(product.ends[s2, u2])
         target = reward if ended else reward + gamma * float(q[s2, u2].max())
         q[s, u, a] += step_size * (target - q[s, u, a])
-        c = c | int(product.constraint_bits[s] ^ product.constraint_bits[s2]) if u2 == u else 0
+        c = product.space.stage_step(c, int(product.constraint_bits[s]), int(product.constraint_bits[s2]), u2 == u)
         s, u, t = s2, u2, t + 1
         done = ended or t >= config.max_episode_steps
         if step % config.eval_every == 0:

@@ -5,22 +5,14 @@ The pipeline of this package::
     env + labels --(GoalQLearner | value_iteration)--> Primitives --save_bundle--> NAME.wvf/
     Primitives + skill expression --compose / compose_fast--> composed skill values
 
-See :mod:`smc.skills.bundle` for the array layout and the manifest.
+The runtime reads primitives through :mod:`smc.skills.protocol`; the tabular
+kind is :mod:`smc.skills.primitives` (the array layout) and its files
+:mod:`smc.skills.bundle` (the manifest).
 """
 
 from __future__ import annotations
 
-from smc.skills.bundle import (
-    SCHEMA,
-    SHIPPED_BUNDLES,
-    EnvFingerprint,
-    Primitives,
-    default_bundle,
-    fingerprint_of,
-    load_bundle,
-    read_learner_state,
-    save_bundle,
-)
+from smc.skills.bundle import SCHEMA, default_bundle, load_bundle, read_learner_state, save_bundle, shipped_bundles
 from smc.skills.compose import (
     compose,
     compose_fast,
@@ -31,20 +23,23 @@ from smc.skills.compose import (
 from smc.skills.exact import exact_values, value_iteration
 from smc.skills.goals import PENALTY, R_MAX, R_MIN, ConstraintSpace, Goal, order_goals
 from smc.skills.learn import GoalQLearner, QLearningConfig
-from smc.skills.primitive import TaskPrimitive, extended_reward
+from smc.skills.primitives import Primitives
+from smc.skills.protocol import EnvFingerprint, SkillPrimitives, TabularSkillPrimitives, fingerprint_of, tabular
+from smc.skills.task_primitive import TaskPrimitive, extended_reward
 
 __all__ = [
     "PENALTY",
     "R_MAX",
     "R_MIN",
     "SCHEMA",
-    "SHIPPED_BUNDLES",
     "ConstraintSpace",
     "EnvFingerprint",
     "Goal",
     "GoalQLearner",
     "Primitives",
     "QLearningConfig",
+    "SkillPrimitives",
+    "TabularSkillPrimitives",
     "TaskPrimitive",
     "compose",
     "compose_fast",
@@ -58,6 +53,8 @@ __all__ = [
     "order_goals",
     "read_learner_state",
     "save_bundle",
+    "shipped_bundles",
     "skill_values",
+    "tabular",
     "value_iteration",
 ]

@@ -1,31 +1,22 @@
-"""Skill primitives in memory (:class:`Primitives`) and on disk (WVF bundles).
+"""WVF bundles on disk: a directory with a manifest, one kind per manifest schema.
 
-## Arrays
+A bundle ``NAME.wvf/`` holds ``manifest.json`` and the files it lists, each
+checked by sha256 and size on load. The manifest's ``schema`` says which kind
+of primitives the directory holds; :data:`BUNDLE_KINDS` maps each schema
+family to the module that reads it, so a new kind (networks, say) is one
+entry there and one loader module, and :func:`load_bundle` hands back
+whatever :class:`~smc.skills.protocol.SkillPrimitives` that loader makes.
+Kinds are imported on first use, so a kind with heavy dependencies costs
+nothing until a bundle of it is read.
 
-``q_max`` and ``q_min`` are float32 arrays of shape ``(S, K, G, A + 1)``:
+## The tabular kind, ``smc.wvf-bundle/1``
 
-* ``S``: the env's states (its ``Discrete`` observation is the index);
-* ``K = 2**len(constraints)``: the violated-constraint index ``c`` (bit ``i``
-  set: ``constraints[i]`` changed during the stage);
-* ``G``: the goals, in the order of :attr:`Primitives.goals` (sorted by
-  (sorted labels, sorted violated), see :func:`~smc.skills.goals.order_goals`);
-* ``A + 1``: the env's ``A`` actions, then the terminate action (index ``A``).
-
-``q_max[s, c, g, a]`` is the optimal extended-reward value of doing ``a`` in
-``(s, c)`` when ending at goal ``g`` pays ``R_MAX`` = 1 and ending at any
-other goal pays the penalty -1; ``q_min`` is the same with ``R_MIN`` = 0 at
-``g``. float32 keeps bundles half the size of float64 and is exact enough:
-values are sums of powers of gamma, and the comparisons that matter (which
-action is greedy) are between values a factor gamma apart.
-
-## Bundle directory ``NAME.wvf/``
-
-``manifest.json`` (schema ``smc.wvf-bundle/1``) says what the arrays are and
-where they came from; ``arrays.npz`` holds ``q_max`` and ``q_min`` (zip
-members LZMA-compressed, with fixed timestamps so the same training run gives
-the same bytes; read with ``allow_pickle=False``); q-learning bundles also carry
-``learner.npz``, the learner's full state for ``smc train --resume``. The
-manifest fields:
+``arrays.npz`` holds ``q_max`` and ``q_min`` (layout in
+:mod:`smc.skills.primitives`; zip members LZMA-compressed, with fixed
+timestamps so the same training run gives the same bytes; read with
+``allow_pickle=False``); q-learning bundles also carry ``learner.npz``, the
+learner's full state for ``smc train --resume``. The manifest fields (the
+first block is what every kind shares, :func:`read_common`):
 
 ======================  ====================================================
 ``schema``              ``"smc.wvf-bundle/1"``
@@ -37,8 +28,7 @@ manifest fields:
 ``goals``               the goal list: ``[{"labels": [...], "violated": [...]}]``
 ``gamma``               discount factor
 ``rewards``             ``r_max``, ``r_min``, ``penalty``
-``actions``             ``env`` (``A``) and ``terminate`` (its index, ``A``)
-``method``              ``"q-learning"`` or ``"value-iteration"``
+``method``              how the values were made, e.g. ``"q-learning"``
 ``steps``               env steps of experience used (0 for value iteration)
 ``steps_requested``     the budget asked for (differs from ``steps`` if partial)
 ``iterations``          value-iteration sweeps (``null`` for q-learning)
@@ -46,9 +36,11 @@ manifest fields:
 ``partial``             true when training was interrupted or this is a
                         checkpoint; the values are valid but not final
 ``hyperparameters``     the learner's settings
+``files``               per file: ``sha256`` and ``bytes``
+----------------------  ----------------------------------------------------
+``actions``             ``env`` (``A``) and ``terminate`` (its index, ``A``)
 ``arrays``              per array: ``shape``, ``dtype``, ``sha256`` of its
                         C-order bytes
-``files``               per file: ``sha256`` and ``bytes``
 ======================  ====================================================
 
 :func:`load_bundle` checks all of it (schema, hashes, shapes, dtype, goal
@@ -57,17 +49,13 @@ names, and the env fingerprint when given an env) before returning anything.
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
+import importlib
 import io
 import json
 import lzma
-import os
-import shutil
-import tempfile
 import zipfile
-from collections.abc import Mapping
-from dataclasses import dataclass, field
+from collections.abc import Callable, Mapping
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -76,249 +64,77 @@ import gymnasium
 import numpy as np
 
 from smc._version import __version__
+from smc.documents import Fields, check_schema, kind_of, read_document
+from smc.envs.registry import SHORT_NAMES, short_name_of
 from smc.errors import FormatError, InputError
-from smc.skills.goals import PENALTY, R_MAX, R_MIN, ConstraintSpace, Goal, order_goals
+from smc.fileio import atomic_directory, check_directory_target
+from smc.skills.goals import PENALTY, R_MAX, R_MIN, Goal
+from smc.skills.primitives import ARRAY_NAMES, METHODS, Primitives
+from smc.skills.protocol import EnvFingerprint, SkillPrimitives, fingerprint_of
 
 __all__ = [
+    "ARRAYS",
+    "BUNDLE_KINDS",
+    "LEARNER",
+    "MANIFEST",
     "SCHEMA",
-    "SHIPPED_BUNDLES",
-    "EnvFingerprint",
-    "Primitives",
+    "array_digest",
+    "check_bundle_target",
+    "common_manifest",
     "default_bundle",
-    "fingerprint_of",
+    "file_entry",
     "load_bundle",
+    "npz_bytes",
+    "read_common",
+    "read_file",
     "read_learner_state",
     "save_bundle",
+    "shipped_bundles",
+    "write_bundle",
 ]
 
-#: The schema name and version this smc writes and reads.
+#: The schema name and version of tabular bundles, which this smc writes and reads.
 SCHEMA = "smc.wvf-bundle/1"
 
 MANIFEST = "manifest.json"
 ARRAYS = "arrays.npz"
 LEARNER = "learner.npz"
-METHODS = ("q-learning", "value-iteration")
-ARRAY_NAMES = ("q_max", "q_min")
 
-#: Shipped bundles: short env name -> (env id, directory under smc/bundles).
-SHIPPED_BUNDLES: dict[str, tuple[str, str]] = {
-    "office": ("smc/Office-v0", "office.wvf"),
-    "office-long": ("smc/OfficeLong-v0", "office-long.wvf"),
-    "office-sink": ("smc/OfficeSink-v0", "office-sink.wvf"),
-    "four-rooms": ("smc/FourRooms-v0", "four-rooms.wvf"),
-    "frozen-lake": ("FrozenLake-v1", "frozen-lake.wvf"),
+#: Bundle kinds: manifest schema family -> ``"module:function"`` reading
+#: ``(root, manifest fields, env fingerprint)`` into primitives.
+BUNDLE_KINDS: dict[str, str] = {
+    SCHEMA.split("/")[0]: "smc.skills.bundle:read_tabular",
 }
 
 
-@dataclass(frozen=True)
-class EnvFingerprint:
-    """What identifies the env a bundle belongs to.
+def _is_bundle(path: Path) -> bool:
+    return (path / MANIFEST).is_file()
 
-    Attributes:
-        env_id: the Gymnasium id (``env.spec.id``), or the class name.
-        observation_space: ``str`` of the observation space, e.g. ``Discrete(108)``.
-        action_space: ``str`` of the action space, e.g. ``Discrete(4)``.
-        propositions: the env's ordered propositions.
+
+def check_bundle_target(path: str | Path) -> Path:
+    """Refuse a bundle path :func:`write_bundle` could not write, before any work is done.
+
+    The parent directory must exist, and ``path`` must be absent or a bundle
+    (a directory with a ``manifest.json``), which is then replaced.
     """
-
-    env_id: str
-    observation_space: str
-    action_space: str
-    propositions: tuple[str, ...]
-
-    @property
-    def digest(self) -> str:
-        """``sha256:`` of the canonical JSON of the four fields."""
-        text = json.dumps(
-            [self.env_id, self.observation_space, self.action_space, list(self.propositions)],
-            separators=(",", ":"),
-        )
-        return "sha256:" + hashlib.sha256(text.encode()).hexdigest()
-
-    def differences(self, other: EnvFingerprint) -> list[str]:
-        """Human-readable ``field: mine != theirs`` lines, empty when equal."""
-        lines = []
-        for name in ("env_id", "observation_space", "action_space", "propositions"):
-            mine, theirs = getattr(self, name), getattr(other, name)
-            if mine != theirs:
-                show = (lambda v: ",".join(v)) if name == "propositions" else str
-                lines.append(f"{name.replace('_', ' ')} {show(mine)!s} (bundle) != {show(theirs)!s} (env)")
-        return lines
-
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "id": self.env_id,
-            "observation_space": self.observation_space,
-            "action_space": self.action_space,
-            "propositions": list(self.propositions),
-            "fingerprint": self.digest,
-        }
+    return check_directory_target(path, replaceable=_is_bundle, what=f"WVF bundle (no {MANIFEST})")
 
 
-def fingerprint_of(env: gymnasium.Env) -> EnvFingerprint:
-    """The :class:`EnvFingerprint` of a (possibly wrapped) labelled env."""
-    from smc.envs.model import propositions_of
-
-    propositions = propositions_of(env)
-    if propositions is None:
-        raise InputError(
-            "the env declares no propositions",
-            hint="wrap it with smc.envs.Labelled(env, labeller, propositions) or use --labeller",
-        )
-    spec = env.spec
-    env_id = spec.id if spec is not None else type(env.unwrapped).__name__
-    return EnvFingerprint(env_id, str(env.observation_space), str(env.action_space), tuple(propositions))
+# -- the parts every kind shares ------------------------------------------------
 
 
-@dataclass(frozen=True, eq=False)
-class Primitives:
-    """The two world value functions every skill of an env is composed from.
-
-    Attributes:
-        q_max: float32 ``(S, K, G, A + 1)``, every goal desirable (see module docstring).
-        q_min: float32, same shape, no goal desirable.
-        goals: the goal list, in bundle order; index ``g`` of the arrays.
-        constraints: the constraints ``C``, in bit order.
-        gamma: discount factor the values were computed with.
-        env: the fingerprint of the env they belong to.
-        method: ``"q-learning"`` or ``"value-iteration"``.
-        steps: env steps of experience used (0 for value iteration).
-        steps_requested: the training budget asked for.
-        iterations: value-iteration sweeps, if that made them.
-        seed: the learner's seed, if any.
-        partial: training stopped before ``steps_requested``, or a checkpoint.
-        hyperparameters: the learner's settings, as plain JSON values.
-    """
-
-    q_max: np.ndarray
-    q_min: np.ndarray
-    goals: tuple[Goal, ...]
-    constraints: tuple[str, ...]
-    gamma: float
-    env: EnvFingerprint
-    method: str
-    steps: int = 0
-    steps_requested: int = 0
-    iterations: int | None = None
-    seed: int | None = None
-    partial: bool = False
-    hyperparameters: Mapping[str, Any] = field(default_factory=dict)
-
-    def __post_init__(self) -> None:
-        arrays = []
-        for name in ARRAY_NAMES:
-            array = np.ascontiguousarray(getattr(self, name), dtype=np.float32)
-            if array is getattr(self, name) and array.flags.writeable:
-                array = array.copy()
-            array.setflags(write=False)
-            arrays.append(array)
-        q_max, q_min = arrays
-        space = ConstraintSpace(tuple(self.constraints))
-        if q_max.ndim != 4 or q_max.shape != q_min.shape:
-            raise InputError(f"q_max and q_min must share a 4-d shape (S, K, G, A+1), got {q_max.shape} and {q_min.shape}")
-        _, n_violated, n_goals, n_actions = q_max.shape
-        if n_violated != space.size:
-            raise InputError(f"{len(self.constraints)} constraints need {space.size} violated sets, arrays have {n_violated}")
-        if n_goals != len(self.goals):
-            raise InputError(f"arrays have {n_goals} goals, the goal list {len(self.goals)}")
-        if order_goals(self.goals) != tuple(self.goals):
-            raise InputError("goals must be distinct and in bundle order (sorted labels, then sorted violated)")
-        known, chosen = frozenset(self.env.propositions), frozenset(self.constraints)
-        for goal in self.goals:
-            if not goal.labels <= known or not goal.violated <= chosen:
-                raise InputError(f"goal {goal} names something that is not a proposition or constraint")
-        if not chosen <= known:
-            raise InputError(f"constraint {min(chosen - known)!r} is not a proposition of the env")
-        if n_actions < 2:
-            raise InputError("arrays need at least one env action plus the terminate action")
-        if not 0.0 < self.gamma < 1.0:
-            raise InputError(f"gamma must be strictly between 0 and 1, got {self.gamma}")
-        if self.method not in METHODS:
-            raise InputError(f"method must be one of {', '.join(METHODS)}, got {self.method!r}")
-        object.__setattr__(self, "q_max", q_max)
-        object.__setattr__(self, "q_min", q_min)
-        object.__setattr__(self, "goals", tuple(self.goals))
-        object.__setattr__(self, "constraints", tuple(self.constraints))
-        object.__setattr__(self, "hyperparameters", dict(self.hyperparameters))
-
-    # -- shape ----------------------------------------------------------------
-
-    @property
-    def propositions(self) -> tuple[str, ...]:
-        """The env's propositions (goal labels are drawn from these)."""
-        return self.env.propositions
-
-    @property
-    def space(self) -> ConstraintSpace:
-        """The violated-set bit masks of :attr:`constraints`."""
-        return ConstraintSpace(self.constraints)
-
-    @property
-    def n_states(self) -> int:
-        return self.q_max.shape[0]
-
-    @property
-    def n_violated(self) -> int:
-        return self.q_max.shape[1]
-
-    @property
-    def n_goals(self) -> int:
-        return self.q_max.shape[2]
-
-    @property
-    def n_actions(self) -> int:
-        """``A``: the env's actions (the arrays have one more column, terminate)."""
-        return self.q_max.shape[3] - 1
-
-    @property
-    def terminate_action(self) -> int:
-        """The column of the terminate action (``A``)."""
-        return self.q_max.shape[3] - 1
-
-    tabular = True
-    """These primitives are tables indexed by the observation (the executor precomputes actions)."""
-
-    def values(self, observation: int, violated: int) -> tuple[np.ndarray, np.ndarray]:
-        """``(q_max, q_min)`` at ``(observation, violated)``, each of shape ``(G, A + 1)``."""
-        return self.q_max[observation, violated], self.q_min[observation, violated]
-
-    def replace(self, **changes: Any) -> Primitives:
-        """A copy with some fields changed."""
-        fields = {name: getattr(self, name) for name in self.__dataclass_fields__}
-        fields.update(changes)
-        return Primitives(**fields)
-
-    def manifest(self) -> dict[str, Any]:
-        """The manifest fields that describe these primitives (no file hashes)."""
-        return {
-            "schema": SCHEMA,
-            "smc_version": __version__,
-            "env": self.env.to_json(),
-            "propositions": list(self.propositions),
-            "constraints": list(self.constraints),
-            "goals": [g.to_json() for g in self.goals],
-            "gamma": self.gamma,
-            "rewards": {"r_max": R_MAX, "r_min": R_MIN, "penalty": PENALTY},
-            "actions": {"env": self.n_actions, "terminate": self.terminate_action},
-            "method": self.method,
-            "steps": int(self.steps),
-            "steps_requested": int(self.steps_requested),
-            "iterations": self.iterations,
-            "seed": self.seed,
-            "partial": bool(self.partial),
-            "hyperparameters": dict(self.hyperparameters),
-        }
+def file_entry(data: bytes) -> dict[str, Any]:
+    """The manifest's ``files`` entry of a file's bytes: sha256 and size."""
+    return {"sha256": "sha256:" + hashlib.sha256(data).hexdigest(), "bytes": len(data)}
 
 
-# -- writing ------------------------------------------------------------------
-
-
-def _array_digest(array: np.ndarray) -> str:
+def array_digest(array: np.ndarray) -> str:
+    """``sha256:`` of an array's C-order bytes (what the manifest records per array)."""
     return "sha256:" + hashlib.sha256(np.ascontiguousarray(array).tobytes()).hexdigest()
 
 
-def _npz_bytes(arrays: Mapping[str, np.ndarray]) -> bytes:
-    """An ``.npz`` whose bytes depend only on the arrays (fixed timestamps, fixed order)."""
+def npz_bytes(arrays: Mapping[str, np.ndarray]) -> bytes:
+    """An ``.npz`` whose bytes depend only on the arrays (fixed timestamps, fixed order, LZMA)."""
     buffer = io.BytesIO()
     with zipfile.ZipFile(buffer, "w", compression=zipfile.ZIP_LZMA) as archive:
         for name in sorted(arrays):
@@ -331,23 +147,106 @@ def _npz_bytes(arrays: Mapping[str, np.ndarray]) -> bytes:
     return buffer.getvalue()
 
 
-def _file_entry(data: bytes) -> dict[str, Any]:
-    return {"sha256": "sha256:" + hashlib.sha256(data).hexdigest(), "bytes": len(data)}
+def common_manifest(primitives: Any, schema: str) -> dict[str, Any]:
+    """The manifest fields every kind shares, from primitives that carry them (see the module table)."""
+    return {
+        "schema": schema,
+        "smc_version": __version__,
+        "env": primitives.env.to_json(),
+        "propositions": list(primitives.propositions),
+        "constraints": list(primitives.constraints),
+        "goals": [g.to_json() for g in primitives.goals],
+        "gamma": primitives.gamma,
+        "rewards": {"r_max": R_MAX, "r_min": R_MIN, "penalty": PENALTY},
+        "method": primitives.method,
+        "steps": int(primitives.steps),
+        "steps_requested": int(primitives.steps_requested),
+        "iterations": primitives.iterations,
+        "seed": primitives.seed,
+        "partial": bool(primitives.partial),
+        "hyperparameters": dict(primitives.hyperparameters),
+    }
 
 
-def check_bundle_target(path: str | Path) -> Path:
-    """Refuse a bundle path :func:`save_bundle` could not write, before any work is done.
+def write_bundle(path: str | Path, manifest: Mapping[str, Any], files: Mapping[str, bytes]) -> Path:
+    """Write a bundle directory atomically: ``files`` plus the manifest, which lists their hashes.
 
-    The parent directory must exist, and ``path`` must be absent or a bundle
-    (a directory with a ``manifest.json``), which is then replaced.
+    An existing ``path`` is replaced only if it is itself a bundle.
     """
-    target = Path(path)
-    parent = target.parent if str(target.parent) else Path(".")
-    if not parent.is_dir():
-        raise InputError(f"cannot write {target}: directory {parent} does not exist")
-    if target.exists() and not (target.is_dir() and (target / MANIFEST).is_file()):
-        raise InputError(f"cannot write {target}: it exists and is not a WVF bundle (no {MANIFEST})")
-    return target
+    document = dict(manifest)
+    document["files"] = {name: file_entry(data) for name, data in sorted(files.items())}
+    contents = dict(files)
+    contents[MANIFEST] = (json.dumps(document, indent=2, sort_keys=False) + "\n").encode()
+    return atomic_directory(path, contents, replaceable=_is_bundle, what=f"WVF bundle (no {MANIFEST})")
+
+
+def read_file(root: Path, fields: Fields, name: str) -> bytes:
+    """The bytes of a bundle file, checked against the manifest's ``files`` entry."""
+    entry = fields.sub("files")
+    if name not in entry.data:
+        raise entry.fail(name, "missing")
+    expected = entry.sub(name)
+    path = root / name
+    if not path.is_file():
+        raise FormatError(f"{name} is missing", file=str(root))
+    data = path.read_bytes()
+    if file_entry(data) != {"sha256": expected.data.get("sha256"), "bytes": expected.data.get("bytes")}:
+        raise FormatError(
+            f"{name} does not match its sha256 in the manifest (truncated or modified)",
+            file=str(root),
+            hint="regenerate the bundle with smc train",
+        )
+    return data
+
+
+def _read_npz(data: bytes, name: str, where: str) -> dict[str, np.ndarray]:
+    try:
+        with np.load(io.BytesIO(data), allow_pickle=False) as archive:
+            return {key: archive[key] for key in archive.files}
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError, lzma.LZMAError) as error:
+        raise FormatError(f"{name} is not a readable .npz archive: {error}", file=where) from None
+
+
+def _fingerprint(fields: Fields) -> EnvFingerprint:
+    env = fields.sub("env")
+    fingerprint = EnvFingerprint(
+        env.get("id", str), env.get("observation_space", str), env.get("action_space", str), env.names("propositions")
+    )
+    if fingerprint.digest != env.get("fingerprint", str):
+        raise env.fail("fingerprint", "does not match its id, spaces and propositions (modified)")
+    return fingerprint
+
+
+def read_common(fields: Fields, fingerprint: EnvFingerprint) -> dict[str, Any]:
+    """The shared manifest fields, checked, as keyword arguments for a primitives type."""
+    if fields.names("propositions") != fingerprint.propositions:
+        raise fields.fail("propositions", "differ from env.propositions")
+    goals = []
+    for index, value, _ in fields.items("goals"):
+        try:
+            goals.append(Goal.from_json(value, f"goals[{index}]"))
+        except FormatError as error:
+            raise FormatError(error.message, file=fields.file) from None
+    rewards = fields.get("rewards", dict)
+    if rewards != {"r_max": R_MAX, "r_min": R_MIN, "penalty": PENALTY}:
+        raise fields.fail("rewards", f"{rewards} differ from this smc's r_max={R_MAX}, r_min={R_MIN}, penalty={PENALTY}")
+    fields.get("smc_version", str)
+    return {
+        "goals": tuple(goals),
+        "constraints": fields.names("constraints"),
+        "gamma": fields.get("gamma", float),
+        "env": fingerprint,
+        "method": fields.get("method", str),
+        "steps": fields.get("steps", int),
+        "steps_requested": fields.get("steps_requested", int),
+        "iterations": fields.get("iterations", int, optional=True),
+        "seed": fields.get("seed", int, optional=True),
+        "partial": fields.get("partial", bool),
+        "hyperparameters": fields.get("hyperparameters", dict),
+    }
+
+
+# -- the tabular kind -----------------------------------------------------------
 
 
 def save_bundle(
@@ -356,108 +255,99 @@ def save_bundle(
     *,
     learner_state: Mapping[str, np.ndarray] | None = None,
 ) -> Path:
-    """Write ``primitives`` as the bundle directory ``path``, atomically.
+    """Write tabular ``primitives`` as the bundle directory ``path``, atomically.
 
-    Everything is written into a temporary directory next to ``path`` and
-    renamed into place, so readers see the old bundle or the new one, never a
-    mix. An existing ``path`` is replaced only if it is itself a bundle (it
-    has a ``manifest.json``); anything else there is refused.
+    Readers see the old bundle or the new one, never a mix (see
+    :func:`smc.fileio.atomic_directory`); an existing ``path`` is replaced
+    only if it is itself a bundle.
 
     Args:
         primitives: what to write.
         path: the bundle directory (conventionally ``NAME.wvf``).
         learner_state: extra arrays for ``--resume`` (written as ``learner.npz``).
     """
-    target = check_bundle_target(path)
-    parent = target.parent
-    files = {ARRAYS: _npz_bytes({"q_max": primitives.q_max, "q_min": primitives.q_min})}
+    check_bundle_target(path)
+    files = {ARRAYS: npz_bytes({"q_max": primitives.q_max, "q_min": primitives.q_min})}
     if learner_state is not None:
-        files[LEARNER] = _npz_bytes(learner_state)
-    manifest = primitives.manifest()
+        files[LEARNER] = npz_bytes(learner_state)
+    manifest = common_manifest(primitives, SCHEMA)
+    manifest["actions"] = {"env": primitives.n_actions, "terminate": primitives.terminate_action}
     manifest["arrays"] = {
-        name: {
-            "shape": list(getattr(primitives, name).shape),
-            "dtype": "float32",
-            "sha256": _array_digest(getattr(primitives, name)),
-        }
-        for name in ARRAY_NAMES
+        name: {"shape": list(array.shape), "dtype": "float32", "sha256": array_digest(array)}
+        for name, array in (("q_max", primitives.q_max), ("q_min", primitives.q_min))
     }
-    manifest["files"] = {name: _file_entry(data) for name, data in sorted(files.items())}
-    files[MANIFEST] = (json.dumps(manifest, indent=2, sort_keys=False) + "\n").encode()
+    return write_bundle(path, manifest, files)
 
-    staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=parent))
-    old: Path | None = None
+
+def _discrete(space: str, fields: Fields) -> int:
     try:
-        for name, data in files.items():
-            with open(staging / name, "wb") as handle:
-                handle.write(data)
-                handle.flush()
-                os.fsync(handle.fileno())
-        os.chmod(staging, 0o755)
-        if target.exists():
-            # A directory cannot be renamed over a non-empty one: move the old
-            # bundle aside first; it is deleted only once the new one is in place.
-            old = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".old", dir=parent))
-            os.rename(target, old / target.name)
-        os.rename(staging, target)
-    except BaseException:
-        if old is not None and not target.exists():
-            with contextlib.suppress(OSError):
-                os.rename(old / target.name, target)
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
-    finally:
-        # Never delete the previous bundle unless something valid is in place.
-        if old is not None and target.exists():
-            shutil.rmtree(old, ignore_errors=True)
-    return target
+        return int(space.removeprefix("Discrete(").removesuffix(")"))
+    except ValueError:
+        raise fields.fail("env", "a tabular bundle's spaces must both be Discrete(n)") from None
 
 
-# -- reading ------------------------------------------------------------------
-
-
-def _field(manifest: Mapping[str, Any], name: str, kind: type | tuple[type, ...], where: str) -> Any:
-    if name not in manifest:
-        raise FormatError(f"manifest field {name!r} is missing", file=where)
-    value = manifest[name]
-    if isinstance(value, bool) and kind in (int, float, (int, float)):
-        raise FormatError(f"manifest field {name!r} has the wrong type (expected a number)", file=where)
-    if not isinstance(value, kind):
-        expected = kind.__name__ if isinstance(kind, type) else " or ".join(k.__name__ for k in kind)
-        raise FormatError(f"manifest field {name!r} has the wrong type (expected {expected})", file=where)
-    return value
-
-
-def _names(manifest: Mapping[str, Any], name: str, where: str) -> tuple[str, ...]:
-    value = _field(manifest, name, list, where)
-    if not all(isinstance(v, str) and v for v in value) or len(set(value)) != len(value):
-        raise FormatError(f"manifest field {name!r} must be a list of distinct names", file=where)
-    return tuple(value)
-
-
-def _read_npz(path: Path, expected: Mapping[str, Any], where: str) -> dict[str, np.ndarray]:
-    data = path.read_bytes()
-    entry = expected
-    if not isinstance(entry, Mapping):
-        raise FormatError(f"manifest field 'files.{path.name}' must be an object with sha256 and bytes", file=where)
-    if len(data) != entry.get("bytes") or "sha256:" + hashlib.sha256(data).hexdigest() != entry.get("sha256"):
-        raise FormatError(
-            f"{path.name} does not match its sha256 in the manifest (truncated or modified)",
-            file=where,
-            hint="regenerate the bundle with smc train",
-        )
+def read_tabular(root: Path, fields: Fields, fingerprint: EnvFingerprint) -> Primitives:
+    """Read the tabular kind (``smc.wvf-bundle/1``): arrays checked by hash, shape and dtype."""
+    check_schema(fields, "smc.wvf-bundle", 1)
+    common = read_common(fields, fingerprint)
+    if common["method"] not in METHODS:
+        raise fields.fail("method", f"must be one of {', '.join(METHODS)}, got {common['method']!r}")
+    arrays_json = fields.sub("arrays")
+    if set(arrays_json.data) != set(ARRAY_NAMES):
+        raise fields.fail("arrays", f"must list exactly q_max and q_min in {ARRAYS}")
+    where = str(root)
+    arrays = _read_npz(read_file(root, fields, ARRAYS), ARRAYS, where)
+    if set(arrays) != set(ARRAY_NAMES):
+        found = ", ".join(sorted(arrays)) or "nothing"
+        raise FormatError(f"{ARRAYS} must hold exactly q_max and q_min, found {found}", file=where)
+    n_states, n_env_actions = _discrete(fingerprint.observation_space, fields), _discrete(fingerprint.action_space, fields)
+    expected_shape = (n_states, 1 << len(common["constraints"]), len(common["goals"]), n_env_actions + 1)
+    if fields.get("actions", dict) != {"env": n_env_actions, "terminate": n_env_actions}:
+        raise fields.fail("actions", f"must be {{'env': {n_env_actions}, 'terminate': {n_env_actions}}}")
+    for name in ARRAY_NAMES:
+        array, entry = arrays[name], arrays_json.sub(name)
+        if array.dtype != np.float32 or entry.data.get("dtype") != "float32":
+            raise FormatError(f"array {name} has dtype {array.dtype}, expected float32", file=where)
+        if tuple(array.shape) != expected_shape or entry.data.get("shape") != list(expected_shape):
+            raise FormatError(
+                f"array {name} has shape {tuple(array.shape)}, expected {expected_shape} "
+                "(states, violated sets, goals, actions + terminate)",
+                file=where,
+            )
+        if array_digest(array) != entry.data.get("sha256"):
+            raise FormatError(f"array {name} does not match its sha256 in the manifest (modified)", file=where)
+        if not np.all(np.isfinite(array)):
+            raise FormatError(f"array {name} has non-finite values", file=where)
     try:
-        with np.load(io.BytesIO(data), allow_pickle=False) as archive:
-            return {name: archive[name] for name in archive.files}
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError, lzma.LZMAError) as error:
-        raise FormatError(f"{path.name} is not a readable .npz archive: {error}", file=where) from None
+        return Primitives(q_max=arrays["q_max"], q_min=arrays["q_min"], **common)
+    except InputError as error:
+        raise FormatError(error.message, file=where) from None
 
 
-def load_bundle(path: str | Path, env: gymnasium.Env | None = None) -> Primitives:
-    """Read and validate the bundle directory ``path``.
+def read_learner_state(path: str | Path) -> dict[str, np.ndarray]:
+    """The ``learner.npz`` arrays of a q-learning bundle, hash-checked (for ``--resume``)."""
+    root = Path(path)
+    manifest = Fields(read_document(root / MANIFEST), str(root))
+    if LEARNER not in manifest.sub("files").data:
+        raise FormatError(f"{root} has no learner state to resume from (only q-learning bundles do)", file=str(root))
+    return _read_npz(read_file(root, manifest, LEARNER), LEARNER, str(root))
+
+
+# -- any kind -------------------------------------------------------------------
+
+
+def _reader(family: str) -> Callable[[Path, Fields, EnvFingerprint], SkillPrimitives]:
+    module, _, function = BUNDLE_KINDS[family].partition(":")
+    reader: Callable[[Path, Fields, EnvFingerprint], SkillPrimitives] = getattr(importlib.import_module(module), function)
+    return reader
+
+
+def load_bundle(path: str | Path, env: gymnasium.Env | None = None) -> SkillPrimitives:
+    """Read and validate the bundle directory ``path``, of whichever kind its manifest says.
 
     Args:
-        path: a ``NAME.wvf`` directory written by :func:`save_bundle`.
+        path: a ``NAME.wvf`` directory written by :func:`save_bundle` (or
+            another kind's writer).
         env: when given, the bundle's env fingerprint (id, spaces,
             propositions) must match this env's.
 
@@ -465,7 +355,7 @@ def load_bundle(path: str | Path, env: gymnasium.Env | None = None) -> Primitive
         FormatError: unknown schema, a missing or mistyped field, a file or
             array whose sha256 does not match (truncation, tampering), an
             array of the wrong shape or dtype, or a bundle for another env.
-        InputError: ``path`` does not exist or is not a directory.
+        InputError: ``path`` does not exist.
     """
     root = Path(path)
     where = str(root)
@@ -473,90 +363,15 @@ def load_bundle(path: str | Path, env: gymnasium.Env | None = None) -> Primitive
         raise InputError(f"bundle {root} does not exist")
     if not root.is_dir():
         raise FormatError(f"{root} is not a bundle directory (expected NAME.wvf/ with {MANIFEST})", file=where)
-    manifest_path = root / MANIFEST
-    if not manifest_path.is_file():
+    if not (root / MANIFEST).is_file():
         raise FormatError(f"{MANIFEST} is missing", file=where)
-    try:
-        manifest = json.loads(manifest_path.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as error:
-        line = getattr(error, "lineno", None)
-        raise FormatError(f"{MANIFEST} is not valid JSON: {getattr(error, 'msg', error)}", file=str(manifest_path), line=line) from None
-    if not isinstance(manifest, dict):
-        raise FormatError(f"{MANIFEST} must be a JSON object", file=where)
-    schema = manifest.get("schema")
-    if schema != SCHEMA:
-        raise FormatError(
-            f"unsupported bundle schema {schema!r}; this smc reads {SCHEMA!r}",
-            file=where,
-            hint="retrain with this version: smc train --env ENV -o PATH",
-        )
-
-    env_json = _field(manifest, "env", dict, where)
-    for key, kind in (("id", str), ("observation_space", str), ("action_space", str), ("propositions", list), ("fingerprint", str)):
-        if not isinstance(env_json.get(key), kind):
-            raise FormatError(f"manifest field 'env.{key}' is missing or has the wrong type", file=where)
-    fingerprint = EnvFingerprint(
-        env_json["id"], env_json["observation_space"], env_json["action_space"], _names(env_json, "propositions", where)
-    )
-    if fingerprint.digest != env_json["fingerprint"]:
-        raise FormatError("manifest env fingerprint does not match its id, spaces and propositions (modified)", file=where)
-    propositions = _names(manifest, "propositions", where)
-    if propositions != fingerprint.propositions:
-        raise FormatError("manifest 'propositions' differ from 'env.propositions'", file=where)
-    constraints = _names(manifest, "constraints", where)
-    goals_json = _field(manifest, "goals", list, where)
-    goals = tuple(Goal.from_json(g, f"goals[{i}]") for i, g in enumerate(goals_json))
-    gamma = float(_field(manifest, "gamma", (int, float), where))
-    rewards = _field(manifest, "rewards", dict, where)
-    if rewards != {"r_max": R_MAX, "r_min": R_MIN, "penalty": PENALTY}:
-        raise FormatError(f"manifest 'rewards' {rewards} differ from this smc's r_max={R_MAX}, r_min={R_MIN}, penalty={PENALTY}", file=where)
-    method = _field(manifest, "method", str, where)
-    steps = _field(manifest, "steps", int, where)
-    steps_requested = _field(manifest, "steps_requested", int, where)
-    partial = _field(manifest, "partial", bool, where)
-    iterations = manifest.get("iterations")
-    seed = manifest.get("seed")
-    for name, value in (("iterations", iterations), ("seed", seed)):
-        if value is not None and (isinstance(value, bool) or not isinstance(value, int)):
-            raise FormatError(f"manifest field {name!r} must be an integer or null", file=where)
-    hyperparameters = _field(manifest, "hyperparameters", dict, where)
-    actions = _field(manifest, "actions", dict, where)
-    files = _field(manifest, "files", dict, where)
-    arrays_json = _field(manifest, "arrays", dict, where)
-    if set(arrays_json) != set(ARRAY_NAMES) or ARRAYS not in files:
-        raise FormatError(f"manifest must list arrays q_max and q_min in {ARRAYS}", file=where)
-
-    array_path = root / ARRAYS
-    if not array_path.is_file():
-        raise FormatError(f"{ARRAYS} is missing", file=where)
-    arrays = _read_npz(array_path, files[ARRAYS], where)
-    if set(arrays) != set(ARRAY_NAMES):
-        raise FormatError(f"{ARRAYS} must hold exactly q_max and q_min, found {', '.join(sorted(arrays)) or 'nothing'}", file=where)
-    n_violated = 1 << len(constraints)
-    try:
-        n_states = int(fingerprint.observation_space.removeprefix("Discrete(").removesuffix(")"))
-        n_env_actions = int(fingerprint.action_space.removeprefix("Discrete(").removesuffix(")"))
-    except ValueError:
-        raise FormatError("bundle env spaces must both be Discrete(n)", file=where) from None
-    expected_shape = (n_states, n_violated, len(goals), n_env_actions + 1)
-    if actions != {"env": n_env_actions, "terminate": n_env_actions}:
-        raise FormatError(f"manifest 'actions' must be {{'env': {n_env_actions}, 'terminate': {n_env_actions}}}", file=where)
-    for name in ARRAY_NAMES:
-        array, entry = arrays[name], arrays_json[name]
-        if not isinstance(entry, dict):
-            raise FormatError(f"manifest field 'arrays.{name}' must be an object", file=where)
-        if array.dtype != np.float32 or entry.get("dtype") != "float32":
-            raise FormatError(f"array {name} has dtype {array.dtype}, expected float32", file=where)
-        if tuple(array.shape) != expected_shape or entry.get("shape") != list(expected_shape):
-            raise FormatError(
-                f"array {name} has shape {tuple(array.shape)}, expected {expected_shape} "
-                "(states, violated sets, goals, actions + terminate)",
-                file=where,
-            )
-        if _array_digest(array) != entry.get("sha256"):
-            raise FormatError(f"array {name} does not match its sha256 in the manifest (modified)", file=where)
-        if not np.all(np.isfinite(array)):
-            raise FormatError(f"array {name} has non-finite values", file=where)
+    data = read_document(root / MANIFEST)
+    fields = Fields(data, where)
+    family = kind_of(data)
+    if family not in BUNDLE_KINDS:
+        known = ", ".join(f"{kind}/N" for kind in BUNDLE_KINDS)
+        raise fields.fail("schema", f"unsupported bundle schema {data.get('schema')!r}; this smc reads {known}")
+    fingerprint = _fingerprint(fields)
     if env is not None:
         actual = fingerprint_of(env)
         differences = fingerprint.differences(actual)
@@ -566,38 +381,24 @@ def load_bundle(path: str | Path, env: gymnasium.Env | None = None) -> Primitive
                 file=where,
                 hint=f"train one for this env: smc train --env {actual.env_id} -o NAME.wvf",
             )
-    try:
-        return Primitives(
-            q_max=arrays["q_max"],
-            q_min=arrays["q_min"],
-            goals=goals,
-            constraints=constraints,
-            gamma=gamma,
-            env=fingerprint,
-            method=method,
-            steps=steps,
-            steps_requested=steps_requested,
-            iterations=iterations,
-            seed=seed,
-            partial=partial,
-            hyperparameters=hyperparameters,
-        )
-    except InputError as error:
-        raise FormatError(error.message, file=where) from None
+    return _reader(family)(root, fields, fingerprint)
 
 
-def read_learner_state(path: str | Path) -> dict[str, np.ndarray]:
-    """The ``learner.npz`` arrays of a q-learning bundle, hash-checked (for ``--resume``)."""
-    root = Path(path)
-    where = str(root)
-    try:
-        manifest = json.loads((root / MANIFEST).read_text(encoding="utf-8"))
-        entry = manifest["files"][LEARNER]
-    except (OSError, ValueError, KeyError, TypeError):
-        raise FormatError(f"{root} has no learner state to resume from (only q-learning bundles do)", file=where) from None
-    if not (root / LEARNER).is_file():
-        raise FormatError(f"{LEARNER} is missing", file=where)
-    return _read_npz(root / LEARNER, entry, where)
+# -- the bundles smc ships ------------------------------------------------------
+
+
+def _bundles_directory() -> Path:
+    return Path(str(resources.files("smc").joinpath("bundles")))
+
+
+def shipped_bundles() -> dict[str, Path]:
+    """The bundles this installation ships: built-in env short name -> ``smc/bundles/NAME.wvf``.
+
+    The names come from the env registry (:data:`smc.envs.SHORT_NAMES`): a
+    built-in env ships a bundle when its directory is installed.
+    """
+    directory = _bundles_directory()
+    return {name: directory / f"{name}.wvf" for name in SHORT_NAMES if _is_bundle(directory / f"{name}.wvf")}
 
 
 def default_bundle(env: str) -> Path:
@@ -606,14 +407,11 @@ def default_bundle(env: str) -> Path:
     Raises:
         InputError: no bundle ships for ``env``.
     """
-    for short, (env_id, directory) in SHIPPED_BUNDLES.items():
-        if env in (short, env_id):
-            path = Path(str(resources.files("smc").joinpath("bundles", directory)))
-            if not (path / MANIFEST).is_file():
-                raise InputError(f"the shipped bundle for {env} is missing from this installation ({path})")
-            return path
-    known = ", ".join(SHIPPED_BUNDLES)
-    raise InputError(
-        f"no shipped bundle for env {env!r} (shipped: {known})",
-        hint=f"train one: smc train --env {env} -o NAME.wvf, then pass --bundle NAME.wvf",
-    )
+    shipped = shipped_bundles()
+    short = short_name_of(env)
+    if short is None or short not in shipped:
+        raise InputError(
+            f"no shipped bundle for env {env!r} (shipped: {', '.join(shipped)})",
+            hint=f"train one: smc train --env {env} -o NAME.wvf, then pass --bundle NAME.wvf",
+        )
+    return shipped[short]

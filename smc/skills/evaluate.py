@@ -16,8 +16,8 @@ import numpy as np
 
 from smc.envs.model import TabularModel
 from smc.logic.boolexpr import BoolExpr, var
-from smc.skills.bundle import Primitives
 from smc.skills.compose import compose_fast, greedy_actions
+from smc.skills.protocol import TabularSkillPrimitives
 
 __all__ = ["DEFAULT_HORIZON", "primitive_success", "reach_probability"]
 
@@ -26,7 +26,7 @@ DEFAULT_HORIZON = 200
 
 
 def reach_probability(
-    primitives: Primitives,
+    primitives: TabularSkillPrimitives,
     model: TabularModel,
     expression: BoolExpr,
     *,
@@ -50,7 +50,7 @@ def reach_probability(
     actions = greedy_actions(compose_fast(expression, primitives.q_max, primitives.q_min, primitives.goals), primitives.n_actions)
     n_states, k = actions.shape
     successors = model.successors
-    bits = np.array([space.bits(labels) for labels in model.labels], dtype=np.int64)
+    bits = space.bits_table(model.labels)
     # success[s', c']: entering s' with violated set c' satisfies the target.
     success = np.array(
         [[space.goal(model.labels[s], c).satisfies(target) for c in range(k)] for s in range(n_states)], dtype=bool
@@ -60,7 +60,7 @@ def reach_probability(
     chosen = actions[rows, cols]
     next_states = successors.states[rows, chosen]  # (S*K, W)
     weights = successors.probabilities[rows, chosen]
-    next_violated = cols[:, None] | (bits[rows][:, None] ^ bits[next_states])
+    next_violated = space.step(cols[:, None], bits[rows][:, None], bits[next_states])
     flat_next = next_states * k + next_violated
     done = success[next_states, next_violated] | model.terminal[next_states]
     gained = (weights * success[next_states, next_violated]).sum(axis=1)  # success mass per unit in (s, c)
@@ -80,6 +80,6 @@ def reach_probability(
     return reached
 
 
-def primitive_success(primitives: Primitives, model: TabularModel, *, horizon: int = DEFAULT_HORIZON) -> dict[str, float]:
+def primitive_success(primitives: TabularSkillPrimitives, model: TabularModel, *, horizon: int = DEFAULT_HORIZON) -> dict[str, float]:
     """Per proposition ``p``, :func:`reach_probability` of the primitive ``p``."""
     return {p: reach_probability(primitives, model, var(p), horizon=horizon) for p in primitives.propositions}

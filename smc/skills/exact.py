@@ -24,10 +24,12 @@ from collections.abc import Iterable
 import gymnasium
 import numpy as np
 
+from smc.discount import DEFAULT_GAMMA, check_gamma
 from smc.envs.model import TabularModel, model_of
 from smc.errors import InputError
-from smc.skills.bundle import EnvFingerprint, Primitives, fingerprint_of
 from smc.skills.goals import PENALTY, R_MAX, R_MIN, ConstraintSpace, Goal
+from smc.skills.primitives import Primitives
+from smc.skills.protocol import EnvFingerprint, fingerprint_of
 
 __all__ = ["DEFAULT_MAX_ITERATIONS", "DEFAULT_TOLERANCE", "exact_values", "value_iteration"]
 
@@ -45,7 +47,7 @@ def exact_values(
     model: TabularModel,
     constraints: Iterable[str] = (),
     *,
-    gamma: float = 0.9,
+    gamma: float = DEFAULT_GAMMA,
     tolerance: float = DEFAULT_TOLERANCE,
     max_iterations: int = DEFAULT_MAX_ITERATIONS,
 ) -> tuple[np.ndarray, np.ndarray, tuple[Goal, ...], int]:
@@ -57,8 +59,7 @@ def exact_values(
     Raises:
         InputError: a bad gamma, or a constraint that is not a proposition.
     """
-    if not 0.0 < gamma < 1.0:
-        raise InputError(f"gamma must be strictly between 0 and 1, got {gamma}")
+    gamma = check_gamma(gamma)
     space = ConstraintSpace(tuple(constraints))
     unknown = [c for c in space.constraints if c not in model.propositions]
     if unknown:
@@ -68,11 +69,11 @@ def exact_values(
     index = {goal: i for i, goal in enumerate(goals)}
     own = np.array([[index[space.goal(model.labels[s], c)] for c in range(k)] for s in range(n_states)])
     hit = own[:, :, None] == np.arange(len(goals))  # (S, K, G): terminating in (s, c) reaches g
-    bits = np.array([space.bits(labels) for labels in model.labels], dtype=np.int64)
+    bits = space.bits_table(model.labels)
 
     successors = model.successors
     targets, probabilities = successors.states, successors.probabilities  # (S, A, W)
-    next_violated = np.arange(k)[None, None, None, :] | (bits[:, None, None] ^ bits[targets])[..., None]  # (S, A, W, K)
+    next_violated = space.step(np.arange(k), bits[:, None, None, None], bits[targets][..., None])  # (S, A, W, K)
     # One flat index per (s', c') so each sweep is a single gather over rows.
     flat_next = targets[..., None] * k + next_violated  # (S, A, W, K)
     enters_terminal = model.terminal[targets][..., None, None]  # (S, A, W, 1, 1)
@@ -109,7 +110,7 @@ def value_iteration(
     env: gymnasium.Env,
     constraints: Iterable[str] = (),
     *,
-    gamma: float = 0.9,
+    gamma: float = DEFAULT_GAMMA,
     tolerance: float = DEFAULT_TOLERANCE,
     fingerprint: EnvFingerprint | None = None,
 ) -> Primitives:

@@ -29,6 +29,9 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import TypeVar
+
+import numpy as np
 
 from smc.errors import FormatError, InputError
 from smc.logic.boolexpr import BoolExpr, evaluate
@@ -41,6 +44,9 @@ __all__ = [
     "Goal",
     "order_goals",
 ]
+
+#: A violated-set index or constraint-bit mask: one int, or an array of them.
+Mask = TypeVar("Mask", int, np.ndarray)
 
 #: Reward for terminating at a desirable goal.
 R_MAX = 1.0
@@ -149,7 +155,24 @@ class ConstraintSpace:
         """Every label set paired with every violated set, in bundle order."""
         return order_goals(self.goal(labels, c) for labels in label_sets for c in range(self.size))
 
+    def bits_table(self, labels: Sequence[Iterable[str]]) -> np.ndarray:
+        """:meth:`bits` of every state's labels: the int64 array ``(S,)`` array code indexes by state."""
+        return np.array([self.bits(state_labels) for state_labels in labels], dtype=np.int64)
+
     @staticmethod
-    def step(index: int, before_bits: int, after_bits: int) -> int:
-        """``c' = c | ((l xor l') & C)`` on masks already restricted to the constraints."""
+    def step(index: Mask, before_bits: Mask, after_bits: Mask) -> Mask:
+        """``c' = c | ((l xor l') & C)`` on masks already restricted to the constraints.
+
+        The one implementation of the update: ints for a single step, numpy
+        arrays (broadcast) for learners and evaluators that step many at once.
+        """
         return index | (before_bits ^ after_bits)
+
+    @staticmethod
+    def stage_step(index: Mask, before_bits: Mask, after_bits: Mask, same_stage: bool | np.ndarray) -> Mask:
+        """The violated set after a step of a skill machine: :meth:`step`, or empty when the stage changed.
+
+        A skill machine starts every stage with nothing violated
+        (docs/THEORY.md §5), so ``c`` is reset whenever the machine state moves.
+        """
+        return ConstraintSpace.step(index, before_bits, after_bits) * same_stage

@@ -1,6 +1,6 @@
 """Goal-oriented Q-learning of the two world value functions (Algorithm 9), vectorised.
 
-One stream of experience in the task primitive (:class:`~smc.skills.primitive.TaskPrimitive`)
+One stream of experience in the task primitive (:class:`~smc.skills.task_primitive.TaskPrimitive`)
 trains ``Q_MAX`` and ``Q_MIN`` for every goal at once. Read :meth:`GoalQLearner.run`
 top to bottom; the update is :meth:`GoalQLearner._update`.
 
@@ -49,10 +49,12 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
+from smc.discount import DEFAULT_GAMMA, check_gamma
 from smc.errors import FormatError, InputError
-from smc.skills.bundle import EnvFingerprint, Primitives, fingerprint_of
 from smc.skills.goals import PENALTY, R_MAX, R_MIN
-from smc.skills.primitive import TaskPrimitive
+from smc.skills.primitives import Primitives
+from smc.skills.protocol import EnvFingerprint, fingerprint_of
+from smc.skills.task_primitive import TaskPrimitive
 
 __all__ = ["GoalQLearner", "QLearningConfig"]
 
@@ -67,7 +69,7 @@ _STATE_ARRAYS = (
 class QLearningConfig:
     """Hyper-parameters of :class:`GoalQLearner` (defaults: the paper's where it has one)."""
 
-    gamma: float = 0.9
+    gamma: float = DEFAULT_GAMMA
     """Discount factor (the paper's 0.9)."""
 
     epsilon: float = 0.5
@@ -89,8 +91,7 @@ class QLearningConfig:
     """How many recent transitions the replay buffer keeps."""
 
     def __post_init__(self) -> None:
-        if not 0.0 < self.gamma < 1.0:
-            raise InputError(f"gamma must be strictly between 0 and 1, got {self.gamma}")
+        check_gamma(self.gamma)
         if not 0.0 <= self.epsilon <= 1.0:
             raise InputError(f"epsilon must be between 0 and 1, got {self.epsilon}")
         if not 0.0 < self.learning_rate <= 1.0:
@@ -236,7 +237,7 @@ class GoalQLearner:
         g = self.n_goals
         alpha, gamma = self.config.learning_rate, self.config.gamma
         violated = self._violated_axis[None, :]  # (1, K)
-        next_violated = violated | (self.bits[states] ^ self.bits[next_states])[:, None]  # (B, K)
+        next_violated = self.space.step(violated, self.bits[states][:, None], self.bits[next_states][:, None])  # (B, K)
         next_rows = np.broadcast_to(next_states[:, None], next_violated.shape)
         rows, cols, acts = states[:, None], violated, actions[:, None]
         for table, reward in ((self.q_max, R_MAX), (self.q_min, R_MIN)):

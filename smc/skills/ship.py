@@ -19,7 +19,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from smc.skills.bundle import SHIPPED_BUNDLES, Primitives, load_bundle, save_bundle
+from smc.envs.registry import SHORT_NAMES
+from smc.skills.bundle import load_bundle, save_bundle
+from smc.skills.primitives import Primitives
 
 __all__ = ["bundle_directory", "main", "make_shipped", "stale_bundles"]
 
@@ -57,8 +59,8 @@ def _same(a: Primitives, b: Primitives) -> bool:
 def stale_bundles(names: list[str] | None = None) -> list[str]:
     """The shipped bundles that are missing or differ from what :func:`make_shipped` makes now."""
     stale = []
-    for name in names or list(SHIPPED_BUNDLES):
-        path = bundle_directory() / SHIPPED_BUNDLES[name][1]
+    for name in names or list(SHORT_NAMES):
+        path = bundle_directory() / f"{name}.wvf"
         try:
             shipped = load_bundle(path)
         except Exception:  # noqa: BLE001 - any unreadable bundle is stale
@@ -71,13 +73,13 @@ def stale_bundles(names: list[str] | None = None) -> list[str]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m smc.skills.ship", description=__doc__.splitlines()[0])
-    parser.add_argument("names", nargs="*", metavar="NAME", help=f"short env names: {', '.join(SHIPPED_BUNDLES)} (default: all)")
+    parser.add_argument("names", nargs="*", metavar="NAME", help=f"short env names: {', '.join(SHORT_NAMES)} (default: all)")
     parser.add_argument("--check", action="store_true", help="only report stale bundles (exit status 1 if any)")
     args = parser.parse_args(argv)
-    names = args.names or list(SHIPPED_BUNDLES)
-    unknown = [n for n in names if n not in SHIPPED_BUNDLES]
+    names = args.names or list(SHORT_NAMES)
+    unknown = [n for n in names if n not in SHORT_NAMES]
     if unknown:
-        parser.error(f"unknown env {unknown[0]!r}; choose from {', '.join(SHIPPED_BUNDLES)}")
+        parser.error(f"unknown env {unknown[0]!r}; choose from {', '.join(SHORT_NAMES)}")
     if args.check:
         stale = stale_bundles(names)
         for name in stale:
@@ -86,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
     directory = bundle_directory()
     directory.mkdir(exist_ok=True)
     for name in names:
-        path = save_bundle(make_shipped(name), directory / SHIPPED_BUNDLES[name][1])
+        path = save_bundle(make_shipped(name), directory / f"{name}.wvf")
         size = sum(f.stat().st_size for f in path.iterdir())
         print(f"{path}: {size / 1024:.1f} KiB")
     return 0

@@ -34,7 +34,7 @@ from smc.envs.grid_picture import draw_layout, grid_geometry
 from smc.errors import InputError
 from smc.logic.boolexpr import BoolExpr, constraint, to_string, var
 from smc.logic.parser import parse_label
-from smc.skills.bundle import Primitives
+from smc.skills.protocol import TabularSkillPrimitives
 from smc.skills.compose import compose_fast
 
 __all__ = ["value_map_drawing", "value_map_picture"]
@@ -85,7 +85,7 @@ def _arrow(cx: float, cy: float, dx: int, dy: int, size: float) -> Polygon:
 
 
 def value_map_drawing(
-    primitives: Primitives,
+    primitives: TabularSkillPrimitives,
     env: gymnasium.Env,
     *,
     skills: Sequence[BoolExpr | str] | None = None,
@@ -183,6 +183,6 @@ def value_map_drawing(
     return Drawing(width=int(width), height=int(height), background="#ffffff", shapes=tuple(shapes))
 
 
-def value_map_picture(primitives: Primitives, env: gymnasium.Env, **options: Any) -> Image.Image:
+def value_map_picture(primitives: TabularSkillPrimitives, env: gymnasium.Env, **options: Any) -> Image.Image:
     """:func:`value_map_drawing` rasterised to a Pillow image."""
     return value_map_drawing(primitives, env, **options).to_image()

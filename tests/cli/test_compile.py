@@ -17,7 +17,7 @@ from smc.cli.main import cli
 from smc.logic.parser import parse_formula
 from smc.machines import reward_machine
 from smc.machines.formats import dump_dfa, dump_reward_machine
-from smc.machines.skill import Source
+from smc.documents import Source
 
 ROOT = Path(__file__).resolve().parents[2]
 COFFEE = ROOT / "tasks" / "office" / "coffee.ltl"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import shutil
 from pathlib import Path
 
@@ -75,3 +76,54 @@ def test_bad_input_is_exit_status_2(tmp_path):
     result = run(str(bad))
     assert result.exit_code == 2 and result.stderr.startswith(f"smc: error: {bad}:3:1: expected an edge")
 
+
+
+
+def _cli(*args: str):
+    result = CliRunner().invoke(cli, list(args), catch_exceptions=False)
+    return result
+
+
+def _skill_machine_file(tmp_path: Path, name: str, fmt: str = "json") -> Path:
+    target = tmp_path / name
+    result = _cli("compile", COFFEE, "--format", fmt, "-o", str(target))
+    assert result.exit_code == 0, result.output
+    return target
+
+
+def test_a_skill_machine_is_drawn_as_itself_whatever_its_name(tmp_path: Path) -> None:
+    # The schema says what a file is, the name only how to parse it: a skill
+    # machine saved as coffee.json used to fail with "expected smc.dfa/1".
+    expected = _cli("viz", str(_skill_machine_file(tmp_path, "coffee.sm.json")))
+    assert expected.exit_code == 0, expected.output
+    assert "skill" in expected.stdout or "@decoration" in expected.stdout
+    for name, fmt in (("coffee.json", "json"), ("coffee.SM.YAML", "yaml"), ("coffee.Yml", "yaml")):
+        result = _cli("viz", str(_skill_machine_file(tmp_path, name, fmt)))
+        assert result.exit_code == 0, (name, result.output)
+        assert result.stdout == expected.stdout, name
+
+
+def test_an_upper_case_yaml_suffix_is_read_as_yaml(tmp_path: Path) -> None:
+    # coffee.SM.YAML used to be parsed as JSON ("invalid JSON").
+    path = _skill_machine_file(tmp_path, "coffee.SM.YAML", "yaml")
+    assert not path.read_text().lstrip().startswith("{")
+    for args in (["compile", str(path), "--emit", "rm"], ["run", str(path), "--env", "office", "--episodes", "2"]):
+        result = _cli(*args)
+        assert result.exit_code == 0, (args, result.output)
+
+
+def test_emit_picks_a_stage_of_a_skill_machine(tmp_path: Path) -> None:
+    path = _skill_machine_file(tmp_path, "coffee.json")
+    rm = _cli("viz", str(path), "--emit", "rm")
+    assert rm.exit_code == 0 and rm.stdout == _cli("viz", COFFEE).stdout
+    dfa = _cli("viz", str(path), "--emit", "dfa")
+    assert dfa.exit_code == 2 and "this input is a skill machine" in dfa.stderr
+
+
+def test_a_document_that_is_no_machine_says_what_it_is(tmp_path: Path) -> None:
+    report = tmp_path / "run.json"
+    report.write_text(json.dumps({"schema": "smc.run/1", "task": "x"}))
+    for command in ("viz", "compile"):
+        result = _cli(command, str(report))
+        assert result.exit_code == 2
+        assert "this is a run report (smc.run/1)" in result.stderr, result.stderr

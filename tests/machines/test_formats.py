@@ -17,13 +17,13 @@ from smc.machines.formats import (
     dump_dfa,
     dump_reward_machine,
     load_dfa,
-    load_machine,
     load_reward_machine,
     parse_dfa,
     parse_reward_machine,
     reward_machine_document,
 )
-from smc.machines.skill import Source
+from smc.documents import Source
+from smc.machines.load import load_machine
 
 TASK = "F (coffee & X F office) & G !decoration"
 

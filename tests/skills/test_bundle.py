@@ -10,16 +10,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from smc.envs import make_env
+from smc.envs import SHORT_NAMES, make_env
 from smc.errors import FormatError, InputError
 from smc.skills import (
     SCHEMA,
-    SHIPPED_BUNDLES,
     GoalQLearner,
     default_bundle,
     load_bundle,
     read_learner_state,
     save_bundle,
+    shipped_bundles,
     value_iteration,
 )
 from smc.skills.ship import stale_bundles
@@ -118,15 +118,15 @@ def test_truncated_arrays_refused(bundle):
 def test_tampered_arrays_refused_even_with_a_matching_file_hash(bundle):
     # Rewrite the archive with one value changed and fix up the file hash:
     # the per-array hash still catches it.
-    from smc.skills.bundle import _file_entry, _npz_bytes
+    from smc.skills.bundle import file_entry, npz_bytes
 
     with np.load(bundle / "arrays.npz") as archive:
         arrays = {k: archive[k].copy() for k in archive.files}
     arrays["q_max"][0, 0, 0, 0] = 0.5
-    data = _npz_bytes(arrays)
+    data = npz_bytes(arrays)
     (bundle / "arrays.npz").write_bytes(data)
     manifest = _manifest(bundle)
-    manifest["files"]["arrays.npz"] = _file_entry(data)
+    manifest["files"]["arrays.npz"] = file_entry(data)
     _write_manifest(bundle, manifest)
     with pytest.raises(FormatError, match="array q_max does not match its sha256"):
         load_bundle(bundle)
@@ -138,7 +138,7 @@ def test_corrupt_archive_with_a_matching_file_hash_refused(bundle):
     import io
     import zipfile
 
-    from smc.skills.bundle import _file_entry
+    from smc.skills.bundle import file_entry
 
     data = bytearray((bundle / "arrays.npz").read_bytes())
     with zipfile.ZipFile(io.BytesIO(bytes(data))) as archive:
@@ -148,7 +148,7 @@ def test_corrupt_archive_with_a_matching_file_hash_refused(bundle):
         data[i] ^= 0x5A
     (bundle / "arrays.npz").write_bytes(bytes(data))
     manifest = _manifest(bundle)
-    manifest["files"]["arrays.npz"] = _file_entry(bytes(data))
+    manifest["files"]["arrays.npz"] = file_entry(bytes(data))
     _write_manifest(bundle, manifest)
     with pytest.raises(FormatError, match="not a readable .npz archive"):
         load_bundle(bundle)
@@ -157,17 +157,18 @@ def test_corrupt_archive_with_a_matching_file_hash_refused(bundle):
 @pytest.mark.parametrize(
     ("edit", "message"),
     [
-        (lambda m: m.update(schema="smc.wvf-bundle/2"), "unsupported bundle schema"),
-        (lambda m: m.pop("goals"), "'goals' is missing"),
-        (lambda m: m.update(gamma="0.9"), "'gamma' has the wrong type"),
+        (lambda m: m.update(schema="smc.wvf-bundle/2"), "newer than this smc understands"),
+        (lambda m: m.update(schema="smc.dfa/1"), "unsupported bundle schema"),
+        (lambda m: m.pop("goals"), "goals: missing"),
+        (lambda m: m.update(gamma="0.9"), "gamma: expected a number"),
         (lambda m: m["goals"].pop(), "has shape"),
         (lambda m: m.update(constraints=[]), "has shape"),
-        (lambda m: m["env"].update(id="smc/Other-v0"), "fingerprint does not match"),
+        (lambda m: m["env"].update(id="smc/Other-v0"), "env.fingerprint: does not match"),
         (lambda m: m.update(rewards={"r_max": 1.0, "r_min": 0.0, "penalty": -2.0}), "rewards"),
         (lambda m: m["arrays"]["q_min"].update(dtype="float64"), "dtype"),
         (lambda m: m["goals"].reverse(), "bundle order"),
-        (lambda m: m.update(partial="no"), "'partial' has the wrong type"),
-        (lambda m: m["files"].update({"arrays.npz": "sha256:0"}), "'files.arrays.npz' must be an object"),
+        (lambda m: m.update(partial="no"), "partial: expected a Boolean"),
+        (lambda m: m["files"].update({"arrays.npz": "sha256:0"}), "files.arrays.npz: expected an object"),
     ],
 )
 def test_manifest_damage_refused(bundle, edit, message):
@@ -185,7 +186,7 @@ def test_unreadable_inputs(tmp_path, bundle):
     with pytest.raises(FormatError, match="not a bundle directory"):
         load_bundle(tmp_path / "file.wvf")
     (bundle / "manifest.json").write_text("{not json")
-    with pytest.raises(FormatError, match="not valid JSON"):
+    with pytest.raises(FormatError, match="invalid JSON"):
         load_bundle(bundle)
     (bundle / "manifest.json").unlink()
     with pytest.raises(FormatError, match="manifest.json is missing"):
@@ -215,8 +216,10 @@ def test_learner_state_round_trip(tmp_path):
 
 
 def test_default_bundles_ship_load_and_are_fresh():
-    for short, (env_id, _) in SHIPPED_BUNDLES.items():
-        assert default_bundle(short) == default_bundle(env_id)
+    shipped = shipped_bundles()
+    assert list(shipped) == list(SHORT_NAMES), "every built-in env ships a bundle"
+    for short, env_id in SHORT_NAMES.items():
+        assert default_bundle(short) == default_bundle(env_id) == shipped[short]
         primitives = load_bundle(default_bundle(short), make_env(short))
         assert primitives.method == "value-iteration" and not primitives.partial
         size = sum(f.stat().st_size for f in default_bundle(short).iterdir())

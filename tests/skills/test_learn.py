@@ -9,7 +9,7 @@ import pytest
 from smc.envs import make_env
 from smc.errors import FormatError, InputError
 from smc.skills import GoalQLearner, QLearningConfig, value_iteration
-from smc.skills.bundle import _npz_bytes
+from smc.skills.bundle import npz_bytes
 
 
 def _greedy(table):
@@ -61,7 +61,7 @@ def test_same_seed_same_bytes_other_seed_other_bytes():
     def run(seed):
         learner = GoalQLearner(make_env("four-rooms"), (), seed=seed)
         learner.run(1500)
-        return _npz_bytes(learner.state())
+        return npz_bytes(learner.state())
 
     assert run(5) == run(5)
     assert run(5) != run(6)
@@ -78,7 +78,7 @@ def test_resume_from_an_episode_boundary_is_bit_identical():
     saved = {k: np.array(v) for k, v in first.state().items()}
     resumed = GoalQLearner.restore(make_env("office"), saved)
     resumed.run(3000)
-    assert _npz_bytes(resumed.state()) == _npz_bytes(straight.state())
+    assert npz_bytes(resumed.state()) == npz_bytes(straight.state())
 
 
 def test_should_stop_stops_mid_episode():
