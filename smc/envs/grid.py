@@ -34,8 +34,9 @@ class GridEnv(gymnasium.Env[int, int]):
 
     Subclasses pass a :class:`GridLayout` and may override the mode hooks
     (:meth:`_mode_count`, :meth:`_enter`, :meth:`_mode_labels`,
-    :meth:`_mode_info`) to add a small finite memory, or :meth:`_move` to
-    change the dynamics of particular cells. The whole next-state table is
+    :meth:`_mode_info`) to add a small finite memory, :meth:`_move` to
+    change the dynamics of particular cells, or :meth:`_ends_episode` to
+    make entering a cell end the episode. The whole next-state table is
     computed once in ``__init__``; ``step`` is a table look-up and
     :meth:`model` reads the same table, so the two can never disagree.
 
@@ -80,6 +81,9 @@ class GridEnv(gymnasium.Env[int, int]):
                     next_state[state, action] = self.state_of(target, self._enter(mode, target))
         next_state.setflags(write=False)
         self._next_state = next_state
+        terminal = np.array([self._ends_episode(self.cell_of(s)) for s in range(n_cells * n_modes)], dtype=bool)
+        terminal.setflags(write=False)
+        self._terminal = terminal
         self._labels = tuple(labels)
         self._start_states = self._start_states_for(start)
         self._state = self._start_states[0]
@@ -106,6 +110,10 @@ class GridEnv(gymnasium.Env[int, int]):
     def _move(self, cell: Cell, action: int) -> Cell:
         """Where ``action`` takes the agent from ``cell``."""
         return self.layout.move(cell, action)
+
+    def _ends_episode(self, cell: Cell) -> bool:
+        """Whether entering ``cell`` ends the episode (``terminated``); no cell does by default."""
+        return False
 
     # -- states ---------------------------------------------------------------
 
@@ -161,11 +169,15 @@ class GridEnv(gymnasium.Env[int, int]):
         return self._state, self._info()
 
     def step(self, action: int) -> tuple[int, float, bool, bool, dict[str, Any]]:
-        """Move; the reward is always 0 and episodes never terminate (tasks come from reward machines)."""
+        """Move; the reward is always 0 (tasks come from reward machines).
+
+        ``terminated`` is true on entering a cell that ends the episode (see
+        :meth:`_ends_episode`); in the plain gridworlds, never.
+        """
         if not self.action_space.contains(action):
             raise InputError(f"action {action!r} is not one of 0..3 ({', '.join(ACTIONS)})")
         self._state = int(self._next_state[self._state, int(action)])
-        return self._state, 0.0, False, False, self._info()
+        return self._state, 0.0, bool(self._terminal[self._state]), False, self._info()
 
     def _info(self) -> dict[str, Any]:
         return {
@@ -198,6 +210,7 @@ class GridEnv(gymnasium.Env[int, int]):
                 labels=self._labels,
                 start_states=self._start_states,
                 propositions=self.propositions,
+                terminal=self._terminal,
             )
         return self._model
 

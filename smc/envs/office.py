@@ -146,13 +146,14 @@ class OfficeSinkEnv(OfficeEnv):
 
     ## Description
 
-    As :class:`OfficeEnv`, except that once the agent enters the sink cell
-    every action leaves it there. That breaks the "global reachability"
-    assumption of skill machines: the office can no longer be reached from
-    the sink. The default sink is the coffee at (8, 2), which is the nearer
-    coffee from the classic start (9 steps, against 12 for (3, 6)), so a
-    zero-shot agent that greedily heads for the nearest coffee gets stuck
-    from the classic start, while the optimal agent detours to (3, 6).
+    As :class:`OfficeEnv`, except that entering the sink cell ends the
+    episode, as in the skill-machines reference code, where the agent could
+    never leave it again. That breaks the "global reachability" assumption
+    of skill machines: the office can no longer be reached from the sink.
+    The default sink is the coffee at (8, 2), which is the nearer coffee
+    from the classic start (9 steps, against 12 for (3, 6)), so a zero-shot
+    agent that greedily heads for the nearest coffee fails from the classic
+    start, while the optimal agent detours to (3, 6).
 
     ## Action Space
 
@@ -164,12 +165,15 @@ class OfficeSinkEnv(OfficeEnv):
 
     ## Rewards
 
-    Always 0.0.
+    Always 0.0: a task whose reward machine is not done when the agent
+    enters the sink fails there, with no reward.
 
     ## Termination
 
-    Never terminates (the sink is not terminal: the agent just stays); the
-    registered env truncates after 1000 steps.
+    Entering the sink terminates the episode (its step still reports the
+    sink's labels, ``coffee``, so a task that only wanted coffee succeeds
+    there). The model marks the sink terminal, and its actions keep the
+    agent in place. The registered env truncates after 1000 steps.
 
     ## Propositions
 
@@ -177,7 +181,7 @@ class OfficeSinkEnv(OfficeEnv):
 
     ## Arguments
 
-    ``sink``: which coffee cell absorbs, (8, 2) (default) or (3, 6).
+    ``sink``: which coffee cell ends the episode, (8, 2) (default) or (3, 6).
     ``start`` and ``render_mode`` as for :class:`OfficeEnv`.
 
     ## Registered Configurations
@@ -194,6 +198,9 @@ class OfficeSinkEnv(OfficeEnv):
 
     def _move(self, cell: Cell, action: int) -> Cell:
         return cell if cell == self.sink else super()._move(cell, action)
+
+    def _ends_episode(self, cell: Cell) -> bool:
+        return cell == self.sink
 
 
 class OfficeLongEnv(OfficeEnv):

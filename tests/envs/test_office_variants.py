@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
-from smc.envs import OfficeLongEnv, OfficeSinkEnv, make_env
+from smc.envs import OfficeEnv, OfficeLongEnv, OfficeSinkEnv, make_env
 from smc.errors import InputError
 
 UP, RIGHT, DOWN, LEFT = 0, 1, 2, 3
@@ -106,12 +107,22 @@ def test_at_least_one_letter_and_one_person(arguments: dict) -> None:
         OfficeLongEnv(**arguments)
 
 
-def test_the_sink_coffee_never_lets_go() -> None:
+def test_entering_the_sink_coffee_ends_the_episode() -> None:
     env = OfficeSinkEnv(start=(7, 2))
     env.reset(seed=0)
-    assert env.step(RIGHT)[4]["labels"] == {"coffee"}
-    for action in (UP, RIGHT, DOWN, LEFT) * 3:
+    _, reward, terminated, truncated, info = env.step(RIGHT)
+    assert (reward, terminated, truncated, info["labels"], info["cell"]) == (0.0, True, False, {"coffee"}, (8, 2))
+    for action in (UP, RIGHT, DOWN, LEFT):  # the model's dynamics there: the agent stays
         assert env.step(action)[4]["cell"] == (8, 2)
+    model = env.model()
+    assert np.flatnonzero(model.terminal).tolist() == [env.state_of((8, 2))]
+
+
+def test_the_other_coffee_cells_do_not_end_the_episode() -> None:
+    env = OfficeSinkEnv(start=(4, 6))
+    env.reset(seed=0)
+    assert env.step(LEFT)[2:4] == (False, False)
+    assert not OfficeEnv(start=(7, 2)).model().terminal.any()
 
 
 def test_the_other_coffee_can_be_the_sink() -> None:

@@ -62,8 +62,11 @@ def _rollout(env_id: str, seed: int, steps: int) -> list[tuple]:
     trace = [(obs, info["labels"], info["cell"])]
     for _ in range(steps):
         obs, reward, terminated, _, info = env.step(env.action_space.sample())
-        assert reward == 0.0 and not terminated
+        assert reward == 0.0
         trace.append((obs, info["labels"], info["cell"]))
+        if terminated:  # office-sink's sink: start again
+            obs, info = env.reset()
+            trace.append((obs, info["labels"], info["cell"]))
     return trace
 
 
@@ -84,17 +87,19 @@ def test_labels_and_steps_agree_with_the_model(env_id: str, model: smc.envs.Tabu
     for _ in range(300):
         action = env.action_space.sample()
         before = obs
-        obs, _, _, _, info = env.step(action)
+        obs, _, terminated, _, info = env.step(action)
         assert model.transitions[before, action, obs] == 1.0
         assert info["labels"] == model.labels[obs]
         assert info["cell"] == env.unwrapped.cell_of(obs)
+        assert terminated == model.terminal[obs]  # the episode ends exactly where the model says
+        if terminated:
+            obs, info = env.reset()
 
 
 def test_model_is_a_valid_deterministic_table(model: smc.envs.TabularModel) -> None:
     assert model.transitions.dtype == np.float64
     assert np.array_equal(model.transitions.sum(axis=2), np.ones((model.n_states, model.n_actions)))
     assert model.successors.deterministic
-    assert not model.terminal.any()
     assert not model.transitions.flags.writeable
 
 
