@@ -140,12 +140,21 @@ def read_compile_input(path: str | Path) -> CompileInput:
     return task_input(read_task(name))
 
 
-def build_dfa(given: CompileInput, *, max_states: int = DEFAULT_MAX_STATES) -> tuple[DFA, CompileInput]:
+def build_dfa(
+    given: CompileInput, *, max_states: int = DEFAULT_MAX_STATES, allow_empty: bool = False
+) -> tuple[DFA, CompileInput]:
     """The task's minimal DFA (and the input with any new warnings).
+
+    Args:
+        allow_empty: return the DFA of a task no trace satisfies (one
+            rejecting state, as MONA and Spot do) with a warning, instead of
+            refusing it. Exporting an automaton wants it; planning and
+            running cannot use it.
 
     Raises:
         InputError: the input is a reward or skill machine, which has no DFA.
-        UnachievableTaskError: the task can never be achieved.
+        UnachievableTaskError: the task can never be achieved (unless
+            ``allow_empty``).
         LimitError: more than ``max_states`` states would be needed.
     """
     value = given.value
@@ -160,22 +169,31 @@ def build_dfa(given: CompileInput, *, max_states: int = DEFAULT_MAX_STATES) -> t
             file=given.file,
             hint="use --emit rm",
         )
-    for message in check_task(dfa, file=given.file):
+    if dfa.is_empty and allow_empty:
+        messages: tuple[str, ...] = (
+            "the task can never be achieved: no finite trace satisfies it; the automaton accepts nothing",
+        )
+    else:
+        messages = check_task(dfa, file=given.file)
+    for message in messages:
         given = given.warn(f"{given.file}: {message}" if given.file else message)
     return dfa, given
 
 
 def build_reward_machine(
-    given: CompileInput, *, repeat: bool = False, max_states: int = DEFAULT_MAX_STATES
+    given: CompileInput, *, repeat: bool = False, max_states: int = DEFAULT_MAX_STATES, allow_empty: bool = False
 ) -> tuple[RewardMachine, CompileInput]:
-    """The reward machine: read from the input (a skill machine's own), or built from the task's DFA."""
+    """The reward machine: read from the input (a skill machine's own), or built from the task's DFA.
+
+    ``allow_empty`` as for :func:`build_dfa`.
+    """
     value = given.value
     machine = value.reward_machine if isinstance(value, SkillMachine) else value
     if isinstance(machine, RewardMachine):
         if repeat and not machine.repeat:
             raise InputError("--repeat applies to tasks and DFAs, not to a reward machine", file=given.file)
         return machine, given
-    dfa, given = build_dfa(given, max_states=max_states)
+    dfa, given = build_dfa(given, max_states=max_states, allow_empty=allow_empty)
     return reward_machine(dfa, repeat=repeat), given
 
 
@@ -234,11 +252,16 @@ class CompileOptions:
 def build(
     kind: Literal["dfa", "rm", "sm"], given: CompileInput, options: CompileOptions = CompileOptions()
 ) -> tuple[DFA | RewardMachine | SkillMachine, CompileInput]:
-    """Compile ``given`` up to the stage ``kind`` names (one of :data:`BUILDS`), with ``options``."""
+    """Compile ``given`` up to the stage ``kind`` names (one of :data:`BUILDS`), with ``options``.
+
+    A task that can never be achieved still has a DFA and a reward machine
+    (one rejecting state, as MONA and Spot write it), built with a warning;
+    only a skill machine refuses it, having nothing to plan for.
+    """
     if kind == "dfa":
-        return build_dfa(given, max_states=options.max_states)
+        return build_dfa(given, max_states=options.max_states, allow_empty=True)
     if kind == "rm":
-        return build_reward_machine(given, repeat=options.repeat, max_states=options.max_states)
+        return build_reward_machine(given, repeat=options.repeat, max_states=options.max_states, allow_empty=True)
     if kind == "sm":
         return build_skill_machine(
             given, gamma=options.gamma, constraints=options.constraints, alphabet=options.alphabet,

@@ -94,6 +94,27 @@ def test_unachievable_task_fails_and_writes_nothing(tmp_path):
     assert not out.exists() and list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize("emit", ["dfa", "rm"])
+def test_unachievable_task_exports_the_empty_automaton_with_a_warning(emit, tmp_path):
+    # As MONA and Spot do: one rejecting state looping on every letter.
+    out = tmp_path / f"never.{emit}.json"
+    result = run("-e", "F a & G !a", "--emit", emit, "-o", str(out))
+    assert result.exit_code == 0
+    assert result.stderr == (
+        "smc: warning: <formula>: the task can never be achieved: no finite trace satisfies it; "
+        "the automaton accepts nothing\n"
+    )
+    document = json.loads(out.read_text())
+    assert document["states"] == 1 and document["accepting"] == []
+    assert [(e["from"], e["to"], e["label"]) for e in document["edges"]] == [(0, 0, "true")]
+
+
+def test_unachievable_task_as_rm_txt_loops_without_reward():
+    result = run("-e", "F a & G !a", "--emit", "rm", "--format", "rm-txt")
+    assert result.exit_code == 0
+    assert result.stdout == "0 # initial state\n[] # terminal states\n(0,0,'True',ConstantRewardFunction(0))\n"
+
+
 def test_trivial_task_warns():
     result = run("-e", "a | !a")
     assert result.exit_code == 0
