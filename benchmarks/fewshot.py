@@ -24,9 +24,9 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from smc.envs import make_env, model_of  # noqa: E402
-from smc.envs.solve import solve  # noqa: E402
 from smc.pipeline import skill_machine_for_env  # noqa: E402
 from smc.runtime.fewshot import FewShotConfig, learn_few_shot  # noqa: E402
+from smc.runtime.report import learning_optimum  # noqa: E402
 from smc.skills import default_bundle, load_bundle  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -53,7 +53,7 @@ def main() -> None:
     for name in options.tasks:
         sm, _ = skill_machine_for_env(ROOT / "tasks" / "office" / f"{name}.ltl", env,
                                       bundle_constraints=primitives.constraints)
-        optimal = float(solve(model, sm, sm.gamma).values.mean())
+        optimal = learning_optimum(model, sm)
         starts, reached, missed = {}, {}, {}
         for method, use_sm in (("QL-SM", True), ("QL", False)):
             initial, steps, never = [], [], 0

@@ -35,13 +35,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from smc.automata.translate import translate
 from smc.discount import DEFAULT_GAMMA
-from smc.envs import make_env, possible_labels_of
-from smc.logic.parser import parse_formula
-from smc.machines.reward import reward_machine
-from smc.documents import Source
-from smc.machines.skill import skill_machine
+from smc.envs import make_env
+from smc.pipeline import skill_machine_for_env, text_compile_input
 from smc.runtime import execute
 from smc.skills import (
     PENALTY,
@@ -163,12 +159,11 @@ class Algorithm9Learner:
 
 
 def compiled_tasks(env):
-    alphabet = possible_labels_of(env)
-    machines = {}
-    for name, text in TASKS.items():
-        rm = reward_machine(translate(parse_formula(text)))
-        machines[name] = skill_machine(rm, source=Source(text), constraints=("decoration",), alphabet=alphabet)
-    return machines
+    """Each task compiled for the env as ``smc run`` compiles it (its alphabet, the bundle's constraints)."""
+    return {
+        name: skill_machine_for_env(text_compile_input(text), env, bundle_constraints=("decoration",))[0]
+        for name, text in TASKS.items()
+    }
 
 
 class Judge:

@@ -38,6 +38,8 @@ __all__ = [
     "default_bundle",
     "execute",
     "learn_few_shot",
+    "run_task",
+    "train_bundle",
 ]
 
 # Lazy re-exports: `import smc` stays cheap for users of the parser alone,
@@ -54,6 +56,8 @@ _LAZY = {
     "default_bundle": "smc.skills",
     "execute": "smc.runtime",
     "learn_few_shot": "smc.runtime.fewshot",
+    "run_task": "smc.runtime.run",
+    "train_bundle": "smc.skills.train",
 }
 
 

@@ -51,6 +51,7 @@ __all__ = [
     "compile_task",
     "env_alphabet",
     "parse_constraints",
+    "parse_names",
     "read_alphabet",
     "read_compile_input",
     "skill_machine_for_env",
@@ -197,9 +198,14 @@ def build_reward_machine(
     return reward_machine(dfa, repeat=repeat), given
 
 
-def parse_constraints(text: str, *, what: str = "--constraints") -> tuple[str, ...]:
-    """``"a, b"`` as constraint names (quoted names allowed)."""
-    return parse_name_list(text, what="constraint", file=what)
+def parse_names(text: str, *, what: str, option: str) -> tuple[str, ...]:
+    """An option's ``"a, b"`` as distinct names (quoted names allowed; ``""`` is none), the one way every command reads them."""
+    return parse_name_list(text, what=what, file=option)
+
+
+def parse_constraints(text: str) -> tuple[str, ...]:
+    """``--constraints a,b`` as constraint names."""
+    return parse_names(text, what="constraint", option="--constraints")
 
 
 def build_skill_machine(

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from smc.cli.check import check_report
+from smc.logic.report import check_report
 from smc.cli.main import cli
 from smc.logic.parser import parse_formula
 from smc.logic.taskfile import read_task

@@ -9,32 +9,10 @@ import click
 
 from smc.cli.common import write_output
 from smc.errors import InputError
-from smc.logic.classify import classify
-from smc.logic.formula import propositions, to_string, to_unicode
-from smc.logic.taskfile import Task, decode_task, parse_task, read_task
+from smc.logic.report import check_report
+from smc.logic.taskfile import decode_task, parse_task, read_task
 
-__all__ = ["command", "check_report"]
-
-
-def check_report(task: Task) -> dict:
-    """The facts ``smc check`` reports, as a JSON-ready dict (schema ``smc.check/1``)."""
-    classification = classify(task.formula)
-    return {
-        "schema": "smc.check/1",
-        "file": task.path,
-        "name": task.name,
-        "env": task.env,
-        "formula": to_string(task.formula),
-        "unicode": to_unicode(task.formula),
-        "propositions": list(propositions(task.formula)),
-        "constraints": list(task.constraints),
-        "class": classification.fragment,
-        "conjuncts": [
-            {"formula": text, "class": fragment, "meaning": meaning}
-            for text, fragment, meaning in classification.conjuncts
-        ],
-        "explanation": classification.explanation(),
-    }
+__all__ = ["command"]
 
 
 @click.command("check")
@@ -55,7 +33,8 @@ def command(task: str | None, formula_text: str | None, as_json: bool) -> None:
     elif task == "-":
         parsed = parse_task(decode_task(sys.stdin.buffer.read(), "<stdin>"), "<stdin>")
     else:
-        parsed = read_task(task)  # type: ignore[arg-type]
+        assert task is not None
+        parsed = read_task(task)
     report = check_report(parsed)
     if as_json:
         write_output(json.dumps(report, indent=2, ensure_ascii=False) + "\n", None)

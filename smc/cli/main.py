@@ -7,12 +7,10 @@ import sys
 import click
 
 from smc._version import __version__
-from smc.cli import check
+from smc.cli import check, envs, train
 from smc.cli import compile as compile_cmd
-from smc.cli import viz as viz_cmd
-from smc.cli import envs
-from smc.cli import train
 from smc.cli import run as run_cmd
+from smc.cli import viz as viz_cmd
 from smc.cli.common import SmcClickError
 from smc.errors import SmcError
 

@@ -10,7 +10,6 @@ from typing import Any
 import click
 import gymnasium
 import numpy as np
-from click.core import ParameterSource
 from rich.console import Console
 from rich.progress import (
     BarColumn,
@@ -22,12 +21,11 @@ from rich.progress import (
 from rich.table import Table
 
 from smc.cli.common import atomic_writer, stderr, warn, write_output
-from smc.discount import DEFAULT_GAMMA
 from smc.documents import syntax_of
 from smc.errors import InputError
 from smc.logic.taskfile import Task
-from smc.machines.skill import SkillMachine
-from smc.pipeline import parse_constraints, read_compile_input, skill_machine_for_env
+from smc.pipeline import parse_constraints, parse_names, read_compile_input
+from smc.runtime.run import RunReport, curve_facts
 
 __all__ = ["command", "AnsiAnimation"]
 
@@ -101,7 +99,8 @@ def _fmt(value: float | None, digits: int = 4) -> str:
 @click.option("--seed", type=int, default=0, show_default=True, help="Seeds the env's first reset.")
 @click.option("--max-steps", type=click.IntRange(min=1), default=1000, show_default=True, help="Step cap per episode.")
 @click.option("--start", metavar="uniform|classic|X,Y", help="Where grid episodes start (default: the env's own).")
-@click.option("--gamma", type=float, default=DEFAULT_GAMMA, show_default=True, help="Discount when compiling a task.")
+@click.option("--gamma", type=float, default=None,
+              help="Discount when compiling a task (default: the bundle's, the paper's 0.9 for shipped ones).")
 @click.option("--constraints", "constraints_text", metavar="A,B",
               help="Constraints when compiling a task (default: its header, else the bundle's it mentions).")
 @click.option("--no-alphabet", is_flag=True, help="Plan without the env's possible labels (the paper's planner).")
@@ -130,7 +129,7 @@ def command(
     seed: int,
     max_steps: int,
     start: str | None,
-    gamma: float,
+    gamma: float | None,
     constraints_text: str | None,
     no_alphabet: bool,
     repeat: bool,
@@ -154,105 +153,72 @@ def command(
     the optimal return from the same starts and the ratio. With --learn,
     continues few-shot with QL-SM and reports the learning curve.
     """
-    from smc.envs import make_env, model_of
-    from smc.runtime import check_compatible, execute
-    from smc.runtime.report import summarize
+    from smc.envs import make_env
+    from smc.runtime.run import RunOptions, run_task
     from smc.skills import default_bundle, load_bundle
 
     for flag, value in (("--compare-ql", compare_ql), ("--curve", curve_path), ("--save-q", q_path)):
         if value and learn_steps is None:
             raise InputError(f"{flag} needs --learn STEPS")
-    given = read_compile_input(task)
-    if isinstance(given.value, SkillMachine):
-        source_of = click.get_current_context().get_parameter_source
-        for name, flag in (("gamma", "--gamma"), ("constraints_text", "--constraints"),
-                           ("no_alphabet", "--no-alphabet"), ("repeat", "--repeat")):
-            if source_of(name) is ParameterSource.COMMANDLINE:
-                raise InputError(
-                    f"{flag} applies when a task is compiled, and {task} is a compiled skill machine",
-                    hint=f"recompile it: smc compile {task} {flag} ... -o NEW.sm.json",
-                )
     _check_outputs(record_path, curve_path, q_path)  # before any work, so no output is left half done
+    given = read_compile_input(task)
     if env_name is None:
         env_name = given.value.env if isinstance(given.value, Task) else None
         if env_name is None:
             raise InputError("give --env NAME (the task file has no '# env:' header)")
-    propositions = parse_constraints(propositions_text, what="--propositions") if propositions_text else None
+    propositions = parse_names(propositions_text, what="proposition", option="--propositions") if propositions_text else None
     kwargs = _start_kwargs(start)
     if render_mode is not None:
         kwargs["render_mode"] = render_mode
+    options = RunOptions(
+        episodes=episodes, all_starts=all_starts, seed=seed, max_steps=max_steps, gamma=gamma,
+        constraints=parse_constraints(constraints_text) if constraints_text is not None else None,
+        use_alphabet=not no_alphabet, repeat=repeat, record=record_path is not None,
+        learn_steps=learn_steps, compare_ql=compare_ql, eval_every=eval_every,
+    )
     env = make_env(env_name, labeller=labeller, propositions=propositions, **kwargs)
     try:
-        primitives = load_bundle(bundle_path or default_bundle(env_name), env)
-        constraints = parse_constraints(constraints_text) if constraints_text is not None else None
-        sm, warnings = skill_machine_for_env(
-            given, env, bundle_constraints=primitives.constraints, gamma=gamma,
-            constraints=constraints, use_alphabet=not no_alphabet, repeat=repeat,
-        )
-        for message in warnings:
-            warn(message)
-        model = model_of(env)
-        starts = None
-        if all_starts:
-            if model is None:
-                raise InputError(f"--all-starts needs an env with a tabular model; {env_name} has none")
-            starts = list(model.start_states)
-            episodes = len(starts)
-        check_compatible(sm, primitives, env)  # before any progress bar is on screen
+        bundle = str(bundle_path or default_bundle(env_name))
+        primitives = load_bundle(bundle, env)
         runner = AnsiAnimation(env, sys.stderr, delay) if render_mode else env
-        with _progress() as progress:
-            bar = progress.add_task("episodes", total=episodes)
-            results = execute(
-                sm, primitives, runner, episodes=episodes, seed=seed, max_steps=max_steps,
-                start_states=starts, record=record_path is not None,
-                on_episode=lambda _: progress.advance(bar),
+        # The bars appear with the first episode, so an error found while
+        # compiling or checking is the only thing on the terminal.
+        progress = _progress()
+        bars: dict[str, Any] = {}
+
+        def bar(key: str, description: str, total: int | None) -> Any:
+            if not bars:
+                progress.start()
+            if key not in bars:
+                bars[key] = progress.add_task(description, total=total)
+            return bars[key]
+
+        def on_episode(_: Any) -> None:
+            progress.advance(bar("episodes", "episodes", None if all_starts else episodes))
+
+        def on_learning(method: str, done: int) -> None:
+            progress.update(bar(method, f"learning ({method})", learn_steps), completed=done)
+
+        try:
+            report = run_task(
+                given, env, primitives, options, env_name=env_name, bundle=bundle, runner=runner,
+                on_episode=on_episode, on_learning=on_learning,
             )
-        summary = summarize(results, model=model, machine=sm if model is not None else None)
-        learning = None
-        learning_optimum = None
-        if learn_steps is not None:
-            learning = _learn(sm, primitives, model, env_name, learn_steps, eval_every, seed, compare_ql)
-            learning_optimum = _learning_optimum(model, sm)
+        finally:
+            if bars:
+                progress.stop()
+        for message in report.warnings:
+            warn(message)
         if record_path is not None:
-            _record(env, results[0], record_path)
-        if learning is not None:
-            _write_learning_files(learning, curve_path, q_path)
+            _record(env, report.episodes[0], record_path)
+        if report.learning is not None:
+            _write_learning_files(report.learning, curve_path, q_path)
     finally:
         env.close()
-    report = {
-        "schema": "smc.run/1",
-        "task": task,
-        "env": env_name,
-        "bundle": str(bundle_path or default_bundle(env_name)),
-        "formula": None if sm.formula is None else str(sm.formula),
-        "alphabet": sm.plan.alphabet is not None,
-        "summary": summary.to_json(),
-        "learning": None if learning is None else {
-            name: r.to_json() | _curve_facts(r, learning_optimum) for name, r in learning.items()
-        },
-    }
     if as_json:
-        write_output(json.dumps(report, indent=2) + "\n", None)
+        write_output(json.dumps(report.to_json(), indent=2) + "\n", None)
         return
-    _print_report(sm, summary, learning, learning_optimum, env_name)
-
-
-def _learn(sm: SkillMachine, primitives: Any, model: Any, env_name: str, steps: int, eval_every: int,
-           seed: int, compare_ql: bool) -> dict[str, Any]:
-    from smc.runtime.fewshot import FewShotConfig, learn_few_shot
-
-    if model is None:
-        raise InputError(f"--learn needs an env with a tabular model; {env_name} has none")
-    methods = {"ql-sm": True, **({"ql": False} if compare_ql else {})}
-    results = {}
-    with _progress() as progress:
-        for name, use_sm in methods.items():
-            bar = progress.add_task(f"learning ({name})", total=steps)
-            config = FewShotConfig(steps=steps, eval_every=eval_every, use_skill_machine=use_sm, seed=seed)
-            results[name] = learn_few_shot(
-                sm, primitives, model, config, on_progress=lambda done, bar=bar: progress.update(bar, completed=done)
-            )
-    return results
+    _print_report(report)
 
 
 def _check_outputs(record_path: str | None, curve_path: str | None, q_path: str | None) -> None:
@@ -266,24 +232,6 @@ def _check_outputs(record_path: str | None, curve_path: str | None, q_path: str 
             raise InputError(f"cannot write {path}: directory {directory} does not exist")
     if record_path is not None and syntax_of(record_path) not in ("png", "svg"):
         raise InputError(f"cannot write {record_path}: picture files end in .png or .svg")
-
-
-def _learning_optimum(model: Any, sm: SkillMachine) -> float:
-    """The mean optimal return over every start state: what the learning curve is measured over."""
-    from smc.runtime.report import optimal_returns
-
-    values, _ = optimal_returns(model, sm, model.start_states)
-    return float(values.mean())
-
-
-def _curve_facts(result: Any, optimum: float | None) -> dict[str, Any]:
-    curve = result.curve
-    target = None if optimum is None else 0.95 * optimum
-    return {
-        "initial_return": curve.mean_return[0],
-        "final_return": curve.mean_return[-1],
-        "steps_to_95_percent_of_optimal": None if target is None else curve.steps_to_reach(target),
-    }
 
 
 def _record(env: gymnasium.Env, episode: Any, path: str) -> None:
@@ -313,8 +261,8 @@ def _write_learning_files(learning: dict[str, Any], curve_path: str | None, q_pa
             np.save(handle, np.asarray(main.q), allow_pickle=False)
 
 
-def _print_report(sm: SkillMachine, summary: Any, learning: dict[str, Any] | None, learning_optimum: float | None,
-                  env_name: str) -> None:
+def _print_report(report: RunReport) -> None:
+    summary, sm = report.summary, report.skill_machine
     console = Console(highlight=False)
     rows = [
         ("episodes", str(summary.episodes)),
@@ -331,14 +279,14 @@ def _print_report(sm: SkillMachine, summary: Any, learning: dict[str, Any] | Non
         ]
     if summary.optimal_steps is not None:
         rows.append(("optimal mean steps", _fmt(summary.optimal_steps)))
-    title = f"{sm.formula if sm.formula is not None else 'task'}  on {env_name}"
+    title = f"{sm.formula if sm.formula is not None else 'task'}  on {report.env}"
     console.print(_table(title, rows), markup=False)
-    if learning:
+    if report.learning:
         table = Table(title="few-shot learning", title_justify="left")
         for header in ("method", "steps", "initial return", "final return", "steps to 95% of optimal"):
             table.add_column(header, justify="right")
-        for name, result in learning.items():
-            facts = _curve_facts(result, learning_optimum)
+        for name, result in report.learning.items():
+            facts = curve_facts(result, report.learning_optimum)
             reached = facts["steps_to_95_percent_of_optimal"]
             table.add_row(name, str(result.config.steps), _fmt(facts["initial_return"]), _fmt(facts["final_return"]),
                           "-" if reached is None else str(reached))

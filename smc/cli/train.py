@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import re
 import signal
-import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import click
 from rich.progress import (
@@ -19,16 +19,11 @@ from rich.progress import (
 )
 
 from smc.cli.common import stderr, warn
-from smc.errors import InputError
-from smc.skills.bundle import MANIFEST, check_bundle_target, load_bundle, read_learner_state, save_bundle
-from smc.skills.learn import GoalQLearner, QLearningConfig
-from smc.skills.primitives import Primitives
-from smc.skills.protocol import fingerprint_of
+from smc.pipeline import parse_constraints, parse_names
+from smc.skills.learn import QLearningConfig
+from smc.skills.train import DEFAULT_STEPS, TrainOptions, TrainProgress, train_bundle
 
-__all__ = ["DEFAULT_STEPS", "command"]
-
-#: Q-learning budget when ``--steps`` is not given (the paper pretrains for 1e6).
-DEFAULT_STEPS = 100_000
+__all__ = ["command"]
 
 _DEFAULTS = QLearningConfig()
 _HYPERPARAMETERS = {
@@ -39,15 +34,6 @@ _HYPERPARAMETERS = {
     "replay": "replay",
     "seed": "seed",  # the saved generator state continues; a new seed would be silently unused
 }
-
-
-def _names(text: str | None) -> tuple[str, ...] | None:
-    if text is None:
-        return None
-    names = tuple(n.strip() for n in text.split(",") if n.strip())
-    if len(set(names)) != len(names):
-        raise InputError(f"--constraints lists a name twice: {text}")
-    return names
 
 
 def _default_output(env: str) -> str:
@@ -68,16 +54,6 @@ def _interruptible() -> Iterator[list[bool]]:
         yield flag
     finally:
         signal.signal(signal.SIGINT, previous)
-
-
-def _primitive_report(primitives: Primitives, model) -> str:
-    if model is None:
-        return ""
-    from smc.skills.evaluate import primitive_success
-
-    success = primitive_success(primitives, model)
-    good = sum(v >= 0.999 for v in success.values())
-    return f"primitives {good}/{len(success)}"
 
 
 @click.command("train")
@@ -141,67 +117,33 @@ def command(
                 --learning-rate 0.1 --steps 200000
     See man smc-train(1) for the bundle format.
     """
-    from smc.envs import make_env, model_of, suggested_constraints_of
+    from smc.envs import make_env
 
-    prop_names = None if propositions is None else _names(propositions)
+    prop_names = None if propositions is None else parse_names(propositions, what="proposition", option="--propositions")
     env = make_env(env_name, labeller=labeller, propositions=prop_names)
-    chosen = _names(constraints)
-    if chosen is None:
-        chosen = suggested_constraints_of(env)
     target = Path(output or _default_output(env_name))
-    check_bundle_target(target)  # before training, not after it: a bad -o must not waste the run
-    model = model_of(env)
-
-    if method == "value-iteration":
-        if resume or steps is not None:
-            raise InputError("--resume and --steps apply to q-learning only")
-        from smc.skills.exact import value_iteration
-
-        started = time.perf_counter()
-        primitives = value_iteration(env, chosen, gamma=gamma)
-        elapsed = time.perf_counter() - started
-        save_bundle(primitives, target)
-        stderr.print(
-            f"smc: solved {primitives.n_goals} goals exactly in {primitives.iterations} sweeps "
-            f"({elapsed * 1000:.0f} ms); wrote {target}"
-        )
-        return
-
-    total = DEFAULT_STEPS if steps is None else steps
-    fingerprint = fingerprint_of(env)
     if resume:
-        if not (target / MANIFEST).is_file():
-            raise InputError(f"--resume: {target} is not a bundle to resume (give it with -o PATH)")
-        previous = load_bundle(target, env)
-        learner = GoalQLearner.restore(env, read_learner_state(target), where=str(target))
-        if constraints is not None and tuple(chosen) != learner.constraints:
-            raise InputError(
-                f"--resume: {target} was trained with constraints {','.join(learner.constraints) or 'none'}, "
-                f"not {','.join(chosen) or 'none'}"
-            )
         given = [name for name in _HYPERPARAMETERS if ctx.get_parameter_source(name) == click.core.ParameterSource.COMMANDLINE]
         if given:
             warn(f"--resume keeps the bundle's hyper-parameters; ignoring --{', --'.join(n.replace('_', '-') for n in given)}")
-        if steps is None:  # finish the run that was interrupted, not the default budget
-            total = previous.steps_requested or total
-        if learner.steps >= total:
-            raise InputError(
-                f"--resume: {target} already has {learner.steps} steps; ask for more with --steps N (N > {learner.steps})"
-            )
-        del previous
-    else:
-        config = QLearningConfig(
+    options = TrainOptions(
+        method=method,
+        steps=steps,
+        constraints=None if constraints is None else parse_constraints(constraints),
+        seed=seed,
+        resume=resume,
+        config=QLearningConfig(
             gamma=gamma, epsilon=epsilon, learning_rate=learning_rate, episode_length=episode_length, replay=replay
+        ),
+        checkpoint_every=checkpoint_every,
+    )
+    if method == "value-iteration":
+        result = train_bundle(env, target, options)
+        stderr.print(
+            f"smc: solved {result.primitives.n_goals} goals exactly in {result.primitives.iterations} sweeps "
+            f"({result.seconds * 1000:.0f} ms); wrote {target}"
         )
-        learner = GoalQLearner(env, chosen, config, seed=seed, fingerprint=fingerprint)
-    every = checkpoint_every or max(10_000, total // 10)
-    next_checkpoint = (learner.steps // every + 1) * every
-    evaluate_every = max(1000, total // 50)
-    next_evaluation = learner.steps + evaluate_every
-    status = {"primitives": ""}
-
-    def write(partial: bool) -> None:
-        save_bundle(learner.primitives(steps_requested=total, partial=partial), target, learner_state=learner.state())
+        return
 
     columns = (
         TextColumn("[bold]training[/bold]"),
@@ -213,39 +155,35 @@ def command(
         TextColumn("{task.fields[primitives]}"),
         TimeElapsedColumn(),
     )
-    started, start_steps = time.perf_counter(), learner.steps
-    with _interruptible() as interrupted, Progress(*columns, console=stderr, transient=False) as progress:
-        bar = progress.add_task("train", total=total, completed=learner.steps, rate="", goals=learner.n_goals, primitives="")
+    # The bar appears with the first episode, so a refusal (a bundle that
+    # cannot be resumed) is the only thing on the terminal.
+    progress = Progress(*columns, console=stderr, transient=False)
+    bars: list[Any] = []
 
-        def on_episode(current: GoalQLearner) -> bool:
-            nonlocal next_checkpoint, next_evaluation
-            elapsed = time.perf_counter() - started
-            rate = (current.steps - start_steps) / elapsed if elapsed > 0 else 0.0
-            if current.steps >= next_evaluation:
-                status["primitives"] = _primitive_report(current.primitives(), model)
-                next_evaluation = current.steps + evaluate_every
-            if current.steps >= next_checkpoint:
-                write(partial=True)
-                next_checkpoint = (current.steps // every + 1) * every
-            progress.update(
-                bar, completed=current.steps, rate=f"{rate:,.0f} steps/s", goals=current.n_goals,
-                primitives=status["primitives"],
-            )
-            return False
+    def on_progress(status: TrainProgress) -> None:
+        if not bars:
+            progress.start()
+            bars.append(progress.add_task("train", total=status.total, rate="", goals=0, primitives=""))
+        progress.update(
+            bars[0], completed=status.steps, rate=f"{status.steps_per_second:,.0f} steps/s",
+            goals=status.goals, primitives=status.primitives,
+        )
 
-        learner.run(total, on_episode=on_episode, should_stop=lambda: interrupted[0])
-        progress.update(bar, completed=learner.steps, goals=learner.n_goals)
-    if interrupted[0] and learner.steps < total:
-        write(partial=True)
+    with _interruptible() as interrupted:
+        try:
+            result = train_bundle(env, target, options, on_progress=on_progress, should_stop=lambda: interrupted[0])
+            if bars:
+                progress.update(bars[0], completed=result.steps, goals=result.primitives.n_goals)
+        finally:
+            if bars:
+                progress.stop()
+    if result.interrupted:
         stderr.print(
-            f"smc: interrupted after {learner.steps:,} of {total:,} steps; wrote a partial bundle to {target} "
-            f"(resume with: smc train --env {env_name} -o {target} --steps {total} --resume)"
+            f"smc: interrupted after {result.steps:,} of {result.total:,} steps; wrote a partial bundle to {target} "
+            f"(resume with: smc train --env {env_name} -o {target} --steps {result.total} --resume)"
         )
         ctx.exit(130)
-    write(partial=False)
-    primitives = learner.primitives(steps_requested=total)
-    report = _primitive_report(primitives, model)
     stderr.print(
-        f"smc: learned {primitives.n_goals} goals from {learner.steps:,} steps"
-        f"{'; ' + report if report else ''}; wrote {target}"
+        f"smc: learned {result.primitives.n_goals} goals from {result.steps:,} steps"
+        f"{'; ' + result.report if result.report else ''}; wrote {target}"
     )

@@ -19,7 +19,7 @@ from smc.envs.model import TabularModel
 from smc.envs.solve import solve
 from smc.runtime.execute import Episode, SkillMachineLike
 
-__all__ = ["RunSummary", "summarize", "optimal_returns"]
+__all__ = ["RunSummary", "learning_optimum", "optimal_returns", "summarize"]
 
 
 @dataclass(frozen=True)
@@ -67,6 +67,12 @@ def optimal_returns(
     values = solution.q[:, machine.initial, :].max(axis=1)
     steps_by_start = dict(zip(solution.start_states, solution.steps))
     return values[np.asarray(starts, dtype=np.int64)], [steps_by_start.get(int(s)) for s in starts]
+
+
+def learning_optimum(model: TabularModel, machine: SkillMachineLike) -> float:
+    """The mean optimal return over every start state of ``model``: what learning curves are measured against."""
+    values, _ = optimal_returns(model, machine, model.start_states)
+    return float(values.mean())
 
 
 def summarize(

@@ -163,3 +163,13 @@ def test_help_lists_the_options():
     result = _run("train", "--help")
     for option in ("--env", "--method", "--steps", "--constraints", "--seed", "--resume", "--labeller", "--propositions"):
         assert option in result.output
+
+
+def test_constraints_are_read_as_every_command_reads_them(tmp_path):
+    # One parser for --constraints in compile, run and train: quoted names, "" for none, repeats refused.
+    out = tmp_path / "q.wvf"
+    result = _run("train", "--env", "office", "--method", "value-iteration", "--constraints", '"decoration"', "-o", str(out))
+    assert result.exit_code == 0, result.output
+    assert load_bundle(out).constraints == ("decoration",)
+    result = CliRunner().invoke(cli, ["train", "--env", "office", "--constraints", "decoration, decoration", "-o", str(out)])
+    assert result.exit_code == 2 and "repeats a name" in result.stderr

@@ -155,3 +155,24 @@ def test_restore_refuses_a_modified_state(edit, message):
     edit(state)
     with pytest.raises(FormatError, match=message):
         GoalQLearner.restore(make_env("office"), state)
+
+
+def test_train_bundle_checkpoints_reports_progress_and_stops_with_a_partial_bundle(tmp_path):
+    from smc.skills import load_bundle
+    from smc.skills.train import TrainOptions, train_bundle
+
+    env = make_env("four-rooms")
+    seen = []
+    result = train_bundle(
+        env, tmp_path / "fr.wvf", TrainOptions(steps=3000, checkpoint_every=1000), on_progress=seen.append
+    )
+    assert not result.interrupted and result.steps == result.total == 3000
+    assert [p.steps for p in seen] == sorted(p.steps for p in seen) and seen[-1].steps == 3000
+    assert load_bundle(result.path, env).steps == 3000
+    calls = []
+    stopped = train_bundle(
+        env, tmp_path / "stopped.wvf", TrainOptions(steps=50_000), should_stop=lambda: len(calls) > 500 or calls.append(1)
+    )
+    assert stopped.interrupted and stopped.steps < 50_000
+    partial = load_bundle(stopped.path, env)
+    assert partial.partial and partial.steps == stopped.steps

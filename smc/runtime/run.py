@@ -1,0 +1,217 @@
+"""Running a task in an env, end to end: what ``smc run`` does, as one call.
+
+:func:`run_task` composes the stages: compile the task for the env (or take a
+compiled skill machine as it is), check it against the primitives, execute it
+zero-shot, measure the episodes against the optimum where the env has a
+model, and optionally learn few-shot. The result is a :class:`RunReport`,
+which is also the ``smc.run/1`` document ``smc run --json`` prints. Warnings
+are collected on the report, never printed.
+
+Example:
+    >>> from smc.envs import make_env
+    >>> from smc.skills import default_bundle, load_bundle
+    >>> env = make_env("office")
+    >>> report = run_task("tasks/office/coffee.ltl", env, load_bundle(default_bundle("office"), env),
+    ...                   RunOptions(episodes=5), env_name="office")
+    >>> report.summary.success_rate
+    1.0
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium
+
+from smc.envs.model import model_of
+from smc.errors import InputError
+from smc.machines.skill import SkillMachine
+from smc.pipeline import CompileInput, read_compile_input, skill_machine_for_env
+from smc.runtime.execute import DEFAULT_MAX_STEPS, Episode, check_compatible, compatibility_warnings, execute
+from smc.runtime.fewshot import FewShotConfig, FewShotResult, learn_few_shot
+from smc.runtime.report import RunSummary, learning_optimum, summarize
+from smc.skills.protocol import SkillPrimitives
+
+__all__ = ["RUN_SCHEMA", "RunOptions", "RunReport", "curve_facts", "run_task"]
+
+#: The schema of :meth:`RunReport.to_json`.
+RUN_SCHEMA = "smc.run/1"
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """How to run a task (``smc run``'s options, less the ones about output).
+
+    The compile options (``gamma``, ``constraints``, ``use_alphabet``,
+    ``repeat``) apply when a task is compiled; for a compiled skill machine
+    any of them set is an error. ``gamma`` ``None`` plans with the bundle's
+    discount, so machine and primitives agree.
+    """
+
+    episodes: int = 100
+    all_starts: bool = False
+    seed: int = 0
+    max_steps: int = DEFAULT_MAX_STEPS
+    gamma: float | None = None
+    constraints: tuple[str, ...] | None = None
+    use_alphabet: bool = True
+    repeat: bool = False
+    record: bool = False
+    learn_steps: int | None = None
+    compare_ql: bool = False
+    eval_every: int = 1000
+
+    def compile_options_given(self) -> tuple[str, ...]:
+        """The compile options set away from their defaults, as ``smc run`` flags."""
+        given = {
+            "--gamma": self.gamma is not None,
+            "--constraints": self.constraints is not None,
+            "--no-alphabet": not self.use_alphabet,
+            "--repeat": self.repeat,
+        }
+        return tuple(flag for flag, set_ in given.items() if set_)
+
+
+def curve_facts(result: FewShotResult, optimum: float | None) -> dict[str, Any]:
+    """The numbers a learning curve is judged by: where it starts and ends, and when it reaches 95% of the optimum."""
+    curve = result.curve
+    target = None if optimum is None else 0.95 * optimum
+    return {
+        "initial_return": curve.mean_return[0],
+        "final_return": curve.mean_return[-1],
+        "steps_to_95_percent_of_optimal": None if target is None else curve.steps_to_reach(target),
+    }
+
+
+@dataclass(frozen=True)
+class RunReport:
+    """What running a task produced.
+
+    Attributes:
+        task: the task (or machine file) as given.
+        env: the env's name as given.
+        bundle: where the primitives came from, as given.
+        skill_machine: the machine that ran.
+        episodes: the zero-shot episodes (recorded in full with ``record``).
+        summary: their rates and returns, against the optimum where known.
+        learning: few-shot results by method (``ql-sm``, ``ql``), or None.
+        learning_optimum: the mean optimal return over every start state,
+            what learning curves are measured against (None without learning).
+        warnings: messages for the user, collected while compiling and checking.
+    """
+
+    task: str
+    env: str
+    bundle: str
+    skill_machine: SkillMachine
+    episodes: tuple[Episode, ...]
+    summary: RunSummary
+    learning: Mapping[str, FewShotResult] | None = None
+    learning_optimum: float | None = None
+    warnings: tuple[str, ...] = field(default=(), compare=False)
+
+    def to_json(self) -> dict[str, Any]:
+        """The ``smc.run/1`` document (``man smc-run``)."""
+        sm = self.skill_machine
+        return {
+            "schema": RUN_SCHEMA,
+            "task": self.task,
+            "env": self.env,
+            "bundle": self.bundle,
+            "formula": None if sm.formula is None else str(sm.formula),
+            "alphabet": sm.plan.alphabet is not None,
+            "summary": self.summary.to_json(),
+            "learning": None if self.learning is None else {
+                name: result.to_json() | curve_facts(result, self.learning_optimum)
+                for name, result in self.learning.items()
+            },
+        }
+
+
+def run_task(
+    task: CompileInput | str | Path,
+    env: gymnasium.Env,
+    primitives: SkillPrimitives,
+    options: RunOptions = RunOptions(),
+    *,
+    env_name: str | None = None,
+    bundle: str | None = None,
+    runner: gymnasium.Env | None = None,
+    on_episode: Callable[[Episode], None] | None = None,
+    on_learning: Callable[[str, int], None] | None = None,
+) -> RunReport:
+    """Compile ``task`` for ``env`` (unless it is a skill machine), run it zero-shot, measure it, optionally learn.
+
+    Args:
+        task: a task, machine file or skill-machine file (or one already read).
+        env: the env to run in; ``primitives`` must belong to it.
+        primitives: the skill primitives (any kind; learning needs tables).
+        options: see :class:`RunOptions`.
+        env_name: the env's name for the report (default: its id).
+        bundle: where the primitives came from, for the report.
+        runner: the env the episodes step (``env`` wrapped, e.g. to animate).
+        on_episode: called with each episode as it ends (progress bars).
+        on_learning: called with a method name and the steps it has learned.
+
+    Raises:
+        InputError: compile options for a compiled skill machine, a machine the
+            primitives or env cannot run, ``all_starts`` or learning without a
+            tabular model, or learning with primitives that are not tables.
+    """
+    given = task if isinstance(task, CompileInput) else read_compile_input(task)
+    name = env_name or (env.spec.id if env.spec is not None else type(env.unwrapped).__name__)
+    if isinstance(given.value, SkillMachine):
+        flags = options.compile_options_given()
+        if flags:
+            raise InputError(
+                f"{flags[0]} applies when a task is compiled, and {given.file} is a compiled skill machine",
+                hint=f"recompile it: smc compile {given.file} {flags[0]} ... -o NEW.sm.json",
+            )
+    gamma = options.gamma if options.gamma is not None else primitives.gamma
+    sm, warnings = skill_machine_for_env(
+        given, env, bundle_constraints=primitives.constraints, gamma=gamma,
+        constraints=options.constraints, use_alphabet=options.use_alphabet, repeat=options.repeat,
+    )
+    model = model_of(env)
+    starts = None
+    episodes = options.episodes
+    if options.all_starts:
+        if model is None:
+            raise InputError(f"--all-starts needs an env with a tabular model; {name} has none")
+        starts = list(model.start_states)
+        episodes = len(starts)
+    if options.learn_steps is not None and model is None:
+        raise InputError(f"--learn needs an env with a tabular model; {name} has none")
+    check_compatible(sm, primitives, env)
+    warnings = (*warnings, *compatibility_warnings(sm, primitives))
+    results = execute(
+        sm, primitives, runner or env, episodes=episodes, seed=options.seed, max_steps=options.max_steps,
+        start_states=starts, record=options.record, on_episode=on_episode,
+    )
+    summary = summarize(results, model=model, machine=sm if model is not None else None)
+    learning: dict[str, FewShotResult] | None = None
+    optimum = None
+    if options.learn_steps is not None and model is not None:
+        learning = {}
+        methods = {"ql-sm": True, **({"ql": False} if options.compare_ql else {})}
+        for method, use_sm in methods.items():
+            config = FewShotConfig(
+                steps=options.learn_steps, eval_every=options.eval_every, use_skill_machine=use_sm, seed=options.seed
+            )
+            progress = None if on_learning is None else (lambda done, method=method: on_learning(method, done))
+            learning[method] = learn_few_shot(sm, primitives, model, config, on_progress=progress)
+        optimum = learning_optimum(model, sm)
+    return RunReport(
+        task=str(given.file),
+        env=name,
+        bundle=bundle or "",
+        skill_machine=sm,
+        episodes=tuple(results),
+        summary=summary,
+        learning=learning,
+        learning_optimum=optimum,
+        warnings=tuple(warnings),
+    )

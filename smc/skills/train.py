@@ -1,0 +1,208 @@
+"""Making an env's skill primitives and writing them as a bundle: what ``smc train`` does, as one call.
+
+:func:`train_bundle` owns the policies around the learners: exact value
+iteration or goal-oriented Q-learning, the checkpoint schedule (a partial
+bundle every ``checkpoint_every`` steps, by default a tenth of the budget and
+at least 10,000), resuming (the saved learner continues bit-identically, with
+its own hyper-parameters and, unless told otherwise, its own budget), how
+often the primitives are evaluated while learning, and a valid partial
+bundle when ``should_stop`` interrupts. Progress goes to ``on_progress``;
+nothing is printed.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import gymnasium
+
+from smc.envs.model import TabularModel, model_of, suggested_constraints_of
+from smc.errors import InputError
+from smc.skills.bundle import MANIFEST, check_bundle_target, load_bundle, read_learner_state, save_bundle
+from smc.skills.evaluate import primitive_success
+from smc.skills.exact import value_iteration
+from smc.skills.learn import GoalQLearner, QLearningConfig
+from smc.skills.primitives import Primitives
+
+__all__ = [
+    "DEFAULT_STEPS",
+    "METHODS",
+    "TrainOptions",
+    "TrainProgress",
+    "TrainResult",
+    "primitive_report",
+    "train_bundle",
+]
+
+#: Q-learning budget when no step count is given (the paper pretrains for 1e6).
+DEFAULT_STEPS = 100_000
+#: The ways to make primitives.
+METHODS = ("q-learning", "value-iteration")
+
+
+@dataclass(frozen=True)
+class TrainOptions:
+    """How to make the primitives.
+
+    Attributes:
+        method: ``"q-learning"`` or ``"value-iteration"``.
+        steps: total env steps of q-learning; None: :data:`DEFAULT_STEPS`,
+            or when resuming, the bundle's own budget.
+        constraints: None: the env's suggestion (when resuming: the bundle's).
+        seed: the learner's seed (ignored when resuming: the saved generator continues).
+        resume: continue the q-learning bundle at the target path.
+        config: the learner's hyper-parameters (ignored when resuming); its
+            ``gamma`` is also value iteration's discount.
+        checkpoint_every: steps between partial bundles (None: see the module docstring).
+    """
+
+    method: str = "q-learning"
+    steps: int | None = None
+    constraints: tuple[str, ...] | None = None
+    seed: int = 0
+    resume: bool = False
+    config: QLearningConfig = QLearningConfig()
+    checkpoint_every: int | None = None
+
+
+@dataclass(frozen=True)
+class TrainProgress:
+    """Where learning stands, after an episode."""
+
+    steps: int
+    total: int
+    goals: int
+    steps_per_second: float
+    primitives: str
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    """What training wrote.
+
+    Attributes:
+        primitives: the primitives in the bundle.
+        path: the bundle directory.
+        steps: env steps learned from (0 for value iteration).
+        total: the budget.
+        seconds: wall-clock time spent.
+        interrupted: ``should_stop`` ended it early (the bundle is partial).
+        report: "primitives 7/8" where the env has a model, else "".
+    """
+
+    primitives: Primitives
+    path: Path
+    steps: int
+    total: int
+    seconds: float
+    interrupted: bool
+    report: str
+
+
+def primitive_report(primitives: Primitives, model: TabularModel | None) -> str:
+    """``primitives N/M``: how many primitives reach their proposition surely (needs a model)."""
+    if model is None:
+        return ""
+    success = primitive_success(primitives, model)
+    good = sum(v >= 0.999 for v in success.values())
+    return f"primitives {good}/{len(success)}"
+
+
+def _value_iteration(env: gymnasium.Env, target: Path, options: TrainOptions, constraints: tuple[str, ...]) -> TrainResult:
+    if options.resume or options.steps is not None:
+        raise InputError("--resume and --steps apply to q-learning only")
+    started = time.perf_counter()
+    primitives = value_iteration(env, constraints, gamma=options.config.gamma)
+    elapsed = time.perf_counter() - started
+    save_bundle(primitives, target)
+    return TrainResult(primitives, target, 0, 0, elapsed, False, "")
+
+
+def _resumed(env: gymnasium.Env, target: Path, options: TrainOptions) -> tuple[GoalQLearner, int]:
+    if not (target / MANIFEST).is_file():
+        raise InputError(f"--resume: {target} is not a bundle to resume (give it with -o PATH)")
+    previous = load_bundle(target, env)
+    learner = GoalQLearner.restore(env, read_learner_state(target), where=str(target))
+    if options.constraints is not None and tuple(options.constraints) != learner.constraints:
+        raise InputError(
+            f"--resume: {target} was trained with constraints {','.join(learner.constraints) or 'none'}, "
+            f"not {','.join(options.constraints) or 'none'}"
+        )
+    requested = previous.steps_requested if isinstance(previous, Primitives) else 0
+    total = options.steps if options.steps is not None else (requested or DEFAULT_STEPS)
+    if learner.steps >= total:
+        raise InputError(
+            f"--resume: {target} already has {learner.steps} steps; ask for more with --steps N (N > {learner.steps})"
+        )
+    return learner, total
+
+
+def train_bundle(
+    env: gymnasium.Env,
+    path: str | Path,
+    options: TrainOptions = TrainOptions(),
+    *,
+    on_progress: Callable[[TrainProgress], None] | None = None,
+    should_stop: Callable[[], bool] | None = None,
+) -> TrainResult:
+    """Make ``env``'s primitives as ``options`` say and write them as the bundle ``path``.
+
+    Raises:
+        InputError: an unwritable ``path`` (checked before any work), an
+            unknown method, resume options that do not apply, or a bundle
+            that cannot be resumed.
+    """
+    if options.method not in METHODS:
+        raise InputError(f"method must be one of {', '.join(METHODS)}, got {options.method!r}")
+    target = check_bundle_target(path)  # before training, not after it: a bad path must not waste the run
+    constraints = options.constraints if options.constraints is not None else suggested_constraints_of(env)
+    if options.method == "value-iteration":
+        return _value_iteration(env, target, options, tuple(constraints))
+
+    model = model_of(env)
+    if options.resume:
+        learner, total = _resumed(env, target, options)
+    else:
+        total = DEFAULT_STEPS if options.steps is None else options.steps
+        learner = GoalQLearner(env, constraints, options.config, seed=options.seed)
+    every = options.checkpoint_every or max(10_000, total // 10)
+    next_checkpoint = (learner.steps // every + 1) * every
+    evaluate_every = max(1000, total // 50)
+    next_evaluation = learner.steps + evaluate_every
+    report = ""
+
+    def write(partial: bool) -> None:
+        save_bundle(learner.primitives(steps_requested=total, partial=partial), target, learner_state=learner.state())
+
+    started, start_steps = time.perf_counter(), learner.steps
+
+    def on_episode(current: GoalQLearner) -> bool:
+        nonlocal next_checkpoint, next_evaluation, report
+        if current.steps >= next_evaluation:
+            report = primitive_report(current.primitives(), model)
+            next_evaluation = current.steps + evaluate_every
+        if current.steps >= next_checkpoint:
+            write(partial=True)
+            next_checkpoint = (current.steps // every + 1) * every
+        if on_progress is not None:
+            elapsed = time.perf_counter() - started
+            rate = (current.steps - start_steps) / elapsed if elapsed > 0 else 0.0
+            on_progress(TrainProgress(current.steps, total, current.n_goals, rate, report))
+        return False
+
+    learner.run(total, on_episode=on_episode, should_stop=should_stop)
+    interrupted = learner.steps < total
+    write(partial=interrupted)
+    primitives = learner.primitives(steps_requested=total, partial=interrupted)
+    return TrainResult(
+        primitives=primitives,
+        path=target,
+        steps=learner.steps,
+        total=total,
+        seconds=time.perf_counter() - started,
+        interrupted=interrupted,
+        report="" if interrupted else primitive_report(primitives, model),
+    )
