@@ -67,7 +67,7 @@ def main() -> None:
                 steps.append(options.steps if hit is None else hit)
             starts[method], reached[method], missed[method] = statistics.mean(initial), statistics.mean(steps), never
 
-        def shown(method: str) -> str:
+        def shown(method: str, reached: dict = reached, missed: dict = missed) -> str:
             text = f"{reached[method]:.0f}"
             return text + (f" ({missed[method]} never)" if missed[method] else "")
 

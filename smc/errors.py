@@ -78,7 +78,7 @@ class SmcError(Exception):
         pad = "".join("\t" if ch == "\t" else " " for ch in shown[: caret_at - 1])
         return f"  {shown}\n  {pad}^"
 
-    def with_file(self, file: str) -> "SmcError":
+    def with_file(self, file: str) -> SmcError:
         """Return this error naming ``file`` if it did not name one yet."""
         if self.file is None or self.file == "<string>":
             self.file = file

@@ -25,7 +25,7 @@ import json
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 from smc.automata import DEFAULT_MAX_STATES, DFA, check_task, translate
 from smc.discount import DEFAULT_GAMMA
@@ -256,7 +256,7 @@ class CompileOptions:
 
 
 def build(
-    kind: Literal["dfa", "rm", "sm"], given: CompileInput, options: CompileOptions = CompileOptions()
+    kind: str, given: CompileInput, options: CompileOptions = CompileOptions()
 ) -> tuple[DFA | RewardMachine | SkillMachine, CompileInput]:
     """Compile ``given`` up to the stage ``kind`` names (one of :data:`BUILDS`), with ``options``.
 

@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from smc.logic.report import check_report
 from smc.cli.main import cli
 from smc.logic.parser import parse_formula
+from smc.logic.report import check_report
 from smc.logic.taskfile import read_task
 
 ROOT = Path(__file__).resolve().parents[1]

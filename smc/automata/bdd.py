@@ -28,7 +28,7 @@ try:  # CUDD is an order of magnitude faster; the wheel does not always have it.
 
     BACKEND = "cudd"
 except ImportError:  # pragma: no cover - depends on the installed dd wheel
-    from dd import autoref as _backend  # type: ignore[no-redef]
+    from dd import autoref as _backend
 
     BACKEND = "autoref"
 
@@ -174,7 +174,7 @@ class Alphabet:
                 raise FormatError(f"{what} uses constraint primitive @{node.name}, which only skill expressions may")
             if node.name not in self._index:
                 raise FormatError(f"{what} uses {node.name!r}, which is not a declared proposition")
-            result = self.proposition(node.name)  # type: ignore[arg-type]
+            result = self.proposition(node.name)
         elif op == "!":
             result = ~self._from_expr(node.args[0], memo, what)
         else:

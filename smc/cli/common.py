@@ -49,7 +49,6 @@ class SmcClickError(click.ClickException):
     def __init__(self, error: SmcError) -> None:
         super().__init__(error.headline())
         self.error = error
-        self.exit_code = error.exit_status
 
     def show(self, file: IO[str] | None = None) -> None:
         report_error(self.error)

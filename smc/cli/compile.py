@@ -190,6 +190,6 @@ def command(
     text = EMITS[emit].writers[chosen_format](built, given.source)
     for message in given.warnings:
         warn(message)
-    if explain:
+    if explain and isinstance(built, SkillMachine):
         print_explanation(built)
     write_output(text, output)

@@ -25,7 +25,7 @@ class _Group(click.Group):
     ``smc: error: message`` plus a hint, with status 2.
     """
 
-    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):  # type: ignore[override]
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
         if not standalone_mode:
             return super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
         try:
@@ -35,6 +35,9 @@ class _Group(click.Group):
             click.echo(f"smc: error: {error.format_message()}", err=True)
             click.echo(f"  hint: see '{where} --help'", err=True)
             sys.exit(2)
+        except SmcClickError as error:
+            error.show()
+            sys.exit(error.error.exit_status)
         except click.ClickException as error:
             error.show()
             sys.exit(error.exit_code)
@@ -43,7 +46,7 @@ class _Group(click.Group):
             sys.exit(130)
         sys.exit(status if isinstance(status, int) else 0)
 
-    def invoke(self, ctx: click.Context):  # type: ignore[override]
+    def invoke(self, ctx: click.Context):
         try:
             return super().invoke(ctx)
         except SmcError as error:

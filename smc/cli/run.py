@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+from collections.abc import Mapping
 from typing import Any
 
 import click
@@ -244,7 +245,7 @@ def _record(env: gymnasium.Env, episode: Any, path: str) -> None:
     save_picture(draw_grid(env, agent=cells[-1], path=cells), path)
 
 
-def _write_learning_files(learning: dict[str, Any], curve_path: str | None, q_path: str | None) -> None:
+def _write_learning_files(learning: Mapping[str, Any], curve_path: str | None, q_path: str | None) -> None:
     main = learning["ql-sm"]
     if curve_path is not None:
         if curve_path.lower().endswith(".json"):

@@ -23,6 +23,7 @@ import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, TypeAlias
 
 import click
 import graphviz
@@ -34,6 +35,7 @@ from smc.documents import syntax_of
 from smc.errors import InputError
 from smc.machines.skill import SkillMachine
 from smc.pipeline import CompileOptions, build
+from smc.skills.protocol import require_tabular
 from smc.viz.dot import (
     RENDER_FORMATS,
     dfa_graph,
@@ -45,7 +47,7 @@ from smc.viz.dot import (
 __all__ = ["command", "InputKind", "INPUT_KINDS", "VizOptions", "Figure"]
 
 #: What a drawing is: a DOT graph, or a picture smc draws itself.
-Figure = graphviz.Digraph | Drawing
+Figure: TypeAlias = "graphviz.Digraph | Drawing"
 
 
 @dataclass(frozen=True)
@@ -73,13 +75,14 @@ class InputKind:
     draw: Callable[[str | None, VizOptions], Figure]
 
 
-_GRAPHS = {"dfa": dfa_graph, "rm": reward_machine_graph, "sm": skill_machine_graph}
+_GRAPHS: dict[str, Callable[[Any], Figure]] = {"dfa": dfa_graph, "rm": reward_machine_graph, "sm": skill_machine_graph}
 
 
 def _draw_env(_: str | None, options: VizOptions) -> Figure:
     from smc.envs import draw_grid, make_env
 
-    env = make_env(options.env)  # type: ignore[arg-type]
+    assert options.env is not None  # the kind matches only with --env
+    env = make_env(options.env)
     try:
         return draw_grid(env, show_agent=False)
     finally:
@@ -95,14 +98,15 @@ def _draw_bundle(path: str | None, options: VizOptions) -> Figure:
     from smc.skills import load_bundle
     from smc.viz.values import value_map_drawing
 
+    assert path is not None  # the kind matches only a directory
     if options.env is None:  # the bundle names its env
-        primitives = load_bundle(path)  # type: ignore[arg-type]
+        primitives = load_bundle(path)
         env = make_env(primitives.env.env_id)
     else:
         env = make_env(options.env)
-        primitives = load_bundle(path, env)  # type: ignore[arg-type]
+        primitives = load_bundle(path, env)
     try:
-        return value_map_drawing(primitives, env)
+        return value_map_drawing(require_tabular(primitives, "value maps"), env)
     finally:
         env.close()
 
@@ -111,7 +115,7 @@ def _draw_machine(path: str | None, options: VizOptions) -> Figure:
     given = read_input(path)
     emit = options.emit or ("sm" if isinstance(given.value, SkillMachine) else "rm")
     compile_options = CompileOptions(max_states=options.max_states, repeat=options.repeat)
-    built, given = build(emit, given, compile_options)  # type: ignore[arg-type]
+    built, given = build(emit, given, compile_options)
     for message in given.warnings:
         warn(message)
     return _GRAPHS[emit](built)
@@ -127,7 +131,7 @@ INPUT_KINDS: list[InputKind] = [
 def _write_figure(figure: Figure, output: str | None, render_format: str | None) -> None:
     if isinstance(figure, Drawing):
         if output not in (None, "-"):
-            save_picture(figure, output)  # type: ignore[arg-type]
+            save_picture(figure, output)
             return
         if render_format == "png":
             stream = io.BytesIO()

@@ -163,8 +163,9 @@ class GridEnv(gymnasium.Env[int, int]):
         self._state = self._start_states[int(self.np_random.integers(len(self._start_states)))]
         if options and START_OPTION in options:  # start exactly here (evaluations "from every start")
             wanted = options[START_OPTION]
-            if isinstance(wanted, bool) or not isinstance(wanted, (int, np.integer)) or not 0 <= wanted < self.observation_space.n:
-                raise InputError(f"reset option {START_OPTION!r} must be a state in 0..{self.observation_space.n - 1}, got {wanted!r}")
+            n_states = len(self._labels)
+            if isinstance(wanted, bool) or not isinstance(wanted, (int, np.integer)) or not 0 <= wanted < n_states:
+                raise InputError(f"reset option {START_OPTION!r} must be a state in 0..{n_states - 1}, got {wanted!r}")
             self._state = int(wanted)
         return self._state, self._info()
 
@@ -186,7 +187,7 @@ class GridEnv(gymnasium.Env[int, int]):
             **self._mode_info(self.mode_of(self._state)),
         }
 
-    def render(self) -> str | np.ndarray | None:  # type: ignore[override]
+    def render(self) -> str | np.ndarray | None:
         """The text grid (``"ansi"``) or an RGB picture (``"rgb_array"``)."""
         if self.render_mode == "ansi":
             lines = [layout_text(self.layout, self.agent_cell), self.layout.legend() + "\n"]

@@ -46,13 +46,17 @@ class RewardMachineLike(Protocol):
     """What the solver needs of a reward machine (``smc.machines.RewardMachine`` has it)."""
 
     #: The state an episode starts in.
-    initial: int
+    @property
+    def initial(self) -> int: ...
     #: The number of machine states, numbered ``0 .. states - 1``.
-    states: int
+    @property
+    def states(self) -> int: ...
     #: Accepting states and the rejecting sink: the episode ends on entering one.
-    terminal_states: frozenset[int]
+    @property
+    def terminal_states(self) -> frozenset[int]: ...
     #: The terminal states where the task is achieved.
-    accepting_states: frozenset[int]
+    @property
+    def accepting_states(self) -> frozenset[int]: ...
 
     def step(self, state: int, labels: frozenset[str]) -> tuple[int, float]:
         """``(next state, reward)`` on reading the labels of the state just entered."""

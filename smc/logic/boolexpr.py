@@ -53,6 +53,7 @@ class BoolExpr:
     _table: ClassVar[weakref.WeakValueDictionary] = weakref.WeakValueDictionary()
 
     op: str
+    _hash: int
     args: tuple[BoolExpr, ...]
     name: str | None
     is_constraint: bool
@@ -248,7 +249,7 @@ def replace_constraints(e: BoolExpr, constraints: Iterable[str]) -> BoolExpr:
 
     def swap(node: BoolExpr) -> BoolExpr:
         if node.op == "var":
-            return constraint(node.name) if node.name in chosen and not node.is_constraint else node  # type: ignore[arg-type]
+            return constraint(node.name) if node.name in chosen and not node.is_constraint else node
         if node.op == "!":
             return neg(swap(node.args[0]))
         if node.op == "&":

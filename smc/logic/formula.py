@@ -76,6 +76,7 @@ class Formula:
     _table: ClassVar[weakref.WeakValueDictionary] = weakref.WeakValueDictionary()
 
     op: str
+    _hash: int
     args: tuple[Formula, ...]
     name: str | None
     depth: int

@@ -196,7 +196,7 @@ class _BuildLabel(Transformer):
         return _Chain("|", e, token, f)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _parser(start: str) -> Lark:
     transformer = _BuildFormula() if start == "formula" else _BuildLabel()
     return Lark(
@@ -300,11 +300,11 @@ def _translate(exc: UnexpectedInput, text: str, file: str, what: str) -> ParseEr
                 return _error(text, file, line, column, "unbalanced parentheses: unexpected ')'")
             return _error(text, file, line, column, "missing operand before ')'")
         if token.type in _OPERATOR_WORDS and "NAME" in expected:
-            word = _OPERATOR_WORDS[token.type]
+            operator = _OPERATOR_WORDS[token.type]
             return _error(
                 text, file, line, column,
                 f"'{token}' is an operator and cannot stand here as a proposition",
-                hint=f'to use a proposition called {word}, quote it: "{word}"',
+                hint=f'to use a proposition called {operator}, quote it: "{operator}"',
             )
         if token.type in {"AND", "OR", "XOR", "IMPLIES", "EQUIV", "UNTIL", "RELEASE",
                           "WEAK_UNTIL", "STRONG_RELEASE"} and "NAME" in expected:
@@ -335,7 +335,7 @@ def _parse(text: str, start: str, file: str, what: str):
         raise _translate(exc, text, file, what) from None
     except _TooDeep as deep:
         raise _error(
-            text, file, deep.token.line, deep.token.column,
+            text, file, deep.token.line or 1, deep.token.column or 1,
             f"formula nested more than {MAX_DEPTH} operators deep",
         ) from None
 

@@ -39,7 +39,7 @@ def holds(formula: Formula, trace: Iterable[Iterable[str]], i: int = 0) -> bool:
     if not 0 <= i < n:
         raise ValueError(f"position {i} is outside a trace of length {n}")
 
-    @functools.lru_cache(maxsize=None)
+    @functools.cache
     def at(f: Formula, j: int) -> bool:
         op = f.op
         if op == "true":

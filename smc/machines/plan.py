@@ -42,20 +42,29 @@ DEFAULT_TOLERANCE = 1e-12
 class EdgeLike(Protocol):
     """What planning needs of a reward-machine edge."""
 
-    source: int
-    target: int
-    label: BoolExpr
-    reward: float
+    @property
+    def source(self) -> int: ...
+    @property
+    def target(self) -> int: ...
+    @property
+    def label(self) -> BoolExpr: ...
+    @property
+    def reward(self) -> float: ...
 
 
 class PlannableMachine(Protocol):
     """What planning needs of a reward machine."""
 
-    propositions: tuple[str, ...]
-    initial: int
-    states: int
-    terminal_states: frozenset[int]
-    edges: tuple[EdgeLike, ...]
+    @property
+    def propositions(self) -> tuple[str, ...]: ...
+    @property
+    def initial(self) -> int: ...
+    @property
+    def states(self) -> int: ...
+    @property
+    def terminal_states(self) -> frozenset[int]: ...
+    @property
+    def edges(self) -> tuple[EdgeLike, ...]: ...
 
 
 @dataclass(frozen=True)

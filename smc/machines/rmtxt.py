@@ -487,5 +487,5 @@ def _dnf_text(e: BoolExpr) -> str:
     out = []
     for term in terms:
         literals = term.args if term.op == "&" else (term,)
-        out.append("&".join(("!" + lit.args[0].name) if lit.op == "!" else lit.name for lit in literals))  # type: ignore[operator]
+        out.append("&".join(f"!{lit.args[0].name}" if lit.op == "!" else str(lit.name) for lit in literals))
     return "|".join(out)

@@ -199,7 +199,7 @@ def parse_skill_machine(data: Any, file: str = "<string>") -> SkillMachine:
     # The same checks as reward-machine files: known names, labels that
     # partition the letters of every state.
     edges = [RMEdge(*edge) for edge in parse_edges(top, propositions, states, rewards=True)]
-    edge_values = [entry.get("value", float, optional=True) for _, _, entry in top.items("edges")]
+    edge_values = [None if entry is None else entry.get("value", float, optional=True) for _, _, entry in top.items("edges")]
     try:
         rm = RewardMachine(
             propositions=propositions,

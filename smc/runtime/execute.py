@@ -36,6 +36,7 @@ import gymnasium
 import numpy as np
 
 from smc.envs.model import START_OPTION
+from smc.envs.solve import RewardMachineLike
 from smc.errors import InputError
 from smc.logic.boolexpr import BoolExpr, variables
 from smc.skills.compose import NEGATIONS, compose, compose_fast, skill_values
@@ -63,8 +64,9 @@ DEFAULT_MAX_STEPS = 1000
 
 
 
-class SkillMachineLike(Protocol):
-    """What the executor needs of a skill machine (:class:`smc.machines.skill.SkillMachine` is one)."""
+class SkillMachineLike(RewardMachineLike, Protocol):
+    """What the executor needs of a skill machine (:class:`smc.machines.skill.SkillMachine` is one):
+    a reward machine the solver can read, plus its propositions, constraints, discount and skills."""
 
     @property
     def propositions(self) -> tuple[str, ...]: ...
@@ -72,18 +74,6 @@ class SkillMachineLike(Protocol):
     def constraints(self) -> tuple[str, ...]: ...
     @property
     def gamma(self) -> float: ...
-    @property
-    def initial(self) -> int: ...
-    @property
-    def states(self) -> int: ...
-    @property
-    def terminal_states(self) -> frozenset[int]: ...
-    @property
-    def accepting_states(self) -> frozenset[int]: ...
-
-    def step(self, state: int, labels: frozenset[str]) -> tuple[int, float]:
-        """The next state and the reward of reading ``labels`` in ``state``."""
-        ...
 
     def skill(self, state: int) -> BoolExpr:
         """The skill expression (NNF) of a non-terminal state."""
@@ -179,7 +169,7 @@ def check_compatible(skill_machine: SkillMachineLike, primitives: SkillPrimitive
             if variable.is_constraint and variable.name not in bundle_constraints:
                 raise InputError(
                     f"the skill of state {state} uses @{variable.name}, but the bundle was trained with constraints: {trained}",
-                    hint=f"retrain: smc train --env ENV --constraints {','.join([*primitives.constraints, variable.name])}",
+                    hint=f"retrain: smc train --env ENV --constraints {','.join([*primitives.constraints, str(variable.name)])}",
                 )
             if not variable.is_constraint and variable.name not in bundle_props:
                 raise InputError(

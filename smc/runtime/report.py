@@ -63,7 +63,7 @@ def optimal_returns(
     model: TabularModel, machine: SkillMachineLike, starts: Sequence[int]
 ) -> tuple[np.ndarray, list[int | None]]:
     """The optimal discounted return and shortest successful step count from each start state."""
-    solution = solve(model, machine, machine.gamma)  # type: ignore[arg-type]
+    solution = solve(model, machine, machine.gamma)
     values = solution.q[:, machine.initial, :].max(axis=1)
     steps_by_start = dict(zip(solution.start_states, solution.steps))
     return values[np.asarray(starts, dtype=np.int64)], [steps_by_start.get(int(s)) for s in starts]

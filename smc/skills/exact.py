@@ -87,7 +87,7 @@ def exact_values(
         terminate = np.where(hit, reward, PENALTY)  # (S, K, G)
         ends_there = terminate.reshape(n_states * k, -1)[flat_next]  # (S, A, W, K, G)
         value = np.maximum(terminate, 0.0)
-        for sweep in range(1, max_iterations + 1):
+        for sweep in range(1, max_iterations + 1):  # noqa: B007 - the count is read after the loop
             backup = gamma * value.reshape(n_states * k, -1)[flat_next]
             if any_terminal:
                 backup = np.where(enters_terminal, ends_there, backup)

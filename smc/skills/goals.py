@@ -29,7 +29,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import TypeVar
+from typing import Any, TypeVar, overload
 
 import numpy as np
 
@@ -168,8 +168,17 @@ class ConstraintSpace:
         """
         return index | (before_bits ^ after_bits)
 
+    @overload
     @staticmethod
-    def stage_step(index: Mask, before_bits: Mask, after_bits: Mask, same_stage: bool | np.ndarray) -> Mask:
+    def stage_step(index: int, before_bits: int, after_bits: int, same_stage: bool) -> int: ...
+    @overload
+    @staticmethod
+    def stage_step(
+        index: np.ndarray, before_bits: np.ndarray, after_bits: np.ndarray, same_stage: np.ndarray
+    ) -> np.ndarray: ...
+
+    @staticmethod
+    def stage_step(index: Any, before_bits: Any, after_bits: Any, same_stage: Any) -> Any:
         """The violated set after a step of a skill machine: :meth:`step`, or empty when the stage changed.
 
         A skill machine starts every stage with nothing violated

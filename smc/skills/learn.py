@@ -338,8 +338,8 @@ class GoalQLearner:
             terminate = np.full((self.n_states * self.k, g), PENALTY)
             known = np.repeat(seen, self.k)
             terminate[known] = self._terminate_values(states[known], violated[known], reward)
-            terminate = terminate.reshape(self.n_states, self.k, g)
-            full = np.concatenate([table[:, :, :g, :], terminate[..., None]], axis=-1)
+            by_state = terminate.reshape(self.n_states, self.k, g)
+            full = np.concatenate([table[:, :, :g, :], by_state[..., None]], axis=-1)
             arrays.append(full[:, :, order, :])
         return Primitives(
             q_max=arrays[0],

@@ -141,6 +141,11 @@ class SkillPrimitives(Protocol):
         ...
 
     @property
+    def method(self) -> str:
+        """How the values were made (``"value-iteration"``, ``"q-learning"``, ...)."""
+        ...
+
+    @property
     def space(self) -> ConstraintSpace:
         """The violated-set bit masks of :attr:`constraints`."""
         ...

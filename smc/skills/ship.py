@@ -66,7 +66,7 @@ def stale_bundles(names: list[str] | None = None) -> list[str]:
         except Exception:  # noqa: BLE001 - any unreadable bundle is stale
             stale.append(name)
             continue
-        if not _same(shipped, make_shipped(name)):
+        if not isinstance(shipped, Primitives) or not _same(shipped, make_shipped(name)):
             stale.append(name)
     return stale
 

@@ -34,8 +34,8 @@ from smc.envs.grid_picture import draw_layout, grid_geometry
 from smc.errors import InputError
 from smc.logic.boolexpr import BoolExpr, constraint, to_string, var
 from smc.logic.parser import parse_label
-from smc.skills.protocol import TabularSkillPrimitives
 from smc.skills.compose import compose_fast
+from smc.skills.protocol import TabularSkillPrimitives
 
 __all__ = ["value_map_drawing", "value_map_picture"]
 
@@ -143,7 +143,7 @@ def value_map_drawing(
         stop = best[:, primitives.terminate_action] >= moves.max(axis=-1)
         ox, oy = (index % columns) * panel_w, (index // columns) * panel_h + title_height
         heat = []
-        marks = []
+        marks: list[Shape] = []
         for state, cell in enumerate(geometry.cells):
             if cell is None:
                 continue
@@ -160,7 +160,8 @@ def value_map_drawing(
                 r *= 0.4
                 marks.append(Ellipse((cx - r, cy - r, cx + r, cy + r), fill=_ARROW))
             else:
-                marks.append(_arrow(cx, cy, *geometry.moves[greedy[state]], cell_size))
+                dx, dy = geometry.moves[greedy[state]]
+                marks.append(_arrow(cx, cy, dx, dy, cell_size))
         # The heat map goes over the floor and under the grid lines, walls and icons.
         layered = [base.shapes[0], *heat, *base.shapes[1:], *marks]
         shapes.extend(_shift(shape, ox, oy) for shape in layered)

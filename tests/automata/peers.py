@@ -19,9 +19,9 @@ from dataclasses import dataclass
 
 from smc.automata import DFA, Edge, minimize
 from smc.automata.bdd import Alphabet
+from smc.automata.peer_syntax import to_ltlf2dfa, to_spot
 from smc.logic import boolexpr as bx
 from smc.logic.boolexpr import BoolExpr
-from smc.automata.peer_syntax import to_ltlf2dfa, to_spot
 from smc.logic.formula import Formula
 from smc.logic.parser import parse_label
 

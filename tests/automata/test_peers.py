@@ -18,8 +18,8 @@ import pytest
 
 from smc.automata import translate
 from smc.logic import formula as fm
-from smc.logic.parser import parse_formula
 from smc.logic.formula import to_string
+from smc.logic.parser import parse_formula
 
 from .peers import as_minimal_dfa, counterexample, mona_automaton, mona_missing, spot_automaton, spot_missing
 

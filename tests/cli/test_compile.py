@@ -14,10 +14,10 @@ from click.testing import CliRunner
 from smc.automata import translate
 from smc.automata.hoa import to_hoa
 from smc.cli.main import cli
+from smc.documents import Source
 from smc.logic.parser import parse_formula
 from smc.machines import reward_machine
 from smc.machines.formats import dump_dfa, dump_reward_machine
-from smc.documents import Source
 
 ROOT = Path(__file__).resolve().parents[2]
 COFFEE = ROOT / "tasks" / "office" / "coffee.ltl"

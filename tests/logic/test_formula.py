@@ -13,9 +13,9 @@ from hypothesis import given
 
 from smc.errors import ParseError
 from smc.logic import formula as fm
+from smc.logic.formula import to_string
 from smc.logic.parser import MAX_DEPTH
 from smc.logic.parser import parse_formula as parse
-from smc.logic.formula import to_string
 
 from .strategies import SETTINGS, formulas, names
 

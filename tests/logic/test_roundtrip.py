@@ -10,8 +10,8 @@ from hypothesis import strategies as st
 
 from smc.errors import ParseError
 from smc.logic import formula as fm
-from smc.logic.parser import parse_formula
 from smc.logic.formula import to_string, to_unicode
+from smc.logic.parser import parse_formula
 
 from .strategies import SETTINGS, formulas, grammar_strings, names
 

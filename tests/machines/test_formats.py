@@ -9,6 +9,7 @@ import yaml
 
 from smc._version import __version__
 from smc.automata import translate
+from smc.documents import Source
 from smc.errors import FormatError, InputError
 from smc.logic.parser import parse_formula
 from smc.machines import reward_machine
@@ -22,7 +23,6 @@ from smc.machines.formats import (
     parse_reward_machine,
     reward_machine_document,
 )
-from smc.documents import Source
 from smc.machines.load import load_machine
 
 TASK = "F (coffee & X F office) & G !decoration"

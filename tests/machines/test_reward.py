@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import pytest
+from automata.strategies import assert_partitions, formulas, traces
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from automata.strategies import assert_partitions, formulas, traces
 from smc.automata import translate
 from smc.errors import SmcError
 from smc.logic import boolexpr as bx

@@ -14,10 +14,10 @@ from collections import deque
 from pathlib import Path
 
 import pytest
+from automata.strategies import assert_partitions, formulas, letters
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from automata.strategies import assert_partitions, formulas, letters
 from smc.automata import translate
 from smc.errors import FormatError
 from smc.logic import boolexpr as bx

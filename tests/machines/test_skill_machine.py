@@ -11,6 +11,7 @@ import yaml
 
 from smc.automata import translate
 from smc.errors import FormatError
+from smc.logic.parser import parse_label
 from smc.logic.taskfile import read_task
 from smc.machines.explain import explain, in_words
 from smc.machines.reward import reward_machine
@@ -21,7 +22,6 @@ from smc.machines.skill import (
     parse_skill_machine,
     skill_machine,
 )
-from smc.logic.parser import parse_label
 
 TASKS = sorted(Path(__file__).resolve().parents[2].glob("tasks/*/*.ltl"))
 ALPHABET = [[], ["coffee"], ["office"], ["mail"], ["decoration"], ["a"], ["b"], ["c"], ["d"]]
