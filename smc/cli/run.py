@@ -248,7 +248,7 @@ def _record(env: gymnasium.Env, episode: Any, path: str) -> None:
 def _write_learning_files(learning: Mapping[str, Any], curve_path: str | None, q_path: str | None) -> None:
     main = learning["ql-sm"]
     if curve_path is not None:
-        if curve_path.lower().endswith(".json"):
+        if syntax_of(curve_path) == "json":
             text = json.dumps({name: r.to_json() for name, r in learning.items()}, indent=2) + "\n"
         else:
             header, *rows = main.curve.to_csv().splitlines()
