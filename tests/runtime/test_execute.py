@@ -223,3 +223,46 @@ def test_unlabelled_env_refused(office):
     primitives = load_bundle(default_bundle("frozen-lake"))
     with pytest.raises(InputError, match="labels"):
         execute(Sequence(("goal",), avoid=None, propositions=("goal",)), primitives, env)
+
+
+class _OnlyTheProtocol:
+    """Primitives that offer values per observation and nothing else (as a network-backed kind would)."""
+
+    def __init__(self, tables: Any) -> None:
+        self._tables = tables
+        self.calls = 0
+
+    propositions = property(lambda self: self._tables.propositions)
+    constraints = property(lambda self: self._tables.constraints)
+    goals = property(lambda self: self._tables.goals)
+    gamma = property(lambda self: self._tables.gamma)
+    env = property(lambda self: self._tables.env)
+    n_actions = property(lambda self: self._tables.n_actions)
+    method = property(lambda self: "a network")
+    space = property(lambda self: self._tables.space)
+
+    def values(self, observation: Any, violated: int) -> tuple[np.ndarray, np.ndarray]:
+        self.calls += 1
+        return self._tables.values(observation, violated)
+
+
+def test_a_new_kind_of_primitives_runs_through_the_protocol_alone(office):
+    from smc.skills import SkillPrimitives, tabular
+
+    network = _OnlyTheProtocol(office)
+    assert isinstance(network, SkillPrimitives) and not tabular(network)
+    starts = list(make_env("office").unwrapped.model().start_states)[:10]
+    plugged = execute(COFFEE, network, make_env("office"), start_states=starts, episodes=10, record=True)
+    tables = execute(COFFEE, office, make_env("office"), start_states=starts, episodes=10, record=True)
+    assert [e.actions for e in plugged] == [e.actions for e in tables]
+    assert network.calls == sum(e.steps for e in plugged), "one evaluation per step"
+    with pytest.raises(InputError, match="action tables need tabular primitives"):
+        ZeroShotPolicy(COFFEE, network, composition="table")
+
+
+def test_what_needs_tables_says_so_for_other_kinds(office):
+    from smc.envs import model_of
+    from smc.runtime.fewshot import learn_few_shot
+
+    with pytest.raises(InputError, match="few-shot learning with the skill machine needs tabular primitives"):
+        learn_few_shot(COFFEE, _OnlyTheProtocol(office), model_of(make_env("office")))
