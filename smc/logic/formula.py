@@ -72,7 +72,11 @@ class Formula:
         size: number of nodes counted as a tree.
     """
 
-    __slots__ = ("op", "args", "name", "depth", "size", "_hash", "__weakref__")
+    # No __hash__ or __eq__ of our own: nodes are unique, so identity is
+    # equality, and object's C-level identity hash keeps the look-up of a
+    # node's key (its operands among it) cheap, where a Python __hash__ per
+    # operand cost microseconds per node built.
+    __slots__ = ("op", "args", "name", "depth", "size", "__weakref__")
     _table: ClassVar[weakref.WeakValueDictionary] = weakref.WeakValueDictionary()
 
     op: str
@@ -84,16 +88,27 @@ class Formula:
 
     def __new__(cls, op: str, args: tuple[Formula, ...] = (), name: str | None = None) -> Formula:
         key = (op, args, name)
-        node = cls._table.get(key)
-        if node is not None:
-            return node
+        # The table's own dict of weak references: WeakValueDictionary.get is
+        # Python code, and parsing a megabyte makes hundreds of thousands of
+        # look-ups (a dead reference reads as absent, as get would say).
+        ref = cls._table.data.get(key)
+        if ref is not None:
+            node = ref()
+            if node is not None:
+                return node
         node = super().__new__(cls)
         object.__setattr__(node, "op", op)
         object.__setattr__(node, "args", args)
         object.__setattr__(node, "name", name)
-        object.__setattr__(node, "depth", 1 + max((a.depth for a in args), default=0))
-        object.__setattr__(node, "size", 1 + sum(a.size for a in args))
-        object.__setattr__(node, "_hash", hash(key))
+        if len(args) == 1:
+            depth, size = args[0].depth, args[0].size
+        elif len(args) == 2:
+            left, right = args
+            depth, size = max(left.depth, right.depth), left.size + right.size
+        else:
+            depth, size = max((a.depth for a in args), default=0), sum(a.size for a in args)
+        object.__setattr__(node, "depth", 1 + depth)
+        object.__setattr__(node, "size", 1 + size)
         cls._table[key] = node
         return node
 
@@ -102,12 +117,6 @@ class Formula:
 
     def __delattr__(self, key: str) -> None:
         raise AttributeError("Formula objects are immutable")
-
-    def __hash__(self) -> int:
-        return self._hash
-
-    def __eq__(self, other: object) -> bool:
-        return self is other
 
     def __reduce__(self):
         return (Formula, (self.op, self.args, self.name))
@@ -263,12 +272,15 @@ def is_propositional(f: Formula) -> bool:
 # -- printing ------------------------------------------------------------------
 
 _IDENTIFIER = re.compile(r"[a-z_][a-zA-Z0-9_]*\Z")
-_RESERVED = {"true", "false", "xor"}
+# Keywords, and names another tool reads as one (Spot and ltlf2dfa take
+# "faLse" for false): quoted, a name can never be misread.
+_RESERVED = {"xor"}
+_KEYWORDS_ANY_CASE = {"true", "false", "last", "end"}
 
 
 def quote_name(name: str) -> str:
-    """A proposition name as the grammar reads it: bare if an identifier, else quoted."""
-    if _IDENTIFIER.match(name) and name not in _RESERVED:
+    """A proposition name as the grammar reads it: bare if an identifier that is no keyword in any case, else quoted."""
+    if _IDENTIFIER.match(name) and name not in _RESERVED and name.lower() not in _KEYWORDS_ANY_CASE:
         return name
     return '"' + name.replace("\\", "\\\\").replace('"', '\\"') + '"'
 

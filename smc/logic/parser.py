@@ -1,52 +1,96 @@
 """Reading LTL tasks and propositional labels, with errors that point at the problem.
 
-The grammar (``grammars/ltl.lark``, shipped inside the package) is parsed with
-Lark's LALR parser and an inline transformer, so formulas are built while
-parsing, without recursion: thousands of nested parentheses cost nothing.
-Formulas nested more than :data:`MAX_DEPTH` operators deep are refused with a
-clean error, because every later stage walks the syntax tree.
+One operator-precedence (shunting-yard) loop reads every syntax of
+:mod:`smc.logic.syntaxes`: a regular expression per position (where an
+operand may start, after a complete operand) gives the next token, and two
+explicit stacks hold operands and pending operators, so neither deep
+parentheses nor long chains cost Python recursion, and the work is one step
+per token: several megabytes a second. ``&`` and ``|`` chains are built
+once, when complete, not one copy per operand.
+
+The grammar of the default syntax is also written down in
+``grammars/ltl.lark`` (shipped inside the package), which the tests hold
+this parser to. Formulas nested more than :data:`MAX_DEPTH` operators deep
+are refused with a clean error, because every later stage walks the syntax
+tree.
+
+Besides the formula, a parse reports *warnings*: text that other LTLf tools
+read differently (an unparenthesised ``a -> b -> c``, a proposition spelt
+like a keyword), so that a formula moved between tools never silently
+changes meaning.
 """
 
 from __future__ import annotations
 
-import functools
 import re
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-from lark import Lark, Token, Transformer, v_args
-from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
-
-from smc.errors import ParseError
+from smc.errors import InputError, ParseError
 from smc.logic import boolexpr as bx
 from smc.logic import formula as fm
 from smc.logic.boolexpr import BoolExpr
 from smc.logic.formula import Formula
+from smc.logic.syntaxes import LEVEL_PREFIX, SYNTAXES, Syntax, SyntaxName
 
-__all__ = ["parse_formula", "parse_label", "grammar_text", "MAX_DEPTH"]
+__all__ = [
+    "MAX_DEPTH",
+    "ParseWarning",
+    "Parsed",
+    "grammar_text",
+    "parse",
+    "parse_formula",
+    "parse_label",
+    "displayable",
+]
 
 #: Deepest operator nesting accepted (parentheses alone do not count).
 MAX_DEPTH = 1000
 
-_OPERATOR_WORDS = {
-    "UNTIL": "U", "RELEASE": "R", "WEAK_UNTIL": "W", "STRONG_RELEASE": "M",
-    "NEXT": "X", "WEAK_NEXT": "WX", "EVENTUALLY": "F", "ALWAYS": "G",
-}
-_DESCRIPTIONS = {
-    "AND": "'&'", "OR": "'|'", "XOR": "'xor'", "IMPLIES": "'->'", "EQUIV": "'<->'",
-    "NOT": "'!'", "UNTIL": "'U'", "RELEASE": "'R'", "WEAK_UNTIL": "'W'",
-    "STRONG_RELEASE": "'M'", "NEXT": "'X'", "WEAK_NEXT": "'WX'", "EVENTUALLY": "'F'",
-    "ALWAYS": "'G'", "TRUE": "'true'", "FALSE": "'false'", "NAME": "a proposition",
-    "QUOTED": "a quoted proposition", "CONSTRAINT": "a constraint primitive",
-    "LPAR": "'('", "RPAR": "')'", "$END": "end of input",
-}
-_UPPER_WORD = re.compile(r"[A-Z][A-Za-z0-9_]*")
+_UPPER_WORD = re.compile(r"[A-Za-z0-9_]*")
 # A comment, or a quoted name (which may contain '#') to step over.
 _COMMENT = re.compile(r'"(?:[^"\\\n]|\\["\\])+"|#.*')
+_DESCRIPTIONS = {
+    "AND": "'&'", "OR": "'|'", "XOR": "'xor'", "IMPLIES": "'->'", "EQUIV": "'<->'", "NOT": "'!'",
+    "UNTIL": "'U'", "RELEASE": "'R'", "WEAK_UNTIL": "'W'", "STRONG_RELEASE": "'M'", "NEXT": "'X'",
+    "STRONG_NEXT": "'X[!]'", "WEAK_NEXT": "'WX'", "EVENTUALLY": "'F'", "ALWAYS": "'G'", "RPAR": "')'",
+}
+_OPERATOR_LETTERS = {"UNTIL", "RELEASE", "WEAK_UNTIL", "STRONG_RELEASE"}
+_IMPLICATION = {"IMPLIES", "EQUIV"}
+_TEMPORAL = {"UNTIL", "RELEASE", "WEAK_UNTIL", "STRONG_RELEASE"}
+
+
+@dataclass(frozen=True)
+class ParseWarning:
+    """Text that parses, but that another common LTLf tool reads differently.
+
+    Attributes:
+        message: one line saying what differs and how to write it unambiguously.
+        file: the file the text came from.
+        line: 1-based line of the text concerned.
+        column: 1-based column.
+    """
+
+    message: str
+    file: str
+    line: int
+    column: int
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}:{self.column}: {self.message}"
+
+
+@dataclass(frozen=True)
+class Parsed:
+    """A formula and the warnings its text deserves."""
+
+    formula: Formula
+    warnings: tuple[ParseWarning, ...] = ()
 
 
 def grammar_text() -> str:
-    """The grammar source, from the installed package or the source checkout."""
+    """The grammar of the default syntax (Lark EBNF), from the installed package or the source checkout."""
     packaged = resources.files("smc").joinpath("grammars/ltl.lark")
     if packaged.is_file():
         return packaged.read_text(encoding="utf-8")
@@ -54,169 +98,16 @@ def grammar_text() -> str:
     return checkout.read_text(encoding="utf-8")
 
 
-def _unquote(text: str) -> str:
-    return re.sub(r"\\([\"\\])", r"\1", text[1:-1])
-
-
-class _TooDeep(Exception):
-    def __init__(self, token: Token) -> None:
-        self.token = token
-
-
-def _checked(node: Formula, token: Token) -> Formula:
-    if node.depth - 1 > MAX_DEPTH:  # depth counts the proposition too
-        raise _TooDeep(token)
-    return node
-
-
-class _Chain:
-    """An ``&`` or ``|`` chain the parser has read but not built yet.
-
-    Formulas flatten ``&`` and ``|``, so building ``a | b | c | ...`` or
-    ``a & (b & (c & ...))`` one binary step at a time would copy the growing
-    operand tuple at every step: quadratic, hours for a 1 MB formula. The
-    transformer instead links same-operator steps (also through parentheses)
-    and builds the node once, when an enclosing operator or the end of the
-    input needs it. Invariant: ``parts`` holds built nodes and chains of the
-    same operator.
-    """
-
-    __slots__ = ("op", "parts", "token")
-
-    def __init__(self, op: str, left: object, token: Token, right: object) -> None:
-        self.op = op
-        self.token = token
-        self.parts = tuple(x if isinstance(x, _Chain) and x.op == op else _built(x) for x in (left, right))
-
-
-def _built(value):
-    """The node for a transformer value: itself, or a pending chain built now."""
-    if not isinstance(value, _Chain):
-        return value
-    operands: list = []
-    stack: list = [value]
-    while stack:  # iterative: left-recursive chains nest as deep as they are long
-        item = stack.pop()
-        if isinstance(item, _Chain):
-            stack.extend(reversed(item.parts))
-        else:
-            operands.append(item)
-    if isinstance(operands[0], Formula):
-        return _checked(fm.And(*operands) if value.op == "&" else fm.Or(*operands), value.token)
-    flat = [part for e in operands for part in (e.args if e.op == value.op else (e,))]
-    return bx.BoolExpr(value.op, tuple(flat))
-
-
-@v_args(inline=True)
-class _BuildFormula(Transformer):
-    """Builds :class:`Formula` nodes during the LALR parse."""
-
-    def true(self, _token: Token) -> Formula:
-        return fm.TRUE
-
-    def false(self, _token: Token) -> Formula:
-        return fm.FALSE
-
-    def proposition(self, token: Token) -> Formula:
-        return fm.prop(str(token))
-
-    def quoted_proposition(self, token: Token) -> Formula:
-        return fm.prop(_unquote(str(token)))
-
-    def not_(self, token: Token, f: Formula) -> Formula:
-        return _checked(fm.Not(_built(f)), token)
-
-    def next(self, token: Token, f: Formula) -> Formula:
-        return _checked(fm.Next(_built(f)), token)
-
-    def weak_next(self, token: Token, f: Formula) -> Formula:
-        return _checked(fm.WeakNext(_built(f)), token)
-
-    def eventually(self, token: Token, f: Formula) -> Formula:
-        return _checked(fm.Eventually(_built(f)), token)
-
-    def always(self, token: Token, f: Formula) -> Formula:
-        return _checked(fm.Always(_built(f)), token)
-
-    def and_(self, f: Formula, token: Token, g: Formula) -> _Chain:
-        return _Chain("&", f, token, g)
-
-    def or_(self, f: Formula, token: Token, g: Formula) -> _Chain:
-        return _Chain("|", f, token, g)
-
-    def xor(self, f: Formula, token: Token, g: Formula) -> Formula:
-        return _checked(fm.Xor(_built(f), _built(g)), token)
-
-    def implies(self, f: Formula, token: Token, g: Formula) -> Formula:
-        return _checked(fm.Implies(_built(f), _built(g)), token)
-
-    def equiv(self, f: Formula, token: Token, g: Formula) -> Formula:
-        return _checked(fm.Equiv(_built(f), _built(g)), token)
-
-    def until(self, f: Formula, token: Token, g: Formula) -> Formula:
-        return _checked(fm.Until(_built(f), _built(g)), token)
-
-    def release(self, f: Formula, token: Token, g: Formula) -> Formula:
-        return _checked(fm.Release(_built(f), _built(g)), token)
-
-    def weak_until(self, f: Formula, token: Token, g: Formula) -> Formula:
-        return _checked(fm.WeakUntil(_built(f), _built(g)), token)
-
-    def strong_release(self, f: Formula, token: Token, g: Formula) -> Formula:
-        return _checked(fm.StrongRelease(_built(f), _built(g)), token)
-
-
-@v_args(inline=True)
-class _BuildLabel(Transformer):
-    """Builds :class:`BoolExpr` nodes during the LALR parse of a label."""
-
-    def true(self, _token: Token) -> BoolExpr:
-        return bx.B_TRUE
-
-    def false(self, _token: Token) -> BoolExpr:
-        return bx.B_FALSE
-
-    def proposition(self, token: Token) -> BoolExpr:
-        return bx.var(str(token))
-
-    def quoted_proposition(self, token: Token) -> BoolExpr:
-        return bx.var(_unquote(str(token)))
-
-    def constraint(self, token: Token) -> BoolExpr:
-        name = str(token)[1:]
-        return bx.constraint(_unquote(name) if name.startswith('"') else name)
-
-    def not_(self, _token: Token, e: BoolExpr) -> BoolExpr:
-        return bx.BoolExpr("!", (_built(e),))
-
-    def and_(self, e: BoolExpr, token: Token, f: BoolExpr) -> _Chain:
-        return _Chain("&", e, token, f)
-
-    def or_(self, e: BoolExpr, token: Token, f: BoolExpr) -> _Chain:
-        return _Chain("|", e, token, f)
-
-
-@functools.cache
-def _parser(start: str) -> Lark:
-    transformer = _BuildFormula() if start == "formula" else _BuildLabel()
-    return Lark(
-        grammar_text(),
-        parser="lalr",
-        start=start,
-        propagate_positions=True,
-        transformer=transformer,
-        maybe_placeholders=False,
-    )
+# -- positions and messages ---------------------------------------------------------------------------------------
 
 
 def _lines(text: str) -> list[str]:
-    # Lines as Lark counts them: only "\n" ends a line (str.splitlines would
-    # also split at form feeds, lone "\r", U+2028, ..., and the caret would
-    # then sit under the wrong text).
+    # Only "\n" ends a line (str.splitlines would also split at form feeds,
+    # lone "\r", U+2028, ..., and the caret would then sit under the wrong text).
     return [line.removesuffix("\r") for line in text.split("\n")]
 
 
-def _displayable(line: str) -> str:
+def displayable(line: str) -> str:
     """``line`` with control and other unprintable characters shown as U+FFFD.
 
     One character for one, so a column still points at the same place; the
@@ -226,137 +117,625 @@ def _displayable(line: str) -> str:
     return "".join(ch if ch.isprintable() or ch == "\t" else "\ufffd" for ch in line)
 
 
-def _line_of(text: str, line: int) -> str:
-    lines = _lines(text)
-    return _displayable(lines[min(max(line, 1), len(lines)) - 1])
+def _position(text: str, offset: int) -> tuple[int, int]:
+    """1-based line and column (in characters) of ``offset``."""
+    start = text.rfind("\n", 0, offset) + 1
+    return text.count("\n", 0, offset) + 1, offset - start + 1
 
 
-def _end_position(text: str) -> tuple[int, int]:
-    """Line and column just past the last non-blank, non-comment character."""
-    lines = _lines(text)
-    for number in range(len(lines), 0, -1):
-        content = _COMMENT.sub(lambda m: m.group() if m.group().startswith('"') else "", lines[number - 1]).rstrip()
+def _line_text(text: str, offset: int) -> str:
+    start = text.rfind("\n", 0, offset) + 1
+    end = text.find("\n", offset)
+    return displayable(text[start : end if end >= 0 else len(text)].removesuffix("\r"))
+
+
+def _end_offset(text: str) -> int:
+    """The offset just past the last character that is neither blank nor in a comment (0 if none)."""
+    offset = end = 0
+    for line in text.split("\n"):
+        content = _COMMENT.sub(lambda m: m.group() if m.group().startswith('"') else "", line).rstrip()
         if content:
-            return number, len(content) + 1
-    return 1, 1
+            end = offset + len(content)
+        offset += len(line) + 1
+    return end
 
 
-def _error(text: str, file: str, line: int, column: int, message: str, hint: str | None = None) -> ParseError:
-    return ParseError(message, file=file, line=line, column=column, source_line=_line_of(text, line), hint=hint)
+class _Failure(Exception):
+    """A parse error at an offset, turned into a :class:`ParseError` with line and caret by :func:`parse`."""
+
+    def __init__(self, offset: int, message: str, hint: str | None = None) -> None:
+        super().__init__(message)
+        self.offset = offset
+        self.message = message
+        self.hint = hint
 
 
-def _describe(token_type: str) -> str:
-    return _DESCRIPTIONS.get(token_type, token_type.lower())
+def _unquote(text: str) -> str:
+    return re.sub(r"\\(.)", r"\1", text[1:-1], flags=re.DOTALL)
 
 
-def _expected_list(expected: set[str] | frozenset[str]) -> str:
-    names = sorted({_describe(t) for t in expected if not t.startswith("__")})
-    operands = {"a proposition", "a quoted proposition", "'true'", "'false'", "'('"}
-    if operands <= set(names):
-        names = ["an operand"] + [n for n in names if n not in operands and n not in {
-            "'!'", "'X'", "'WX'", "'F'", "'G'", "a constraint primitive"}]
-    return ", ".join(names[:6])
+# -- pending chains -------------------------------------------------------------------------------------------------
 
 
-def _translate(exc: UnexpectedInput, text: str, file: str, what: str) -> ParseError:
-    """Turn a Lark exception into one precise, friendly :class:`ParseError`."""
-    if isinstance(exc, UnexpectedCharacters):
-        line, column = exc.line, exc.column
-        rest = text[exc.pos_in_stream:] if exc.pos_in_stream is not None else ""
-        word = _UPPER_WORD.match(rest)
-        if word:
-            w = word.group(0)
-            return _error(
-                text, file, line, column,
-                f"'{w}' is neither an operator nor a proposition",
-                hint=(
-                    "operators are separate words (write 'F a', 'G F a'); proposition names start "
-                    f'with a lower-case letter; quote any other name ("{w}")'
-                ),
-            )
-        char = rest[:1] or "?"
-        if char == '"':
-            return _error(text, file, line, column, "unterminated or empty quoted proposition")
-        return _error(text, file, line, column, f"unexpected character {char!r}")
-    if isinstance(exc, UnexpectedToken):
-        token = exc.token
-        expected = exc.expected or set()
-        if token.type == "$END":
-            line, column = _end_position(text)
-            if expected == {"RPAR"}:
-                return _error(text, file, line, column, "unbalanced parentheses: missing ')'")
-            if not text.split("#")[0].strip() and not any(
-                line.split("#", 1)[0].strip() for line in text.splitlines()
-            ):
-                return _error(text, file, 1, 1, f"empty {what}: expected a formula")
-            return _error(
-                text, file, line, column,
-                f"unexpected end of {what}: expected {_expected_list(expected)}",
-                hint="an operator is missing its right operand" if "NAME" in expected else None,
-            )
-        line, column = token.line, token.column
-        if token.type == "RPAR":
-            if "RPAR" not in expected and "NAME" not in expected:
-                return _error(text, file, line, column, "unbalanced parentheses: unexpected ')'")
-            return _error(text, file, line, column, "missing operand before ')'")
-        if token.type in _OPERATOR_WORDS and "NAME" in expected:
-            operator = _OPERATOR_WORDS[token.type]
-            return _error(
-                text, file, line, column,
-                f"'{token}' is an operator and cannot stand here as a proposition",
-                hint=f'to use a proposition called {operator}, quote it: "{operator}"',
-            )
-        if token.type in {"AND", "OR", "XOR", "IMPLIES", "EQUIV", "UNTIL", "RELEASE",
-                          "WEAK_UNTIL", "STRONG_RELEASE"} and "NAME" in expected:
-            return _error(text, file, line, column, f"missing operand before '{token}'")
-        if "NAME" not in expected and token.type in {"NAME", "QUOTED", "TRUE", "FALSE", "LPAR", "NOT",
-                                                   "NEXT", "WEAK_NEXT", "EVENTUALLY", "ALWAYS"}:
-            return _error(
-                text, file, line, column,
-                f"unexpected '{token}' after a complete {what}",
-                hint="a task holds one formula: join its parts with an operator such as '&'",
-            )
-        return _error(
-            text, file, line, column,
-            f"unexpected {_describe(token.type)} '{token}': expected {_expected_list(expected)}",
+class _Chain:
+    """An ``&``/``|`` (or "all equal") chain read but not built yet.
+
+    Formulas flatten ``&`` and ``|``, so building ``a | b | c | ...`` or
+    ``a & (b & (c & ...))`` one binary step at a time would copy the growing
+    operand tuple at every step: quadratic, hours for a 1 MB formula. Steps
+    of one operator are linked instead (also through parentheses, except
+    for "all equal", whose meaning grouping changes) and the node is built
+    once, when an enclosing operator or the end of the input needs it.
+    """
+
+    __slots__ = ("op", "parts", "offset")
+
+    def __init__(self, op: str, left: object, right: object, offset: int) -> None:
+        self.op = op
+        self.offset = offset
+        self.parts = (left, right)
+
+
+def _flatten(chain: _Chain) -> list:
+    operands: list = []
+    stack: list = [chain]
+    while stack:  # iterative: left-nested chains nest as deep as they are long
+        item = stack.pop()
+        if isinstance(item, _Chain) and item.op == chain.op:
+            stack.extend(reversed(item.parts))
+        else:
+            operands.append(item)
+    return operands
+
+
+# -- the formula parser ---------------------------------------------------------------------------------------------
+
+
+class _FormulaReader:
+    """One parse of formula text in one syntax: the two stacks, the warnings, the errors."""
+
+    def __init__(self, text: str, syntax: Syntax, file: str) -> None:
+        self.text = text
+        self.syntax = syntax
+        self.file = file
+        self.notes: list[tuple[int, str]] = []
+
+    # building nodes
+
+    def built(self, value: object) -> Formula:
+        """The node for a stack value: itself, or a pending chain built now."""
+        if value.__class__ is not _Chain:
+            return value  # type: ignore[return-value]
+        chain: _Chain = value  # type: ignore[assignment]
+        left, right = chain.parts
+        if left.__class__ is not _Chain and right.__class__ is not _Chain and chain.op in ("&", "|"):
+            operands = [left, right]  # the common two-operand chain, without the walk
+        else:
+            operands = _flatten(chain)  # a chain links only chains of its own operator
+        if chain.op == "&":
+            node = fm.And(*operands)
+        elif chain.op == "|":
+            node = fm.Or(*operands)
+        elif len(operands) == 2:  # "all equal" of two is plain equivalence
+            node = fm.Equiv(*operands)
+        else:
+            node = fm.Or(fm.And(*operands), fm.And(*(fm.Not(x) for x in operands)))
+        return self.checked(node, chain.offset)
+
+    def checked(self, node: Formula, offset: int) -> Formula:
+        if node.depth > MAX_DEPTH + 1:  # depth counts the proposition too
+            raise _Failure(self.token_start(offset), f"formula nested more than {MAX_DEPTH} operators deep")
+        return node
+
+    def token_start(self, offset: int) -> int:
+        """Where the token read from ``offset`` starts (past blanks and comments)."""
+        return self.syntax.skip.match(self.text, offset).end()  # type: ignore[union-attr]
+
+    # the loop
+
+    def read(self) -> Formula:
+        """The formula: one pass over the tokens, reducing as precedence says (hot loop, hence inlined)."""
+        text, syntax = self.text, self.syntax
+        operand_match, operator_match = syntax.operand.match, syntax.operator.match
+        spot = syntax.names is not None
+        prefix = {kind: _prefix_op(build) for kind, build in syntax.prefix.items()}
+        # kind -> (level, associativity, operator, 1 for U R W M, 2 for -> <->, else 0)
+        binary = {
+            kind: (level, associativity, op, 1 if kind in _TEMPORAL else 2 if kind in _IMPLICATION else 0)
+            for kind, (level, associativity, op) in syntax.binary.items()
+        }
+        constants = syntax.constants
+        too_deep = MAX_DEPTH + 1
+        built = self.built
+        names: dict[str, Formula] = {}
+        operands: list = []
+        # (kind, level, associativity, operator, offset where the text before it ends);
+        # an open parenthesis is ("LPAR", -1, "", "", offset).
+        operators: list = []
+        # One pair of lists per open parenthesis: the ->/<-> and the U/R/W/M
+        # operators of the chain read at that level (for the grouping warnings).
+        chains: list[tuple[list, list]] = [([], [])]
+        implications, temporal = chains[0]
+        position = 0
+        while True:
+            # Where an operand may start: prefix operators, parentheses, then one atom.
+            while True:
+                if spot:
+                    kind, word, end = self.spot_operand(position)
+                else:
+                    match = operand_match(text, position)
+                    if match is None:
+                        raise self.bad_operand(self.token_start(position))
+                    kind = match.lastgroup
+                    end = match.end()
+                    word = ""
+                if kind == "NAME":
+                    word = word or match.group(kind)
+                    node = names.get(word)
+                    if node is None:
+                        node = names[word] = self.proposition("NAME", word, position)
+                    operands.append(node)
+                    break
+                op = prefix.get(kind)  # type: ignore[arg-type]
+                if op is not None:
+                    operators.append((kind, LEVEL_PREFIX, "right", op, position))
+                elif kind == "LPAR":
+                    operators.append(("LPAR", -1, "", "", position))
+                    implications, temporal = [], []
+                    chains.append((implications, temporal))
+                elif kind in constants:
+                    if kind == "LAST" or kind == "END":
+                        self.keyword_seen(kind, word or match.group(kind), position)
+                    operands.append(constants[kind])  # type: ignore[index]
+                    if spot:
+                        self.spot_after_constant(end)
+                    break
+                elif kind == "QUOTED":
+                    operands.append(self.proposition("QUOTED", word or match.group(kind), position))
+                    break
+                else:  # EOF
+                    raise self.missing_operand_at_end(operands, operators)
+                position = end
+            position = end
+            # After a complete operand: a binary operator, a closing parenthesis, or the end.
+            while True:
+                match = operator_match(text, position)
+                if match is None:
+                    raise self.bad_operator(self.token_start(position))
+                kind = match.lastgroup
+                found = binary.get(kind)  # type: ignore[arg-type]
+                # Reduce what binds tighter than this operator; a ')' or the
+                # end (level 0) reduces everything down to an open parenthesis.
+                level, associativity, op, group = found if found is not None else (0, "left", "", 0)
+                while operators:
+                    _, top_level, top_associativity, top_op, top_offset = operators[-1]
+                    if top_level < level or (top_level == level and associativity == "right"):
+                        break
+                    operators.pop()
+                    right = operands.pop()
+                    if right.__class__ is _Chain and (top_associativity != "chain" or right.op != top_op):
+                        right = built(right)
+                    if top_level == LEVEL_PREFIX:
+                        node = Formula(top_op, (right,))
+                    else:
+                        left = operands.pop()
+                        if top_associativity == "chain" or top_associativity == "equal":
+                            # & and | link through parentheses (flattening them changes
+                            # nothing); "all equal" does not, see the ')' below.
+                            if left.__class__ is _Chain and left.op != top_op:
+                                left = built(left)
+                            operands.append(_Chain(top_op, left, right, top_offset))
+                            continue
+                        if left.__class__ is _Chain:
+                            left = built(left)
+                        node = Formula(top_op, (left, right))
+                    if node.depth > too_deep:
+                        self.checked(node, top_offset)
+                    operands.append(node)
+                if found is not None:
+                    operators.append((kind, level, associativity, op, position))
+                    if group == 1:
+                        temporal.append((kind, position))
+                    else:
+                        if temporal:
+                            if len(temporal) > 1:
+                                self.close_chain(temporal)
+                            temporal.clear()
+                        if group == 2:
+                            implications.append((kind, position))
+                    position = match.end()
+                    break
+                if kind == "RPAR":
+                    if not operators:
+                        raise _Failure(self.token_start(position), "unbalanced parentheses: unexpected ')'")
+                    operators.pop()
+                    top = operands[-1]
+                    if top.__class__ is _Chain and top.op not in ("&", "|"):
+                        operands[-1] = built(top)  # "(a <-> b) <-> c" is not one chain
+                    if len(implications) > 1:
+                        self.close_chain(implications)
+                    if len(temporal) > 1:
+                        self.close_chain(temporal)
+                    chains.pop()
+                    implications, temporal = chains[-1]
+                    position = match.end()
+                    continue
+                # the end of the text
+                if operators:
+                    raise _Failure(_end_offset(text), "unbalanced parentheses: missing ')'")
+                self.close_chain(implications)
+                self.close_chain(temporal)
+                return built(operands[0])
+
+    def spot_operand(self, position: int) -> tuple[str, str, int]:
+        """Spot's operand token at ``position``: the longest of a name and another token (a tie goes to the token)."""
+        syntax, text = self.syntax, self.text
+        start = self.token_start(position)
+        token = syntax.operand.match(text, start)
+        name = syntax.names.match(text, start)  # type: ignore[union-attr]
+        token_end = token.end() if token is not None and token.lastgroup != "EOF" else start
+        if name is not None and name.end() > token_end:
+            word = name.group()
+            if word in syntax.operator_words:
+                raise _Failure(start, f"'{word}' is an operator and cannot stand here as a proposition",
+                               hint=f'to use a proposition called {word}, quote it: "{word}"')
+            return "NAME", word, name.end()
+        if token is None or token.lastgroup == "BOUNDED":
+            raise self.bad_operand(start)
+        kind: str = token.lastgroup  # type: ignore[assignment]
+        return kind, token.group(kind), token.end()
+
+    def spot_after_constant(self, position: int) -> None:
+        """Refuse what Spot's lexer refuses after a constant.
+
+        After ``true`` or ``false`` Spot's lexer is still where an operand
+        may start, so ``true Ub`` is the constant and a name ``Ub`` there (an
+        error), not ``true U b``.
+        """
+        start = self.token_start(position)
+        name = self.syntax.names.match(self.text, start)  # type: ignore[union-attr]
+        operator = self.syntax.operator.match(self.text, position)
+        if name is not None and (operator is None or name.end() > operator.end()):
+            raise _Failure(start, f"unexpected '{name.group()}' after a complete formula",
+                           hint="a task holds one formula: join its parts with an operator such as '&'")
+
+    def proposition(self, kind: str, word: str, offset: int) -> Formula:
+        name = word if kind == "NAME" else _unquote(word)
+        if not name:
+            raise _Failure(self.token_start(offset), "empty quoted proposition")
+        if "\n" in name:
+            raise _Failure(self.token_start(offset), "a proposition name cannot contain a line break")
+        if kind == "NAME":
+            self.name_seen(name, offset)
+        return fm.prop(name)
+
+    # warnings
+
+    def note(self, offset: int, message: str) -> None:
+        self.notes.append((self.token_start(offset), message))
+
+    def close_chain(self, operators: list[tuple[str, int]]) -> None:
+        """Warn about a complete chain whose grouping differs between tools."""
+        if len(operators) >= 2:
+            message = _grouping_message([kind for kind, _ in operators])
+            if message is not None:
+                self.note(operators[1][1], message)
+
+    def keyword_seen(self, kind: str, word: str, offset: int) -> None:
+        """Warn where a keyword means something else in another tool."""
+        if kind == "LAST":
+            self.note(offset, f"'{word}' is read as the last step (WX false), as ltlf2dfa and flloat read it; "
+                              f"Spot reads a proposition called {word} (quote it, \"{word}\", for one)")
+        else:
+            self.note(offset, f"'{word}' is flloat's keyword for the end of the trace, false at every step of a "
+                              "non-empty trace; write 'last' for the last step, or quote it "
+                              f"(\"{word}\") for a proposition")
+
+    def name_seen(self, name: str, offset: int) -> None:
+        """Warn where a proposition name is a keyword, ignoring case, in another tool."""
+        lowered = name.lower()
+        if lowered in ("true", "false") and self.syntax.name == "smc":
+            self.note(offset, f"'{name}' is a proposition here, but Spot and ltlf2dfa read it as the constant "
+                              f"{lowered}: write {lowered}, or quote it (\"{name}\") to keep the proposition")
+        elif lowered == "last":
+            self.note(offset, f"'{name}' is a proposition here, but ltlf2dfa and flloat read it as the last step: "
+                              f"quote it (\"{name}\") to keep the proposition, or write WX false")
+        elif lowered == "end":
+            self.note(offset, f"'{name}' is a proposition here, but flloat reads it as the end of the trace: "
+                              f"quote it (\"{name}\") to keep the proposition")
+
+    # errors
+
+    def missing_operand_at_end(self, operands: list, operators: list) -> _Failure:
+        text = self.text
+        if not operands and not operators and not _COMMENT.sub("", text).strip():
+            return _Failure(0, "empty formula: expected a formula")
+        return _Failure(_end_offset(text), "unexpected end of formula: expected an operand",
+                        hint="an operator is missing its right operand")
+
+    def bad_operand(self, offset: int) -> _Failure:
+        """Why no operand can start at ``offset``."""
+        text = self.text
+        operator = self.syntax.operator.match(text, offset)
+        if operator is not None and operator.lastgroup not in (None, "EOF"):
+            kind = operator.lastgroup
+            word = operator.group(kind)
+            if kind in _OPERATOR_LETTERS and not _UPPER_WORD.match(text, offset + 1).group():  # type: ignore[union-attr]
+                return _Failure(offset, f"'{word}' is an operator and cannot stand here as a proposition",
+                                hint=f'to use a proposition called {word}, quote it: "{word}"')
+            if kind == "RPAR" or kind in self.syntax.binary:
+                return _Failure(offset, f"missing operand before '{word}'")
+        return _unexpected_text(text, offset, self.syntax)
+
+    def bad_operator(self, offset: int) -> _Failure:
+        """Why nothing that may follow an operand starts at ``offset``."""
+        text = self.text
+        operand = self.syntax.operand.match(text, offset)
+        shown = None
+        if operand is not None and operand.lastgroup not in (None, "EOF", "BOUNDED"):
+            shown = operand.group(operand.lastgroup)
+        elif self.syntax.names is not None and self.syntax.names.match(text, offset):
+            shown = self.syntax.names.match(text, offset).group()  # type: ignore[union-attr]
+        if shown is not None:
+            return _Failure(offset, f"unexpected '{shown}' after a complete formula",
+                            hint="a task holds one formula: join its parts with an operator such as '&'")
+        return _unexpected_text(text, offset, self.syntax)
+
+
+def _prefix_op(build: object) -> str:
+    """The operator a prefix constructor builds (``fm.Next`` -> ``"X"``)."""
+    return build(fm.TRUE).op  # type: ignore[operator]
+
+
+def _unexpected_text(text: str, offset: int, syntax: Syntax) -> _Failure:
+    """An error for text that is no token at all: a capitalised word, a bad character, an open quote."""
+    char = text[offset : offset + 1]
+    if re.match(r"[XFG][ \t\f\r\n]*\[", text[offset : offset + 40]):
+        return _Failure(offset, "bounded operators (X[n], F[n..m], G[n..m]) are not supported",
+                        hint="write the X operators out: X[2] a is X X a")
+    if char.isalpha() and char.isascii() or char == "_":
+        start = offset
+        while start > 0 and text[start - 1] in "FGX":  # glued operator letters belong to the word
+            start -= 1
+        word = text[start:offset] + _UPPER_WORD.match(text, offset).group()
+        hint = (
+            f'proposition names start with a lower-case letter; quote any other name ("{word}")'
+            if syntax.name == "smc" else f'quote a name that {syntax.name} does not read as one ("{word}")'
         )
-    if isinstance(exc, UnexpectedEOF):  # pragma: no cover - LALR reports $END tokens instead
-        line, column = _end_position(text)
-        return _error(text, file, line, column, f"unexpected end of {what}")
-    line = getattr(exc, "line", 1) or 1
-    column = getattr(exc, "column", 1) or 1
-    return _error(text, file, line, column, str(exc).splitlines()[0])
+        if re.fullmatch(r"[FGX][0-9].*", word):
+            hint = (f"Spot reads {word} as a proposition, smc could read {word[0]} {word[1:]}: write "
+                    f"{word[0]} ({word[1:]}) or quote the name (\"{word}\")")
+        return _Failure(start, f"'{word}' is neither an operator nor a proposition", hint=hint)
+    if char == '"':
+        return _Failure(offset, "unterminated or empty quoted proposition")
+    if not char:
+        return _Failure(offset, "unexpected end of formula")
+    return _Failure(offset, f"unexpected character {char!r}")
 
 
-def _parse(text: str, start: str, file: str, what: str):
-    try:
-        return _built(_parser(start).parse(text))
-    except UnexpectedInput as exc:
-        raise _translate(exc, text, file, what) from None
-    except _TooDeep as deep:
-        raise _error(
-            text, file, deep.token.line or 1, deep.token.column or 1,
-            f"formula nested more than {MAX_DEPTH} operators deep",
-        ) from None
+# -- grouping of chains in other tools ------------------------------------------------------------------------------
+
+_SPELLING = {"IMPLIES": "->", "EQUIV": "<->", "UNTIL": "U", "RELEASE": "R", "WEAK_UNTIL": "W", "STRONG_RELEASE": "M"}
 
 
-def parse_formula(text: str, file: str = "<string>") -> Formula:
-    """Parse one LTL formula.
+def _fold_right(parts: list[str], ops: list[str]) -> str:
+    text = parts[-1]
+    for part, op in zip(reversed(parts[:-1]), reversed(ops), strict=True):
+        text = f"{_wrap(part)} {op} {_wrap(text)}"
+    return text
+
+
+def _fold_left(parts: list[str], ops: list[str]) -> str:
+    text = parts[0]
+    for part, op in zip(parts[1:], ops, strict=True):
+        text = f"{_wrap(text)} {op} {_wrap(part)}"
+    return text
+
+
+def _wrap(text: str) -> str:
+    return f"({text})" if " " in text else text
+
+
+def _split(parts: list[str], ops: list[str], at: str) -> list[tuple[list[str], list[str]]]:
+    """Split a chain ``parts[0] ops[0] parts[1] ...`` at every ``at``."""
+    groups: list[tuple[list[str], list[str]]] = [([parts[0]], [])]
+    for part, op in zip(parts[1:], ops, strict=True):
+        if op == at:
+            groups.append(([part], []))
+        else:
+            groups[-1][0].append(part)
+            groups[-1][1].append(op)
+    return groups
+
+
+def _ltlf2dfa_reading(ops: list[str]) -> str | None:
+    """How ltlf2dfa (and flloat) group a chain of these operators, or ``None`` if they cannot read it."""
+    parts = [f"f{i + 1}" for i in range(len(ops) + 1)]
+    if set(ops) <= {"->", "<->"}:
+        segments = [_fold_left(p, o) for p, o in _split(parts, ops, "<->")]
+        if len(segments) == 1:
+            return segments[0]
+        if len(segments) == 2:
+            return f"{_wrap(segments[0])} <-> {_wrap(segments[1])}"
+        return "all of " + ", ".join(_wrap(s) for s in segments) + " equal"
+    if set(ops) <= {"U", "R"}:
+        segments = [_fold_right(p, o) for p, o in _split(parts, ops, "U")]
+        return _fold_right(segments, ["U"] * (len(segments) - 1))
+    return None
+
+
+def _grouping_message(kinds: list[str]) -> str | None:
+    """The warning for an unparenthesised chain that Spot (and smc) and ltlf2dfa group differently."""
+    ops = [_SPELLING[k] for k in kinds]
+    parts = [f"f{i + 1}" for i in range(len(ops) + 1)]
+    spot = _fold_right(parts, ops)
+    theirs = _ltlf2dfa_reading(ops)
+    if theirs is None or theirs == spot:
+        return None
+    chain = " ".join(p + (f" {o}" if i < len(ops) else "") for i, (p, o) in enumerate(zip(parts, ops + [""])))
+    if len(ops) > 5:
+        return (f"this chain of {len(ops) + 1} operands joined by {' and '.join(sorted(set(ops)))} groups "
+                "differently in Spot and ltlf2dfa; add parentheses")
+    return (f"'{chain}' groups differently in other tools: Spot (and smc's default syntax) reads {spot}, "
+            f"ltlf2dfa and flloat read {theirs}; add parentheses")
+
+
+# -- labels ---------------------------------------------------------------------------------------------------------
+
+_LABEL_OPERAND = re.compile(
+    r"[ \t\f\r\n]*(?:(?P<TRUE>(?:true|1)(?![A-Za-z0-9_])|⊤)|(?P<FALSE>(?:false|0)(?![A-Za-z0-9_])|⊥)"
+    r"|(?P<NAME>(?!xor(?![A-Za-z0-9_]))[a-z_][a-zA-Z0-9_]*)|(?P<QUOTED>\"(?:[^\"\\\n]|\\[\"\\])+\")"
+    r"|(?P<CONSTRAINT>@(?:[a-z_][a-zA-Z0-9_]*|\"(?:[^\"\\\n]|\\[\"\\])+\"))|(?P<NOT>[!~¬])|(?P<LPAR>\()"
+    r"|(?P<EOF>\Z))"
+)
+_LABEL_OPERATOR = re.compile(
+    r"[ \t\f\r\n]*(?:(?P<AND>&&|&|/\\|∧)|(?P<OR>\|\||\||\\/|∨)|(?P<RPAR>\))|(?P<EOF>\Z))"
+)
+
+
+def _read_label(text: str) -> BoolExpr:
+    """A label or skill expression: ``! & | ( ) true false``, names and ``@p``, with ``|`` loosest."""
+    operands: list = []  # BoolExpr or pending _Chain
+    operators: list[tuple[str, int]] = []  # ("!" | "&" | "|" | "(", offset)
+    binding = {"!": 3, "&": 2, "|": 1, "(": 0}
+    position, expect_operand = 0, True
+
+    def built(value: object) -> BoolExpr:
+        if not isinstance(value, _Chain):
+            return value  # type: ignore[return-value]
+        flat = [part for e in _flatten(value) for part in (e.args if e.op == value.op else (e,))]
+        return bx.BoolExpr(value.op, tuple(flat))
+
+    def linkable(op: str, value: object) -> object:
+        return value if isinstance(value, _Chain) and value.op == op else built(value)
+
+    def reduce() -> None:
+        op, offset = operators.pop()
+        if op == "!":
+            operands.append(bx.BoolExpr("!", (built(operands.pop()),)))
+            return
+        right, left = operands.pop(), operands.pop()
+        operands.append(_Chain(op, linkable(op, left), linkable(op, right), offset))
+
+    while True:
+        if expect_operand:
+            match = _LABEL_OPERAND.match(text, position)
+            if match is None:
+                start = re.match(r"[ \t\f\r\n]*", text[position:]).end() + position  # type: ignore[union-attr]
+                operator = _LABEL_OPERATOR.match(text, start)
+                if operator is not None and operator.lastgroup not in (None, "EOF"):
+                    raise _Failure(start, f"missing operand before '{operator.group(operator.lastgroup)}'")
+                raise _unexpected_text(text, start, SYNTAXES["smc"])
+            kind = match.lastgroup
+            start, position = match.start(kind), match.end()  # type: ignore[arg-type]
+            word = match.group(kind)  # type: ignore[arg-type]
+            if kind == "EOF":
+                if not operands and not operators:
+                    raise _Failure(0, "empty label: expected a formula")
+                raise _Failure(_end_offset(text), "unexpected end of label: expected an operand",
+                               hint="an operator is missing its right operand")
+            if kind == "NOT":
+                operators.append(("!", start))
+            elif kind == "LPAR":
+                operators.append(("(", start))
+            else:
+                if kind == "TRUE":
+                    value = bx.B_TRUE
+                elif kind == "FALSE":
+                    value = bx.B_FALSE
+                elif kind == "NAME":
+                    value = bx.var(word)
+                elif kind == "QUOTED":
+                    value = bx.var(_unquote(word))
+                else:
+                    name = word[1:]
+                    value = bx.constraint(_unquote(name) if name.startswith('"') else name)
+                operands.append(value)
+                expect_operand = False
+            continue
+        match = _LABEL_OPERATOR.match(text, position)
+        if match is None:
+            start = re.match(r"[ \t\f\r\n]*", text[position:]).end() + position  # type: ignore[union-attr]
+            word = re.match(r"[^ \t\f\r\n]+", text[start:])
+            shown = word.group() if word else text[start : start + 1]
+            if _LABEL_OPERAND.match(text, start) is not None or re.match(r"[A-Z]", shown):
+                raise _Failure(start, f"unexpected '{shown}' in a label",
+                               hint="labels use only ! & | ( ) true false, names and @p")
+            raise _unexpected_text(text, start, SYNTAXES["smc"])
+        kind = match.lastgroup
+        start, position = match.start(kind), match.end()  # type: ignore[arg-type]
+        if kind in ("AND", "OR"):
+            op = "&" if kind == "AND" else "|"
+            while operators and binding[operators[-1][0]] >= binding[op]:
+                reduce()
+            operators.append((op, start))
+            expect_operand = True
+        elif kind == "RPAR":
+            while operators and operators[-1][0] != "(":
+                reduce()
+            if not operators:
+                raise _Failure(start, "unbalanced parentheses: unexpected ')'")
+            operators.pop()
+        else:
+            while operators and operators[-1][0] != "(":
+                reduce()
+            if operators:
+                raise _Failure(_end_offset(text), "unbalanced parentheses: missing ')'")
+            return built(operands[0])
+
+
+# -- entry points ---------------------------------------------------------------------------------------------------
+
+
+def _error(text: str, file: str, failure: _Failure) -> ParseError:
+    line, column = _position(text, failure.offset)
+    return ParseError(failure.message, file=file, line=line, column=column,
+                      source_line=_line_text(text, failure.offset), hint=failure.hint)
+
+
+def parse(text: str, file: str = "<string>", *, syntax: SyntaxName = "smc") -> Parsed:
+    """Parse one LTL formula written in ``syntax``, with the warnings its text deserves.
 
     Args:
         text: the formula; may span lines and carry ``#`` comments.
-        file: the name used in error messages.
+        file: the name used in errors and warnings.
+        syntax: ``smc`` (the default), ``spot`` or ``ltlf2dfa``; see
+            :mod:`smc.logic.syntaxes`.
 
     Raises:
         ParseError: with file, line, column and a caret-ready source line.
+        InputError: an unknown syntax.
+
+    Example:
+        >>> parse("a -> b -> c").warnings[0].message.startswith("'f1 -> f2 -> f3' groups differently")
+        True
+    """
+    if syntax not in SYNTAXES:
+        raise InputError(f"unknown syntax {syntax!r}; expected one of {', '.join(SYNTAXES)}", file=file)
+    reader = _FormulaReader(text, SYNTAXES[syntax], file)
+    try:
+        formula = reader.read()
+    except _Failure as failure:
+        raise _error(text, file, failure) from None
+    warnings = tuple(ParseWarning(message, file, *_position(text, offset)) for offset, message in sorted(reader.notes))
+    return Parsed(formula, warnings)
+
+
+def parse_formula(text: str, file: str = "<string>", *, syntax: SyntaxName = "smc") -> Formula:
+    """Parse one LTL formula (see :func:`parse`, whose warnings this drops).
 
     Example:
         >>> str(parse_formula("F (coffee & X F office) & G !decoration"))
         'F (coffee & X F office) & G !decoration'
+        >>> str(parse_formula("GFa"))
+        'G F a'
     """
-    return _parse(text, "formula", file, "formula")
+    return parse(text, file, syntax=syntax).formula
 
 
 def parse_label(text: str, file: str = "<string>") -> BoolExpr:
     """Parse a propositional label or skill expression (``@p`` is a constraint primitive)."""
-    return _parse(text, "label", file, "label")
+    try:
+        return _read_label(text)
+    except _Failure as failure:
+        raise _error(text, file, failure) from None

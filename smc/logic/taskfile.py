@@ -2,9 +2,10 @@
 
 A task file may span lines and carry ``#`` comments (whole-line or trailing).
 Comment lines *before* the formula of the form ``# key: value`` are metadata;
-the keys smc understands are ``name``, ``env`` and ``constraints`` (a comma-
-separated list of propositions). Other keys are kept in
-:attr:`Task.metadata` for tools of their own.
+the keys smc understands are ``name``, ``env``, ``constraints`` (a comma-
+separated list of propositions) and ``syntax`` (``smc``, ``spot`` or
+``ltlf2dfa``: how the formula is written, see :mod:`smc.logic.syntaxes`).
+Other keys are kept in :attr:`Task.metadata` for tools of their own.
 """
 
 from __future__ import annotations
@@ -16,7 +17,8 @@ from pathlib import Path
 from smc.errors import InputError, ParseError
 from smc.fileio import read_bytes
 from smc.logic.formula import Formula, propositions
-from smc.logic.parser import _displayable, parse_formula
+from smc.logic.parser import ParseWarning, displayable, parse
+from smc.logic.syntaxes import SYNTAXES, SyntaxName
 
 __all__ = ["Task", "read_task", "decode_task", "parse_task", "parse_name_list"]
 
@@ -36,6 +38,9 @@ class Task:
         env: the ``# env:`` header, if any.
         constraints: the ``# constraints:`` header as a tuple of names.
         metadata: every header, raw, in file order.
+        syntax: the syntax the formula was read in.
+        warnings: text that other LTLf tools read differently (see
+            :func:`smc.logic.parser.parse`).
     """
 
     formula: Formula
@@ -45,6 +50,8 @@ class Task:
     env: str | None = None
     constraints: tuple[str, ...] = ()
     metadata: dict[str, str] = field(default_factory=dict, compare=False)
+    syntax: SyntaxName = "smc"
+    warnings: tuple[ParseWarning, ...] = field(default=(), compare=False)
 
 
 def parse_name_list(value: str, *, what: str, file: str = "<string>", line: int | None = None) -> tuple[str, ...]:
@@ -62,8 +69,24 @@ def parse_name_list(value: str, *, what: str, file: str = "<string>", line: int 
     return tuple(names)
 
 
-def parse_task(text: str, path: str = "<string>") -> Task:
-    """Parse the text of a task file (see the module docstring for the format)."""
+def _chosen_syntax(declared: str | None, asked: SyntaxName | None, path: str, line: int | None) -> SyntaxName:
+    """The syntax to read a task in: the ``# syntax:`` header's, the caller's, or smc's; they must agree."""
+    if declared is not None and declared not in SYNTAXES:
+        raise InputError(f"unknown syntax {declared!r}; expected one of {', '.join(SYNTAXES)}", file=path, line=line)
+    if declared is not None and asked is not None and declared != asked:
+        raise InputError(f"the file says '# syntax: {declared}' but syntax {asked!r} was asked for", file=path,
+                         line=line)
+    return (asked or declared or "smc")  # type: ignore[return-value]
+
+
+def parse_task(text: str, path: str = "<string>", *, syntax: SyntaxName | None = None) -> Task:
+    """Parse the text of a task file (see the module docstring for the format).
+
+    Args:
+        syntax: how the formula is written, when the caller knows
+            (``--syntax``); a ``# syntax:`` header must then agree with it.
+            ``None`` takes the header's, or smc's own.
+    """
     headers: dict[str, str] = {}
     header_lines: dict[str, int] = {}
     for number, line in enumerate(text.splitlines(), start=1):
@@ -84,9 +107,11 @@ def parse_task(text: str, path: str = "<string>") -> Task:
             file=path,
             line=1,
             column=1,
-            source_line=_displayable(text.split("\n", 1)[0].removesuffix("\r")),
+            source_line=displayable(text.split("\n", 1)[0].removesuffix("\r")),
         )
-    formula = parse_formula(text, file=path)
+    chosen = _chosen_syntax(headers.get("syntax"), syntax, path, header_lines.get("syntax"))
+    parsed = parse(text, file=path, syntax=chosen)
+    formula = parsed.formula
     constraints = parse_name_list(
         headers.get("constraints", ""), what="constraint", file=path, line=header_lines.get("constraints")
     )
@@ -107,18 +132,21 @@ def parse_task(text: str, path: str = "<string>") -> Task:
         env=headers.get("env"),
         constraints=constraints,
         metadata=headers,
+        syntax=chosen,
+        warnings=parsed.warnings,
     )
 
 
-def read_task(path: str | Path) -> Task:
-    """Read and parse a task file.
+def read_task(path: str | Path, *, syntax: SyntaxName | None = None) -> Task:
+    """Read and parse a task file (``syntax`` as for :func:`parse_task`).
 
     Raises:
-        InputError: the file is missing, unreadable or not UTF-8.
+        InputError: the file is missing, unreadable or not UTF-8; an unknown
+            or contradictory syntax.
         ParseError: the formula is malformed, missing, or there are two.
     """
     name = str(path)
-    return parse_task(decode_task(read_bytes(path), name), name)
+    return parse_task(decode_task(read_bytes(path), name), name, syntax=syntax)
 
 
 def decode_task(data: bytes, name: str = "<stdin>") -> str:
@@ -144,7 +172,7 @@ def decode_task(data: bytes, name: str = "<stdin>") -> str:
             file=name,
             line=data[: error.start].count(b"\n") + 1,
             column=column,
-            source_line=_displayable(shown.removesuffix("\r")),
+            source_line=displayable(shown.removesuffix("\r")),
         ) from None
     if "\x00" in text:
         offset = text.index("\x00")
@@ -155,6 +183,6 @@ def decode_task(data: bytes, name: str = "<stdin>") -> str:
             file=name,
             line=text.count("\n", 0, offset) + 1,
             column=offset - start + 1,
-            source_line=_displayable(text[start : end if end >= 0 else len(text)].removesuffix("\r")),
+            source_line=displayable(text[start : end if end >= 0 else len(text)].removesuffix("\r")),
         )
     return text

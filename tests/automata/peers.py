@@ -28,6 +28,7 @@ from smc.logic.parser import parse_label
 __all__ = [
     "FiniteAutomaton",
     "mona_automaton",
+    "mona_automaton_of_text",
     "spot_automaton",
     "spot_read",
     "counterexample",
@@ -74,9 +75,14 @@ _MONA_EDGE = re.compile(r'^\s*(\d+) -> (\d+) \[label="(.*)"\];\s*$')
 
 def mona_automaton(f: Formula) -> FiniteAutomaton:
     """ltlf2dfa+MONA's DFA of ``f`` (initial state may accept the empty trace)."""
+    return mona_automaton_of_text(to_ltlf2dfa(f))
+
+
+def mona_automaton_of_text(text: str) -> FiniteAutomaton:
+    """ltlf2dfa+MONA's DFA of formula text in ltlf2dfa's own syntax."""
     from ltlf2dfa.parser.ltlf import LTLfParser
 
-    dot = LTLfParser()(to_ltlf2dfa(f)).to_dfa()
+    dot = LTLfParser()(text).to_dfa()
     accepting: set[int] = set()
     initial = None
     edges = []

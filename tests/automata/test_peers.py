@@ -4,7 +4,9 @@ For every formula of the corpus, each peer's automaton must accept exactly
 the same non-empty traces as ours (checked by a product construction, which
 reports a shortest disagreeing trace), and, determinised for non-empty
 traces and minimised, must be *identical* to ours: same number of states,
-same canonical numbering, same labels. ltlf2dfa writes a scratch file inside
+same canonical numbering, same labels. Raw state counts are not compared:
+MONA's DFAs also read the empty trace and accept it for ``G a``, ``true``
+and many more (smc's never do), so they may have one state more or less. ltlf2dfa writes a scratch file inside
 its package directory, so these tests must not run in parallel with each
 other (under pytest-xdist, use ``--dist loadfile``).
 """

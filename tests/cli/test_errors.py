@@ -58,7 +58,7 @@ def check_file(tmp_path: Path, content: str | bytes, name: str = "task.ltl"):
         ("& b", 1, 1, "missing operand before '&'"),
         ("a & b € c", 1, 7, "unexpected character '€'"),
         ("a & U", 1, 5, "'U' is an operator"),
-        ("Fa", 1, 1, "'Fa' is neither an operator nor a proposition"),
+        ("F1", 1, 1, "'F1' is neither an operator nor a proposition"),
         ("F (coffee & X F office) & G !Decoration", 1, 30, "'Decoration' is neither"),
         ("", 1, 1, "empty task file"),
         ("# name: nothing here\n", 1, 1, "comment-only task file"),
@@ -88,7 +88,8 @@ def test_bad_task_file(tmp_path: Path, text: str, line: int, column: int | None,
     [
         ("a U", 4, "an operator is missing its right operand"),
         ("a & U", 5, 'to use a proposition called U, quote it: "U"'),
-        ("G Fa", 3, "operators are separate words (write 'F a', 'G F a')"),
+        ("G Office", 3, 'proposition names start with a lower-case letter; quote any other name ("Office")'),
+        ("G F1", 3, "Spot reads F1 as a proposition"),
         ("F a G b", 5, "a task holds one formula"),
     ],
 )
@@ -193,7 +194,7 @@ def _smc_command() -> list[str]:
 @pytest.mark.parametrize(
     ("content", "message"),
     [
-        (b"G Fa\n", "'Fa' is neither an operator nor a proposition"),
+        (b"G F1\n", "'F1' is neither an operator nor a proposition"),
         (b"(" * 3 + b"a", "unbalanced parentheses"),
         (b"!" * 10_000 + b"a", "operators deep"),
         (bytes(random.Random(11).randbytes(1024)) + b"\x00", "binary file"),

@@ -161,9 +161,28 @@ def test_quoted_names_are_not_keywords() -> None:
     assert to_string(parse('"F" & "room A"')) == '"F" & "room A"'
 
 
-@pytest.mark.parametrize("text", ["Fa", "GFa", "Xa", "a Ub", "A", "Office", "F_a", "G1"])
-def test_operator_letters_are_whole_words(text: str) -> None:
-    """`Fa` is neither `F a` nor a name: names start lower-case, operators are words."""
+@pytest.mark.parametrize(
+    ("text", "reading"),
+    [
+        # Operator letters glue to what follows, as Spot's lexer reads them.
+        ("Fa", "F a"), ("GFa", "G F a"), ("Xa", "X a"), ("FGp0", "F G p0"), ("F_a", "F _a"),
+        ("Fp0 -> (!p1 U p0)", "F p0 -> (!p1 U p0)"), ("GX a", "G X a"), ("XXXX b", "X X X X b"),
+        ("GF(a)", "G F a"), ("Xor", "X or"), ("Fal", "F al"), ("G[]a", "G G a"),
+        # ... and binary ones to what follows them, where an operator may stand.
+        ("a Ub", "a U b"), ("(a)Ub", "a U b"), ("a WXb", "a W X b"), ("a Vb", "a R b"), ("a Mb", "a M b"),
+        # A glued lower-case word is one name, as everywhere.
+        ("aUb", '"aUb"'), ("fG", '"fG"'),
+        # Capitalised constants, as in Spot and ltlf2dfa.
+        ("True", "true"), ("FALSE", "false"), ("GFalse", "G false"),
+    ],
+)
+def test_glued_operator_letters(text: str, reading: str) -> None:
+    assert parse(text) is parse(reading.replace('"', ""))
+
+
+@pytest.mark.parametrize("text", ["A", "Office", "G1", "F1", "X0", "WXa", "Falsey", "Ua", "FOO", "a U1", "X[2] a"])
+def test_what_stays_ambiguous_is_an_error(text: str) -> None:
+    """Capitalised names, an operator letter before a digit (Spot reads a name), F before "alse", Spot's X[n]."""
     with pytest.raises(ParseError):
         parse(text)
 
@@ -210,7 +229,7 @@ def test_spot_agrees_on_the_table(text: str) -> None:
 @pytest.mark.parametrize(
     "text",
     ["a ~ b", "a ¬ b", "a = b", "a == b", "a - b", "a > b", "a <- b", "a <= b", "a ! b", "a X b", "a F b",
-     "a WX b", "a G b", "a -> -> b", "a U U b", "(a) (b)", "a xor", "xor a", "a ^^ b", "a >< b", "a <> b"],
+     "a G b", "a -> -> b", "a U U b", "(a) (b)", "a xor", "xor a", "a ^^ b", "a >< b", "a <> b"],
 )
 def test_only_the_documented_spellings_are_operators(text: str) -> None:
     with pytest.raises(ParseError):
