@@ -33,6 +33,7 @@ from smc.documents import Source, parse_document, syntax_of
 from smc.errors import FormatError, InputError
 from smc.fileio import read_bytes
 from smc.logic.formula import Formula, propositions
+from smc.logic.syntaxes import SyntaxName
 from smc.logic.taskfile import Task, decode_task, parse_name_list, parse_task, read_task
 from smc.machines.load import Machine, load_machine
 from smc.machines.reward import RewardMachine, reward_machine
@@ -108,37 +109,44 @@ class CompileInput:
 
 
 def task_input(task: Task) -> CompileInput:
-    """A parsed task as a compile input (its text is the provenance)."""
+    """A parsed task as a compile input (its text is the provenance, its parse warnings the first warnings)."""
     file = None if task.path.startswith("<") else task.path
-    return CompileInput(task, Source(task.text, file), file=task.path)
+    return CompileInput(task, Source(task.text, file), file=task.path, warnings=tuple(str(w) for w in task.warnings))
 
 
 def _read_text(path: str) -> str:
     return decode_task(read_bytes(path), path)
 
 
-def text_compile_input(text: str, file: str = "<formula>") -> CompileInput:
-    """A task given as text (``--formula``, or a file read from stdin)."""
-    return task_input(parse_task(text, file))
+def text_compile_input(text: str, file: str = "<formula>", *, syntax: SyntaxName | None = None) -> CompileInput:
+    """A task given as text (``--formula``, or a file read from stdin), in ``syntax`` (see :func:`parse_task`)."""
+    return task_input(parse_task(text, file, syntax=syntax))
 
 
-def read_compile_input(path: str | Path) -> CompileInput:
+def read_compile_input(path: str | Path, *, syntax: SyntaxName | None = None) -> CompileInput:
     """Read a task (``.ltl`` or any other name), a reward-machine text file (``.txt``) or a machine file.
 
     The suffix, in any case, picks the parser; a JSON/YAML file's ``schema``
-    says whether it is a DFA, a reward machine or a skill machine.
+    says whether it is a DFA, a reward machine or a skill machine. ``syntax``
+    is how a task's formula is written (see :func:`smc.logic.taskfile.parse_task`);
+    other files have no formula to read in one.
+
+    Raises:
+        InputError: ``syntax`` given for a file that is not a task.
     """
     name = str(path)
-    syntax = syntax_of(name)
-    if syntax == "rm-txt":
+    file_syntax = syntax_of(name)
+    if syntax is not None and file_syntax in ("rm-txt", "json", "yaml"):
+        raise InputError(f"--syntax applies to task files, and {name} is a machine file", file=name)
+    if file_syntax == "rm-txt":
         text = _read_text(name)
         machine, warnings = read_rm_txt(text, name)
         return CompileInput(machine, Source(text, name), file=name, warnings=tuple(warnings))
-    if syntax in ("json", "yaml"):
+    if file_syntax in ("json", "yaml"):
         loaded = load_machine(name)
         # A skill machine keeps its task's provenance; DFA and reward-machine files are their own source.
         return CompileInput(loaded, loaded.source if isinstance(loaded, SkillMachine) else None, file=name)
-    return task_input(read_task(name))
+    return task_input(read_task(name, syntax=syntax))
 
 
 def build_dfa(

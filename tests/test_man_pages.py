@@ -100,7 +100,9 @@ def test_overview_sections() -> None:
         assert header in text
     statuses = _section(text, "EXIT STATUS", "FILES")
     assert all(re.search(rf"^\s+{n}\s", statuses, flags=re.MULTILINE) for n in "012")
-    assert "Fa is neither F a nor" in " ".join(text.split())
+    assert "GFa is G F a" in " ".join(text.split())
+    for heading in ("SYNTAXES", "WARNINGS"):
+        assert re.search(rf"^{heading}$", text, flags=re.MULTILINE), heading
     commands = _section(text, "COMMANDS", "OPTIONS")
     for command in cli.commands:
         assert re.search(rf"^\s+{command}\b", commands, flags=re.MULTILINE), (

@@ -7,9 +7,10 @@ import sys
 
 import click
 
-from smc.cli.common import write_output
+from smc.cli.common import syntax_option, warn, write_output
 from smc.errors import InputError
 from smc.logic.report import check_report
+from smc.logic.syntaxes import SyntaxName
 from smc.logic.taskfile import decode_task, parse_task, read_task
 
 __all__ = ["command"]
@@ -19,22 +20,26 @@ __all__ = ["command"]
 @click.argument("task", required=False, type=click.Path(dir_okay=False, allow_dash=True))
 @click.option("-e", "--formula", "formula_text", metavar="LTL", help="Check this formula text instead of a file.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object (schema smc.check/1) on stdout.")
-def command(task: str | None, formula_text: str | None, as_json: bool) -> None:
+@syntax_option
+def command(task: str | None, formula_text: str | None, as_json: bool, syntax: SyntaxName | None) -> None:
     """Parse TASK (an .ltl file, or - for stdin) and report what it means.
 
     Prints the canonical formula, its propositions, and its class:
     syntactically co-safe (a goal), syntactically safe (an obligation), or
     neither, with what each top-level conjunct means for an episode.
+    Warns, on stderr, about text that Spot or ltlf2dfa read differently.
     """
     if (task is None) == (formula_text is None):
         raise InputError("give exactly one of TASK or --formula")
     if formula_text is not None:
-        parsed = parse_task(formula_text, "<formula>")
+        parsed = parse_task(formula_text, "<formula>", syntax=syntax)
     elif task == "-":
-        parsed = parse_task(decode_task(sys.stdin.buffer.read(), "<stdin>"), "<stdin>")
+        parsed = parse_task(decode_task(sys.stdin.buffer.read(), "<stdin>"), "<stdin>", syntax=syntax)
     else:
         assert task is not None
-        parsed = read_task(task)
+        parsed = read_task(task, syntax=syntax)
+    for warning in parsed.warnings:
+        warn(str(warning))
     report = check_report(parsed)
     if as_json:
         write_output(json.dumps(report, indent=2, ensure_ascii=False) + "\n", None)

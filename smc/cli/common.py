@@ -10,6 +10,7 @@ from rich.console import Console
 
 from smc.errors import InputError, SmcError
 from smc.fileio import atomic_writer
+from smc.logic.syntaxes import SYNTAXES, SyntaxName
 from smc.logic.taskfile import decode_task
 from smc.pipeline import CompileInput, read_compile_input, text_compile_input
 
@@ -21,6 +22,7 @@ __all__ = [
     "warn",
     "SmcClickError",
     "read_input",
+    "syntax_option",
 ]
 
 #: Everything human-facing (progress bars, warnings, tables for people) goes to
@@ -64,13 +66,26 @@ def write_output(text: str, output: str | None) -> None:
         handle.write(text)
 
 
-def read_input(task: str | None, formula_text: str | None = None) -> CompileInput:
+def syntax_option(command):  # noqa: ANN001, ANN201 - a click decorator
+    """The ``--syntax`` option of every command that reads a task."""
+    return click.option(
+        "--syntax",
+        type=click.Choice(list(SYNTAXES)),
+        default=None,
+        help="How the formula is written: smc (default), spot (X is weak, X[!] strong) or ltlf2dfa "
+        "(-> folds left, <-> below ->, U below R); a task file's '# syntax:' header may say it instead.",
+    )(command)
+
+
+def read_input(
+    task: str | None, formula_text: str | None = None, syntax: SyntaxName | None = None
+) -> CompileInput:
     """Read TASK (a file, or ``-`` for stdin) or ``--formula`` text: the input of compile and viz."""
     if (task is None) == (formula_text is None):
         raise InputError("give exactly one of TASK or --formula")
     if formula_text is not None:
-        return text_compile_input(formula_text, "<formula>")
+        return text_compile_input(formula_text, "<formula>", syntax=syntax)
     if task == "-":
-        return text_compile_input(decode_task(sys.stdin.buffer.read(), "<stdin>"), "<stdin>")
+        return text_compile_input(decode_task(sys.stdin.buffer.read(), "<stdin>"), "<stdin>", syntax=syntax)
     assert task is not None
-    return read_compile_input(task)
+    return read_compile_input(task, syntax=syntax)

@@ -18,10 +18,11 @@ from rich.table import Table
 
 from smc.automata import DEFAULT_MAX_STATES
 from smc.automata.hoa import to_hoa
-from smc.cli.common import read_input, warn, write_output
+from smc.cli.common import read_input, syntax_option, warn, write_output
 from smc.discount import DEFAULT_GAMMA
 from smc.documents import Source, syntax_of
 from smc.errors import InputError
+from smc.logic.syntaxes import SyntaxName
 from smc.machines.explain import explain
 from smc.machines.formats import dump_dfa, dump_reward_machine
 from smc.machines.rmtxt import write_rm_txt
@@ -146,6 +147,7 @@ def print_explanation(sm: SkillMachine) -> None:
     show_default=True,
     help="Stop with an error if the automaton needs more states.",
 )
+@syntax_option
 def command(
     task: str | None,
     formula_text: str | None,
@@ -159,6 +161,7 @@ def command(
     explain: bool,
     repeat: bool,
     max_states: int,
+    syntax: SyntaxName | None,
 ) -> None:
     """Compile TASK into a skill machine (default), reward machine or DFA.
 
@@ -172,7 +175,7 @@ def command(
         raise InputError("give --alphabet or --env, not both")
     if explain and emit != "sm":
         raise InputError("--explain describes skill machines; drop --emit or use --emit sm")
-    given = read_input(task, formula_text)
+    given = read_input(task, formula_text, syntax)
     alphabet = read_alphabet(alphabet_file) if alphabet_file is not None else None
     if env_name is not None:
         from smc.envs import make_env

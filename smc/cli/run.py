@@ -21,9 +21,10 @@ from rich.progress import (
 )
 from rich.table import Table
 
-from smc.cli.common import atomic_writer, stderr, warn, write_output
+from smc.cli.common import atomic_writer, stderr, syntax_option, warn, write_output
 from smc.documents import syntax_of
 from smc.errors import InputError
+from smc.logic.syntaxes import SyntaxName
 from smc.logic.taskfile import Task
 from smc.pipeline import parse_constraints, parse_names, read_compile_input
 from smc.runtime.run import RunReport, curve_facts
@@ -121,6 +122,7 @@ def _fmt(value: float | None, digits: int = 4) -> str:
               help="With --learn: save the learned Q_T(s, u, a) here.")
 @click.option("--labeller", metavar="MODULE:FUNCTION", help="Label a third-party env with this function.")
 @click.option("--propositions", "propositions_text", metavar="A,B", help="The labeller's propositions.")
+@syntax_option
 def command(
     task: str,
     env_name: str | None,
@@ -145,6 +147,7 @@ def command(
     q_path: str | None,
     labeller: str | None,
     propositions_text: str | None,
+    syntax: SyntaxName | None,
 ) -> None:
     """Run TASK (.ltl, .sm.json, or a reward-machine file) in an env, zero-shot.
 
@@ -162,7 +165,7 @@ def command(
         if value and learn_steps is None:
             raise InputError(f"{flag} needs --learn STEPS")
     _check_outputs(record_path, curve_path, q_path)  # before any work, so no output is left half done
-    given = read_compile_input(task)
+    given = read_compile_input(task, syntax=syntax)
     if env_name is None:
         env_name = given.value.env if isinstance(given.value, Task) else None
         if env_name is None:

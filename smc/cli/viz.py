@@ -30,9 +30,10 @@ import graphviz
 
 from smc.automata import DEFAULT_MAX_STATES
 from smc.canvas import Drawing, save_picture
-from smc.cli.common import atomic_writer, read_input, warn, write_output
+from smc.cli.common import atomic_writer, read_input, syntax_option, warn, write_output
 from smc.documents import syntax_of
 from smc.errors import InputError
+from smc.logic.syntaxes import SyntaxName
 from smc.machines.skill import SkillMachine
 from smc.pipeline import CompileOptions, build
 from smc.skills.protocol import require_tabular
@@ -58,6 +59,7 @@ class VizOptions:
     repeat: bool = False
     max_states: int = DEFAULT_MAX_STATES
     env: str | None = None
+    syntax: SyntaxName | None = None
 
 
 @dataclass(frozen=True)
@@ -112,7 +114,7 @@ def _draw_bundle(path: str | None, options: VizOptions) -> Figure:
 
 
 def _draw_machine(path: str | None, options: VizOptions) -> Figure:
-    given = read_input(path)
+    given = read_input(path, syntax=options.syntax)
     emit = options.emit or ("sm" if isinstance(given.value, SkillMachine) else "rm")
     compile_options = CompileOptions(max_states=options.max_states, repeat=options.repeat)
     built, given = build(emit, given, compile_options)
@@ -171,6 +173,7 @@ def _write_figure(figure: Figure, output: str | None, render_format: str | None)
 @click.option("--repeat", is_flag=True, help="Draw the repeating reward machine.")
 @click.option("--max-states", type=click.IntRange(min=1), default=DEFAULT_MAX_STATES, show_default=True,
               help="Stop with an error if the automaton needs more states.")
+@syntax_option
 def command(
     source: str | None,
     emit: str | None,
@@ -179,6 +182,7 @@ def command(
     render_format: str | None,
     repeat: bool,
     max_states: int,
+    syntax: SyntaxName | None,
 ) -> None:
     """Draw a task's machine, a skill-machine file, a bundle's value maps, or an env.
 
@@ -204,6 +208,6 @@ def command(
             render_format = suffix if suffix in RENDER_FORMATS else None
     if render_format == "png" and output in (None, "-") and sys.stdout.isatty():
         raise InputError("refusing to write a PNG to the terminal", hint="give -o FILE.png")
-    options = VizOptions(emit=emit, repeat=repeat, max_states=max_states, env=env_name)
+    options = VizOptions(emit=emit, repeat=repeat, max_states=max_states, env=env_name, syntax=syntax)
     kind = next(k for k in INPUT_KINDS if k.matches(source, options))
     _write_figure(kind.draw(source, options), output, render_format)

@@ -1,7 +1,8 @@
 """What a task means, as a document: the facts ``smc check`` reports.
 
 :func:`check_report` gathers a parsed task's canonical form (ASCII and
-Unicode), propositions, constraints and syntactic class, with a sentence per
+Unicode), propositions, constraints, the syntax it was read in and the
+warnings its text deserves, and its syntactic class, with a sentence per
 top-level conjunct, as the ``smc.check/1`` document (``man smc-check``).
 """
 
@@ -31,6 +32,8 @@ def check_report(task: Task) -> dict[str, Any]:
         "unicode": to_unicode(task.formula),
         "propositions": list(propositions(task.formula)),
         "constraints": list(task.constraints),
+        "syntax": task.syntax,
+        "warnings": [str(w) for w in task.warnings],
         "class": classification.fragment,
         "conjuncts": [
             {"formula": text, "class": fragment, "meaning": meaning}

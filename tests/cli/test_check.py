@@ -62,6 +62,8 @@ SCHEMA_FIELDS = {
     "unicode": str,
     "propositions": list,
     "constraints": list,
+    "syntax": str,
+    "warnings": list,
     "class": str,
     "conjuncts": list,
     "explanation": str,
@@ -84,6 +86,8 @@ def test_json_report() -> None:
         "unicode": "◇(coffee ∧ ○◇office) ∧ □¬decoration",
         "propositions": ["coffee", "office", "decoration"],
         "constraints": ["decoration"],
+        "syntax": "smc",
+        "warnings": [],
         "class": "neither",
         "conjuncts": [
             {"formula": "F (coffee & X F office)", "class": "co-safe",
@@ -150,3 +154,69 @@ def test_real_process() -> None:
     )
     assert result.returncode == 0 and result.stderr == ""
     assert json.loads(result.stdout)["schema"] == "smc.check/1"
+
+
+# -- other tools' syntaxes, and their differences -------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("option", "header", "formula", "reading"),
+    [
+        ("spot", None, "X a & GFb", "WX a & G F b"),  # Spot's LTLf X is weak
+        ("spot", None, "X[!] a", "X a"),
+        (None, "spot", "X a", "WX a"),
+        ("ltlf2dfa", None, "a -> b -> c", "(a -> b) -> c"),
+        (None, "ltlf2dfa", "a R b U c", "(a R b) U c"),
+        ("ltlf2dfa", "ltlf2dfa", "F(a & last)", "F (a & WX false)"),
+        (None, None, "X a", "X a"),
+        ("smc", None, "GFa", "G F a"),
+    ],
+)
+def test_syntax_option_and_header(tmp_path: Path, option: str | None, header: str | None, formula: str,
+                                  reading: str) -> None:
+    path = tmp_path / "t.ltl"
+    path.write_text((f"# syntax: {header}\n" if header else "") + formula + "\n")
+    result = run("check", "--json", str(path), *(["--syntax", option] if option else []))
+    assert result.exit_code == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["formula"] == reading and report["syntax"] == (option or header or "smc")
+
+
+def test_header_and_option_must_agree(tmp_path: Path) -> None:
+    path = tmp_path / "t.ltl"
+    path.write_text("# name: t\n# syntax: spot\nX a\n")
+    result = run("check", str(path), "--syntax", "ltlf2dfa")
+    assert result.exit_code == 2
+    assert result.stderr.splitlines()[0] == (
+        f"smc: error: {path}:2: the file says '# syntax: spot' but syntax 'ltlf2dfa' was asked for"
+    )
+    path.write_text("# syntax: lydia\nX a\n")
+    assert run("check", str(path)).stderr.startswith(
+        f"smc: error: {path}:1: unknown syntax 'lydia'; expected one of smc, spot, ltlf2dfa"
+    )
+
+
+def test_warnings_go_to_stderr_and_into_the_json(tmp_path: Path) -> None:
+    result = run("check", "-e", "a -> b -> c | X (G faLse)")
+    assert result.exit_code == 0
+    lines = result.stderr.splitlines()
+    assert lines[0].startswith("smc: warning: <formula>:1:8: 'f1 -> f2 -> f3' groups differently in other tools")
+    assert lines[1].startswith("smc: warning: <formula>:1:20: 'faLse' is a proposition here")
+    report = json.loads(run("check", "--json", "-e", "a -> b -> c").stdout)
+    assert report["warnings"] == [
+        "<formula>:1:8: 'f1 -> f2 -> f3' groups differently in other tools: Spot (and smc's default syntax) "
+        "reads f1 -> (f2 -> f3), ltlf2dfa and flloat read (f1 -> f2) -> f3; add parentheses"
+    ]
+    assert json.loads(run("check", "--json", str(COFFEE)).stdout)["warnings"] == []
+
+
+def test_compile_and_run_take_the_syntax_too(tmp_path: Path) -> None:
+    strong = json.loads(run("compile", "-e", "F (a & X b)", "--emit", "dfa").stdout)
+    weak = json.loads(run("compile", "-e", "F (a & X b)", "--emit", "dfa", "--syntax", "spot").stdout)
+    assert strong["formula"] == "F (a & X b)" and weak["formula"] == "F (a & WX b)"
+    result = run("compile", "-e", "a -> b -> c", "--emit", "dfa")
+    assert "groups differently in other tools" in result.stderr
+    machine = tmp_path / "m.txt"
+    machine.write_text("0\n[1]\n(0,1,'a',ConstantRewardFunction(1))\n(0,0,'!a',ConstantRewardFunction(0))\n")
+    refused = run("compile", str(machine), "--syntax", "spot")
+    assert refused.exit_code == 2 and "--syntax applies to task files" in refused.stderr
