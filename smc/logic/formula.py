@@ -91,7 +91,7 @@ class Formula:
         # The table's own dict of weak references: WeakValueDictionary.get is
         # Python code, and parsing a megabyte makes hundreds of thousands of
         # look-ups (a dead reference reads as absent, as get would say).
-        ref = cls._table.data.get(key)
+        ref = cls._table.data.get(key)  # type: ignore[attr-defined]
         if ref is not None:
             node = ref()
             if node is not None:

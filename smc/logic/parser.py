@@ -26,6 +26,7 @@ import re
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 from smc.errors import InputError, ParseError
 from smc.logic import boolexpr as bx
@@ -170,13 +171,14 @@ class _Chain:
 
     __slots__ = ("op", "parts", "offset")
 
-    def __init__(self, op: str, left: object, right: object, offset: int) -> None:
+    def __init__(self, op: str, left: Any, right: Any, offset: int) -> None:
         self.op = op
         self.offset = offset
-        self.parts = (left, right)
+        self.parts: tuple[Any, Any] = (left, right)
 
 
-def _flatten(chain: _Chain) -> list:
+def _flatten(chain: _Chain) -> list[Any]:
+    """The operands of a chain: its parts, and their parts where they are chains of the same operator."""
     operands: list = []
     stack: list = [chain]
     while stack:  # iterative: left-nested chains nest as deep as they are long
@@ -206,10 +208,10 @@ class _FormulaReader:
         """The node for a stack value: itself, or a pending chain built now."""
         if value.__class__ is not _Chain:
             return value  # type: ignore[return-value]
-        chain: _Chain = value  # type: ignore[assignment]
+        chain: _Chain = value
         left, right = chain.parts
         if left.__class__ is not _Chain and right.__class__ is not _Chain and chain.op in ("&", "|"):
-            operands = [left, right]  # the common two-operand chain, without the walk
+            operands: list[Formula] = [left, right]  # the common two-operand chain, without the walk
         else:
             operands = _flatten(chain)  # a chain links only chains of its own operator
         if chain.op == "&":
@@ -266,17 +268,17 @@ class _FormulaReader:
                     match = operand_match(text, position)
                     if match is None:
                         raise self.bad_operand(self.token_start(position))
-                    kind = match.lastgroup
+                    kind = match.lastgroup  # type: ignore[assignment]
                     end = match.end()
                     word = ""
                 if kind == "NAME":
-                    word = word or match.group(kind)
+                    word = word or match.group(kind)  # type: ignore[union-attr]
                     node = names.get(word)
                     if node is None:
                         node = names[word] = self.proposition("NAME", word, position)
                     operands.append(node)
                     break
-                op = prefix.get(kind)  # type: ignore[arg-type]
+                op = prefix.get(kind)
                 if op is not None:
                     operators.append((kind, LEVEL_PREFIX, "right", op, position))
                 elif kind == "LPAR":
@@ -285,13 +287,13 @@ class _FormulaReader:
                     chains.append((implications, temporal))
                 elif kind in constants:
                     if kind == "LAST" or kind == "END":
-                        self.keyword_seen(kind, word or match.group(kind), position)
-                    operands.append(constants[kind])  # type: ignore[index]
+                        self.keyword_seen(kind, word or match.group(kind), position)  # type: ignore[union-attr]
+                    operands.append(constants[kind])
                     if spot:
                         self.spot_after_constant(end)
                     break
                 elif kind == "QUOTED":
-                    operands.append(self.proposition("QUOTED", word or match.group(kind), position))
+                    operands.append(self.proposition("QUOTED", word or match.group(kind), position))  # type: ignore[union-attr]
                     break
                 else:  # EOF
                     raise self.missing_operand_at_end(operands, operators)
@@ -302,8 +304,8 @@ class _FormulaReader:
                 match = operator_match(text, position)
                 if match is None:
                     raise self.bad_operator(self.token_start(position))
-                kind = match.lastgroup
-                found = binary.get(kind)  # type: ignore[arg-type]
+                kind = match.lastgroup  # type: ignore[assignment]
+                found = binary.get(kind)
                 # Reduce what binds tighter than this operator; a ')' or the
                 # end (level 0) reduces everything down to an open parenthesis.
                 level, associativity, op, group = found if found is not None else (0, "left", "", 0)
@@ -497,7 +499,7 @@ def _unexpected_text(text: str, offset: int, syntax: Syntax) -> _Failure:
         start = offset
         while start > 0 and text[start - 1] in "FGX":  # glued operator letters belong to the word
             start -= 1
-        word = text[start:offset] + _UPPER_WORD.match(text, offset).group()
+        word = text[start:offset] + _UPPER_WORD.match(text, offset).group()  # type: ignore[union-attr]
         hint = (
             f'proposition names start with a lower-case letter; quote any other name ("{word}")'
             if syntax.name == "smc" else f'quote a name that {syntax.name} does not read as one ("{word}")'
