@@ -1,0 +1,96 @@
+"""The one evaluation every method is measured by.
+
+From every start state of the env and, with several tasks, for every task,
+run the method's greedy policy (or an epsilon-greedy one, Table B.1's
+per-episode evaluation exploration) for at most ``eval_max_steps`` steps,
+and average the discounted returns over the start states. Dividing by the
+task's optimum (:attr:`~smc.baselines.product.TaskProduct.optimum`) gives
+the normalised return curves are plotted in.
+
+All agents of all seeds step in lockstep. Agents that finish drop out; on a
+deterministic model a greedy policy that revisits a state it was in before
+loops for ever, so such agents are stopped as soon as Brent's cycle check
+sees the repeat (one comparison per step), instead of running to the cap.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from smc.baselines.product import TaskProduct
+
+if TYPE_CHECKING:
+    from smc.baselines.learner import Learner, LearningConfig
+
+__all__ = ["evaluate", "normalised"]
+
+
+def evaluate(
+    policy: Learner,
+    product: TaskProduct,
+    rows: int,
+    config: LearningConfig,
+    streams: Sequence[np.random.Generator] = (),
+) -> tuple[np.ndarray, np.ndarray]:
+    """Mean discounted return and success rate of ``policy`` per seed row and task, both ``(rows, T)``.
+
+    ``streams`` (one generator per row) supply the exploration draws when
+    ``config.eval_epsilon`` is positive; each row draws the same numbers
+    whatever the other rows do.
+    """
+    n_starts, n_tasks = len(product.starts), product.n_tasks
+    per_row = n_tasks * n_starts
+    row = np.repeat(np.arange(rows), per_row)
+    task = np.tile(np.repeat(np.arange(n_tasks), n_starts), rows)
+    s = np.tile(product.starts, rows * n_tasks)
+    u = product.initials[task]
+    c = np.zeros_like(s)
+    option = np.full_like(s, -1)
+    total = np.zeros(len(s))
+    succeeded = np.zeros(len(s), dtype=bool)
+    index = np.arange(len(s))  # which agent each live entry is
+    explore = config.eval_epsilon > 0
+    check_cycles = product.deterministic and not explore
+    seen = np.full(len(s), -1, dtype=np.int64)
+    n_states, n_machine, n_violated = product.n_states, product.n_machine, product.space.size
+    discount = 1.0
+    gamma = product.gamma
+    for step in range(config.eval_max_steps):
+        if not len(index):
+            break
+        a, option = policy.greedy(row, s, u, c, option)
+        if explore:
+            draws = np.concatenate([g.random((per_row, 3)) for g in streams])[index]
+            random_action = np.minimum((draws[:, 1] * product.n_actions).astype(np.int64), product.n_actions - 1)
+            a = np.where(draws[:, 0] < config.eval_epsilon, random_action, a)
+            s2 = product.sample(s, a, draws[:, 2])
+        else:
+            s2 = product.sample(s, a, np.zeros(len(s)))
+        u2 = product.next_machine[s2, u]
+        total[index] += discount * product.reward[s2, u]
+        discount *= gamma
+        succeeded[index] |= product.accepting[u2]
+        bits = product.constraint_bits
+        c = product.space.stage_step(c, bits[s], bits[s2], u2 == u)
+        option = np.where(u2 == u, option, -1)
+        live = ~product.ends[s2, u2]
+        if check_cycles:
+            key = ((s2 * n_machine + u2) * n_violated + c) * (1 << 16) + option + 1
+            live &= key != seen
+            if step & (step + 1) == 0:  # steps 0, 1, 3, 7, ...: Brent's powers of two
+                seen = key
+            seen = seen[live]
+        row, s, u, c, option, index = row[live], s2[live], u2[live], c[live], option[live], index[live]
+    returns = total.reshape(rows, n_tasks, n_starts).mean(axis=2)
+    success = succeeded.reshape(rows, n_tasks, n_starts).mean(axis=2)
+    return returns, success
+
+
+def normalised(returns: np.ndarray, product: TaskProduct) -> np.ndarray:
+    """Returns ``(..., T)`` divided by each task's optimum (tasks with optimum 0 give 0)."""
+    optimum = product.optimum
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(optimum > 0, returns / np.where(optimum > 0, optimum, 1.0), 0.0)
