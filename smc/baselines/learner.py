@@ -114,7 +114,7 @@ class Curves:
 
 
 def generators(seeds: Sequence[int], spawn_key: tuple[int, ...] = ()) -> list[np.random.Generator]:
-    """One generator per seed; ``spawn_key`` (1,) gives the evaluation's streams, independent of learning's."""
+    """One generator per seed; a ``spawn_key`` gives streams independent of learning's (the evaluations')."""
     return [np.random.default_rng(np.random.SeedSequence(int(s), spawn_key=spawn_key)) for s in seeds]
 
 
@@ -156,7 +156,11 @@ def epsilon_greedy(
 
 
 class Learner(Protocol):
-    """What a method does at each point of :func:`train` (every array has one entry per row)."""
+    """What a method does at each point of :func:`train` (every array has one entry per row).
+
+    A learner whose policy reads the violated-constraint index ``c`` (QL-SM)
+    sets ``tracks_constraints = True``; others get ``c = 0`` throughout.
+    """
 
     def start_episodes(self, fresh: np.ndarray) -> None:
         """Rows where ``fresh`` is true begin a new episode."""
@@ -205,13 +209,15 @@ def train(
 
     rows = len(seeds)
     streams = SeedStreams(seeds)
-    eval_streams = generators(seeds, spawn_key=(1,))
     points = config.evaluation_steps()
     returns = np.zeros((rows, len(points), product.n_tasks))
     success = np.zeros_like(returns)
 
     def measure(index: int) -> None:
-        returns[:, index], success[:, index] = evaluate(learner, product, rows, config, eval_streams)
+        # Each evaluation has its own streams, so how long one row's evaluation
+        # runs never shifts another row's draws.
+        streams = generators(seeds, spawn_key=(1, index)) if config.eval_epsilon > 0 else ()
+        returns[:, index], success[:, index] = evaluate(learner, product, rows, config, streams)
 
     measure(0)
     s = np.zeros(rows, dtype=np.int64)
@@ -219,7 +225,11 @@ def train(
     c = np.zeros(rows, dtype=np.int64)
     t = np.zeros(rows, dtype=np.int64)
     fresh = np.ones(rows, dtype=bool)
-    n_starts, n_tasks = len(product.starts), product.n_tasks
+    n_starts, n_tasks, n_machine = len(product.starts), product.n_tasks, product.n_machine
+    # Flat views: one gather per table and step instead of a two-index one.
+    next_machine, reward, ends = product.next_machine.ravel(), product.reward.ravel(), product.ends.ravel()
+    bits = product.constraint_bits
+    tracks_constraints = getattr(learner, "tracks_constraints", False)
     next_point = 1
     for step in range(1, config.steps + 1):
         draws = streams.next()
@@ -233,11 +243,12 @@ def train(
             learner.start_episodes(fresh)
         a = learner.act(s, u, c, draws)
         s2 = product.sample(s, a, draws[:, 2])
-        u2 = product.next_machine[s2, u]
-        ended = product.ends[s2, u2]
-        learner.update(s, u, a, s2, u2, product.reward[s2, u], ended)
-        bits = product.constraint_bits
-        c = product.space.stage_step(c, bits[s], bits[s2], u2 == u)
+        move = s2 * n_machine + u
+        u2 = next_machine[move]
+        ended = ends[s2 * n_machine + u2]
+        learner.update(s, u, a, s2, u2, reward[move], ended)
+        if tracks_constraints:
+            c = product.space.stage_step(c, bits[s], bits[s2], u2 == u)
         t += 1
         fresh = ended | (t >= config.max_episode_steps)
         s, u = s2, u2

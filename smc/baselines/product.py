@@ -140,7 +140,7 @@ class TaskProduct:
     def sample(self, s: np.ndarray, a: np.ndarray, draw: np.ndarray) -> np.ndarray:
         """Next env states for ``(s, a)`` given uniform draws in [0, 1)."""
         if self.deterministic:
-            return self.successors[s, a, 0]
+            return self.successors.ravel()[s * self.n_actions + a]
         cumulative = np.cumsum(self.probabilities[s, a], axis=-1)
         k = np.minimum((cumulative <= draw[..., None]).sum(axis=-1), self.successors.shape[2] - 1)
         return self.successors[s, a, k]
@@ -190,7 +190,8 @@ def task_product(
         "constraint_bits": space.bits_table(model.labels),
         "optimum": optimum,
     }
-    for array in arrays.values():
+    for name, array in arrays.items():
+        arrays[name] = array = np.ascontiguousarray(array)  # flat views in the learners' inner loop
         array.setflags(write=False)
     return TaskProduct(
         names=names, gamma=gamma, deterministic=product.successors.shape[2] == 1, space=space, **arrays

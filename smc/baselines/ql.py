@@ -53,6 +53,7 @@ class QLearning:
         self._flat = self.q.reshape(-1, product.n_actions)
         self._row_base = np.arange(rows) * product.n_states * product.n_machine
         self._prior = None if prior is None else prior.reshape(-1, product.n_actions)
+        self.tracks_constraints = prior is not None
 
     def keys(self, rows: np.ndarray, s: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Indices into the flattened table of ``(row, s, u)``."""
