@@ -7,7 +7,7 @@ import sys
 import click
 
 from smc._version import __version__
-from smc.cli import check, envs, train
+from smc.cli import bench, check, envs, train
 from smc.cli import compile as compile_cmd
 from smc.cli import run as run_cmd
 from smc.cli import viz as viz_cmd
@@ -81,6 +81,7 @@ cli.add_command(viz_cmd.command)
 cli.add_command(envs.command)
 cli.add_command(train.command)
 cli.add_command(run_cmd.command)
+cli.add_command(bench.command)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -1,0 +1,140 @@
+"""The methods ``smc bench`` compares, and the experiment they all run on.
+
+:func:`experiment_context` builds what every method of one experiment
+shares (the env's model, the tasks' skill machines compiled for it by the
+pipeline, the shipped bundle, the product with its optimum); it is cached
+per process, so a worker builds it once however many runs it gets.
+
+* ``sm``: the skill machine zero-shot (no learning: its curve is flat);
+* ``ql-sm``: Q-learning with the skill machine in the behaviour policy
+  (Algorithm 11);
+* ``ql``, ``crm``, ``hrm``, ``rs``: the baselines of :mod:`smc.baselines`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from smc.baselines import (
+    CounterfactualQLearning,
+    HierarchicalRM,
+    Learner,
+    LearningConfig,
+    QLearning,
+    ShapedQLearning,
+    TaskProduct,
+    task_product,
+)
+from smc.bench.suites import suite
+from smc.envs import make_env, model_of
+from smc.errors import InputError
+from smc.pipeline import skill_machine_for_env, text_compile_input
+from smc.runtime.fewshot import skill_value_table
+from smc.skills import default_bundle, load_bundle
+from smc.skills.protocol import require_tabular
+
+__all__ = ["METHODS", "ExperimentContext", "Method", "ZeroShot", "experiment_context", "method"]
+
+
+@dataclass(frozen=True, eq=False)
+class ExperimentContext:
+    """What every method of one experiment runs on.
+
+    Attributes:
+        product: the env and tasks (with the optimum).
+        skill_values: the skill machines' composed skill values, float
+            ``(U, S, K, A)`` over the product's machine states.
+        bundle: the bundle the skill machines run on.
+    """
+
+    product: TaskProduct
+    skill_values: np.ndarray
+    bundle: str
+
+
+@lru_cache(maxsize=8)
+def experiment_context(suite_name: str, experiment_name: str) -> ExperimentContext:
+    """Build (once per process) the product of an experiment's env and tasks, and its skill values."""
+    experiment = suite(suite_name).experiment(experiment_name)
+    env = make_env(experiment.env)
+    model = model_of(env)
+    if model is None:
+        raise InputError(f"{experiment.env} has no tabular model to benchmark on")
+    bundle = default_bundle(experiment.env)
+    primitives = require_tabular(load_bundle(bundle, env), "smc bench")
+    machines = []
+    for task in experiment.tasks:
+        sm, _ = skill_machine_for_env(
+            text_compile_input(task.text, task.file), env,
+            bundle_constraints=primitives.constraints, gamma=primitives.gamma,
+        )
+        machines.append(sm)
+    product = task_product(
+        model, machines, primitives.gamma, names=[t.name for t in experiment.tasks], constraints=primitives.constraints
+    )
+    skill_values = np.concatenate([skill_value_table(sm, primitives) for sm in machines])
+    skill_values.setflags(write=False)
+    return ExperimentContext(product=product, skill_values=skill_values, bundle=bundle.name)
+
+
+class ZeroShot:
+    """The skill machine's own greedy policy (``sm``): acts on its composed skills, learns nothing."""
+
+    tracks_constraints = True
+
+    def __init__(self, context: ExperimentContext) -> None:
+        product = context.product
+        self._actions = context.skill_values.argmax(axis=-1).ravel()  # (U * S * K,)
+        self._shape = (product.n_states, product.space.size)
+
+    def greedy(
+        self, rows: np.ndarray, s: np.ndarray, u: np.ndarray, c: np.ndarray, option: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        n_states, n_violated = self._shape
+        return self._actions[(u * n_states + s) * n_violated + c], option
+
+
+@dataclass(frozen=True)
+class Method:
+    """A method ``smc bench`` runs: its name, what it is, and how to build its learner (None: it learns nothing)."""
+
+    name: str
+    label: str
+    description: str
+    build: Callable[[ExperimentContext, int, LearningConfig], Learner] | None
+
+
+def _ql_sm(context: ExperimentContext, rows: int, config: LearningConfig) -> Learner:
+    product = context.product
+    return QLearning(product, rows, config, prior=(1.0 - product.gamma) * context.skill_values)
+
+
+METHODS: dict[str, Method] = {
+    m.name: m
+    for m in (
+        Method("sm", "SM", "skill machine, zero-shot (no learning)", None),
+        Method("ql-sm", "QL-SM", "Q-learning with the skill machine in the behaviour policy (Algorithm 11)", _ql_sm),
+        Method("ql", "QL", "Q-learning on the product MDP", lambda c, rows, cfg: QLearning(c.product, rows, cfg)),
+        Method("crm", "CRM", "counterfactual experiences for reward machines",
+               lambda c, rows, cfg: CounterfactualQLearning(c.product, rows, cfg)),
+        Method("hrm", "HRM", "hierarchical reward machines (an option per edge)",
+               lambda c, rows, cfg: HierarchicalRM(c.product, rows, cfg)),
+        Method("rs", "RS", "Q-learning with reward shaping from the machine's values",
+               lambda c, rows, cfg: ShapedQLearning(c.product, rows, cfg)),
+    )
+}
+
+
+def method(name: str) -> Method:
+    """The method called ``name``.
+
+    Raises:
+        InputError: there is none.
+    """
+    if name not in METHODS:
+        raise InputError(f"no method {name!r} (known: {', '.join(METHODS)})")
+    return METHODS[name]

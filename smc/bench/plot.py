@@ -1,0 +1,74 @@
+"""Learning curves in the thesis' layout: one panel per experiment, one line per method.
+
+Each line is the mean normalised return over seeds (return / optimum, the
+mean over the experiment's tasks) with its 95% interval shaded, as Figure
+9.8 draws them (it shades one standard deviation). matplotlib is an
+optional extra (``pip install 'smc[plot]'``): the benchmark's data and table
+do not need it, and the core install stays small.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+from smc.bench.methods import method
+from smc.bench.results import TARGET, Summary
+from smc.bench.suites import suite
+from smc.errors import InputError
+from smc.fileio import atomic_writer
+
+__all__ = ["COLOURS", "plot_summaries"]
+
+#: One colour per method, the same in every figure.
+COLOURS = {"sm": "#1f77b4", "ql-sm": "#d62728", "ql": "#7f7f7f", "crm": "#2ca02c", "hrm": "#9467bd",
+           "rs": "#ff7f0e", "planner": "#8c564b"}
+
+
+def plot_summaries(summaries: Sequence[Summary], suite_name: str, paths: Sequence[str | Path]) -> None:
+    """Draw ``summaries`` and write the figure to each of ``paths`` (``.png`` or ``.svg``), atomically.
+
+    Raises:
+        InputError: matplotlib is not installed, or a path has another suffix.
+    """
+    formats = []
+    for path in paths:
+        suffix = Path(path).suffix.lower().lstrip(".")
+        if suffix not in ("png", "svg"):
+            raise InputError(f"cannot draw {path}: the figure is written as .png or .svg")
+        formats.append(suffix)
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        from matplotlib import pyplot
+    except ImportError:
+        raise InputError("the plot needs matplotlib", hint="pip install 'smc[plot]'") from None
+    chosen = suite(suite_name)
+    experiments = [e for e in chosen.experiments if any(s.experiment == e.name for s in summaries)]
+    figure, axes = pyplot.subplots(1, len(experiments), figsize=(4.2 * len(experiments), 3.6), squeeze=False,
+                                   sharey=True)
+    for axis, experiment in zip(axes[0], experiments):
+        for summary in (s for s in summaries if s.experiment == experiment.name):
+            colour = COLOURS.get(summary.method)
+            label = method(summary.method).label
+            zero_shot = method(summary.method).build is None  # flat: dashed, on top of what starts from it
+            axis.plot(summary.steps, summary.mean, color=colour, label=label, linewidth=1.4,
+                      linestyle="--" if zero_shot else "-", zorder=3 if zero_shot else 2)
+            axis.fill_between(summary.steps, summary.mean - summary.half_width, summary.mean + summary.half_width,
+                              color=colour, alpha=0.2, linewidth=0)
+        axis.axhline(TARGET, color="black", linestyle=":", linewidth=0.8)
+        axis.set_title(experiment.title, fontsize=10)
+        axis.set_xlabel("steps")
+        axis.ticklabel_format(axis="x", style="sci", scilimits=(0, 0))
+        axis.set_ylim(-0.05, 1.08)
+        axis.grid(alpha=0.3)
+    axes[0][0].set_ylabel("return / optimal")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    figure.legend(handles, labels, loc="lower center", ncol=len(labels), frameon=False)
+    figure.suptitle(f"smc bench {suite_name} ({chosen.figure} of the thesis)", fontsize=11)
+    figure.tight_layout(rect=(0, 0.08, 1, 0.95))
+    for path, fmt in zip(paths, formats):
+        with atomic_writer(path, "wb") as handle:
+            figure.savefig(handle, format=fmt, dpi=110)
+    pyplot.close(figure)

@@ -1,0 +1,109 @@
+"""``smc bench`` as one call: run the grid, write the data, the table and the figure.
+
+:func:`run_bench` runs what is missing of a :class:`~smc.bench.runner.BenchConfig`
+(resuming from ``OUT/runs``), then writes, atomically:
+
+* ``OUT/results.jsonl`` and ``OUT/results.csv``: one row per (method,
+  experiment, task, seed, step) (:data:`~smc.bench.results.ROW_SCHEMA`);
+* ``OUT/summary.json``: per (experiment, method) the first and final mean
+  normalised return, the steps to 95% of the optimum, the seeds that get
+  there, the learning steps per second;
+* ``OUT/table.md``: the same as a Markdown table;
+* ``OUT/SUITE.png`` and ``OUT/SUITE.svg``: the learning curves (needs the
+  ``plot`` extra; without it a warning says what to install).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from smc.bench.methods import method
+from smc.bench.results import TARGET, Summary, csv_text, jsonl_text, rows, summarise
+from smc.bench.runner import BenchConfig, Run, Unit, run_grid
+from smc.errors import InputError
+from smc.fileio import atomic_writer
+
+__all__ = ["BenchReport", "markdown_table", "run_bench"]
+
+
+@dataclass(frozen=True)
+class BenchReport:
+    """What a benchmark produced: its runs, their summaries, the files written, and warnings."""
+
+    config: BenchConfig
+    runs: tuple[Run, ...]
+    summaries: tuple[Summary, ...]
+    files: tuple[Path, ...]
+    warnings: tuple[str, ...] = field(default=())
+
+    def to_json(self) -> dict:
+        return {"schema": "smc.bench-summary/1", "suite": self.config.suite, "seeds": len(self.config.seeds),
+                "steps": self.config.learning.steps, "eval_every": self.config.learning.eval_every,
+                "summaries": [s.to_json() for s in self.summaries]}
+
+
+def _shown(value: float | None, spec: str) -> str:
+    return "-" if value is None else format(value, spec)
+
+
+def markdown_table(summaries: Sequence[Summary]) -> str:
+    """The summary table in Markdown (what the README shows)."""
+    lines = [
+        f"| experiment | method | seeds | first evaluation | final | steps to {TARGET:.0%} | seeds reaching "
+        f"{TARGET:.0%} | steps/s |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for s in summaries:
+        reached = "never" if s.steps_to_target is None else f"{s.steps_to_target:,}"
+        lines.append(
+            f"| {s.experiment} | {method(s.method).label} | {s.seeds} | {s.initial:.3f} | {s.final:.3f} | {reached} | "
+            f"{s.seeds_reaching}/{s.seeds} | {_shown(s.steps_per_second, ',.0f')} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def run_bench(
+    config: BenchConfig,
+    out: str | Path,
+    *,
+    jobs: int = 1,
+    backend: str = "local",
+    address: str | None = None,
+    force: bool = False,
+    seeds_per_unit: int | None = None,
+    plot: bool = True,
+    on_unit: Callable[[Unit, int], None] | None = None,
+) -> BenchReport:
+    """Run ``config`` into ``out`` and write its data, summary, table and figure (see the module docstring)."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    runs = run_grid(config, out, jobs=jobs, backend=backend, address=address, force=force,
+                    seeds_per_unit=seeds_per_unit, on_unit=on_unit)
+    summaries = summarise(runs)
+    table = rows(runs)
+    report = BenchReport(config, tuple(runs), tuple(summaries), ())
+    texts = {
+        "results.jsonl": jsonl_text(table),
+        "results.csv": csv_text(table),
+        "summary.json": json.dumps(report.to_json(), indent=2) + "\n",
+        "table.md": markdown_table(summaries),
+    }
+    files = []
+    for name, text in texts.items():
+        with atomic_writer(out / name) as handle:
+            handle.write(text)
+        files.append(out / name)
+    warnings = []
+    if plot:
+        from smc.bench.plot import plot_summaries
+
+        pictures = [out / f"{config.suite}.png", out / f"{config.suite}.svg"]
+        try:
+            plot_summaries(summaries, config.suite, pictures)
+            files.extend(pictures)
+        except InputError as error:
+            warnings.append(f"no figure: {error.message}" + (f" ({error.hint})" if error.hint else ""))
+    return BenchReport(config, tuple(runs), tuple(summaries), tuple(files), tuple(warnings))

@@ -1,0 +1,117 @@
+"""``smc bench``: the thesis' office experiments, smc against the reward-machine baselines."""
+
+from __future__ import annotations
+
+import json
+
+import click
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from smc.baselines import LearningConfig
+from smc.bench import METHODS, SUITES, BenchConfig, run_bench
+from smc.bench.methods import method
+from smc.bench.results import TARGET
+from smc.bench.runner import BACKENDS, Unit
+from smc.cli.common import stderr, warn
+from smc.errors import InputError
+from smc.pipeline import parse_names
+
+__all__ = ["command"]
+
+_DEFAULTS = LearningConfig()
+
+
+def _names(text: str | None, known: tuple[str, ...], default: tuple[str, ...], option: str) -> tuple[str, ...]:
+    if text is None:
+        return default
+    names = parse_names(text, what="name", option=option)
+    for name in names:
+        if name not in known:
+            raise InputError(f"{option}: unknown name {name!r} (known: {', '.join(known)})")
+    return names
+
+
+@click.command("bench")
+@click.argument("suite_name", metavar="SUITE", type=click.Choice(sorted(SUITES)))
+@click.option("--methods", "methods_text", metavar="LIST",
+              help=f"Comma-separated methods (default all: {','.join(METHODS)}).")
+@click.option("--tasks", "tasks_text", metavar="LIST",
+              help="Comma-separated experiments (office: all,1,2,3,4, default all,1,3,4; office-sink: 1,2).")
+@click.option("--seeds", type=click.IntRange(min=1), default=25, show_default=True, help="Seeds 0..N-1 per run.")
+@click.option("--steps", type=click.IntRange(min=0), default=_DEFAULTS.steps, show_default=True,
+              help="Learning steps per run (the thesis' budget).")
+@click.option("--eval-every", type=click.IntRange(min=1), default=_DEFAULTS.eval_every, show_default=True,
+              help="Evaluate every K steps.")
+@click.option("--epsilon", type=float, default=_DEFAULTS.epsilon, show_default=True, help="Training exploration.")
+@click.option("--eval-epsilon", type=float, default=_DEFAULTS.eval_epsilon, show_default=True,
+              help="Evaluation exploration (0: greedy; the thesis' Table B.1 says 0.1).")
+@click.option("--learning-rate", type=float, default=None, help="Step size (default 1.0 on deterministic envs).")
+@click.option("--jobs", "-j", type=click.IntRange(min=1), default=1, show_default=True,
+              help="Worker processes on this machine.")
+@click.option("--backend", type=click.Choice(BACKENDS), default="local", show_default=True,
+              help="Run here (joblib) or on a Ray cluster (needs smc[ray]).")
+@click.option("--address", metavar="ADDRESS", help="Ray cluster address (default: RAY_ADDRESS, else a local Ray).")
+@click.option("--seeds-per-job", type=click.IntRange(min=1), default=None,
+              help="Seeds per unit of work (default: all of a run's seeds together, vectorised).")
+@click.option("-o", "--out", "out", metavar="DIR", default=None, help="Results directory [default: bench-SUITE].")
+@click.option("--force", is_flag=True, help="Run everything again, even runs already stored in DIR.")
+@click.option("--no-plot", is_flag=True, help="Do not draw the figure.")
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON on stdout.")
+def command(
+    suite_name: str, methods_text: str | None, tasks_text: str | None, seeds: int, steps: int, eval_every: int,
+    epsilon: float, eval_epsilon: float, learning_rate: float | None, jobs: int, backend: str, address: str | None,
+    seeds_per_job: int | None, out: str | None, force: bool, no_plot: bool, as_json: bool,
+) -> None:
+    """Reproduce the thesis' office experiments: SM, QL-SM and the baselines QL, CRM, HRM, RS.
+
+    \b
+    smc bench office        Figure 9.8: tasks 1-4 together (one drawn per episode), tasks 1, 3, 4 alone
+    smc bench office-sink   Figures 9.10 and 9.11: one coffee cell absorbing
+
+    Every method learns with the same hyper-parameters (thesis Table B.1:
+    epsilon 0.5, gamma 0.9) and is measured the same way: every K steps,
+    the greedy policy's discounted return from every start state, divided by
+    the optimum. Runs already stored in DIR are skipped (resume); the rows
+    (results.jsonl, results.csv), summary.json, table.md and the figure
+    (SUITE.png, SUITE.svg; needs smc[plot]) are written to DIR. See
+    `man smc-bench`.
+    """
+    chosen = SUITES[suite_name]
+    experiments = _names(tasks_text, tuple(e.name for e in chosen.experiments), chosen.default, "--tasks")
+    methods = _names(methods_text, tuple(METHODS), tuple(METHODS), "--methods")
+    learning = LearningConfig(steps=steps, epsilon=epsilon, learning_rate=learning_rate, eval_every=eval_every,
+                              eval_epsilon=eval_epsilon)
+    config = BenchConfig(suite_name, experiments, methods, tuple(range(seeds)), learning)
+    progress = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                        TextColumn("{task.fields[last]}"), console=stderr, transient=False)
+    bar: list = []
+
+    def on_unit(unit: Unit, left: int) -> None:
+        if not bar:
+            progress.start()
+            bar.append(progress.add_task("runs", total=left + 1, last=""))
+        progress.update(bar[0], advance=1, last=f"{unit.method} on {unit.experiment} ({len(unit.seeds)} seeds)")
+
+    try:
+        report = run_bench(config, out or f"bench-{suite_name}", jobs=jobs, backend=backend, address=address,
+                           force=force, seeds_per_unit=seeds_per_job, plot=not no_plot, on_unit=on_unit)
+    finally:
+        if bar:
+            progress.stop()
+    table = Table(title=f"smc bench {suite_name}: return / optimal over {seeds} seeds", title_justify="left")
+    for heading in ("experiment", "method", "first eval", "final", f"steps to {TARGET:.0%}", "seeds reaching",
+                    "steps/s"):
+        table.add_column(heading, justify="left" if heading in ("experiment", "method") else "right")
+    for s in report.summaries:
+        table.add_row(
+            s.experiment, method(s.method).label, f"{s.initial:.3f}", f"{s.final:.3f}",
+            "never" if s.steps_to_target is None else f"{s.steps_to_target:,}", f"{s.seeds_reaching}/{s.seeds}",
+            "-" if s.steps_per_second is None else f"{s.steps_per_second:,.0f}",
+        )
+    stderr.print(table)
+    for message in report.warnings:
+        warn(message)
+    stderr.print("wrote " + ", ".join(str(p) for p in report.files))
+    if as_json:
+        click.echo(json.dumps(report.to_json(), indent=2))
