@@ -24,7 +24,7 @@ from smc.bench.methods import method
 from smc.bench.results import TARGET, Summary, csv_text, jsonl_text, rows, summarise
 from smc.bench.runner import BenchConfig, Run, Unit, run_grid
 from smc.errors import InputError
-from smc.fileio import atomic_writer
+from smc.fileio import atomic_writer, check_directory_target
 
 __all__ = ["BenchReport", "markdown_table", "run_bench"]
 
@@ -78,8 +78,8 @@ def run_bench(
     on_unit: Callable[[Unit, int], None] | None = None,
 ) -> BenchReport:
     """Run ``config`` into ``out`` and write its data, summary, table and figure (see the module docstring)."""
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = check_directory_target(out, replaceable=lambda _: True, what="directory")
+    out.mkdir(exist_ok=True)
     runs = run_grid(config, out, jobs=jobs, backend=backend, address=address, force=force,
                     seeds_per_unit=seeds_per_unit, on_unit=on_unit)
     summaries = summarise(runs)

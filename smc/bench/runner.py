@@ -30,7 +30,7 @@ from smc.baselines import LearningConfig, evaluate, train
 from smc.bench.methods import ZeroShot, experiment_context, method
 from smc.bench.suites import suite
 from smc.errors import FormatError, InputError
-from smc.fileio import atomic_writer
+from smc.fileio import atomic_writer, check_directory_target
 
 __all__ = [
     "BACKENDS",
@@ -264,7 +264,7 @@ def run_grid(
         on_unit: called with each unit as it finishes and the units left.
 
     Raises:
-        InputError: a bad backend, jobs below 1, or Ray missing.
+        InputError: a bad backend, jobs below 1, a results path that is not a directory, or Ray missing.
     """
     if backend not in BACKENDS:
         raise InputError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
@@ -272,9 +272,7 @@ def run_grid(
         raise InputError(f"jobs must be at least 1, got {jobs}")
     if seeds_per_unit is not None and seeds_per_unit < 1:
         raise InputError(f"seeds per unit must be at least 1, got {seeds_per_unit}")
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise InputError(f"{out} exists and is not a directory")
+    out = check_directory_target(out, replaceable=lambda _: True, what="directory")
     units = pending_units(config, out, force=force, seeds_per_unit=seeds_per_unit)
     results = _ray(units, address) if backend == "ray" else _local(units, jobs)
     left = len(units)

@@ -15,7 +15,6 @@ from smc.bench.results import TARGET
 from smc.bench.runner import BACKENDS, Unit
 from smc.cli.common import stderr, warn
 from smc.errors import InputError
-from smc.pipeline import parse_names
 
 __all__ = ["command"]
 
@@ -25,7 +24,9 @@ _DEFAULTS = LearningConfig()
 def _names(text: str | None, known: tuple[str, ...], default: tuple[str, ...], option: str) -> tuple[str, ...]:
     if text is None:
         return default
-    names = parse_names(text, what="name", option=option)
+    names = tuple(part.strip() for part in text.split(","))
+    if len(set(names)) != len(names):
+        raise InputError(f"{option}: a name is repeated in {text!r}")
     for name in names:
         if name not in known:
             raise InputError(f"{option}: unknown name {name!r} (known: {', '.join(known)})")
