@@ -1,6 +1,7 @@
 """The one evaluation every method is measured by.
 
-From every start state of the env and, with several tasks, for every task,
+From every start state of the env (``eval_episodes_per_start`` times on a
+stochastic one) and, with several tasks, for every task,
 run the method's greedy policy (or an epsilon-greedy one, Table B.1's
 per-episode evaluation exploration) for at most ``eval_max_steps`` steps,
 and average the discounted returns over the start states. Dividing by the
@@ -38,22 +39,24 @@ def evaluate(
     """Mean discounted return and success rate of ``policy`` per seed row and task, both ``(rows, T)``.
 
     ``streams`` (one generator per row) supply the exploration draws when
-    ``config.eval_epsilon`` is positive; each row draws the same numbers
-    whatever the other rows do.
+    ``config.eval_epsilon`` is positive and the transitions' draws on a
+    stochastic model; each row draws the same numbers whatever the other
+    rows do.
     """
-    n_starts, n_tasks = len(product.starts), product.n_tasks
+    starts = np.repeat(product.starts, config.eval_episodes_per_start)
+    n_starts, n_tasks = len(starts), product.n_tasks
     per_row = n_tasks * n_starts
     row = np.repeat(np.arange(rows), per_row)
     task = np.tile(np.repeat(np.arange(n_tasks), n_starts), rows)
-    s = np.tile(product.starts, rows * n_tasks)
+    s = np.tile(starts, rows * n_tasks)
     u = product.initials[task]
     c = np.zeros_like(s)
     option = np.full_like(s, -1)
     total = np.zeros(len(s))
     succeeded = np.zeros(len(s), dtype=bool)
     index = np.arange(len(s))  # which agent each live entry is
-    explore = config.eval_epsilon > 0
-    check_cycles = product.deterministic and not explore
+    random = config.eval_epsilon > 0 or not product.deterministic
+    check_cycles = not random
     seen = np.full(len(s), -1, dtype=np.int64)
     n_states, n_machine, n_violated = product.n_states, product.n_machine, product.space.size
     discount = 1.0
@@ -62,7 +65,7 @@ def evaluate(
         if not len(index):
             break
         a, option = policy.greedy(row, s, u, c, option)
-        if explore:
+        if random:
             draws = np.concatenate([g.random((per_row, 3)) for g in streams])[index]
             random_action = np.minimum((draws[:, 1] * product.n_actions).astype(np.int64), product.n_actions - 1)
             a = np.where(draws[:, 0] < config.eval_epsilon, random_action, a)

@@ -65,6 +65,8 @@ class LearningConfig:
     """Evaluation episodes are cut after this many steps."""
     eval_epsilon: float = 0.0
     """Exploration during evaluation: 0 measures the greedy policy; Table B.1's 0.1 is an option."""
+    eval_episodes_per_start: int = 1
+    """Evaluation episodes from each start state (more for stochastic envs)."""
 
     def __post_init__(self) -> None:
         if self.steps < 0:
@@ -74,7 +76,7 @@ class LearningConfig:
                 raise InputError(f"{name.replace('_', ' ')} must be in [0, 1], got {getattr(self, name)}")
         if self.learning_rate is not None and not 0.0 < self.learning_rate <= 1.0:
             raise InputError(f"learning rate must be in (0, 1], got {self.learning_rate}")
-        for name in ("eval_every", "max_episode_steps", "eval_max_steps"):
+        for name in ("eval_every", "max_episode_steps", "eval_max_steps", "eval_episodes_per_start"):
             if getattr(self, name) < 1:
                 raise InputError(f"{name.replace('_', ' ')} must be positive, got {getattr(self, name)}")
 
@@ -216,7 +218,7 @@ def train(
     def measure(index: int) -> None:
         # Each evaluation has its own streams, so how long one row's evaluation
         # runs never shifts another row's draws.
-        streams = generators(seeds, spawn_key=(1, index)) if config.eval_epsilon > 0 else ()
+        streams = generators(seeds, spawn_key=(1, index))
         returns[:, index], success[:, index] = evaluate(learner, product, rows, config, streams)
 
     measure(0)
