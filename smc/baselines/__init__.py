@@ -26,10 +26,11 @@ Example:
 
 from __future__ import annotations
 
+from smc.baselines.config import LearningConfig
 from smc.baselines.crm import CounterfactualQLearning
 from smc.baselines.evaluate import evaluate, normalised
 from smc.baselines.hrm import HierarchicalRM, recursive_optimum
-from smc.baselines.learner import Curves, Learner, LearningConfig, train
+from smc.baselines.learner import Curves, Learner, train
 from smc.baselines.product import TaskProduct, task_product
 from smc.baselines.ql import QLearning
 from smc.baselines.rs import ShapedQLearning, machine_values

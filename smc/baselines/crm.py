@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from smc.baselines.learner import LearningConfig
+from smc.baselines.config import LearningConfig
 from smc.baselines.product import TaskProduct
 from smc.baselines.ql import QLearning
 

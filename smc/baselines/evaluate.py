@@ -17,20 +17,32 @@ sees the repeat (one comparison per step), instead of running to the cap.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
+from smc.baselines.config import LearningConfig
 from smc.baselines.product import TaskProduct
 
-if TYPE_CHECKING:
-    from smc.baselines.learner import Learner, LearningConfig
+__all__ = ["Policy", "evaluate", "normalised"]
 
-__all__ = ["evaluate", "normalised"]
+
+class Policy(Protocol):
+    """What the evaluation needs of a method: its greedy policy."""
+
+    def greedy(
+        self, rows: np.ndarray, s: np.ndarray, u: np.ndarray, c: np.ndarray, option: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The greedy actions of evaluation agents of seed rows ``rows``, and their options.
+
+        ``option`` is the agent's running option (-1 for none); only
+        hierarchical methods use it. Ties go to the lowest action.
+        """
+        ...
 
 
 def evaluate(
-    policy: Learner,
+    policy: Policy,
     product: TaskProduct,
     rows: int,
     config: LearningConfig,
@@ -58,7 +70,7 @@ def evaluate(
     random = config.eval_epsilon > 0 or not product.deterministic
     check_cycles = not random
     seen = np.full(len(s), -1, dtype=np.int64)
-    n_states, n_machine, n_violated = product.n_states, product.n_machine, product.space.size
+    n_machine, n_violated = product.n_machine, product.space.size
     discount = 1.0
     gamma = product.gamma
     for step in range(config.eval_max_steps):

@@ -31,7 +31,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from smc.baselines.learner import LearningConfig, epsilon_greedy
+from smc.baselines.config import LearningConfig
+from smc.baselines.learner import epsilon_greedy
 from smc.baselines.product import TaskProduct
 from smc.errors import SmcError
 

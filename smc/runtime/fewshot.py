@@ -24,7 +24,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from smc.baselines.learner import LearningConfig, train
+from smc.baselines.config import LearningConfig
+from smc.baselines.learner import train
 from smc.baselines.product import task_product
 from smc.baselines.ql import QLearning
 from smc.envs.model import TabularModel
