@@ -210,7 +210,7 @@ def test_steps_to_95_percent_uses_the_optimum_the_curve_is_measured_on():
     from smc.runtime.fewshot import LearningCurve
     from smc.skills import default_bundle, load_bundle
 
-    result = run(COFFEE, "--episodes", "1", "--seed", "3", "--learn", "20000", "--json")
+    result = run(COFFEE, "--episodes", "1", "--seed", "3", "--learn", "30000", "--json")
     report = json.loads(result.stdout)
     env = make_env("office")
     sm, _ = skill_machine_for_env(COFFEE, env, bundle_constraints=load_bundle(default_bundle("office"), env).constraints)
