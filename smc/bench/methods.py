@@ -29,7 +29,7 @@ from smc.baselines import (
     TaskProduct,
     task_product,
 )
-from smc.bench.suites import suite
+from smc.bench.suites import look_up, suite
 from smc.envs import make_env, model_of
 from smc.errors import InputError
 from smc.pipeline import skill_machine_for_env, text_compile_input
@@ -135,6 +135,4 @@ def method(name: str) -> Method:
     Raises:
         InputError: there is none.
     """
-    if name not in METHODS:
-        raise InputError(f"no method {name!r} (known: {', '.join(METHODS)})")
-    return METHODS[name]
+    return look_up(METHODS, name, "method")

@@ -15,11 +15,13 @@ runs the same experiments.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import TypeVar
 
 from smc.errors import InputError
 
-__all__ = ["SUITES", "Experiment", "Suite", "TaskSpec", "suite"]
+__all__ = ["SUITES", "Experiment", "Suite", "TaskSpec", "look_up", "suite"]
 
 
 @dataclass(frozen=True)
@@ -110,12 +112,20 @@ SUITES = {
 }
 
 
+Named = TypeVar("Named")
+
+
+def look_up(table: Mapping[str, Named], name: str, what: str) -> Named:
+    """``table[name]``, or an InputError naming ``what`` and the known names."""
+    if name not in table:
+        raise InputError(f"no {what} {name!r} (known: {', '.join(table)})")
+    return table[name]
+
+
 def suite(name: str) -> Suite:
     """The suite called ``name``.
 
     Raises:
         InputError: there is none.
     """
-    if name not in SUITES:
-        raise InputError(f"no benchmark suite {name!r} (known: {', '.join(SUITES)})")
-    return SUITES[name]
+    return look_up(SUITES, name, "benchmark suite")
