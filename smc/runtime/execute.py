@@ -23,6 +23,12 @@ state's action table ``(S, K) -> action`` is computed once by the fast
 composition path instead (``composition="table"``, the default where it
 applies), so a step costs one look-up; the tests check both choose the same
 actions.
+
+With ``planner="global"`` the executor runs the global plan of
+:mod:`smc.runtime.planner` instead of the skill machine's per-state skills:
+step 1 becomes "act greedily toward the planned target state", and after
+every label change the plan picks its next target from the true machine
+state. It needs primitives with state goals.
 """
 
 from __future__ import annotations
@@ -39,6 +45,7 @@ from smc.envs.model import START_OPTION
 from smc.envs.solve import RewardMachineLike
 from smc.errors import InputError
 from smc.logic.boolexpr import BoolExpr, variables
+from smc.runtime.planner import PlannedEpisode, plan_globally, planner_for
 from smc.skills.compose import NEGATIONS, compose, compose_fast, skill_values
 from smc.skills.goals import ConstraintSpace
 from smc.skills.protocol import SkillPrimitives, TabularSkillPrimitives, tabular
@@ -99,6 +106,11 @@ class Episode:
         labels: the labels read after each step (recorded).
         machine_states: ``u_0 .. u_T`` (recorded).
         rewards: reward-machine rewards after each step (recorded).
+        planner: ``"greedy"`` (the skill machine) or ``"global"``.
+        surprises: with the global planner, steps where the machine moved
+            or paid other than on reaching the planned target as planned.
+        targets: with the global planner, the target state followed at each
+            step (``None`` where no leg was worth taking; recorded).
     """
 
     start: Any
@@ -112,6 +124,9 @@ class Episode:
     labels: tuple[frozenset[str], ...] = ()
     machine_states: tuple[int, ...] = ()
     rewards: tuple[float, ...] = ()
+    planner: str = "greedy"
+    surprises: int = 0
+    targets: tuple[int | None, ...] = ()
 
     @property
     def success(self) -> bool:
@@ -131,6 +146,9 @@ class Episode:
             "labels": [sorted(ls) for ls in self.labels],
             "machine_states": list(self.machine_states),
             "rewards": list(self.rewards),
+            "planner": self.planner,
+            "surprises": self.surprises,
+            "targets": list(self.targets),
         }
 
 
@@ -287,6 +305,7 @@ def execute(
     start_states: Sequence[Any] | None = None,
     record: bool = False,
     composition: str | None = None,
+    planner: str | None = "greedy",
     on_episode: Callable[[Episode], None] | None = None,
 ) -> list[Episode]:
     """Run ``skill_machine`` zero-shot in ``env`` for ``episodes`` episodes.
@@ -305,12 +324,16 @@ def execute(
         record: keep the whole trajectory in each :class:`Episode`.
         composition: ``"table"`` (precomputed action tables), ``"general"``,
             or ``None`` (tables where the primitives are tabular).
+        planner: ``"greedy"`` (the skill machine, the default), ``"global"``
+            (:mod:`smc.runtime.planner`; needs state goals), or ``None``:
+            global where the primitives allow it, else greedy.
         on_episode: called with each episode as it ends (progress bars).
 
     Raises:
         InputError: incompatible machine, primitives and env
             (:func:`check_compatible`), bad arguments, an env that reports no
-            labels or will not start where asked.
+            labels or will not start where asked, or the global planner over
+            primitives without state goals.
 
     Example:
         >>> from smc.automata.translate import translate
@@ -340,12 +363,18 @@ def execute(
     if start_states is not None and len(start_states) == 0:
         raise InputError("start_states must not be empty")
     check_compatible(skill_machine, primitives, env)
+    chosen = planner_for(primitives, planner)
     policy = ZeroShotPolicy(skill_machine, primitives, composition=composition)
+    planned = None
+    if chosen == "global":
+        assert isinstance(primitives, TabularSkillPrimitives)
+        planned = PlannedEpisode(plan_globally(skill_machine, primitives), primitives, policy.action)
     space = ConstraintSpace(tuple(primitives.constraints))
     bits_of: dict[frozenset[str], int] = {}
     gamma = float(skill_machine.gamma)
     terminal, accepting = skill_machine.terminal_states, skill_machine.accepting_states
-    act, step_machine, stage_step = policy.action, skill_machine.step, space.stage_step
+    act = policy.action if planned is None else planned.action
+    step_machine, stage_step = skill_machine.step, space.stage_step
 
     results = []
     for index in range(episodes):
@@ -368,10 +397,15 @@ def execute(
         trace_obs, trace_cells, trace_actions, trace_labels, trace_states, trace_rewards = (
             [observation], [info.get("cell")], [], [], [u], []
         )
+        trace_targets: list[int | None] = []
+        if planned is not None:
+            planned.begin(observation, u, labels)
         outcome = "timeout"
         if u in terminal:
             outcome = "success" if u in accepting else "failure"
         while outcome == "timeout" and steps < cap:
+            if record and planned is not None:
+                trace_targets.append(None if planned.target is None else planned.target.state)
             action = act(u, observation, violated)
             observation, _, terminated, truncated, info = env.step(action)
             steps += 1
@@ -382,6 +416,8 @@ def execute(
             next_u, reward = step_machine(u, labels)
             violated = stage_step(violated, bits, new_bits, next_u == u)
             bits = new_bits
+            if planned is not None:
+                planned.moved(observation, labels, u, next_u, reward)
             total += discount * reward
             discount *= gamma
             u = next_u
@@ -396,6 +432,7 @@ def execute(
                 outcome = "success" if u in accepting else "failure"
             elif truncated:
                 break
+        surprises = 0 if planned is None else planned.surprises
         if record:
             results.append(
                 Episode(
@@ -404,10 +441,12 @@ def execute(
                     cells=tuple(trace_cells) if any(c is not None for c in trace_cells) else (),
                     actions=tuple(trace_actions), labels=tuple(trace_labels),
                     machine_states=tuple(trace_states), rewards=tuple(trace_rewards),
+                    planner=chosen, surprises=surprises, targets=tuple(trace_targets),
                 )
             )
         else:
-            results.append(Episode(start=start, outcome=outcome, steps=steps, discounted_return=total, final_machine_state=u))
+            results.append(Episode(start=start, outcome=outcome, steps=steps, discounted_return=total,
+                                   final_machine_state=u, planner=chosen, surprises=surprises))
         if on_episode is not None:
             on_episode(results[-1])
     return results

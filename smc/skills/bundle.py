@@ -9,7 +9,7 @@ whatever :class:`~smc.skills.protocol.SkillPrimitives` that loader makes.
 Kinds are imported on first use, so a kind with heavy dependencies costs
 nothing until a bundle of it is read.
 
-## The tabular kind, ``smc.wvf-bundle/1``
+## The tabular kind, ``smc.wvf-bundle/2``
 
 ``arrays.npz`` holds ``q_max`` and ``q_min`` (layout in
 :mod:`smc.skills.primitives`; zip members LZMA-compressed, with fixed
@@ -25,7 +25,11 @@ first block is what every kind shares, :func:`read_common`):
                         ``propositions`` and ``fingerprint`` (sha256 of those)
 ``propositions``        the env's propositions, in order
 ``constraints``         the constraints ``C``, in bit order
-``goals``               the goal list: ``[{"labels": [...], "violated": [...]}]``
+``goal_kind``           ``"labels"`` or ``"states"`` (what the goal axis holds)
+``goals``               label goals: ``[{"labels": [...], "violated": [...]}]``
+``goal_states``         state goals instead: ``[{"state": s, "labels": [...]}]``
+                        by ascending state; the goals are each of these with
+                        each violated set, in violated-index order
 ``gamma``               discount factor
 ``rewards``             ``r_max``, ``r_min``, ``penalty``
 ``method``              how the values were made, e.g. ``"q-learning"``
@@ -45,6 +49,8 @@ first block is what every kind shares, :func:`read_common`):
 
 :func:`load_bundle` checks all of it (schema, hashes, shapes, dtype, goal
 names, and the env fingerprint when given an env) before returning anything.
+Version 1 bundles (label goals, no ``goal_kind``) still load; this smc writes
+version 2.
 """
 
 from __future__ import annotations
@@ -68,7 +74,7 @@ from smc.documents import Fields, check_schema, kind_of, read_document
 from smc.envs.registry import SHORT_NAMES, short_name_of
 from smc.errors import FormatError, InputError
 from smc.fileio import atomic_directory, check_directory_target
-from smc.skills.goals import PENALTY, R_MAX, R_MIN, Goal
+from smc.skills.goals import PENALTY, R_MAX, R_MIN, ConstraintSpace, Goal
 from smc.skills.primitives import ARRAY_NAMES, METHODS, Primitives
 from smc.skills.protocol import EnvFingerprint, SkillPrimitives, fingerprint_of
 
@@ -93,8 +99,8 @@ __all__ = [
     "write_bundle",
 ]
 
-#: The schema name and version of tabular bundles, which this smc writes and reads.
-SCHEMA = "smc.wvf-bundle/1"
+#: The schema name and version of tabular bundles this smc writes (it also reads version 1).
+SCHEMA = "smc.wvf-bundle/2"
 
 MANIFEST = "manifest.json"
 ARRAYS = "arrays.npz"
@@ -147,6 +153,14 @@ def npz_bytes(arrays: Mapping[str, np.ndarray]) -> bytes:
     return buffer.getvalue()
 
 
+def _goal_fields(goals: tuple[Goal, ...], n_violated: int) -> dict[str, Any]:
+    """``goal_kind`` and ``goals``, or for state goals ``goal_states`` (one entry per state, not per goal)."""
+    if goals and goals[0].state is not None:
+        states = [{"state": g.state, "labels": sorted(g.labels)} for g in goals[::n_violated]]
+        return {"goal_kind": "states", "goal_states": states}
+    return {"goal_kind": "labels", "goals": [g.to_json() for g in goals]}
+
+
 def common_manifest(primitives: Any, schema: str) -> dict[str, Any]:
     """The manifest fields every kind shares, from primitives that carry them (see the module table)."""
     return {
@@ -155,7 +169,7 @@ def common_manifest(primitives: Any, schema: str) -> dict[str, Any]:
         "env": primitives.env.to_json(),
         "propositions": list(primitives.propositions),
         "constraints": list(primitives.constraints),
-        "goals": [g.to_json() for g in primitives.goals],
+        **_goal_fields(tuple(primitives.goals), primitives.space.size),
         "gamma": primitives.gamma,
         "rewards": {"r_max": R_MAX, "r_min": R_MIN, "penalty": PENALTY},
         "method": primitives.method,
@@ -217,23 +231,48 @@ def _fingerprint(fields: Fields) -> EnvFingerprint:
     return fingerprint
 
 
+def _read_goals(fields: Fields, constraints: tuple[str, ...]) -> tuple[Goal, ...]:
+    """The goal list, from ``goals`` (label goals) or ``goal_states`` (state goals); see the module table."""
+    kind = fields.get("goal_kind", str, optional=True) or "labels"
+    if kind == "states":
+        labelled: list[tuple[int, frozenset[str]]] = []
+        for _, _, entry in fields.items("goal_states"):
+            if entry is None or set(entry.data) != {"state", "labels"}:
+                raise fields.fail("goal_states", "expected objects with exactly 'state' and 'labels'")
+            state = entry.get("state", int)
+            if state < 0 or (labelled and state <= labelled[-1][0]):
+                raise entry.fail("state", "goal states must be non-negative and ascending")
+            labelled.append((state, frozenset(entry.names("labels"))))
+        return ConstraintSpace(constraints).state_goals_of(labelled)
+    if kind != "labels":
+        raise fields.fail("goal_kind", f"expected 'labels' or 'states', got {kind!r}")
+    goals = []
+    for index, value, _ in fields.items("goals"):
+        try:
+            goal = Goal.from_json(value, f"goals[{index}]")
+        except FormatError as error:
+            raise FormatError(error.message, file=fields.file) from None
+        if goal.state is not None:
+            raise fields.fail("goals", f"goal {index} names a state; state goals belong in goal_states")
+        goals.append(goal)
+    return tuple(goals)
+
+
 def read_common(fields: Fields, fingerprint: EnvFingerprint) -> dict[str, Any]:
     """The shared manifest fields, checked, as keyword arguments for a primitives type."""
     if fields.names("propositions") != fingerprint.propositions:
         raise fields.fail("propositions", "differ from env.propositions")
-    goals = []
-    for index, value, _ in fields.items("goals"):
-        try:
-            goals.append(Goal.from_json(value, f"goals[{index}]"))
-        except FormatError as error:
-            raise FormatError(error.message, file=fields.file) from None
+    constraints = fields.names("constraints")
+    if len(constraints) > 8:
+        raise fields.fail("constraints", f"at most 8 constraints are supported, got {len(constraints)}")
+    goals = _read_goals(fields, constraints)
     rewards = fields.get("rewards", dict)
     if rewards != {"r_max": R_MAX, "r_min": R_MIN, "penalty": PENALTY}:
         raise fields.fail("rewards", f"{rewards} differ from this smc's r_max={R_MAX}, r_min={R_MIN}, penalty={PENALTY}")
     fields.get("smc_version", str)
     return {
-        "goals": tuple(goals),
-        "constraints": fields.names("constraints"),
+        "goals": goals,
+        "constraints": constraints,
         "gamma": fields.get("gamma", float),
         "env": fingerprint,
         "method": fields.get("method", str),
@@ -287,8 +326,12 @@ def _discrete(space: str, fields: Fields) -> int:
 
 
 def read_tabular(root: Path, fields: Fields, fingerprint: EnvFingerprint) -> Primitives:
-    """Read the tabular kind (``smc.wvf-bundle/1``): arrays checked by hash, shape and dtype."""
-    check_schema(fields, "smc.wvf-bundle", 1)
+    """Read the tabular kind (``smc.wvf-bundle/1`` or ``/2``): arrays checked by hash, shape and dtype."""
+    version = check_schema(fields, SCHEMA.split("/")[0], int(SCHEMA.split("/")[1]))
+    if version == 1 and "goal_kind" in fields.data:
+        raise fields.fail("goal_kind", "is not a field of smc.wvf-bundle/1 (label goals only)")
+    if version >= 2:
+        fields.get("goal_kind", str)
     common = read_common(fields, fingerprint)
     if common["method"] not in METHODS:
         raise fields.fail("method", f"must be one of {', '.join(METHODS)}, got {common['method']!r}")

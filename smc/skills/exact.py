@@ -11,10 +11,12 @@ every goal, so one sweep updates all goals at once (numpy over the goal axis):
 * in a terminal state (the env has ended the episode) every action
   terminates.
 
-Goals are every label set of the model paired with every violated set (the
-same goal space the learner builds from the label sets it sees). The result
-is both a fast way to make bundles for tabular envs and the oracle the learner
-is tested against.
+Label goals are every label set of the model paired with every violated set
+(the same goal space the learner builds from the label sets it sees); state
+goals are every state paired with every violated set (``goals="states"``),
+``S * K`` of them, which the global planner needs. The result is both a fast
+way to make bundles for tabular envs and the oracle the learner is tested
+against.
 """
 
 from __future__ import annotations
@@ -28,15 +30,41 @@ from smc.discount import DEFAULT_GAMMA, check_gamma
 from smc.envs.model import TabularModel, model_of
 from smc.errors import InputError
 from smc.skills.goals import PENALTY, R_MAX, R_MIN, ConstraintSpace, Goal
-from smc.skills.primitives import Primitives
+from smc.skills.primitives import GOAL_KINDS, Primitives
 from smc.skills.protocol import EnvFingerprint, fingerprint_of
 
-__all__ = ["DEFAULT_MAX_ITERATIONS", "DEFAULT_TOLERANCE", "exact_values", "value_iteration"]
+__all__ = [
+    "DEFAULT_MAX_ITERATIONS",
+    "DEFAULT_TOLERANCE",
+    "MAX_TABLE_ENTRIES",
+    "check_goal_kind",
+    "exact_values",
+    "value_iteration",
+]
 
 #: Sweeps stop when no value moves by more than this (far below float32 resolution).
 DEFAULT_TOLERANCE = 1e-10
 #: A guard against models that converge too slowly (gamma close to 1).
 DEFAULT_MAX_ITERATIONS = 100_000
+#: The largest table (``S * K * G * (A + 1)`` entries) state goals may make: 256 MiB of float32.
+MAX_TABLE_ENTRIES = 1 << 26
+
+
+def check_goal_kind(goals: str, n_states: int, n_violated: int, n_actions: int) -> None:
+    """Refuse an unknown goal kind, or state goals whose tables would not fit in :data:`MAX_TABLE_ENTRIES`.
+
+    State-goal tables grow with the square of the states: ``S * K`` goals for
+    each of the ``S * K`` rows.
+    """
+    if goals not in GOAL_KINDS:
+        raise InputError(f"goals must be one of {', '.join(GOAL_KINDS)}, got {goals!r}")
+    entries = n_states * n_violated * n_states * n_violated * (n_actions + 1)
+    if goals == "states" and entries > MAX_TABLE_ENTRIES:
+        raise InputError(
+            f"state goals for {n_states} states and {n_violated} violated sets need {entries * 4 / 2**20:,.0f} MiB "
+            f"per table (the limit is {MAX_TABLE_ENTRIES * 4 / 2**20:,.0f} MiB)",
+            hint="use label goals (--goals labels); the global planner then is not available",
+        )
 
 
 def _label_sets(model: TabularModel) -> list[frozenset[str]]:
@@ -50,14 +78,16 @@ def exact_values(
     gamma: float = DEFAULT_GAMMA,
     tolerance: float = DEFAULT_TOLERANCE,
     max_iterations: int = DEFAULT_MAX_ITERATIONS,
+    goals: str = "labels",
 ) -> tuple[np.ndarray, np.ndarray, tuple[Goal, ...], int]:
     """Optimal ``(q_max, q_min, goals, sweeps)`` for ``model``, in float64.
 
     The arrays have the bundle layout ``(S, K, G, A + 1)`` (terminate last)
-    and the goals the bundle order.
+    and the goals the bundle order; ``goals`` picks label or state goals.
 
     Raises:
-        InputError: a bad gamma, or a constraint that is not a proposition.
+        InputError: a bad gamma, a constraint that is not a proposition, or
+            state goals too big (:func:`check_goal_kind`).
     """
     gamma = check_gamma(gamma)
     space = ConstraintSpace(tuple(constraints))
@@ -65,10 +95,15 @@ def exact_values(
     if unknown:
         raise InputError(f"constraint {unknown[0]!r} is not a proposition of the env ({', '.join(model.propositions)})")
     n_states, k = model.n_states, space.size
-    goals = space.goals_of(_label_sets(model))
-    index = {goal: i for i, goal in enumerate(goals)}
-    own = np.array([[index[space.goal(model.labels[s], c)] for c in range(k)] for s in range(n_states)])
-    hit = own[:, :, None] == np.arange(len(goals))  # (S, K, G): terminating in (s, c) reaches g
+    check_goal_kind(goals, n_states, k, model.n_actions)
+    if goals == "states":
+        goal_list = space.state_goals_of(enumerate(model.labels))
+        own = np.arange(n_states * k).reshape(n_states, k)
+    else:
+        goal_list = space.goals_of(_label_sets(model))
+        index = {goal: i for i, goal in enumerate(goal_list)}
+        own = np.array([[index[space.goal(model.labels[s], c)] for c in range(k)] for s in range(n_states)])
+    hit = own[:, :, None] == np.arange(len(goal_list))  # (S, K, G): terminating in (s, c) reaches g
     bits = space.bits_table(model.labels)
 
     successors = model.successors
@@ -103,7 +138,7 @@ def exact_values(
             raise InputError(f"value iteration did not converge in {max_iterations} sweeps (gamma {gamma})")
         sweeps = max(sweeps, sweep)
         results.append(np.concatenate([moves, terminate[..., None]], axis=-1))
-    return results[0], results[1], goals, sweeps
+    return results[0], results[1], goal_list, sweeps
 
 
 def value_iteration(
@@ -113,8 +148,9 @@ def value_iteration(
     gamma: float = DEFAULT_GAMMA,
     tolerance: float = DEFAULT_TOLERANCE,
     fingerprint: EnvFingerprint | None = None,
+    goals: str = "labels",
 ) -> Primitives:
-    """Exact :class:`Primitives` for an env that exposes a tabular model.
+    """Exact :class:`Primitives` for an env that exposes a tabular model, over label or state ``goals``.
 
     Raises:
         InputError: the env has no model (use q-learning), or bad arguments.
@@ -126,11 +162,11 @@ def value_iteration(
             f"{type(env.unwrapped).__name__} exposes no tabular model, so value iteration cannot run",
             hint="use --method q-learning",
         )
-    q_max, q_min, goals, sweeps = exact_values(model, constraints, gamma=gamma, tolerance=tolerance)
+    q_max, q_min, goal_list, sweeps = exact_values(model, constraints, gamma=gamma, tolerance=tolerance, goals=goals)
     return Primitives(
         q_max=q_max,
         q_min=q_min,
-        goals=goals,
+        goals=goal_list,
         constraints=tuple(constraints),
         gamma=gamma,
         env=fingerprint or fingerprint_of(env),

@@ -7,6 +7,14 @@ proposition ``p`` and its constraint primitive ``@p`` can both be part of one
 goal without ambiguity. A skill expression ``e`` is true of a goal exactly when
 ``evaluate(e, goal.labels, goal.violated)`` is.
 
+A *state goal* also names the state the primitive ended in (``Goal.state``):
+the goals of the thesis' world value functions (chapter 5) are terminal
+states, and a skill machine's label goals are their images under the
+labelling. A skill expression reads only a goal's labels and violated set, so
+it is true of a state goal exactly when it is true of that goal's label goal,
+and every composition works on either kind of goal axis unchanged
+(docs/THEORY.md section 10).
+
 The violated set ``c`` is carried as an integer bit mask over the ordered
 constraints (bit ``i`` set: ``constraints[i]`` was violated), so that a
 primitive state is the pair ``(s, c)`` with ``c`` in ``0 .. 2**len(C) - 1``
@@ -64,29 +72,42 @@ class Goal:
         labels: the propositions true in the state where the primitive ended.
         violated: the constraints whose truth value changed during the
             episode (a subset of the bundle's constraints).
+        state: for a state goal, the observation index of the state where
+            the primitive ended; ``None`` for a label goal (any state
+            showing ``labels``).
     """
 
     labels: frozenset[str]
     violated: frozenset[str] = frozenset()
+    state: int | None = None
 
     def satisfies(self, expression: BoolExpr) -> bool:
         """Whether the skill expression ``expression`` is true of this goal."""
         return evaluate(expression, self.labels, self.violated)
 
     def sort_key(self) -> tuple[tuple[str, ...], tuple[str, ...]]:
-        """The key goal lists are ordered by: (sorted labels, sorted violated)."""
+        """The key label-goal lists are ordered by: (sorted labels, sorted violated).
+
+        State-goal lists have their own order, by state and then violated
+        index (:meth:`ConstraintSpace.state_goals_of`).
+        """
         return (tuple(sorted(self.labels)), tuple(sorted(self.violated)))
 
-    def to_json(self) -> dict[str, list[str]]:
-        """``{"labels": [...], "violated": [...]}`` with sorted names."""
+    def label_goal(self) -> Goal:
+        """The label goal this goal is an instance of (itself for a label goal)."""
+        return self if self.state is None else Goal(self.labels, self.violated)
+
+    def to_json(self) -> dict[str, Any]:
+        """``{"labels": [...], "violated": [...]}`` with sorted names, and ``"state"`` for a state goal."""
         labels, violated = self.sort_key()
-        return {"labels": list(labels), "violated": list(violated)}
+        head = {} if self.state is None else {"state": self.state}
+        return {**head, "labels": list(labels), "violated": list(violated)}
 
     @classmethod
     def from_json(cls, data: object, where: str = "goal") -> Goal:
         """Read :meth:`to_json` output, refusing anything else with a FormatError."""
-        if not isinstance(data, dict) or set(data) != {"labels", "violated"}:
-            raise FormatError(f"{where}: expected an object with exactly 'labels' and 'violated'")
+        if not isinstance(data, dict) or set(data) - {"state"} != {"labels", "violated"}:
+            raise FormatError(f"{where}: expected an object with 'labels', 'violated' and optionally 'state'")
         parts = []
         for key in ("labels", "violated"):
             names = data[key]
@@ -95,11 +116,15 @@ class Goal:
             if len(set(names)) != len(names):
                 raise FormatError(f"{where}.{key}: repeated name")
             parts.append(frozenset(names))
-        return cls(parts[0], parts[1])
+        state = data.get("state")
+        if "state" in data and (isinstance(state, bool) or not isinstance(state, int) or state < 0):
+            raise FormatError(f"{where}.state: expected a non-negative integer")
+        return cls(parts[0], parts[1], state)
 
     def __str__(self) -> str:
         shown = [*sorted(self.labels), *(f"@{c}" for c in sorted(self.violated))]
-        return "{" + ", ".join(shown) + "}"
+        where = "" if self.state is None else f"s{self.state}"
+        return where + "{" + ", ".join(shown) + "}"
 
 
 def order_goals(goals: Iterable[Goal]) -> tuple[Goal, ...]:
@@ -154,6 +179,18 @@ class ConstraintSpace:
     def goals_of(self, label_sets: Sequence[frozenset[str]]) -> tuple[Goal, ...]:
         """Every label set paired with every violated set, in bundle order."""
         return order_goals(self.goal(labels, c) for labels in label_sets for c in range(self.size))
+
+    def state_goals_of(self, labelled_states: Iterable[tuple[int, frozenset[str]]]) -> tuple[Goal, ...]:
+        """State goals in bundle order: each ``(state, labels)`` by ascending state, then each violated index.
+
+        Goal ``i * K + c`` is the ``i``-th state with violated index ``c``;
+        with every state of an env included, that is ``state * K + c``.
+        """
+        return tuple(
+            Goal(frozenset(labels), self.subset(c), int(state))
+            for state, labels in sorted(labelled_states, key=lambda pair: pair[0])
+            for c in range(self.size)
+        )
 
     def bits_table(self, labels: Sequence[Iterable[str]]) -> np.ndarray:
         """:meth:`bits` of every state's labels: the int64 array ``(S,)`` array code indexes by state."""

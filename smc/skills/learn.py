@@ -12,7 +12,10 @@ What the learner does beyond the letter of Algorithm 9, and why each is sound:
 2. **The goal buffer is every label set seen, times every violated set.**
    Algorithm 9 adds a goal when the agent terminates there. Terminating in
    ``(s, c)`` always reaches ``(L(s), c)``, so the learner knows a goal as
-   soon as it sees its label set, without spending steps terminating.
+   soon as it sees its label set, without spending steps terminating. With
+   ``goals="states"`` the goals are the states themselves (the thesis'
+   Algorithm 6 goal space, with violated sets): every state seen, times every
+   violated set, so the global planner can aim at one particular state.
 3. **Termination is evaluated, not executed.** The terminate action's
    outcome is fully known from the state's labels (``R`` at its own goal,
    the penalty elsewhere), so its value enters every bootstrap target
@@ -52,7 +55,7 @@ from gymnasium import spaces
 from smc.discount import DEFAULT_GAMMA, check_gamma
 from smc.errors import FormatError, InputError
 from smc.skills.goals import PENALTY, R_MAX, R_MIN
-from smc.skills.primitives import Primitives
+from smc.skills.primitives import GOAL_KINDS, Primitives
 from smc.skills.protocol import EnvFingerprint, fingerprint_of
 from smc.skills.task_primitive import TaskPrimitive
 
@@ -111,6 +114,8 @@ class GoalQLearner:
         constraints: the constraint propositions ``C``.
         config: hyper-parameters.
         seed: seeds the learner's generator (and through it every ``env.reset``).
+        goals: ``"labels"`` (a goal per label set seen) or ``"states"`` (a
+            goal per state seen), each with every violated set.
 
     Example:
         >>> from smc.envs import make_env
@@ -129,8 +134,12 @@ class GoalQLearner:
         *,
         seed: int = 0,
         fingerprint: EnvFingerprint | None = None,
+        goals: str = "labels",
     ) -> None:
         self.config = config or QLearningConfig()
+        if goals not in GOAL_KINDS:
+            raise InputError(f"goals must be one of {', '.join(GOAL_KINDS)}, got {goals!r}")
+        self.goals = goals
         if not isinstance(env.observation_space, spaces.Discrete) or not isinstance(env.action_space, spaces.Discrete):
             raise InputError(
                 f"q-learning needs Discrete observation and action spaces, got {env.observation_space} and {env.action_space}"
@@ -150,6 +159,10 @@ class GoalQLearner:
         self.n_states = int(env.observation_space.n)
         self.n_actions = int(env.action_space.n)
         self.k = self.space.size
+        if goals == "states":
+            from smc.skills.exact import check_goal_kind
+
+            check_goal_kind(goals, self.n_states, self.k, self.n_actions)
         # What has been seen: each state's label-set id (-1: never seen) and
         # constraint bits, which states end episodes, and the label sets.
         self.label_id = np.full(self.n_states, -1, dtype=np.int64)
@@ -158,8 +171,9 @@ class GoalQLearner:
         self.label_sets: list[frozenset[str]] = []
         self._label_index: dict[frozenset[str], int] = {}
         # Values for env actions only; the terminate column is computed from
-        # the labels when needed. Internal goal index: label id * K + c.
-        self._capacity = 4
+        # the labels when needed. Internal goal index: label id * K + c, or
+        # state * K + c for state goals (all allocated at once).
+        self._capacity = self.n_states if goals == "states" else 4
         shape = (self.n_states, self.k, self._capacity * self.k, self.n_actions)
         self.q_max = np.zeros(shape)
         self.q_min = np.zeros(shape)
@@ -178,8 +192,20 @@ class GoalQLearner:
 
     @property
     def n_goals(self) -> int:
-        """Goals in the buffer so far: label sets seen times violated sets."""
-        return len(self.label_sets) * self.k
+        """Width of the goal axis: label sets seen times violated sets, or every state's goals."""
+        return self.n_states * self.k if self.goals == "states" else len(self.label_sets) * self.k
+
+    def _own_goal(self, states: np.ndarray, violated: np.ndarray) -> np.ndarray:
+        """The internal index of the goal reached by terminating in ``(states, violated)``."""
+        owner = states if self.goals == "states" else self.label_id[states]
+        return owner * self.k + violated
+
+    def _sample_goal(self) -> int:
+        """A goal to head for: any buffered goal, or for state goals the goal of any state seen."""
+        if self.goals == "labels":
+            return int(self.rng.integers(self.n_goals))
+        seen = np.flatnonzero(self.label_id >= 0)
+        return int(seen[self.rng.integers(seen.size)] * self.k + self.rng.integers(self.k))
 
     def _observe(self, state: int, labels: frozenset[str]) -> None:
         if not 0 <= state < self.n_states:
@@ -197,11 +223,12 @@ class GoalQLearner:
         index = self._label_index.get(labels)
         if index is None:
             index = len(self.label_sets)
-            if index == self._capacity:
+            if self.goals == "labels" and index == self._capacity:
                 self._grow()
             self.label_sets.append(labels)
             self._label_index[labels] = index
-            self._refresh_terminal_rows()
+            if self.goals == "labels":
+                self._refresh_terminal_rows()
         self.label_id[state] = index
         self.bits[state] = self.space.bits(labels)
 
@@ -214,7 +241,7 @@ class GoalQLearner:
 
     def _terminate_values(self, states: np.ndarray, violated: np.ndarray, reward: float) -> np.ndarray:
         """Terminating in ``(states, violated)`` (same shape): ``reward`` at its own goal, else the penalty."""
-        own = self.label_id[states] * self.k + violated
+        own = self._own_goal(states, violated)
         goal_axis = np.arange(self.n_goals)
         return np.where(goal_axis == own[..., None], reward, PENALTY)
 
@@ -282,7 +309,7 @@ class GoalQLearner:
         while self.steps < steps:
             (state, violated), info = primitive.reset(seed=int(self.rng.integers(2**31)))
             self._observe(int(state), info["labels"])
-            goal = int(self.rng.integers(self.n_goals))
+            goal = self._sample_goal()
             self.episodes += 1
             for _ in range(self.config.episode_length):
                 if self.steps >= steps or (should_stop is not None and should_stop()):
@@ -309,8 +336,8 @@ class GoalQLearner:
                         np.array([state]), np.array([action]), np.array([next_state]), np.array([bool(terminated)])
                     )
                 self.steps += 1
-                if self.label_id[next_state] * self.k + next_violated == goal:
-                    goal = int(self.rng.integers(self.n_goals))
+                if self._own_goal(np.asarray(next_state), np.asarray(next_violated)) == goal:
+                    goal = self._sample_goal()
                 if terminated or truncated:
                     break
                 state, violated = next_state, next_violated
@@ -325,12 +352,18 @@ class GoalQLearner:
         States never visited have unknown labels: their terminate column is
         the penalty for every goal (terminating there is not known to reach
         anything) and their env-action values are whatever backups reached
-        them (zero if none).
+        them (zero if none). With state goals, only the states seen are goals.
         """
         g = self.n_goals
-        internal = [self.space.goal(labels, c) for labels in self.label_sets for c in range(self.k)]
-        order = sorted(range(g), key=lambda i: internal[i].sort_key())
         seen = self.label_id >= 0
+        if self.goals == "states":
+            visited = np.flatnonzero(seen)
+            goals = self.space.state_goals_of((int(s), self.label_sets[self.label_id[s]]) for s in visited)
+            order = (visited[:, None] * self.k + self._violated_axis).ravel().tolist()
+        else:
+            internal = [self.space.goal(labels, c) for labels in self.label_sets for c in range(self.k)]
+            order = sorted(range(g), key=lambda i: internal[i].sort_key())
+            goals = tuple(internal[i] for i in order)
         states = np.repeat(np.arange(self.n_states), self.k)
         violated = np.tile(self._violated_axis, self.n_states)
         arrays = []
@@ -344,7 +377,7 @@ class GoalQLearner:
         return Primitives(
             q_max=arrays[0],
             q_min=arrays[1],
-            goals=tuple(internal[i] for i in order),
+            goals=goals,
             constraints=self.constraints,
             gamma=self.config.gamma,
             env=self.fingerprint,
@@ -363,6 +396,7 @@ class GoalQLearner:
         g = self.n_goals
         scalars = {
             "version": 1,
+            "goals": self.goals,
             "config": self.config.to_json(),
             "constraints": list(self.constraints),
             "fingerprint": self.fingerprint.digest,
@@ -401,7 +435,7 @@ class GoalQLearner:
         try:
             scalars = json.loads(str(state["scalars"][()]))
             config = QLearningConfig(**scalars["config"])
-            learner = cls(env, scalars["constraints"], config, seed=scalars["seed"])
+            learner = cls(env, scalars["constraints"], config, seed=scalars["seed"], goals=scalars.get("goals", "labels"))
             version, fingerprint = scalars.get("version"), scalars["fingerprint"]
             label_sets = [frozenset(s) for s in scalars["label_sets"]]
             if any(not isinstance(name, str) for s in scalars["label_sets"] for name in s):
@@ -409,7 +443,7 @@ class GoalQLearner:
             size, position = int(scalars["replay_size"]), int(scalars["replay_position"])
             steps, episodes = int(scalars["steps"]), int(scalars["episodes"])
             learner.rng.bit_generator.state = scalars["rng"]
-        except (KeyError, TypeError, ValueError, AttributeError) as error:
+        except (KeyError, TypeError, ValueError, AttributeError, InputError) as error:
             raise FormatError(f"learner state is malformed: {error}", file=where) from None
         if version != 1:
             raise FormatError("learner state has an unknown version", file=where)
@@ -418,7 +452,7 @@ class GoalQLearner:
         known = frozenset(learner.fingerprint.propositions)
         if len(set(label_sets)) != len(label_sets) or any(not labels <= known for labels in label_sets):
             raise FormatError("learner state label sets are repeated or name unknown propositions", file=where)
-        g = len(label_sets) * learner.k
+        g = learner.n_states * learner.k if learner.goals == "states" else len(label_sets) * learner.k
         expected = (learner.n_states, learner.k, g, learner.n_actions)
         if state["q_max"].shape != expected or state["q_min"].shape != expected or state["label_id"].shape != (learner.n_states,):
             raise FormatError(f"learner state arrays do not have shape {expected}", file=where)
@@ -437,7 +471,7 @@ class GoalQLearner:
                 raise FormatError("learner state replay buffer holds states or actions out of range", file=where)
         if steps < 0 or episodes < 0:
             raise FormatError("learner state has negative step or episode counts", file=where)
-        while learner._capacity < len(label_sets):
+        while learner.goals == "labels" and learner._capacity < len(label_sets):
             learner._capacity *= 2
         shape = (learner.n_states, learner.k, learner._capacity * learner.k, learner.n_actions)
         learner.q_max, learner.q_min = np.zeros(shape), np.zeros(shape)

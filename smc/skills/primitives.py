@@ -5,8 +5,12 @@
 * ``S``: the env's states (its ``Discrete`` observation is the index);
 * ``K = 2**len(constraints)``: the violated-constraint index ``c`` (bit ``i``
   set: ``constraints[i]`` changed during the stage);
-* ``G``: the goals, in the order of :attr:`Primitives.goals` (sorted by
-  (sorted labels, sorted violated), see :func:`~smc.skills.goals.order_goals`);
+* ``G``: the goals, in the order of :attr:`Primitives.goals`: either *label
+  goals* (a label set and a violated set; sorted by (sorted labels, sorted
+  violated), see :func:`~smc.skills.goals.order_goals`) or *state goals*
+  (a goal state and a violated set; goal ``i * K + c`` is the ``i``-th goal
+  state with violated index ``c``, see
+  :meth:`~smc.skills.goals.ConstraintSpace.state_goals_of`);
 * ``A + 1``: the env's ``A`` actions, then the terminate action (index ``A``).
 
 ``q_max[s, c, g, a]`` is the optimal extended-reward value of doing ``a`` in
@@ -18,6 +22,14 @@ action is greedy) are between values a factor gamma apart.
 
 :class:`Primitives` satisfies :class:`~smc.skills.protocol.TabularSkillPrimitives`;
 its file format is :mod:`smc.skills.bundle`.
+
+State goals carry strictly more: in a deterministic env the value of a label
+goal is the maximum over the goal states showing its labels (ending at the
+best of them is the best way to end anywhere showing them), which
+:func:`label_goal_primitives` computes, and composition reads only labels and
+violated sets, so skill machines run on either kind alike. The global
+planner (:mod:`smc.runtime.planner`) needs state goals: they say how well,
+and how soon, the agent can reach one particular state.
 """
 
 from __future__ import annotations
@@ -33,7 +45,10 @@ from smc.errors import InputError
 from smc.skills.goals import ConstraintSpace, Goal, order_goals
 from smc.skills.protocol import EnvFingerprint
 
-__all__ = ["ARRAY_NAMES", "METHODS", "Primitives"]
+__all__ = ["ARRAY_NAMES", "GOAL_KINDS", "METHODS", "Primitives", "label_goal_primitives"]
+
+#: What a goal axis can hold: label goals (the skill machine's) or state goals (the thesis' WVF goals).
+GOAL_KINDS = ("labels", "states")
 
 #: How primitives can be made.
 METHODS = ("q-learning", "value-iteration")
@@ -49,6 +64,7 @@ class Primitives:
         q_max: float32 ``(S, K, G, A + 1)``, every goal desirable (see module docstring).
         q_min: float32, same shape, no goal desirable.
         goals: the goal list, in bundle order; index ``g`` of the arrays.
+            All label goals or all state goals (see the module docstring).
         constraints: the constraints ``C``, in bit order.
         gamma: discount factor the values were computed with.
         env: the fingerprint of the env they belong to.
@@ -92,7 +108,9 @@ class Primitives:
             raise InputError(f"{len(self.constraints)} constraints need {space.size} violated sets, arrays have {n_violated}")
         if n_goals != len(self.goals):
             raise InputError(f"arrays have {n_goals} goals, the goal list {len(self.goals)}")
-        if order_goals(self.goals) != tuple(self.goals):
+        if self.goals and self.goals[0].state is not None:
+            self._check_state_goals(space, q_max.shape[0])
+        elif order_goals(self.goals) != tuple(self.goals):
             raise InputError("goals must be distinct and in bundle order (sorted labels, then sorted violated)")
         known, chosen = frozenset(self.env.propositions), frozenset(self.constraints)
         for goal in self.goals:
@@ -111,6 +129,16 @@ class Primitives:
         object.__setattr__(self, "constraints", tuple(self.constraints))
         object.__setattr__(self, "hyperparameters", dict(self.hyperparameters))
 
+    def _check_state_goals(self, space: ConstraintSpace, n_states: int) -> None:
+        if any(goal.state is None for goal in self.goals):
+            raise InputError("goals must be all label goals or all state goals")
+        states = [goal.state for goal in self.goals[:: space.size]]
+        labels = [goal.labels for goal in self.goals[:: space.size]]
+        if states != sorted(set(states)) or not 0 <= states[0] <= states[-1] < n_states:  # type: ignore[type-var, operator]
+            raise InputError(f"goal states must be distinct, ascending and in 0..{n_states - 1}")
+        if tuple(self.goals) != space.state_goals_of(zip(states, labels)):  # type: ignore[arg-type]
+            raise InputError("state goals must list every violated set of each goal state, in violated-index order")
+
     # -- shape ----------------------------------------------------------------
 
     @property
@@ -127,6 +155,18 @@ class Primitives:
     def n_states(self) -> int:
         """``S``: the env's observations."""
         return self.q_max.shape[0]
+
+    @property
+    def goal_kind(self) -> str:
+        """``"states"`` when the goals are state goals, else ``"labels"``."""
+        return "states" if self.goals and self.goals[0].state is not None else "labels"
+
+    @property
+    def goal_states(self) -> tuple[int, ...]:
+        """The goal states, ascending (empty for label goals): goal ``i * K + c`` ends in the ``i``-th."""
+        if self.goal_kind != "states":
+            return ()
+        return tuple(goal.state for goal in self.goals[:: self.n_violated])  # type: ignore[misc]
 
     @property
     def n_violated(self) -> int:
@@ -157,3 +197,23 @@ class Primitives:
         fields = {name: getattr(self, name) for name in self.__dataclass_fields__}
         fields.update(changes)
         return Primitives(**fields)
+
+
+def label_goal_primitives(primitives: Primitives) -> Primitives:
+    """The label-goal primitives of state-goal ones: each label goal's values are the maximum over its goal states.
+
+    Exact for deterministic envs (the best way to end anywhere showing a
+    label set is to end at the best state showing it); in a stochastic env
+    aiming at a set can beat aiming at its best member, and this is a lower
+    bound. Label-goal primitives are returned as they are.
+    """
+    if primitives.goal_kind != "states":
+        return primitives
+    label_goals = order_goals(goal.label_goal() for goal in primitives.goals)
+    index = {goal: i for i, goal in enumerate(label_goals)}
+    owner = np.array([index[goal.label_goal()] for goal in primitives.goals])
+    tables = []
+    for table in (primitives.q_max, primitives.q_min):
+        derived = np.stack([table[:, :, owner == j].max(axis=2) for j in range(len(label_goals))], axis=2)
+        tables.append(derived)
+    return primitives.replace(q_max=tables[0], q_min=tables[1], goals=label_goals)

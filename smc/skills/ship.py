@@ -3,14 +3,17 @@
 Every built-in tabular env ships exact primitives made by value iteration
 over its model, with the env's suggested constraints and gamma 0.9: they are
 optimal, take seconds to make, and are what ``smc run --env NAME`` uses when
-no ``--bundle`` is given. Run from a source checkout::
+no ``--bundle`` is given. They have state goals (so the global planner can
+run on them) wherever the tables fit (:func:`~smc.skills.exact.check_goal_kind`);
+office-long, whose 2700 states would need 583 MiB per table, ships label
+goals. Run from a source checkout::
 
     python -m smc.skills.ship            # rewrite every bundle
     python -m smc.skills.ship office     # just one
     python -m smc.skills.ship --check    # exit 1 if a shipped bundle is stale
 
-Each is equivalent to ``smc train --env NAME --method value-iteration -o
-smc/bundles/NAME.wvf``.
+Each is equivalent to ``smc train --env NAME --method value-iteration
+--goals GOALS -o smc/bundles/NAME.wvf`` with the goals :func:`shipped_goals` picks.
 """
 
 from __future__ import annotations
@@ -18,17 +21,34 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import Any
 
 from smc.envs.registry import SHORT_NAMES
+from smc.errors import InputError
 from smc.skills.bundle import load_bundle, save_bundle
 from smc.skills.primitives import Primitives
 
-__all__ = ["bundle_directory", "main", "make_shipped", "stale_bundles"]
+__all__ = ["bundle_directory", "main", "make_shipped", "shipped_goals", "stale_bundles"]
 
 
 def bundle_directory() -> Path:
     """``smc/bundles`` next to this package."""
     return Path(__file__).resolve().parents[1] / "bundles"
+
+
+def shipped_goals(env: Any, constraints: tuple[str, ...]) -> str:
+    """``"states"`` where state-goal tables fit, else ``"labels"``."""
+    from smc.envs import model_of
+    from smc.skills.exact import check_goal_kind
+
+    model = model_of(env)
+    if model is None:
+        return "labels"
+    try:
+        check_goal_kind("states", model.n_states, 1 << len(constraints), model.n_actions)
+    except InputError:
+        return "labels"
+    return "states"
 
 
 def make_shipped(name: str) -> Primitives:
@@ -38,7 +58,8 @@ def make_shipped(name: str) -> Primitives:
 
     env = make_env(name)
     try:
-        return value_iteration(env, suggested_constraints_of(env))
+        constraints = tuple(suggested_constraints_of(env))
+        return value_iteration(env, constraints, goals=shipped_goals(env, constraints))
     finally:
         env.close()
 

@@ -55,7 +55,8 @@ def test_round_trip(bundle, office_primitives):
 
 def test_manifest_fields(bundle):
     manifest = _manifest(bundle)
-    assert manifest["schema"] == SCHEMA == "smc.wvf-bundle/1"
+    assert manifest["schema"] == SCHEMA == "smc.wvf-bundle/2"
+    assert manifest["goal_kind"] == "labels"
     assert manifest["env"]["id"] == "smc/Office-v0"
     assert manifest["env"]["fingerprint"].startswith("sha256:")
     assert manifest["constraints"] == ["decoration"]
@@ -157,7 +158,11 @@ def test_corrupt_archive_with_a_matching_file_hash_refused(bundle):
 @pytest.mark.parametrize(
     ("edit", "message"),
     [
-        (lambda m: m.update(schema="smc.wvf-bundle/2"), "newer than this smc understands"),
+        (lambda m: m.update(schema="smc.wvf-bundle/3"), "newer than this smc understands"),
+        (lambda m: m.pop("goal_kind"), "goal_kind: missing"),
+        (lambda m: m.update(goal_kind="cells"), "goal_kind: expected 'labels' or 'states'"),
+        (lambda m: m.update(schema="smc.wvf-bundle/1"), "not a field of smc.wvf-bundle/1"),
+        (lambda m: m["goals"][0].update(state=3), "state goals belong in goal_states"),
         (lambda m: m.update(schema="smc.dfa/1"), "unsupported bundle schema"),
         (lambda m: m.pop("goals"), "goals: missing"),
         (lambda m: m.update(gamma="0.9"), "gamma: expected a number"),
@@ -177,6 +182,53 @@ def test_manifest_damage_refused(bundle, edit, message):
     _write_manifest(bundle, manifest)
     with pytest.raises(FormatError, match=message):
         load_bundle(bundle)
+
+
+@pytest.fixture(scope="module")
+def office_state_goals():
+    return value_iteration(make_env("office"), ("decoration",), goals="states")
+
+
+def test_state_goals_round_trip_with_one_entry_per_state(tmp_path, office_state_goals):
+    path = save_bundle(office_state_goals, tmp_path / "states.wvf")
+    manifest = _manifest(path)
+    assert manifest["goal_kind"] == "states" and "goals" not in manifest
+    assert len(manifest["goal_states"]) == 108
+    assert manifest["goal_states"][13] == {"state": 13, "labels": ["a"]}
+    loaded = load_bundle(path, make_env("office"))
+    assert loaded.goal_kind == "states" and loaded.goals == office_state_goals.goals
+    assert loaded.goal_states == tuple(range(108))
+    assert np.array_equal(loaded.q_max, office_state_goals.q_max)
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda m: m["goal_states"].reverse(), "non-negative and ascending"),
+        (lambda m: m["goal_states"][0].update(labels=["coffee", "coffee"]), "lists a name twice"),
+        (lambda m: m["goal_states"][0].update(extra=1), "exactly 'state' and 'labels'"),
+        (lambda m: m["goal_states"][5].update(labels=["unicorn"]), "not a proposition"),
+        (lambda m: m["goal_states"].pop(), "has shape"),
+        (lambda m: m.update(goal_kind="labels"), "goals: missing"),
+    ],
+)
+def test_state_goal_manifest_damage_refused(tmp_path, office_state_goals, edit, message):
+    path = save_bundle(office_state_goals, tmp_path / "states.wvf")
+    manifest = _manifest(path)
+    edit(manifest)
+    _write_manifest(path, manifest)
+    with pytest.raises(FormatError, match=message):
+        load_bundle(path)
+
+
+def test_version_1_bundles_still_load_with_label_goals(bundle, office_primitives):
+    manifest = _manifest(bundle)
+    manifest["schema"] = "smc.wvf-bundle/1"
+    del manifest["goal_kind"]
+    _write_manifest(bundle, manifest)
+    loaded = load_bundle(bundle, make_env("office"))
+    assert loaded.goal_kind == "labels" and loaded.goals == office_primitives.goals
+    assert np.array_equal(loaded.q_max, office_primitives.q_max)
 
 
 def test_unreadable_inputs(tmp_path, bundle):

@@ -107,3 +107,18 @@ def test_constraints_may_be_any_iterable():
     # fields); a generator used to leave the bundle with none.
     primitives = value_iteration(make_env("office"), (name for name in ["decoration"]))
     assert primitives.constraints == ("decoration",) and primitives.n_violated == 2
+
+
+def test_state_goal_values_are_distances_to_one_cell():
+    env = make_env("office", start="classic")
+    primitives = value_iteration(env, ("decoration",), goals="states")
+    assert primitives.goal_kind == "states" and primitives.q_max.shape == (108, 2, 216, 5)
+    state_of = env.unwrapped.state_of
+    start, near, far = state_of((2, 1)), state_of((8, 2)), state_of((3, 6))
+    k = primitives.n_violated
+    # Each coffee cell is its own goal: 9 moves to the near one, 12 to the far one.
+    assert primitives.q_max[start, 0, near * k, :4].max() == pytest.approx(0.9**9, rel=1e-6)
+    assert primitives.q_max[start, 0, far * k, :4].max() == pytest.approx(0.9**12, rel=1e-6)
+    assert primitives.goals[far * k] == Goal(frozenset({"coffee"}), frozenset(), far)
+    with pytest.raises(InputError, match="MiB"):
+        value_iteration(make_env("office-long"), ("decoration",), goals="states")

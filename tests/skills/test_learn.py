@@ -176,3 +176,36 @@ def test_train_bundle_checkpoints_reports_progress_and_stops_with_a_partial_bund
     assert stopped.interrupted and stopped.steps < 50_000
     partial = load_bundle(stopped.path, env)
     assert partial.partial and partial.steps == stopped.steps
+
+
+def test_state_goals_learned_equal_exact_on_the_office():
+    """Goals per state: the same learner, run on the thesis' goal space, reaches the exact tables."""
+    env = make_env("office")
+    exact = value_iteration(env, ("decoration",), goals="states")
+    learner = GoalQLearner(env, ("decoration",), seed=0, goals="states")
+    learner.run(10_000)
+    learned = learner.primitives()
+    assert learned.goal_kind == "states" and learned.goals == exact.goals
+    assert np.array_equal(learned.q_max, exact.q_max)
+    assert np.array_equal(learned.q_min, exact.q_min)
+
+
+def test_state_goals_cover_only_the_states_seen_and_resume_bit_identically():
+    env = make_env("four-rooms")
+    learner = GoalQLearner(env, (), seed=3, goals="states")
+    learner.run(150)
+    early = learner.primitives()
+    seen = np.flatnonzero(learner.label_id >= 0)
+    assert early.goal_states == tuple(seen) and len(seen) < 104
+    resumed = GoalQLearner.restore(env, {k: np.array(v) for k, v in learner.state().items()})
+    assert resumed.goals == "states"
+    learner.run(600)
+    resumed.run(600)
+    assert np.array_equal(learner.primitives().q_max, resumed.primitives().q_max)
+
+
+def test_state_goals_too_big_for_a_table_are_refused():
+    with pytest.raises(InputError, match="state goals for 2700 states .* MiB"):
+        GoalQLearner(make_env("office-long"), ("decoration",), goals="states")
+    with pytest.raises(InputError, match="goals must be one of labels, states"):
+        GoalQLearner(make_env("office"), goals="cells")

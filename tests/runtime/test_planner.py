@@ -1,0 +1,158 @@
+"""The global planner against the product-MDP optimum, and what it refuses."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+from smc.envs import make_env, model_of
+from smc.errors import InputError, UnachievableTaskError
+from smc.pipeline import read_compile_input, skill_machine_for_env, text_compile_input
+from smc.runtime import execute
+from smc.runtime.planner import plan_globally, planner_for
+from smc.runtime.report import optimal_returns
+from smc.skills import default_bundle, load_bundle, value_iteration
+from smc.skills.primitives import label_goal_primitives
+
+from .worlds import tasks, worlds
+
+
+def _machine(text: str, env, primitives):
+    sm, _ = skill_machine_for_env(text_compile_input(text), env, bundle_constraints=primitives.constraints)
+    return sm
+
+
+def _run(world, text, constraints):
+    """Global and greedy returns and the optimum from every start, and the plan's blind spots (None: skip)."""
+    env = world.env()
+    primitives = value_iteration(env, constraints, goals="states")
+    try:
+        sm = _machine(text, env, primitives)
+    except UnachievableTaskError:
+        return None
+    model = model_of(env)
+    starts = list(model.start_states)
+    if not starts:
+        return None
+    runs = {
+        planner: execute(sm, primitives, env, episodes=len(starts), start_states=starts, planner=planner, max_steps=200)
+        for planner in ("global", "greedy")
+    }
+    optimum, _ = optimal_returns(model, sm, starts)
+    return runs, optimum, plan_globally(sm, primitives).blind_spots
+
+
+@settings(max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_global_return_is_the_product_optimum_on_labelled_cell_worlds(data):
+    world = data.draw(worlds())
+    text = data.draw(tasks(world.propositions))
+    found = _run(world, text, world.propositions)
+    assume(found is not None)
+    runs, optimum, blind = found
+    returns = np.array([e.discounted_return for e in runs["global"]])
+    np.testing.assert_allclose(returns, optimum, atol=1e-9, err_msg=text)
+    assert blind == () and all(e.surprises == 0 for e in runs["global"])
+    assert np.all(returns >= np.array([e.discounted_return for e in runs["greedy"]]) - 1e-9)
+
+
+@settings(max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_without_blind_spots_any_constraints_give_the_optimum(data):
+    """Fewer constraints hide routes; where the plan names nothing hidden, it is still optimal."""
+    world = data.draw(worlds())
+    text = data.draw(tasks(world.propositions))
+    constraints = tuple(data.draw(st.lists(st.sampled_from(world.propositions), unique=True)))
+    found = _run(world, text, constraints)
+    assume(found is not None)
+    runs, optimum, blind = found
+    returns = np.array([e.discounted_return for e in runs["global"]])
+    if not blind:
+        np.testing.assert_allclose(returns, optimum, atol=1e-9, err_msg=f"{text} with constraints {constraints}")
+    else:
+        assert all(spot.proposition in world.propositions for spot in blind)
+
+
+@settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_label_goal_values_are_the_maximum_over_their_states(data):
+    """Deterministic worlds: deriving label goals from state goals equals solving for label goals."""
+    world = data.draw(worlds(max_side=4))
+    constraints = tuple(data.draw(st.lists(st.sampled_from(world.propositions), unique=True, max_size=2)))
+    env = world.env()
+    states = value_iteration(env, constraints, goals="states")
+    labels = value_iteration(env, constraints)
+    derived = label_goal_primitives(states)
+    assert derived.goals == labels.goals and derived.goal_kind == "labels"
+    np.testing.assert_allclose(derived.q_max, labels.q_max, atol=1e-6)
+    np.testing.assert_allclose(derived.q_min, labels.q_min, atol=1e-6)
+
+
+@pytest.fixture(scope="module")
+def office_states():
+    env = make_env("office")
+    return env, value_iteration(env, ("decoration",), goals="states")
+
+
+def test_the_classic_coffee_route_is_the_published_optimum(office_states):
+    env, primitives = office_states
+    sm, _ = skill_machine_for_env(read_compile_input("tasks/office/coffee.ltl"), env,
+                                  bundle_constraints=primitives.constraints)
+    plan = plan_globally(sm, primitives)
+    start = env.unwrapped.state_of((2, 1))
+    route = plan.route(start)
+    assert route.outcome == "accept" and route.steps == 15
+    assert [sorted(leg.labels) for leg in route.legs] == [["coffee"], ["office"]]
+    assert route.legs[0].state == env.unwrapped.state_of((3, 6))  # the far coffee, not the nearest
+    assert route.value == pytest.approx(0.9**14)
+    assert plan.blind_spots == ()
+    (episode,) = execute(sm, primitives, env, start_states=[start], planner="global", record=True)
+    assert episode.steps == 15 and episode.success and episode.planner == "global"
+    assert episode.targets[0] == route.legs[0].state and episode.targets[-1] == route.legs[1].state
+    assert plan.values.flags.writeable is False
+
+
+def test_a_route_through_an_unseen_proposition_is_named_and_measured():
+    """With only decoration as a constraint the plan cannot see routes through the office."""
+    env = make_env("office-sink")
+    task = read_compile_input("tasks/office-sink/office-until-coffee.ltl")
+    blind = value_iteration(env, ("decoration",), goals="states")
+    seeing = value_iteration(env, ("decoration", "office"), goals="states")
+    model = model_of(env)
+    starts = list(model.start_states)
+    outcomes = {}
+    for name, primitives in (("blind", blind), ("seeing", seeing)):
+        sm, _ = skill_machine_for_env(task, env, bundle_constraints=primitives.constraints)
+        plan = plan_globally(sm, primitives)
+        outcomes[name] = (plan, execute(sm, primitives, env, episodes=len(starts), start_states=starts,
+                                        planner="global"))
+    plan, episodes = outcomes["blind"]
+    assert [(b.proposition, b.shown, b.fails, b.constraint) for b in plan.blind_spots] == [("office", True, True, False)]
+    assert "office" in plan.blind_spots[0].describe()
+    failed = [e for e in episodes if not e.success]
+    assert failed and all(e.surprises == 1 for e in failed)  # measured: where the route crossed the office
+    plan, episodes = outcomes["seeing"]
+    assert plan.blind_spots == () and all(e.success and e.surprises == 0 for e in episodes)
+
+
+def test_label_goal_and_network_primitives_are_refused_with_the_reason():
+    env = make_env("office")
+    labels = value_iteration(env, ("decoration",))
+    assert labels.goal_kind == "labels" and load_bundle(default_bundle("office-long")).goal_kind == "labels"
+    assert planner_for(labels, None) == "greedy"
+    with pytest.raises(InputError, match="needs a bundle with state goals"):
+        planner_for(labels, "global")
+    sm, _ = skill_machine_for_env(read_compile_input("tasks/office/coffee.ltl"), env,
+                                  bundle_constraints=labels.constraints)
+    with pytest.raises(InputError, match="state goals"):
+        plan_globally(sm, labels)
+    with pytest.raises(InputError, match="planner must be one of"):
+        planner_for(labels, "optimal")
+
+    class Network:  # anything that is not a table, as a network bundle is not
+        goal_kind = "labels"
+
+    with pytest.raises(InputError, match="tabular primitives with state goals"):
+        planner_for(Network(), "global")  # type: ignore[arg-type]
