@@ -135,7 +135,7 @@ class OfficeEnv(GridEnv):
     * ``smc/Office-v0`` (short name ``office``)
     """
 
-    suggested_constraints = ("decoration",)
+    suggested_constraints: tuple[str, ...] = ("decoration",)
 
     def __init__(self, *, start: Start = "uniform", render_mode: str | None = None) -> None:
         super().__init__(OFFICE_LAYOUT, start=start, render_mode=render_mode)

@@ -46,10 +46,11 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
+from smc.envs.solve import RewardMachineLike
 from smc.errors import InputError
 from smc.skills.goals import ConstraintSpace
 from smc.skills.protocol import SkillPrimitives, TabularSkillPrimitives
@@ -59,7 +60,6 @@ __all__ = [
     "BlindSpot",
     "GlobalPlan",
     "Leg",
-    "MachineLike",
     "PlannedEpisode",
     "Route",
     "plan_globally",
@@ -74,23 +74,6 @@ PLANNERS = ("global", "greedy")
 _ONE_STEP_SLACK = 1e-6
 #: Value iteration over the abstract graph stops when no value moves by more.
 _TOLERANCE = 1e-12
-
-
-class MachineLike(Protocol):
-    """What planning needs of a reward machine (a :class:`~smc.machines.RewardMachine` or a skill machine)."""
-
-    @property
-    def initial(self) -> int: ...
-    @property
-    def states(self) -> int: ...
-    @property
-    def terminal_states(self) -> frozenset[int]: ...
-    @property
-    def accepting_states(self) -> frozenset[int]: ...
-
-    def step(self, state: int, labels: frozenset[str]) -> tuple[int, float]:
-        """``(next state, reward)`` on reading the labels of the state just entered."""
-        ...
 
 
 @dataclass(frozen=True)
@@ -383,7 +366,7 @@ def _submasks(mask: int) -> Iterable[int]:
 
 
 def _machine_values(
-    machine: MachineLike, letters: Sequence[frozenset[str]], gamma: float, step: Callable[[int, frozenset[str]], tuple[int, float]]
+    machine: RewardMachineLike, letters: Sequence[frozenset[str]], gamma: float, step: Callable[[int, frozenset[str]], tuple[int, float]]
 ) -> np.ndarray:
     """The machine's own best discounted return from each state over ``letters`` (one letter per step)."""
     values = np.zeros(machine.states)
@@ -400,7 +383,7 @@ def _machine_values(
 
 
 def plan_globally(
-    machine: MachineLike,
+    machine: RewardMachineLike,
     primitives: SkillPrimitives,
     *,
     gamma: float | None = None,
@@ -551,7 +534,7 @@ def plan_globally(
 
 
 def _blind_spots(
-    machine: MachineLike,
+    machine: RewardMachineLike,
     letters: Sequence[frozenset[str]],
     space: ConstraintSpace,
     goal_rows: Sequence[Any],
