@@ -41,4 +41,4 @@ def test_the_zero_shot_evaluation_is_what_the_executor_measures(suite, experimen
     assert returns[0, 0] == pytest.approx(report.summary.mean_return)
     assert success[0, 0] == pytest.approx(report.summary.success_rate)
     assert context.product.optimum[0] == pytest.approx(report.summary.optimal_return)
-    assert np.all(context.skill_values.shape[1:] == (context.product.n_states, 2, context.product.n_actions))
+    assert np.all(context.skill_values.shape[1:] == (context.product.n_states, primitives.n_violated, context.product.n_actions))
