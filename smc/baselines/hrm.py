@@ -32,7 +32,7 @@ from __future__ import annotations
 import numpy as np
 
 from smc.baselines.config import LearningConfig
-from smc.baselines.learner import epsilon_greedy
+from smc.baselines.learner import NOISE, epsilon_greedy, epsilon_greedy_actions
 from smc.baselines.product import TaskProduct
 from smc.errors import SmcError
 
@@ -134,7 +134,7 @@ class HierarchicalRM:
             self._reward = np.where(choose, 0.0, self._reward)
             self._discount = np.where(choose, 1.0, self._discount)
         values = self._options_flat[self._option_keys(self._rows, s, self.running)]
-        return epsilon_greedy(values, draws[:, 0], draws[:, 1], self.config.epsilon)
+        return epsilon_greedy_actions(values, draws[:, 0], draws[:, NOISE:], self.config.epsilon)
 
     def update(
         self, s: np.ndarray, u: np.ndarray, a: np.ndarray, s2: np.ndarray, u2: np.ndarray, r: np.ndarray,

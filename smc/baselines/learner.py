@@ -30,17 +30,23 @@ from smc.baselines.product import TaskProduct
 
 __all__ = [
     "DRAWS",
+    "NOISE",
     "Curves",
     "Learner",
     "SeedStreams",
     "epsilon_greedy",
+    "epsilon_greedy_actions",
     "generators",
     "train",
 ]
 
-#: Uniform draws each row takes per step: explore, pick (action or tie), transition,
-#: start state, task, and two for a high-level controller (HRM).
+#: Uniform draws each row takes per step: explore, pick (a tie among options),
+#: transition, start state, task, and two for a high-level controller (HRM);
+#: then one per action (:data:`NOISE` on), which breaks ties between actions
+#: and picks the random one.
 DRAWS = 7
+#: The first column of the per-action draws.
+NOISE = DRAWS
 
 
 @dataclass(frozen=True)
@@ -70,16 +76,17 @@ def generators(seeds: Sequence[int], spawn_key: tuple[int, ...] = ()) -> list[np
 
 
 class SeedStreams:
-    """One random stream per seed, read in chunks: ``next()`` gives ``(rows, DRAWS)`` uniforms."""
+    """One random stream per seed, read in chunks: ``next()`` gives ``(rows, DRAWS + n_actions)`` uniforms."""
 
-    def __init__(self, seeds: Sequence[int]) -> None:
+    def __init__(self, seeds: Sequence[int], n_actions: int) -> None:
         self._generators = generators(seeds)
-        self._chunk = np.empty((len(seeds), 0, DRAWS))
+        self._width = DRAWS + n_actions
+        self._chunk = np.empty((len(seeds), 0, self._width))
         self._at = 0
 
     def next(self) -> np.ndarray:
         if self._at == self._chunk.shape[1]:
-            self._chunk = np.stack([g.random((1024, DRAWS)) for g in self._generators])
+            self._chunk = np.stack([g.random((1024, self._width)) for g in self._generators])
             self._at = 0
         self._at += 1
         return self._chunk[:, self._at - 1]
@@ -104,6 +111,18 @@ def epsilon_greedy(
         candidates = np.where((explore < epsilon)[:, None], allowed, best)
     k = (pick * candidates.sum(axis=1)).astype(np.int64)
     return (candidates.cumsum(axis=1) > k[:, None]).argmax(axis=1)
+
+
+def epsilon_greedy_actions(values: np.ndarray, explore: np.ndarray, noise: np.ndarray, epsilon: float) -> np.ndarray:
+    """:func:`epsilon_greedy` over actions, from one uniform draw per action (``noise``, ``(rows, A)``).
+
+    The random action is the noise's argmax (uniform), and the noise breaks
+    ties between greedy actions (uniformly): half the array operations of
+    the general version, in the loop every method runs every step.
+    """
+    ties = values == values.max(axis=1, keepdims=True)
+    greedy = np.where(ties, noise, -1.0).argmax(axis=1)
+    return np.where(explore < epsilon, noise.argmax(axis=1), greedy)
 
 
 class Learner(Policy, Protocol):
@@ -147,7 +166,7 @@ def train(
         on_progress: called with the steps done after each evaluation.
     """
     rows = len(seeds)
-    streams = SeedStreams(seeds)
+    streams = SeedStreams(seeds, product.n_actions)
     points = config.evaluation_steps()
     returns = np.zeros((rows, len(points), product.n_tasks))
     success = np.zeros_like(returns)
@@ -169,6 +188,8 @@ def train(
     next_machine, reward, ends = product.next_machine.ravel(), product.reward.ravel(), product.ends.ravel()
     bits = product.constraint_bits
     tracks_constraints = getattr(learner, "tracks_constraints", False)
+    step_to = product.successors[:, :, 0].ravel() if product.deterministic else None
+    n_actions = product.n_actions
     next_point = 1
     for step in range(1, config.steps + 1):
         draws = streams.next()
@@ -181,7 +202,7 @@ def train(
             t = np.where(fresh, 0, t)
             learner.start_episodes(fresh)
         a = learner.act(s, u, c, draws)
-        s2 = product.sample(s, a, draws[:, 2])
+        s2 = step_to[s * n_actions + a] if step_to is not None else product.sample(s, a, draws[:, 2])
         move = s2 * n_machine + u
         u2 = next_machine[move]
         ended = ends[s2 * n_machine + u2]

@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from smc.baselines.config import LearningConfig
-from smc.baselines.learner import epsilon_greedy
+from smc.baselines.learner import NOISE, epsilon_greedy_actions
 from smc.baselines.product import TaskProduct
 
 __all__ = ["QLearning"]
@@ -55,6 +55,7 @@ class QLearning:
         self._row_base = np.arange(rows) * product.n_states * product.n_machine
         self._prior = None if prior is None else prior.reshape(-1, product.n_actions)
         self.tracks_constraints = prior is not None
+        self._here = self._row_base  # the keys act() chose at
 
     def keys(self, rows: np.ndarray, s: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Indices into the flattened table of ``(row, s, u)``."""
@@ -72,8 +73,8 @@ class QLearning:
         pass
 
     def act(self, s: np.ndarray, u: np.ndarray, c: np.ndarray, draws: np.ndarray) -> np.ndarray:
-        keys = self._row_base + s * self.product.n_machine + u
-        return epsilon_greedy(self.values(keys, s, u, c), draws[:, 0], draws[:, 1], self.config.epsilon)
+        self._here = keys = self._row_base + s * self.product.n_machine + u  # update() learns at these
+        return epsilon_greedy_actions(self.values(keys, s, u, c), draws[:, 0], draws[:, NOISE:], self.config.epsilon)
 
     def shaped(self, u: np.ndarray, u2: np.ndarray, r: np.ndarray, ended: np.ndarray) -> np.ndarray:
         """The reward learned from (the env's own here; reward shaping overrides it)."""
@@ -83,7 +84,7 @@ class QLearning:
         self, s: np.ndarray, u: np.ndarray, a: np.ndarray, s2: np.ndarray, u2: np.ndarray, r: np.ndarray,
         ended: np.ndarray,
     ) -> None:
-        here = self._row_base + s * self.product.n_machine + u
+        here = self._here
         after = self._row_base + s2 * self.product.n_machine + u2
         target = self.shaped(u, u2, r, ended) + np.where(ended, 0.0, self.gamma * self._flat[after].max(axis=1))
         self._flat[here, a] += self.step_size * (target - self._flat[here, a])
