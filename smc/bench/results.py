@@ -90,6 +90,8 @@ class Summary:
         seeds_reaching: how many seeds' own curves reach it within the budget.
         steps_per_second: learning steps per second of wall time (all seeds),
             None for a method that does not learn.
+        steps_per_cpu_second: the same per second of CPU time (where the
+            runs recorded it): what a loaded machine does not change.
     """
 
     experiment: str
@@ -101,6 +103,7 @@ class Summary:
     steps_to_target: int | None
     seeds_reaching: int
     steps_per_second: float | None
+    steps_per_cpu_second: float | None = None
 
     @property
     def initial(self) -> float:
@@ -113,7 +116,8 @@ class Summary:
     def to_json(self) -> dict:
         return {"experiment": self.experiment, "method": self.method, "seeds": self.seeds,
                 "initial": self.initial, "final": self.final, "steps_to_95_percent": self.steps_to_target,
-                "seeds_reaching_95_percent": self.seeds_reaching, "steps_per_second": self.steps_per_second}
+                "seeds_reaching_95_percent": self.seeds_reaching, "steps_per_second": self.steps_per_second,
+                "steps_per_cpu_second": self.steps_per_cpu_second}
 
 
 def summarise(runs: Sequence[Run]) -> list[Summary]:
@@ -131,11 +135,14 @@ def summarise(runs: Sequence[Run]) -> list[Summary]:
         steps = np.array(members[0].steps)
         reached = np.flatnonzero(mean >= TARGET)
         seconds = sum(run.seconds for run in members)
+        cpu = [run.cpu_seconds for run in members]
+        cpu_seconds = sum(c for c in cpu if c is not None) if all(c is not None for c in cpu) else 0.0
         learns = method(method_name).build is not None
         summaries.append(Summary(
             experiment=experiment, method=method_name, seeds=n, steps=steps, mean=mean, half_width=half_width,
             steps_to_target=int(steps[reached[0]]) if len(reached) else None,
             seeds_reaching=int((curves >= TARGET).any(axis=1).sum()),
             steps_per_second=n * int(steps[-1]) / seconds if learns and seconds > 0 else None,
+            steps_per_cpu_second=n * int(steps[-1]) / cpu_seconds if learns and cpu_seconds > 0 else None,
         ))
     return summaries

@@ -53,14 +53,15 @@ def markdown_table(summaries: Sequence[Summary]) -> str:
     """The summary table in Markdown (what the README shows)."""
     lines = [
         f"| experiment | method | seeds | first evaluation | final | steps to {TARGET:.0%} | seeds reaching "
-        f"{TARGET:.0%} | steps/s |",
-        "|---|---|---|---|---|---|---|---|",
+        f"{TARGET:.0%} | steps/s | steps/CPU-s |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for s in summaries:
         reached = "never" if s.steps_to_target is None else f"{s.steps_to_target:,}"
         lines.append(
             f"| {s.experiment} | {method(s.method).label} | {s.seeds} | {s.initial:.3f} | {s.final:.3f} | {reached} | "
-            f"{s.seeds_reaching}/{s.seeds} | {_shown(s.steps_per_second, ',.0f')} |"
+            f"{s.seeds_reaching}/{s.seeds} | {_shown(s.steps_per_second, ',.0f')} | "
+            f"{_shown(s.steps_per_cpu_second, ',.0f')} |"
         )
     return "\n".join(lines) + "\n"
 

@@ -101,6 +101,8 @@ class Run:
         seconds: this run's share of its unit's wall time.
         learning: the hyper-parameters.
         bundle: the bundle the skill machines ran on.
+        cpu_seconds: this run's share of its unit's CPU time (what a shared
+            machine's load does not inflate); older files lack it.
     """
 
     suite: str
@@ -115,6 +117,7 @@ class Run:
     seconds: float
     learning: LearningConfig
     bundle: str
+    cpu_seconds: float | None = None
 
     def normalised(self) -> np.ndarray:
         """``(E,)``: per evaluation, the mean over tasks of return / optimum (the curve that is plotted)."""
@@ -130,7 +133,8 @@ class Run:
     def to_json(self) -> dict[str, Any]:
         return {"schema": RUN_SCHEMA, **self.settings(), "tasks": list(self.tasks), "steps": list(self.steps),
                 "returns": [list(r) for r in self.returns], "success": [list(r) for r in self.success],
-                "optimum": list(self.optimum), "seconds": self.seconds, "bundle": self.bundle}
+                "optimum": list(self.optimum), "seconds": self.seconds, "cpu_seconds": self.cpu_seconds,
+                "bundle": self.bundle}
 
     @classmethod
     def from_json(cls, data: Any, file: str) -> Run:
@@ -144,6 +148,7 @@ class Run:
                 success=tuple(tuple(float(x) for x in r) for r in data["success"]),
                 optimum=tuple(float(x) for x in data["optimum"]), seconds=float(data["seconds"]),
                 learning=LearningConfig(**data["learning"]), bundle=str(data["bundle"]),
+                cpu_seconds=None if data.get("cpu_seconds") is None else float(data["cpu_seconds"]),
             )
         except (KeyError, TypeError, ValueError) as error:
             raise FormatError(f"not a benchmark run file ({error})", file=file) from None
@@ -158,7 +163,7 @@ def run_unit(unit: Unit) -> list[Run]:
     context = experiment_context(unit.suite, unit.experiment)
     product = context.product
     chosen = method(unit.method)
-    began = time.perf_counter()
+    began, began_cpu = time.perf_counter(), time.process_time()
     if chosen.build is None:
         # A zero-shot policy learns nothing and is the same for every seed:
         # measure it once and repeat it along the evaluation schedule.
@@ -172,12 +177,13 @@ def run_unit(unit: Unit) -> list[Run]:
         curves = train(learner, product, unit.seeds, unit.learning)
         steps, returns, success = curves.steps, curves.returns, curves.success
     seconds = (time.perf_counter() - began) / len(unit.seeds)
+    cpu_seconds = (time.process_time() - began_cpu) / len(unit.seeds)
     return [
         Run(
             suite=unit.suite, experiment=unit.experiment, method=unit.method, seed=seed, tasks=product.names,
             steps=tuple(int(s) for s in steps), returns=tuple(tuple(map(float, r)) for r in returns[i]),
             success=tuple(tuple(map(float, r)) for r in success[i]), optimum=tuple(map(float, product.optimum)),
-            seconds=seconds, learning=unit.learning, bundle=context.bundle,
+            seconds=seconds, learning=unit.learning, bundle=context.bundle, cpu_seconds=cpu_seconds,
         )
         for i, seed in enumerate(unit.seeds)
     ]

@@ -102,13 +102,14 @@ def command(
             progress.stop()
     table = Table(title=f"smc bench {suite_name}: return / optimal over {seeds} seeds", title_justify="left")
     for heading in ("experiment", "method", "first eval", "final", f"steps to {TARGET:.0%}", "seeds reaching",
-                    "steps/s"):
+                    "steps/s", "steps/CPU-s"):
         table.add_column(heading, justify="left" if heading in ("experiment", "method") else "right")
     for s in report.summaries:
         table.add_row(
             s.experiment, method(s.method).label, f"{s.initial:.3f}", f"{s.final:.3f}",
             "never" if s.steps_to_target is None else f"{s.steps_to_target:,}", f"{s.seeds_reaching}/{s.seeds}",
             "-" if s.steps_per_second is None else f"{s.steps_per_second:,.0f}",
+            "-" if s.steps_per_cpu_second is None else f"{s.steps_per_cpu_second:,.0f}",
         )
     stderr.print(table)
     for message in report.warnings:

@@ -24,6 +24,7 @@ def _curves(out: Path) -> dict:
     for path in sorted((out / "runs").rglob("*.json")):
         data = json.loads(path.read_text())
         data.pop("seconds")
+        data.pop("cpu_seconds")
         found[str(path.relative_to(out))] = data
     return found
 
