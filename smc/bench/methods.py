@@ -6,6 +6,8 @@ pipeline, the shipped bundle, the product with its optimum); it is cached
 per process, so a worker builds it once however many runs it gets.
 
 * ``sm``: the skill machine zero-shot (no learning: its curve is flat);
+* ``planner``: the global planner over state goals (``smc run --planner
+  global``), zero-shot, where the env's bundle has state goals;
 * ``ql-sm``: Q-learning with the skill machine in the behaviour policy
   (Algorithm 11);
 * ``ql``, ``crm``, ``hrm``, ``rs``: the baselines of :mod:`smc.baselines`.
@@ -16,6 +18,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 
@@ -27,15 +30,19 @@ from smc.baselines import (
     QLearning,
     ShapedQLearning,
     TaskProduct,
+    evaluate,
     task_product,
 )
 from smc.bench.suites import look_up, suite
 from smc.envs import make_env, model_of
 from smc.errors import InputError
+from smc.machines.skill import SkillMachine
 from smc.pipeline import skill_machine_for_env, text_compile_input
+from smc.runtime.execute import execute
 from smc.runtime.fewshot import skill_value_table
+from smc.runtime.planner import state_goal_problem
 from smc.skills import default_bundle, load_bundle
-from smc.skills.protocol import require_tabular
+from smc.skills.protocol import TabularSkillPrimitives, require_tabular
 
 __all__ = ["METHODS", "ExperimentContext", "Method", "ZeroShot", "experiment_context", "method"]
 
@@ -49,11 +56,17 @@ class ExperimentContext:
         skill_values: the skill machines' composed skill values, float
             ``(U, S, K, A)`` over the product's machine states.
         bundle: the bundle the skill machines run on.
+        env: the env.
+        primitives: the bundle's primitives.
+        machines: the tasks' skill machines, in task order.
     """
 
     product: TaskProduct
     skill_values: np.ndarray
     bundle: str
+    env: Any
+    primitives: TabularSkillPrimitives
+    machines: tuple[SkillMachine, ...]
 
 
 @lru_cache(maxsize=8)
@@ -78,7 +91,8 @@ def experiment_context(suite_name: str, experiment_name: str) -> ExperimentConte
     )
     skill_values = np.concatenate([skill_value_table(sm, primitives) for sm in machines])
     skill_values.setflags(write=False)
-    return ExperimentContext(product=product, skill_values=skill_values, bundle=bundle.name)
+    return ExperimentContext(product=product, skill_values=skill_values, bundle=bundle.name, env=env,
+                             primitives=primitives, machines=tuple(machines))
 
 
 class ZeroShot:
@@ -98,14 +112,41 @@ class ZeroShot:
         return self._actions[(u * n_states + s) * n_violated + c], option
 
 
+#: A zero-shot method's measurement: mean discounted return and success rate, each ``(1, T)``.
+Measurement = tuple[np.ndarray, np.ndarray]
+
+
 @dataclass(frozen=True)
 class Method:
-    """A method ``smc bench`` runs: its name, what it is, and how to build its learner (None: it learns nothing)."""
+    """A method ``smc bench`` runs: its name, what it is, and how it runs.
+
+    Exactly one of ``build`` (a learner for some rows) and ``measure`` (a
+    zero-shot method, measured once: it is the same for every seed and step)
+    is set; ``unavailable`` says why a method cannot run on an experiment.
+    """
 
     name: str
     label: str
     description: str
-    build: Callable[[ExperimentContext, int, LearningConfig], Learner] | None
+    build: Callable[[ExperimentContext, int, LearningConfig], Learner] | None = None
+    measure: Callable[[ExperimentContext, LearningConfig], Measurement] | None = None
+    unavailable: Callable[[ExperimentContext], str | None] = lambda context: None
+
+
+def _zero_shot(context: ExperimentContext, config: LearningConfig) -> Measurement:
+    return evaluate(ZeroShot(context), context.product, 1, config)
+
+
+def _planned(context: ExperimentContext, config: LearningConfig) -> Measurement:
+    """The global planner's episodes from every start, one task at a time, as the executor runs them."""
+    starts = list(context.product.starts)
+    returns, success = [], []
+    for sm in context.machines:
+        episodes = execute(sm, context.primitives, context.env, episodes=len(starts), start_states=starts,
+                           max_steps=config.eval_max_steps, planner="global")
+        returns.append(float(np.mean([e.discounted_return for e in episodes])))
+        success.append(float(np.mean([e.success for e in episodes])))
+    return np.array([returns]), np.array([success])
 
 
 def _ql_sm(context: ExperimentContext, rows: int, config: LearningConfig) -> Learner:
@@ -116,7 +157,9 @@ def _ql_sm(context: ExperimentContext, rows: int, config: LearningConfig) -> Lea
 METHODS: dict[str, Method] = {
     m.name: m
     for m in (
-        Method("sm", "SM", "skill machine, zero-shot (no learning)", None),
+        Method("sm", "SM", "skill machine, zero-shot (no learning)", measure=_zero_shot),
+        Method("planner", "Planner", "global planner over state goals, zero-shot", measure=_planned,
+               unavailable=lambda c: state_goal_problem(c.primitives, "the planner")),
         Method("ql-sm", "QL-SM", "Q-learning with the skill machine in the behaviour policy (Algorithm 11)", _ql_sm),
         Method("ql", "QL", "Q-learning on the product MDP", lambda c, rows, cfg: QLearning(c.product, rows, cfg)),
         Method("crm", "CRM", "counterfactual experiences for reward machines",

@@ -22,7 +22,7 @@ from pathlib import Path
 
 from smc.bench.methods import method
 from smc.bench.results import TARGET, Summary, csv_text, jsonl_text, rows, summarise
-from smc.bench.runner import BenchConfig, Run, Unit, run_grid
+from smc.bench.runner import BenchConfig, Run, Unit, run_grid, skipped
 from smc.errors import InputError
 from smc.fileio import atomic_writer, check_directory_target
 
@@ -97,7 +97,7 @@ def run_bench(
         with atomic_writer(out / name) as handle:
             handle.write(text)
         files.append(out / name)
-    warnings = []
+    warnings = [f"{name} does not run on experiment {experiment}: {why}" for experiment, name, why in skipped(config)]
     if plot:
         from smc.bench.plot import plot_summaries
 

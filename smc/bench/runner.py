@@ -26,8 +26,8 @@ from typing import Any
 
 import numpy as np
 
-from smc.baselines import LearningConfig, evaluate, train
-from smc.bench.methods import ZeroShot, experiment_context, method
+from smc.baselines import LearningConfig, train
+from smc.bench.methods import experiment_context, method
 from smc.bench.suites import suite
 from smc.errors import FormatError, InputError
 from smc.fileio import atomic_writer, check_directory_target
@@ -42,6 +42,7 @@ __all__ = [
     "pending_units",
     "run_grid",
     "run_unit",
+    "skipped",
 ]
 
 #: The schema of one run's file.
@@ -164,15 +165,16 @@ def run_unit(unit: Unit) -> list[Run]:
     product = context.product
     chosen = method(unit.method)
     began, began_cpu = time.perf_counter(), time.process_time()
-    if chosen.build is None:
-        # A zero-shot policy learns nothing and is the same for every seed:
+    if chosen.measure is not None:
+        # A zero-shot method learns nothing and is the same for every seed:
         # measure it once and repeat it along the evaluation schedule.
         points = unit.learning.evaluation_steps()
-        returns, success = evaluate(ZeroShot(context), product, 1, unit.learning)
+        returns, success = chosen.measure(context, unit.learning)
         steps = np.array(points)
         returns = np.broadcast_to(returns[:, None], (len(unit.seeds), len(points), product.n_tasks))
         success = np.broadcast_to(success[:, None], returns.shape)
     else:
+        assert chosen.build is not None
         learner = chosen.build(context, len(unit.seeds), unit.learning)
         curves = train(learner, product, unit.seeds, unit.learning)
         steps, returns, success = curves.steps, curves.returns, curves.success
@@ -197,25 +199,41 @@ def _stored(path: Path) -> Run | None:
 
 
 #: Rough cost of one seed-step by method, to start the slow units first.
-_COST = {"hrm": 4.0, "crm": 2.5, "rs": 1.2, "ql-sm": 1.3, "ql": 1.0, "sm": 0.01}
+_COST = {"hrm": 4.0, "crm": 2.5, "rs": 1.2, "ql-sm": 1.3, "ql": 1.0, "sm": 0.01, "planner": 0.05}
+
+
+def skipped(config: BenchConfig) -> list[tuple[str, str, str]]:
+    """The (experiment, method, why) pairs of the grid a method cannot run on (the planner without state goals)."""
+    found = []
+    for experiment in config.experiments:
+        for method_name in config.methods:
+            reason = method(method_name).unavailable(experiment_context(config.suite, experiment))
+            if reason is not None:
+                found.append((experiment, method_name, reason))
+    return found
+
+
+def _pairs(config: BenchConfig) -> list[tuple[str, str]]:
+    """The (experiment, method) pairs that run, in grid order."""
+    left_out = {(e, m) for e, m, _ in skipped(config)}
+    return [(e, m) for e in config.experiments for m in config.methods if (e, m) not in left_out]
 
 
 def pending_units(config: BenchConfig, out: Path, *, force: bool = False, seeds_per_unit: int | None = None) -> list[Unit]:
     """The units still to run: every (method, experiment) with the seeds whose run file is missing or stale."""
     units = []
-    for experiment in config.experiments:
-        for method_name in config.methods:
-            missing = []
-            for seed in config.seeds:
-                stored = None if force else _stored(run_path(out, experiment, method_name, seed))
-                wanted = {"suite": config.suite, "experiment": experiment, "method": method_name, "seed": seed,
-                          "learning": asdict(config.learning)}
-                if stored is None or stored.settings() != wanted:
-                    missing.append(seed)
-            block = seeds_per_unit or len(missing) or 1
-            for start in range(0, len(missing), block):
-                units.append(Unit(config.suite, experiment, method_name, tuple(missing[start:start + block]),
-                                  config.learning))
+    for experiment, method_name in _pairs(config):
+        missing = []
+        for seed in config.seeds:
+            stored = None if force else _stored(run_path(out, experiment, method_name, seed))
+            wanted = {"suite": config.suite, "experiment": experiment, "method": method_name, "seed": seed,
+                      "learning": asdict(config.learning)}
+            if stored is None or stored.settings() != wanted:
+                missing.append(seed)
+        block = seeds_per_unit or len(missing) or 1
+        for start in range(0, len(missing), block):
+            units.append(Unit(config.suite, experiment, method_name, tuple(missing[start:start + block]),
+                              config.learning))
     env_size = {e.name: (2 if e.env == "office-long" else 1) for e in suite(config.suite).experiments}
     units.sort(key=lambda u: -_COST.get(u.method, 1.0) * env_size[u.experiment] * len(u.seeds))
     return units
@@ -302,12 +320,11 @@ def load_runs(config: BenchConfig, out: str | Path) -> list[Run]:
         FormatError: a run of the grid is missing or stale.
     """
     runs = []
-    for experiment in config.experiments:
-        for method_name in config.methods:
-            for seed in config.seeds:
-                path = run_path(Path(out), experiment, method_name, seed)
-                stored = _stored(path)
-                if stored is None or stored.learning != config.learning:
-                    raise FormatError("the run is missing or was made with other settings", file=str(path))
-                runs.append(stored)
+    for experiment, method_name in _pairs(config):
+        for seed in config.seeds:
+            path = run_path(Path(out), experiment, method_name, seed)
+            stored = _stored(path)
+            if stored is None or stored.learning != config.learning:
+                raise FormatError("the run is missing or was made with other settings", file=str(path))
+            runs.append(stored)
     return runs

@@ -114,3 +114,11 @@ def test_bad_grids_are_refused(change, message) -> None:
     fields = {"suite": "office", "experiments": ("1",), "methods": ("ql",), "seeds": (0,)} | change
     with pytest.raises(InputError, match=message):
         BenchConfig(**fields)
+
+
+def test_the_planner_runs_where_the_bundle_has_state_goals(tmp_path: Path) -> None:
+    config = BenchConfig("office", ("all", "1"), ("planner",), (0, 1), LearningConfig(steps=0))
+    report = run_bench(config, tmp_path, plot=False)
+    assert [(r.experiment, r.method) for r in report.runs] == [("1", "planner"), ("1", "planner")]
+    assert report.summaries[0].initial == pytest.approx(1.0)  # in the office the global plan is the optimum
+    assert any("planner does not run on experiment all" in w for w in report.warnings)
