@@ -96,7 +96,9 @@ _SMC = Syntax(
         ("QUOTED", r'"(?:[^"\\\n]|\\["\\])+"'),
         ("NOT", r"[!~¬]"),
         ("NEXT", rf"X[ \t\f\r\n]*\[!\]|X(?![0-9]){_NO_BRACKET}|\(\)|○"),
-        ("WEAK_NEXT", rf"WX{_WORD_END}"),
+        # WX glues to an operator letter or a bracket (WXG a), not to a name
+        # (Spot reads WXa as one).
+        ("WEAK_NEXT", r"WX(?![a-z0-9_])"),
         ("EVENTUALLY", rf"F(?![0-9])(?!(?i:alse)){_NO_BRACKET}|<>|◇"),
         ("ALWAYS", rf"G(?![0-9]){_NO_BRACKET}|\[\]|□"),
         ("LPAR", r"\("),

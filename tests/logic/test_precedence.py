@@ -167,7 +167,7 @@ def test_quoted_names_are_not_keywords() -> None:
         # Operator letters glue to what follows, as Spot's lexer reads them.
         ("Fa", "F a"), ("GFa", "G F a"), ("Xa", "X a"), ("FGp0", "F G p0"), ("F_a", "F _a"),
         ("Fp0 -> (!p1 U p0)", "F p0 -> (!p1 U p0)"), ("GX a", "G X a"), ("XXXX b", "X X X X b"),
-        ("GF(a)", "G F a"), ("Xor", "X or"), ("Fal", "F al"), ("G[]a", "G G a"),
+        ("GF(a)", "G F a"), ("Xor", "X or"), ("Fal", "F al"), ("G[]a", "G G a"), ("WXG a", "WX G a"),
         # ... and binary ones to what follows them, where an operator may stand.
         ("a Ub", "a U b"), ("(a)Ub", "a U b"), ("a WXb", "a W X b"), ("a Vb", "a R b"), ("a Mb", "a M b"),
         # A glued lower-case word is one name, as everywhere.

@@ -26,6 +26,7 @@ from smc.logic.formula import Formula
 from smc.logic.parser import parse, parse_formula
 
 from .lark_reference import reference_formula
+from .peer_readings import from_ltlf2dfa, same_meaning
 from .strategies import SETTINGS, grammar_strings
 
 a, b, c, d = (fm.prop(x) for x in "abcd")
@@ -35,19 +36,6 @@ def _spot():
     spot = pytest.importorskip("spot")
     warnings.simplefilter("ignore", DeprecationWarning)
     return spot
-
-
-def _same_language(f: Formula, g: Formula) -> bool:
-    """``f`` and ``g`` accept the same non-empty traces (their minimal DFAs are equal)."""
-    props = tuple(sorted(set(fm.propositions(f)) | set(fm.propositions(g))))
-    one, two = translate(fm.And(f, *map(_anything, props))), translate(fm.And(g, *map(_anything, props)))
-    return one == two
-
-
-def _anything(name: str) -> Formula:
-    """A tautology that mentions ``name``, so both DFAs have the same alphabet."""
-    p = fm.prop(name)
-    return fm.Or(p, fm.Not(p))
 
 
 # -- the default syntax against its grammar ---------------------------------------------------------------------
@@ -150,38 +138,6 @@ _LTLF2DFA_PREFIX = ["!", "~", "X", "WX", "F", "G"]
 _LTLF2DFA_BINARY = ["&", "&&", "|", "||", "->", "=>", "<->", "<=>", "U", "R"]
 
 
-def _from_ltlf2dfa(node) -> Formula:
-    """An ltlf2dfa formula tree as an smc formula, by ltlf2dfa's documented n-ary meanings."""
-    kind = type(node).__name__
-    if kind == "LTLfAtomic":
-        return fm.prop(node.s)
-    if kind in ("LTLfTrue", "LTLfFalse"):
-        return fm.TRUE if kind == "LTLfTrue" else fm.FALSE
-    if kind == "LTLfLast":
-        return fm.WeakNext(fm.FALSE)
-    unary = {"LTLfNot": fm.Not, "LTLfNext": fm.Next, "LTLfWeakNext": fm.WeakNext, "LTLfEventually": fm.Eventually,
-             "LTLfAlways": fm.Always}
-    if kind in unary:
-        return unary[kind](_from_ltlf2dfa(node.f))
-    parts = [_from_ltlf2dfa(x) for x in node.formulas]
-    if kind == "LTLfAnd":
-        return fm.And(*parts)
-    if kind == "LTLfOr":
-        return fm.Or(*parts)
-    if kind == "LTLfImplies":  # folds to the left
-        result = parts[0]
-        for part in parts[1:]:
-            result = fm.Implies(result, part)
-        return result
-    if kind == "LTLfEquivalence":  # all equal
-        return fm.Equiv(*parts) if len(parts) == 2 else fm.Or(fm.And(*parts), fm.And(*map(fm.Not, parts)))
-    folds = {"LTLfUntil": fm.Until, "LTLfRelease": fm.Release}  # fold to the right
-    result = parts[-1]
-    for part in reversed(parts[:-1]):
-        result = folds[kind](part, result)
-    return result
-
-
 def _ltlf2dfa_parser():
     module = pytest.importorskip("ltlf2dfa.parser.ltlf")
     return module.LTLfParser()
@@ -197,7 +153,7 @@ def test_ltlf2dfa_syntax_reads_as_ltlf2dfa(text: str) -> None:
         with pytest.raises(ParseError):
             parse_formula(text, syntax="ltlf2dfa")
         return
-    assert parse_formula(text, syntax="ltlf2dfa") is _from_ltlf2dfa(theirs)
+    assert parse_formula(text, syntax="ltlf2dfa") is from_ltlf2dfa(theirs)
 
 
 @pytest.mark.parametrize(
@@ -235,7 +191,7 @@ def test_chains_that_group_differently_are_warned(text: str, spot: str, theirs: 
     assert f"Spot (and smc's default syntax) reads {spot}, ltlf2dfa and flloat read {theirs}" in warning.message
     assert str(warning).startswith("t.ltl:1:")
     # and the readings do differ in meaning
-    assert not _same_language(parse_formula(text), parse_formula(text, syntax="ltlf2dfa"))
+    assert not same_meaning(parse_formula(text), parse_formula(text, syntax="ltlf2dfa"))
 
 
 @pytest.mark.parametrize(
