@@ -16,7 +16,6 @@ from typing import Any
 
 from smc._version import __version__
 from smc.errors import InputError, ParseError, SmcError
-from smc.logic import BoolExpr, Formula, parse_formula, parse_label
 
 __all__ = [
     "__version__",
@@ -42,9 +41,13 @@ __all__ = [
     "train_bundle",
 ]
 
-# Lazy re-exports: `import smc` stays cheap for users of the parser alone,
-# while every stage is still one attribute away.
+# Lazy re-exports: `import smc` loads nothing heavy (so the console script can
+# take charge of Ctrl-C first), while every stage is still one attribute away.
 _LAZY = {
+    "BoolExpr": "smc.logic",
+    "Formula": "smc.logic",
+    "parse_formula": "smc.logic",
+    "parse_label": "smc.logic",
     "read_task": "smc.logic.taskfile",
     "translate": "smc.automata",
     "reward_machine": "smc.machines.reward",

@@ -1,5 +1,5 @@
 """``python -m smc`` runs the command line."""
 
-from smc.cli.main import main
+from smc.cli.entry import main
 
 main()

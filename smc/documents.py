@@ -34,6 +34,7 @@ from smc.fileio import read_bytes
 
 __all__ = [
     "KINDS",
+    "SUFFIXES",
     "Fields",
     "Source",
     "Syntax",
@@ -54,7 +55,8 @@ Syntax = Literal["ltl", "rm-txt", "json", "yaml", "hoa", "dot", "svg", "png", "c
 #: The two syntaxes structured documents are written in.
 TextFormat = Literal["json", "yaml"]
 
-_SUFFIXES: dict[str, Syntax] = {
+#: File suffix -> the syntax it announces (every suffix smc reads or writes).
+SUFFIXES: dict[str, Syntax] = {
     ".ltl": "ltl",
     ".txt": "rm-txt",
     ".json": "json",
@@ -83,7 +85,7 @@ KINDS: dict[str, str] = {
 
 def syntax_of(path: str | Path) -> Syntax | None:
     """The syntax a file name's suffix announces (any case), or None for an unknown suffix."""
-    return _SUFFIXES.get(Path(str(path)).suffix.lower())
+    return SUFFIXES.get(Path(str(path)).suffix.lower())
 
 
 @dataclass(frozen=True)
@@ -104,7 +106,19 @@ class Source:
 
 
 def parse_document(text: str, syntax: TextFormat, file: str = "<string>") -> Any:
-    """Parse JSON or YAML text, with the line and column of a syntax error."""
+    """Parse JSON or YAML text, with the line and column of a syntax error.
+
+    A document nested deeper than Python's parsers can follow (``[[[[...``
+    100,000 deep) is a :class:`FormatError` naming the file, like any other
+    malformed one.
+    """
+    try:
+        return _parse(text, syntax, file)
+    except RecursionError:
+        raise FormatError(f"invalid {syntax.upper()}: nested too deeply to read", file=file) from None
+
+
+def _parse(text: str, syntax: TextFormat, file: str) -> Any:
     if syntax == "yaml":
         try:
             return yaml.safe_load(text)
@@ -131,7 +145,7 @@ def read_document(path: str | Path) -> Any:
     """
     name = str(path)
     try:
-        text = read_bytes(path).decode("utf-8")
+        text = read_bytes(path).decode("utf-8-sig")  # a byte-order mark some editors write is not content
     except UnicodeDecodeError:
         raise FormatError("not UTF-8 text", file=name) from None
     return parse_document(text, "yaml" if syntax_of(name) == "yaml" else "json", name)

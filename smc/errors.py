@@ -16,6 +16,7 @@ __all__ = [
     "ParseError",
     "FormatError",
     "LimitError",
+    "OutputError",
     "UnachievableTaskError",
 ]
 
@@ -86,6 +87,14 @@ class SmcError(Exception):
 
     def __str__(self) -> str:
         return self.headline()
+
+
+class OutputError(SmcError):
+    """Writing an output failed while running (a full disk, a closed pipe): exit status 1.
+
+    A target that cannot be written at all (a missing folder, a directory) is
+    an :class:`InputError` instead, found before any work is done.
+    """
 
 
 class InputError(SmcError):

@@ -1,12 +1,25 @@
-"""Reading and writing files the way every smc stage must: located errors, atomic writes.
+"""Reading and writing files the way every smc stage must: bounded reads, checked targets, atomic writes.
 
-Readers turn the operating system's complaints into one-line
-:class:`~smc.errors.InputError` s naming the file; writers go through a
-temporary file (or directory) next to the target and rename it into place, so
-a failure or Ctrl-C never leaves half a file behind. A rename never replaces
-anything but a regular file: a symbolic link is written through (its target
-is replaced), and a device, FIFO or socket (``-o /dev/stdout``) is written
-into directly, since renaming over it would destroy it.
+The rules, each decided here and nowhere else:
+
+* **Reads are bounded.** :func:`read_bytes` and :func:`read_stream` refuse
+  more than :data:`MAX_INPUT_BYTES` (``smc check /dev/zero`` stops at once),
+  and turn the operating system's complaints into one-line
+  :class:`~smc.errors.InputError` s naming the file.
+* **Targets are checked before any work.** :func:`check_output_file` and
+  :func:`check_directory_target` refuse a missing or unwritable folder, or a
+  folder where a file is wanted, before a command computes anything, so a
+  long training run is never wasted on a bad ``-o``.
+* **Writing an output never harms anything but that output.** Writers go
+  through a temporary file (or directory) next to the target and rename it
+  into place, so a failure or Ctrl-C never leaves half a file behind. A
+  rename never replaces anything but a regular file (or a bundle directory):
+  a symbolic link is written through (its target is replaced atomically, the
+  link is kept), and a device, FIFO or socket (``-o /dev/null``,
+  ``-o /dev/stdout``) is written into directly, since renaming over it would
+  destroy it.
+* **A write that fails while running** (a full disk, ``-o /dev/full``) is an
+  :class:`~smc.errors.OutputError`: one line, exit status 1.
 """
 
 from __future__ import annotations
@@ -18,22 +31,44 @@ import stat
 import tempfile
 from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
-from typing import IO
+from typing import IO, BinaryIO
 
-from smc.errors import InputError
+from smc.errors import InputError, LimitError, OutputError
 
-__all__ = ["atomic_directory", "atomic_writer", "check_directory_target", "read_bytes"]
+__all__ = [
+    "MAX_INPUT_BYTES",
+    "atomic_directory",
+    "atomic_writer",
+    "check_directory_target",
+    "check_output_file",
+    "output_target",
+    "read_bytes",
+    "read_stream",
+    "same_file",
+]
+
+#: The largest input file smc reads whole (a task, a machine file, a manifest, an alphabet).
+MAX_INPUT_BYTES = 64 * 1024 * 1024
 
 
-def read_bytes(path: str | Path) -> bytes:
-    """The bytes of ``path``.
+def _too_large(name: str, limit: int) -> LimitError:
+    return LimitError(f"larger than {limit:,} bytes, the most smc reads from an input file", file=name)
+
+
+def read_bytes(path: str | Path, *, limit: int = MAX_INPUT_BYTES) -> bytes:
+    """The bytes of ``path``, at most ``limit`` of them.
 
     Raises:
         InputError: the file is missing, a directory, or unreadable.
+        LimitError: it holds more than ``limit`` bytes (checked while reading,
+            so an endless device such as ``/dev/zero`` stops at once).
     """
     name = str(path)
     try:
-        return Path(path).read_bytes()
+        with open(path, "rb") as handle:
+            if stat.S_ISREG(os.fstat(handle.fileno()).st_mode) and os.fstat(handle.fileno()).st_size > limit:
+                raise _too_large(name, limit)
+            return read_stream(handle, name, limit=limit)
     except FileNotFoundError:
         raise InputError("no such file", file=name) from None
     except IsADirectoryError:
@@ -42,13 +77,33 @@ def read_bytes(path: str | Path) -> bytes:
         raise InputError(f"cannot read: {error.strerror}", file=name) from None
 
 
+def read_stream(stream: BinaryIO, name: str, *, limit: int = MAX_INPUT_BYTES) -> bytes:
+    """Everything ``stream`` holds (standard input, say), at most ``limit`` bytes.
+
+    Raises:
+        LimitError: the stream holds more than ``limit`` bytes.
+    """
+    data = stream.read(limit + 1)
+    if len(data) > limit:
+        raise _too_large(name, limit)
+    return data
+
+
+def same_file(first: str | Path, second: str | Path) -> bool:
+    """Whether two names lead to the same existing file (through links, ``./``, hard links)."""
+    try:
+        return os.path.samefile(first, second)
+    except OSError:
+        return os.path.realpath(first) == os.path.realpath(second)
+
+
 def _umask() -> int:
     current = os.umask(0)
     os.umask(current)
     return current
 
 
-def _resolved_target(path: str | Path) -> Path:
+def output_target(path: str | Path) -> Path:
     """Where writing ``path`` lands: a symbolic link's final target, else ``path`` itself."""
     target = Path(path)
     return Path(os.path.realpath(target)) if target.is_symlink() else target
@@ -58,9 +113,46 @@ def _is_special(target: Path) -> bool:
     """Whether ``target`` exists and is a device, FIFO or socket (not a regular file or directory)."""
     try:
         mode = os.stat(target).st_mode
-    except FileNotFoundError:
+    except OSError:
         return False
     return not (stat.S_ISREG(mode) or stat.S_ISDIR(mode))
+
+
+def _directory_of(target: Path) -> Path:
+    return target.parent if str(target.parent) else Path(".")
+
+
+def _check_writable_directory(directory: Path, shown: str | Path) -> None:
+    """Refuse a missing folder, or one a file cannot be created in (tried, not guessed: root, read-only mounts)."""
+    if not directory.is_dir():
+        raise InputError(f"cannot write {shown}: directory {directory} does not exist")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".smc-probe.", dir=directory)
+    except OSError as error:
+        raise InputError(f"cannot write {shown}: directory {directory} is not writable ({error.strerror})") from None
+    os.close(fd)
+    os.unlink(probe)
+
+
+def check_output_file(path: str | Path) -> Path:
+    """Refuse an output file :func:`atomic_writer` could not write, before any work is done; return its target.
+
+    A device, FIFO or socket is accepted as it is (it is written into); a
+    directory, a missing or unwritable folder, or an existing file that may
+    not be written is refused.
+
+    Raises:
+        InputError: naming the path and the reason.
+    """
+    target = output_target(path)
+    if target.is_dir():
+        raise InputError(f"cannot write {path}: it is a directory")
+    if _is_special(target):
+        return target
+    _check_writable_directory(_directory_of(target), path)
+    if target.exists() and not os.access(target, os.W_OK):
+        raise InputError(f"cannot write {path}: the file is read-only")
+    return target
 
 
 @contextlib.contextmanager
@@ -68,49 +160,53 @@ def atomic_writer(path: str | Path, mode: str = "w") -> Iterator[IO]:
     """Open a temporary file next to ``path``; rename it over ``path`` on success.
 
     A symbolic link is followed (its target is what gets replaced); a
-    device, FIFO or socket is opened and written directly.
+    device, FIFO or socket is opened and written directly. A file that is
+    replaced keeps its permissions; a new one gets ``0666`` less the umask.
 
     Raises:
-        InputError: the target's directory does not exist, or it is a directory.
+        InputError: the target cannot be written (see :func:`check_output_file`).
+        OutputError: writing failed on the way (a full disk).
     """
-    target = _resolved_target(path)
+    target = check_output_file(path)
     encoding = None if "b" in mode else "utf-8"
-    if target.is_dir():
-        raise InputError(f"cannot write {path}: it is a directory")
     if _is_special(target):
-        with open(target, mode, encoding=encoding) as handle:
-            yield handle
+        try:
+            with open(target, mode, encoding=encoding) as handle:
+                yield handle
+        except OSError as error:
+            raise OutputError(f"cannot write {path}: {error.strerror or error}") from None
         return
-    directory = target.parent if str(target.parent) else Path(".")
-    if not directory.is_dir():
-        raise InputError(f"cannot write {path}: directory {directory} does not exist")
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
+    try:
+        permissions = stat.S_IMODE(os.stat(target).st_mode)
+    except FileNotFoundError:
+        permissions = 0o666 & ~_umask()
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=_directory_of(target))
     try:
         with os.fdopen(fd, mode, encoding=encoding) as handle:
             yield handle
-        # mkstemp creates 0600 files; give the result the permissions of an
-        # ordinary new file (0666 less the umask), as `open` would have.
-        os.chmod(tmp_name, 0o666 & ~_umask())
+        # mkstemp creates 0600 files; give the result the permissions it is due.
+        os.chmod(tmp_name, permissions)
         os.replace(tmp_name, target)
-    except BaseException:
+    except BaseException as error:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp_name)
+        if isinstance(error, OSError):
+            raise OutputError(f"cannot write {path}: {error.strerror or error}") from None
         raise
 
 
 def check_directory_target(path: str | Path, *, replaceable: Callable[[Path], bool], what: str) -> Path:
-    """Refuse a directory :func:`atomic_directory` could not write, before any work is done.
+    """Refuse a directory :func:`atomic_directory` could not write, before any work is done; return its target.
 
-    The parent must exist, and ``path`` must be absent or a real directory
-    (not a link) that ``replaceable`` accepts.
+    The parent must exist and be writable, and the target (a symbolic link's
+    own target) must be absent or a directory that ``replaceable`` accepts.
     """
-    target = Path(path)
-    parent = target.parent if str(target.parent) else Path(".")
-    if not parent.is_dir():
-        raise InputError(f"cannot write {target}: directory {parent} does not exist")
-    exists = target.exists() or target.is_symlink()
-    if exists and not (target.is_dir() and not target.is_symlink() and replaceable(target)):
-        raise InputError(f"cannot write {target}: it exists and is not a {what}")
+    target = output_target(path)
+    _check_writable_directory(_directory_of(target), path)
+    if target.exists() and not (target.is_dir() and replaceable(target)):
+        raise InputError(f"cannot write {path}: it exists and is not a {what}")
+    if Path(path).is_symlink() and not target.exists():
+        raise InputError(f"cannot write {path}: it is a link to {target}, which does not exist")
     return target
 
 
@@ -128,14 +224,15 @@ def atomic_directory(
     new one, never a mix. An existing ``path`` is replaced only when
     ``replaceable(path)`` says so (a bundle replaces a bundle, nothing else);
     the old one is moved aside first and deleted only once the new one is in
-    place.
+    place. A symbolic link to a directory is kept: its target is replaced.
 
     Raises:
-        InputError: the parent directory is missing, or ``path`` exists and
-            may not be replaced.
+        InputError: the parent directory is missing or unwritable, or
+            ``path`` exists and may not be replaced.
+        OutputError: writing failed on the way (a full disk).
     """
     target = check_directory_target(path, replaceable=replaceable, what=what)
-    parent = target.parent if str(target.parent) else Path(".")
+    parent = _directory_of(target)
     staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=parent))
     old: Path | None = None
     try:
@@ -151,11 +248,13 @@ def atomic_directory(
             old = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".old", dir=parent))
             os.rename(target, old / target.name)
         os.rename(staging, target)
-    except BaseException:
+    except BaseException as error:
         if old is not None and not target.exists():
             with contextlib.suppress(OSError):
                 os.rename(old / target.name, target)
         shutil.rmtree(staging, ignore_errors=True)
+        if isinstance(error, OSError):
+            raise OutputError(f"cannot write {path}: {error.strerror or error}") from None
         raise
     finally:
         # Never delete the previous directory unless something valid is in place.

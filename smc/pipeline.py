@@ -32,11 +32,14 @@ from smc.discount import DEFAULT_GAMMA
 from smc.documents import Source, parse_document, syntax_of
 from smc.errors import FormatError, InputError
 from smc.fileio import read_bytes
+from smc.logic.boolexpr import to_string
+from smc.logic.boolexpr import variables as bool_variables
 from smc.logic.formula import Formula, propositions
 from smc.logic.syntaxes import SyntaxName
 from smc.logic.taskfile import Task, decode_task, parse_name_list, parse_task, read_task
 from smc.machines.load import Machine, load_machine
-from smc.machines.reward import RewardMachine, reward_machine
+from smc.machines.plan import unavoidable
+from smc.machines.reward import RewardMachine, check_start, reward_machine
 from smc.machines.rmtxt import read_rm_txt
 from smc.machines.skill import SkillMachine, skill_machine
 
@@ -46,11 +49,13 @@ __all__ = [
     "CompileInput",
     "CompileOptions",
     "build",
+    "build_for_env",
     "build_dfa",
     "build_reward_machine",
     "build_skill_machine",
     "compile_task",
     "env_alphabet",
+    "machine_warnings",
     "parse_constraints",
     "parse_names",
     "read_alphabet",
@@ -201,6 +206,8 @@ def build_reward_machine(
     if isinstance(machine, RewardMachine):
         if repeat and not machine.repeat:
             raise InputError("--repeat applies to tasks and DFAs, not to a reward machine", file=given.file)
+        for message in check_start(machine, file=given.file):
+            given = given.warn(f"{given.file}: {message}" if given.file else message)
         return machine, given
     dfa, given = build_dfa(given, max_states=max_states, allow_empty=allow_empty)
     return reward_machine(dfa, repeat=repeat), given
@@ -237,12 +244,8 @@ def build_skill_machine(
     """
     machine, given = build_reward_machine(given, repeat=repeat, max_states=max_states)
     chosen = tuple(constraints) if constraints is not None else given.declared_constraints
-    letters = None
-    if alphabet is not None:
-        known = frozenset(machine.propositions)
-        letters = sorted({frozenset(letter) & known for letter in alphabet}, key=sorted)
     source = given.source if given.source is not None else Source("", given.file)
-    sm = skill_machine(machine, source=source, gamma=gamma, constraints=chosen, alphabet=letters)
+    sm = skill_machine(machine, source=source, gamma=gamma, constraints=chosen, alphabet=alphabet)
     for state in sm.plan.unachievable_states():
         given = given.warn(f"state {state}: nothing rewarding can be reached from it with the given alphabet")
     return sm, given
@@ -284,6 +287,33 @@ def build(
     raise InputError(f"unknown stage {kind!r}; expected one of {', '.join(BUILDS)}")
 
 
+def build_for_env(
+    kind: Literal["dfa", "rm", "sm"], given: CompileInput, env: Any, options: CompileOptions = CompileOptions()
+) -> tuple[DFA | RewardMachine | SkillMachine, tuple[str, ...]]:
+    """What a command given ``--env`` builds: a skill machine planned exactly as ``smc run`` plans it
+    (:func:`skill_machine_for_env`), or a DFA or reward machine whose propositions the env has.
+
+    ``smc compile --env`` and ``smc viz --env`` build through here, so every
+    command that takes ``--env`` writes, draws and runs the same machine.
+    ``options.alphabet`` is ignored (the env's is used); a compiled skill
+    machine is re-planned from its reward machine (with its own constraints
+    unless ``options.constraints`` says otherwise). Returns the result and
+    the warnings about it.
+    """
+    if isinstance(given.value, SkillMachine):
+        constraints = given.value.constraints if options.constraints is None else options.constraints
+        options = replace(options, constraints=constraints)
+        given = replace(given, value=given.value.reward_machine)
+    if kind == "sm":
+        return skill_machine_for_env(
+            given, env, gamma=options.gamma, constraints=options.constraints, repeat=options.repeat,
+            max_states=options.max_states,
+        )
+    env_alphabet(env, given.propositions)  # the task's propositions must exist there
+    built, given = build(kind, given, replace(options, alphabet=None))
+    return built, given.warnings
+
+
 def compile_task(
     task: str | Path | Task,
     *,
@@ -312,8 +342,10 @@ def env_alphabet(env: Any, task_propositions: Sequence[str], *, name: str | None
             env's), or an env that cannot list its possible labels.
     """
     from smc.envs import possible_labels_of, propositions_of
+    from smc.envs.registry import short_name_of
 
-    called = name or getattr(getattr(env, "spec", None), "id", None) or type(env.unwrapped).__name__
+    env_id = getattr(getattr(env, "spec", None), "id", None)
+    called = name or (env_id and (short_name_of(env_id) or env_id)) or type(env.unwrapped).__name__
     known = propositions_of(env) or ()
     unknown = [p for p in task_propositions if p not in known]
     if unknown:
@@ -350,18 +382,23 @@ def skill_machine_for_env(
     path: CompileInput | str | Path,
     env: Any,
     *,
-    bundle_constraints: Sequence[str],
+    bundle_constraints: Sequence[str] | None = None,
     gamma: float = DEFAULT_GAMMA,
     constraints: Sequence[str] | None = None,
     use_alphabet: bool = True,
     repeat: bool = False,
+    max_states: int = DEFAULT_MAX_STATES,
 ) -> tuple[SkillMachine, tuple[str, ...]]:
     """The skill machine to run in ``env``: a skill-machine file as it is, anything else compiled for it.
 
-    A task is compiled with the env's possible labels as the alphabet (unless
-    ``use_alphabet`` is false) and with the constraints of its
-    ``# constraints:`` header, or, without one, the bundle's constraints that
-    the task mentions. Returns the machine and any warnings.
+    Every command that takes ``--env`` plans through here (``smc compile``,
+    ``smc viz --emit sm``, ``smc run``), so they all draw, write and run the
+    same machine. A task is compiled with the env's possible labels as the
+    alphabet (unless ``use_alphabet`` is false) and with the constraints of
+    its ``# constraints:`` header, or, without one, the bundle's constraints
+    that the task mentions (``bundle_constraints`` ``None``: the env's
+    suggested ones, which the shipped bundles are trained with). Returns the
+    machine and the warnings about it (:func:`machine_warnings`).
 
     Raises:
         InputError: the task reads a proposition the env lacks.
@@ -369,12 +406,50 @@ def skill_machine_for_env(
     given = path if isinstance(path, CompileInput) else read_compile_input(path)
     if isinstance(given.value, SkillMachine):
         env_alphabet(env, given.value.propositions)  # the same proposition check as for tasks
-        return given.value, ()
+        return given.value, machine_warnings(given.value, given.file)
+    if bundle_constraints is None:
+        from smc.envs import suggested_constraints_of
+
+        bundle_constraints = suggested_constraints_of(env)
     task_props = given.propositions
     letters = env_alphabet(env, task_props)
     if constraints is None:
         constraints = given.declared_constraints or tuple(c for c in bundle_constraints if c in task_props)
     sm, given = build_skill_machine(
-        given, gamma=gamma, constraints=constraints, alphabet=letters if use_alphabet else None, repeat=repeat
+        given, gamma=gamma, constraints=constraints, alphabet=letters if use_alphabet else None, repeat=repeat,
+        max_states=max_states,
     )
-    return sm, given.warnings
+    return sm, given.warnings + machine_warnings(sm)
+
+
+def machine_warnings(sm: SkillMachine, file: str | None = None) -> tuple[str, ...]:
+    """What to tell a user about to run ``sm``: failures its skills cannot steer around.
+
+    A stage must avoid the letters of its failure edges, but a skill only
+    sees the constraints it was planned with (:func:`smc.machines.plan.unavoidable`):
+    ``G !coffee`` without ``coffee`` among them lets the agent walk through
+    coffee and fail. One warning per such condition, naming the states. A
+    skill-machine file (``file`` given) also gets the start-state checks of
+    :func:`smc.machines.reward.check_start`.
+    """
+    warnings = [f"{file}: {message}" for message in check_start(sm.reward_machine, file=file)] if file else []
+    blind: dict[str, list[int]] = {}
+    names: dict[str, list[str]] = {}
+    for plan in sm.plan.state_plans:
+        if plan is None or not plan.achievable:
+            continue
+        condition = unavoidable(plan.sigma_c, sm.propositions, sm.constraints, sm.plan.alphabet)
+        if condition.op != "false":
+            text = to_string(condition)
+            blind.setdefault(text, []).append(plan.state)
+            names[text] = sorted({v.name for v in bool_variables(condition)})  # type: ignore[misc]
+    constraints = ", ".join(sm.constraints) or "none"
+    for text, states in blind.items():
+        where = f"state{'s' if len(states) > 1 else ''} {', '.join(map(str, states))}"
+        suggestion = ",".join([*sm.constraints, *names[text]])
+        warnings.append(
+            f"{where} must avoid {text}, which no constraint of the skill machine sees (constraints: {constraints}): "
+            f"its skills may walk through such states and fail; plan with --constraints {suggestion} and run it with "
+            f"a bundle trained with them (smc train --constraints {suggestion})"
+        )
+    return tuple(warnings)

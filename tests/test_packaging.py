@@ -34,7 +34,7 @@ def test_wheel_contents(wheel: Path) -> None:
     shipped = zipfile.ZipFile(wheel).read("smc/grammars/ltl.lark").decode("utf-8")
     assert shipped == (ROOT / "grammars" / "ltl.lark").read_text(encoding="utf-8")
     (entry_points,) = [n for n in names if n.endswith(".dist-info/entry_points.txt")]
-    assert "smc = smc.cli.main:main" in zipfile.ZipFile(wheel).read(entry_points).decode()
+    assert "smc = smc.cli.entry:main" in zipfile.ZipFile(wheel).read(entry_points).decode()
 
 
 def test_installed_package_finds_its_grammar(wheel: Path, tmp_path: Path) -> None:

@@ -227,6 +227,16 @@ class Alphabet:
         self._expr_memo[f] = result
         return result
 
+    def to_expr_where(self, f: Function, care: Function) -> BoolExpr:
+        """A compact DNF that agrees with ``f`` wherever ``care`` holds (outside it, anything goes).
+
+        With ``care`` the letters that can occur, ``coffee & !mail & !office``
+        in the office reads ``coffee``.
+        """
+        cover, _ = self._isop(f & care, f | ~care)
+        literals = self._literals
+        return _junction("|", [_junction("&", [literals[x, value] for x, value in c]) for c in cover])
+
     def _cube(self, f: Function) -> list[BoolExpr] | None:
         """The literals of ``f`` if it is a single cube (one path to ``true``), else ``None``."""
         false, true = self.manager.false, self.manager.true

@@ -38,12 +38,13 @@ import itertools
 from smc.automata.bdd import Alphabet, Function, cofactors, releases_bdds
 from smc.automata.dfa import DFA
 from smc.automata.minimize import Move, SymbolicMachine, canonical, refine, to_dfa
-from smc.errors import InputError, LimitError, UnachievableTaskError
+from smc.errors import LimitError, UnachievableTaskError
+from smc.limits import MAX_STATES_LIMIT, check_range
 from smc.logic.formula import Formula, propositions
 from smc.logic.recursion import deep_recursion
 from smc.logic.transform import nnf, simplify
 
-__all__ = ["translate", "check_task", "DEFAULT_MAX_STATES", "EDGES_PER_STATE"]
+__all__ = ["translate", "check_task", "first_step_warning", "DEFAULT_MAX_STATES", "EDGES_PER_STATE"]
 
 #: Default bound on the states explored while translating. The paper's tasks
 #: need fewer than 20; ``F p1 & ... & F p10`` needs 1024.
@@ -208,8 +209,7 @@ def translate(formula: Formula, *, max_states: int = DEFAULT_MAX_STATES) -> DFA:
         >>> dfa.states, sorted(dfa.accepting), dfa.rejecting_sink
         (4, [2], 3)
     """
-    if max_states < 1:
-        raise InputError(f"the state limit must be positive, not {max_states}")
+    check_range("the state limit", max_states, 1, MAX_STATES_LIMIT)
     alphabet = Alphabet(propositions(formula))
     progression = _Progression(alphabet)
     initial = progression.obligation(True, nnf(simplify(formula)))
@@ -258,6 +258,29 @@ def check_task(dfa: DFA, *, file: str | None = None) -> tuple[str, ...]:
             file=file,
             hint="check for contradictory conjuncts, such as F p & G !p",
         )
-    if all(edge.target in dfa.accepting for edge in dfa.successors(dfa.initial)):
-        return ("the task is achieved by any first step, whatever the agent does",)
-    return ()
+    ends = [(edge.target in dfa.accepting, edge.target == dfa.rejecting_sink) for edge in dfa.successors(dfa.initial)]
+    warning = first_step_warning(ends)
+    return () if warning is None else (warning,)
+
+
+def first_step_warning(ends: list[tuple[bool, bool]]) -> str | None:
+    """What to say when the first step decides a task; ``None`` when it does not.
+
+    Args:
+        ends: per edge leaving the initial state, whether its target accepts
+            (the task is achieved there) and whether it is a failure sink.
+
+    A task achieved by every first step is trivial; one where every first
+    step either achieves it or fails it is a pure safety condition (``G !p``
+    on finite traces holds for a one-step trace that avoids ``p``), so an
+    episode succeeds after one step, which is rarely what was meant.
+    """
+    if all(accepts for accepts, _ in ends):
+        return "the task is achieved by any first step, whatever the agent does"
+    if all(accepts or fails for accepts, fails in ends) and any(accepts for accepts, _ in ends):
+        return (
+            "the task is decided by the first step: any first step that does not fail achieves it "
+            "(a safety condition such as G !p holds as soon as one step avoids p); "
+            "give it a goal, e.g. F goal & G !p"
+        )
+    return None

@@ -5,7 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from smc.baselines.product import TaskProduct
-from smc.errors import InputError
+from smc.errors import InputError, LimitError
+from smc.limits import MAX_CURVE_POINTS
 
 __all__ = ["LearningConfig"]
 
@@ -46,6 +47,13 @@ class LearningConfig:
         for name in ("eval_every", "max_episode_steps", "eval_max_steps", "eval_episodes_per_start"):
             if getattr(self, name) < 1:
                 raise InputError(f"{name.replace('_', ' ')} must be positive, got {getattr(self, name)}")
+        points = self.steps // self.eval_every
+        if points > MAX_CURVE_POINTS:  # the curve's arrays are allocated up front
+            raise LimitError(
+                f"learning {self.steps:,} steps with an evaluation every {self.eval_every:,} would record "
+                f"{points:,} evaluations; a learning curve holds at most {MAX_CURVE_POINTS:,}",
+                hint=f"evaluate every {-(-self.steps // MAX_CURVE_POINTS):,} steps or more (--eval-every)",
+            )
 
     def step_size(self, product: TaskProduct) -> float:
         """The learning rate to use on ``product``."""

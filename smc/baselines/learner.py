@@ -155,6 +155,7 @@ def train(
     config: LearningConfig,
     *,
     on_progress: Callable[[int], None] | None = None,
+    should_stop: Callable[[], bool] | None = None,
 ) -> Curves:
     """Train ``learner`` on ``product`` for every seed at once and record its learning curves.
 
@@ -164,6 +165,8 @@ def train(
         seeds: one seed per row; row ``i`` draws only from seed ``seeds[i]``.
         config: hyper-parameters.
         on_progress: called with the steps done after each evaluation.
+        should_stop: polled every 256 steps (Ctrl-C); True ends learning, and
+            the curves end with an evaluation of what was learned.
     """
     rows = len(seeds)
     streams = SeedStreams(seeds, product.n_actions)
@@ -192,6 +195,13 @@ def train(
     n_actions = product.n_actions
     next_point = 1
     for step in range(1, config.steps + 1):
+        if should_stop is not None and step % 256 == 0 and should_stop():
+            if points[next_point - 1] != step - 1:  # measure what was learned
+                points = (*points[:next_point], step - 1)
+                measure(next_point)
+                next_point += 1
+            kept = slice(0, next_point)
+            return Curves(tuple(int(x) for x in seeds), np.array(points[kept]), returns[:, kept], success[:, kept])
         draws = streams.next()
         if fresh.any():
             start = product.starts[np.minimum((draws[:, 3] * n_starts).astype(np.int64), n_starts - 1)]

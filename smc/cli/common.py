@@ -1,33 +1,72 @@
-"""What every command shares: error reporting, atomic output, the console."""
+"""What every command shares: error reporting, checked outputs, bounded numbers, the console.
+
+The rules every option follows live here, so a new option inherits them by
+using these types:
+
+* an output file option is :class:`OutputFile` (its suffix must be one the
+  option writes, its folder must exist and be writable, and it must not be a
+  directory, all checked when the command line is read, before any work); a
+  bundle directory option is :class:`OutputDirectory`;
+* a command is an :class:`SmcCommand`, which refuses an output that names one
+  of the command's input files (``-o`` equal to the task) before running;
+* seeds are :data:`SEED`, discounts :data:`DISCOUNT`, state limits
+  :data:`STATE_LIMIT`, and other numbers that cost memory use the bounds of
+  :mod:`smc.limits`, so ``--help`` says the bound;
+* long work polls :func:`interruptible`'s flag, so Ctrl-C keeps what was done.
+"""
 
 from __future__ import annotations
 
+import signal
 import sys
-from typing import IO
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import IO, Any
 
 import click
 from rich.console import Console
 
-from smc.errors import InputError, SmcError
-from smc.fileio import atomic_writer
+from smc.documents import SUFFIXES, syntax_of
+from smc.errors import InputError, OutputError, SmcError
+from smc.fileio import atomic_writer, check_output_file, read_stream, same_file
+from smc.limits import MAX_SEED, MAX_STATES_LIMIT
 from smc.logic.syntaxes import SYNTAXES, SyntaxName
 from smc.logic.taskfile import decode_task
 from smc.pipeline import CompileInput, read_compile_input, text_compile_input
 
 __all__ = [
-    "stderr",
-    "report_error",
-    "write_output",
-    "atomic_writer",
-    "warn",
+    "DISCOUNT",
+    "SEED",
+    "STATE_LIMIT",
+    "OutputDirectory",
+    "OutputFile",
     "SmcClickError",
+    "SmcCommand",
+    "atomic_writer",
+    "check_suffix",
+    "interruptible",
     "read_input",
+    "read_stdin",
+    "report_error",
+    "stderr",
+    "warn",
+    "write_output",
     "syntax_option",
 ]
 
 #: Everything human-facing (progress bars, warnings, tables for people) goes to
 #: stderr, so stdout stays clean for DOT, JSON and other machine output.
 stderr = Console(stderr=True, highlight=False, soft_wrap=True)
+
+#: Every ``--seed``: what numpy and Gymnasium accept.
+SEED = click.IntRange(0, MAX_SEED)
+
+#: Every ``--gamma``: a discount strictly between 0 and 1.
+DISCOUNT = click.FloatRange(0, 1, min_open=True, max_open=True)
+
+#: Every ``--max-states``: how far a translation may grow before it stops.
+STATE_LIMIT = click.IntRange(1, MAX_STATES_LIMIT)
 
 
 def warn(message: str) -> None:
@@ -56,11 +95,124 @@ class SmcClickError(click.ClickException):
         report_error(self.error)
 
 
+def check_suffix(path: str, syntaxes: Iterable[str]) -> None:
+    """Refuse an output name whose suffix announces a format the option does not write.
+
+    A name without a suffix (``/dev/null``, ``/dev/stdout``, a FIFO) takes the
+    option's default format.
+
+    Raises:
+        InputError: listing the suffixes the option writes.
+    """
+    suffix = Path(path).suffix
+    allowed = tuple(syntaxes)
+    if not suffix or syntax_of(path) in allowed:
+        return
+    names = ", ".join(s for s, syntax in SUFFIXES.items() if syntax in allowed)
+    raise InputError(f"cannot write {path}: smc does not write {suffix} files here; use a name ending in {names}")
+
+
+class OutputFile(click.ParamType):
+    """An output file, checked when the command line is read (before any work).
+
+    Args:
+        syntaxes: the formats the option writes (``"json"``, ``"png"``, ...;
+            see :data:`smc.documents.SUFFIXES`); a name with another suffix is
+            refused.
+        dash: whether ``-`` (standard output) is accepted.
+    """
+
+    name = "path"
+
+    def __init__(self, *syntaxes: str, dash: bool = False) -> None:
+        self.syntaxes = syntaxes
+        self.dash = dash
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> str:
+        text = str(value)
+        if text == "-" and self.dash:
+            return text
+        check_suffix(text, self.syntaxes)
+        check_output_file(text)
+        return text
+
+
+class OutputDirectory(click.ParamType):
+    """An output directory (a bundle), checked when the command line is read by ``check`` (which raises)."""
+
+    name = "path"
+
+    def __init__(self, check: Callable[[str], object]) -> None:
+        self.check = check
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> str:
+        self.check(str(value))
+        return str(value)
+
+
+class SmcCommand(click.Command):
+    """A command whose outputs never overwrite its inputs, checked before it runs.
+
+    Outputs are the parameters of type :class:`OutputFile` or
+    :class:`OutputDirectory`; inputs are the other ``click.Path`` parameters.
+    """
+
+    def invoke(self, ctx: click.Context) -> Any:
+        outputs, inputs = [], []
+        for param in self.params:
+            value = ctx.params.get(param.name or "")
+            if value is None or value == "-":
+                continue
+            if isinstance(param.type, (OutputFile, OutputDirectory)):
+                outputs.append((param, str(value)))
+            elif isinstance(param.type, click.Path):
+                inputs.append((param, str(value)))
+        for index, (param, path) in enumerate(outputs):
+            for other, other_path in inputs + outputs[:index]:
+                if Path(path).exists() and same_file(path, other_path):
+                    raise SmcClickError(
+                        InputError(f"{param.opts[-1]} {path} is the same file as {_describe(other)} {other_path}; "
+                                   "refusing to overwrite it")
+                    )
+        return super().invoke(ctx)
+
+
+def _describe(param: click.Parameter) -> str:
+    return param.opts[-1] if isinstance(param, click.Option) else (param.name or "the input").upper()
+
+
+@contextmanager
+def interruptible() -> Iterator[list[bool]]:
+    """Turn the first Ctrl-C into a flag long work polls (to keep what it did); a second one interrupts at once.
+
+    ``smc train`` writes a partial bundle and ``smc run`` reports the
+    episodes that finished; both then exit 130.
+    """
+    flag = [False]
+
+    def handler(signum: int, frame: object) -> None:
+        flag[0] = True
+        signal.signal(signal.SIGINT, previous)
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield flag
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def write_output(text: str, output: str | None) -> None:
-    """Write ``text`` to ``output`` atomically, or to stdout when it is ``None`` or ``-``."""
+    """Write ``text`` to ``output`` atomically, or to stdout when it is ``None`` or ``-``.
+
+    Raises:
+        OutputError: stdout is closed or full.
+    """
     if output is None or output == "-":
-        sys.stdout.write(text)
-        sys.stdout.flush()
+        try:
+            sys.stdout.write(text)
+            sys.stdout.flush()
+        except OSError as error:
+            raise OutputError(f"cannot write to standard output: {error.strerror}") from None
         return
     with atomic_writer(output) as handle:
         handle.write(text)
@@ -77,6 +229,11 @@ def syntax_option(command):  # noqa: ANN001, ANN201 - a click decorator
     )(command)
 
 
+def read_stdin() -> bytes:
+    """Standard input's bytes, bounded like every input file."""
+    return read_stream(sys.stdin.buffer, "<stdin>")
+
+
 def read_input(
     task: str | None, formula_text: str | None = None, syntax: SyntaxName | None = None
 ) -> CompileInput:
@@ -86,6 +243,6 @@ def read_input(
     if formula_text is not None:
         return text_compile_input(formula_text, "<formula>", syntax=syntax)
     if task == "-":
-        return text_compile_input(decode_task(sys.stdin.buffer.read(), "<stdin>"), "<stdin>", syntax=syntax)
+        return text_compile_input(decode_task(read_stdin(), "<stdin>"), "<stdin>", syntax=syntax)
     assert task is not None
     return read_compile_input(task, syntax=syntax)

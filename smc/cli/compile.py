@@ -18,7 +18,7 @@ from rich.table import Table
 
 from smc.automata import DEFAULT_MAX_STATES
 from smc.automata.hoa import to_hoa
-from smc.cli.common import read_input, syntax_option, warn, write_output
+from smc.cli.common import DISCOUNT, STATE_LIMIT, OutputFile, SmcCommand, read_input, syntax_option, warn, write_output
 from smc.discount import DEFAULT_GAMMA
 from smc.documents import Source, syntax_of
 from smc.errors import InputError
@@ -27,7 +27,7 @@ from smc.machines.explain import explain
 from smc.machines.formats import dump_dfa, dump_reward_machine
 from smc.machines.rmtxt import write_rm_txt
 from smc.machines.skill import SkillMachine, dump_skill_machine
-from smc.pipeline import CompileOptions, build, env_alphabet, parse_constraints, read_alphabet
+from smc.pipeline import CompileOptions, build, build_for_env, parse_constraints, read_alphabet
 from smc.viz.dot import dfa_graph, reward_machine_graph, skill_machine_graph
 
 __all__ = [
@@ -78,15 +78,17 @@ EMITS: dict[str, Emit] = {
 DEFAULT_EMIT = "sm"
 
 _ALL_FORMATS = sorted({name for emit in EMITS.values() for name in emit.writers})
+#: The syntaxes an ``-o`` name may announce (``.yml`` is YAML, ``.txt`` the reward-machines text format).
+_OUTPUT_SYNTAXES = tuple(_ALL_FORMATS)
 
 
 def format_for(emit: str, requested: str | None, output: str | None) -> str:
-    """The format to write: as requested, else from the output's suffix, else JSON."""
-    chosen: str | None = requested
-    if chosen is None and output is not None and output != "-":
-        chosen = syntax_of(output)
-    if chosen is None or (requested is None and chosen not in _ALL_FORMATS):
-        chosen = "json"
+    """The format to write: as requested, else from the output's suffix, else JSON.
+
+    The ``-o`` option has already refused a suffix no emit kind is written in.
+    """
+    suffix = syntax_of(output) if output not in (None, "-") else None
+    chosen = requested or suffix or "json"
     writers = EMITS[emit].writers
     if chosen not in writers:
         raise InputError(
@@ -109,14 +111,17 @@ def print_explanation(sm: SkillMachine) -> None:
             table.add_row(str(row.state), row.kind, row.note, "", "", "")
             continue
         achieve = row.achieve + (f" ({row.note})" if row.note else "")
-        table.add_row(str(row.state), row.kind, achieve, row.avoid, row.skill, value)
+        avoid = row.avoid + (f"; cannot avoid on the way (not a constraint): {row.unavoidable}" if row.unavoidable else "")
+        table.add_row(str(row.state), row.kind, achieve, avoid, row.skill, value)
     console.print(table, markup=False)
 
 
-@click.command("compile")
+@click.command("compile", cls=SmcCommand)
 @click.argument("task", required=False, type=click.Path(dir_okay=False, allow_dash=True))
 @click.option("-e", "--formula", "formula_text", metavar="LTL", help="Compile this formula text instead of a file.")
-@click.option("-o", "--output", metavar="PATH", help="Write here (atomically) instead of stdout; '-' is stdout.")
+@click.option("-o", "--output", metavar="PATH", type=OutputFile(*_OUTPUT_SYNTAXES, dash=True),
+              help="Write here (atomically) instead of stdout; '-' is stdout. The suffix picks the format "
+                   "(.json .yaml .yml .hoa .txt .dot .gv); a name without one gets --format or JSON.")
 @click.option(
     "--emit",
     type=click.Choice(list(EMITS)),
@@ -130,7 +135,7 @@ def print_explanation(sm: SkillMachine) -> None:
     type=click.Choice(_ALL_FORMATS),
     help="Output format (default: from the -o suffix, else json).",
 )
-@click.option("--gamma", type=float, default=DEFAULT_GAMMA, show_default=True,
+@click.option("--gamma", type=DISCOUNT, default=DEFAULT_GAMMA, show_default=True,
               help="Discount factor of value iteration over the reward machine.")
 @click.option("--constraints", "constraints_text", metavar="A,B",
               help="Constraint propositions (default: the task's '# constraints:' header).")
@@ -142,7 +147,7 @@ def print_explanation(sm: SkillMachine) -> None:
 @click.option("--repeat", is_flag=True, help="Start the task over each time it is achieved.")
 @click.option(
     "--max-states",
-    type=click.IntRange(min=1),
+    type=STATE_LIMIT,
     default=DEFAULT_MAX_STATES,
     show_default=True,
     help="Stop with an error if the automaton needs more states.",
@@ -176,22 +181,25 @@ def command(
     if explain and emit != "sm":
         raise InputError("--explain describes skill machines; drop --emit or use --emit sm")
     given = read_input(task, formula_text, syntax)
-    alphabet = read_alphabet(alphabet_file) if alphabet_file is not None else None
+    constraints = parse_constraints(constraints_text) if constraints_text is not None else None
     if env_name is not None:
         from smc.envs import make_env
 
         env = make_env(env_name)
         try:
-            alphabet = env_alphabet(env, given.propositions, name=env_name)
+            options = CompileOptions(max_states=max_states, repeat=repeat, gamma=gamma, constraints=constraints)
+            built, warnings = build_for_env(emit, given, env, options)  # type: ignore[arg-type]
         finally:
             env.close()
-    constraints = parse_constraints(constraints_text) if constraints_text is not None else None
-    options = CompileOptions(
-        max_states=max_states, repeat=repeat, gamma=gamma, constraints=constraints, alphabet=alphabet
-    )
-    built, given = build(emit, given, options)
+    else:
+        alphabet = read_alphabet(alphabet_file) if alphabet_file is not None else None
+        options = CompileOptions(
+            max_states=max_states, repeat=repeat, gamma=gamma, constraints=constraints, alphabet=alphabet
+        )
+        built, given = build(emit, given, options)
+        warnings = given.warnings
     text = EMITS[emit].writers[chosen_format](built, given.source)
-    for message in given.warnings:
+    for message in warnings:
         warn(message)
     if explain and isinstance(built, SkillMachine):
         print_explanation(built)

@@ -1,4 +1,8 @@
-"""The ``smc`` command group and the one place errors become exit statuses."""
+"""The ``smc`` command group and the one place errors become exit statuses.
+
+The console script is :func:`smc.cli.entry.main`, which takes charge of
+Ctrl-C before this module's heavy imports load.
+"""
 
 from __future__ import annotations
 
@@ -12,9 +16,10 @@ from smc.cli import compile as compile_cmd
 from smc.cli import run as run_cmd
 from smc.cli import viz as viz_cmd
 from smc.cli.common import SmcClickError
-from smc.errors import SmcError
+from smc.cli.entry import INTERRUPTED
+from smc.errors import OutputError, SmcError
 
-__all__ = ["cli", "main"]
+__all__ = ["cli"]
 
 
 class _Group(click.Group):
@@ -41,9 +46,9 @@ class _Group(click.Group):
         except click.ClickException as error:
             error.show()
             sys.exit(error.exit_code)
-        except click.Abort:
+        except click.Abort:  # Ctrl-C while the command ran (click has ended the line)
             click.echo("smc: interrupted", err=True)
-            sys.exit(130)
+            sys.exit(INTERRUPTED)
         sys.exit(status if isinstance(status, int) else 0)
 
     def invoke(self, ctx: click.Context):
@@ -57,6 +62,14 @@ class _Group(click.Group):
             if ctx.obj and ctx.obj.get("debug"):
                 raise
             raise SmcClickError(SmcError("input nested too deeply to process")) from None
+        except OSError as error:  # stdout closed (`| head -1`) or full, or a file failing under us
+            if ctx.obj and ctx.obj.get("debug"):
+                raise
+            if error.filename:
+                message = f"{error.filename}: {error.strerror}"
+            else:
+                message = f"cannot write to standard output: {error.strerror}"
+            raise SmcClickError(OutputError(message)) from None
 
 
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
@@ -83,11 +96,3 @@ cli.add_command(train.command)
 cli.add_command(run_cmd.command)
 cli.add_command(bench.command)
 
-
-def main(argv: list[str] | None = None) -> None:
-    """Console-script entry point."""
-    cli.main(args=argv, prog_name="smc", standalone_mode=True)
-
-
-if __name__ == "__main__":  # pragma: no cover
-    main()

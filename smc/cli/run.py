@@ -21,9 +21,22 @@ from rich.progress import (
 )
 from rich.table import Table
 
-from smc.cli.common import atomic_writer, stderr, syntax_option, warn, write_output
+from smc.cli.common import (
+    DISCOUNT,
+    SEED,
+    OutputFile,
+    SmcCommand,
+    atomic_writer,
+    interruptible,
+    stderr,
+    syntax_option,
+    warn,
+    write_output,
+)
+from smc.cli.entry import INTERRUPTED
 from smc.documents import syntax_of
 from smc.errors import InputError
+from smc.limits import MAX_EPISODE_STEPS
 from smc.logic.syntaxes import SyntaxName
 from smc.logic.taskfile import Task
 from smc.pipeline import parse_constraints, parse_names, read_compile_input
@@ -91,17 +104,21 @@ def _fmt(value: float | None, digits: int = 4) -> str:
     return "-" if value is None else f"{value:.{digits}g}"
 
 
-@click.command("run")
+@click.command("run", cls=SmcCommand)
 @click.argument("task", type=click.Path(dir_okay=False))
 @click.option("--env", "env_name", metavar="NAME", help="Env short name or Gymnasium id (default: the task's '# env:' header).")
 @click.option("--bundle", "bundle_path", type=click.Path(), metavar="PATH",
               help="WVF bundle (default: the one shipped for the env).")
-@click.option("--episodes", type=click.IntRange(min=1), default=100, show_default=True, help="Episodes to run.")
-@click.option("--all-starts", is_flag=True, help="Run one episode from every start state of the env's model instead.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seeds the env's first reset.")
-@click.option("--max-steps", type=click.IntRange(min=1), default=1000, show_default=True, help="Step cap per episode.")
+@click.option("--episodes", type=click.IntRange(min=1), default=100, show_default=True,
+              help="Episodes to run (any number: each is counted as it ends; Ctrl-C reports those that finished).")
+@click.option("--all-starts", is_flag=True,
+              help="Run from every start state of the env's model instead: once each on a deterministic env, "
+                   "--episodes times each on a stochastic one.")
+@click.option("--seed", type=SEED, default=0, show_default=True, help="Seeds the env's first reset.")
+@click.option("--max-steps", type=click.IntRange(1, MAX_EPISODE_STEPS), default=1000, show_default=True,
+              help="Step cap per episode.")
 @click.option("--start", metavar="uniform|classic|X,Y", help="Where grid episodes start (default: the env's own).")
-@click.option("--gamma", type=float, default=None,
+@click.option("--gamma", type=DISCOUNT, default=None,
               help="Discount when compiling a task (default: the bundle's, the paper's 0.9 for shipped ones).")
 @click.option("--constraints", "constraints_text", metavar="A,B",
               help="Constraints when compiling a task (default: its header, else the bundle's it mentions).")
@@ -109,16 +126,17 @@ def _fmt(value: float | None, digits: int = 4) -> str:
 @click.option("--repeat", is_flag=True, help="Compile the task to start over each time it is achieved.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object (schema smc.run/1) on stdout.")
 @click.option("--render", "render_mode", type=click.Choice(["ansi"]), help="Animate the episodes in the terminal (stderr).")
-@click.option("--delay", type=click.FloatRange(min=0), default=0.15, show_default=True, help="Seconds between frames with --render.")
-@click.option("--record", "record_path", type=click.Path(dir_okay=False), metavar="PATH.svg|.png",
+@click.option("--delay", type=click.FloatRange(0, 10), default=0.15, show_default=True,
+              help="Seconds between frames with --render.")
+@click.option("--record", "record_path", type=OutputFile("svg", "png"), metavar="PATH.svg|.png",
               help="Draw the first episode's path over the env picture.")
 @click.option("--learn", "learn_steps", type=click.IntRange(min=1), metavar="STEPS",
               help="Few-shot: learn a task Q-function with the skill machine in the behaviour policy (QL-SM).")
 @click.option("--compare-ql", is_flag=True, help="With --learn, also run plain Q-learning on the same budget.")
 @click.option("--eval-every", type=click.IntRange(min=1), default=1000, show_default=True, help="With --learn: evaluate every K steps.")
-@click.option("--curve", "curve_path", type=click.Path(dir_okay=False), metavar="PATH.csv|.json",
-              help="With --learn: write the learning curve here.")
-@click.option("--save-q", "q_path", type=click.Path(dir_okay=False), metavar="PATH.npy",
+@click.option("--curve", "curve_path", type=OutputFile("csv", "json"), metavar="PATH.csv|.json",
+              help="With --learn: write the learning curve here (CSV unless the name ends in .json).")
+@click.option("--save-q", "q_path", type=OutputFile("npy"), metavar="PATH.npy",
               help="With --learn: save the learned Q_T(s, u, a) here.")
 @click.option("--labeller", metavar="MODULE:FUNCTION", help="Label a third-party env with this function.")
 @click.option("--propositions", "propositions_text", metavar="A,B", help="The labeller's propositions.")
@@ -164,7 +182,6 @@ def command(
     for flag, value in (("--compare-ql", compare_ql), ("--curve", curve_path), ("--save-q", q_path)):
         if value and learn_steps is None:
             raise InputError(f"{flag} needs --learn STEPS")
-    _check_outputs(record_path, curve_path, q_path)  # before any work, so no output is left half done
     given = read_compile_input(task, syntax=syntax)
     if env_name is None:
         env_name = given.value.env if isinstance(given.value, Task) else None
@@ -203,39 +220,37 @@ def command(
         def on_learning(method: str, done: int) -> None:
             progress.update(bar(method, f"learning ({method})", learn_steps), completed=done)
 
-        try:
-            report = run_task(
-                given, env, primitives, options, env_name=env_name, bundle=bundle, runner=runner,
-                on_episode=on_episode, on_learning=on_learning,
-            )
-        finally:
-            if bars:
-                progress.stop()
+        with interruptible() as interrupted:
+            try:
+                report = run_task(
+                    given, env, primitives, options, env_name=env_name, bundle=bundle, runner=runner,
+                    on_episode=on_episode, on_learning=on_learning, should_stop=lambda: interrupted[0],
+                )
+            finally:
+                if bars:
+                    progress.stop()
         for message in report.warnings:
             warn(message)
         if record_path is not None:
-            _record(env, report.episodes[0], record_path)
+            _record(env, report.first_episode, record_path)
         if report.learning is not None:
             _write_learning_files(report.learning, curve_path, q_path)
     finally:
         env.close()
     if as_json:
         write_output(json.dumps(report.to_json(), indent=2) + "\n", None)
-        return
-    _print_report(report)
+    else:
+        _print_report(report)
+    if report.interrupted:
+        stderr.print(f"smc: interrupted after {report.summary.episodes:,} of {report.episodes_requested:,} episodes"
+                     f"{_learned(report)}; the numbers above cover what finished")
+        click.get_current_context().exit(INTERRUPTED)
 
 
-def _check_outputs(record_path: str | None, curve_path: str | None, q_path: str | None) -> None:
-    from pathlib import Path
-
-    for path in (record_path, curve_path, q_path):
-        if path is None:
-            continue
-        directory = Path(path).parent
-        if not directory.is_dir():
-            raise InputError(f"cannot write {path}: directory {directory} does not exist")
-    if record_path is not None and syntax_of(record_path) not in ("png", "svg"):
-        raise InputError(f"cannot write {record_path}: picture files end in .png or .svg")
+def _learned(report: RunReport) -> str:
+    if not report.learning:
+        return ""
+    return "".join(f" and {r.steps:,} of {r.config.steps:,} {name} learning steps" for name, r in report.learning.items())
 
 
 def _record(env: gymnasium.Env, episode: Any, path: str) -> None:

@@ -3,9 +3,6 @@
 from __future__ import annotations
 
 import re
-import signal
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -18,8 +15,11 @@ from rich.progress import (
     TimeElapsedColumn,
 )
 
-from smc.cli.common import stderr, warn
+from smc.cli.common import DISCOUNT, SEED, OutputDirectory, SmcCommand, interruptible, stderr, warn
+from smc.cli.entry import INTERRUPTED
+from smc.limits import MAX_REPLAY
 from smc.pipeline import parse_constraints, parse_names
+from smc.skills.bundle import check_bundle_target
 from smc.skills.learn import QLearningConfig
 from smc.skills.train import DEFAULT_STEPS, TrainOptions, TrainProgress, train_bundle
 
@@ -40,34 +40,19 @@ def _default_output(env: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "-", env).strip("-") + ".wvf"
 
 
-@contextmanager
-def _interruptible() -> Iterator[list[bool]]:
-    """Turn the first Ctrl-C into a flag the learner polls; a second one interrupts at once."""
-    flag = [False]
-
-    def handler(signum, frame):
-        flag[0] = True
-        signal.signal(signal.SIGINT, previous)
-
-    previous = signal.signal(signal.SIGINT, handler)
-    try:
-        yield flag
-    finally:
-        signal.signal(signal.SIGINT, previous)
-
-
-@click.command("train")
+@click.command("train", cls=SmcCommand)
 @click.option("--env", "env_name", required=True, metavar="ENV", help="Short name (office) or Gymnasium id.")
-@click.option("-o", "--output", metavar="PATH", help="Bundle directory to write (default: ENV.wvf).")
+@click.option("-o", "--output", metavar="PATH", type=OutputDirectory(check_bundle_target),
+              help="Bundle directory to write (default: ENV.wvf); an existing bundle there is replaced.")
 @click.option("--method", type=click.Choice(["q-learning", "value-iteration"]), default="q-learning", show_default=True,
               help="Learn from experience, or solve exactly (envs with a tabular model).")
 @click.option("--steps", type=click.IntRange(min=1), default=None, metavar="N",
               help=f"Total env steps of q-learning (default {DEFAULT_STEPS}).")
 @click.option("--constraints", metavar="A,B", default=None,
               help="Constraint propositions (default: the env's suggestion; '' for none).")
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the learner (same seed, same bundle bytes).")
+@click.option("--seed", type=SEED, default=0, show_default=True, help="Seed of the learner (same seed, same bundle bytes).")
 @click.option("--resume", is_flag=True, help="Continue the q-learning bundle at -o PATH up to --steps (default: its own budget).")
-@click.option("--gamma", type=click.FloatRange(0, 1, min_open=True, max_open=True), default=_DEFAULTS.gamma, show_default=True,
+@click.option("--gamma", type=DISCOUNT, default=_DEFAULTS.gamma, show_default=True,
               help="Discount factor.")
 @click.option("--epsilon", type=click.FloatRange(0, 1), default=_DEFAULTS.epsilon, show_default=True,
               help="Exploration: probability of a random action.")
@@ -75,7 +60,7 @@ def _interruptible() -> Iterator[list[bool]]:
               show_default=True, help="Step size (1 for deterministic envs; 0.1-0.3 for stochastic ones).")
 @click.option("--episode-length", type=click.IntRange(min=1), default=_DEFAULTS.episode_length, show_default=True,
               help="Exploration steps between resets.")
-@click.option("--replay", type=click.IntRange(min=0), default=_DEFAULTS.replay, show_default=True,
+@click.option("--replay", type=click.IntRange(0, MAX_REPLAY), default=_DEFAULTS.replay, show_default=True,
               help="Past transitions replayed per step.")
 @click.option("--checkpoint-every", type=click.IntRange(min=1), default=None, metavar="N",
               help="Write a partial bundle every N steps (default: a tenth of --steps, at least 10000).")
@@ -169,7 +154,7 @@ def command(
             goals=status.goals, primitives=status.primitives,
         )
 
-    with _interruptible() as interrupted:
+    with interruptible() as interrupted:
         try:
             result = train_bundle(env, target, options, on_progress=on_progress, should_stop=lambda: interrupted[0])
             if bars:
@@ -182,7 +167,7 @@ def command(
             f"smc: interrupted after {result.steps:,} of {result.total:,} steps; wrote a partial bundle to {target} "
             f"(resume with: smc train --env {env_name} -o {target} --steps {result.total} --resume)"
         )
-        ctx.exit(130)
+        ctx.exit(INTERRUPTED)
     stderr.print(
         f"smc: learned {result.primitives.n_goals} goals from {result.steps:,} steps"
         f"{'; ' + result.report if result.report else ''}; wrote {target}"

@@ -30,12 +30,22 @@ import graphviz
 
 from smc.automata import DEFAULT_MAX_STATES
 from smc.canvas import Drawing, save_picture
-from smc.cli.common import atomic_writer, read_input, syntax_option, warn, write_output
+from smc.cli.common import (
+    STATE_LIMIT,
+    OutputFile,
+    SmcCommand,
+    atomic_writer,
+    read_input,
+    syntax_option,
+    warn,
+    write_output,
+)
 from smc.documents import syntax_of
 from smc.errors import InputError
+from smc.limits import MAX_RENDER_ELEMENTS
 from smc.logic.syntaxes import SyntaxName
 from smc.machines.skill import SkillMachine
-from smc.pipeline import CompileOptions, build
+from smc.pipeline import CompileOptions, build, build_for_env, skill_machine_for_env
 from smc.skills.protocol import require_tabular
 from smc.viz.dot import (
     RENDER_FORMATS,
@@ -59,6 +69,7 @@ class VizOptions:
     repeat: bool = False
     max_states: int = DEFAULT_MAX_STATES
     env: str | None = None
+    """With a machine: plan (and check propositions) for this env, as ``smc run`` does."""
     syntax: SyntaxName | None = None
 
 
@@ -117,8 +128,21 @@ def _draw_machine(path: str | None, options: VizOptions) -> Figure:
     given = read_input(path, syntax=options.syntax)
     emit = options.emit or ("sm" if isinstance(given.value, SkillMachine) else "rm")
     compile_options = CompileOptions(max_states=options.max_states, repeat=options.repeat)
-    built, given = build(emit, given, compile_options)
-    for message in given.warnings:
+    if options.env is None:
+        built, given = build(emit, given, compile_options)  # type: ignore[arg-type]
+        warnings = given.warnings
+    else:
+        from smc.envs import make_env
+
+        env = make_env(options.env)
+        try:
+            if isinstance(given.value, SkillMachine) and options.emit in (None, "sm"):
+                built, warnings = skill_machine_for_env(given, env)  # a compiled machine draws as itself
+            else:
+                built, warnings = build_for_env(emit, given, env, compile_options)  # type: ignore[arg-type]
+        finally:
+            env.close()
+    for message in warnings:
         warn(message)
     return _GRAPHS[emit](built)
 
@@ -130,7 +154,18 @@ INPUT_KINDS: list[InputKind] = [
 ]
 
 
-def _write_figure(figure: Figure, output: str | None, render_format: str | None) -> None:
+def _check_render_size(graph: graphviz.Digraph, force: bool) -> None:
+    """Refuse to hand ``dot`` a graph that would keep it busy for minutes, unless forced."""
+    elements = len(graph.body)
+    if elements > MAX_RENDER_ELEMENTS and not force:
+        raise InputError(
+            f"refusing to render a graph of {elements:,} nodes and edges with Graphviz's dot: above "
+            f"{MAX_RENDER_ELEMENTS:,} it takes from seconds to many minutes",
+            hint="write DOT text instead (-o FILE.dot), or pass --force to render it anyway",
+        )
+
+
+def _write_figure(figure: Figure, output: str | None, render_format: str | None, force: bool = False) -> None:
     if isinstance(figure, Drawing):
         if output not in (None, "-"):
             save_picture(figure, output)
@@ -146,6 +181,7 @@ def _write_figure(figure: Figure, output: str | None, render_format: str | None)
     if render_format is None:
         write_output(figure.source, output)
         return
+    _check_render_size(figure, force)
     picture = render(figure, render_format)
     if output in (None, "-"):
         sys.stdout.buffer.write(picture)
@@ -155,15 +191,17 @@ def _write_figure(figure: Figure, output: str | None, render_format: str | None)
         handle.write(picture)
 
 
-@click.command("viz")
+@click.command("viz", cls=SmcCommand)
 @click.argument("source", metavar="[TASK|FILE|BUNDLE]", required=False, type=click.Path(allow_dash=True))
 @click.option(
     "--emit", type=click.Choice(list(_GRAPHS)), default=None,
     help="Which machine to draw from a task or machine file (default: a skill machine as itself, else rm).",
 )
 @click.option("--env", "env_name", metavar="NAME",
-              help="Draw this env (no input), or the env a bundle's value maps are drawn over.")
-@click.option("-o", "--output", metavar="PATH", help="Write here (atomically) instead of stdout.")
+              help="Draw this env (no input), the env a bundle's value maps are drawn over, or the env a task is "
+                   "planned for (the machine smc run executes there).")
+@click.option("-o", "--output", metavar="PATH", type=OutputFile("dot", *RENDER_FORMATS, dash=True),
+              help="Write here (atomically) instead of stdout: .dot/.gv (DOT text), .svg or .png.")
 @click.option(
     "--render",
     "render_format",
@@ -171,7 +209,9 @@ def _write_figure(figure: Figure, output: str | None, render_format: str | None)
     help="Draw an image instead of DOT text (default: from an .svg/.png -o suffix).",
 )
 @click.option("--repeat", is_flag=True, help="Draw the repeating reward machine.")
-@click.option("--max-states", type=click.IntRange(min=1), default=DEFAULT_MAX_STATES, show_default=True,
+@click.option("--force", is_flag=True,
+              help=f"Render even a graph of more than {MAX_RENDER_ELEMENTS:,} nodes and edges (dot may take minutes).")
+@click.option("--max-states", type=STATE_LIMIT, default=DEFAULT_MAX_STATES, show_default=True,
               help="Stop with an error if the automaton needs more states.")
 @syntax_option
 def command(
@@ -181,6 +221,7 @@ def command(
     output: str | None,
     render_format: str | None,
     repeat: bool,
+    force: bool,
     max_states: int,
     syntax: SyntaxName | None,
 ) -> None:
@@ -210,4 +251,4 @@ def command(
         raise InputError("refusing to write a PNG to the terminal", hint="give -o FILE.png")
     options = VizOptions(emit=emit, repeat=repeat, max_states=max_states, env=env_name, syntax=syntax)
     kind = next(k for k in INPUT_KINDS if k.matches(source, options))
-    _write_figure(kind.draw(source, options), output, render_format)
+    _write_figure(kind.draw(source, options), output, render_format, force)

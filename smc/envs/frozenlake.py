@@ -55,11 +55,23 @@ def labeller_for_map(desc: Sequence[str] | Sequence[bytes] | Any) -> Callable[[A
         return labels[int(obs)]
 
     label.propositions = FROZENLAKE_PROPOSITIONS  # type: ignore[attr-defined]
+    label.for_env = _for_env  # type: ignore[attr-defined]
     label.__qualname__ = "frozenlake_labeller" if tuple(rows) == _DEFAULT_MAP else f"labeller_for_map({rows!r})"
     return label
 
 
-#: The labeller of the default 4 x 4 map, for ``--labeller smc.envs.frozenlake:frozenlake_labeller``.
+def _for_env(env: Any) -> Callable[[Any, dict[str, Any]], Iterable[str]]:
+    """The labeller of ``env``'s own map (FrozenLake8x8, a custom ``desc``): how :class:`Labelled` binds one.
+
+    An env without a map keeps the default map's labeller.
+    """
+    desc = getattr(env.unwrapped, "desc", None)
+    return labeller_for_map(_DEFAULT_MAP if desc is None else desc)
+
+
+#: The FrozenLake labeller for ``--labeller smc.envs.frozenlake:frozenlake_labeller``: written for the
+#: default 4 x 4 map, it labels any FrozenLake (8 x 8, a custom map) from that env's own map once
+#: :class:`~smc.envs.labelled.Labelled` binds it (its ``for_env``).
 frozenlake_labeller = labeller_for_map(_DEFAULT_MAP)
 
 

@@ -8,14 +8,20 @@ there so that a runtime can show them and track constraints from the start.
 
 :class:`Labelled` adds the protocol to an env that lacks it, given a
 *labeller* ``labeller(obs, info) -> Iterable[str]``. A labeller may carry a
-``propositions`` attribute so that callers need not repeat them.
+``propositions`` attribute so that callers need not repeat them, and a
+``for_env(env) -> labeller`` attribute when it must read the env it labels
+(FrozenLake's labeller reads the env's own map, so it labels FrozenLake8x8
+and custom maps too).
 """
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import importlib.util
+import os
 import re
+import sys
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any, SupportsFloat
@@ -31,7 +37,7 @@ from smc.envs.model import (
 )
 from smc.errors import InputError
 
-__all__ = ["Labeller", "Labelled", "load_labeller", "labeller_name", "check_propositions"]
+__all__ = ["Labeller", "Labelled", "check_propositions", "import_user_module", "labeller_name", "load_labeller"]
 
 #: ``labeller(obs, info)`` returns the names of the propositions true in ``obs``.
 Labeller = Callable[[Any, dict[str, Any]], Iterable[str]]
@@ -110,6 +116,9 @@ class Labelled(LabellingWrapper):
         super().__init__(env)
         if not callable(labeller):
             raise InputError(f"labeller {labeller!r} is not callable")
+        bind = getattr(labeller, "for_env", None)
+        if callable(bind):  # a labeller that reads the env itself (FrozenLake's map)
+            labeller = bind(env)
         self.labeller = labeller
         self.labeller_name = labeller_name(labeller)
         if propositions is None:
@@ -126,7 +135,7 @@ class Labelled(LabellingWrapper):
         """Run the labeller and check what it returns."""
         try:
             result = self.labeller(obs, info)
-        except Exception as error:  # a user's function: any failure is bad input
+        except (Exception, SystemExit) as error:  # a user's function: any failure, even sys.exit, is bad input
             raise InputError(
                 f"labeller {self.labeller_name} failed on observation {obs!r}: {type(error).__name__}: {error}"
             ) from error
@@ -182,8 +191,40 @@ class Labelled(LabellingWrapper):
         return reachable_labels(model.successors, model.start_states, model.labels)
 
 
+def _failure(error: BaseException) -> str:
+    if isinstance(error, SystemExit):
+        return f"it called sys.exit({error.code!r}) while being imported"
+    return f"{type(error).__name__}: {error}"
+
+
+def import_user_module(name: str, purpose: str) -> Any:
+    """Import a module the user named (a labeller's, an env's), from the installed ones or the current folder.
+
+    The current folder is searched last, as ``python -m`` would find
+    ``mylabels.py`` there, without letting it shadow an installed module.
+
+    Raises:
+        InputError: the module cannot be found, or importing it failed in any
+            way (an exception, or ``sys.exit()``), naming ``purpose``.
+    """
+    added = os.getcwd() not in sys.path
+    if added:
+        sys.path.append(os.getcwd())
+    try:
+        return importlib.import_module(name)
+    except (Exception, SystemExit) as error:  # user code: even sys.exit() on import is bad input
+        raise InputError(f"cannot import module {name!r} for {purpose}: {_failure(error)}") from error
+    finally:
+        if added:
+            with contextlib.suppress(ValueError):
+                sys.path.remove(os.getcwd())
+
+
 def load_labeller(spec: str) -> Labeller:
     """Import a labeller from ``"module:function"`` or ``"path/to/file.py:function"``.
+
+    A module is looked for among the installed ones, then in the current
+    folder (``--labeller mylabels:cliff`` finds ``./mylabels.py``).
 
     The function part may be dotted (``module:Class.method``). Every failure
     is an :class:`InputError` naming the spec, because the spec comes from
@@ -202,15 +243,10 @@ def load_labeller(spec: str) -> Labeller:
         module = importlib.util.module_from_spec(module_spec)
         try:
             module_spec.loader.exec_module(module)
-        except Exception as error:
-            raise InputError(f"cannot load labeller file {module_name}: {type(error).__name__}: {error}") from error
+        except (Exception, SystemExit) as error:  # user code: even sys.exit() on import is bad input
+            raise InputError(f"cannot load labeller file {module_name}: {_failure(error)}") from error
     else:
-        try:
-            module = importlib.import_module(module_name)
-        except Exception as error:
-            raise InputError(
-                f"cannot import module {module_name!r} for labeller {spec!r}: {type(error).__name__}: {error}"
-            ) from error
+        module = import_user_module(module_name, f"labeller {spec!r}")
     labeller: Any = module
     for part in attribute.split("."):
         try:

@@ -11,15 +11,15 @@ what is missing.
 from __future__ import annotations
 
 import difflib
-import importlib
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import gymnasium
 
-from smc.envs.frozenlake import labeller_for_map
-from smc.envs.labelled import Labelled, Labeller, labeller_name, load_labeller
+from smc.envs.frozenlake import frozenlake_labeller
+from smc.envs.labelled import Labelled, Labeller, import_user_module, labeller_name, load_labeller
 from smc.envs.model import propositions_of, suggested_constraints_of
 from smc.errors import InputError
 
@@ -68,7 +68,13 @@ BUILT_IN: tuple[BuiltInEnv, ...] = (
 #: Short name -> Gymnasium id, for ``--env``.
 SHORT_NAMES: dict[str, str] = {env.name: env.env_id for env in BUILT_IN}
 
-_FROZEN_LAKE = "FrozenLake-v1"
+
+
+def _is_frozen_lake(env: gymnasium.Env) -> bool:
+    """Whether ``env`` is Gymnasium's FrozenLake, whatever its id and map (``FrozenLake8x8-v1``, ``desc=...``)."""
+    from gymnasium.envs.toy_text.frozen_lake import FrozenLakeEnv
+
+    return isinstance(env.unwrapped, FrozenLakeEnv)
 
 
 def short_name_of(name: str) -> str | None:
@@ -97,12 +103,7 @@ def resolve_env_id(name: str) -> str:
         return SHORT_NAMES[name]
     if ":" in name:
         module, _, env_id = name.partition(":")
-        try:
-            importlib.import_module(module)
-        except Exception as error:
-            raise InputError(
-                f"cannot import module {module!r} for env {name!r}: {type(error).__name__}: {error}"
-            ) from error
+        import_user_module(module, f"env {name!r}")
         name = env_id
     if name in gymnasium.registry:
         return name
@@ -127,11 +128,14 @@ def make_env(
         labeller: a labeller function or a ``"module:function"`` spec; when
             given, the env is wrapped in :class:`Labelled`. Without one, smc
             envs label themselves and ``FrozenLake-v1`` gets
-            :func:`~smc.envs.frozenlake.labeller_for_map` for its map.
+            :data:`~smc.envs.frozenlake.frozenlake_labeller` for its own map.
         propositions: the labeller's propositions (default: its
             ``propositions`` attribute). Only meaningful with a labeller.
         **kwargs: passed to :func:`gymnasium.make` (``render_mode``,
             ``start``, ``max_episode_steps``, env arguments).
+
+    Every FrozenLake (``FrozenLake-v1``, ``FrozenLake8x8-v1``, a custom
+    ``desc``) is labelled from its own map when no labeller is given.
 
     Raises:
         InputError: unknown name, bad arguments, a labeller that cannot be
@@ -150,10 +154,20 @@ def make_env(
         labeller = load_labeller(labeller)
     try:
         env = gymnasium.make(env_id, **kwargs)
-    except (TypeError, ValueError, gymnasium.error.Error) as error:
+    except TypeError as error:
+        unknown = re.search(r"unexpected keyword argument '(\w+)'", str(error))
+        if unknown is None:
+            raise InputError(f"cannot make env {env_id!r}: {error}") from error
+        option = unknown.group(1)
+        raise InputError(
+            f"env {env_id!r} has no option {option!r} (given {option}={kwargs.get(option)!r})",
+            hint=f"--start applies to smc's own envs: {', '.join(e.name for e in BUILT_IN if e.entry_point)}"
+            if option == "start" else None,
+        ) from None
+    except (ValueError, gymnasium.error.Error) as error:
         raise InputError(f"cannot make env {env_id!r}: {error}") from error
-    if labeller is None and env_id == _FROZEN_LAKE:
-        labeller = labeller_for_map(env.unwrapped.desc)  # type: ignore[attr-defined]
+    if labeller is None and _is_frozen_lake(env):
+        labeller = frozenlake_labeller  # bound to this env's own map by Labelled
     if labeller is not None:
         return Labelled(env, labeller, propositions)
     if propositions_of(env) is None:

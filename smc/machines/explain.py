@@ -10,7 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from smc.logic.boolexpr import BoolExpr, replace_constraints, to_string
+from smc.logic.boolexpr import BoolExpr, to_string
+from smc.machines.plan import constraint_avoidance, unavoidable
 from smc.machines.skill import SkillMachine
 
 __all__ = ["StateExplanation", "explain", "in_words"]
@@ -47,10 +48,17 @@ class StateExplanation:
     skill: str
     value: float | None
     note: str
+    unavoidable: str = ""
+    """Failures the skill cannot steer around (no constraint is true there), in words; empty if none."""
 
 
 def explain(sm: SkillMachine) -> list[StateExplanation]:
-    """One row per state: what the agent tries to achieve and avoid there, and why."""
+    """One row per state: what the agent tries to achieve and avoid there, and why.
+
+    "avoid" is what the skill avoids on the way (``hat(sigma_C)``, see
+    :func:`~smc.machines.plan.constraint_avoidance`); failures it cannot see
+    because no constraint is true there are in ``unavoidable``.
+    """
     rows = []
     for state in range(sm.states):
         kind = sm.terminal_kind(state)
@@ -61,8 +69,9 @@ def explain(sm: SkillMachine) -> list[StateExplanation]:
         plan = sm.state_plan(state)
         label = "initial" if state == sm.initial else "stage"
         note = "" if plan.achievable else "nothing rewarding can be reached from here"
-        avoided = replace_constraints(plan.sigma_c, sm.constraints)  # hat(sigma_C)
+        avoided = constraint_avoidance(plan.sigma_c, sm.propositions, sm.constraints, sm.plan.alphabet)
         avoid = in_words(avoided) if avoided.op != "false" else "nothing"
+        blind = unavoidable(plan.sigma_c, sm.propositions, sm.constraints, sm.plan.alphabet)
         rows.append(
             StateExplanation(
                 state=state,
@@ -72,6 +81,7 @@ def explain(sm: SkillMachine) -> list[StateExplanation]:
                 skill=to_string(plan.skill),
                 value=plan.value,
                 note=note,
+                unavoidable="" if blind.op == "false" else in_words(blind),
             )
         )
     return rows

@@ -141,6 +141,9 @@ def header_fields(fields: Fields, schema: str) -> tuple[Source | None, Formula |
     states = fields.get("states", int)
     if states < 1:
         raise fields.fail("states", "a machine has at least one state")
+    edges = fields.get("edges", list)
+    if states > len(edges):  # checked before anything is allocated per state
+        raise fields.fail("states", f"{states:,} states, but {len(edges):,} edges: every state needs an edge leaving it")
     return source, formula, propositions, states, fields.state("initial", states)
 
 

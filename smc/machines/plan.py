@@ -4,9 +4,18 @@ Value iteration on the (tiny) reward machine gives ``Q(u, sigma)`` for every
 non-terminal state ``u`` and outgoing edge label ``sigma``. From those values
 each state gets its skill: ``sigma_P`` (the label of the best edge: what to
 achieve), ``sigma_C`` (the labels of worthless edges: what to avoid), and the
-skill expression ``sigma_P & !hat(sigma_C)`` in negation normal form, where
-``hat`` turns every constraint proposition into its constraint primitive
-``@p`` (see :mod:`smc.logic.boolexpr`).
+skill expression ``sigma_P & !hat(sigma_C)`` in negation normal form.
+
+``hat(sigma_C)`` (:func:`constraint_avoidance`) says, with constraint
+primitives ``@p`` ("``p`` changed during this stage"), which stages may have
+crossed a ``sigma_C`` state on the way. It reads the path, not the state the
+stage ends in, so it keeps only what constraint primitives can see: for every
+letter satisfying ``sigma_C``, the conjunction of ``@p`` over the constraints
+true in it. Replacing constraint propositions by primitives in place would
+mix the two (``!decoration U coffee`` fails on ``decoration & !coffee``,
+whose ``!coffee`` the goal ``coffee`` makes false, so the skill would have
+avoided nothing). Letters with no constraint true cannot be seen at all:
+:func:`unavoidable` names them, and the commands warn.
 
 Alphabet-aware planning (beyond the paper): when the label sets that can
 actually occur are known, edges no occurring set satisfies are dropped before
@@ -20,11 +29,11 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
-from smc.automata.bdd import Alphabet
+from smc.automata.bdd import Alphabet, Function
 from smc.discount import DEFAULT_GAMMA, check_gamma
 from smc.errors import InputError, UnachievableTaskError
 from smc.logic import boolexpr as bx
-from smc.logic.boolexpr import B_FALSE, BoolExpr, conj, disj, evaluate, neg, replace_constraints
+from smc.logic.boolexpr import B_FALSE, BoolExpr, conj, constraint, disj, evaluate, neg
 
 __all__ = [
     "EdgeLike",
@@ -32,6 +41,8 @@ __all__ = [
     "StatePlan",
     "Plan",
     "plan_machine",
+    "constraint_avoidance",
+    "unavoidable",
     "DEFAULT_TOLERANCE",
 ]
 
@@ -159,6 +170,70 @@ def _compact_skill(expr: BoolExpr, propositions: Sequence[str], constraints: Seq
     return decode(alphabet.to_expr(alphabet.from_expr(encode(expr))))
 
 
+def _occurring(alphabet: Alphabet, letters: Sequence[frozenset[str]] | None) -> Function:
+    """The letters that can occur: all of them without an alphabet."""
+    if letters is None:
+        return alphabet.true
+    names = alphabet.propositions
+    return alphabet.disjunction(
+        alphabet.conjunction(alphabet.proposition(p) if p in letter else ~alphabet.proposition(p) for p in names)
+        for letter in letters
+    )
+
+
+def constraint_avoidance(
+    sigma_c: BoolExpr,
+    propositions: Sequence[str],
+    constraints: Sequence[str],
+    letters: Sequence[frozenset[str]] | None = None,
+) -> BoolExpr:
+    """``hat(sigma_C)``: the constraint primitives a stage that crossed a ``sigma_C`` state has set.
+
+    A disjunction, over the letters satisfying ``sigma_c`` (that can occur),
+    of the conjunction of ``@p`` for the constraints ``p`` true in the
+    letter; letters with no constraint true contribute nothing (see
+    :func:`unavoidable`). False when nothing can be seen.
+    """
+    if not constraints or sigma_c.op == "false":
+        return B_FALSE
+    alphabet = Alphabet(propositions)
+    failing = alphabet.from_expr(sigma_c) & _occurring(alphabet, letters)
+    hidden = [alphabet.variables[i] for i, p in enumerate(propositions) if p not in constraints]
+    patterns = alphabet.manager.exist(hidden, failing) if hidden else failing  # over the constraints only
+    seen = patterns & alphabet.disjunction(alphabet.proposition(c) for c in constraints)
+    cubes = _cubes(alphabet.to_expr(seen))
+    # A cube's negative literals only narrow which constraints stayed unchanged;
+    # any stage that changed the cube's positive ones may have crossed it.
+    return disj(*(conj(*(constraint(lit.name) for lit in cube if lit.op == "var")) for cube in cubes))  # type: ignore[arg-type]
+
+
+def unavoidable(
+    sigma_c: BoolExpr,
+    propositions: Sequence[str],
+    constraints: Sequence[str],
+    letters: Sequence[frozenset[str]] | None = None,
+) -> BoolExpr:
+    """The ``sigma_C`` letters (that can occur) with no constraint true: failures no skill can steer around.
+
+    The skill only avoids what its constraint primitives see; a stage may
+    pass through these states and fail. False when there are none.
+    """
+    if sigma_c.op == "false":
+        return B_FALSE
+    alphabet = Alphabet(propositions)
+    # Only letters that occur with every constraint false matter: the rest is don't-care.
+    care = _occurring(alphabet, letters) & alphabet.conjunction(~alphabet.proposition(c) for c in constraints)
+    return alphabet.to_expr_where(alphabet.from_expr(sigma_c) & care, care)
+
+
+def _cubes(expr: BoolExpr) -> list[tuple[BoolExpr, ...]]:
+    """The cubes of a DNF, each as its literals (plain names or negated names)."""
+    if expr.op == "false":
+        return []
+    terms = expr.args if expr.op == "|" else (expr,)
+    return [term.args if term.op == "&" else (term,) for term in terms]
+
+
 def plan_machine(
     machine: PlannableMachine,
     *,
@@ -188,7 +263,9 @@ def plan_machine(
             f"unknown constraint {unknown[0]!r}: not a proposition of the task "
             f"(propositions: {', '.join(machine.propositions) or 'none'})"
         )
-    letters = None if alphabet is None else tuple(sorted({frozenset(s) for s in alphabet}, key=sorted))
+    # Letters are projected onto the machine's propositions: no label reads the others.
+    known = frozenset(machine.propositions)
+    letters = None if alphabet is None else tuple(sorted({frozenset(s) & known for s in alphabet}, key=sorted))
     edges = machine.edges
     live = [
         i for i, e in enumerate(edges)
@@ -232,9 +309,8 @@ def plan_machine(
             best_value = 0.0
         sigma_p = edges[best_index].label
         sigma_c = disj(*(edges[i].label for i in indices if (edge_values[i] or 0.0) <= tolerance))
-        skill = _compact_skill(
-            conj(sigma_p, neg(replace_constraints(sigma_c, chosen))), machine.propositions, chosen
-        )
+        avoided = constraint_avoidance(sigma_c, machine.propositions, chosen, letters)
+        skill = _compact_skill(conj(sigma_p, neg(avoided)), machine.propositions, chosen)
         state_plans[u] = StatePlan(u, sigma_p, sigma_c, skill, best_value, best_index)
 
     initial_plan = state_plans[machine.initial]

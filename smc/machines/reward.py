@@ -21,11 +21,12 @@ from dataclasses import dataclass, field
 from smc.automata.bdd import Function, releases_bdds
 from smc.automata.dfa import DFA
 from smc.automata.minimize import Move, SymbolicMachine, canonical, from_dfa, refine
-from smc.errors import SmcError
+from smc.automata.translate import first_step_warning
+from smc.errors import SmcError, UnachievableTaskError
 from smc.logic.boolexpr import BoolExpr, evaluate
 from smc.logic.formula import Formula
 
-__all__ = ["RMEdge", "RewardMachine", "reward_machine"]
+__all__ = ["RMEdge", "RewardMachine", "check_start", "reward_machine"]
 
 
 @dataclass(frozen=True)
@@ -172,3 +173,33 @@ def reward_machine(dfa: DFA, *, repeat: bool = False) -> RewardMachine:
         formula=dfa.formula,
         repeat=repeat,
     )
+
+
+def check_start(machine: RewardMachine, *, file: str | None = None) -> tuple[str, ...]:
+    """Refuse a machine that has failed before its first step; warn about one decided at or by it.
+
+    A machine read from a file may start in a terminal state (``"initial": 2``
+    in a skill-machine file, an rm-txt file listing its initial state as
+    terminal): every episode would end before any step, with nothing learned
+    from it.
+
+    Raises:
+        UnachievableTaskError: the initial state is a failure state.
+    """
+    start = machine.initial
+    if start in machine.accepting_states:
+        return (f"the initial state {start} is accepting: the task is achieved before any step, "
+                "and every episode succeeds in 0 steps",)
+    if start in machine.terminal_states:
+        raise UnachievableTaskError(
+            f"the initial state {start} is a failure state: every episode fails before any step", file=file
+        )
+    if machine.repeat:
+        return ()
+    ends = [
+        (e.target in machine.accepting_states, e.target in machine.terminal_states - machine.accepting_states)
+        for e in machine.edges
+        if e.source == start
+    ]
+    warning = first_step_warning(ends)
+    return () if warning is None else (warning,)

@@ -181,7 +181,7 @@ def parse_skill_machine(data: Any, file: str = "<string>") -> SkillMachine:
     tolerance = top.get("tolerance", float)
     iterations = top.get("iterations", int)
     repeat = top.get("repeat", bool)
-    alphabet = top.convert("alphabet", lambda v: tuple(frozenset(name_list(x)) for x in _list(v)), optional=True)
+    alphabet = top.convert("alphabet", lambda v: _alphabet(v, propositions), optional=True)
     accepting: set[int] = set()
     terminal: set[int] = set()
     for _, _, entry in top.items("terminal"):
@@ -266,8 +266,16 @@ def load_skill_machine(path: str | Path) -> SkillMachine:
     return parse_skill_machine(read_document(path), str(path))
 
 
-def _list(value: Any) -> list:
+def _alphabet(value: Any, propositions: tuple[str, ...]) -> tuple[frozenset[str], ...]:
+    """The ``alphabet`` field: label sets over the machine's own propositions."""
     if not isinstance(value, list):
-        raise ValueError("expected a list")
-    return value
+        raise ValueError("expected a list of label sets")
+    letters = []
+    for index, entry in enumerate(value):
+        letter = frozenset(name_list(entry))
+        unknown = sorted(letter - set(propositions))
+        if unknown:
+            raise ValueError(f"entry {index} names {unknown[0]!r}, which is not one of the propositions")
+        letters.append(letter)
+    return tuple(letters)
 

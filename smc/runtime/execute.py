@@ -33,7 +33,7 @@ state. It needs primitives with state goals.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
@@ -44,6 +44,7 @@ import numpy as np
 from smc.envs.model import START_OPTION
 from smc.envs.solve import RewardMachineLike
 from smc.errors import InputError
+from smc.limits import MAX_SEED, check_range
 from smc.logic.boolexpr import BoolExpr, variables
 from smc.runtime.planner import PlannedEpisode, plan_globally, planner_for
 from smc.skills.compose import NEGATIONS, compose, compose_fast, skill_values
@@ -60,6 +61,7 @@ __all__ = [
     "ZeroShotPolicy",
     "check_compatible",
     "compatibility_warnings",
+    "episodes_of",
     "execute",
 ]
 
@@ -223,14 +225,24 @@ def compatibility_warnings(skill_machine: SkillMachineLike, primitives: SkillPri
     """What is legal but probably unintended about running ``skill_machine`` on ``primitives``.
 
     A machine planned with one discount over primitives learned with another
-    runs, but its plan and the skills it composes rank goals differently.
+    runs, but its plan and the skills it composes rank goals differently. A
+    partial bundle (training interrupted, or a checkpoint) runs, but its
+    values are not final.
     """
+    warnings = []
     if abs(skill_machine.gamma - primitives.gamma) > 1e-12:
-        return (
+        warnings.append(
             f"the skill machine was planned with gamma {skill_machine.gamma:g} but the bundle was learned "
-            f"with gamma {primitives.gamma:g}; recompile with --gamma {primitives.gamma:g}",
+            f"with gamma {primitives.gamma:g}; recompile with --gamma {primitives.gamma:g}"
         )
-    return ()
+    if getattr(primitives, "partial", False):
+        steps, requested = getattr(primitives, "steps", None), getattr(primitives, "steps_requested", None)
+        done = f" after {steps:,} of {requested:,} steps" if isinstance(steps, int) and isinstance(requested, int) else ""
+        warnings.append(
+            f"the bundle is partial (its training stopped{done}): its values are not final; "
+            "finish it with smc train --resume"
+        )
+    return tuple(warnings)
 
 
 class ZeroShotPolicy:
@@ -351,6 +363,41 @@ def execute(
         >>> episode.outcome, episode.steps
         ('success', 31)
     """
+    results = []
+    for episode in episodes_of(
+        skill_machine, primitives, env, episodes=episodes, seed=seed, max_steps=max_steps,
+        start_states=start_states, record=record, composition=composition, planner=planner,
+    ):
+        results.append(episode)
+        if on_episode is not None:
+            on_episode(episode)
+    return results
+
+
+def episodes_of(
+    skill_machine: SkillMachineLike,
+    primitives: SkillPrimitives | str | Path,
+    env: gymnasium.Env,
+    *,
+    episodes: int = 1,
+    seed: int | None = None,
+    max_steps: int | None = None,
+    start_states: Sequence[Any] | None = None,
+    record: bool = False,
+    composition: str | None = None,
+    planner: str | None = "greedy",
+    should_stop: Callable[[], bool] | None = None,
+) -> Iterator[Episode]:
+    """The episodes of :func:`execute`, one at a time, so a caller can count a trillion of them in bounded memory.
+
+    The arguments are checked at once (not at the first episode).
+    ``should_stop`` is polled before every step: when it returns True the
+    episode under way is dropped and the iteration ends (Ctrl-C keeps the
+    episodes that finished).
+
+    Raises:
+        InputError: as for :func:`execute`.
+    """
     if isinstance(primitives, (str, Path)):
         from smc.skills.bundle import load_bundle
 
@@ -360,6 +407,8 @@ def execute(
     cap = DEFAULT_MAX_STEPS if max_steps is None else max_steps
     if isinstance(cap, bool) or not isinstance(cap, int) or cap < 1:
         raise InputError(f"max_steps must be a positive integer, got {max_steps!r}")
+    if seed is not None:
+        check_range("the seed", seed, 0, MAX_SEED)
     if start_states is not None and len(start_states) == 0:
         raise InputError("start_states must not be empty")
     check_compatible(skill_machine, primitives, env)
@@ -369,14 +418,32 @@ def execute(
     if chosen == "global":
         assert isinstance(primitives, TabularSkillPrimitives)
         planned = PlannedEpisode(plan_globally(skill_machine, primitives), primitives, policy.action)
-    space = ConstraintSpace(tuple(primitives.constraints))
+    return _run_episodes(skill_machine, policy, planned, chosen, env, episodes, seed, cap, start_states, record,
+                         should_stop)
+
+
+def _run_episodes(
+    skill_machine: SkillMachineLike,
+    policy: ZeroShotPolicy,
+    planned: PlannedEpisode | None,
+    chosen: str,
+    env: gymnasium.Env,
+    episodes: int,
+    seed: int | None,
+    cap: int,
+    start_states: Sequence[Any] | None,
+    record: bool,
+    should_stop: Callable[[], bool] | None,
+) -> Iterator[Episode]:
+    """The executor's loop (see the module docstring), on checked arguments."""
+    space = ConstraintSpace(tuple(policy.primitives.constraints))
     bits_of: dict[frozenset[str], int] = {}
     gamma = float(skill_machine.gamma)
     terminal, accepting = skill_machine.terminal_states, skill_machine.accepting_states
     act = policy.action if planned is None else planned.action
     step_machine, stage_step = skill_machine.step, space.stage_step
+    stop = should_stop or (lambda: False)
 
-    results = []
     for index in range(episodes):
         options = None
         if start_states is not None:
@@ -404,6 +471,8 @@ def execute(
         if u in terminal:
             outcome = "success" if u in accepting else "failure"
         while outcome == "timeout" and steps < cap:
+            if stop():
+                return
             if record and planned is not None:
                 trace_targets.append(None if planned.target is None else planned.target.state)
             action = act(u, observation, violated)
@@ -434,7 +503,7 @@ def execute(
                 break
         surprises = 0 if planned is None else planned.surprises
         if record:
-            results.append(
+            yield (
                 Episode(
                     start=start, outcome=outcome, steps=steps, discounted_return=total, final_machine_state=u,
                     observations=tuple(trace_obs),
@@ -445,11 +514,10 @@ def execute(
                 )
             )
         else:
-            results.append(Episode(start=start, outcome=outcome, steps=steps, discounted_return=total,
-                                   final_machine_state=u, planner=chosen, surprises=surprises))
-        if on_episode is not None:
-            on_episode(results[-1])
-    return results
+            yield Episode(start=start, outcome=outcome, steps=steps, discounted_return=total,
+                        final_machine_state=u, planner=chosen, surprises=surprises)
+        if stop():
+            return
 
 
 def _same(observation: Any, wanted: Any) -> bool:

@@ -114,6 +114,13 @@ class FewShotResult:
     curve: LearningCurve
     q: np.ndarray
     config: FewShotConfig
+    interrupted: bool = False
+    """``should_stop`` ended learning before ``config.steps``; the curve ends at the steps learned."""
+
+    @property
+    def steps(self) -> int:
+        """The steps actually learned (``config.steps`` unless interrupted)."""
+        return self.curve.steps[-1]
 
     def to_json(self) -> dict:
         """The curve and settings as plain JSON values."""
@@ -146,6 +153,7 @@ def learn_few_shot(
     config: FewShotConfig = FewShotConfig(),
     *,
     on_progress: Callable[[int], None] | None = None,
+    should_stop: Callable[[], bool] | None = None,
 ) -> FewShotResult:
     """Learn ``Q_T(s, u, a)`` for the task of ``sm`` (Algorithm 11) and record a learning curve.
 
@@ -156,6 +164,8 @@ def learn_few_shot(
         model: the env's tabular model; its states must be the bundle's.
         config: hyper-parameters.
         on_progress: called with the number of steps done, now and then.
+        should_stop: polled every few hundred steps (Ctrl-C); True ends
+            learning, and the curve ends with an evaluation of what was learned.
 
     Raises:
         InputError: primitives that are not tables, or tables of another env.
@@ -174,7 +184,7 @@ def learn_few_shot(
     product = task_product(model, [sm], sm.gamma, constraints=primitives.constraints)
     learning = config.learning()
     learner = QLearning(product, 1, learning, prior=prior)
-    curves = train(learner, product, [config.seed], learning, on_progress=on_progress)
+    curves = train(learner, product, [config.seed], learning, on_progress=on_progress, should_stop=should_stop)
     q = learner.q[0]
     q.setflags(write=False)
     curve = LearningCurve(
@@ -182,4 +192,4 @@ def learn_few_shot(
         tuple(float(r) for r in curves.returns[0, :, 0]),
         tuple(float(p) for p in curves.success[0, :, 0]),
     )
-    return FewShotResult(curve=curve, q=q, config=config)
+    return FewShotResult(curve=curve, q=q, config=config, interrupted=curve.steps[-1] < config.steps)

@@ -10,8 +10,9 @@ ratio is the honest measure of how much a zero-shot run leaves on the table.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from collections import Counter
+from collections.abc import Iterable, Sequence
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -19,7 +20,7 @@ from smc.envs.model import TabularModel
 from smc.envs.solve import solve
 from smc.runtime.execute import Episode, SkillMachineLike
 
-__all__ = ["RunSummary", "learning_optimum", "optimal_returns", "summarize"]
+__all__ = ["EpisodeTally", "RunSummary", "learning_optimum", "optimal_returns", "summarize"]
 
 
 @dataclass(frozen=True)
@@ -75,29 +76,66 @@ def learning_optimum(model: TabularModel, machine: SkillMachineLike) -> float:
     return float(values.mean())
 
 
+@dataclass
+class EpisodeTally:
+    """Running totals of episodes: all a summary needs, in memory bounded by the number of start states.
+
+    ``smc run --episodes 1000000000000`` adds episodes here as they end
+    instead of keeping them, and a Ctrl-C summarises what was added so far.
+    """
+
+    count: int = 0
+    outcomes: Counter[str] = field(default_factory=Counter)
+    steps: int = 0
+    success_steps: int = 0
+    returns: float = 0.0
+    starts: Counter[int] = field(default_factory=Counter)
+    """Episodes per start state, where starts are state numbers (what the optimum is looked up by)."""
+
+    def add(self, episode: Episode) -> None:
+        """Count one finished episode."""
+        self.count += 1
+        self.outcomes[episode.outcome] += 1
+        self.steps += episode.steps
+        self.returns += episode.discounted_return
+        if episode.outcome == "success":
+            self.success_steps += episode.steps
+        if isinstance(episode.start, (int, np.integer)) and not isinstance(episode.start, bool):
+            self.starts[int(episode.start)] += 1
+
+
 def summarize(
-    episodes: Sequence[Episode], *, model: TabularModel | None = None, machine: SkillMachineLike | None = None
+    episodes: Iterable[Episode] | EpisodeTally,
+    *,
+    model: TabularModel | None = None,
+    machine: SkillMachineLike | None = None,
 ) -> RunSummary:
-    """Aggregate ``episodes``; with a ``model`` (and the ``machine`` they ran), compare with the optimum."""
-    count = len(episodes)
+    """Aggregate ``episodes`` (or their tally); with a ``model`` (and the ``machine`` they ran), compare with the optimum."""
+    tally = episodes if isinstance(episodes, EpisodeTally) else EpisodeTally()
+    if not isinstance(episodes, EpisodeTally):
+        for episode in episodes:
+            tally.add(episode)
+    count = tally.count
     if count == 0:
         raise ValueError("no episodes to summarize")
-    outcomes = [e.outcome for e in episodes]
-    successes = [e.steps for e in episodes if e.outcome == "success"]
-    mean_return = float(np.mean([e.discounted_return for e in episodes]))
+    mean_return = tally.returns / count
     optimal = ratio = optimal_steps = None
-    if model is not None and machine is not None:
-        values, steps = optimal_returns(model, machine, [int(e.start) for e in episodes])
-        optimal = float(values.mean())
+    if model is not None and machine is not None and tally.starts:
+        starts = sorted(tally.starts)
+        weights = np.array([tally.starts[s] for s in starts], dtype=float)
+        values, steps = optimal_returns(model, machine, starts)
+        optimal = float(weights @ values / weights.sum())
         ratio = mean_return / optimal if optimal > 0 else None
-        optimal_steps = float(np.mean(steps)) if all(s is not None for s in steps) else None  # type: ignore[arg-type]
+        if all(s is not None for s in steps):
+            optimal_steps = float(weights @ np.array(steps, dtype=float) / weights.sum())
+    successes = tally.outcomes["success"]
     return RunSummary(
         episodes=count,
-        success_rate=outcomes.count("success") / count,
-        failure_rate=outcomes.count("failure") / count,
-        timeout_rate=outcomes.count("timeout") / count,
-        mean_steps=float(np.mean([e.steps for e in episodes])),
-        mean_success_steps=float(np.mean(successes)) if successes else None,
+        success_rate=successes / count,
+        failure_rate=tally.outcomes["failure"] / count,
+        timeout_rate=tally.outcomes["timeout"] / count,
+        mean_steps=tally.steps / count,
+        mean_success_steps=tally.success_steps / successes if successes else None,
         mean_return=mean_return,
         optimal_return=optimal,
         return_ratio=ratio,

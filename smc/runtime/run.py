@@ -30,9 +30,9 @@ from smc.envs.model import model_of
 from smc.errors import InputError
 from smc.machines.skill import SkillMachine
 from smc.pipeline import CompileInput, read_compile_input, skill_machine_for_env
-from smc.runtime.execute import DEFAULT_MAX_STEPS, Episode, check_compatible, compatibility_warnings, execute
+from smc.runtime.execute import DEFAULT_MAX_STEPS, Episode, check_compatible, compatibility_warnings, episodes_of
 from smc.runtime.fewshot import FewShotConfig, FewShotResult, learn_few_shot
-from smc.runtime.report import RunSummary, learning_optimum, summarize
+from smc.runtime.report import EpisodeTally, RunSummary, learning_optimum, summarize
 from smc.skills.protocol import SkillPrimitives
 
 __all__ = ["RUN_SCHEMA", "RunOptions", "RunReport", "curve_facts", "run_task"]
@@ -52,7 +52,10 @@ class RunOptions:
     """
 
     episodes: int = 100
+    """Episodes to run; with ``all_starts`` on a stochastic env, episodes from each start."""
     all_starts: bool = False
+    """Run from every start state of the env's model: once each where the model is deterministic
+    (every episode from a start would be the same), else ``episodes`` times each."""
     seed: int = 0
     max_steps: int = DEFAULT_MAX_STEPS
     gamma: float | None = None
@@ -95,23 +98,30 @@ class RunReport:
         env: the env's name as given.
         bundle: where the primitives came from, as given.
         skill_machine: the machine that ran.
-        episodes: the zero-shot episodes (recorded in full with ``record``).
-        summary: their rates and returns, against the optimum where known.
+        first_episode: the first zero-shot episode (recorded in full with
+            ``record``); the others are only counted, so a run of any length
+            takes bounded memory.
+        summary: the episodes' rates and returns, against the optimum where known.
         learning: few-shot results by method (``ql-sm``, ``ql``), or None.
         learning_optimum: the mean optimal return over every start state,
             what learning curves are measured against (None without learning).
         warnings: messages for the user, collected while compiling and checking.
+        interrupted: ``should_stop`` ended the run early; the summary (and
+            any learning curve) covers what finished.
+        episodes_requested: how many zero-shot episodes were asked for.
     """
 
     task: str
     env: str
     bundle: str
     skill_machine: SkillMachine
-    episodes: tuple[Episode, ...]
+    first_episode: Episode
     summary: RunSummary
     learning: Mapping[str, FewShotResult] | None = None
     learning_optimum: float | None = None
     warnings: tuple[str, ...] = field(default=(), compare=False)
+    interrupted: bool = False
+    episodes_requested: int = 0
 
     def to_json(self) -> dict[str, Any]:
         """The ``smc.run/1`` document (``man smc-run``)."""
@@ -142,6 +152,7 @@ def run_task(
     runner: gymnasium.Env | None = None,
     on_episode: Callable[[Episode], None] | None = None,
     on_learning: Callable[[str, int], None] | None = None,
+    should_stop: Callable[[], bool] | None = None,
 ) -> RunReport:
     """Compile ``task`` for ``env`` (unless it is a skill machine), run it zero-shot, measure it, optionally learn.
 
@@ -155,11 +166,14 @@ def run_task(
         runner: the env the episodes step (``env`` wrapped, e.g. to animate).
         on_episode: called with each episode as it ends (progress bars).
         on_learning: called with a method name and the steps it has learned.
+        should_stop: polled while running (Ctrl-C): True ends the run, and
+            the report covers the episodes and learning that finished.
 
     Raises:
         InputError: compile options for a compiled skill machine, a machine the
             primitives or env cannot run, ``all_starts`` or learning without a
             tabular model, or learning with primitives that are not tables.
+        KeyboardInterrupt: ``should_stop`` ended the run before one episode finished.
     """
     given = task if isinstance(task, CompileInput) else read_compile_input(task)
     name = env_name or (env.spec.id if env.spec is not None else type(env.unwrapped).__name__)
@@ -182,36 +196,55 @@ def run_task(
         if model is None:
             raise InputError(f"--all-starts needs an env with a tabular model; {name} has none")
         starts = list(model.start_states)
-        episodes = len(starts)
+        episodes = len(starts) * (1 if model.deterministic else options.episodes)
     if options.learn_steps is not None and model is None:
         raise InputError(f"--learn needs an env with a tabular model; {name} has none")
-    check_compatible(sm, primitives, env)
-    warnings = (*warnings, *compatibility_warnings(sm, primitives))
-    results = execute(
-        sm, primitives, runner or env, episodes=episodes, seed=options.seed, max_steps=options.max_steps,
-        start_states=starts, record=options.record, on_episode=on_episode,
-    )
-    summary = summarize(results, model=model, machine=sm if model is not None else None)
-    learning: dict[str, FewShotResult] | None = None
-    optimum = None
-    if options.learn_steps is not None and model is not None:
-        learning = {}
+    configs = {}  # made before any episode runs, so a learning budget out of bounds wastes nothing
+    if options.learn_steps is not None:
         methods = {"ql-sm": True, **({"ql": False} if options.compare_ql else {})}
-        for method, use_sm in methods.items():
-            config = FewShotConfig(
+        configs = {
+            method: FewShotConfig(
                 steps=options.learn_steps, eval_every=options.eval_every, use_skill_machine=use_sm, seed=options.seed
             )
+            for method, use_sm in methods.items()
+        }
+    check_compatible(sm, primitives, env)
+    warnings = (*warnings, *compatibility_warnings(sm, primitives))
+    stop = should_stop or (lambda: False)
+    tally = EpisodeTally()
+    first: Episode | None = None
+    for episode in episodes_of(
+        sm, primitives, runner or env, episodes=episodes, seed=options.seed, max_steps=options.max_steps,
+        start_states=starts, record=options.record, should_stop=stop,
+    ):
+        if first is None:
+            first = episode
+        tally.add(episode)
+        if on_episode is not None:
+            on_episode(episode)
+    if first is None:
+        raise KeyboardInterrupt
+    summary = summarize(tally, model=model, machine=sm if model is not None else None)
+    learning: dict[str, FewShotResult] | None = None
+    optimum = None
+    if configs and model is not None and not stop():
+        learning = {}
+        for method, config in configs.items():
             progress = None if on_learning is None else (lambda done, method=method: on_learning(method, done))
-            learning[method] = learn_few_shot(sm, primitives, model, config, on_progress=progress)
+            learning[method] = learn_few_shot(sm, primitives, model, config, on_progress=progress, should_stop=stop)
+            if stop():
+                break
         optimum = learning_optimum(model, sm)
     return RunReport(
         task=str(given.file),
         env=name,
         bundle=bundle or "",
         skill_machine=sm,
-        episodes=tuple(results),
+        first_episode=first,
         summary=summary,
         learning=learning,
         learning_optimum=optimum,
         warnings=tuple(warnings),
+        interrupted=stop(),
+        episodes_requested=episodes,
     )

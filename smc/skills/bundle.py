@@ -41,16 +41,20 @@ first block is what every kind shares, :func:`read_common`):
                         checkpoint; the values are valid but not final
 ``hyperparameters``     the learner's settings
 ``files``               per file: ``sha256`` and ``bytes``
+``sha256``              ``sha256:`` of the manifest's other fields (canonical
+                        JSON, sorted keys): an edit to any field (``gamma``,
+                        ``steps``, ``partial``) is detected on load
 ----------------------  ----------------------------------------------------
 ``actions``             ``env`` (``A``) and ``terminate`` (its index, ``A``)
 ``arrays``              per array: ``shape``, ``dtype``, ``sha256`` of its
                         C-order bytes
 ======================  ====================================================
 
-:func:`load_bundle` checks all of it (schema, hashes, shapes, dtype, goal
-names, and the env fingerprint when given an env) before returning anything.
-Version 1 bundles (label goals, no ``goal_kind``) still load; this smc writes
-version 2.
+:func:`load_bundle` checks all of it (the manifest's own hash, schema, file
+hashes, shapes, dtype, goal names, and the env fingerprint when given an env)
+before returning anything: what the manifest says is as covered by a hash as
+the arrays are, so no edit changes a bundle's meaning unnoticed. Version 1
+bundles (label goals, no ``goal_kind``) still load; this smc writes version 2.
 """
 
 from __future__ import annotations
@@ -74,6 +78,7 @@ from smc.documents import Fields, check_schema, kind_of, read_document
 from smc.envs.registry import SHORT_NAMES, short_name_of
 from smc.errors import FormatError, InputError
 from smc.fileio import atomic_directory, check_directory_target
+from smc.limits import MAX_TABLE_BYTES
 from smc.skills.goals import PENALTY, R_MAX, R_MIN, ConstraintSpace, Goal
 from smc.skills.primitives import ARRAY_NAMES, METHODS, Primitives
 from smc.skills.protocol import EnvFingerprint, SkillPrimitives, fingerprint_of
@@ -90,10 +95,12 @@ __all__ = [
     "default_bundle",
     "file_entry",
     "load_bundle",
+    "manifest_digest",
     "npz_bytes",
     "read_common",
     "read_file",
     "read_learner_state",
+    "read_manifest",
     "save_bundle",
     "shipped_bundles",
     "write_bundle",
@@ -182,13 +189,21 @@ def common_manifest(primitives: Any, schema: str) -> dict[str, Any]:
     }
 
 
+def manifest_digest(manifest: Mapping[str, Any]) -> str:
+    """``sha256:`` of a manifest's fields other than ``sha256`` itself, as canonical JSON (sorted keys)."""
+    fields = {key: value for key, value in manifest.items() if key != "sha256"}
+    text = json.dumps(fields, sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
+    return "sha256:" + hashlib.sha256(text.encode()).hexdigest()
+
+
 def write_bundle(path: str | Path, manifest: Mapping[str, Any], files: Mapping[str, bytes]) -> Path:
-    """Write a bundle directory atomically: ``files`` plus the manifest, which lists their hashes.
+    """Write a bundle directory atomically: ``files`` plus the manifest, which lists their hashes and its own.
 
     An existing ``path`` is replaced only if it is itself a bundle.
     """
     document = dict(manifest)
     document["files"] = {name: file_entry(data) for name, data in sorted(files.items())}
+    document["sha256"] = manifest_digest(document)
     contents = dict(files)
     contents[MANIFEST] = (json.dumps(document, indent=2, sort_keys=False) + "\n").encode()
     return atomic_directory(path, contents, replaceable=_is_bundle, what=f"WVF bundle (no {MANIFEST})")
@@ -203,6 +218,14 @@ def read_file(root: Path, fields: Fields, name: str) -> bytes:
     path = root / name
     if not path.is_file():
         raise FormatError(f"{name} is missing", file=str(root))
+    size = expected.data.get("bytes")
+    if not isinstance(size, int) or path.stat().st_size != size:  # before reading: a huge file is never read
+        raise FormatError(
+            f"{name} does not match the manifest: it is {path.stat().st_size:,} bytes, the manifest says {size!r} "
+            "(truncated or modified)",
+            file=str(root),
+            hint="regenerate the bundle with smc train",
+        )
     data = path.read_bytes()
     if file_entry(data) != {"sha256": expected.data.get("sha256"), "bytes": expected.data.get("bytes")}:
         raise FormatError(
@@ -213,12 +236,37 @@ def read_file(root: Path, fields: Fields, name: str) -> bytes:
     return data
 
 
-def _read_npz(data: bytes, name: str, where: str) -> dict[str, np.ndarray]:
+def _read_npz(
+    data: bytes, name: str, where: str, shapes: Mapping[str, tuple[int, ...]] | None = None
+) -> dict[str, np.ndarray]:
+    """The arrays of an ``.npz``, each header checked before its data is decompressed.
+
+    An array larger than :data:`smc.limits.MAX_TABLE_BYTES`, or (with
+    ``shapes``) of another shape than expected, is refused from its header,
+    so a small file that would inflate to gigabytes is never inflated.
+    """
+    arrays = {}
     try:
-        with np.load(io.BytesIO(data), allow_pickle=False) as archive:
-            return {key: archive[key] for key in archive.files}
+        with zipfile.ZipFile(io.BytesIO(data)) as archive:
+            for member in archive.namelist():
+                key = member.removesuffix(".npy")
+                with archive.open(member) as stream:
+                    version = np.lib.format.read_magic(stream)
+                    read_header = np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
+                    shape, _, dtype = read_header(stream)
+                    if shapes is not None and key in shapes and tuple(shape) != shapes[key]:
+                        raise FormatError(
+                            f"array {key} has shape {tuple(shape)}, expected {shapes[key]} "
+                            "(states, violated sets, goals, actions + terminate)",
+                            file=where,
+                        )
+                    if int(np.prod(shape, dtype=object)) * dtype.itemsize > MAX_TABLE_BYTES:
+                        raise FormatError(f"{name}: array {key} of shape {tuple(shape)} is too large to load", file=where)
+                with archive.open(member) as stream:
+                    arrays[key] = np.lib.format.read_array(stream, allow_pickle=False)
     except (OSError, ValueError, zipfile.BadZipFile, EOFError, lzma.LZMAError) as error:
         raise FormatError(f"{name} is not a readable .npz archive: {error}", file=where) from None
+    return arrays
 
 
 def _fingerprint(fields: Fields) -> EnvFingerprint:
@@ -339,24 +387,26 @@ def read_tabular(root: Path, fields: Fields, fingerprint: EnvFingerprint) -> Pri
     if set(arrays_json.data) != set(ARRAY_NAMES):
         raise fields.fail("arrays", f"must list exactly q_max and q_min in {ARRAYS}")
     where = str(root)
-    arrays = _read_npz(read_file(root, fields, ARRAYS), ARRAYS, where)
-    if set(arrays) != set(ARRAY_NAMES):
-        found = ", ".join(sorted(arrays)) or "nothing"
-        raise FormatError(f"{ARRAYS} must hold exactly q_max and q_min, found {found}", file=where)
     n_states, n_env_actions = _discrete(fingerprint.observation_space, fields), _discrete(fingerprint.action_space, fields)
     expected_shape = (n_states, 1 << len(common["constraints"]), len(common["goals"]), n_env_actions + 1)
     if fields.get("actions", dict) != {"env": n_env_actions, "terminate": n_env_actions}:
         raise fields.fail("actions", f"must be {{'env': {n_env_actions}, 'terminate': {n_env_actions}}}")
     for name in ARRAY_NAMES:
+        recorded = arrays_json.sub(name).data.get("shape")
+        if recorded != list(expected_shape):
+            raise arrays_json.fail(
+                name, f"shape {recorded} differs from the {list(expected_shape)} its env, constraints and goals make"
+            )
+    arrays = _read_npz(
+        read_file(root, fields, ARRAYS), ARRAYS, where, shapes=dict.fromkeys(ARRAY_NAMES, expected_shape)
+    )
+    if set(arrays) != set(ARRAY_NAMES):
+        found = ", ".join(sorted(arrays)) or "nothing"
+        raise FormatError(f"{ARRAYS} must hold exactly q_max and q_min, found {found}", file=where)
+    for name in ARRAY_NAMES:
         array, entry = arrays[name], arrays_json.sub(name)
         if array.dtype != np.float32 or entry.data.get("dtype") != "float32":
             raise FormatError(f"array {name} has dtype {array.dtype}, expected float32", file=where)
-        if tuple(array.shape) != expected_shape or entry.data.get("shape") != list(expected_shape):
-            raise FormatError(
-                f"array {name} has shape {tuple(array.shape)}, expected {expected_shape} "
-                "(states, violated sets, goals, actions + terminate)",
-                file=where,
-            )
         if array_digest(array) != entry.data.get("sha256"):
             raise FormatError(f"array {name} does not match its sha256 in the manifest (modified)", file=where)
         if not np.all(np.isfinite(array)):
@@ -367,10 +417,34 @@ def read_tabular(root: Path, fields: Fields, fingerprint: EnvFingerprint) -> Pri
         raise FormatError(error.message, file=where) from None
 
 
+def read_manifest(root: Path) -> Fields:
+    """A bundle directory's manifest, checked against its own ``sha256`` before any field is trusted.
+
+    Raises:
+        FormatError: the manifest is missing, malformed, or was edited.
+    """
+    where = str(root)
+    if not (root / MANIFEST).is_file():
+        raise FormatError(f"{MANIFEST} is missing", file=where)
+    fields = Fields(read_document(root / MANIFEST), where)
+    recorded = fields.get("sha256", str)
+    try:
+        digest = manifest_digest(fields.data)
+    except ValueError:  # NaN or infinity in a field: not something smc writes
+        raise fields.fail("sha256", "does not match the manifest's fields (the manifest was edited)") from None
+    if recorded != digest:
+        raise FormatError(
+            f"{MANIFEST} does not match its sha256: a field was edited (the manifest's meaning is covered by its hash)",
+            file=where,
+            hint="regenerate the bundle with smc train, or smc train --resume to continue it",
+        )
+    return fields
+
+
 def read_learner_state(path: str | Path) -> dict[str, np.ndarray]:
     """The ``learner.npz`` arrays of a q-learning bundle, hash-checked (for ``--resume``)."""
     root = Path(path)
-    manifest = Fields(read_document(root / MANIFEST), str(root))
+    manifest = read_manifest(root)
     if LEARNER not in manifest.sub("files").data:
         raise FormatError(f"{root} has no learner state to resume from (only q-learning bundles do)", file=str(root))
     return _read_npz(read_file(root, manifest, LEARNER), LEARNER, str(root))
@@ -406,10 +480,8 @@ def load_bundle(path: str | Path, env: gymnasium.Env | None = None) -> SkillPrim
         raise InputError(f"bundle {root} does not exist")
     if not root.is_dir():
         raise FormatError(f"{root} is not a bundle directory (expected NAME.wvf/ with {MANIFEST})", file=where)
-    if not (root / MANIFEST).is_file():
-        raise FormatError(f"{MANIFEST} is missing", file=where)
-    data = read_document(root / MANIFEST)
-    fields = Fields(data, where)
+    fields = read_manifest(root)
+    data = fields.data
     family = kind_of(data)
     if family not in BUNDLE_KINDS:
         known = ", ".join(f"{kind}/N" for kind in BUNDLE_KINDS)

@@ -29,6 +29,7 @@ import numpy as np
 from smc.discount import DEFAULT_GAMMA, check_gamma
 from smc.envs.model import TabularModel, model_of
 from smc.errors import InputError
+from smc.limits import check_table_size
 from smc.skills.goals import PENALTY, R_MAX, R_MIN, ConstraintSpace, Goal
 from smc.skills.primitives import GOAL_KINDS, Primitives
 from smc.skills.protocol import EnvFingerprint, fingerprint_of
@@ -100,7 +101,9 @@ def exact_values(
         goal_list = space.state_goals_of(enumerate(model.labels))
         own = np.arange(n_states * k).reshape(n_states, k)
     else:
-        goal_list = space.goals_of(_label_sets(model))
+        label_sets = _label_sets(model)
+        check_table_size(n_states, k, len(label_sets) * k, model.n_actions + 1)
+        goal_list = space.goals_of(label_sets)
         index = {goal: i for i, goal in enumerate(goal_list)}
         own = np.array([[index[space.goal(model.labels[s], c)] for c in range(k)] for s in range(n_states)])
     hit = own[:, :, None] == np.arange(len(goal_list))  # (S, K, G): terminating in (s, c) reaches g

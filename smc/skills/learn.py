@@ -54,6 +54,7 @@ from gymnasium import spaces
 
 from smc.discount import DEFAULT_GAMMA, check_gamma
 from smc.errors import FormatError, InputError
+from smc.limits import MAX_REPLAY, check_range, check_table_size
 from smc.skills.goals import PENALTY, R_MAX, R_MIN
 from smc.skills.primitives import GOAL_KINDS, Primitives
 from smc.skills.protocol import EnvFingerprint, fingerprint_of
@@ -99,8 +100,9 @@ class QLearningConfig:
             raise InputError(f"epsilon must be between 0 and 1, got {self.epsilon}")
         if not 0.0 < self.learning_rate <= 1.0:
             raise InputError(f"learning rate must be in (0, 1], got {self.learning_rate}")
-        if self.episode_length < 1 or self.replay < 0 or self.replay_capacity < 1:
-            raise InputError("episode_length and replay_capacity must be positive and replay non-negative")
+        if self.episode_length < 1 or self.replay_capacity < 1:
+            raise InputError("episode_length and replay_capacity must be positive")
+        check_range("replay", self.replay, 0, MAX_REPLAY)
 
     def to_json(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -174,6 +176,7 @@ class GoalQLearner:
         # the labels when needed. Internal goal index: label id * K + c, or
         # state * K + c for state goals (all allocated at once).
         self._capacity = self.n_states if goals == "states" else 4
+        check_table_size(self.n_states, self.k, self._capacity * self.k, self.n_actions)
         shape = (self.n_states, self.k, self._capacity * self.k, self.n_actions)
         self.q_max = np.zeros(shape)
         self.q_min = np.zeros(shape)
@@ -233,6 +236,7 @@ class GoalQLearner:
         self.bits[state] = self.space.bits(labels)
 
     def _grow(self) -> None:
+        check_table_size(self.n_states, self.k, 2 * self._capacity * self.k, self.n_actions)
         self._capacity *= 2
         pad = self._capacity * self.k - self.q_max.shape[2]
         widths = ((0, 0), (0, 0), (0, pad), (0, 0))

@@ -63,7 +63,7 @@ def test_dfa_json_carries_provenance(coffee):
         ("rm", ".txt", lambda text: text.startswith("0 # initial state\n[2] # terminal states\n")),
         ("rm", ".yml", lambda text: text.startswith("schema: smc.reward-machine/1\n")),
         ("rm", ".gv", lambda text: "office & !decoration / 1" in text),
-        ("rm", ".out", lambda text: json.loads(text)["schema"] == "smc.reward-machine/1"),
+        ("rm", "", lambda text: json.loads(text)["schema"] == "smc.reward-machine/1"),  # no suffix: JSON
     ],
 )
 def test_format_follows_the_output_suffix(coffee, tmp_path, emit, suffix, check):

@@ -197,7 +197,7 @@ def test_a_bad_output_path_leaves_no_other_output(tmp_path):
                  "--curve", str(tmp_path / "missing" / "curve.csv"))
     assert "does not exist" in one_line_error(result)
     assert not picture.exists()
-    assert ".png or .svg" in one_line_error(run(COFFEE, "--episodes", "1", "--record", str(tmp_path / "path.jpg")))
+    assert "ending in .svg, .png" in one_line_error(run(COFFEE, "--episodes", "1", "--record", str(tmp_path / "path.jpg")))
 
 
 def test_steps_to_95_percent_uses_the_optimum_the_curve_is_measured_on():

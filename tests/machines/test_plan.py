@@ -10,7 +10,7 @@ from smc.automata import translate
 from smc.errors import InputError, UnachievableTaskError
 from smc.logic import parse_formula
 from smc.logic.boolexpr import evaluate, to_string
-from smc.machines.plan import plan_machine
+from smc.machines.plan import plan_machine, unavoidable
 from smc.machines.reward import reward_machine
 
 OFFICE_ALPHABET = [[], ["a"], ["b"], ["c"], ["d"], ["coffee"], ["mail"], ["office"], ["decoration"]]
@@ -119,10 +119,22 @@ def test_values_satisfy_bellman_equation(text, gamma):
             assert p.value == pytest.approx(best, abs=1e-9)
 
 
-@pytest.mark.parametrize("text", [COFFEE, COFFEE_MAIL, "F a & G !b", "(a U b) & F c"])
+def crossed(sigma_c, names, constraints, violated) -> bool:
+    """Reference for hat(sigma_C): some letter satisfying sigma_C sets constraint primitives within ``violated``."""
+    for bits in itertools.product([False, True], repeat=len(names)):
+        letter = {n for n, b in zip(names, bits) if b}
+        seen = letter & set(constraints)
+        if evaluate(sigma_c, letter) and seen and seen <= violated:
+            return True
+    return False
+
+
+@pytest.mark.parametrize(
+    "text", [COFFEE, COFFEE_MAIL, "F a & G !b", "(a U b) & F c", "!b U c", "(!b & !a) U c", "F c & G !(a & b)"]
+)
 def test_skill_is_sigma_p_and_not_hat_sigma_c(text):
     rm = machine(text)
-    constraints = [p for p in rm.propositions if p in ("decoration", "b")]
+    constraints = [p for p in rm.propositions if p in ("decoration", "b", "a")]
     plan = plan_machine(rm, constraints=constraints)
     names = rm.propositions
     for p in plan.state_plans:
@@ -131,10 +143,29 @@ def test_skill_is_sigma_p_and_not_hat_sigma_c(text):
         for bits in itertools.product([False, True], repeat=len(names) + len(constraints)):
             labels = {n for n, b in zip(names, bits) if b}
             violated = {c for c, b in zip(constraints, bits[len(names):]) if b}
-            hat_c = evaluate(p.sigma_c, violated & set(constraints) | (labels - set(constraints)))
-            expected = evaluate(p.sigma_p, labels) and not hat_c
+            expected = evaluate(p.sigma_p, labels) and not crossed(p.sigma_c, names, constraints, violated)
             assert evaluate(p.skill, labels, violated) == expected
         assert "->" not in to_string(p.skill)
+
+
+def test_until_avoids_the_constraint_it_fails_on_golden():
+    # The failure edge of `!decoration U coffee` is `decoration & !coffee`; its
+    # `!coffee` is about the state that fails, not the coffee the stage ends on,
+    # so the skill must still avoid breaking a decoration on the way (it once
+    # planned plain `coffee` and failed 40% of episodes).
+    rm = machine("!decoration U coffee")
+    plan = plan_machine(rm, constraints=["decoration"], alphabet=OFFICE_ALPHABET)
+    start = plan.state_plans[rm.initial]
+    assert to_string(start.sigma_c) == "decoration & !coffee"
+    assert to_string(start.skill) == "coffee & !@decoration"
+
+
+def test_failures_no_constraint_sees_are_named():
+    rm = machine("F (mail & X F office) & G !coffee & G !decoration")
+    plan = plan_machine(rm, constraints=["decoration"], alphabet=OFFICE_ALPHABET)
+    start = plan.state_plans[rm.initial]
+    assert to_string(unavoidable(start.sigma_c, rm.propositions, ["decoration"], plan.alphabet)) == "coffee"
+    assert to_string(unavoidable(start.sigma_c, rm.propositions, ["decoration", "coffee"], plan.alphabet)) == "false"
 
 
 def test_states_blocked_by_the_alphabet_are_reported():

@@ -34,7 +34,7 @@ def test_the_command_prints_the_library_report(office) -> None:
     )
     assert result.exit_code == 0, result.output
     assert json.loads(result.stdout) == json.loads(json.dumps(report.to_json()))
-    assert report.summary.episodes == len(report.episodes) == 5
+    assert report.summary.episodes == 5 and report.first_episode.steps > 0
     assert set(report.learning or {}) == {"ql-sm"}
 
 

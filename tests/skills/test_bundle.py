@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from smc.envs import SHORT_NAMES, make_env
-from smc.errors import FormatError, InputError
+from smc.errors import FormatError, InputError, OutputError
 from smc.skills import (
     SCHEMA,
     GoalQLearner,
@@ -22,6 +22,7 @@ from smc.skills import (
     shipped_bundles,
     value_iteration,
 )
+from smc.skills.bundle import manifest_digest
 from smc.skills.ship import stale_bundles
 
 
@@ -41,7 +42,27 @@ def _manifest(path: Path) -> dict:
 
 
 def _write_manifest(path: Path, manifest: dict) -> None:
+    """Write an edited manifest with its hash recomputed: a consistent writer with a wrong field."""
+    manifest["sha256"] = manifest_digest(manifest)
     (path / "manifest.json").write_text(json.dumps(manifest))
+
+
+@pytest.mark.parametrize(
+    "edit",
+    [
+        lambda m: m.update(gamma=0.5),
+        lambda m: m.update(steps=10**6),
+        lambda m: m.update(partial=not m["partial"]),
+        lambda m: m["hyperparameters"].update(tolerance=1.0),
+        lambda m: m.pop("sha256"),
+    ],
+)
+def test_any_manifest_edit_is_detected_by_its_hash(bundle, edit):
+    manifest = _manifest(bundle)
+    edit(manifest)
+    (bundle / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(FormatError, match="sha256"):
+        load_bundle(bundle)
 
 
 def test_round_trip(bundle, office_primitives):
@@ -102,7 +123,7 @@ def test_failed_write_keeps_the_old_bundle(tmp_path, office_primitives, monkeypa
         return real_rename(src, dst)
 
     monkeypatch.setattr(os, "rename", failing_rename)
-    with pytest.raises(OSError):
+    with pytest.raises(OutputError, match="disk full"):
         save_bundle(office_primitives.replace(partial=True), target)
     monkeypatch.undo()
     assert (target / "manifest.json").read_bytes() == before
@@ -112,7 +133,7 @@ def test_failed_write_keeps_the_old_bundle(tmp_path, office_primitives, monkeypa
 def test_truncated_arrays_refused(bundle):
     data = (bundle / "arrays.npz").read_bytes()
     (bundle / "arrays.npz").write_bytes(data[: len(data) // 2])
-    with pytest.raises(FormatError, match="arrays.npz does not match its sha256"):
+    with pytest.raises(FormatError, match="arrays.npz does not match the manifest"):
         load_bundle(bundle)
 
 
@@ -166,8 +187,8 @@ def test_corrupt_archive_with_a_matching_file_hash_refused(bundle):
         (lambda m: m.update(schema="smc.dfa/1"), "unsupported bundle schema"),
         (lambda m: m.pop("goals"), "goals: missing"),
         (lambda m: m.update(gamma="0.9"), "gamma: expected a number"),
-        (lambda m: m["goals"].pop(), "has shape"),
-        (lambda m: m.update(constraints=[]), "has shape"),
+        (lambda m: m["goals"].pop(), "arrays.q_max: shape"),
+        (lambda m: m.update(constraints=[]), "arrays.q_max: shape"),
         (lambda m: m["env"].update(id="smc/Other-v0"), "env.fingerprint: does not match"),
         (lambda m: m.update(rewards={"r_max": 1.0, "r_min": 0.0, "penalty": -2.0}), "rewards"),
         (lambda m: m["arrays"]["q_min"].update(dtype="float64"), "dtype"),
