@@ -11,6 +11,7 @@ problem. The exit status a command should use travels with the class:
 from __future__ import annotations
 
 __all__ = [
+    "INTERRUPTED",
     "SmcError",
     "InputError",
     "ParseError",
@@ -19,6 +20,10 @@ __all__ = [
     "OutputError",
     "UnachievableTaskError",
 ]
+
+
+#: The exit status of a command stopped by Ctrl-C (128 + SIGINT, as shells report it).
+INTERRUPTED = 130
 
 
 class SmcError(Exception):

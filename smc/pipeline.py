@@ -288,7 +288,7 @@ def build(
 
 
 def build_for_env(
-    kind: Literal["dfa", "rm", "sm"], given: CompileInput, env: Any, options: CompileOptions = CompileOptions()
+    kind: str, given: CompileInput, env: Any, options: CompileOptions = CompileOptions()
 ) -> tuple[DFA | RewardMachine | SkillMachine, tuple[str, ...]]:
     """What a command given ``--env`` builds: a skill machine planned exactly as ``smc run`` plans it
     (:func:`skill_machine_for_env`), or a DFA or reward machine whose propositions the env has.

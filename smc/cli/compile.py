@@ -188,7 +188,7 @@ def command(
         env = make_env(env_name)
         try:
             options = CompileOptions(max_states=max_states, repeat=repeat, gamma=gamma, constraints=constraints)
-            built, warnings = build_for_env(emit, given, env, options)  # type: ignore[arg-type]
+            built, warnings = build_for_env(emit, given, env, options)
         finally:
             env.close()
     else:

@@ -16,10 +16,9 @@ import signal
 import sys
 from types import FrameType
 
-__all__ = ["INTERRUPTED", "main"]
+from smc.errors import INTERRUPTED
 
-#: The exit status of a command stopped by Ctrl-C (128 + SIGINT, as shells report it).
-INTERRUPTED = 130
+__all__ = ["main"]
 
 
 def _quit(signum: int, frame: FrameType | None) -> None:

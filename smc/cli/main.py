@@ -16,8 +16,7 @@ from smc.cli import compile as compile_cmd
 from smc.cli import run as run_cmd
 from smc.cli import viz as viz_cmd
 from smc.cli.common import SmcClickError
-from smc.cli.entry import INTERRUPTED
-from smc.errors import OutputError, SmcError
+from smc.errors import INTERRUPTED, OutputError, SmcError
 
 __all__ = ["cli"]
 

@@ -33,9 +33,8 @@ from smc.cli.common import (
     warn,
     write_output,
 )
-from smc.cli.entry import INTERRUPTED
 from smc.documents import syntax_of
-from smc.errors import InputError
+from smc.errors import INTERRUPTED, InputError
 from smc.limits import MAX_EPISODE_STEPS
 from smc.logic.syntaxes import SyntaxName
 from smc.logic.taskfile import Task

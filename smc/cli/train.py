@@ -16,7 +16,7 @@ from rich.progress import (
 )
 
 from smc.cli.common import DISCOUNT, SEED, OutputDirectory, SmcCommand, interruptible, stderr, warn
-from smc.cli.entry import INTERRUPTED
+from smc.errors import INTERRUPTED
 from smc.limits import MAX_REPLAY
 from smc.pipeline import parse_constraints, parse_names
 from smc.skills.bundle import check_bundle_target

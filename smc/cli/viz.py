@@ -129,7 +129,7 @@ def _draw_machine(path: str | None, options: VizOptions) -> Figure:
     emit = options.emit or ("sm" if isinstance(given.value, SkillMachine) else "rm")
     compile_options = CompileOptions(max_states=options.max_states, repeat=options.repeat)
     if options.env is None:
-        built, given = build(emit, given, compile_options)  # type: ignore[arg-type]
+        built, given = build(emit, given, compile_options)
         warnings = given.warnings
     else:
         from smc.envs import make_env
@@ -139,7 +139,7 @@ def _draw_machine(path: str | None, options: VizOptions) -> Figure:
             if isinstance(given.value, SkillMachine) and options.emit in (None, "sm"):
                 built, warnings = skill_machine_for_env(given, env)  # a compiled machine draws as itself
             else:
-                built, warnings = build_for_env(emit, given, env, compile_options)  # type: ignore[arg-type]
+                built, warnings = build_for_env(emit, given, env, compile_options)
         finally:
             env.close()
     for message in warnings:

@@ -196,7 +196,7 @@ def run_task(
         if model is None:
             raise InputError(f"--all-starts needs an env with a tabular model; {name} has none")
         starts = list(model.start_states)
-        episodes = len(starts) * (1 if model.deterministic else options.episodes)
+        episodes = len(starts) * (1 if model.successors.deterministic else options.episodes)
     if options.learn_steps is not None and model is None:
         raise InputError(f"--learn needs an env with a tabular model; {name} has none")
     configs = {}  # made before any episode runs, so a learning budget out of bounds wastes nothing

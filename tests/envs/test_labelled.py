@@ -178,15 +178,27 @@ def test_envs_without_labels_need_a_labeller() -> None:
 
 
 def test_bad_env_arguments_are_input_errors() -> None:
-    with pytest.raises(InputError, match="cannot make env 'smc/Office-v0'"):
+    with pytest.raises(InputError, match="env 'smc/Office-v0' has no option 'colour'"):
         make_env("office", colour="red")
 
 
 def test_make_env_accepts_a_labeller_spec() -> None:
     env = make_env("FrozenLake-v1", labeller="smc.envs.frozenlake:frozenlake_labeller")
-    assert isinstance(env, Labelled) and env.labeller is frozenlake_labeller
+    assert isinstance(env, Labelled) and env.labeller_name == "smc.envs.frozenlake:frozenlake_labeller"
+    assert [env.label(s, {}) for s in range(16)] == [frozenlake_labeller(s, {}) for s in range(16)]
     env = make_env("CliffWalking-v1", labeller=cliff)
     assert env.propositions == ("cliff",)
+
+
+@pytest.mark.parametrize("name", ["FrozenLake8x8-v1", "FrozenLake-v1"])
+def test_frozen_lake_is_labelled_from_its_own_map(name: str) -> None:
+    # Regression: the labeller read the default 4 x 4 map, an IndexError on 8 x 8 and wrong on custom maps.
+    custom = ("SFH", "FFG") if name == "FrozenLake-v1" else None
+    for labeller in (None, "smc.envs.frozenlake:frozenlake_labeller"):
+        env = make_env(name, labeller=labeller, **({"desc": list(custom)} if custom else {}))
+        rows = ["".join(c.decode() for c in row) for row in env.unwrapped.desc]
+        expected = [{"G": {"goal"}, "H": {"hole"}}.get(c, set()) for c in "".join(rows)]
+        assert [set(env.label(s, {})) for s in range(len(expected))] == expected
 
 
 def test_load_labeller_from_a_file(tmp_path: Path) -> None:
