@@ -229,7 +229,7 @@ def test_state_goals_round_trip_with_one_entry_per_state(tmp_path, office_state_
         (lambda m: m["goal_states"][0].update(labels=["coffee", "coffee"]), "lists a name twice"),
         (lambda m: m["goal_states"][0].update(extra=1), "exactly 'state' and 'labels'"),
         (lambda m: m["goal_states"][5].update(labels=["unicorn"]), "not a proposition"),
-        (lambda m: m["goal_states"].pop(), "has shape"),
+        (lambda m: m["goal_states"].pop(), "arrays.q_max: shape"),
         (lambda m: m.update(goal_kind="labels"), "goals: missing"),
     ],
 )
