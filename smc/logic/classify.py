@@ -14,8 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-from smc.logic.formula import Formula, subformulas, to_string
-from smc.logic.transform import nnf
+from smc.logic.formula import Formula, to_string
 
 __all__ = ["Classification", "classify", "fragment"]
 
@@ -26,9 +25,65 @@ _SAFE_OPS = {"WX", "G", "R", "W"}
 _BOOLEAN_OPS = {"true", "false", "ap", "!", "&", "|"}
 
 
-def fragment(f: Formula) -> Fragment:
-    """The syntactic fragment of ``f`` (computed on its negation normal form)."""
-    ops = {node.op for node in subformulas(nnf(f))}
+_DUAL = {"&": "|", "|": "&", "X": "WX", "WX": "X", "F": "G", "G": "F", "U": "R", "R": "U", "W": "M", "M": "W",
+         "true": "false", "false": "true"}
+
+
+class _NormalOperators:
+    """The operators of a formula's negation normal form, without building it.
+
+    Memoised on (subformula, polarity) across calls, so classifying every
+    conjunct of a task and then the task costs one walk of its distinct
+    subformulas; :func:`smc.logic.transform.nnf` would be rebuilt per call.
+    """
+
+    def __init__(self) -> None:
+        self.memo: dict[tuple[Formula, bool], frozenset[str]] = {}
+
+    def of(self, f: Formula) -> frozenset[str]:
+        memo = self.memo
+        stack: list[tuple[Formula, bool, bool]] = [(f, True, False)]
+        while stack:  # iterative: formulas may be deep
+            node, positive, ready = stack.pop()
+            if (node, positive) in memo:
+                continue
+            children = self._children(node, positive)
+            if not ready and any(child not in memo for child in children):
+                stack.append((node, positive, True))
+                stack.extend((child, polarity, False) for child, polarity in children if (child, polarity) not in memo)
+                continue
+            ops = set(self._own(node, positive))
+            for child in children:
+                ops |= memo[child]
+            memo[node, positive] = frozenset(ops)
+        return memo[f, True]
+
+    @staticmethod
+    def _children(node: Formula, positive: bool) -> list[tuple[Formula, bool]]:
+        op, args = node.op, node.args
+        if op == "!":
+            return [(args[0], not positive)]
+        if op == "->":
+            return [(args[0], not positive), (args[1], positive)]
+        if op in ("<->", "xor"):  # each side appears in both polarities
+            return [(a, polarity) for a in args for polarity in (True, False)]
+        return [(a, positive) for a in args]
+
+    @staticmethod
+    def _own(node: Formula, positive: bool) -> tuple[str, ...]:
+        op = node.op
+        if op == "ap":
+            return ("ap",) if positive else ("ap", "!")
+        if op == "!":
+            return ()
+        if op == "->":
+            return ("|",) if positive else ("&",)
+        if op in ("<->", "xor"):
+            return ("&", "|")
+        return (op,) if positive else (_DUAL[op],)
+
+
+def _fragment_of(ops: frozenset[str]) -> Fragment:
     if ops <= _BOOLEAN_OPS:
         return "propositional"
     if ops <= _BOOLEAN_OPS | _COSAFE_OPS:
@@ -36,6 +91,11 @@ def fragment(f: Formula) -> Fragment:
     if ops <= _BOOLEAN_OPS | _SAFE_OPS:
         return "safe"
     return "neither"
+
+
+def fragment(f: Formula) -> Fragment:
+    """The syntactic fragment of ``f`` (computed on its negation normal form)."""
+    return _fragment_of(_NormalOperators().of(f))
 
 
 _MEANING: dict[str, str] = {
@@ -66,5 +126,7 @@ class Classification:
 def classify(f: Formula) -> Classification:
     """Classify ``f`` and explain what each top-level conjunct means for an episode."""
     parts = f.args if f.op == "&" else (f,)
-    conjuncts = tuple((to_string(p), fragment(p), _MEANING[fragment(p)]) for p in parts)
-    return Classification(fragment(f), conjuncts)
+    operators = _NormalOperators()
+    fragments = [_fragment_of(operators.of(p)) for p in parts]
+    conjuncts = tuple((to_string(p), kind, _MEANING[kind]) for p, kind in zip(parts, fragments, strict=True))
+    return Classification(_fragment_of(operators.of(f)), conjuncts)

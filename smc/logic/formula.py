@@ -252,11 +252,19 @@ def subformulas(f: Formula) -> Iterator[Formula]:
 
 
 def propositions(f: Formula) -> tuple[str, ...]:
-    """The proposition names of ``f``, in order of first appearance."""
+    """The proposition names of ``f``, in order of first appearance.
+
+    Each shared subformula is walked once: its names were all met the first
+    time (a megabyte of formula has few distinct nodes but a huge tree).
+    """
     names: dict[str, None] = {}
+    seen: set[Formula] = set()
     stack = [f]
     while stack:
         node = stack.pop()
+        if node in seen:
+            continue
+        seen.add(node)
         if node.op == "ap":
             names.setdefault(node.name, None)  # type: ignore[arg-type]
         else:

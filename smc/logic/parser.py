@@ -193,14 +193,216 @@ def _flatten(chain: _Chain) -> list[Any]:
 # -- the formula parser ---------------------------------------------------------------------------------------------
 
 
+class _Tokens:
+    """A formula's tokens: their kinds and texts, ending with ``EOF``, and where each starts."""
+
+    __slots__ = ("kinds", "words", "_starts", "_pieces")
+
+    def __init__(self, kinds: list[str], words: list[str], starts: list[int] | None = None,
+                 pieces: list[str] | None = None) -> None:
+        self.kinds = kinds
+        self.words = words
+        self._starts = starts
+        self._pieces = pieces  # what re.split gave: separator, token, separator, ...
+
+    def start(self, index: int) -> int:
+        """The offset of token ``index`` in the text (computed once, when first needed, for split tokens)."""
+        if self._starts is None:
+            starts, offset = [], 0
+            for number, piece in enumerate(self._pieces):  # type: ignore[arg-type]
+                if number % 2:
+                    starts.append(offset)
+                offset += len(piece)
+            starts.append(offset)  # the end
+            self._starts = starts
+        return self._starts[index]
+
+
+# The default syntax's tokens wherever they stand: no two of them compete for
+# the same text except as the position-aware lexer resolves it, so a token
+# that cannot stand where it is found sends the reader to that lexer (below).
+_FAST_TOKEN = re.compile(
+    r"((?:true|false|last|end|xor)(?![A-Za-z0-9_])|[a-z_][a-zA-Z0-9_]*|\"(?:[^\"\\\n]|\\[\"\\])+\""
+    r"|(?:T(?i:rue)|F(?i:alse)|L(?i:ast)|E(?i:nd))(?![A-Za-z0-9_])|X[ \t\f\r\n]*\[!\]|WX(?![a-z0-9_])"
+    r"|F(?![0-9])(?!(?i:alse))(?![ \t\f\r\n]*\[(?!\]))|[GX](?![0-9])(?![ \t\f\r\n]*\[(?!\]))|[URVWM](?![0-9])"
+    r"|<->|<=>|->|=>|&&|\|\||/\\|\\/|\(\)|<>|\[\]|[01](?![A-Za-z0-9_])|[&|!~¬()^∧∨→↔○◇□⊤⊥])"
+)
+_BLANKS = re.compile(r"[ \t\f\r\n]*")
+_FAST_KINDS = {
+    "true": "TRUE", "1": "TRUE", "⊤": "TRUE", "false": "FALSE", "0": "FALSE", "⊥": "FALSE", "last": "LAST",
+    "end": "END", "xor": "XOR", "^": "XOR", "!": "NOT", "~": "NOT", "¬": "NOT", "X": "NEXT", "()": "NEXT",
+    "○": "NEXT", "WX": "WEAK_NEXT", "F": "EVENTUALLY", "<>": "EVENTUALLY", "◇": "EVENTUALLY", "G": "ALWAYS",
+    "[]": "ALWAYS", "□": "ALWAYS", "(": "LPAR", ")": "RPAR", "&": "AND", "&&": "AND", "/\\": "AND", "∧": "AND",
+    "|": "OR", "||": "OR", "\\/": "OR", "∨": "OR", "->": "IMPLIES", "=>": "IMPLIES", "→": "IMPLIES",
+    "<->": "EQUIV", "<=>": "EQUIV", "↔": "EQUIV", "U": "UNTIL", "R": "RELEASE", "V": "RELEASE",
+    "W": "WEAK_UNTIL", "M": "STRONG_RELEASE",
+}
+_NAME_START = frozenset("abcdefghijklmnopqrstuvwxyz_")
+
+
+def _fast_kind(word: str) -> str:
+    """The kind of a token that is not a fixed spelling: a quoted name, a capitalised constant, X [!]."""
+    if word[0] == '"':
+        return "QUOTED"
+    if word[0] == "X":
+        return "NEXT"
+    return {"t": "TRUE", "f": "FALSE", "l": "LAST", "e": "END"}[word[0].lower()]
+
+
+def _fast_tokens(text: str) -> _Tokens | None:
+    """The default syntax's tokens, read in one pass over the whole text; ``None`` if something is not a token.
+
+    Comments are blanked out first (quoted names may hold a ``#``), so offsets
+    stay those of the text.
+    """
+    if "#" in text:
+        text = _COMMENT.sub(lambda m: m.group() if m.group().startswith('"') else " " * len(m.group()), text)
+    pieces = _FAST_TOKEN.split(text)
+    if not _BLANKS.fullmatch("".join(pieces[0::2])):
+        return None
+    words = pieces[1::2]
+    kind_of = _FAST_KINDS.get
+    kinds = [kind_of(w) or ("NAME" if w[0] in _NAME_START else _fast_kind(w)) for w in words]
+    kinds.append("EOF")
+    words.append("")
+    return _Tokens(kinds, words, pieces=pieces)
+
+
+class _Misplaced(Exception):
+    """A token the one-pass tokens put where the position-aware lexer would read something else."""
+
+
+def _position_tokens(text: str, syntax: Syntax) -> _Tokens:
+    """The tokens of ``text`` read by position, as Spot's and Lark's contextual lexers do.
+
+    Where an operand may start only operand tokens are tried, after a
+    complete operand only operators: so ``Ub`` is ``U b`` after an operand,
+    and the errors name what was expected where.
+
+    Raises:
+        _Failure: text that is no token where it stands.
+    """
+    operand_match, operator_match, skip = syntax.operand.match, syntax.operator.match, syntax.skip.match
+    kinds: list[str] = []
+    words: list[str] = []
+    starts: list[int] = []
+    position, expect_operand, after_constant = 0, True, False
+    while True:
+        start = skip(text, position).end()  # type: ignore[union-attr]
+        if expect_operand:
+            if syntax.names is not None:
+                kind, word, position = _spot_operand(text, syntax, start)
+            else:
+                match = operand_match(text, position)
+                if match is None:
+                    raise _bad_operand(text, syntax, start)
+                kind = match.lastgroup  # type: ignore[assignment]
+                word, position = match.group(kind), match.end()
+            after_constant = kind in syntax.constants
+            if kind == "NAME" or kind == "QUOTED" or after_constant:
+                expect_operand = False
+        else:
+            if after_constant and syntax.names is not None:
+                _spot_after_constant(text, syntax, start)
+            match = operator_match(text, position)
+            if match is None:
+                raise _bad_operator(text, syntax, start)
+            kind = match.lastgroup  # type: ignore[assignment]
+            word, position = match.group(kind), match.end()
+            expect_operand = kind != "RPAR"
+        kinds.append(kind)
+        words.append(word)
+        starts.append(start)
+        if kind == "EOF":
+            return _Tokens(kinds, words, starts=starts)
+
+
+def _spot_operand(text: str, syntax: Syntax, start: int) -> tuple[str, str, int]:
+    """Spot's operand token at ``start``: the longest of a name and another token (a tie goes to the token)."""
+    token = syntax.operand.match(text, start)
+    name = syntax.names.match(text, start)  # type: ignore[union-attr]
+    token_end = token.end() if token is not None and token.lastgroup != "EOF" else start
+    if name is not None and name.end() > token_end:
+        word = name.group()
+        if word in syntax.operator_words:
+            raise _Failure(start, f"'{word}' is an operator and cannot stand here as a proposition",
+                           hint=f'to use a proposition called {word}, quote it: "{word}"')
+        return "NAME", word, name.end()
+    if token is None or token.lastgroup == "BOUNDED":
+        raise _bad_operand(text, syntax, start)
+    kind: str = token.lastgroup  # type: ignore[assignment]
+    return kind, token.group(kind), token.end()
+
+
+def _spot_after_constant(text: str, syntax: Syntax, start: int) -> None:
+    """Refuse what Spot's lexer refuses after a constant.
+
+    After ``true`` or ``false`` Spot's lexer is still where an operand may
+    start, so ``true Ub`` is the constant and a name ``Ub`` there (an error),
+    not ``true U b``.
+    """
+    name = syntax.names.match(text, start)  # type: ignore[union-attr]
+    operator = syntax.operator.match(text, start)
+    if name is not None and (operator is None or name.end() > operator.end()):
+        raise _Failure(start, f"unexpected '{name.group()}' after a complete formula",
+                       hint="a task holds one formula: join its parts with an operator such as '&'")
+
+
+def _bad_operand(text: str, syntax: Syntax, offset: int) -> _Failure:
+    """Why no operand can start at ``offset``."""
+    operator = syntax.operator.match(text, offset)
+    if operator is not None and operator.lastgroup not in (None, "EOF"):
+        kind = operator.lastgroup
+        word = operator.group(kind)
+        if kind in _OPERATOR_LETTERS and not _UPPER_WORD.match(text, offset + 1).group():  # type: ignore[union-attr]
+            return _Failure(offset, f"'{word}' is an operator and cannot stand here as a proposition",
+                            hint=f'to use a proposition called {word}, quote it: "{word}"')
+        if kind == "RPAR" or kind in syntax.binary:
+            return _Failure(offset, f"missing operand before '{word}'")
+    return _unexpected_text(text, offset, syntax)
+
+
+def _bad_operator(text: str, syntax: Syntax, offset: int) -> _Failure:
+    """Why nothing that may follow an operand starts at ``offset``."""
+    operand = syntax.operand.match(text, offset)
+    shown = None
+    if operand is not None and operand.lastgroup not in (None, "EOF", "BOUNDED"):
+        shown = operand.group(operand.lastgroup)
+    elif syntax.names is not None and syntax.names.match(text, offset):
+        shown = syntax.names.match(text, offset).group()  # type: ignore[union-attr]
+    if shown is not None:
+        return _Failure(offset, f"unexpected '{shown}' after a complete formula",
+                        hint="a task holds one formula: join its parts with an operator such as '&'")
+    return _unexpected_text(text, offset, syntax)
+
+
 class _FormulaReader:
-    """One parse of formula text in one syntax: the two stacks, the warnings, the errors."""
+    """One parse of formula text in one syntax: the tokens, the two stacks, the warnings."""
 
     def __init__(self, text: str, syntax: Syntax, file: str) -> None:
         self.text = text
         self.syntax = syntax
         self.file = file
-        self.notes: list[tuple[int, str]] = []
+        self.notes: list[tuple[int, str]] = []  # (token index, message)
+        self.tokens = _Tokens([], [])
+
+    def read(self) -> tuple[Formula, list[tuple[int, str]]]:
+        """The formula and the warnings, as (offset, message).
+
+        The default syntax is first tokenised in one pass; should a token turn
+        up where the position-aware lexer reads something else (``WX`` after
+        an operand, an operator letter where a name was due), or anything be
+        wrong at all, the text is read again by position, which also makes
+        every error message the same, whichever way it was found.
+        """
+        if self.syntax.name == "smc":
+            tokens = _fast_tokens(self.text)
+            if tokens is not None:
+                try:
+                    return self.parse(tokens, fast=True)
+                except _Misplaced:
+                    self.notes.clear()
+        return self.parse(_position_tokens(self.text, self.syntax), fast=False)
 
     # building nodes
 
@@ -224,22 +426,18 @@ class _FormulaReader:
             node = fm.Or(fm.And(*operands), fm.And(*(fm.Not(x) for x in operands)))
         return self.checked(node, chain.offset)
 
-    def checked(self, node: Formula, offset: int) -> Formula:
+    def checked(self, node: Formula, index: int) -> Formula:
         if node.depth > MAX_DEPTH + 1:  # depth counts the proposition too
-            raise _Failure(self.token_start(offset), f"formula nested more than {MAX_DEPTH} operators deep")
+            raise _Failure(self.tokens.start(index), f"formula nested more than {MAX_DEPTH} operators deep")
         return node
-
-    def token_start(self, offset: int) -> int:
-        """Where the token read from ``offset`` starts (past blanks and comments)."""
-        return self.syntax.skip.match(self.text, offset).end()  # type: ignore[union-attr]
 
     # the loop
 
-    def read(self) -> Formula:
-        """The formula: one pass over the tokens, reducing as precedence says (hot loop, hence inlined)."""
-        text, syntax = self.text, self.syntax
-        operand_match, operator_match = syntax.operand.match, syntax.operator.match
-        spot = syntax.names is not None
+    def parse(self, tokens: _Tokens, *, fast: bool) -> tuple[Formula, list[tuple[int, str]]]:
+        """Reduce the tokens as precedence says (the hot loop, hence inlined)."""
+        self.tokens = tokens
+        kinds, words = tokens.kinds, tokens.words
+        syntax = self.syntax
         prefix = {kind: _prefix_op(build) for kind, build in syntax.prefix.items()}
         # kind -> (level, associativity, operator, 1 for U R W M, 2 for -> <->, else 0)
         binary = {
@@ -251,66 +449,57 @@ class _FormulaReader:
         built = self.built
         names: dict[str, Formula] = {}
         operands: list = []
-        # (kind, level, associativity, operator, offset where the text before it ends);
-        # an open parenthesis is ("LPAR", -1, "", "", offset).
+        # (kind, level, associativity, operator, token index); an open
+        # parenthesis is ("LPAR", -1, "", "", index).
         operators: list = []
         # One pair of lists per open parenthesis: the ->/<-> and the U/R/W/M
         # operators of the chain read at that level (for the grouping warnings).
         chains: list[tuple[list, list]] = [([], [])]
         implications, temporal = chains[0]
-        position = 0
+        index = 0
         while True:
             # Where an operand may start: prefix operators, parentheses, then one atom.
             while True:
-                if spot:
-                    kind, word, end = self.spot_operand(position)
-                else:
-                    match = operand_match(text, position)
-                    if match is None:
-                        raise self.bad_operand(self.token_start(position))
-                    kind = match.lastgroup  # type: ignore[assignment]
-                    end = match.end()
-                    word = ""
+                kind = kinds[index]
                 if kind == "NAME":
-                    word = word or match.group(kind)  # type: ignore[union-attr]
+                    word = words[index]
                     node = names.get(word)
                     if node is None:
-                        node = names[word] = self.proposition("NAME", word, position)
+                        node = names[word] = self.proposition("NAME", word, index)
                     operands.append(node)
                     break
                 op = prefix.get(kind)
                 if op is not None:
-                    operators.append((kind, LEVEL_PREFIX, "right", op, position))
+                    operators.append((kind, LEVEL_PREFIX, "right", op, index))
                 elif kind == "LPAR":
-                    operators.append(("LPAR", -1, "", "", position))
+                    operators.append(("LPAR", -1, "", "", index))
                     implications, temporal = [], []
                     chains.append((implications, temporal))
                 elif kind in constants:
                     if kind == "LAST" or kind == "END":
-                        self.keyword_seen(kind, word or match.group(kind), position)  # type: ignore[union-attr]
+                        self.keyword_seen(kind, words[index], index)
                     operands.append(constants[kind])
-                    if spot:
-                        self.spot_after_constant(end)
                     break
                 elif kind == "QUOTED":
-                    operands.append(self.proposition("QUOTED", word or match.group(kind), position))  # type: ignore[union-attr]
+                    operands.append(self.proposition("QUOTED", words[index], index))
                     break
-                else:  # EOF
+                elif fast:
+                    raise _Misplaced
+                else:  # the end: position-aware tokens put nothing else here
                     raise self.missing_operand_at_end(operands, operators)
-                position = end
-            position = end
+                index += 1
+            index += 1
             # After a complete operand: a binary operator, a closing parenthesis, or the end.
             while True:
-                match = operator_match(text, position)
-                if match is None:
-                    raise self.bad_operator(self.token_start(position))
-                kind = match.lastgroup  # type: ignore[assignment]
+                kind = kinds[index]
                 found = binary.get(kind)
+                if found is None and kind != "RPAR" and kind != "EOF":
+                    raise _Misplaced  # only the one-pass tokens put an operand here
                 # Reduce what binds tighter than this operator; a ')' or the
                 # end (level 0) reduces everything down to an open parenthesis.
                 level, associativity, op, group = found if found is not None else (0, "left", "", 0)
                 while operators:
-                    _, top_level, top_associativity, top_op, top_offset = operators[-1]
+                    _, top_level, top_associativity, top_op, top_index = operators[-1]
                     if top_level < level or (top_level == level and associativity == "right"):
                         break
                     operators.pop()
@@ -326,30 +515,30 @@ class _FormulaReader:
                             # nothing); "all equal" does not, see the ')' below.
                             if left.__class__ is _Chain and left.op != top_op:
                                 left = built(left)
-                            operands.append(_Chain(top_op, left, right, top_offset))
+                            operands.append(_Chain(top_op, left, right, top_index))
                             continue
                         if left.__class__ is _Chain:
                             left = built(left)
                         node = Formula(top_op, (left, right))
                     if node.depth > too_deep:
-                        self.checked(node, top_offset)
+                        self.checked(node, top_index)
                     operands.append(node)
                 if found is not None:
-                    operators.append((kind, level, associativity, op, position))
+                    operators.append((kind, level, associativity, op, index))
                     if group == 1:
-                        temporal.append((kind, position))
+                        temporal.append((kind, index))
                     else:
                         if temporal:
                             if len(temporal) > 1:
                                 self.close_chain(temporal)
                             temporal.clear()
                         if group == 2:
-                            implications.append((kind, position))
-                    position = match.end()
+                            implications.append((kind, index))
+                    index += 1
                     break
                 if kind == "RPAR":
                     if not operators:
-                        raise _Failure(self.token_start(position), "unbalanced parentheses: unexpected ')'")
+                        raise _Failure(tokens.start(index), "unbalanced parentheses: unexpected ')'")
                     operators.pop()
                     top = operands[-1]
                     if top.__class__ is _Chain and top.op not in ("&", "|"):
@@ -360,91 +549,57 @@ class _FormulaReader:
                         self.close_chain(temporal)
                     chains.pop()
                     implications, temporal = chains[-1]
-                    position = match.end()
+                    index += 1
                     continue
                 # the end of the text
                 if operators:
-                    raise _Failure(_end_offset(text), "unbalanced parentheses: missing ')'")
+                    raise _Failure(_end_offset(self.text), "unbalanced parentheses: missing ')'")
                 self.close_chain(implications)
                 self.close_chain(temporal)
-                return built(operands[0])
+                formula = built(operands[0])
+                return formula, [(tokens.start(i), message) for i, message in self.notes]
 
-    def spot_operand(self, position: int) -> tuple[str, str, int]:
-        """Spot's operand token at ``position``: the longest of a name and another token (a tie goes to the token)."""
-        syntax, text = self.syntax, self.text
-        start = self.token_start(position)
-        token = syntax.operand.match(text, start)
-        name = syntax.names.match(text, start)  # type: ignore[union-attr]
-        token_end = token.end() if token is not None and token.lastgroup != "EOF" else start
-        if name is not None and name.end() > token_end:
-            word = name.group()
-            if word in syntax.operator_words:
-                raise _Failure(start, f"'{word}' is an operator and cannot stand here as a proposition",
-                               hint=f'to use a proposition called {word}, quote it: "{word}"')
-            return "NAME", word, name.end()
-        if token is None or token.lastgroup == "BOUNDED":
-            raise self.bad_operand(start)
-        kind: str = token.lastgroup  # type: ignore[assignment]
-        return kind, token.group(kind), token.end()
-
-    def spot_after_constant(self, position: int) -> None:
-        """Refuse what Spot's lexer refuses after a constant.
-
-        After ``true`` or ``false`` Spot's lexer is still where an operand
-        may start, so ``true Ub`` is the constant and a name ``Ub`` there (an
-        error), not ``true U b``.
-        """
-        start = self.token_start(position)
-        name = self.syntax.names.match(self.text, start)  # type: ignore[union-attr]
-        operator = self.syntax.operator.match(self.text, position)
-        if name is not None and (operator is None or name.end() > operator.end()):
-            raise _Failure(start, f"unexpected '{name.group()}' after a complete formula",
-                           hint="a task holds one formula: join its parts with an operator such as '&'")
-
-    def proposition(self, kind: str, word: str, offset: int) -> Formula:
+    def proposition(self, kind: str, word: str, index: int) -> Formula:
         name = word if kind == "NAME" else _unquote(word)
         if not name:
-            raise _Failure(self.token_start(offset), "empty quoted proposition")
+            raise _Failure(self.tokens.start(index), "empty quoted proposition")
         if "\n" in name:
-            raise _Failure(self.token_start(offset), "a proposition name cannot contain a line break")
+            raise _Failure(self.tokens.start(index), "a proposition name cannot contain a line break")
         if kind == "NAME":
-            self.name_seen(name, offset)
+            self.name_seen(name, index)
         return fm.prop(name)
 
     # warnings
-
-    def note(self, offset: int, message: str) -> None:
-        self.notes.append((self.token_start(offset), message))
 
     def close_chain(self, operators: list[tuple[str, int]]) -> None:
         """Warn about a complete chain whose grouping differs between tools."""
         if len(operators) >= 2:
             message = _grouping_message([kind for kind, _ in operators])
             if message is not None:
-                self.note(operators[1][1], message)
+                self.notes.append((operators[1][1], message))
 
-    def keyword_seen(self, kind: str, word: str, offset: int) -> None:
+    def keyword_seen(self, kind: str, word: str, index: int) -> None:
         """Warn where a keyword means something else in another tool."""
         if kind == "LAST":
-            self.note(offset, f"'{word}' is read as the last step (WX false), as ltlf2dfa and flloat read it; "
-                              f"Spot reads a proposition called {word} (quote it, \"{word}\", for one)")
+            message = (f"'{word}' is read as the last step (WX false), as ltlf2dfa and flloat read it; "
+                       f"Spot reads a proposition called {word} (quote it, \"{word}\", for one)")
         else:
-            self.note(offset, f"'{word}' is flloat's keyword for the end of the trace, false at every step of a "
-                              "non-empty trace; write 'last' for the last step, or quote it "
-                              f"(\"{word}\") for a proposition")
+            message = (f"'{word}' is flloat's keyword for the end of the trace, false at every step of a "
+                       f"non-empty trace; write 'last' for the last step, or quote it (\"{word}\") for a proposition")
+        self.notes.append((index, message))
 
-    def name_seen(self, name: str, offset: int) -> None:
+    def name_seen(self, name: str, index: int) -> None:
         """Warn where a proposition name is a keyword, ignoring case, in another tool."""
         lowered = name.lower()
         if lowered in ("true", "false") and self.syntax.name == "smc":
-            self.note(offset, f"'{name}' is a proposition here, but Spot and ltlf2dfa read it as the constant "
-                              f"{lowered}: write {lowered}, or quote it (\"{name}\") to keep the proposition")
+            self.notes.append((index, f"'{name}' is a proposition here, but Spot and ltlf2dfa read it as the constant "
+                                      f"{lowered}: write {lowered}, or quote it (\"{name}\") to keep the proposition"))
         elif lowered == "last":
-            self.note(offset, f"'{name}' is a proposition here, but ltlf2dfa and flloat read it as the last step: "
-                              f"quote it (\"{name}\") to keep the proposition, or write WX false")
+            self.notes.append((index, f"'{name}' is a proposition here, but ltlf2dfa and flloat read it as the last "
+                                      f"step: quote it (\"{name}\") to keep the proposition, or write WX false"))
         elif lowered == "end":
-            self.note(offset, f"'{name}' is a proposition here, but flloat reads it as the end of the trace: "
-                              f"quote it (\"{name}\") to keep the proposition")
+            self.notes.append((index, f"'{name}' is a proposition here, but flloat reads it as the end of the trace: "
+                                      f"quote it (\"{name}\") to keep the proposition"))
 
     # errors
 
@@ -454,34 +609,6 @@ class _FormulaReader:
             return _Failure(0, "empty formula: expected a formula")
         return _Failure(_end_offset(text), "unexpected end of formula: expected an operand",
                         hint="an operator is missing its right operand")
-
-    def bad_operand(self, offset: int) -> _Failure:
-        """Why no operand can start at ``offset``."""
-        text = self.text
-        operator = self.syntax.operator.match(text, offset)
-        if operator is not None and operator.lastgroup not in (None, "EOF"):
-            kind = operator.lastgroup
-            word = operator.group(kind)
-            if kind in _OPERATOR_LETTERS and not _UPPER_WORD.match(text, offset + 1).group():  # type: ignore[union-attr]
-                return _Failure(offset, f"'{word}' is an operator and cannot stand here as a proposition",
-                                hint=f'to use a proposition called {word}, quote it: "{word}"')
-            if kind == "RPAR" or kind in self.syntax.binary:
-                return _Failure(offset, f"missing operand before '{word}'")
-        return _unexpected_text(text, offset, self.syntax)
-
-    def bad_operator(self, offset: int) -> _Failure:
-        """Why nothing that may follow an operand starts at ``offset``."""
-        text = self.text
-        operand = self.syntax.operand.match(text, offset)
-        shown = None
-        if operand is not None and operand.lastgroup not in (None, "EOF", "BOUNDED"):
-            shown = operand.group(operand.lastgroup)
-        elif self.syntax.names is not None and self.syntax.names.match(text, offset):
-            shown = self.syntax.names.match(text, offset).group()  # type: ignore[union-attr]
-        if shown is not None:
-            return _Failure(offset, f"unexpected '{shown}' after a complete formula",
-                            hint="a task holds one formula: join its parts with an operator such as '&'")
-        return _unexpected_text(text, offset, self.syntax)
 
 
 def _prefix_op(build: object) -> str:
@@ -716,10 +843,10 @@ def parse(text: str, file: str = "<string>", *, syntax: SyntaxName = "smc") -> P
         raise InputError(f"unknown syntax {syntax!r}; expected one of {', '.join(SYNTAXES)}", file=file)
     reader = _FormulaReader(text, SYNTAXES[syntax], file)
     try:
-        formula = reader.read()
+        formula, notes = reader.read()
     except _Failure as failure:
         raise _error(text, file, failure) from None
-    warnings = tuple(ParseWarning(message, file, *_position(text, offset)) for offset, message in sorted(reader.notes))
+    warnings = tuple(ParseWarning(message, file, *_position(text, offset)) for offset, message in sorted(notes))
     return Parsed(formula, warnings)
 
 

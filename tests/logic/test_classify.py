@@ -94,3 +94,17 @@ def test_co_safe_formulas_stay_achieved(f: fm.Formula, trace, extension) -> None
 def test_safe_formulas_stay_violated(f: fm.Formula, trace, extension) -> None:
     if fragment(f) in ("safe", "propositional") and not holds(f, trace):
         assert not holds(f, trace + extension), (str(f), trace, extension)
+
+
+@SETTINGS
+@given(formulas(max_depth=5))
+def test_fragment_is_read_off_the_negation_normal_form(f: fm.Formula) -> None:
+    """Computed without building the NNF, the fragment is that of the NNF's operators."""
+    from smc.logic.transform import nnf
+
+    ops = {node.op for node in fm.subformulas(nnf(f))}
+    boolean = {"true", "false", "ap", "!", "&", "|"}
+    expected = ("propositional" if ops <= boolean else "co-safe" if ops <= boolean | {"X", "F", "U", "M"}
+                else "safe" if ops <= boolean | {"WX", "G", "R", "W"} else "neither")
+    assert fragment(f) == expected
+    assert classify(f).fragment == expected

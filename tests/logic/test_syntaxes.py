@@ -87,6 +87,30 @@ def test_glued_text_reads_as_the_grammar_says(text: str) -> None:
     assert parse_formula(text) is expected
 
 
+@settings(max_examples=300, deadline=None)
+@given(_glued(_SMC_ATOMS, _SMC_PREFIX, _SMC_BINARY))
+def test_one_pass_and_positional_tokens_read_alike(text: str) -> None:
+    """The default syntax's fast one-pass tokens give what the position-aware lexer gives, warnings included."""
+    from smc.logic import parser
+    from smc.logic.syntaxes import SYNTAXES
+
+    def positional():
+        reader = parser._FormulaReader(text, SYNTAXES["smc"], "t")
+        return reader.parse(parser._position_tokens(text, SYNTAXES["smc"]), fast=False)
+
+    try:
+        expected = positional()
+    except parser._Failure:
+        with pytest.raises(ParseError):
+            parse(text)
+        return
+    found = parse(text, "t")
+    assert found.formula is expected[0]
+    assert [(w.line, w.column, w.message) for w in found.warnings] == [
+        (*parser._position(text, offset), message) for offset, message in sorted(expected[1])
+    ]
+
+
 # -- Spot -----------------------------------------------------------------------------------------------------------
 
 _SPOT_ATOMS = ["a", "b", "p0", "Office", "Ua", "F1", "_x", "a.b", "true", "TRUE", "faLse", "1", "0", '"q r"', "WX",
