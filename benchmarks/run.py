@@ -11,7 +11,10 @@ same number of episodes of the same lengths with random actions and nothing
 else. It prints both wall-clock times and their ratio (the executor's cost
 per step relative to the env's own); the target is at most 1.5x. It also
 reports the general composition path (composing at every step, what
-function-approximated primitives would need) for scale.
+function-approximated primitives would need) for scale, and, with the
+``smc[deep]`` extra, network primitives on Moving Targets: a step of the
+executor against one batched forward pass of the two networks (target: at
+most 2x).
 """
 
 from __future__ import annotations
@@ -68,5 +71,42 @@ def main() -> None:
         print(f"{name:12} {sum(lengths):7d} {ours:10.3f} {theirs:10.3f} {ours / theirs:6.2f} {general:14.2f}")
 
 
+def deep() -> None:
+    """Network primitives: a step of the executor against one batched forward pass of both networks.
+
+    The networks are Moving Targets' default architecture with fresh weights
+    (what they learned does not change what a pass costs). The executor's
+    step includes that pass, composing the skill over every goal, the env
+    step, the labels and the machine; the bare cost is ``batch_values`` on
+    the same observations, one at a time.
+    """
+    from smc.skills.deep import DeepGoalLearner
+    from smc.skills.torch_support import has_torch
+
+    if not has_torch():
+        print("deep: skipped (pip install 'smc[deep]')")
+        return
+    env = make_env("moving-targets")
+    primitives = DeepGoalLearner(env, env.unwrapped.suggested_constraints, seed=0).primitives()
+    print(f"moving targets, network primitives ({primitives.spec.describe()}), 40 episodes of 50 steps per task")
+    print(f"{'task':18} {'steps':>6} {'executor ms/step':>16} {'forward ms':>10} {'ratio':>6}")
+    for name in ("any", "blue-or-square", "blue-then-square"):
+        sm, _ = skill_machine_for_env(ROOT / "tasks" / "moving-targets" / f"{name}.ltl", env,
+                                      bundle_constraints=primitives.constraints, repeat=True)
+        execute(sm, primitives, env, episodes=2, seed=1, max_steps=50)  # warm up
+        started = time.perf_counter()
+        episodes = execute(sm, primitives, env, episodes=40, seed=0, max_steps=50, record=True)
+        ours = time.perf_counter() - started
+        steps = sum(e.steps for e in episodes)
+        observations = [o for e in episodes for o in e.observations[:-1]]
+        started = time.perf_counter()
+        for observation in observations:
+            primitives.batch_values(np.asarray(observation)[None], [0])
+        forward = time.perf_counter() - started
+        print(f"{name:18} {steps:6d} {ours / steps * 1000:16.3f} {forward / len(observations) * 1000:10.3f} "
+              f"{ours / forward:6.2f}")
+
+
 if __name__ == "__main__":
     main()
+    deep()

@@ -255,10 +255,16 @@ def _learned(report: RunReport) -> str:
 def _record(env: gymnasium.Env, episode: Any, path: str) -> None:
     from smc.canvas import save_picture
     from smc.envs import draw_grid
+    from smc.envs.moving_targets import MovingTargetsEnv
 
     cells = [c for c in episode.cells if c is not None]
     if not cells:
         raise InputError("--record needs a grid env that reports info['cell']")
+    if isinstance(env.unwrapped, MovingTargetsEnv):  # the board as the episode left it, and the path
+        from smc.viz.moving_targets import board_drawing
+
+        save_picture(board_drawing(env.unwrapped, path=cells), path)
+        return
     save_picture(draw_grid(env, agent=cells[-1], path=cells), path)
 
 
@@ -297,6 +303,16 @@ def _print_report(report: RunReport) -> None:
         ]
     if summary.optimal_steps is not None:
         rows.append(("optimal mean steps", _fmt(summary.optimal_steps)))
+    if summary.yardstick not in (None, "model"):
+        rows = [row for row in rows if not row[0].startswith(("optimal return", "return / optimal"))]
+        rows += [
+            (f"{summary.yardstick} return", _fmt(summary.optimal_return)),
+            ("return / yardstick", _fmt(summary.return_ratio, 3)),
+            ("mean total reward", _fmt(summary.mean_total_reward)),
+            (f"{summary.yardstick} total reward", _fmt(summary.yardstick_total_reward)),
+        ]
+    elif sm.reward_machine.repeat:
+        rows.append(("mean total reward", _fmt(summary.mean_total_reward)))
     title = f"{sm.formula if sm.formula is not None else 'task'}  on {report.env}"
     console.print(_table(title, rows), markup=False)
     if report.learning:

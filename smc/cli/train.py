@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 import click
+import gymnasium
 from rich.progress import (
     BarColumn,
     Progress,
@@ -16,10 +17,11 @@ from rich.progress import (
 )
 
 from smc.cli.common import DISCOUNT, SEED, OutputDirectory, SmcCommand, interruptible, stderr, warn
-from smc.errors import INTERRUPTED
+from smc.errors import INTERRUPTED, InputError
 from smc.limits import MAX_REPLAY
 from smc.pipeline import parse_constraints, parse_names
 from smc.skills.bundle import check_bundle_target
+from smc.skills.deep import DQNConfig
 from smc.skills.learn import QLearningConfig
 from smc.skills.train import DEFAULT_STEPS, TrainOptions, TrainProgress, train_bundle
 
@@ -64,6 +66,11 @@ def _default_output(env: str) -> str:
               help="Past transitions replayed per step.")
 @click.option("--checkpoint-every", type=click.IntRange(min=1), default=None, metavar="N",
               help="Write a partial bundle every N steps (default: a tenth of --steps, at least 10000).")
+@click.option("--learner", type=click.Choice(["table", "dqn"]), default=None,
+              help="q-learning with tables (Discrete observations) or deep q-learning (images, vectors; "
+                   "needs smc[deep]). Default: table for Discrete observations, else dqn.")
+@click.option("--device", type=click.Choice(["cpu", "cuda", "auto"]), default="cpu", show_default=True,
+              help="Where deep q-learning runs.")
 @click.option("--labeller", metavar="MODULE:FUNCTION", help="Labelling function for an env without labels.")
 @click.option("--propositions", metavar="A,B", help="The labeller's propositions (default: its attribute).")
 @click.pass_context
@@ -82,6 +89,8 @@ def command(
     episode_length: int,
     replay: int,
     checkpoint_every: int | None,
+    learner: str | None,
+    device: str,
     labeller: str | None,
     propositions: str | None,
 ) -> None:
@@ -111,6 +120,18 @@ def command(
         given = [name for name in _HYPERPARAMETERS if ctx.get_parameter_source(name) == click.core.ParameterSource.COMMANDLINE]
         if given:
             warn(f"--resume keeps the bundle's hyper-parameters; ignoring --{', --'.join(n.replace('_', '-') for n in given)}")
+    on_line = {name for name in ("epsilon", "learning_rate", "replay", "gamma", "episode_length")
+               if ctx.get_parameter_source(name) == click.core.ParameterSource.COMMANDLINE}
+    deep = learner == "dqn" or (learner is None and not isinstance(env.observation_space, gymnasium.spaces.Discrete))
+    tables_only = sorted(on_line & {"epsilon", "learning_rate", "replay"})
+    if deep and tables_only:
+        raise InputError(f"--{tables_only[0].replace('_', '-')} applies to --learner table only "
+                         "(deep q-learning's settings are in man smc-train)")
+    defaults = DQNConfig()
+    deep_config = DQNConfig(
+        gamma=gamma if "gamma" in on_line else defaults.gamma,
+        episode_length=episode_length if "episode_length" in on_line else defaults.episode_length,
+    )
     options = TrainOptions(
         method=method,
         steps=steps,
@@ -121,6 +142,9 @@ def command(
             gamma=gamma, epsilon=epsilon, learning_rate=learning_rate, episode_length=episode_length, replay=replay
         ),
         checkpoint_every=checkpoint_every,
+        learner=learner,
+        device=device,
+        deep_config=deep_config,
     )
     if method == "value-iteration":
         result = train_bundle(env, target, options)
@@ -168,7 +192,8 @@ def command(
             f"(resume with: smc train --env {env_name} -o {target} --steps {result.total} --resume)"
         )
         ctx.exit(INTERRUPTED)
+    spec = getattr(result.primitives, "spec", None)
     stderr.print(
-        f"smc: learned {result.primitives.n_goals} goals from {result.steps:,} steps"
-        f"{'; ' + result.report if result.report else ''}; wrote {target}"
+        f"smc: learned {result.primitives.n_goals} goals{f' ({spec.describe()})' if spec else ''} "
+        f"from {result.steps:,} steps{'; ' + result.report if result.report else ''}; wrote {target}"
     )

@@ -46,7 +46,7 @@ from smc.limits import MAX_RENDER_ELEMENTS
 from smc.logic.syntaxes import SyntaxName
 from smc.machines.skill import SkillMachine
 from smc.pipeline import CompileOptions, build, build_for_env, skill_machine_for_env
-from smc.skills.protocol import require_tabular
+from smc.skills.protocol import require_tabular, tabular
 from smc.viz.dot import (
     RENDER_FORMATS,
     dfa_graph,
@@ -93,10 +93,16 @@ _GRAPHS: dict[str, Callable[[Any], Figure]] = {"dfa": dfa_graph, "rm": reward_ma
 
 def _draw_env(_: str | None, options: VizOptions) -> Figure:
     from smc.envs import draw_grid, make_env
+    from smc.envs.moving_targets import MovingTargetsEnv
 
     assert options.env is not None  # the kind matches only with --env
     env = make_env(options.env)
     try:
+        if isinstance(env.unwrapped, MovingTargetsEnv):
+            from smc.viz.moving_targets import board_drawing
+
+            env.reset(seed=0)
+            return board_drawing(env.unwrapped)
         return draw_grid(env, show_agent=False)
     finally:
         env.close()
@@ -119,9 +125,35 @@ def _draw_bundle(path: str | None, options: VizOptions) -> Figure:
         env = make_env(options.env)
         primitives = load_bundle(path, env)
     try:
+        if not tabular(primitives):
+            return _network_drawing(primitives, env)
         return value_map_drawing(require_tabular(primitives, "value maps"), env)
     finally:
         env.close()
+
+
+def _network_drawing(primitives: Any, env: Any) -> Drawing:
+    """A network bundle: value maps over the board for Moving Targets, a summary of what it holds otherwise."""
+    from smc.canvas import Text
+    from smc.envs.moving_targets import MovingTargetsEnv
+
+    if isinstance(env.unwrapped, MovingTargetsEnv):
+        from smc.viz.moving_targets import network_value_maps
+
+        return network_value_maps(primitives, env.unwrapped)
+    training = primitives.training
+    lines = [
+        f"network bundle for {primitives.env.env_id}",
+        primitives.spec.describe(),
+        f"observations {primitives.env.observation_space}, actions {primitives.env.action_space}",
+        f"propositions {' '.join(primitives.propositions)}; constraints {' '.join(primitives.constraints) or 'none'}",
+        f"{primitives.method}: {primitives.steps:,} steps{' (partial)' if primitives.partial else ''}, "
+        f"gamma {primitives.gamma}, seed {primitives.seed}",
+        f"{training.get('updates', '?')} updates in {training.get('wall_seconds', '?')} s "
+        f"({training.get('steps_per_second', '?')} steps/s) on {training.get('device', '?')}",
+    ]
+    shapes = tuple(Text((310, 20 + 24 * i), line, "#000000", 14) for i, line in enumerate(lines))
+    return Drawing(620, 24 * len(lines) + 20, "#ffffff", shapes)
 
 
 def _draw_machine(path: str | None, options: VizOptions) -> Figure:

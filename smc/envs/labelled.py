@@ -184,10 +184,15 @@ class Labelled(LabellingWrapper):
         return self._model
 
     def possible_labels(self) -> frozenset[frozenset[str]] | None:
-        """Every label set a step can enter, when the wrapped env has a model."""
+        """Every label set a step can enter: from the wrapped env's model, or the labeller's own list.
+
+        A labeller for an env without a model may carry a ``possible_labels``
+        attribute (an iterable of label sets) saying what it can return.
+        """
+        declared = getattr(self.labeller, "possible_labels", None)
         model = self.model()
         if model is None:
-            return None
+            return None if declared is None else frozenset(frozenset(labels) for labels in declared)
         return reachable_labels(model.successors, model.start_states, model.labels)
 
 

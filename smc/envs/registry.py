@@ -63,6 +63,8 @@ BUILT_IN: tuple[BuiltInEnv, ...] = (
     BuiltInEnv("office-sink", "smc/OfficeSink-v0", "smc.envs.office:OfficeSinkEnv", 1000),
     BuiltInEnv("four-rooms", "smc/FourRooms-v0", "smc.envs.four_rooms:FourRoomsEnv", 500),
     BuiltInEnv("frozen-lake", "FrozenLake-v1"),
+    BuiltInEnv("moving-targets", "smc/MovingTargets-v0", "smc.envs.moving_targets:MovingTargetsEnv", 50),
+    BuiltInEnv("doorkey", "smc/DoorKey-5x5-v0", "smc.envs.minigrid:make_doorkey", 250),
 )
 
 #: Short name -> Gymnasium id, for ``--env``.
@@ -187,9 +189,17 @@ def describe_envs() -> list[dict[str, Any]]:
     ``action_space``, ``max_episode_steps`` and ``labeller`` (the labeller
     applied, or None for envs that label themselves).
     """
-    descriptions = []
+    descriptions: list[dict[str, Any]] = []
     for name, env_id in SHORT_NAMES.items():
-        env = make_env(name)
+        try:
+            env = make_env(name)
+        except InputError as error:  # an env whose optional package is not installed
+            descriptions.append({
+                "name": name, "id": env_id, "summary": f"unavailable: {error.message} ({error.hint})",
+                "propositions": [], "constraints": [], "observation_space": None, "action_space": None,
+                "max_episode_steps": gymnasium.spec(env_id).max_episode_steps, "labeller": None,
+            })
+            continue
         unwrapped = env.unwrapped
         labeller = env.labeller if isinstance(env, Labelled) else None
         descriptions.append(

@@ -8,8 +8,10 @@ skill-machine state ``u``:
    ties go to the lowest action index);
 2. step the env and read ``l' = info["labels"]``;
 3. update ``c' = c | ((l xor l') & C)`` over the bundle's constraints ``C``;
-4. move ``u' , r = step(u, l')``; when ``u' != u`` the stage starts afresh and
-   ``c`` is reset to the empty set;
+4. move ``u' , r = step(u, l')``; when ``u' != u`` or ``r > 0`` (a
+   repeating task that pays and starts over) the stage starts afresh: ``c``
+   is reset to the empty set and no constraint counts as true in the state
+   reached;
 5. stop on a terminal ``u'`` (success if accepting, failure otherwise), when
    the env terminates (success only if ``u'`` accepts) or truncates
    (timeout), or at the step cap (timeout).
@@ -102,6 +104,8 @@ class Episode:
         steps: env steps taken.
         discounted_return: ``sum_t gamma**t * r_(t+1)`` with the machine's gamma.
         final_machine_state: the skill-machine state at the end.
+        total_reward: ``sum_t r_(t+1)``, undiscounted (how many times a
+            repeating task was achieved).
         observations: ``s_0 .. s_T`` (only with ``record=True``, else empty).
         cells: ``info["cell"]`` at each of those, where the env reports cells.
         actions: ``a_0 .. a_(T-1)`` (recorded).
@@ -120,6 +124,7 @@ class Episode:
     steps: int
     discounted_return: float
     final_machine_state: int
+    total_reward: float = 0.0
     observations: tuple[Any, ...] = ()
     cells: tuple[Any, ...] = ()
     actions: tuple[int, ...] = ()
@@ -142,6 +147,7 @@ class Episode:
             "steps": self.steps,
             "discounted_return": self.discounted_return,
             "final_machine_state": self.final_machine_state,
+            "total_reward": self.total_reward,
             "observations": [_plain(o) for o in self.observations],
             "cells": [_plain(c) for c in self.cells],
             "actions": list(self.actions),
@@ -282,6 +288,7 @@ class ZeroShotPolicy:
         self.skills: dict[int, BoolExpr] = {
             u: skill_machine.skill(u) for u in range(skill_machine.states) if u not in skill_machine.terminal_states
         }
+        self._masks: dict[BoolExpr, np.ndarray] = {}  # each primitive's goal mask, composed at every step
         self.value_tables: dict[int, np.ndarray] = {}
         self.action_tables: dict[int, list[list[int]]] = {}
         if isinstance(primitives, TabularSkillPrimitives) and composition == "table":
@@ -296,7 +303,9 @@ class ZeroShotPolicy:
         if self.composition == "table":
             return self.value_tables[state][observation, violated]
         q_max, q_min = self.primitives.values(observation, violated)
-        composed = compose(self.skills[state], q_max, q_min, self.primitives.goals, negation_kind=self.negation)
+        composed = compose(
+            self.skills[state], q_max, q_min, self.primitives.goals, negation_kind=self.negation, masks=self._masks
+        )
         return skill_values(composed, self.n_actions)
 
     def action(self, state: int, observation: Any, violated: int) -> int:
@@ -460,7 +469,7 @@ def _run_episodes(
         if bits is None:
             bits = bits_of[labels] = space.bits(labels)
         violated, u = 0, skill_machine.initial
-        total, discount, steps = 0.0, 1.0, 0
+        total, discount, steps, rewarded = 0.0, 1.0, 0, 0.0
         trace_obs, trace_cells, trace_actions, trace_labels, trace_states, trace_rewards = (
             [observation], [info.get("cell")], [], [], [u], []
         )
@@ -483,11 +492,18 @@ def _run_episodes(
             if new_bits is None:
                 new_bits = bits_of[labels] = space.bits(labels)
             next_u, reward = step_machine(u, labels)
-            violated = stage_step(violated, bits, new_bits, next_u == u)
-            bits = new_bits
+            same_stage = next_u == u and not reward
+            violated = stage_step(violated, bits, new_bits, same_stage)
+            # A new stage starts as a primitive episode does: nothing violated
+            # and no constraint standing. (Each built-in gridworld changes
+            # stage only where no constraint holds; Moving Targets'
+            # propositions last one step, so the object just picked up is
+            # not a change still to come.)
+            bits = new_bits if same_stage else 0
             if planned is not None:
                 planned.moved(observation, labels, u, next_u, reward)
             total += discount * reward
+            rewarded += reward
             discount *= gamma
             u = next_u
             if record:
@@ -506,7 +522,7 @@ def _run_episodes(
             yield (
                 Episode(
                     start=start, outcome=outcome, steps=steps, discounted_return=total, final_machine_state=u,
-                    observations=tuple(trace_obs),
+                    total_reward=rewarded, observations=tuple(trace_obs),
                     cells=tuple(trace_cells) if any(c is not None for c in trace_cells) else (),
                     actions=tuple(trace_actions), labels=tuple(trace_labels),
                     machine_states=tuple(trace_states), rewards=tuple(trace_rewards),
@@ -515,7 +531,7 @@ def _run_episodes(
             )
         else:
             yield Episode(start=start, outcome=outcome, steps=steps, discounted_return=total,
-                        final_machine_state=u, planner=chosen, surprises=surprises)
+                        final_machine_state=u, total_reward=rewarded, planner=chosen, surprises=surprises)
         if stop():
             return
 

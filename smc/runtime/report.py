@@ -42,6 +42,12 @@ class RunSummary:
             or when the optimum is 0).
         optimal_steps: mean shortest successful episode from the same starts,
             where every start has a guaranteed one (None otherwise).
+        mean_total_reward: mean undiscounted reward per episode (how often a
+            repeating task was achieved).
+        yardstick: where the optimum comes from: ``"model"`` (value
+            iteration on the env's tabular model), the name of an env's own
+            yardstick (Moving Targets' ``"shortest-path oracle"``), or None.
+        yardstick_total_reward: the yardstick's mean undiscounted reward.
     """
 
     episodes: int
@@ -54,6 +60,9 @@ class RunSummary:
     optimal_return: float | None = None
     return_ratio: float | None = None
     optimal_steps: float | None = None
+    mean_total_reward: float = 0.0
+    yardstick: str | None = None
+    yardstick_total_reward: float | None = None
 
     def to_json(self) -> dict:
         """Plain JSON values, keys in a fixed order."""
@@ -89,6 +98,7 @@ class EpisodeTally:
     steps: int = 0
     success_steps: int = 0
     returns: float = 0.0
+    rewards: float = 0.0
     starts: Counter[int] = field(default_factory=Counter)
     """Episodes per start state, where starts are state numbers (what the optimum is looked up by)."""
 
@@ -98,6 +108,7 @@ class EpisodeTally:
         self.outcomes[episode.outcome] += 1
         self.steps += episode.steps
         self.returns += episode.discounted_return
+        self.rewards += episode.total_reward
         if episode.outcome == "success":
             self.success_steps += episode.steps
         if isinstance(episode.start, (int, np.integer)) and not isinstance(episode.start, bool):
@@ -109,8 +120,14 @@ def summarize(
     *,
     model: TabularModel | None = None,
     machine: SkillMachineLike | None = None,
+    yardstick: tuple[str, Sequence[float], Sequence[float]] | None = None,
 ) -> RunSummary:
-    """Aggregate ``episodes`` (or their tally); with a ``model`` (and the ``machine`` they ran), compare with the optimum."""
+    """Aggregate ``episodes`` (or their tally); with a ``model`` (and the ``machine`` they ran), compare with the optimum.
+
+    Without a model, ``yardstick`` may give ``(name, discounted returns,
+    total rewards)`` of a reference policy over comparable episodes (an env's
+    own yardstick), and the ratio is taken against its mean.
+    """
     tally = episodes if isinstance(episodes, EpisodeTally) else EpisodeTally()
     if not isinstance(episodes, EpisodeTally):
         for episode in episodes:
@@ -119,7 +136,9 @@ def summarize(
     if count == 0:
         raise ValueError("no episodes to summarize")
     mean_return = tally.returns / count
-    optimal = ratio = optimal_steps = None
+    optimal: float | None = None
+    ratio: float | None = None
+    optimal_steps: float | None = None
     if model is not None and machine is not None and tally.starts:
         starts = sorted(tally.starts)
         weights = np.array([tally.starts[s] for s in starts], dtype=float)
@@ -128,6 +147,13 @@ def summarize(
         ratio = mean_return / optimal if optimal > 0 else None
         if all(s is not None for s in steps):
             optimal_steps = float(weights @ np.array(steps, dtype=float) / weights.sum())
+    name: str | None = "model" if optimal is not None else None
+    reference_total: float | None = None
+    if optimal is None and yardstick is not None:
+        name, returns, totals = yardstick
+        optimal = float(np.mean(returns))
+        reference_total = float(np.mean(totals))
+        ratio = mean_return / optimal if optimal > 0 else None
     successes = tally.outcomes["success"]
     return RunSummary(
         episodes=count,
@@ -140,4 +166,7 @@ def summarize(
         optimal_return=optimal,
         return_ratio=ratio,
         optimal_steps=optimal_steps,
+        mean_total_reward=tally.rewards / count,
+        yardstick=name,
+        yardstick_total_reward=reference_total,
     )

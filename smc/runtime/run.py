@@ -224,7 +224,13 @@ def run_task(
             on_episode(episode)
     if first is None:
         raise KeyboardInterrupt
-    summary = summarize(tally, model=model, machine=sm if model is not None else None)
+    yardstick = None
+    offered = getattr(env.unwrapped, "yardstick", None)
+    if model is None and callable(offered):  # an env's own measure of the optimum (Moving Targets)
+        limit = env.spec.max_episode_steps if env.spec is not None and env.spec.max_episode_steps else options.max_steps
+        yardstick = offered(sm, episodes=tally.count, seed=options.seed, max_steps=min(options.max_steps, limit),
+                            gamma=sm.gamma)
+    summary = summarize(tally, model=model, machine=sm if model is not None else None, yardstick=yardstick)
     learning: dict[str, FewShotResult] | None = None
     optimum = None
     if configs and model is not None and not stop():

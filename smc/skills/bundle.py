@@ -117,6 +117,7 @@ LEARNER = "learner.npz"
 #: ``(root, manifest fields, env fingerprint)`` into primitives.
 BUNDLE_KINDS: dict[str, str] = {
     SCHEMA.split("/")[0]: "smc.skills.bundle:read_tabular",
+    "smc.wvf-network": "smc.skills.netbundle:read_network",
 }
 
 

@@ -57,11 +57,25 @@ def goal_mask(expression: BoolExpr, goals: Sequence[Goal]) -> np.ndarray:
     return np.fromiter((goal.satisfies(expression) for goal in goals), dtype=bool, count=len(goals))
 
 
-def primitive_values(variable: BoolExpr, q_max: np.ndarray, q_min: np.ndarray, goals: Sequence[Goal]) -> np.ndarray:
-    """The WVF of one primitive (a proposition or ``@constraint``): ``Q_MAX`` where it is in the goal."""
+def primitive_values(
+    variable: BoolExpr,
+    q_max: np.ndarray,
+    q_min: np.ndarray,
+    goals: Sequence[Goal],
+    masks: dict[BoolExpr, np.ndarray] | None = None,
+) -> np.ndarray:
+    """The WVF of one primitive (a proposition or ``@constraint``): ``Q_MAX`` where it is in the goal.
+
+    ``masks`` caches each primitive's goal mask across calls (the goals do
+    not change from one step of an episode to the next).
+    """
     if variable.op != "var":
         raise InputError(f"not a primitive: {variable}")
-    return np.where(goal_mask(variable, goals)[:, None], q_max, q_min)
+    cached = None if masks is None else masks.get(variable)
+    mask = cached if cached is not None else goal_mask(variable, goals)
+    if masks is not None and cached is None:
+        masks[variable] = mask
+    return np.where(mask[:, None], q_max, q_min)
 
 
 def disjunction(*values: np.ndarray) -> np.ndarray:
@@ -90,6 +104,7 @@ def compose(
     goals: Sequence[Goal],
     *,
     negation_kind: str = "boolean",
+    masks: dict[BoolExpr, np.ndarray] | None = None,
 ) -> np.ndarray:
     """``Q_e`` by the general operators, in float64 (so De Morgan's sums are exact).
 
@@ -99,6 +114,8 @@ def compose(
         q_min: ``Q_MIN`` (= ``Q_INF``), same shape.
         goals: the goal list of the goal axis.
         negation_kind: ``"boolean"`` or ``"de-morgan"``.
+        masks: a cache of the primitives' goal masks, kept by callers that
+            compose at every step (see :func:`primitive_values`).
     """
     if negation_kind not in NEGATIONS:
         raise InputError(f"unknown negation {negation_kind!r}; expected one of {', '.join(NEGATIONS)}")
@@ -111,7 +128,7 @@ def compose(
             return memo[node]
         op = node.op
         if op == "var":
-            result = primitive_values(node, q_sup, q_inf, goals)
+            result = primitive_values(node, q_sup, q_inf, goals, masks)
         elif op == "true":
             result = q_sup
         elif op == "false":

@@ -6,14 +6,21 @@ optimal, take seconds to make, and are what ``smc run --env NAME`` uses when
 no ``--bundle`` is given. They have state goals (so the global planner can
 run on them) wherever the tables fit (:func:`~smc.skills.exact.check_goal_kind`);
 office-long, whose 2700 states would need 583 MiB per table, ships label
-goals. Run from a source checkout::
+goals. Moving Targets, which has no model, gets a network bundle learned by
+deep q-learning with the defaults (:data:`NETWORK_BUNDLES`; the
+``smc[deep]`` extra, about half an hour on two quiet cores); ``--check``
+compares its provenance (settings, budget, seed, architecture) with what
+would be made now instead of retraining. MiniGrid's DoorKey ships nothing.
+Run from a source checkout::
 
     python -m smc.skills.ship            # rewrite every bundle
     python -m smc.skills.ship office     # just one
     python -m smc.skills.ship --check    # exit 1 if a shipped bundle is stale
 
 Each is equivalent to ``smc train --env NAME --method value-iteration
---goals GOALS -o smc/bundles/NAME.wvf`` with the goals :func:`shipped_goals` picks.
+--goals GOALS -o smc/bundles/NAME.wvf`` with the goals :func:`shipped_goals`
+picks (``smc train --env moving-targets --learner dqn -o
+smc/bundles/moving-targets.wvf`` for the network bundle).
 """
 
 from __future__ import annotations
@@ -28,7 +35,12 @@ from smc.errors import InputError
 from smc.skills.bundle import load_bundle, save_bundle
 from smc.skills.primitives import Primitives
 
-__all__ = ["bundle_directory", "main", "make_shipped", "shipped_goals", "stale_bundles"]
+__all__ = ["NETWORK_BUNDLES", "SHIPPED", "bundle_directory", "main", "make_shipped", "shipped_goals", "stale_bundles"]
+
+#: Shipped bundles made by deep q-learning rather than value iteration.
+NETWORK_BUNDLES = ("moving-targets",)
+#: The built-in envs that have a bundle recipe here (MiniGrid, an optional package, has none).
+SHIPPED = tuple(name for name in SHORT_NAMES if name != "doorkey")
 
 
 def bundle_directory() -> Path:
@@ -77,11 +89,61 @@ def _same(a: Primitives, b: Primitives) -> bool:
     )
 
 
+def _network_provenance(name: str) -> dict[str, Any]:
+    """What a freshly made network bundle's manifest would say about how it was made."""
+    from smc.envs import make_env, suggested_constraints_of
+    from smc.skills.deep import DeepGoalLearner, DQNConfig
+    from smc.skills.deep_train import DEFAULT_DQN_STEPS
+
+    env = make_env(name)
+    learner = DeepGoalLearner(env, suggested_constraints_of(env), DQNConfig(), seed=0)
+    return {
+        "method": "dqn", "seed": 0, "steps": DEFAULT_DQN_STEPS, "steps_requested": DEFAULT_DQN_STEPS, "partial": False,
+        "hyperparameters": DQNConfig().to_json(), "network": learner.spec.to_json(),
+        "constraints": list(learner.constraints), "goals": [g.to_json() for g in learner.goals],
+    }
+
+
+def _make_network(name: str, path: Path) -> Path:
+    from smc.envs import make_env, suggested_constraints_of
+    from smc.skills.deep_train import start_learner, train_network_bundle
+    from smc.skills.netbundle import save_network_bundle
+
+    env = make_env(name)
+    learner, total = start_learner(env, path, steps=None, constraints=suggested_constraints_of(env), seed=0)
+    last = [0]
+
+    def report(current: Any) -> None:
+        if current.steps - last[0] >= 10_000:
+            last[0] = current.steps
+            print(f"{name}: {current.steps:,}/{total:,} steps", file=sys.stderr, flush=True)
+
+    train_network_bundle(learner, path, total, on_progress=report)
+    # The resume state is for interrupted runs; the shipped bundle needs only the weights.
+    return save_network_bundle(load_bundle(path, env), path)
+
+
+def _stale_network(name: str, path: Path) -> bool:
+    from smc.documents import read_document
+    from smc.skills.bundle import MANIFEST
+
+    try:
+        manifest = read_document(path / MANIFEST)
+        load_bundle(path)
+    except Exception:  # noqa: BLE001 - any unreadable bundle is stale
+        return True
+    return any(manifest.get(key) != value for key, value in _network_provenance(name).items())
+
+
 def stale_bundles(names: list[str] | None = None) -> list[str]:
     """The shipped bundles that are missing or differ from what :func:`make_shipped` makes now."""
     stale = []
-    for name in names or list(SHORT_NAMES):
+    for name in names if names is not None else list(SHIPPED):
         path = bundle_directory() / f"{name}.wvf"
+        if name in NETWORK_BUNDLES:
+            if _stale_network(name, path):
+                stale.append(name)
+            continue
         try:
             shipped = load_bundle(path)
         except Exception:  # noqa: BLE001 - any unreadable bundle is stale
@@ -94,13 +156,13 @@ def stale_bundles(names: list[str] | None = None) -> list[str]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m smc.skills.ship", description=__doc__.splitlines()[0])
-    parser.add_argument("names", nargs="*", metavar="NAME", help=f"short env names: {', '.join(SHORT_NAMES)} (default: all)")
+    parser.add_argument("names", nargs="*", metavar="NAME", help=f"short env names: {', '.join(SHIPPED)} (default: all)")
     parser.add_argument("--check", action="store_true", help="only report stale bundles (exit status 1 if any)")
     args = parser.parse_args(argv)
-    names = args.names or list(SHORT_NAMES)
-    unknown = [n for n in names if n not in SHORT_NAMES]
+    names = args.names or [name for name in SHIPPED if name not in NETWORK_BUNDLES]
+    unknown = [n for n in names if n not in SHIPPED]
     if unknown:
-        parser.error(f"unknown env {unknown[0]!r}; choose from {', '.join(SHORT_NAMES)}")
+        parser.error(f"unknown env {unknown[0]!r}; choose from {', '.join(SHIPPED)}")
     if args.check:
         stale = stale_bundles(names)
         for name in stale:
@@ -109,7 +171,8 @@ def main(argv: list[str] | None = None) -> int:
     directory = bundle_directory()
     directory.mkdir(exist_ok=True)
     for name in names:
-        path = save_bundle(make_shipped(name), directory / f"{name}.wvf")
+        target = directory / f"{name}.wvf"
+        path = _make_network(name, target) if name in NETWORK_BUNDLES else save_bundle(make_shipped(name), target)
         size = sum(f.stat().st_size for f in path.iterdir())
         print(f"{path}: {size / 1024:.1f} KiB")
     return 0

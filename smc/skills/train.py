@@ -16,12 +16,14 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import gymnasium
 
 from smc.envs.model import TabularModel, model_of, suggested_constraints_of
 from smc.errors import InputError
 from smc.skills.bundle import MANIFEST, check_bundle_target, load_bundle, read_learner_state, save_bundle
+from smc.skills.deep import DQNConfig, NetworkPrimitives
 from smc.skills.evaluate import primitive_success
 from smc.skills.exact import value_iteration
 from smc.skills.learn import GoalQLearner, QLearningConfig
@@ -29,6 +31,7 @@ from smc.skills.primitives import Primitives
 
 __all__ = [
     "DEFAULT_STEPS",
+    "LEARNERS",
     "METHODS",
     "TrainOptions",
     "TrainProgress",
@@ -41,6 +44,8 @@ __all__ = [
 DEFAULT_STEPS = 100_000
 #: The ways to make primitives.
 METHODS = ("q-learning", "value-iteration")
+#: What q-learning learns: tables, or networks.
+LEARNERS = ("table", "dqn")
 
 
 @dataclass(frozen=True)
@@ -57,6 +62,11 @@ class TrainOptions:
         config: the learner's hyper-parameters (ignored when resuming); its
             ``gamma`` is also value iteration's discount.
         checkpoint_every: steps between partial bundles (None: see the module docstring).
+        learner: ``"table"`` (Discrete observations), ``"dqn"`` (deep
+            q-learning, :mod:`smc.skills.deep`, the ``smc[deep]`` extra) or
+            None: tables for Discrete observations, else dqn.
+        device: where deep q-learning runs (``cpu``, ``cuda``, ``auto``).
+        deep_config: deep q-learning's hyper-parameters (ignored when resuming).
     """
 
     method: str = "q-learning"
@@ -66,6 +76,9 @@ class TrainOptions:
     resume: bool = False
     config: QLearningConfig = QLearningConfig()
     checkpoint_every: int | None = None
+    learner: str | None = None
+    device: str = "cpu"
+    deep_config: DQNConfig = DQNConfig()
 
 
 @dataclass(frozen=True)
@@ -93,7 +106,7 @@ class TrainResult:
         report: "primitives 7/8" where the env has a model, else "".
     """
 
-    primitives: Primitives
+    primitives: Primitives | NetworkPrimitives
     path: Path
     steps: int
     total: int
@@ -140,6 +153,43 @@ def _resumed(env: gymnasium.Env, target: Path, options: TrainOptions) -> tuple[G
     return learner, total
 
 
+def _train_networks(
+    env: gymnasium.Env,
+    target: Path,
+    options: TrainOptions,
+    constraints: tuple[str, ...],
+    on_progress: Callable[[TrainProgress], None] | None,
+    should_stop: Callable[[], bool] | None,
+) -> TrainResult:
+    """Deep q-learning into a network bundle (:mod:`smc.skills.deep_train`), reported like the table learner."""
+    from smc.skills.deep_train import start_learner, train_network_bundle
+    from smc.skills.torch_support import require_torch, resolve_device
+
+    require_torch("deep q-learning (--learner dqn)")
+    resolve_device(options.device)  # --device cuda without CUDA: refused before anything is written
+    if options.resume and options.constraints is None and (target / MANIFEST).is_file():
+        constraints = load_bundle(target).constraints
+    learner, total = start_learner(
+        env, target, steps=options.steps, constraints=constraints, config=options.deep_config,
+        seed=options.seed, device=options.device, resume=options.resume,
+    )
+    started, start_steps = time.perf_counter(), learner.steps
+
+    def progress(current: Any) -> None:
+        if on_progress is not None:
+            elapsed = time.perf_counter() - started
+            rate = (current.steps - start_steps) / elapsed if elapsed > 0 else 0.0
+            on_progress(TrainProgress(current.steps, total, current.n_goals, rate, ""))
+
+    trained = train_network_bundle(
+        learner, target, total, checkpoint_every=options.checkpoint_every, on_progress=progress, should_stop=should_stop
+    )
+    return TrainResult(
+        primitives=trained.primitives, path=target, steps=learner.steps, total=total,
+        seconds=time.perf_counter() - started, interrupted=trained.interrupted, report="",
+    )
+
+
 def train_bundle(
     env: gymnasium.Env,
     path: str | Path,
@@ -162,6 +212,11 @@ def train_bundle(
     if options.method == "value-iteration":
         return _value_iteration(env, target, options, tuple(constraints))
 
+    learner_kind = options.learner or ("table" if isinstance(env.observation_space, gymnasium.spaces.Discrete) else "dqn")
+    if learner_kind not in LEARNERS:
+        raise InputError(f"learner must be one of {', '.join(LEARNERS)}, got {learner_kind!r}")
+    if learner_kind == "dqn":
+        return _train_networks(env, target, options, tuple(constraints), on_progress, should_stop)
     model = model_of(env)
     if options.resume:
         learner, total = _resumed(env, target, options)

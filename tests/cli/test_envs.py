@@ -13,7 +13,7 @@ def test_json_lists_every_short_name_with_its_facts() -> None:
     result = CliRunner().invoke(cli, ["envs", "--json"])
     assert result.exit_code == 0, result.output
     envs = {env["name"]: env for env in json.loads(result.output)}
-    assert list(envs) == ["office", "office-long", "office-sink", "four-rooms", "frozen-lake"]
+    assert list(envs) == ["office", "office-long", "office-sink", "four-rooms", "frozen-lake", "moving-targets", "doorkey"]
     office = envs["office"]
     assert office["id"] == "smc/Office-v0"
     assert office["propositions"] == ["a", "b", "c", "d", "coffee", "mail", "office", "decoration"]
@@ -23,6 +23,9 @@ def test_json_lists_every_short_name_with_its_facts() -> None:
     assert envs["office-long"]["propositions"][-2:] == ["mail_left", "people"]
     assert envs["frozen-lake"]["labeller"] == "smc.envs.frozenlake:frozenlake_labeller"
     assert envs["frozen-lake"]["summary"].startswith("Frozen lake involves crossing")
+    moving = envs["moving-targets"]
+    assert moving["observation_space"] == "Box(0, 255, (30, 30, 3), uint8)" and moving["max_episode_steps"] == 50
+    assert moving["constraints"] == moving["propositions"] == ["beige", "blue", "purple", "square", "circle"]
 
 
 def test_text_form_names_ids_and_propositions() -> None:

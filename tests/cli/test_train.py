@@ -96,7 +96,7 @@ def test_frozen_lake_with_a_labeller(tmp_path):
         (["--env", "office", "--constraints", "coffe"], "not a proposition"),
         (["--env", "office", "--method", "value-iteration", "--steps", "10"], "q-learning only"),
         (["--env", "office", "--resume", "-o", "nowhere.wvf"], "not a bundle to resume"),
-        (["--env", "CartPole-v1", "--labeller", "smc.envs.frozenlake:frozenlake_labeller"], "Discrete"),
+        (["--env", "CartPole-v1", "--learner", "table", "--labeller", "smc.envs.frozenlake:frozenlake_labeller"], "Discrete"),
     ],
 )
 def test_bad_input_exits_2(tmp_path, monkeypatch, args, message):

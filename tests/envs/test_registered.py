@@ -12,16 +12,23 @@ from gymnasium.utils.env_checker import check_env
 import smc.envs
 from smc.envs import model_of, possible_labels_of, propositions_of
 
-SMC_IDS = sorted(env_id for env_id in gymnasium.registry if env_id.startswith("smc/"))
+ALL_IDS = sorted(env_id for env_id in gymnasium.registry if env_id.startswith("smc/"))
+#: The image envs have no tabular model and their own test modules
+#: (tests/envs/test_moving_targets.py, tests/envs/test_minigrid.py).
+IMAGE_IDS = ("smc/DoorKey-5x5-v0", "smc/MovingTargets-v0")
+SMC_IDS = [env_id for env_id in ALL_IDS if env_id not in IMAGE_IDS]
 
 
 def test_every_built_in_env_is_registered() -> None:
-    assert SMC_IDS == ["smc/FourRooms-v0", "smc/Office-v0", "smc/OfficeLong-v0", "smc/OfficeSink-v0"]
+    assert ALL_IDS == [
+        "smc/DoorKey-5x5-v0", "smc/FourRooms-v0", "smc/MovingTargets-v0",
+        "smc/Office-v0", "smc/OfficeLong-v0", "smc/OfficeSink-v0",
+    ]
 
 
 def test_registration_is_idempotent() -> None:
     smc.envs.register_envs()
-    assert sorted(i for i in gymnasium.registry if i.startswith("smc/")) == SMC_IDS
+    assert sorted(i for i in gymnasium.registry if i.startswith("smc/")) == ALL_IDS
 
 
 @pytest.fixture(scope="module", params=SMC_IDS)

@@ -23,7 +23,7 @@ from smc.skills import (
     value_iteration,
 )
 from smc.skills.bundle import manifest_digest
-from smc.skills.ship import stale_bundles
+from smc.skills.ship import NETWORK_BUNDLES, SHIPPED, bundle_directory, stale_bundles
 
 
 @pytest.fixture(scope="module")
@@ -290,19 +290,32 @@ def test_learner_state_round_trip(tmp_path):
 
 def test_default_bundles_ship_load_and_are_fresh():
     shipped = shipped_bundles()
-    assert list(shipped) == list(SHORT_NAMES), "every built-in env ships a bundle"
-    for short, env_id in SHORT_NAMES.items():
+    # The network bundle ships once `python -m smc.skills.ship moving-targets` has made it (half an hour of training).
+    expected = [name for name in SHIPPED if name not in NETWORK_BUNDLES or (bundle_directory() / f"{name}.wvf").is_dir()]
+    assert list(shipped) == expected, "every built-in env but MiniGrid's ships a bundle"
+    for short in expected:
+        env_id = SHORT_NAMES[short]
         assert default_bundle(short) == default_bundle(env_id) == shipped[short]
+        size = sum(f.stat().st_size for f in default_bundle(short).iterdir())
+        if short in NETWORK_BUNDLES:  # needs the deep extra to load
+            assert size < 5_000_000, short
+            continue
         primitives = load_bundle(default_bundle(short), make_env(short))
         assert primitives.method == "value-iteration" and not primitives.partial
-        size = sum(f.stat().st_size for f in default_bundle(short).iterdir())
         assert size < 300_000, short
     with pytest.raises(InputError, match="no shipped bundle"):
         default_bundle("CartPole-v1")
 
 
 def test_shipped_bundles_are_up_to_date():
-    assert stale_bundles() == []
+    tables = [name for name in SHIPPED if name not in NETWORK_BUNDLES]
+    assert stale_bundles(tables) == []
+
+
+def test_the_shipped_network_bundle_is_up_to_date():
+    pytest.importorskip("torch")
+    made = [name for name in NETWORK_BUNDLES if (bundle_directory() / f"{name}.wvf").is_dir()]
+    assert stale_bundles(made) == []
 
 
 def test_copy_of_a_bundle_still_loads(tmp_path, bundle):

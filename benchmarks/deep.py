@@ -1,0 +1,265 @@
+"""Deep world value functions, measured (issue 12's acceptance criteria).
+
+Run from the repository root with the ``smc[deep]`` extra installed::
+
+    nice -n 10 .venv/bin/python benchmarks/deep.py office
+    nice -n 10 .venv/bin/python benchmarks/deep.py moving-targets --bundle MT.wvf [--dqn-steps N]
+    nice -n 10 .venv/bin/python benchmarks/deep.py doorkey [--steps N]
+
+``office``: the deep learner on one-hot office observations against exact
+value iteration (the largest error over every state, violated set, goal and
+env action of both WVFs), the composition error bound of Theorem 6.5 (for
+every pair of primitives, the error of their OR and AND against the largest
+error of the two), and the zero-shot success of office tasks 1-3 from every
+start.
+
+``moving-targets``: Table 9.2's four tasks zero-shot with the bundle, 100
+episodes of 50 steps, against the shortest-path oracle on as many episodes
+(seeded alike), and a DQN trained directly on each task for ``--dqn-steps``
+(the paper's comparator; the same budget as the bundle's pretraining by
+default).
+
+``doorkey``: MiniGrid DoorKey-5x5, ``F goal`` through the skill machine of a
+bundle learned for ``--steps``, against a DQN trained on that task for the
+same steps.
+
+Every timing is wall-clock on whatever machine runs it, with peak memory;
+the project's machine has two cores shared with other engineers, so the
+numbers are noisy and say so.
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import sys
+import time
+from itertools import combinations
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from smc.envs import make_env, model_of  # noqa: E402
+from smc.logic.boolexpr import var  # noqa: E402
+from smc.pipeline import skill_machine_for_env  # noqa: E402
+from smc.runtime import execute  # noqa: E402
+from smc.skills.bundle import load_bundle  # noqa: E402
+from smc.skills.compose import compose  # noqa: E402
+from smc.skills.deep import DeepGoalLearner, DQNConfig  # noqa: E402
+from smc.skills.exact import exact_values  # noqa: E402
+from smc.skills.networks import build_pair, choose_network, encode_observations  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+MT_TASKS = ("any", "blue-purple-other", "blue-or-square", "blue-then-square")
+
+
+def peak_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+# -- office ---------------------------------------------------------------------
+
+
+def office(steps: int) -> None:
+    env = make_env("office")
+    config = DQNConfig(train_every=1, target_update_every=50, learning_rate=1e-3, batch_size=256, learning_starts=500)
+    learner = DeepGoalLearner(env, ("decoration",), config, seed=0)
+    started, cpu = time.perf_counter(), time.process_time()
+    learner.run(steps)
+    wall, cpu = time.perf_counter() - started, time.process_time() - cpu
+    primitives = learner.primitives()
+    q_max, q_min, goals, _ = exact_values(model_of(env), ("decoration",))
+    assert goals == primitives.goals
+    cells = np.arange(108)
+    learned = [primitives.batch_values(cells, np.full(108, c)) for c in (0, 1)]
+    l_max = np.stack([v[0] for v in learned], axis=1)  # (S, K, G, A)
+    l_min = np.stack([v[1] for v in learned], axis=1)
+    e_max = np.abs(l_max - q_max[..., :4]).max()
+    e_min = np.abs(l_min - q_min[..., :4]).max()
+    print(f"office, deep learner, one-hot observations: {steps} steps in {wall:.0f} s wall ({cpu:.0f} s CPU), "
+          f"{steps / wall:.0f} steps/s, peak {peak_mb():.0f} MB")
+    print(f"  largest error against value iteration: Q_MAX {e_max:.4f}, Q_MIN {e_min:.4f} "
+          f"(target 0.05; every state, violated set, goal and env action)")
+    # Theorem 6.5: OR and AND of learned primitives err no more than the primitives they compose.
+    names = primitives.propositions
+    errors = {}
+    for p in names:
+        exact = compose(var(p), q_max[..., :4], q_min[..., :4], goals)
+        errors[p] = np.abs(compose(var(p), l_max, l_min, goals) - exact).max()
+    worst_ratio = 0.0
+    rows = []
+    for a, b in combinations(names, 2):
+        bound = max(errors[a], errors[b])
+        for _op, expression in (("|", var(a) | var(b)), ("&", var(a) & var(b))):
+            exact = compose(expression, q_max[..., :4], q_min[..., :4], goals)
+            error = np.abs(compose(expression, l_max, l_min, goals) - exact).max()
+            rows.append(error <= bound + 1e-6)
+            worst_ratio = max(worst_ratio, error / bound if bound > 0 else 0.0)
+    print(f"  Theorem 6.5: {sum(rows)}/{len(rows)} OR/AND compositions of two primitives err no more than "
+          f"the worse of the two (largest ratio {worst_ratio:.3f}); primitive errors "
+          + ", ".join(f"{p} {e:.3f}" for p, e in errors.items()))
+    starts = list(model_of(env).start_states)
+    for task in ("coffee", "patrol", "coffee-mail"):
+        sm, _ = skill_machine_for_env(ROOT / "tasks" / "office" / f"{task}.ltl", env, bundle_constraints=("decoration",))
+        episodes = execute(sm, primitives, env, episodes=len(starts), start_states=starts, max_steps=300)
+        print(f"  {task}: zero-shot success {sum(e.success for e in episodes)}/{len(episodes)} from every start")
+
+
+# -- a DQN trained directly on one task (the paper's comparator) ----------------------------
+
+
+def task_dqn(env, machine, steps: int, seed: int = 0, episode_length: int = 50):
+    """DQN on the product of the env and the reward machine: one head per machine state, same torso as the WVFs."""
+    import torch
+
+    torch.manual_seed(seed)
+    torch.set_num_threads(1)
+    rng = np.random.default_rng(seed)
+    spec = choose_network(env.observation_space, constraints=0, goals=machine.states, actions=int(env.action_space.n))
+    online, target = build_pair(spec, torch).q_max, build_pair(spec, torch).q_max
+    target.load_state_dict(online.state_dict())
+    optimizer = torch.optim.Adam(online.parameters(), lr=5e-4, fused=True)
+    capacity, batch, gamma = 50_000, 64, machine.gamma
+    obs, _ = env.reset(seed=seed)
+    buffer_obs = np.zeros((capacity, *np.asarray(obs).shape), dtype=np.asarray(obs).dtype)
+    buffer_next = np.zeros_like(buffer_obs)
+    buffer_u, buffer_a, buffer_u2 = (np.zeros(capacity, dtype=np.int64) for _ in range(3))
+    buffer_r, buffer_done = np.zeros(capacity, dtype=np.float32), np.zeros(capacity, dtype=bool)
+    none = torch.zeros(batch, 0)
+    size = position = 0
+    u, t = machine.initial, 0
+    for step in range(1, steps + 1):
+        epsilon = max(0.1, 1.0 - 0.9 * step / (0.5 * steps))
+        if rng.random() < epsilon:
+            action = int(rng.integers(env.action_space.n))
+        else:
+            with torch.no_grad():
+                action = int(online(encode_observations(spec, np.asarray(obs)[None], torch, "cpu"), none[:1])[0, u].argmax())
+        next_obs, _, terminated, truncated, info = env.step(action)
+        u2, reward = machine.step(u, info["labels"])
+        done = terminated or u2 in machine.terminal_states
+        i = position
+        buffer_obs[i], buffer_next[i], buffer_u[i], buffer_a[i] = obs, next_obs, u, action
+        buffer_u2[i], buffer_r[i], buffer_done[i] = u2, reward, done
+        position, size = (position + 1) % capacity, min(size + 1, capacity)
+        obs, u, t = next_obs, u2, t + 1
+        if done or truncated or t >= episode_length:
+            obs, _ = env.reset(seed=int(rng.integers(2**31)))
+            u, t = machine.initial, 0
+        if step >= 1000 and step % 4 == 0:
+            index = rng.integers(size, size=batch)
+            x = encode_observations(spec, buffer_obs[index], torch, "cpu")
+            x2 = encode_observations(spec, buffer_next[index], torch, "cpu")
+            rows = torch.arange(batch)
+            with torch.no_grad():
+                best = target(x2, none)[rows, torch.as_tensor(buffer_u2[index])].max(dim=1).values
+                y = torch.as_tensor(buffer_r[index]) + gamma * best * torch.as_tensor(~buffer_done[index]).float()
+            q = online(x, none)[rows, torch.as_tensor(buffer_u[index]), torch.as_tensor(buffer_a[index])]
+            loss = torch.nn.functional.smooth_l1_loss(q, y)
+            optimizer.zero_grad()
+            loss.backward()
+            optimizer.step()
+            if step % 800 == 0:
+                target.load_state_dict(online.state_dict())
+
+    def act(observation, state):
+        with torch.no_grad():
+            return int(online(encode_observations(spec, np.asarray(observation)[None], torch, "cpu"), none[:1])[0, state].argmax())
+
+    return act
+
+
+def run_policy(env, machine, act, episodes: int, seed: int, max_steps: int):
+    """Mean total reward, failures and successes of ``act(obs, u)`` over ``episodes`` episodes."""
+    totals, failures, successes = [], 0, 0
+    for index in range(episodes):
+        obs, _ = env.reset(seed=seed if index == 0 else None)
+        u, total = machine.initial, 0.0
+        for _ in range(max_steps):
+            obs, _, terminated, truncated, info = env.step(act(obs, u))
+            u, reward = machine.step(u, info["labels"])
+            total += reward
+            if u in machine.terminal_states or terminated or truncated:
+                break
+        failures += u in machine.terminal_states and u not in machine.accepting_states
+        successes += u in machine.accepting_states
+        totals.append(total)
+    return float(np.mean(totals)), failures, successes
+
+
+# -- moving targets ---------------------------------------------------------------
+
+
+def moving_targets(bundle: str, dqn_steps: int | None, episodes: int) -> None:
+    env = make_env("moving-targets")
+    primitives = load_bundle(bundle, env)
+    print(f"moving targets, bundle {bundle}: {primitives.spec.describe()}, {primitives.steps} steps; "
+          f"training {primitives.training}")
+    print(f"{'task':18} {'SM reward':>9} {'oracle':>7} {'ratio':>6} {'SM fail':>7} {'SM disc':>8} {'oracle disc':>11}"
+          f"{'  DQN reward  DQN fail' if dqn_steps else ''}")
+    for task in MT_TASKS:
+        sm, _ = skill_machine_for_env(ROOT / "tasks" / "moving-targets" / f"{task}.ltl", env,
+                                      bundle_constraints=primitives.constraints, repeat=True)
+        started = time.perf_counter()
+        runs = execute(sm, primitives, env, episodes=episodes, seed=0, max_steps=50)
+        per_step = (time.perf_counter() - started) / sum(e.steps for e in runs)
+        _, oracle_disc, oracle_totals = env.unwrapped.yardstick(sm, episodes=episodes, seed=0, max_steps=50, gamma=sm.gamma)
+        reward = float(np.mean([e.total_reward for e in runs]))
+        ratio = reward / float(np.mean(oracle_totals))
+        line = (f"{task:18} {reward:9.2f} {np.mean(oracle_totals):7.2f} {ratio:6.3f} "
+                f"{sum(e.outcome == 'failure' for e in runs):7d} {np.mean([e.discounted_return for e in runs]):8.3f} "
+                f"{np.mean(oracle_disc):11.3f}")
+        if dqn_steps:
+            act = task_dqn(make_env("moving-targets"), sm, dqn_steps)
+            dqn_reward, dqn_fail, _ = run_policy(make_env("moving-targets"), sm, act, episodes, 0, 50)
+            line += f"  {dqn_reward:10.2f} {dqn_fail:9d}"
+        print(line + f"   ({per_step * 1000:.2f} ms/step)", flush=True)
+
+
+# -- minigrid ---------------------------------------------------------------------
+
+
+def doorkey(steps: int, episodes: int) -> None:
+    env = make_env("doorkey")
+    started = time.perf_counter()
+    learner = DeepGoalLearner(env, (), DQNConfig(episode_length=100), seed=0)
+    learner.run(steps)
+    wall = time.perf_counter() - started
+    primitives = learner.primitives()
+    task = ROOT / "tasks" / "minigrid" / "doorkey-goal.ltl"
+    sm, _ = skill_machine_for_env(task, env, bundle_constraints=())
+    runs = execute(sm, primitives, env, episodes=episodes, seed=0, max_steps=100)
+    success = sum(e.success for e in runs)
+    mean_steps = np.mean([e.steps for e in runs if e.success]) if success else float("nan")
+    print(f"doorkey: WVFs from {steps} steps ({wall:.0f} s, {len(primitives.goals)} goals); "
+          f"F goal zero-shot: success {success}/{episodes}, mean steps {mean_steps:.1f}")
+    act = task_dqn(make_env("doorkey"), sm, steps, episode_length=100)
+    _, _, dqn_success = run_policy(make_env("doorkey"), sm, act, episodes, 0, 100)
+    print(f"doorkey: DQN on the task for the same {steps} steps: success {dqn_success}/{episodes}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("what", choices=["office", "moving-targets", "doorkey"])
+    parser.add_argument("--bundle", help="moving-targets: the network bundle (default: the shipped one)")
+    parser.add_argument("--steps", type=int, default=None, help="office/doorkey: learning steps")
+    parser.add_argument("--dqn-steps", type=int, default=None, help="moving-targets: steps of the per-task DQN (0: skip)")
+    parser.add_argument("--episodes", type=int, default=100)
+    args = parser.parse_args()
+    print("(timings on a machine shared with other engineers: wall-clock noisy)")
+    if args.what == "office":
+        office(args.steps or 20_000)
+    elif args.what == "moving-targets":
+        from smc.skills import default_bundle
+
+        bundle = args.bundle or str(default_bundle("moving-targets"))
+        steps = args.dqn_steps if args.dqn_steps is not None else load_bundle(bundle).steps
+        moving_targets(bundle, steps, args.episodes)
+    else:
+        doorkey(args.steps or 20_000, args.episodes)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,678 @@
+"""Goal-oriented deep Q-learning of the two world value functions (Algorithm 9 with DQN updates).
+
+The deep counterpart of :class:`~smc.skills.learn.GoalQLearner`, for envs whose
+observations are images or vectors. It keeps the tabular learner's rules and
+replaces tables by networks (:mod:`smc.skills.networks`):
+
+1. **The task primitive is unchanged.** Experience comes from
+   :class:`~smc.skills.task_primitive.TaskPrimitive` over the env: the same
+   violated-set update ``c' = c | ((l xor l') & C)``, the same terminal
+   outcomes (the extended reward: ``R`` at the intended goal, the penalty
+   elsewhere; :func:`~smc.skills.task_primitive.extended_reward`).
+2. **Goals are fixed up front:** the env's achievable label sets (from
+   :func:`~smc.envs.possible_labels_of`, or seen in a short random walk when
+   the env cannot say) times every violated set, in bundle order, as in the
+   tabular bundles. Each network has one output head per goal.
+3. **All-goal relabelling.** Every stored transition teaches every goal in
+   one batched update: the target for goal ``g`` is the terminal outcome of
+   ``g`` where the env ended the episode, else
+   ``gamma * max(max_a' Q_target(s', c', g, a'), T(s', c', g))`` where
+   ``T`` is the (exact, never learned) value of terminating in ``(s', c')``.
+4. **Counterfactual violated sets.** The env's transition does not depend on
+   ``c``, so each replayed transition is relabelled with a fresh ``c``
+   (each constraint bit set with a probability drawn uniformly per sample,
+   so small sets, the empty one included, are common). Where the env's
+   labels are a function of its observation (it has a tabular model) every
+   ``c`` is fair; otherwise (Moving Targets: the object just picked up has
+   already respawned elsewhere in the image) ``c`` always contains the
+   constraints true in ``s``, the only sets the primitive can be in, which
+   makes ``c' = c | (L(s') & C)`` a function of the network's inputs.
+5. **Goals out of reach are not fitted.** ``c`` only grows, so from ``c``
+   a goal whose violated set lacks part of ``c`` is never reached; its
+   value is known (:data:`UNREACHABLE`), used in the targets, and reported
+   by :class:`NetworkPrimitives` instead of its head's output. Fitting
+   those heads would only teach them noise, which bootstrapping through
+   ``max`` turns into a bias that swamped the real values (measured: flat
+   values near 0.35 whatever the distance, before this rule).
+6. **Hindsight lower bounds.** A stored episode that reached goal ``g``
+   ``k`` steps after ``(s, a)`` proves ``Q_MAX(s, c, g, a) >= gamma**k``;
+   targets are raised to the bounds the next ``hindsight_steps`` stored
+   steps give (optimality tightening, He et al. 2017), which carries
+   values along trajectories faster than one-step bootstrapping alone.
+7. **DQN machinery.** A replay buffer, a target network copied every
+   ``target_update_every`` updates, Adam, the Huber loss, epsilon decaying
+   linearly from ``epsilon_start`` to ``epsilon_end`` (Table B.2: 1 to 0.1
+   over half the run), and goal-directed exploration: epsilon-greedy on
+   ``Q_MAX`` for one goal, switching to another when it is reached.
+
+Randomness comes from one seeded numpy generator (the torch seed only draws
+the initial weights); on a CPU the same seed gives the same weights.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium
+import numpy as np
+
+from smc.envs.model import model_of, possible_labels_of
+from smc.errors import InputError
+from smc.skills.goals import PENALTY, R_MAX, R_MIN, ConstraintSpace, Goal, order_goals
+from smc.skills.networks import NetworkSpec, build_pair, choose_network, encode_observations
+from smc.skills.protocol import EnvFingerprint, fingerprint_of
+from smc.skills.task_primitive import TaskPrimitive
+from smc.skills.torch_support import require_torch, resolve_device
+
+__all__ = ["UNREACHABLE", "DQNConfig", "DeepGoalLearner", "NetworkPrimitives", "discover_label_sets", "reachable_goals"]
+
+
+@dataclass(frozen=True)
+class DQNConfig:
+    """Hyper-parameters of :class:`DeepGoalLearner`.
+
+    The defaults are the ones measured to learn Moving Targets within 2e5
+    steps on two CPU cores (benchmarks/deep.py); Table B.2's values are
+    noted where they differ.
+    """
+
+    gamma: float = 0.9
+    """Discount (Table B.2: 0.99; 0.9 keeps the values of neighbouring cells a
+    tenth apart, which approximate values must resolve to act right)."""
+    learning_rate: float = 5e-4
+    """Adam's step size."""
+    batch_size: int = 64
+    """Transitions per update (each teaches every goal; Table B.2: 32)."""
+    buffer_capacity: int = 50_000
+    """Transitions the replay buffer keeps."""
+    learning_starts: int = 1_000
+    """Env steps of experience before the first update."""
+    train_every: int = 4
+    """Env steps between updates (Mnih et al.'s 4)."""
+    target_update_every: int = 200
+    """Updates between copies of the online networks into the target networks."""
+    epsilon_start: float = 1.0
+    epsilon_end: float = 0.1
+    epsilon_fraction: float = 0.5
+    """Share of the run over which epsilon decays linearly (Table B.2: 5e5 of 1e6)."""
+    labelled_share: float = 0.25
+    """Share of each batch drawn from transitions into labelled states (where
+    goals are reached and the values come from). Uniform replay gives them
+    the few per cent of steps that pick something up; drawing more of them
+    changes how often each state is fitted, not what it is fitted to."""
+    hindsight_steps: int = 8
+    """How far ahead in a stored episode goals reached are read as lower bounds
+    on ``Q_MAX`` (0: plain one-step targets). Exact where the env is
+    deterministic; set 0 where it is not (see :meth:`DeepGoalLearner._hindsight`)."""
+    episode_length: int = 50
+    """Exploration steps before the env is reset."""
+    max_grad_norm: float = 10.0
+    hidden: tuple[int, ...] | None = None
+    """MLP widths (default: the network choice's)."""
+    threads: int = 1
+    """``torch.set_num_threads`` for training on a CPU (1: these networks are
+    small, and on a shared 2-core machine a second thread was measured to
+    make updates 10x slower, not faster)."""
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.gamma < 1.0:
+            raise InputError(f"gamma must be strictly between 0 and 1, got {self.gamma}")
+        if not 0.0 <= self.epsilon_end <= self.epsilon_start <= 1.0 or not 0.0 < self.epsilon_fraction <= 1.0:
+            raise InputError("epsilon must decay within [0, 1] over a fraction in (0, 1] of the run")
+        if self.hindsight_steps < 0:
+            raise InputError(f"hindsight steps must be non-negative, got {self.hindsight_steps}")
+        for name in ("batch_size", "buffer_capacity", "train_every", "target_update_every", "episode_length", "threads"):
+            if getattr(self, name) < 1:
+                raise InputError(f"{name.replace('_', ' ')} must be positive, got {getattr(self, name)}")
+        if not 0.0 <= self.labelled_share <= 1.0:
+            raise InputError(f"labelled share must be between 0 and 1, got {self.labelled_share}")
+        if self.learning_rate <= 0 or self.learning_starts < 0 or self.max_grad_norm <= 0:
+            raise InputError("learning rate and gradient clip must be positive, learning starts non-negative")
+
+    def to_json(self) -> dict[str, Any]:
+        data = dataclasses.asdict(self)
+        data["hidden"] = None if self.hidden is None else list(self.hidden)
+        return data
+
+
+def discover_label_sets(env: gymnasium.Env, steps: int = 2_000, seed: int = 0) -> tuple[frozenset[str], ...]:
+    """The label sets a step can show: the env's own list, or those a random walk meets.
+
+    The walk is a fallback for envs that cannot say (``possible_labels``):
+    goals a random walk never meets are ones the learner could not learn
+    anyway, and the empty set is always included.
+    """
+    known = possible_labels_of(env)
+    if known is not None:
+        return tuple(sorted(set(known) | {frozenset()}, key=sorted))
+    rng = np.random.default_rng(seed)
+    seen: set[frozenset[str]] = {frozenset()}
+    env.reset(seed=int(rng.integers(2**31)))
+    for _ in range(steps):
+        _, _, terminated, truncated, info = env.step(env.action_space.sample())
+        seen.add(frozenset(info.get("labels", ())))
+        if terminated or truncated:
+            env.reset(seed=int(rng.integers(2**31)))
+    return tuple(sorted(seen, key=sorted))
+
+
+class NetworkPrimitives:
+    """Deep skill primitives: the two networks and what their outputs mean.
+
+    They satisfy :class:`~smc.skills.protocol.SkillPrimitives`: the runtime
+    reads them as it reads tables, through :meth:`values`, which evaluates
+    both networks once for every goal (:meth:`batch_values` does it for many
+    observations at once).
+
+    Args:
+        spec: the architecture (both networks share it).
+        weights: float32 arrays by parameter name (``q_max.*``, ``q_min.*``),
+            the state dict of :func:`~smc.skills.networks.build_pair`.
+        goals, constraints, gamma, env: as for tabular primitives.
+        method, steps, steps_requested, seed, partial, hyperparameters,
+        training: provenance, written into the bundle manifest.
+        device: where the networks run (``cpu`` by default).
+    """
+
+    iterations = None
+    """Value-iteration sweeps: none, these were learned (the manifest field every kind shares)."""
+
+    def __init__(
+        self,
+        spec: NetworkSpec,
+        weights: dict[str, np.ndarray],
+        *,
+        goals: Sequence[Goal],
+        constraints: Sequence[str],
+        gamma: float,
+        env: EnvFingerprint,
+        method: str = "dqn",
+        steps: int = 0,
+        steps_requested: int = 0,
+        seed: int | None = None,
+        partial: bool = False,
+        hyperparameters: dict[str, Any] | None = None,
+        training: dict[str, Any] | None = None,
+        device: str = "cpu",
+    ) -> None:
+        self.spec = spec
+        self.weights = {name: np.ascontiguousarray(array, dtype=np.float32) for name, array in weights.items()}
+        self.goals = tuple(goals)
+        self.constraints = tuple(constraints)
+        self.space = ConstraintSpace(self.constraints)
+        self.gamma = float(gamma)
+        self.env = env
+        self.method = method
+        self.steps = int(steps)
+        self.steps_requested = int(steps_requested)
+        self.seed = seed
+        self.partial = bool(partial)
+        self.hyperparameters = dict(hyperparameters or {})
+        self.training = dict(training or {})
+        if len(self.goals) != spec.goals or order_goals(self.goals) != self.goals:
+            raise InputError(f"the network has {spec.goals} heads for {len(self.goals)} goals (which must be in bundle order)")
+        if spec.constraints != len(self.constraints):
+            raise InputError(f"the network reads {spec.constraints} constraint bits, the bundle has {len(self.constraints)} constraints")
+        self._device_name = device
+        self._module: Any = None
+        self._bits = np.array(
+            [[(c >> i) & 1 for i in range(len(self.constraints))] for c in range(self.space.size)], dtype=np.float32
+        )
+        self._reachable = reachable_goals(self.space, self.goals)
+
+    @property
+    def propositions(self) -> tuple[str, ...]:
+        return self.env.propositions
+
+    @property
+    def n_goals(self) -> int:
+        return len(self.goals)
+
+    @property
+    def n_actions(self) -> int:
+        return self.spec.actions
+
+    def module(self) -> Any:
+        """The torch module holding both networks (built on first use, in eval mode)."""
+        if self._module is None:
+            torch = require_torch("deep primitives")
+            device = resolve_device(self._device_name)
+            module = build_pair(self.spec, torch)
+            expected = {name: tuple(t.shape) for name, t in module.state_dict().items()}
+            given = {name: tuple(a.shape) for name, a in self.weights.items()}
+            if expected != given:
+                missing = sorted(set(expected) ^ set(given)) or sorted(n for n in expected if expected[n] != given[n])
+                raise InputError(f"the weights do not fit the network {self.spec.describe()} (first difference: {missing[0]})")
+            module.load_state_dict({name: torch.from_numpy(array.copy()) for name, array in self.weights.items()})
+            module.to(device).eval()
+            self._module = (module, torch, device)
+        return self._module
+
+    def batch_values(self, observations: Any, violated: Any) -> tuple[np.ndarray, np.ndarray]:
+        """``(q_max, q_min)`` for a batch: each ``(N, G, A)`` float32, both networks in one pass each.
+
+        A goal whose violated set lacks a constraint already in ``c`` can
+        never be reached (``c`` only grows): its values are
+        :data:`UNREACHABLE` rather than what the untrained head says.
+        """
+        module, torch, device = self.module()
+        index = np.asarray(violated, dtype=np.int64).reshape(-1)
+        with torch.inference_mode():
+            inputs = encode_observations(self.spec, observations, torch, device)
+            bits = torch.as_tensor(self._bits[index], device=device)
+            q_max = module.q_max(inputs, bits).cpu().numpy()
+            q_min = module.q_min(inputs, bits).cpu().numpy()
+        reachable = self._reachable[index][:, :, None]
+        return np.where(reachable, q_max, UNREACHABLE), np.where(reachable, q_min, UNREACHABLE)
+
+    def values(self, observation: Any, violated: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(q_max, q_min)`` at one observation, each ``(G, A + 1)`` (see :meth:`batch_values`).
+
+        The last column (terminate) is the penalty: the executor disables
+        termination, and its exact value needs the state's labels, which an
+        observation need not show.
+        """
+        q_max, q_min = self.batch_values(np.asarray(observation)[None], [violated])
+        pad = np.full((self.n_goals, 1), PENALTY, dtype=np.float32)
+        return np.concatenate([q_max[0], pad], axis=1), np.concatenate([q_min[0], pad], axis=1)
+
+
+#: The value of a goal that can no longer be reached: that of never terminating, 0, in an env that never
+#: ends episodes itself (every smc env); where the env may end one elsewhere it is an upper bound.
+UNREACHABLE = 0.0
+
+
+def reachable_goals(space: ConstraintSpace, goals: Sequence[Goal]) -> np.ndarray:
+    """``(K, G)`` bool: from violated set ``c``, goal ``g`` is still reachable (``c`` is a subset of ``g``'s)."""
+    needed = np.array([space.index(goal.violated) for goal in goals], dtype=np.int64)
+    return (np.arange(space.size)[:, None] & ~needed[None, :]) == 0
+
+
+class _Replay:
+    """A ring buffer of primitive transitions, observations stored raw (uint8 images stay uint8)."""
+
+    def __init__(self, capacity: int, observation: np.ndarray) -> None:
+        self.capacity = capacity
+        self.observations = np.zeros((capacity, *observation.shape), dtype=observation.dtype)
+        self.next_observations = np.zeros_like(self.observations)
+        self.actions = np.zeros(capacity, dtype=np.int64)
+        self.bits = np.zeros(capacity, dtype=np.int64)  # constraint bits true in s
+        self.next_bits = np.zeros(capacity, dtype=np.int64)  # ... and in s'
+        self.next_labels = np.zeros(capacity, dtype=np.int64)  # label-set id of s'
+        self.terminal = np.zeros(capacity, dtype=bool)  # the env ended the episode on entering s'
+        self.episode = np.full(capacity, -1, dtype=np.int64)  # which exploration episode it came from
+        self.size = 0
+        self.position = 0
+
+    def add(self, obs: Any, action: int, bits: int, next_obs: Any, next_bits: int, next_label: int, terminal: bool,
+            episode: int) -> None:
+        i = self.position
+        self.episode[i] = episode
+        self.observations[i] = obs
+        self.next_observations[i] = next_obs
+        self.actions[i], self.bits[i], self.next_bits[i] = action, bits, next_bits
+        self.next_labels[i], self.terminal[i] = next_label, terminal
+        self.position = (i + 1) % self.capacity
+        self.size = min(self.size + 1, self.capacity)
+
+
+class DeepGoalLearner:
+    """Learns deep ``Q_MAX`` and ``Q_MIN`` for every goal from one stream of experience.
+
+    Args:
+        env: a labelled env with a ``Discrete`` action space.
+        constraints: the constraint propositions ``C``.
+        config: hyper-parameters.
+        seed: seeds the learner (numpy, torch and through them every reset).
+        device: ``cpu``, ``cuda`` or ``auto``.
+        network: the architecture (default: :func:`~smc.skills.networks.choose_network`).
+        label_sets: the achievable label sets (default: :func:`discover_label_sets`).
+    """
+
+    def __init__(
+        self,
+        env: gymnasium.Env,
+        constraints: Iterable[str] = (),
+        config: DQNConfig | None = None,
+        *,
+        seed: int = 0,
+        device: str = "cpu",
+        network: NetworkSpec | None = None,
+        label_sets: Sequence[frozenset[str]] | None = None,
+        fingerprint: EnvFingerprint | None = None,
+    ) -> None:
+        torch = require_torch("deep q-learning")
+        self.torch = torch
+        self.config = config or DQNConfig()
+        self.device_name = device
+        self.device = resolve_device(device)
+        if not isinstance(env.action_space, gymnasium.spaces.Discrete):
+            raise InputError(f"deep q-learning needs a Discrete action space, got {env.action_space}")
+        self.fingerprint = fingerprint or fingerprint_of(env)
+        self.constraints = tuple(constraints)
+        unknown = [c for c in self.constraints if c not in self.fingerprint.propositions]
+        if unknown:
+            raise InputError(
+                f"constraint {unknown[0]!r} is not a proposition of the env ({', '.join(self.fingerprint.propositions)})"
+            )
+        self.env = env
+        self.primitive = TaskPrimitive(env, self.constraints)
+        self.space = self.primitive.space
+        self.seed = int(seed)
+        self.rng = np.random.default_rng(self.seed)
+        torch.manual_seed(self.seed)  # the initial weights; later draws come from self.rng
+        if self.device.type == "cpu":
+            torch.set_num_threads(self.config.threads)
+        self.label_sets = tuple(label_sets) if label_sets is not None else discover_label_sets(env, seed=self.seed)
+        self._label_index = {labels: i for i, labels in enumerate(self.label_sets)}
+        self._empty_label = self._label_index.get(frozenset(), -1)
+        # Labels are a function of the observation where the env has a model
+        # (see the module docstring, point 4).
+        self.any_violated_set = model_of(env) is not None
+        k = self.space.size
+        goals = self.space.goals_of(list(self.label_sets))
+        if not self.any_violated_set:
+            # c always holds the constraints true where the primitive stands,
+            # so a goal whose labels make a constraint true that its violated
+            # set lacks is never reached: its values are those of never
+            # terminating, the same for every such goal. Leave them out.
+            goals = tuple(g for g in goals if self.space.index(g.labels & set(self.constraints)) & ~self.space.index(g.violated) == 0)
+        self.goals = goals
+        goal_index = {goal: i for i, goal in enumerate(self.goals)}
+        # own[label id, c]: the goal reached by terminating with those labels and violated set (-1: left out).
+        self._reachable = reachable_goals(self.space, self.goals)
+        self._own = np.array(
+            [[goal_index.get(self.space.goal(labels, c), -1) for c in range(k)] for labels in self.label_sets], dtype=np.int64
+        )
+        self.n_actions = int(env.action_space.n)
+        self.spec = network or choose_network(
+            env.observation_space, constraints=len(self.constraints), goals=len(self.goals),
+            actions=self.n_actions, hidden=self.config.hidden,
+        )
+        self.online = build_pair(self.spec, torch).to(self.device)
+        self.target = build_pair(self.spec, torch).to(self.device)
+        self.target.load_state_dict(self.online.state_dict())
+        self.target.eval()
+        # fused: one kernel for the whole parameter set, measured 1.5x faster per update on a CPU
+        self.optimizer = torch.optim.Adam(self.online.parameters(), lr=self.config.learning_rate, fused=True)
+        self._bit_table = torch.as_tensor(
+            np.array([[(c >> i) & 1 for i in range(len(self.constraints))] for c in range(k)], dtype=np.float32),
+            device=self.device,
+        )
+        self.replay: _Replay | None = None
+        self.steps = 0
+        self.episodes = 0
+        self.updates = 0
+        self.losses: list[float] = []
+        self.wall_seconds = 0.0
+
+    @property
+    def n_goals(self) -> int:
+        return len(self.goals)
+
+    # -- acting ---------------------------------------------------------------
+
+    def epsilon(self, total: int) -> float:
+        """The exploration rate after ``self.steps`` of a ``total``-step run."""
+        config = self.config
+        decay = max(1.0, config.epsilon_fraction * total)
+        share = min(1.0, self.steps / decay)
+        return config.epsilon_start + share * (config.epsilon_end - config.epsilon_start)
+
+    def _greedy(self, observation: Any, violated: int, goal: int) -> int:
+        torch = self.torch
+        with torch.inference_mode():
+            inputs = encode_observations(self.spec, np.asarray(observation)[None], torch, self.device)
+            values = self.online.q_max(inputs, self._bit_table[[violated]])[0, goal]
+        return int(values.argmax())
+
+    def _label_id(self, labels: frozenset[str]) -> int:
+        index = self._label_index.get(labels)
+        if index is None:
+            raise InputError(
+                f"the env showed the labels {sorted(labels)}, which are not among the {len(self.label_sets)} "
+                "label sets the learner was built for",
+                hint="give the env a possible_labels() method listing every label set a step can show",
+            )
+        return index
+
+    # -- learning -------------------------------------------------------------
+
+    def _sample_violated(self, size: int, bits: np.ndarray) -> np.ndarray:
+        width = len(self.constraints)
+        if width == 0:
+            return np.zeros(size, dtype=np.int64)
+        density = self.rng.random((size, 1))
+        drawn = (self.rng.random((size, width)) < density).astype(np.int64) @ (1 << np.arange(width))
+        return drawn if self.any_violated_set else drawn | bits
+
+    def _hindsight(self, index: np.ndarray, violated: np.ndarray) -> np.ndarray:
+        """``(B, G)`` lower bounds on ``Q_MAX`` from what the stored episodes went on to reach.
+
+        Terminating ``k + 1`` steps after ``(s, a)`` at the goal the episode
+        was then in would have earned ``gamma**(k + 1)``, so the optimal value
+        is at least that (-inf where no goal was met within
+        ``hindsight_steps``). Exact in deterministic envs; where transitions
+        are random a lucky episode can overstate it (set 0 for those).
+        """
+        replay = self.replay
+        assert replay is not None
+        bound = np.full((len(index), self.n_goals), -np.inf, dtype=np.float32)
+        rows = np.arange(len(index))
+        c = violated.copy()
+        alive = np.ones(len(index), dtype=bool)
+        episode = replay.episode[index]
+        for k in range(self.config.hindsight_steps):
+            j = (index + k) % replay.capacity
+            alive &= (replay.episode[j] == episode) & (j < replay.size)
+            if k and not alive.any():
+                break
+            c = c | (replay.bits[j] ^ replay.next_bits[j])
+            own = self._own[replay.next_labels[j], c]
+            hit = alive & (own >= 0)
+            value = np.float32(self.config.gamma ** (k + 1))
+            bound[rows[hit], own[hit]] = np.maximum(bound[rows[hit], own[hit]], value)
+            alive &= ~replay.terminal[j]
+        return bound
+
+    def _update(self) -> float:
+        torch = self.torch
+        replay = self.replay
+        assert replay is not None
+        config = self.config
+        index = self.rng.integers(replay.size, size=config.batch_size)
+        labelled = np.flatnonzero(replay.next_labels[: replay.size] != self._empty_label) if config.labelled_share else ()
+        if len(labelled):
+            count = int(round(config.labelled_share * config.batch_size))
+            index[:count] = labelled[self.rng.integers(len(labelled), size=count)]
+        bits, next_bits = replay.bits[index], replay.next_bits[index]
+        violated = self._sample_violated(config.batch_size, bits)
+        next_violated = violated | (bits ^ next_bits)
+        own = self._own[replay.next_labels[index], next_violated]  # (B,)
+        device = self.device
+        obs = encode_observations(self.spec, replay.observations[index], torch, device)
+        next_obs = encode_observations(self.spec, replay.next_observations[index], torch, device)
+        c_in, c_next = self._bit_table[violated], self._bit_table[next_violated]
+        live = torch.as_tensor(self._reachable[violated], device=device)  # (B, G): only these are fitted
+        live_next = torch.as_tensor(self._reachable[next_violated], device=device)
+        actions = torch.as_tensor(replay.actions[index], device=device)
+        terminal = torch.as_tensor(replay.terminal[index], device=device)[:, None]
+        hit = torch.as_tensor(own, device=device)[:, None] == torch.arange(self.n_goals, device=device)[None, :]
+        hindsight = torch.as_tensor(self._hindsight(index, violated), device=device)
+        loss: Any = 0.0
+        for name, reward in (("q_max", R_MAX), ("q_min", R_MIN)):
+            ends = torch.where(hit, torch.tensor(reward, device=device), torch.tensor(PENALTY, device=device))
+            with torch.no_grad():
+                # Double DQN: the online network picks the action, the target network values it,
+                # which keeps the max over noisy estimates from inflating every bootstrapped value.
+                greedy = getattr(self.online, name)(next_obs, c_next).argmax(dim=2, keepdim=True)
+                best_next = getattr(self.target, name)(next_obs, c_next).gather(2, greedy).squeeze(2)
+                best_next = torch.where(live_next, best_next, torch.tensor(UNREACHABLE, device=device))
+                target = torch.where(terminal, ends, config.gamma * torch.maximum(best_next, ends))
+                if name == "q_max":
+                    target = torch.maximum(target, hindsight)
+            values = getattr(self.online, name)(obs, c_in)  # (B, G, A)
+            chosen = values.gather(2, actions[:, None, None].expand(-1, self.n_goals, 1)).squeeze(2)
+            errors = torch.nn.functional.smooth_l1_loss(chosen, target, reduction="none")
+            loss = loss + (errors * live).sum() / live.sum().clamp(min=1)
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(self.online.parameters(), config.max_grad_norm)
+        self.optimizer.step()
+        self.updates += 1
+        if self.updates % config.target_update_every == 0:
+            self.target.load_state_dict(self.online.state_dict())
+        return float(loss.detach())
+
+    def run(
+        self,
+        steps: int,
+        *,
+        on_episode: Callable[[DeepGoalLearner], bool | None] | None = None,
+        should_stop: Callable[[], bool] | None = None,
+    ) -> None:
+        """Explore and learn until ``self.steps`` reaches ``steps`` (a total, not an increment)."""
+        config = self.config
+        primitive = self.primitive
+        started = time.perf_counter()
+        try:
+            while self.steps < steps:
+                (obs, violated), info = primitive.reset(seed=int(self.rng.integers(2**31)))
+                label = self._label_id(frozenset(info["labels"]))
+                bits = self.space.bits(self.label_sets[label])
+                if self.replay is None:
+                    self.replay = _Replay(config.buffer_capacity, np.asarray(obs))
+                goal = int(self.rng.integers(self.n_goals))
+                self.episodes += 1
+                for _ in range(config.episode_length):
+                    if self.steps >= steps or (should_stop is not None and should_stop()):
+                        return
+                    if self.rng.random() < self.epsilon(steps):
+                        action = int(self.rng.integers(self.n_actions))
+                    else:
+                        action = self._greedy(obs, violated, goal)
+                    (next_obs, next_violated), _, terminated, truncated, info = primitive.step(action)
+                    next_label = self._label_id(frozenset(info["labels"]))
+                    next_bits = self.space.bits(self.label_sets[next_label])
+                    self.replay.add(obs, action, bits, next_obs, next_bits, next_label, bool(terminated), self.episodes)
+                    self.steps += 1
+                    if self.steps >= config.learning_starts and self.steps % config.train_every == 0:
+                        loss = self._update()
+                        if self.updates % 100 == 0:
+                            self.losses.append(loss)
+                    if self._own[next_label, next_violated] == goal:
+                        goal = int(self.rng.integers(self.n_goals))
+                    if terminated or truncated:
+                        break
+                    obs, violated, bits = next_obs, next_violated, next_bits
+                if on_episode is not None and on_episode(self):
+                    return
+        finally:
+            self.wall_seconds += time.perf_counter() - started
+
+    # -- saving and resuming --------------------------------------------------
+
+    def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """What ``--resume`` needs besides the weights: ``(tensors, scalars)``.
+
+        Tensors: the target networks (``target.*``) and Adam's moments
+        (``adam.N.exp_avg``, ``adam.N.exp_avg_sq``, ``adam.N.step``, by
+        parameter order). Scalars: counters, the label sets, the settings and
+        the generator state. The replay buffer is not kept (it would be
+        hundreds of MB of images): a resumed run refills it for
+        ``learning_starts`` steps before updating again, so it continues the
+        same schedule but is not bit-identical to an uninterrupted one.
+        """
+        tensors = {f"target.{name}": t.detach().cpu().numpy() for name, t in self.target.state_dict().items()}
+        optimizer = self.optimizer.state_dict()
+        for index, entry in optimizer["state"].items():
+            for key in ("exp_avg", "exp_avg_sq", "step"):
+                tensors[f"adam.{index}.{key}"] = entry[key].detach().cpu().numpy().astype(np.float32).reshape(entry[key].shape)
+        scalars = {
+            "version": 1,
+            "config": self.config.to_json(),
+            "constraints": list(self.constraints),
+            "fingerprint": self.fingerprint.digest,
+            "label_sets": [sorted(labels) for labels in self.label_sets],
+            "network": self.spec.to_json(),
+            "seed": self.seed,
+            "steps": self.steps,
+            "episodes": self.episodes,
+            "updates": self.updates,
+            "wall_seconds": self.wall_seconds,
+            "rng": self.rng.bit_generator.state,
+        }
+        return tensors, scalars
+
+    @classmethod
+    def restore(
+        cls, env: gymnasium.Env, weights: dict[str, np.ndarray], tensors: dict[str, np.ndarray], scalars: dict[str, Any],
+        *, device: str = "cpu", where: str = "learner.json",
+    ) -> DeepGoalLearner:
+        """A learner continuing from :meth:`state` and the bundle's weights (checked against ``env``)."""
+        from smc.errors import FormatError
+
+        torch = require_torch("--resume")
+        try:
+            hidden = scalars["config"].get("hidden")
+            config = DQNConfig(**{**scalars["config"], "hidden": None if hidden is None else tuple(hidden)})
+            spec = NetworkSpec.from_json(scalars["network"], where)
+            label_sets = [frozenset(names) for names in scalars["label_sets"]]
+            learner = cls(env, scalars["constraints"], config, seed=int(scalars["seed"]), device=device,
+                          network=spec, label_sets=label_sets)
+            if scalars.get("version") != 1 or scalars["fingerprint"] != learner.fingerprint.digest:
+                raise ValueError("it belongs to another env or another version of smc")
+            learner.rng.bit_generator.state = scalars["rng"]
+            learner.steps, learner.episodes = int(scalars["steps"]), int(scalars["episodes"])
+            learner.updates, learner.wall_seconds = int(scalars["updates"]), float(scalars["wall_seconds"])
+            learner.online.load_state_dict({n: torch.from_numpy(a.copy()) for n, a in weights.items()})
+            learner.target.load_state_dict(
+                {n.removeprefix("target."): torch.from_numpy(a.copy()) for n, a in tensors.items() if n.startswith("target.")}
+            )
+            optimizer = learner.optimizer.state_dict()
+            for index in range(len(list(learner.online.parameters()))):
+                if f"adam.{index}.step" in tensors:
+                    optimizer["state"][index] = {
+                        key: torch.from_numpy(tensors[f"adam.{index}.{key}"].copy()) for key in ("exp_avg", "exp_avg_sq", "step")
+                    }
+            learner.optimizer.load_state_dict(optimizer)
+        except (KeyError, TypeError, ValueError, AttributeError, RuntimeError) as error:
+            raise FormatError(f"learner state cannot be resumed: {error}", file=where) from None
+        return learner
+
+    # -- results --------------------------------------------------------------
+
+    def weights(self) -> dict[str, np.ndarray]:
+        """The online networks' parameters as float32 arrays."""
+        return {name: t.detach().cpu().numpy().astype(np.float32) for name, t in self.online.state_dict().items()}
+
+    def primitives(self, *, steps_requested: int | None = None, partial: bool = False) -> NetworkPrimitives:
+        """What has been learned so far, ready to run or to save."""
+        rate = self.steps / self.wall_seconds if self.wall_seconds > 0 else None
+        return NetworkPrimitives(
+            self.spec,
+            self.weights(),
+            goals=self.goals,
+            constraints=self.constraints,
+            gamma=self.config.gamma,
+            env=self.fingerprint,
+            method="dqn",
+            steps=self.steps,
+            steps_requested=steps_requested if steps_requested is not None else self.steps,
+            seed=self.seed,
+            partial=partial,
+            hyperparameters=self.config.to_json(),
+            training={
+                "updates": self.updates,
+                "episodes": self.episodes,
+                "wall_seconds": round(self.wall_seconds, 3),
+                "steps_per_second": None if rate is None else round(rate, 1),
+                "device": str(self.device),
+                "torch": self.torch.__version__,
+                "final_loss": None if not self.losses else self.losses[-1],
+            },
+        )

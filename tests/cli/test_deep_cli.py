@@ -1,0 +1,137 @@
+"""``smc train --learner dqn`` and ``smc run`` on network bundles, and every bad input of issue 12.
+
+Each bad input is one line on stderr, exit status 2, and nothing written.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from smc.cli.main import cli
+
+ROOT = Path(__file__).resolve().parents[2]
+ANY = str(ROOT / "tasks" / "moving-targets" / "any.ltl")
+COFFEE = str(ROOT / "tasks" / "office" / "coffee.ltl")
+
+
+def smc(*args: str):
+    return CliRunner().invoke(cli, list(args))
+
+
+def _one_line_error(result) -> str:
+    assert result.exit_code == 2, result.output
+    lines = [line for line in result.stderr.splitlines() if not line.startswith("  hint:")]
+    assert len(lines) == 1 and lines[0].startswith("smc: error:"), result.stderr
+    return result.stderr
+
+
+def _without_torch(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
+    """``smc ARGS`` in a fresh interpreter where ``import torch`` fails, as on a core install."""
+    script = f"import sys; sys.modules['torch'] = None\nfrom smc.cli.main import main\nmain({args!r})\n"
+    return subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=cwd)
+
+
+def test_without_torch_a_deep_command_names_the_extra(tmp_path) -> None:
+    done = _without_torch(["train", "--env", "moving-targets", "--steps", "10", "-o", str(tmp_path / "x.wvf")], tmp_path)
+    assert done.returncode == 2, done.stderr
+    assert "pip install 'smc[deep]'" in done.stderr and "Traceback" not in done.stderr
+    assert not list(tmp_path.iterdir())
+
+
+def test_without_torch_tabular_commands_still_work(tmp_path) -> None:
+    done = _without_torch(["run", "--env", "office", COFFEE, "--episodes", "3", "--json"], tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout)["summary"]["success_rate"] == 1.0
+
+
+torch = pytest.importorskip("torch")
+
+
+@pytest.fixture(scope="module")
+def tiny_bundle(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("deep") / "mt.wvf"
+    result = smc("train", "--env", "moving-targets", "--learner", "dqn", "--steps", "600", "--checkpoint-every", "300",
+                 "-o", str(out))
+    assert result.exit_code == 0, result.output
+    assert "wrote" in result.stderr
+    return out
+
+
+def test_train_writes_a_network_bundle_and_run_reports_against_the_yardstick(tiny_bundle) -> None:
+    manifest = json.loads((tiny_bundle / "manifest.json").read_text())
+    assert manifest["schema"] == "smc.wvf-network/1" and manifest["steps"] == 600 and not manifest["partial"]
+    assert manifest["training"]["steps_per_second"] > 0
+    result = smc("run", "--env", "moving-targets", "--bundle", str(tiny_bundle), ANY, "--repeat", "--episodes", "3", "--json")
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.stdout)["summary"]
+    assert summary["yardstick"] == "shortest-path oracle" and summary["yardstick_total_reward"] > 5
+    assert summary["episodes"] == 3 and summary["timeout_rate"] == 1.0  # a repeating task runs to the time limit
+
+
+def test_resume_continues_to_a_larger_budget(tiny_bundle, tmp_path) -> None:
+    import shutil
+
+    copy = tmp_path / "mt.wvf"
+    shutil.copytree(tiny_bundle, copy)
+    result = smc("train", "--env", "moving-targets", "--learner", "dqn", "--steps", "700", "--resume", "-o", str(copy))
+    assert result.exit_code == 0, result.output
+    assert json.loads((copy / "manifest.json").read_text())["steps"] == 700
+    again = smc("train", "--env", "moving-targets", "--learner", "dqn", "--steps", "700", "--resume", "-o", str(copy))
+    assert "already has 700 steps" in _one_line_error(again)
+
+
+def test_a_deep_bundle_on_another_env_is_one_line(tiny_bundle) -> None:
+    result = smc("run", "--env", "office", "--bundle", str(tiny_bundle), COFFEE)
+    assert "bundle was trained on another env" in _one_line_error(result)
+
+
+def test_a_tabular_bundle_on_moving_targets_is_one_line(tmp_path) -> None:
+    from smc.skills import default_bundle
+
+    result = smc("run", "--env", "moving-targets", "--bundle", str(default_bundle("office")), ANY, "--repeat")
+    assert "another env" in _one_line_error(result)
+
+
+def test_a_wrong_observation_shape_is_one_line(tiny_bundle, tmp_path) -> None:
+    manifest = json.loads((tiny_bundle / "manifest.json").read_text())
+    assert "Box(0, 255, (30, 30, 3), uint8)" in manifest["env"]["observation_space"]
+    # The same env with the paper's 84 x 84 pixels cannot use 30 x 30 networks.
+    from smc.envs import make_env
+    from smc.errors import FormatError
+    from smc.skills.bundle import load_bundle
+
+    with pytest.raises(FormatError, match="observation space"):
+        load_bundle(tiny_bundle, make_env("moving-targets", size=84))
+
+
+def test_a_tampered_weights_file_is_one_line(tiny_bundle, tmp_path) -> None:
+    import shutil
+
+    copy = tmp_path / "bad.wvf"
+    shutil.copytree(tiny_bundle, copy)
+    data = bytearray((copy / "weights.safetensors").read_bytes())
+    data[-1] ^= 0x01
+    (copy / "weights.safetensors").write_bytes(bytes(data))
+    result = smc("run", "--env", "moving-targets", "--bundle", str(copy), ANY, "--repeat", "--episodes", "1")
+    assert "does not match its sha256" in _one_line_error(result)
+
+
+@pytest.mark.skipif(torch.cuda.is_available(), reason="this machine has CUDA")
+def test_device_cuda_without_cuda_is_one_line_and_writes_nothing(tmp_path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    result = smc("train", "--env", "moving-targets", "--learner", "dqn", "--device", "cuda", "--steps", "10", "-o", "x.wvf")
+    assert "no CUDA" in _one_line_error(result)
+    assert not list(tmp_path.iterdir())
+
+
+def test_tabular_options_are_refused_for_dqn(tmp_path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    result = smc("train", "--env", "moving-targets", "--learner", "dqn", "--replay", "3", "--steps", "10")
+    assert "applies to --learner table only" in _one_line_error(result)
+    assert not list(tmp_path.iterdir())

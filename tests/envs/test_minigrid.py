@@ -1,0 +1,51 @@
+"""MiniGrid DoorKey, labelled: the worked example of a third-party image env, end to end."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("minigrid")
+
+from smc.envs import make_env, propositions_of  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_doorkey_reports_its_labels_from_the_env_state() -> None:
+    env = make_env("doorkey")
+    obs, info = env.reset(seed=0)
+    assert obs.shape == (5, 5, 3) and obs.dtype == np.uint8
+    assert propositions_of(env) == ("key", "door", "goal", "carrying", "open")
+    grid = env.unwrapped
+    seen = set()
+    rng = np.random.default_rng(0)
+    for _ in range(400):
+        _, _, terminated, truncated, info = env.step(int(rng.integers(7)))
+        labels = info["labels"]
+        seen |= labels
+        front = grid.grid.get(*grid.front_pos)
+        assert ("key" in labels) == (front is not None and front.type == "key")
+        assert ("carrying" in labels) == (grid.carrying is not None)
+        if terminated or truncated:
+            env.reset(seed=int(rng.integers(100)))
+    assert {"key", "carrying"} <= seen
+
+
+def test_a_doorkey_task_compiles_trains_and_runs_end_to_end() -> None:
+    pytest.importorskip("torch")
+    from smc.pipeline import skill_machine_for_env
+    from smc.runtime import execute
+    from smc.skills.deep import DeepGoalLearner, DQNConfig
+
+    env = make_env("doorkey")
+    learner = DeepGoalLearner(env, (), DQNConfig(learning_starts=100, episode_length=60), seed=0)
+    learner.run(600)
+    primitives = learner.primitives()
+    assert frozenset({"carrying"}) in {g.labels for g in primitives.goals}
+    sm, _ = skill_machine_for_env(ROOT / "tasks" / "minigrid" / "doorkey-goal.ltl", env, bundle_constraints=())
+    episodes = execute(sm, primitives, env, episodes=3, seed=0, max_steps=40)
+    assert len(episodes) == 3 and all(e.outcome in ("success", "failure", "timeout") for e in episodes)
+    assert all(0 < e.steps <= 40 for e in episodes)

@@ -1,0 +1,168 @@
+"""Moving Targets: the board, pickups and respawns, the egocentric views, and the shortest-path yardstick."""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from smc.envs import make_env, possible_labels_of
+from smc.envs.moving_targets import (
+    BOARD,
+    FREE_CELLS,
+    MOVING_TARGETS_PROPOSITIONS,
+    OBJECTS,
+    MovingTargetsEnv,
+    ShortestPathOracle,
+    board_distances,
+    run_oracle,
+)
+from smc.errors import InputError
+
+MOVES = ((-1, 0), (0, 1), (1, 0), (0, -1))
+
+
+def _bfs(source, blocked=frozenset()):
+    """Reference shortest paths: plain BFS over the board text."""
+    seen = {source: 0}
+    queue = deque([source])
+    while queue:
+        r, c = queue.popleft()
+        for dr, dc in MOVES:
+            nxt = (r + dr, c + dc)
+            if BOARD[nxt[0]][nxt[1]] == "#" or nxt in seen:
+                continue
+            seen[nxt] = seen[(r, c)] + 1
+            if nxt not in blocked:
+                queue.append(nxt)
+    return seen
+
+
+def test_board_has_58_free_cells_and_distances_are_shortest_paths() -> None:
+    assert len(FREE_CELLS) == sum(row.count(" ") for row in BOARD) == 58
+    distance = board_distances()
+    for i, cell in enumerate(FREE_CELLS):
+        reference = _bfs(cell)
+        assert [int(distance[i, j]) for j in range(len(FREE_CELLS))] == [reference[other] for other in FREE_CELLS]
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 10_000), actions=st.lists(st.integers(0, 3), min_size=1, max_size=60))
+def test_pickups_label_the_step_and_respawn_elsewhere(seed: int, actions: list[int]) -> None:
+    env = MovingTargetsEnv(observation="symbolic")
+    env.reset(seed=seed)
+    cells = [env.agent, *env.objects]
+    assert len(set(cells)) == 7 and all(c in FREE_CELLS for c in cells)
+    for action in actions:
+        before_agent, before_objects = env.agent, env.objects
+        _, reward, terminated, truncated, info = env.step(action)
+        dr, dc = MOVES[action]
+        target = (before_agent[0] + dr, before_agent[1] + dc)
+        expected = before_agent if BOARD[target[0]][target[1]] == "#" else target
+        assert env.agent == expected and reward == 0.0 and not terminated and not truncated
+        if expected in before_objects:
+            index = before_objects.index(expected)
+            assert info["labels"] == frozenset(OBJECTS[index])
+            respawned = env.objects[index]
+            assert respawned not in (env.agent, *(o for i, o in enumerate(env.objects) if i != index))
+            assert [o for i, o in enumerate(env.objects) if i != index] == [o for i, o in enumerate(before_objects) if i != index]
+        else:
+            assert info["labels"] == frozenset() and env.objects == before_objects
+        assert len({env.agent, *env.objects}) == 7
+
+
+@pytest.mark.parametrize("view", ["wrap", "pad"])
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_symbolic_view_puts_the_agent_at_the_centre(view: str, seed: int) -> None:
+    env = MovingTargetsEnv(observation="symbolic", view=view)
+    obs, _ = env.reset(seed=seed)
+    side = obs.shape[0]
+    centre = side // 2
+    agent = env.agent
+    for (r, c), (colour, shape) in zip(env.objects, OBJECTS):
+        if view == "wrap":
+            position = ((r - agent[0] + centre) % side, (c - agent[1] + centre) % side)
+        else:
+            position = (r - agent[0] + centre, c - agent[1] + centre)
+        expected = np.zeros(6, dtype=np.uint8)
+        expected[1 + ("beige", "blue", "purple").index(colour)] = 1
+        expected[4 + ("square", "circle").index(shape)] = 1
+        assert obs[position].tolist() == expected.tolist()
+    assert obs[..., 1:].sum() == 12  # six objects, a colour and a shape each
+    assert obs[centre, centre, 0] == 0  # the agent stands on floor
+
+
+@pytest.mark.parametrize(("view", "size"), [("wrap", None), ("wrap", 84), ("pad", None)])
+def test_rgb_views_have_the_advertised_shape_and_show_the_agent_in_the_middle(view, size) -> None:
+    env = MovingTargetsEnv(view=view, size=size)
+    obs, _ = env.reset(seed=3)
+    assert obs.shape == env.observation_space.shape and obs.dtype == np.uint8
+    at = int((env.cells // 2 + 0.5) / env.cells * obs.shape[0])  # the middle of the agent's cell
+    assert obs[at, at].tolist() == [255, 255, 255]
+
+
+def test_bad_options_are_input_errors() -> None:
+    for kwargs in ({"observation": "depth"}, {"view": "tilted"}, {"size": 5}, {"size": True}, {"render_mode": "human"}):
+        with pytest.raises(InputError):
+            MovingTargetsEnv(**kwargs)
+
+
+def test_registered_with_its_propositions_and_constraints() -> None:
+    env = make_env("moving-targets")
+    assert env.spec.max_episode_steps == 50
+    assert env.unwrapped.propositions == MOVING_TARGETS_PROPOSITIONS
+    assert env.unwrapped.suggested_constraints == MOVING_TARGETS_PROPOSITIONS
+    assert possible_labels_of(env) == {frozenset(), *(frozenset(o) for o in OBJECTS)}
+
+
+class _AnyObject:
+    """A one-state repeating machine that pays for any pickup (Table 9.2, task 1)."""
+
+    initial = 0
+    terminal_states: frozenset[int] = frozenset()
+    accepting_states: frozenset[int] = frozenset()
+
+    def step(self, state, labels):
+        return 0, 1.0 if labels else 0.0
+
+
+class _NeverBlueSquare(_AnyObject):
+    """Task 3's shape: blue or square pays, a blue square fails (state 1)."""
+
+    terminal_states = frozenset({1})
+
+    def step(self, state, labels):
+        if {"blue", "square"} <= labels:
+            return 1, 0.0
+        return 0, 1.0 if labels & {"blue", "square"} else 0.0
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_oracle_heads_for_a_nearest_object_on_the_any_object_task(seed: int) -> None:
+    env = MovingTargetsEnv(observation="symbolic")
+    env.reset(seed=seed)
+    oracle = ShortestPathOracle(_AnyObject(), 0.9)
+    action = oracle.action(env.agent, env.objects, 0)
+    dr, dc = MOVES[action]
+    step = (env.agent[0] + dr, env.agent[1] + dc)
+    nearest = min(_bfs(env.agent)[o] for o in env.objects)
+    if step in env.objects:
+        assert nearest == 1
+    else:
+        # The first step goes one cell closer to an object at (at most) the nearest distance + 2:
+        # the plan values the next pickups too, never a detour longer than that.
+        assert BOARD[step[0]][step[1]] != "#"
+        assert min(_bfs(step)[o] for o in env.objects) < min(_bfs(env.agent)[o] for o in env.objects) + 2
+
+
+def test_oracle_never_fails_task_3_and_collects_often() -> None:
+    results = run_oracle(_NeverBlueSquare(), episodes=20, seed=1, max_steps=50)
+    assert not any(r.failed for r in results)
+    assert np.mean([r.rewards for r in results]) > 8  # about one object in four steps
+    again = run_oracle(_NeverBlueSquare(), episodes=20, seed=1, max_steps=50)
+    assert [r.rewards for r in again] == [r.rewards for r in results]
