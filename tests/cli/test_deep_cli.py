@@ -33,7 +33,7 @@ def _one_line_error(result) -> str:
 
 def _without_torch(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
     """``smc ARGS`` in a fresh interpreter where ``import torch`` fails, as on a core install."""
-    script = f"import sys; sys.modules['torch'] = None\nfrom smc.cli.main import main\nmain({args!r})\n"
+    script = f"import sys; sys.modules['torch'] = None\nfrom smc.cli.entry import main\nmain({args!r})\n"
     return subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=cwd)
 
 

@@ -18,7 +18,7 @@ torch = pytest.importorskip("torch")
 
 from smc.envs import make_env, model_of  # noqa: E402
 from smc.errors import FormatError, InputError  # noqa: E402
-from smc.skills.bundle import load_bundle  # noqa: E402
+from smc.skills.bundle import load_bundle, manifest_digest  # noqa: E402
 from smc.skills.deep import DeepGoalLearner, DQNConfig, reachable_goals  # noqa: E402
 from smc.skills.exact import exact_values  # noqa: E402
 from smc.skills.goals import ConstraintSpace  # noqa: E402
@@ -134,6 +134,7 @@ def _rehash(bundle: Path, manifest: dict) -> None:
 
     data = (bundle / "weights.safetensors").read_bytes()
     manifest["files"]["weights.safetensors"] = {"sha256": "sha256:" + hashlib.sha256(data).hexdigest(), "bytes": len(data)}
+    manifest["sha256"] = manifest_digest(manifest)  # resealed: only the tensor-level checks can catch it now
     (bundle / "manifest.json").write_text(json.dumps(manifest))
 
 
