@@ -134,7 +134,10 @@ class Alphabet:
             for positive in (True, False)
         }
         self._level_of = {v: i for i, v in enumerate(self.variables)}
+        #: ``(p, !p)`` as BDDs, per proposition level.
+        self.literals = tuple((self.manager.var(v), ~self.manager.var(v)) for v in self.variables)
         self._expr_memo: dict[Function, BoolExpr] = {}
+        self._cube_memo: dict[Function, tuple[BoolExpr, ...] | None] = {}
         self._isop_memo: dict[tuple[Function, Function], tuple[list[Cube], Function]] = {}
 
     @property
@@ -219,7 +222,7 @@ class Alphabet:
             return bx.B_FALSE
         cube = self._cube(f)
         if cube is not None:
-            result = _junction("&", cube)
+            result = _junction("&", list(cube))
         else:
             cover, _ = self._isop(f, f)
             literals = self._literals
@@ -237,21 +240,29 @@ class Alphabet:
         literals = self._literals
         return _junction("|", [_junction("&", [literals[x, value] for x, value in c]) for c in cover])
 
-    def _cube(self, f: Function) -> list[BoolExpr] | None:
-        """The literals of ``f`` if it is a single cube (one path to ``true``), else ``None``."""
-        false, true = self.manager.false, self.manager.true
-        literals = []
-        while f != true:
-            low, high = cofactors(f)
-            if low == false:
-                literals.append(self._literals[f.var, True])
-                f = high
-            elif high == false:
-                literals.append(self._literals[f.var, False])
-                f = low
-            else:
-                return None
-        return literals
+    def _cube(self, f: Function) -> tuple[BoolExpr, ...] | None:
+        """The literals of ``f`` if it is a single cube (one path to ``true``), else ``None``.
+
+        Memoised per node: the labels of one automaton share their lower
+        parts, so each label costs about one step of the walk.
+        """
+        memo = self._cube_memo
+        if f in memo:
+            return memo[f]
+        if f == self.manager.true:
+            return ()
+        false = self.manager.false
+        low, high = cofactors(f)
+        if low == false:
+            rest = self._cube(high)
+            result = None if rest is None else (self._literals[f.var, True], *rest)
+        elif high == false:
+            rest = self._cube(low)
+            result = None if rest is None else (self._literals[f.var, False], *rest)
+        else:
+            result = None
+        memo[f] = result
+        return result
 
     def _isop(self, lower: Function, upper: Function) -> tuple[list[Cube], Function]:
         """An irredundant sum of products ``c`` with ``lower <= c <= upper``, and its BDD."""

@@ -54,12 +54,20 @@ class SymbolicMachine:
 
     def is_sink(self, state: int) -> bool:
         """A non-accepting state that loops on itself on every letter with output 0."""
+        return not self.accepting[state] and self._loops(state)
+
+    def is_accepting_sink(self, state: int) -> bool:
+        """An accepting state that loops on itself on every letter with output 0."""
+        return self.accepting[state] and self._loops(state)
+
+    def _loops(self, state: int) -> bool:
         moves = self.moves[state]
-        return (
-            not self.accepting[state]
-            and len(moves) == 1
-            and moves.get((state, 0.0)) == self.alphabet.true
-        )
+        return len(moves) == 1 and moves.get((state, 0.0)) == self.alphabet.true
+
+    @property
+    def live_states(self) -> int:
+        """The number of states that are neither sink."""
+        return sum(1 for s in range(self.states) if not self._loops(s))
 
 
 def _quotient(machine: SymbolicMachine, block: list[int], blocks: int) -> SymbolicMachine:
@@ -104,26 +112,85 @@ def refine(machine: SymbolicMachine) -> SymbolicMachine:
     """The minimal machine equivalent to ``machine``: unreachable states dropped, equivalent ones merged.
 
     Two states are equivalent when they agree on acceptance and, for every
-    letter, move with the same output to equivalent states. Starting from the
-    partition by acceptance, each round splits blocks by signature until a
-    round splits nothing; the rounds needed are bounded by the length of the
-    shortest word telling two states apart.
+    letter, move with the same output to equivalent states. This is
+    Hopcroft's algorithm with all letters at once: states start grouped by
+    acceptance and by the letters leading to each output; splitting by a
+    block ``B`` groups the states of every block by the *set* of letters
+    (a BDD) that take them into ``B``. A block split in two needs only its
+    smaller half as a further splitter, so every edge is looked at
+    ``O(log n)`` times, and the work stops as soon as every state is alone
+    in its block (progression usually builds states that are already
+    distinct, as in ``F p1 & ... & F pn``).
     """
     machine = _reachable(machine)
-    colours: dict[bool, int] = {}
-    block = [colours.setdefault(a, len(colours)) for a in machine.accepting]
-    blocks = len(colours)
-    while True:
-        signatures: dict[tuple, int] = {}
-        new_block = []
-        for state in range(machine.states):
-            signature = (block[state], frozenset(_grouped(machine.moves[state], block).items()))
-            new_block.append(signatures.setdefault(signature, len(signatures)))
-        block = new_block
-        if len(signatures) == blocks:
-            break
-        blocks = len(signatures)
-    return _quotient(machine, block, blocks)
+    states = machine.states
+    block_of, members = _initial_partition(machine)
+    if len(members) == states:
+        return machine
+    predecessors: list[list[tuple[int, Function]]] = [[] for _ in range(states)]
+    for source, moves in enumerate(machine.moves):
+        for (target, _), guard in moves.items():
+            predecessors[target].append((source, guard))
+    largest = max(range(len(members)), key=lambda b: len(members[b]))
+    waiting = [b for b in range(len(members)) if b != largest]
+    queued = set(waiting)
+    while waiting and len(members) < states:
+        splitter = waiting.pop()
+        queued.discard(splitter)
+        into: dict[int, Function] = {}
+        for target in members[splitter]:
+            for source, guard in predecessors[target]:
+                previous = into.get(source)
+                into[source] = guard if previous is None else previous | guard
+        touched: dict[int, dict[Function, list[int]]] = {}
+        for source, letters in into.items():
+            touched.setdefault(block_of[source], {}).setdefault(letters, []).append(source)
+        for block, groups in touched.items():
+            parts = list(groups.values())
+            untouched = len(members[block]) - sum(len(part) for part in parts)
+            if untouched == 0:
+                if len(parts) == 1:
+                    continue
+                parts.remove(max(parts, key=len))  # the largest group keeps the block's number
+            sizes = {block: len(members[block]) - sum(len(part) for part in parts)}
+            for part in parts:
+                new = len(members)
+                members.append(set(part))
+                members[block].difference_update(part)
+                for state in part:
+                    block_of[state] = new
+                sizes[new] = len(part)
+            if block in queued:
+                fresh = [b for b in sizes if b != block]
+            else:
+                biggest = max(sizes, key=lambda b: sizes[b])
+                fresh = [b for b in sizes if b != biggest]
+            waiting.extend(fresh)
+            queued.update(fresh)
+    return _quotient(machine, block_of, len(members))
+
+
+def _initial_partition(machine: SymbolicMachine) -> tuple[list[int], list[set[int]]]:
+    """States grouped by acceptance and, if the machine has several outputs, by the letters giving each."""
+    outputs = {output for moves in machine.moves for _, output in moves}
+    number: dict[object, int] = {}
+    block_of: list[int] = []
+    members: list[set[int]] = []
+    for state, moves in enumerate(machine.moves):
+        key: object = machine.accepting[state]
+        if len(outputs) > 1:
+            by_output: dict[float, Function] = {}
+            for (_, output), guard in moves.items():
+                previous = by_output.get(output)
+                by_output[output] = guard if previous is None else previous | guard
+            key = (key, frozenset(by_output.items()))
+        block = number.get(key)
+        if block is None:
+            block = number[key] = len(members)
+            members.append(set())
+        members[block].add(state)
+        block_of.append(block)
+    return block_of, members
 
 
 def canonical(machine: SymbolicMachine) -> SymbolicMachine:

@@ -32,15 +32,14 @@ merges the rest (states that are equal only semantically, such as
 
 from __future__ import annotations
 
-import heapq
-import itertools
-
-from smc.automata.bdd import Alphabet, Function, cofactors, releases_bdds
+from smc.automata.bdd import Alphabet, releases_bdds
 from smc.automata.dfa import DFA
-from smc.automata.minimize import Move, SymbolicMachine, canonical, refine, to_dfa
-from smc.errors import LimitError, UnachievableTaskError
+from smc.automata.minimize import SymbolicMachine, canonical, refine, to_dfa
+from smc.automata.progression import EDGES_PER_STATE, Progression, explore
+from smc.errors import UnachievableTaskError
 from smc.limits import MAX_STATES_LIMIT, check_range
-from smc.logic.formula import Formula, propositions
+from smc.logic import formula as fm
+from smc.logic.formula import Formula, is_propositional, propositions
 from smc.logic.recursion import deep_recursion
 from smc.logic.transform import nnf, simplify
 
@@ -50,141 +49,55 @@ __all__ = ["translate", "check_task", "first_step_warning", "DEFAULT_MAX_STATES"
 #: need fewer than 20; ``F p1 & ... & F p10`` needs 1024.
 DEFAULT_MAX_STATES = 10_000
 
-#: Edges allowed per allowed state. States can have exponentially many
-#: successors (``F p1 & ... & F pn`` starts with ``2**n``), so the state bound
-#: alone would not keep time and memory in check.
-EDGES_PER_STATE = 100
 
+class _Compiler:
+    """Minimal automata for the subformulas of one task, sharing one BDD manager."""
 
-class _Progression:
-    """Obligation variables and the unfolding of formulas into BDDs."""
+    def __init__(self, progression: Progression, max_states: int) -> None:
+        self.progression = progression
+        self.max_states = max_states
 
-    def __init__(self, alphabet: Alphabet) -> None:
-        self.alphabet = alphabet
-        self.manager = alphabet.manager
-        self._variable: dict[tuple[bool, Formula], str] = {}
-        self._body: dict[str, Formula] = {}
-        self._strong: dict[str, bool] = {}
-        self._unfolded: dict[Formula, Function] = {}
-        self._substitution: dict[str, Function] = {}
+    def machine(self, f: Formula) -> SymbolicMachine:
+        """The minimal automaton of ``f`` (in negation normal form), all states reachable."""
+        if f.op in ("&", "|"):
+            temporal = [a for a in f.args if not is_propositional(a)]
+            if len(temporal) > 1:
+                literals = [a for a in f.args if is_propositional(a)]
+                return self._fold(f.op, literals, temporal)
+        return self._explore(self.progression.strong_next(f))
 
-    def obligation(self, strong: bool, body: Formula) -> Function:
-        """The BDD of ``X body`` (strong) or ``WX body`` (weak).
+    def _explore(self, initial) -> SymbolicMachine:
+        return refine(explore(self.progression, initial, self.max_states))
 
-        Both nexts distribute over ``&`` and ``|`` and fold constants
-        (``X false = false``, ``WX true = true``), so only obligations on
-        temporal formulas and literals get a variable, declared on first
-        use. That makes equal obligations equal BDDs more often: the initial
-        state ``X (F a & F b)`` *is* the state "``a`` and ``b`` both pending".
+    def _fold(self, op: str, literals: list[Formula], operands: list[Formula]) -> SymbolicMachine:
+        """``op`` of the operands, one at a time, minimising each partial result.
+
+        Each operand is first translated on its own; the running product is
+        then minimised after every step, so it never grows beyond what the
+        operands seen so far need together (``G F a & G F b & ...`` stays at
+        two states, where exploring the conjunction at once meets ``2**n``).
+        Operands with a single state that is not a sink (``F a``, ``G a``,
+        ``a U b``) cannot merge anything a product of them would meet
+        except by implication, so they go into the first product together,
+        sparing the partial products of ``F p1 & ... & F pn``.
         """
-        op = body.op
-        if op in ("&", "|"):
-            parts = [self.obligation(strong, a) for a in body.args]
-            result = parts[0]
-            for part in parts[1:]:
-                result = result & part if op == "&" else result | part
-            return result
-        if op == ("false" if strong else "true"):
-            return self.manager.false if strong else self.manager.true
-        key = (strong, body)
-        name = self._variable.get(key)
-        if name is None:
-            name = f"o{len(self._variable)}"
-            self.manager.declare(name)  # declared last, so below every proposition
-            self._variable[key] = name
-            self._body[name] = body
-            self._strong[name] = strong
-        return self.manager.var(name)
-
-    def unfold(self, f: Formula) -> Function:
-        """What ``f`` says about the current letter, with obligations for the rest of the trace."""
-        done = self._unfolded.get(f)
-        if done is not None:
-            return done
-        op, args = f.op, f.args
-        if op == "true":
-            result = self.manager.true
-        elif op == "false":
-            result = self.manager.false
-        elif op == "ap":
-            result = self.alphabet.proposition(f.name)  # type: ignore[arg-type]
-        elif op == "!":  # negation normal form: only above a proposition
-            result = ~self.alphabet.proposition(args[0].name)  # type: ignore[arg-type]
-        elif op == "&":
-            result = self.manager.true
-            for a in args:
-                result = result & self.unfold(a)
-        elif op == "|":
-            result = self.manager.false
-            for a in args:
-                result = result | self.unfold(a)
-        elif op == "X":
-            result = self.obligation(True, args[0])
-        elif op == "WX":
-            result = self.obligation(False, args[0])
-        elif op == "F":
-            result = self.unfold(args[0]) | self.obligation(True, f)
-        elif op == "G":
-            result = self.unfold(args[0]) & self.obligation(False, f)
-        elif op == "U":
-            result = self.unfold(args[1]) | (self.unfold(args[0]) & self.obligation(True, f))
-        elif op == "R":
-            result = self.unfold(args[1]) & (self.unfold(args[0]) | self.obligation(False, f))
-        elif op == "W":
-            result = self.unfold(args[1]) | (self.unfold(args[0]) & self.obligation(False, f))
-        elif op == "M":
-            result = self.unfold(args[1]) & (self.unfold(args[0]) | self.obligation(True, f))
-        else:  # pragma: no cover - nnf leaves no other operator
-            raise ValueError(f"operator {op!r} is not in negation normal form")
-        self._unfolded[f] = result
-        return result
-
-    def advance(self, state: Function) -> Function:
-        """The state after one more letter, as a BDD over propositions and obligations."""
-        if state.var is None:  # true and false stay as they are
-            return state
-        substitution = {}
-        for name in state.support:
-            unfolded = self._substitution.get(name)
-            if unfolded is None:
-                unfolded = self._substitution[name] = self.unfold(self._body[name])
-            substitution[name] = unfolded
-        return self.manager.let(substitution, state)
-
-    def accepts(self, state: Function) -> bool:
-        """Whether a trace may end in ``state``: strong obligations fail, weak ones hold."""
-        if state.var is None:
-            return state == self.manager.true
-        values = {name: not self._strong[name] for name in state.support}
-        return self.manager.let(values, state) == self.manager.true
-
-
-def _split(alphabet: Alphabet, advanced: Function) -> dict[Function, Function]:
-    """Successor state -> letters leading to it, read off at the proposition boundary.
-
-    Nodes are visited in level order, so a node's guard is complete (the
-    union over every path from the root) before it is passed down.
-    """
-    guards = {advanced: alphabet.true}
-    order = itertools.count()
-    heap = [(0, next(order), advanced)]
-    result: dict[Function, Function] = {}
-    while heap:
-        _, _, node = heapq.heappop(heap)
-        guard = guards.pop(node)
-        if not alphabet.is_letter_variable(node.var):
-            result[node] = guard
-            continue
-        literal = alphabet.manager.var(node.var)
-        low, high = cofactors(node)
-        for child, branch in ((low, guard & ~literal), (high, guard & literal)):
-            if child in guards:
-                guards[child] = guards[child] | branch
-            else:
-                guards[child] = branch
-                level = child.level if alphabet.is_letter_variable(child.var) else len(alphabet.variables)
-                heapq.heappush(heap, (level, next(order), child))
-    return result
+        progression = self.progression
+        conjunction = op == "&"
+        parts = [(operand, self.machine(operand)) for operand in operands]
+        parts.sort(key=lambda part: part[1].live_states > 1)  # stable: singles first, in order
+        combined = progression.holds_next(fm.And(*literals) if conjunction else fm.Or(*literals))
+        joined = 0
+        machine = None
+        for position, (operand, part) in enumerate(parts):
+            atom = progression.embed(part, operand)
+            combined = combined & atom if conjunction else combined | atom
+            joined += 1
+            if joined > 1 and (part.live_states > 1 or position == len(parts) - 1):
+                machine = self._explore(~progression.end & combined)
+                if position < len(parts) - 1:
+                    combined, joined = progression.embed(machine), 1
+        assert machine is not None
+        return machine
 
 
 @releases_bdds
@@ -211,36 +124,8 @@ def translate(formula: Formula, *, max_states: int = DEFAULT_MAX_STATES) -> DFA:
     """
     check_range("the state limit", max_states, 1, MAX_STATES_LIMIT)
     alphabet = Alphabet(propositions(formula))
-    progression = _Progression(alphabet)
-    initial = progression.obligation(True, nnf(simplify(formula)))
-    number = {initial: 0}
-    found = [initial]
-    moves: list[dict[Move, Function]] = []
-    edges = 0
-    for state in found:  # grows while iterating: a breadth-first search
-        successors = {}
-        split = _split(alphabet, progression.advance(state))
-        edges += len(split)
-        if edges > EDGES_PER_STATE * max_states:
-            raise LimitError(
-                f"more than {EDGES_PER_STATE * max_states} edges were needed while building the automaton "
-                f"({EDGES_PER_STATE} per allowed state)",
-                hint="raise --max-states, or split the task into smaller ones",
-            )
-        for successor, guard in split.items():
-            target = number.get(successor)
-            if target is None:
-                if len(found) >= max_states:
-                    raise LimitError(
-                        f"more than {max_states} states were needed while building the automaton",
-                        hint="raise --max-states, or split the task into smaller ones",
-                    )
-                target = number[successor] = len(found)
-                found.append(successor)
-            successors[(target, 0.0)] = guard
-        moves.append(successors)
-    machine = SymbolicMachine(alphabet, 0, [progression.accepts(s) for s in found], moves)
-    return to_dfa(canonical(refine(machine)), formula)
+    machine = _Compiler(Progression(alphabet), max_states).machine(nnf(simplify(formula)))
+    return to_dfa(canonical(machine), formula)
 
 
 def check_task(dfa: DFA, *, file: str | None = None) -> tuple[str, ...]:

@@ -14,6 +14,7 @@ flatten, so machine files never show ``true & x``.
 
 from __future__ import annotations
 
+import functools
 import weakref
 from collections.abc import Iterable
 from typing import ClassVar
@@ -50,7 +51,12 @@ class BoolExpr:
     """
 
     __slots__ = ("op", "args", "name", "is_constraint", "_hash", "__weakref__")
-    _table: ClassVar[weakref.WeakValueDictionary] = weakref.WeakValueDictionary()
+    #: ``(op, name, is_constraint, id of each operand)`` -> weak reference to the node.
+    #: Operand identities rather than operands make the key hash in C (an
+    #: automaton's labels are built by the hundred thousand); a live node
+    #: keeps its operands alive, and its entry goes when it does, so an id
+    #: in a key is never reused while the key is in the table.
+    _table: ClassVar[dict[tuple, weakref.ref]] = {}
 
     op: str
     _hash: int
@@ -65,15 +71,21 @@ class BoolExpr:
         name: str | None = None,
         is_constraint: bool = False,
     ) -> BoolExpr:
-        key = (op, args, name, is_constraint)
-        node = cls._table.get(key)
-        if node is not None:
-            return node
+        key = (op, name, is_constraint, *map(id, args))
+        table = cls._table
+        known = table.get(key)
+        if known is not None:
+            node = known()
+            if node is not None:
+                return node
         node = super().__new__(cls)
-        for field, value in zip(("op", "args", "name", "is_constraint"), key):
-            object.__setattr__(node, field, value)
-        object.__setattr__(node, "_hash", hash(key))
-        cls._table[key] = node
+        setter = object.__setattr__
+        setter(node, "op", op)
+        setter(node, "args", args)
+        setter(node, "name", name)
+        setter(node, "is_constraint", is_constraint)
+        setter(node, "_hash", hash((op, name, is_constraint, *[a._hash for a in args])))
+        table[key] = weakref.ref(node, functools.partial(_forget, table, key))
         return node
 
     def __setattr__(self, key: str, value: object) -> None:
@@ -96,6 +108,12 @@ class BoolExpr:
 
     def __str__(self) -> str:
         return to_string(self)
+
+
+def _forget(table: dict[tuple, weakref.ref], key: tuple, reference: weakref.ref) -> None:
+    """Drop a dead node's table entry (unless the key was taken again meanwhile)."""
+    if table.get(key) is reference:
+        del table[key]
 
 
 B_TRUE = BoolExpr("true")

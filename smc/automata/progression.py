@@ -1,0 +1,377 @@
+"""Progression of LTLf formulas over BDDs: obligations, one step of reading, exploration.
+
+A *state* is what the rest of the trace still has to satisfy, written as a
+BDD over two kinds of variable below the propositions:
+
+- ``end``, true when the rest of the trace is empty (declared right after
+  the propositions, so it is the top variable of every state);
+- one *obligation* variable per formula ``g`` met under a next operator,
+  true when the (non-empty) rest of the trace satisfies ``g``.
+
+``X g`` is ``!end & g`` and ``WX g`` is ``end | g`` over the same variable, so a
+strong and a weak obligation on one formula are one variable, and ``X a &
+WX b`` is the same state as ``X a & X b``. A state's value at ``end`` is a
+constant: whether the trace may stop there.
+
+Reading a letter substitutes ``end`` by false and every obligation by the
+*unfolding* of its formula (what it says about the current letter, with
+obligations for the rest): ``F g = g | X F g``, ``G g = g & WX G g``, ``f U g = g
+| (f & X(f U g))``, ``f R g = g & (f | WX(f R g))``, ``f W g = g | (f & WX(f W
+g))``, ``f M g = g & (f | X(f M g))``. The result has the propositions on top;
+the nodes where they end are the successor states, and the letters leading to
+each are collected by one pass over the proposition levels (no letter is
+enumerated).
+
+An obligation can also stand for a state of an automaton built earlier
+(:meth:`Progression.embed`): its unfolding is that state's transitions. This
+is how conjunctions and disjunctions are built compositionally
+(:mod:`smc.automata.translate`).
+
+Progression meets states that differ as BDDs but agree on every trace. Two
+kinds are merged on the way, which keeps the exploration near the minimal
+automaton: states equal on every assignment of obligations that some trace
+can produce, where :mod:`smc.automata.implication` proves that one
+obligation's formula implies another's (``p U q`` implies ``a U (p U q)``)
+or that a formula is unsatisfiable (``G X a`` on finite traces). Minimisation
+(:mod:`smc.automata.minimize`) merges the rest.
+"""
+
+from __future__ import annotations
+
+from smc.automata.bdd import Alphabet, Function, cofactors
+from smc.automata.implication import Implications
+from smc.automata.minimize import Move, SymbolicMachine
+from smc.errors import LimitError
+from smc.logic.formula import Formula
+
+__all__ = ["Progression", "explore"]
+
+_END = "end"
+
+
+class Progression:
+    """Obligation variables, unfoldings and one step of reading, in one BDD manager.
+
+    Attributes:
+        alphabet: the propositions and the manager.
+        end: the BDD variable ``end``.
+    """
+
+    def __init__(self, alphabet: Alphabet) -> None:
+        self.alphabet = alphabet
+        self.manager = alphabet.manager
+        self.manager.declare(_END)
+        self.end = self.manager.var(_END)
+        self._implications = Implications()
+        self._variable: dict[Formula, Function] = {}
+        self._body: dict[str, Formula] = {}
+        self._unfolding: dict[str, Function] = {}
+        self._unfolded: dict[Formula, Function] = {}
+        self._embedded: dict[Formula, Function] = {}
+        self._related: dict[tuple[str, str], bool] = {}
+        self._canonical: dict[Function, Function] = {}
+        self._count = 0
+
+    # ------------------------------------------------------------ obligations
+
+    def _fresh(self) -> tuple[str, Function]:
+        name = f"t{self._count}"
+        self._count += 1
+        self.manager.declare(name)  # declared last: below the propositions and `end`
+        return name, self.manager.var(name)
+
+    def holds_next(self, body: Formula) -> Function:
+        """The BDD over obligations of "the non-empty rest of the trace satisfies ``body``".
+
+        Distributes over ``&`` and ``|`` and folds constants, so that an
+        obligation on a conjunction is the conjunction of obligations: the
+        initial state ``X (F a & F b)`` *is* the state "``a`` and ``b`` pending".
+        """
+        op = body.op
+        if op in ("&", "|"):
+            parts = [self.holds_next(a) for a in body.args]
+            result = parts[0]
+            for part in parts[1:]:
+                result = result & part if op == "&" else result | part
+            return result
+        if op == "true":
+            return self.manager.true
+        if op == "false":
+            return self.manager.false
+        done = self._variable.get(body)
+        if done is not None:
+            return done
+        embedded = self._embedded.get(body)
+        if embedded is not None:
+            self._variable[body] = embedded
+            return embedded
+        if self._implications.unsatisfiable(body):
+            variable = self.manager.false
+        else:
+            name, variable = self._fresh()
+            self._body[name] = body
+        self._variable[body] = variable
+        return variable
+
+    def strong_next(self, body: Formula) -> Function:
+        """``X body``: the trace goes on and its rest satisfies ``body``."""
+        return ~self.end & self.holds_next(body)
+
+    def weak_next(self, body: Formula) -> Function:
+        """``WX body``: the trace stops here or its rest satisfies ``body``."""
+        return self.end | self.holds_next(body)
+
+    def embed(self, machine: SymbolicMachine, formula: Formula | None = None) -> Function:
+        """Obligations for the states of a (minimal) automaton; returns its initial state's.
+
+        Every state that is not a sink becomes an obligation whose unfolding
+        is the state's transitions, so "the rest of the trace is accepted
+        from the initial state" is a BDD like any ``holds_next``. Given the
+        ``formula`` the automaton accepts, it also stands for that formula
+        from then on: the formula unfolds to the initial state's
+        transitions, and whatever contains it sees the automaton's
+        (canonical, minimal) states instead of formulas.
+        """
+        manager = self.manager
+        atoms: list[Function] = []
+        variables: list[str | None] = []
+        for state in range(machine.states):
+            if machine.is_sink(state):
+                atoms.append(manager.false)
+                variables.append(None)
+            elif machine.is_accepting_sink(state):
+                atoms.append(manager.true)
+                variables.append(None)
+            else:
+                name, variable = self._fresh()
+                variables.append(name)
+                atoms.append((self.end | variable) if machine.accepting[state] else (~self.end & variable))
+        for state, name in enumerate(variables):
+            if name is None:
+                continue
+            unfolding = manager.false
+            for (target, _), guard in machine.moves[state].items():
+                unfolding = unfolding | (guard & atoms[target])
+            self._unfolding[name] = unfolding
+        name = variables[machine.initial]
+        if name is None:  # the initial state never accepts, so a sink there is the rejecting one
+            result, unfolding = manager.false, manager.false
+        else:
+            result, unfolding = manager.var(name), self._unfolding[name]
+        if formula is not None:
+            self._embedded[formula] = result
+            self._unfolded[formula] = unfolding
+        return result
+
+    # ------------------------------------------------------------ unfolding
+
+    def unfold(self, f: Formula) -> Function:
+        """What ``f`` says about the current letter, with obligations for the rest of the trace."""
+        done = self._unfolded.get(f)
+        if done is not None:
+            return done
+        op, args = f.op, f.args
+        manager = self.manager
+        if op == "true":
+            result = manager.true
+        elif op == "false":
+            result = manager.false
+        elif op == "ap":
+            result = self.alphabet.proposition(f.name)  # type: ignore[arg-type]
+        elif op == "!":  # negation normal form: only above a proposition
+            result = ~self.alphabet.proposition(args[0].name)  # type: ignore[arg-type]
+        elif op == "&":
+            result = manager.true
+            for a in args:
+                result = result & self.unfold(a)
+        elif op == "|":
+            result = manager.false
+            for a in args:
+                result = result | self.unfold(a)
+        elif op == "X":
+            result = self.strong_next(args[0])
+        elif op == "WX":
+            result = self.weak_next(args[0])
+        elif op == "F":
+            result = self.unfold(args[0]) | self.strong_next(f)
+        elif op == "G":
+            result = self.unfold(args[0]) & self.weak_next(f)
+        elif op == "U":
+            result = self.unfold(args[1]) | (self.unfold(args[0]) & self.strong_next(f))
+        elif op == "R":
+            result = self.unfold(args[1]) & (self.unfold(args[0]) | self.weak_next(f))
+        elif op == "W":
+            result = self.unfold(args[1]) | (self.unfold(args[0]) & self.weak_next(f))
+        elif op == "M":
+            result = self.unfold(args[1]) & (self.unfold(args[0]) | self.strong_next(f))
+        else:  # pragma: no cover - nnf leaves no other operator
+            raise ValueError(f"operator {op!r} is not in negation normal form")
+        # Merging here, not only in the states read, keeps unfoldings small:
+        # p1 U (p2 U (... pn)) unfolds to a decision list, not to the 2**n
+        # disjunctions of obligations its BDD would otherwise distinguish.
+        result = self.canonical(result)
+        self._unfolded[f] = result
+        return result
+
+    def _unfolding_of(self, name: str) -> Function:
+        done = self._unfolding.get(name)
+        if done is None:
+            done = self._unfolding[name] = self.unfold(self._body[name])
+        return done
+
+    # ------------------------------------------------------------ reading
+
+    def advance(self, state: Function) -> Function:
+        """The state after one more letter, as a BDD over propositions, ``end`` and obligations.
+
+        A vector composition (``end`` := false, every obligation := its
+        unfolding) done here node by node with ``ite``: ``dd``'s own
+        ``let`` walks every declared variable on each call, which costs more
+        than the composition itself once automata have been embedded.
+        """
+        memo: dict[Function, Function] = {}
+        return self._compose(state, memo)
+
+    def _compose(self, node: Function, memo: dict[Function, Function]) -> Function:
+        if node.var is None:
+            return node
+        done = memo.get(node)
+        if done is not None:
+            return done
+        low, high = cofactors(node)
+        name = node.var
+        if name == _END:
+            result = self._compose(low, memo)
+        else:
+            result = self.manager.ite(self._unfolding_of(name), self._compose(high, memo), self._compose(low, memo))
+        memo[node] = result
+        return result
+
+    def accepts(self, state: Function) -> bool:
+        """Whether the trace may stop in ``state`` (its value where ``end`` is true)."""
+        if state.var == _END:
+            state = cofactors(state)[1]
+        return state == self.manager.true
+
+    def canonical(self, state: Function) -> Function:
+        """``state`` with the obligations that implication makes redundant removed.
+
+        Applied to a state just read (propositions on top), it changes every
+        successor at once, so the successors merged here are never split
+        apart.
+
+        If ``g`` implies ``h``, no trace makes ``g`` true and ``h`` false, so a
+        state may be changed freely on such assignments: where ``g`` holds,
+        ``h`` is set true, and where ``h`` fails, ``g`` is set false. An
+        unsatisfiable body was already replaced by false. The result agrees
+        with ``state`` on every trace, and equal states often become equal
+        BDDs (``X (p U q) | X (a U (p U q))`` becomes ``X (a U (p U q))``).
+        """
+        done = self._canonical.get(state)
+        if done is not None:
+            return done
+        result = state
+        if state.var is not None:
+            support = [name for name in self.manager.support(state) if name in self._body]
+            if len(support) > 1:
+                implies = self._implies
+                for name in support:
+                    for other in support:
+                        if other != name and implies(name, other):
+                            result = self._assume_implication(result, name, other)
+        self._canonical[state] = result
+        return result
+
+    def _implies(self, stronger: str, weaker: str) -> bool:
+        key = (stronger, weaker)
+        done = self._related.get(key)
+        if done is None:
+            done = self._related[key] = self._implications.implies(self._body[stronger], self._body[weaker])
+        return done
+
+    def _assume_implication(self, f: Function, stronger: str, weaker: str) -> Function:
+        manager = self.manager
+        s, w = manager.var(stronger), manager.var(weaker)
+        f = manager.ite(s, manager.let({weaker: manager.true}, f), f)
+        return manager.ite(w, f, manager.let({stronger: manager.false}, f))
+
+
+def _split(alphabet: Alphabet, advanced: Function) -> dict[Function, Function]:
+    """Successor state -> letters leading to it, read off at the proposition boundary.
+
+    Nodes are visited level by level (propositions are the top levels, in
+    order, and reordering is off), so a node's guard is complete (the union
+    over every path from the root) before it is passed down. This loop runs
+    once per node of every state read, which makes it the translator's
+    innermost one.
+    """
+    letters = len(alphabet.variables)
+    guards = {advanced: alphabet.true}
+    level = advanced.level
+    if level >= letters:
+        return guards
+    pending: list[list[Function]] = [[] for _ in range(letters)]
+    pending[level].append(advanced)
+    literals = alphabet.literals
+    for level, nodes in enumerate(pending):
+        positive, negative = literals[level]
+        for node in nodes:
+            guard = guards.pop(node)
+            if node.negated:
+                low, high = ~node.low, ~node.high
+            else:
+                low, high = node.low, node.high
+            for child, branch in ((low, guard & negative), (high, guard & positive)):
+                previous = guards.get(child)
+                if previous is None:
+                    guards[child] = branch
+                    child_level = child.level
+                    if child_level < letters:
+                        pending[child_level].append(child)
+                else:
+                    guards[child] = previous | branch
+    return guards
+
+
+#: Edges allowed per allowed state. States can have exponentially many
+#: successors (``F p1 & ... & F pn`` starts with ``2**n``), so the state bound
+#: alone would not keep time and memory in check.
+EDGES_PER_STATE = 100
+
+
+def explore(progression: Progression, initial: Function, max_states: int) -> SymbolicMachine:
+    """The automaton reachable from ``initial`` by reading letters (state 0 is ``initial``).
+
+    Raises:
+        LimitError: more than ``max_states`` states, or more than
+            :data:`EDGES_PER_STATE` times as many edges, were met.
+    """
+    alphabet = progression.alphabet
+    number = {initial: 0}
+    found = [initial]
+    moves: list[dict[Move, Function]] = []
+    edges = 0
+    for state in found:  # grows while iterating: a breadth-first search
+        successors: dict[Move, Function] = {}
+        split = _split(alphabet, progression.canonical(progression.advance(state)))
+        edges += len(split)
+        if edges > EDGES_PER_STATE * max_states:
+            raise LimitError(
+                f"more than {EDGES_PER_STATE * max_states} edges were needed while building the automaton "
+                f"({EDGES_PER_STATE} per allowed state)",
+                hint="raise --max-states, or split the task into smaller ones",
+            )
+        for successor, guard in split.items():
+            target = number.get(successor)
+            if target is None:
+                if len(found) >= max_states:
+                    raise LimitError(
+                        f"more than {max_states} states were needed while building the automaton",
+                        hint="raise --max-states, or split the task into smaller ones",
+                    )
+                target = number[successor] = len(found)
+                found.append(successor)
+            successors[(target, 0.0)] = guard  # successors are distinct BDDs, so targets are distinct
+        moves.append(successors)
+    accepting = [False] + [progression.accepts(s) for s in found[1:]]
+    return SymbolicMachine(alphabet, 0, accepting, moves)
