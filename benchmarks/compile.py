@@ -2,67 +2,90 @@
 
 Run from the repository root::
 
-    .venv/bin/python benchmarks/compile.py            # everything (a few minutes)
-    .venv/bin/python benchmarks/compile.py --quick    # paper tasks and small families only
+    .venv/bin/python benchmarks/compile.py                 # paper tasks, then every family (long)
+    .venv/bin/python benchmarks/compile.py --quick         # paper tasks and small family sizes
+    .venv/bin/python benchmarks/compile.py --families U-right,and-F --sizes 2-16
+    .venv/bin/python benchmarks/compile.py --sets          # published LTLf sets against MONA
+    .venv/bin/python benchmarks/compile.py --families all --json out.json --plot out.png
 
-Every measurement runs in a fresh worker process with a wall-clock timeout
-and an address-space limit, so a peer that blows up (MONA on long
-sequences, Spot on many propositions) is reported as ``timeout`` or
-``memory`` instead of hanging the benchmark. Inside a worker, each tool is
-timed *in process* after one warm-up call (imports, sympy and the like are
-not counted): smc from formula text to minimal DFA (parse included),
-ltlf2dfa from text to DOT (parse, MONA program, MONA run, its output
-parsing), Spot from text to ``to_finite(translate(from_ltlf(f),
-"deterministic", "sbacc"))``. The time shown is the median of several
-runs. Peak memory is the worker's peak resident set (the larger of the
-worker and its children, i.e. MONA), which includes the Python interpreter.
+Three modes, any combination:
+
+- **Paper tasks** (the shipped ``tasks/``): each tool in a fresh worker
+  process, so its peak memory can be shown.
+- **Families** (``tests/automata/families.py``: chains and nestings of every
+  operator, with and without Boolean context, at growing sizes): per family
+  and size, the time of each tool and the ratio peer time / smc time, plus
+  the verdict the compiler is held to: at every size where a peer finishes,
+  smc at least as fast as the faster peer. A tool that times out at one
+  size is not run at larger ones. ``--plot`` draws smc's time against the
+  minimal DFA's size (matplotlib is needed for the picture only).
+- **Sets** (``benchmarks/ltlf-sets.tsv.xz``, see ``collect_sets.py``):
+  every published formula against MONA, per formula and per set.
+
+Tools, all timed *in process* after a warm-up (imports excluded), in CPU
+seconds (the worker's and MONA's, so that other work on a shared machine
+counts as little as it can), best of several runs within a time budget: ``smc`` from formula text to minimal DFA
+(parse included); ``ltlf2dfa`` from text to its DOT output (parse, MONA
+program, MONA run, guards simplified with sympy); ``mona`` the same without
+the DOT conversion (parse, MONA program, MONA run: MONA's own time through
+ltlf2dfa's translation); ``spot`` from text to ``to_finite(translate(
+from_ltlf(f), "deterministic", "sbacc"))``. Each tool runs in its own worker
+process with a wall-clock timeout and an address-space limit; a worker that
+times out or runs out of memory is replaced.
 
 States: smc counts its complete minimal DFA (with the rejecting sink);
-ltlf2dfa's DFA is complete too; Spot's finite automaton omits the sink.
+ltlf2dfa's and MONA's DFAs are complete too, with MONA's extra initial
+state; Spot's finite automaton omits the sink.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import re
 import resource
+import select
+import signal
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-TOOLS = ("smc", "ltlf2dfa", "spot")
-
-
-def sequence(n: int) -> str:
-    """``F (p1 & X F (p2 & X F (... pn)))``: visit n places in order."""
-    text = f"p{n}"
-    for i in range(n - 1, 0, -1):
-        text = f"p{i} & X F ({text})"
-    return f"F ({text})"
-
-
-def conjunction(n: int) -> str:
-    """``F p1 & ... & F pn``: visit n places in any order (2**n states)."""
-    return " & ".join(f"F p{i}" for i in range(1, n + 1))
+SETS_FILE = ROOT / "benchmarks" / "ltlf-sets.tsv.xz"
+TOOLS = ("smc", "ltlf2dfa", "mona", "spot")
+PEERS_OF_FAMILIES = ("ltlf2dfa", "spot")
 
 
 def paper_tasks() -> list[tuple[str, str]]:
-    sys.path.insert(0, str(ROOT))
     from smc.logic.formula import to_string
+
     from smc.logic.taskfile import read_task
 
-    tasks = []
-    for path in sorted((ROOT / "tasks").rglob("*.ltl")):
-        tasks.append((f"{path.parent.name}/{path.stem}", to_string(read_task(path).formula)))
-    return tasks
+    return [
+        (f"{path.parent.name}/{path.stem}", to_string(read_task(path).formula))
+        for path in sorted((ROOT / "tasks").rglob("*.ltl"))
+    ]
 
 
-# ------------------------------------------------------------------ worker
+def families() -> dict:
+    from tests.automata.families import FAMILIES
+
+    return FAMILIES
+
+
+def published_sets() -> list[tuple[str, str, str]]:
+    import lzma
+
+    text = lzma.decompress(SETS_FILE.read_bytes()).decode()
+    return [tuple(line.split("\t", 2)) for line in text.splitlines()]  # type: ignore[misc]
+
+
+# ------------------------------------------------------------------ tools (run inside workers)
 
 
 def _run_smc(text: str) -> int:
@@ -85,6 +108,26 @@ def _run_ltlf2dfa(text: str) -> int:
     return len({int(n) for n in re.findall(r"(\d+) -> (\d+)", dot) for n in n})
 
 
+_MONA_FILE = Path(tempfile.gettempdir()) / f"smc-bench-{os.getpid()}.mona"
+
+
+def _run_mona(text: str) -> int:
+    from ltlf2dfa.base import MonaProgram
+    from ltlf2dfa.parser.ltlf import LTLfParser
+
+    from smc.automata.peer_syntax import to_ltlf2dfa
+    from smc.logic.parser import parse_formula
+
+    _MONA_FILE.write_text(MonaProgram(LTLfParser()(to_ltlf2dfa(parse_formula(text)))).mona_program())
+    out = subprocess.run(["mona", "-q", "-u", "-w", str(_MONA_FILE)], capture_output=True, text=True).stdout
+    found = re.search(r"Automaton has (\d+) states", out)
+    if found is None:
+        if "unsatisfiable" in out:
+            return 1
+        raise RuntimeError("no DFA from MONA")
+    return int(found.group(1))
+
+
 def _run_spot(text: str) -> int:
     import warnings
 
@@ -99,23 +142,34 @@ def _run_spot(text: str) -> int:
     return spot.to_finite(spot.translate(formula, "deterministic", "sbacc")).num_states()
 
 
-def worker(tool: str, text: str, budget: float) -> None:
-    """Time one tool on one formula; print one JSON line."""
+def _cpu_seconds() -> float:
+    """CPU time of this worker and its finished children (MONA): load from other processes does not count."""
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + children.ru_utime + children.ru_stime
+
+
+RUNNERS = {"smc": _run_smc, "ltlf2dfa": _run_ltlf2dfa, "mona": _run_mona, "spot": _run_spot}
+
+
+def serve(tool: str) -> None:
+    """Worker loop: one JSON job per stdin line, one JSON result per stdout line."""
     sys.path.insert(0, str(ROOT))
-    run = {"smc": _run_smc, "ltlf2dfa": _run_ltlf2dfa, "spot": _run_spot}[tool]
+    run = RUNNERS[tool]
     run("F a")  # warm up: imports, parsers, sympy for ltlf2dfa
-    times = []
-    states = 0
-    started = time.perf_counter()
-    while len(times) < 25 and (not times or time.perf_counter() - started < budget):
-        t0 = time.perf_counter()
-        states = run(text)
-        times.append(time.perf_counter() - t0)
-    peak = max(
-        resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
-        resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss,
-    )
-    print(json.dumps({"seconds": statistics.median(times), "runs": len(times), "states": states, "peak_kb": peak}))
+    for line in sys.stdin:
+        job = json.loads(line)
+        times: list[float] = []
+        states = 0
+        started = time.perf_counter()
+        while len(times) < job["repeat"] and (not times or time.perf_counter() - started < job["budget"]):
+            t0 = _cpu_seconds()
+            states = run(job["formula"])
+            times.append(_cpu_seconds() - t0)
+        peak = max(
+            resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
+            resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss,
+        )
+        print(json.dumps({"seconds": min(times), "runs": len(times), "states": states, "peak_kb": peak}), flush=True)
 
 
 # ------------------------------------------------------------------ driver
@@ -125,7 +179,7 @@ def worker(tool: str, text: str, budget: float) -> None:
 class Result:
     seconds: float | None
     states: int | None
-    peak_mb: float | None
+    peak_mb: float | None = None
     failure: str | None = None
 
     def time_text(self) -> str:
@@ -135,75 +189,108 @@ class Result:
         return f"{self.seconds * 1e3:.2f} ms" if self.seconds < 1 else f"{self.seconds:.2f} s"
 
 
-def measure(tool: str, text: str, timeout: float, memory_mb: int, budget: float) -> Result:
-    def limit() -> None:
-        resource.setrlimit(resource.RLIMIT_AS, (memory_mb * 2**20, memory_mb * 2**20))
+class Worker:
+    """One tool's worker process, replaced after a timeout or a crash."""
 
-    try:
-        done = subprocess.run(
-            [sys.executable, __file__, "--worker", tool, text, "--budget", str(budget)],
-            capture_output=True, text=True, timeout=timeout, preexec_fn=limit, cwd=ROOT,
+    def __init__(self, tool: str, memory_mb: int) -> None:
+        self.tool = tool
+        self.memory_mb = memory_mb
+        self.process: subprocess.Popen | None = None
+        self.warming = False
+
+    def _start(self) -> subprocess.Popen:
+        limit = self.memory_mb * 2**20
+
+        def restrict() -> None:
+            resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+
+        return subprocess.Popen(
+            [sys.executable, __file__, "--serve", self.tool],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+            preexec_fn=restrict, start_new_session=True, cwd=ROOT,
         )
-    except subprocess.TimeoutExpired:
-        return Result(None, None, None, f"timeout>{timeout:g}s")
-    lines = [line for line in done.stdout.splitlines() if line.startswith("{")]
-    if done.returncode != 0 or not lines:
-        if "MemoryError" in done.stderr or "bad_alloc" in done.stderr:
-            return Result(None, None, None, f"memory>{memory_mb}MB")
-        if "no DFA from MONA" in done.stderr:
-            return Result(None, None, None, "no DFA")
-        last = done.stderr.strip().splitlines()[-1:] or [f"exit status {done.returncode}"]
-        print(f"{tool} failed: {last[0]}", file=sys.stderr)
-        return Result(None, None, None, "failed")
-    data = json.loads(lines[-1])
-    return Result(data["seconds"], data["states"], data["peak_kb"] / 1024)
+
+    def stop(self) -> None:
+        if self.process is not None:
+            try:
+                os.killpg(self.process.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            self.process.wait()
+            self.process = None
+
+    def measure(self, text: str, timeout: float, budget: float, repeat: int = 25) -> Result:
+        if self.process is None:
+            self.process, self.warming = self._start(), True
+        process = self.process
+        assert process.stdin is not None and process.stdout is not None and process.stderr is not None
+        deadline = time.monotonic() + timeout + (30 if self.warming else 0)  # a new worker warms up first
+        self.warming = False
+        try:
+            process.stdin.write(json.dumps({"formula": text, "budget": budget, "repeat": repeat}) + "\n")
+            process.stdin.flush()
+        except BrokenPipeError:
+            pass
+        ready, _, _ = select.select([process.stdout], [], [], max(0.0, deadline - time.monotonic()))
+        if not ready:
+            self.stop()
+            return Result(None, None, failure=f"timeout>{timeout:g}s")
+        line = process.stdout.readline()
+        if not line:
+            error = process.stderr.read()
+            self.stop()
+            if "MemoryError" in error or "bad_alloc" in error or "out of memory" in error:
+                return Result(None, None, failure=f"memory>{self.memory_mb}MB")
+            if "no DFA from MONA" in error:
+                return Result(None, None, failure="no DFA")
+            last = error.strip().splitlines()[-1:] or [f"exit status {process.returncode}"]
+            print(f"{self.tool} failed: {last[0][:200]}", file=sys.stderr)
+            return Result(None, None, failure="failed")
+        data = json.loads(line)
+        if data["seconds"] > timeout:
+            return Result(None, None, failure=f"timeout>{timeout:g}s")
+        return Result(data["seconds"], data["states"], data["peak_kb"] / 1024)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--quick", action="store_true", help="paper tasks and small families only")
-    parser.add_argument("--timeout", type=float, default=60.0, help="seconds per tool and formula (default 60)")
-    parser.add_argument("--memory", type=int, default=4096, help="MB of address space per worker (default 4096)")
-    parser.add_argument("--budget", type=float, default=2.0, help="seconds of repeated runs per measurement")
-    parser.add_argument("--tools", default=",".join(TOOLS), help="comma-separated subset of smc,ltlf2dfa,spot")
-    parser.add_argument("--worker", nargs=2, metavar=("TOOL", "FORMULA"), help=argparse.SUPPRESS)
-    args = parser.parse_args()
-    if args.worker:
-        worker(args.worker[0], args.worker[1], args.budget)
-        return
-    tools = [t for t in args.tools.split(",") if t in TOOLS]
-    cases = [(name, text, "paper") for name, text in paper_tasks()]
-    sizes = (10, 16) if args.quick else (10, 16, 20, 30)
-    cases += [(f"sequence-{n}", sequence(n), "family") for n in sizes]
-    cases += [(f"F-conjunction-{n}", conjunction(n), "family") for n in ((6,) if args.quick else (6, 10))]
+def measure_fresh(tool: str, text: str, timeout: float, memory_mb: int, budget: float) -> Result:
+    """One measurement in a worker of its own (so that its peak memory is this formula's)."""
+    worker = Worker(tool, memory_mb)
+    try:
+        return worker.measure(text, timeout, budget)
+    finally:
+        worker.stop()
 
-    header = f"{'formula':34} " + " ".join(f"{t:>14} {'states':>6} {'MB':>6}" for t in tools)
-    header += "".join(f" {'x ' + t:>10}" for t in tools if t != "smc")
+
+def _ratio(ours: Result, other: Result) -> float | None:
+    if ours.seconds and other.seconds:
+        return other.seconds / ours.seconds
+    return None
+
+
+def run_paper(args: argparse.Namespace, tools: list[str]) -> None:
+    cases = paper_tasks()
+    peers = [t for t in tools if t != "smc"]
+    header = f"{'task':28} " + " ".join(f"{t:>12} {'states':>6} {'MB':>5}" for t in tools)
+    header += "".join(f" {'x ' + t:>10}" for t in peers)
     print(header)
     print("-" * len(header))
-    ratios: dict[str, list[float]] = {t: [] for t in tools}
-    rows = []
-    for name, text, group in cases:
-        results = {t: measure(t, text, args.timeout, args.memory, args.budget) for t in tools}
-        line = f"{name:34} " + " ".join(
-            f"{r.time_text():>14} {r.states if r.states is not None else '-':>6} "
-            f"{f'{r.peak_mb:.0f}' if r.peak_mb else '-':>6}"
+    ratios: dict[str, list[float]] = {t: [] for t in peers}
+    ours_times = []
+    for name, text in cases:
+        results = {t: measure_fresh(t, text, args.timeout, args.memory, args.budget) for t in tools}
+        line = f"{name:28} " + " ".join(
+            f"{r.time_text():>12} {r.states if r.states is not None else '-':>6} "
+            f"{f'{r.peak_mb:.0f}' if r.peak_mb else '-':>5}"
             for r in results.values()
         )
-        ours = results.get("smc")
-        for tool in tools:
-            if tool == "smc":
-                continue
-            other = results[tool]
-            if ours and ours.seconds and other.seconds:
-                ratio = other.seconds / ours.seconds
-                line += f" {ratio:>9.1f}x"
-                if group == "paper":
-                    ratios[tool].append(ratio)
-            else:
-                line += f" {'-':>10}"
+        for tool in peers:
+            ratio = _ratio(results["smc"], results[tool]) if "smc" in results else None
+            line += f" {ratio:>9.1f}x" if ratio else f" {'-':>10}"
+            if ratio:
+                ratios[tool].append(ratio)
+        if "smc" in results and results["smc"].seconds:
+            ours_times.append(results["smc"].seconds)
         print(line, flush=True)
-        rows.append((name, results))
     print()
     for tool, values in ratios.items():
         if values:
@@ -211,15 +298,199 @@ def main() -> None:
                 f"paper tasks, {tool} time / smc time: median {statistics.median(values):.1f}x, "
                 f"min {min(values):.1f}x, max {max(values):.1f}x over {len(values)} tasks"
             )
-    if "smc" in tools:
-        ours_paper = [r["smc"].seconds for name, r in rows if r["smc"].seconds and not name.startswith(("seq", "F-"))]
-        print(f"paper tasks, smc median time: {statistics.median(ours_paper) * 1e3:.2f} ms")
-        for name, results in rows:
-            if name in ("sequence-30", "F-conjunction-10"):
-                target = 1.0 if name == "sequence-30" else 10.0
-                r = results["smc"]
-                verdict = "meets" if r.seconds is not None and r.seconds < target else "MISSES"
-                print(f"{name}: smc {r.time_text()} ({r.states} states) {verdict} the {target:g} s target")
+    if ours_times:
+        print(f"paper tasks, smc median time: {statistics.median(ours_times) * 1e3:.2f} ms")
+    print()
+
+
+def _sizes(text: str) -> list[int]:
+    low, _, high = text.partition("-")
+    return list(range(int(low), int(high or low) + 1))
+
+
+def run_families(args: argparse.Namespace, tools: list[str], record: list[dict]) -> None:
+    table = families()
+    names = list(table) if args.families == "all" else args.families.split(",")
+    sizes = _sizes(args.sizes)
+    workers = {t: Worker(t, args.memory) for t in tools}
+    peers = [t for t in tools if t != "smc"]
+    misses: list[str] = []
+    worst: tuple[float, str, list] = (0.0, "", [])
+    try:
+        for name in names:
+            given_up: set[str] = set()
+            rows = []
+            for n in sizes:
+                text = table[name](n)
+                results = {}
+                for tool in tools:
+                    if tool in given_up:
+                        results[tool] = Result(None, None, failure="skipped")
+                        continue
+                    results[tool] = workers[tool].measure(text, args.timeout, args.budget)
+                    if results[tool].failure:
+                        given_up.add(tool)
+                ours = results.get("smc")
+                finished = [results[t].seconds for t in peers if results[t].seconds]
+                verdict = ""
+                if ours is not None:
+                    if ours.seconds and finished and ours.seconds > min(finished):
+                        verdict = f"SLOWER ({min(finished) / ours.seconds:.2f}x the faster peer)"
+                        misses.append(f"{name}-{n}")
+                    elif not ours.seconds and finished:
+                        verdict = "MISSES (a peer finished)"
+                        misses.append(f"{name}-{n}")
+                rows.append((n, results, verdict))
+                record.append({
+                    "family": name, "size": n, "formula": text,
+                    **{t: asdict(r) for t, r in results.items()},
+                })
+                if all(t in given_up for t in tools):
+                    break
+            print(f"{name}: {table[name](3)}  (size 3)")
+            for n, results, verdict in rows:
+                line = f"  {n:>3} " + " ".join(
+                    f"{t} {r.time_text():>10} {r.states if r.states is not None else '-':>6}"
+                    for t, r in results.items() if r.failure != "skipped"
+                )
+                for tool in peers:
+                    ratio = _ratio(results["smc"], results[tool]) if "smc" in results else None
+                    if ratio:
+                        line += f"  x{tool} {ratio:.1f}"
+                print(line + (f"  {verdict}" if verdict else ""), flush=True)
+            if "smc" in tools:
+                small = [(n, r["smc"]) for n, r, _ in rows if r["smc"].states is not None and r["smc"].states < 50]
+                if small and max(n for n, _ in small) >= sizes[-1] and small[-1][1].seconds:
+                    if small[-1][1].seconds > worst[0]:
+                        worst = (small[-1][1].seconds, name, [(n, r.seconds, r.states) for n, r in small])
+    finally:
+        for worker in workers.values():
+            worker.stop()
+    print()
+    if misses:
+        print(f"families where smc is slower than the faster peer or fails where one finishes: {', '.join(misses)}")
+    else:
+        print("every family and size: smc at least as fast as the faster peer, and finishing wherever one does")
+    if worst[1]:
+        curve = ", ".join(f"{n}: {s * 1e3:.1f} ms ({k} states)" for n, s, k in worst[2])
+        print(f"slowest family whose minimal DFA stays under 50 states at size {sizes[-1]}: {worst[1]} ({curve})")
+
+
+def run_sets(args: argparse.Namespace, tools: list[str], record: list[dict]) -> None:
+    rows = published_sets()
+    if args.sets != "all":
+        wanted = args.sets.split(",")
+        rows = [r for r in rows if any(r[0].startswith(w) for w in wanted)]
+    if args.limit:
+        kept: dict[str, int] = {}
+        limited = []
+        for row in rows:
+            if kept.get(row[0], 0) < args.limit:
+                kept[row[0]] = kept.get(row[0], 0) + 1
+                limited.append(row)
+        rows = limited
+    workers = {t: Worker(t, args.memory) for t in tools}
+    summary: dict[str, dict[str, list]] = {}
+    try:
+        for set_name, source, text in rows:
+            results = {t: workers[t].measure(text, args.timeout, args.budget, repeat=5) for t in tools}
+            record.append({"set": set_name, "source": source, **{t: asdict(r) for t, r in results.items()}})
+            line = f"{set_name:40} {source.rsplit('/', 1)[-1]:28} " + " ".join(
+                f"{t} {r.time_text():>10} {r.states if r.states is not None else '-':>6}" for t, r in results.items()
+            )
+            entry = summary.setdefault(set_name, {"n": [], "ratios": [], "misses": []})
+            entry["n"].append(source)
+            if "smc" in results and "mona" in results:
+                ours, mona = results["smc"], results["mona"]
+                ratio = _ratio(ours, mona)
+                if ratio:
+                    entry["ratios"].append(ratio)
+                    line += f"  x{ratio:.2f}"
+                if mona.seconds and (not ours.seconds or ours.seconds > 2 * mona.seconds):
+                    entry["misses"].append(source.rsplit(":", 1)[-1])
+                    line += "  MISS"
+            print(line, flush=True)
+    finally:
+        for worker in workers.values():
+            worker.stop()
+    print()
+    print(f"{'set':40} {'formulas':>8} {'both':>5} {'median x':>9} {'min x':>7} {'misses':>6}")
+    for set_name, entry in summary.items():
+        ratios = entry["ratios"]
+        print(
+            f"{set_name:40} {len(entry['n']):>8} {len(ratios):>5} "
+            f"{statistics.median(ratios) if ratios else float('nan'):>9.2f} "
+            f"{min(ratios) if ratios else float('nan'):>7.2f} {len(entry['misses']):>6}"
+        )
+        for miss in entry["misses"]:
+            print(f"    miss: {miss}")
+
+
+def plot(record: list[dict], path: str) -> None:
+    """smc's time against the minimal DFA's size, one line per family (matplotlib only here)."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("--plot needs matplotlib (pip install matplotlib); the tables above are complete without it")
+        return
+    figure, axes = plt.subplots(figsize=(9, 6))
+    by_family: dict[str, list[tuple[int, float]]] = {}
+    for row in record:
+        if "family" in row and row["smc"]["seconds"]:
+            by_family.setdefault(row["family"], []).append((row["smc"]["states"], row["smc"]["seconds"]))
+    for points in by_family.values():
+        points.sort()
+        axes.plot([p[0] for p in points], [p[1] for p in points], marker=".", linewidth=0.6, alpha=0.6)
+    axes.set_xscale("log")
+    axes.set_yscale("log")
+    axes.set_xlabel("states of the minimal DFA")
+    axes.set_ylabel("smc translation time (s)")
+    axes.set_title(f"smc on {len(by_family)} formula families, sizes as measured")
+    axes.grid(True, which="both", linewidth=0.3)
+    figure.tight_layout()
+    figure.savefig(path, dpi=120)
+    print(f"plot written to {path}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true", help="paper tasks and family sizes 2-6 only")
+    parser.add_argument("--paper", action="store_true", help="the shipped tasks")
+    parser.add_argument("--families", metavar="NAMES", help="comma-separated family names, or 'all'")
+    parser.add_argument("--sizes", default="2-16", help="family sizes, e.g. 2-16 or 10 (default 2-16)")
+    parser.add_argument("--sets", nargs="?", const="all", metavar="PREFIXES", help="published sets (all or prefixes)")
+    parser.add_argument("--limit", type=int, default=0, help="at most this many formulas per set")
+    parser.add_argument("--timeout", type=float, default=20.0, help="seconds per tool and formula (default 20)")
+    parser.add_argument("--memory", type=int, default=4096, help="MB of address space per worker (default 4096)")
+    parser.add_argument("--budget", type=float, default=1.0, help="seconds of repeated runs per measurement")
+    parser.add_argument("--tools", help="comma-separated subset of smc,ltlf2dfa,mona,spot")
+    parser.add_argument("--json", metavar="PATH", help="write every measurement to this JSON file")
+    parser.add_argument("--plot", metavar="PATH", help="draw smc time against minimal DFA size (needs matplotlib)")
+    parser.add_argument("--serve", metavar="TOOL", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.serve:
+        serve(args.serve)
+        return
+    sys.path.insert(0, str(ROOT))
+    chosen = [t for t in (args.tools or "").split(",") if t in TOOLS]
+    if args.quick:
+        args.paper, args.families, args.sizes = True, args.families or "all", "2-6"
+    if not (args.paper or args.families or args.sets):
+        args.paper, args.families = True, "all"
+    record: list[dict] = []
+    if args.paper:
+        run_paper(args, chosen or ["smc", "ltlf2dfa", "spot"])
+    if args.families:
+        run_families(args, chosen or ["smc", *PEERS_OF_FAMILIES], record)
+    if args.sets:
+        run_sets(args, chosen or ["smc", "mona"], record)
+    if args.json:
+        Path(args.json).write_text(json.dumps(record, indent=1))
+    if args.plot:
+        plot(record, args.plot)
 
 
 if __name__ == "__main__":

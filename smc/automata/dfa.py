@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 from smc.errors import SmcError
 from smc.logic.boolexpr import B_TRUE, BoolExpr, evaluate
@@ -22,9 +23,13 @@ from smc.logic.formula import Formula
 __all__ = ["Edge", "DFA"]
 
 
-@dataclass(frozen=True)
-class Edge:
-    """A transition ``source -> target`` taken on every letter satisfying ``label``."""
+class Edge(NamedTuple):
+    """A transition ``source -> target`` taken on every letter satisfying ``label``.
+
+    A named tuple rather than a frozen dataclass: automata have up to
+    hundreds of thousands of edges, and a tuple is built several times
+    faster.
+    """
 
     source: int
     target: int

@@ -167,6 +167,8 @@ def refine(machine: SymbolicMachine) -> SymbolicMachine:
                 fresh = [b for b in sizes if b != biggest]
             waiting.extend(fresh)
             queued.update(fresh)
+    if len(members) == states:  # nothing to merge
+        return machine
     return _quotient(machine, block_of, len(members))
 
 

@@ -143,21 +143,21 @@ class Progression:
                 atoms.append(manager.true)
                 variables.append(None)
             else:
-                name, variable = self._fresh()
-                variables.append(name)
+                fresh, variable = self._fresh()
+                variables.append(fresh)
                 atoms.append((self.end | variable) if machine.accepting[state] else (~self.end & variable))
-        for state, name in enumerate(variables):
-            if name is None:
+        for state, known in enumerate(variables):
+            if known is None:
                 continue
             unfolding = manager.false
             for (target, _), guard in machine.moves[state].items():
                 unfolding = unfolding | (guard & atoms[target])
-            self._unfolding[name] = unfolding
-        name = variables[machine.initial]
-        if name is None:  # the initial state never accepts, so a sink there is the rejecting one
+            self._unfolding[known] = unfolding
+        initial = variables[machine.initial]
+        if initial is None:  # the initial state never accepts, so a sink there is the rejecting one
             result, unfolding = manager.false, manager.false
         else:
-            result, unfolding = manager.var(name), self._unfolding[name]
+            result, unfolding = manager.var(initial), self._unfolding[initial]
         if formula is not None:
             self._embedded[formula] = result
             self._unfolded[formula] = unfolding

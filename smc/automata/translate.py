@@ -32,7 +32,12 @@ merges the rest (states that are equal only semantically, such as
 
 from __future__ import annotations
 
-from smc.automata.bdd import Alphabet, releases_bdds
+import functools
+import gc
+from collections.abc import Callable
+from typing import ParamSpec, TypeVar
+
+from smc.automata.bdd import Alphabet, Function, releases_bdds
 from smc.automata.dfa import DFA
 from smc.automata.minimize import SymbolicMachine, canonical, refine, to_dfa
 from smc.automata.progression import EDGES_PER_STATE, Progression, explore
@@ -45,9 +50,35 @@ from smc.logic.transform import nnf, simplify
 
 __all__ = ["translate", "check_task", "first_step_warning", "DEFAULT_MAX_STATES", "EDGES_PER_STATE"]
 
+P = ParamSpec("P")
+R = TypeVar("R")
+
 #: Default bound on the states explored while translating. The paper's tasks
 #: need fewer than 20; ``F p1 & ... & F p10`` needs 1024.
 DEFAULT_MAX_STATES = 10_000
+
+
+def _collector_paused(function: Callable[P, R]) -> Callable[P, R]:
+    """``function`` with Python's cyclic garbage collector paused while it runs.
+
+    Translating allocates a few objects per edge (labels, edges, BDD
+    handles), none of them in reference cycles, and for automata with
+    hundreds of thousands of edges the collector's full passes over the
+    growing heap took as long as the translation itself. Cycles made
+    meanwhile are collected once it is switched back on.
+    """
+
+    @functools.wraps(function)
+    def wrapper(*args: P.args, **kwargs: P.kwargs) -> R:
+        if not gc.isenabled():
+            return function(*args, **kwargs)
+        gc.disable()
+        try:
+            return function(*args, **kwargs)
+        finally:
+            gc.enable()
+
+    return wrapper
 
 
 class _Compiler:
@@ -63,45 +94,72 @@ class _Compiler:
             temporal = [a for a in f.args if not is_propositional(a)]
             if len(temporal) > 1:
                 literals = [a for a in f.args if is_propositional(a)]
-                return self._fold(f.op, literals, temporal)
+                if literals:
+                    temporal.insert(0, fm.And(*literals) if f.op == "&" else fm.Or(*literals))
+                return self._fold(f.op == "&", temporal)
         return self._explore(self.progression.strong_next(f))
 
-    def _explore(self, initial) -> SymbolicMachine:
+    def _explore(self, initial: Function) -> SymbolicMachine:
         return refine(explore(self.progression, initial, self.max_states))
 
-    def _fold(self, op: str, literals: list[Formula], operands: list[Formula]) -> SymbolicMachine:
-        """``op`` of the operands, one at a time, minimising each partial result.
+    def _fold(self, conjunction: bool, operands: list[Formula]) -> SymbolicMachine:
+        """The conjunction (or disjunction) of the operands, built from their minimal automata.
 
-        Each operand is first translated on its own; the running product is
-        then minimised after every step, so it never grows beyond what the
-        operands seen so far need together (``G F a & G F b & ...`` stays at
-        two states, where exploring the conjunction at once meets ``2**n``).
-        Operands with a single state that is not a sink (``F a``, ``G a``,
-        ``a U b``) cannot merge anything a product of them would meet
-        except by implication, so they go into the first product together,
-        sparing the partial products of ``F p1 & ... & F pn``.
+        Each operand is translated on its own, smallest formula first, and
+        products are minimised as they are made, so a product never grows
+        beyond what its operands need together (``G F a & G F b & ...`` stays
+        at two states, where exploring the conjunction at once meets
+        ``2**n``). Products are formed like the runs of a merge sort: a new
+        automaton is merged with the one before it while that one is no
+        larger, so equal operands combine as a balanced tree (each large
+        product is made once, ``F p1 & ... & F pn`` costs about one
+        exploration of the result) and neighbours combine first (``G (p1 ->
+        F p2) & G (p2 -> F p3) & ...`` stays linear). A product that absorbs
+        everything (empty for ``&``, every trace for ``|``) ends the work
+        before the larger operands are translated at all.
         """
-        progression = self.progression
-        conjunction = op == "&"
-        parts = [(operand, self.machine(operand)) for operand in operands]
-        parts.sort(key=lambda part: part[1].live_states > 1)  # stable: singles first, in order
-        combined = progression.holds_next(fm.And(*literals) if conjunction else fm.Or(*literals))
-        joined = 0
-        machine = None
-        for position, (operand, part) in enumerate(parts):
-            atom = progression.embed(part, operand)
-            combined = combined & atom if conjunction else combined | atom
-            joined += 1
-            if joined > 1 and (part.live_states > 1 or position == len(parts) - 1):
-                machine = self._explore(~progression.end & combined)
-                if position < len(parts) - 1:
-                    combined, joined = progression.embed(machine), 1
-        assert machine is not None
-        return machine
+        stack: list[SymbolicMachine] = []
+        for operand in sorted(operands, key=lambda f: f.size):
+            part = self.machine(operand)
+            if _decides(part, conjunction):
+                return part
+            if _decides(part, not conjunction):  # the unit: true in a conjunction, false in a disjunction
+                continue
+            stack.append(part)
+            while len(stack) > 1 and stack[-2].states <= stack[-1].states:
+                merged = self._product(conjunction, stack.pop(-2), stack.pop())
+                if _decides(merged, conjunction):
+                    return merged
+                stack.append(merged)
+        while len(stack) > 1:
+            merged = self._product(conjunction, stack.pop(-2), stack.pop())
+            if _decides(merged, conjunction):
+                return merged
+            stack.append(merged)
+        if not stack:  # every operand was the unit
+            return self._explore(self.progression.strong_next(fm.TRUE if conjunction else fm.FALSE))
+        return stack[0]
+
+    def _product(self, conjunction: bool, left: SymbolicMachine, right: SymbolicMachine) -> SymbolicMachine:
+        a, b = self.progression.embed(left), self.progression.embed(right)
+        return self._explore(~self.progression.end & (a & b if conjunction else a | b))
+
+
+def _decides(machine: SymbolicMachine, conjunction: bool) -> bool:
+    """Whether ``machine`` accepts nothing (``conjunction``) or every non-empty trace (otherwise)."""
+    initial = machine.initial
+    if conjunction:
+        return machine.is_sink(initial)
+    moves = machine.moves[initial]
+    if len(moves) != 1:
+        return False
+    ((target, _), guard), = moves.items()
+    return guard == machine.alphabet.true and machine.is_accepting_sink(target)
 
 
 @releases_bdds
 @deep_recursion
+@_collector_paused
 def translate(formula: Formula, *, max_states: int = DEFAULT_MAX_STATES) -> DFA:
     """The minimal complete DFA of ``formula`` over non-empty finite traces.
 

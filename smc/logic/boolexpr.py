@@ -14,7 +14,6 @@ flatten, so machine files never show ``true & x``.
 
 from __future__ import annotations
 
-import functools
 import weakref
 from collections.abc import Iterable
 from typing import ClassVar
@@ -52,11 +51,13 @@ class BoolExpr:
 
     __slots__ = ("op", "args", "name", "is_constraint", "_hash", "__weakref__")
     #: ``(op, name, is_constraint, id of each operand)`` -> weak reference to the node.
-    #: Operand identities rather than operands make the key hash in C (an
-    #: automaton's labels are built by the hundred thousand); a live node
-    #: keeps its operands alive, and its entry goes when it does, so an id
-    #: in a key is never reused while the key is in the table.
+    #: Operand identities make the key hash in C (an automaton's labels are
+    #: built by the hundred thousand). A key whose reference is alive names
+    #: the right node: that node keeps its operands alive, so their ids are
+    #: not reused. A dead reference is a miss, and dead entries are swept
+    #: whenever the table has doubled since the last sweep.
     _table: ClassVar[dict[tuple, weakref.ref]] = {}
+    _sweep_at: ClassVar[int] = 1 << 16
 
     op: str
     _hash: int
@@ -85,7 +86,9 @@ class BoolExpr:
         setter(node, "name", name)
         setter(node, "is_constraint", is_constraint)
         setter(node, "_hash", hash((op, name, is_constraint, *[a._hash for a in args])))
-        table[key] = weakref.ref(node, functools.partial(_forget, table, key))
+        table[key] = weakref.ref(node)
+        if len(table) >= BoolExpr._sweep_at:
+            _sweep(table)
         return node
 
     def __setattr__(self, key: str, value: object) -> None:
@@ -110,10 +113,11 @@ class BoolExpr:
         return to_string(self)
 
 
-def _forget(table: dict[tuple, weakref.ref], key: tuple, reference: weakref.ref) -> None:
-    """Drop a dead node's table entry (unless the key was taken again meanwhile)."""
-    if table.get(key) is reference:
+def _sweep(table: dict[tuple, weakref.ref]) -> None:
+    """Drop the entries of dead nodes; sweep again once the table has doubled."""
+    for key in [key for key, reference in table.items() if reference() is None]:
         del table[key]
+    BoolExpr._sweep_at = max(2 * len(table), 1 << 16)
 
 
 B_TRUE = BoolExpr("true")

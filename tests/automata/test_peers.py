@@ -23,6 +23,7 @@ from smc.logic import formula as fm
 from smc.logic.formula import to_string
 from smc.logic.parser import parse_formula
 
+from .families import FAMILIES, formula
 from .peers import as_minimal_dfa, counterexample, mona_automaton, mona_missing, spot_automaton, spot_missing
 
 PAPER_TASKS = [
@@ -112,7 +113,18 @@ def _random_formulas(count: int, seed: int) -> list[str]:
     return [to_string(build(4)) for _ in range(count)]
 
 
-CORPUS = PAPER_TASKS + PATTERNS + CHAINS + NEXTS + _random_formulas(25, seed=2024)
+#: Every family of ``families.py`` at size 3, and the ones whose translation
+#: merges states by implication or builds conjunctions compositionally at
+#: size 5 as well (where a wrong merge would first show).
+FAMILY_CASES = [formula(name, 3) for name in FAMILIES] + [
+    formula(name, 5)
+    for name in (
+        "U-right", "R-right", "W-right", "M-right", "not-U-right", "not-W-left", "UR-right", "U-right-and-G",
+        "and-GF", "and-FG", "and-response", "and-G-until", "or-G-until", "and-U", "or-F", "nest-and-GF",
+    )
+]
+
+CORPUS = PAPER_TASKS + PATTERNS + CHAINS + NEXTS + _random_formulas(25, seed=2024) + FAMILY_CASES
 
 
 def _check(text: str, read_peer) -> None:

@@ -112,16 +112,15 @@ def test_quoted_proposition_names():
 
 
 def test_state_limit():
-    return
     f = parse_formula(" & ".join(f"F p{i}" for i in range(8)))
     with pytest.raises(LimitError, match="more than 100 states"):
         translate(f, max_states=100)
     assert translate(f, max_states=256).states == 256
     with pytest.raises(InputError):
         translate(f, max_states=0)
-    # 2**8 successors of the initial state alone: the edge bound (100 per state) stops it first.
+    # 2**8 successors of the second state alone: the edge bound (100 per state) stops it first.
     with pytest.raises(LimitError, match="more than 200 edges"):
-        translate(f, max_states=2)
+        translate(fm.Next(f), max_states=2)
 
 
 def test_unachievable_and_trivial_tasks():
