@@ -63,7 +63,6 @@ PEERS_OF_FAMILIES = ("ltlf2dfa", "spot")
 
 def paper_tasks() -> list[tuple[str, str]]:
     from smc.logic.formula import to_string
-
     from smc.logic.taskfile import read_task
 
     return [

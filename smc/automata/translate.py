@@ -1,33 +1,27 @@
-"""LTL on finite traces to a minimal DFA, by symbolic progression over BDDs.
+"""LTL on finite traces to a minimal DFA: compositional where it pays, progression elsewhere.
 
 The construction (see also ``man smc-compile``):
 
 1. The task is simplified and put in negation normal form, so every temporal
-   operator appears positively and has an unfolding law:
-   ``F g = g | X F g``, ``G g = g & WX G g``, ``f U g = g | (f & X(f U g))``,
-   ``f R g = g & (f | WX(f R g))``, ``f W g = g | (f & WX(f W g))``,
-   ``f M g = g & (f | X(f M g))``.
-2. Each formula of the shape ``X g`` or ``WX g`` met while unfolding is an
-   *obligation* on the rest of the trace and gets a BDD variable, ordered
-   below every proposition. A state is a BDD over obligations (what the rest
-   of the trace still has to satisfy); the initial state is the single
-   obligation ``X task``: "the first label set starts a trace satisfying the
-   task".
-3. Reading a letter: substitute every obligation of the state by the
-   unfolding of its body, in one vector composition. The result is a BDD
-   whose top part decides propositions and whose nodes just below the
-   proposition levels are the successor states; the letters leading to each
-   are collected by one top-down pass (no letter is enumerated).
-4. A state accepts when the trace may end there: strong obligations ``X g``
-   are false at the end of a trace and weak ones ``WX g`` true. The BDD
-   ``false`` is the rejecting sink; the initial state never accepts.
-5. The explicit automaton is then minimised by symbolic partition refinement
-   and numbered canonically (:mod:`smc.automata.minimize`).
+   operator appears positively and has an unfolding law.
+2. A conjunction or disjunction of temporal formulas is built from the
+   minimal automata of its operands, combined pairwise and minimised after
+   every product (:meth:`_Compiler._fold`): intermediate results then stay
+   as small as the operands need together, which exploring the whole
+   conjunction at once does not achieve (``G F a & G F b & ...`` has two
+   states, its progression ``2**n``).
+3. Any other formula is translated by progression over BDDs
+   (:mod:`smc.automata.progression`): states are BDDs over obligations,
+   reading a letter substitutes their unfoldings, and the successors and
+   their letters are read off below the proposition levels. States equal on
+   every trace the obligations' formulas allow are merged on the way,
+   using implications proved between those formulas
+   (:mod:`smc.automata.implication`).
+4. Each automaton is minimised (Hopcroft's algorithm over symbolic letter
+   sets) and the result numbered canonically (:mod:`smc.automata.minimize`).
 
-Progression builds states that are equal as Boolean functions of
-obligations, which already merges most equivalent states; minimisation
-merges the rest (states that are equal only semantically, such as
-``X F a & WX G !a`` and ``false``).
+The cost therefore follows the sizes of the minimal automata of the task and
+of its conjuncts, not the closure of its subformulas.
 """
 
 from __future__ import annotations
@@ -165,10 +159,11 @@ def translate(formula: Formula, *, max_states: int = DEFAULT_MAX_STATES) -> DFA:
 
     Args:
         formula: the task (any LTL formula; read with finite-trace semantics).
-        max_states: stop with :class:`~smc.errors.LimitError` once the
-            construction has met more states than this, or more than
-            :data:`EDGES_PER_STATE` times as many edges. States are counted
-            before minimisation, which rarely merges more than a few.
+        max_states: stop with :class:`~smc.errors.LimitError` once one
+            exploration (of the task, or of one product of its conjuncts'
+            or disjuncts' automata) has met more states than this, or more
+            than :data:`EDGES_PER_STATE` times as many edges. States are
+            counted before minimisation, which rarely merges more than a few.
 
     Returns:
         A :class:`DFA` over ``propositions(formula)`` that accepts exactly the
