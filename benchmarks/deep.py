@@ -42,7 +42,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from smc.envs import make_env, model_of  # noqa: E402
-from smc.logic.boolexpr import var  # noqa: E402
+from smc.logic.boolexpr import conj, disj, var  # noqa: E402
 from smc.pipeline import skill_machine_for_env  # noqa: E402
 from smc.runtime import execute  # noqa: E402
 from smc.skills.bundle import load_bundle  # noqa: E402
@@ -92,7 +92,7 @@ def office(steps: int) -> None:
     rows = []
     for a, b in combinations(names, 2):
         bound = max(errors[a], errors[b])
-        for _op, expression in (("|", var(a) | var(b)), ("&", var(a) & var(b))):
+        for _op, expression in (("|", disj(var(a), var(b))), ("&", conj(var(a), var(b)))):
             exact = compose(expression, q_max[..., :4], q_min[..., :4], goals)
             error = np.abs(compose(expression, l_max, l_min, goals) - exact).max()
             rows.append(error <= bound + 1e-6)
