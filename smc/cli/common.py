@@ -37,22 +37,26 @@ from smc.pipeline import CompileInput, read_compile_input, text_compile_input
 
 __all__ = [
     "DISCOUNT",
-    "SEED",
-    "STATE_LIMIT",
     "OutputDirectory",
     "OutputFile",
+    "SEED",
+    "STATE_LIMIT",
     "SmcClickError",
     "SmcCommand",
     "atomic_writer",
     "check_suffix",
     "interruptible",
+    "print_route",
     "read_input",
     "read_stdin",
     "report_error",
+    "route_cells",
+    "start_kwargs",
+    "state_name",
     "stderr",
+    "syntax_option",
     "warn",
     "write_output",
-    "syntax_option",
 ]
 
 #: Everything human-facing (progress bars, warnings, tables for people) goes to
@@ -199,6 +203,67 @@ def interruptible() -> Iterator[list[bool]]:
         yield flag
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+def start_kwargs(start: str | None) -> dict[str, Any]:
+    """``make_env`` keywords for ``--start uniform|classic|X,Y`` (none when it is not given)."""
+    if start is None:
+        return {}
+    if start in ("uniform", "classic"):
+        return {"start": start}
+    try:
+        x, y = (int(part) for part in start.split(","))
+    except ValueError:
+        raise InputError(f"--start must be 'uniform', 'classic' or X,Y, got {start!r}") from None
+    return {"start": (x, y)}
+
+
+def state_name(env: Any, state: int) -> str:
+    """A state as people read it: ``(x, y)`` in a grid (with its mode where there are several), else its index."""
+    unwrapped = env.unwrapped
+    if not hasattr(unwrapped, "cell_of"):
+        return str(state)
+    x, y = unwrapped.cell_of(state)
+    mode = unwrapped.mode_of(state) if hasattr(unwrapped, "mode_of") else 0
+    return f"({x}, {y})" + (f" mode {mode}" if mode else "")
+
+
+def route_cells(env: Any, route: Any) -> list[tuple[int, int]]:
+    """The grid cells where a route's legs move the machine, in order (empty outside smc's grids)."""
+    unwrapped = env.unwrapped
+    if not hasattr(unwrapped, "cell_of"):
+        return []
+    return [unwrapped.cell_of(leg.state) for leg in route.legs if leg.next_machine_state != leg.machine_state or leg.reward]
+
+
+def print_route(env: Any, route: Any) -> None:
+    """The ``--explain`` table of a global plan's route (:class:`smc.runtime.planner.Route`), on stderr."""
+    from rich.table import Table
+
+    console = Console(stderr=True, highlight=False)
+    if not console.is_terminal:
+        console.width = 160
+    title = (
+        f"global plan from {state_name(env, route.start)} in machine state {route.machine_state}: "
+        f"{route.steps} steps, return {route.value:.4g}, ends {route.outcome}"
+    )
+    table = Table(title=title, title_justify="left")
+    headers = ("stage", "machine state", "target", "labels there", "constraints toggled", "steps", "then", "return",
+               "on the way (re-plans)", "route")
+    for header in headers:
+        table.add_column(header, overflow="fold")
+    for number, legs in enumerate(route.stages(), start=1):
+        last = legs[-1]
+        passed = ", ".join(
+            f"{state_name(env, leg.state)}" + (f" {'/'.join(sorted(leg.labels))}" if leg.labels else "") for leg in legs[:-1]
+        )
+        toggled = sorted({name for leg in legs for name in leg.violated})
+        table.add_row(
+            str(number), str(legs[0].machine_state), state_name(env, last.state), ", ".join(sorted(last.labels)) or "-",
+            ", ".join(toggled) or "-", str(sum(leg.steps for leg in legs)), str(last.next_machine_state),
+            f"{legs[0].value:.4g}", passed or "-", "followed" if all(leg.followed for leg in legs) else "assumed",
+        )
+    console.print(table, markup=False)
 
 
 def write_output(text: str, output: str | None) -> None:

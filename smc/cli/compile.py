@@ -18,7 +18,18 @@ from rich.table import Table
 
 from smc.automata import DEFAULT_MAX_STATES
 from smc.automata.hoa import to_hoa
-from smc.cli.common import DISCOUNT, STATE_LIMIT, OutputFile, SmcCommand, read_input, syntax_option, warn, write_output
+from smc.cli.common import (
+    DISCOUNT,
+    STATE_LIMIT,
+    OutputFile,
+    SmcCommand,
+    print_route,
+    read_input,
+    start_kwargs,
+    syntax_option,
+    warn,
+    write_output,
+)
 from smc.discount import DEFAULT_GAMMA
 from smc.documents import Source, syntax_of
 from smc.errors import InputError
@@ -143,7 +154,13 @@ def print_explanation(sm: SkillMachine) -> None:
               help="JSON list of the label sets that can occur; planning ignores edges none satisfies.")
 @click.option("--env", "env_name", metavar="NAME",
               help="Plan with this env's possible labels as the alphabet, and check the task's propositions exist in it.")
-@click.option("--explain", is_flag=True, help="Print a table of what the agent achieves and avoids in each state (stderr).")
+@click.option("--explain", is_flag=True,
+              help="Print a table of what the agent achieves and avoids in each state (stderr); with --env, "
+              "also the global plan's legs from --start.")
+@click.option("--start", metavar="classic|X,Y",
+              help="With --explain and --env: where the global plan starts (default: the classic start, else the first).")
+@click.option("--bundle", "bundle_path", type=click.Path(), metavar="PATH",
+              help="With --explain and --env: the state-goal bundle to plan over (default: the env's shipped one).")
 @click.option("--repeat", is_flag=True, help="Start the task over each time it is achieved.")
 @click.option(
     "--max-states",
@@ -164,6 +181,8 @@ def command(
     alphabet_file: str | None,
     env_name: str | None,
     explain: bool,
+    start: str | None,
+    bundle_path: str | None,
     repeat: bool,
     max_states: int,
     syntax: SyntaxName | None,
@@ -180,6 +199,9 @@ def command(
         raise InputError("give --alphabet or --env, not both")
     if explain and emit != "sm":
         raise InputError("--explain describes skill machines; drop --emit or use --emit sm")
+    for flag, value in (("--start", start), ("--bundle", bundle_path)):
+        if value is not None and not (explain and env_name is not None):
+            raise InputError(f"{flag} goes with --explain and --env (it says where the global plan starts and over what)")
     given = read_input(task, formula_text, syntax)
     constraints = parse_constraints(constraints_text) if constraints_text is not None else None
     if env_name is not None:
@@ -203,4 +225,36 @@ def command(
         warn(message)
     if explain and isinstance(built, SkillMachine):
         print_explanation(built)
+        if env_name is not None:
+            _explain_global_plan(built, env_name, start, bundle_path)
     write_output(text, output)
+
+
+def _explain_global_plan(sm: SkillMachine, env_name: str, start: str | None, bundle_path: str | None) -> None:
+    """The global plan's route from the start, where the bundle has state goals (else a note saying why not)."""
+    from smc.envs import make_env, model_of
+    from smc.envs.registry import short_name_of
+    from smc.runtime.planner import plan_globally, state_goal_problem
+    from smc.skills import default_bundle, load_bundle, shipped_bundles
+
+    if bundle_path is None and short_name_of(env_name) not in shipped_bundles():
+        warn(f"no global plan: {env_name} ships no bundle; give --bundle PATH")
+        return
+    env = make_env(env_name, **start_kwargs(start))
+    try:
+        primitives = load_bundle(bundle_path or default_bundle(env_name), env)
+        problem = state_goal_problem(primitives)
+        if problem is not None:
+            warn(f"no global plan: {problem}")
+            return
+        layout = getattr(env.unwrapped, "layout", None)
+        if start is None and getattr(layout, "classic_start", None) is not None:
+            observation = env.unwrapped.state_of(layout.classic_start)  # type: ignore[attr-defined, union-attr]
+        elif start is None:
+            model = model_of(env)
+            observation = model.start_states[0] if model is not None else env.reset(seed=0)[0]
+        else:
+            observation = env.reset(seed=0)[0]
+        print_route(env, plan_globally(sm, primitives).route(int(observation)))
+    finally:
+        env.close()

@@ -28,6 +28,9 @@ from smc.cli.common import (
     SmcCommand,
     atomic_writer,
     interruptible,
+    print_route,
+    route_cells,
+    start_kwargs,
     stderr,
     syntax_option,
     warn,
@@ -78,18 +81,6 @@ def _progress() -> Progress:
     )
 
 
-def _start_kwargs(start: str | None) -> dict[str, Any]:
-    if start is None:
-        return {}
-    if start in ("uniform", "classic"):
-        return {"start": start}
-    try:
-        x, y = (int(part) for part in start.split(","))
-    except ValueError:
-        raise InputError(f"--start must be 'uniform', 'classic' or X,Y, got {start!r}") from None
-    return {"start": (x, y)}
-
-
 def _table(title: str, rows: list[tuple[str, str]]) -> Table:
     table = Table(title=title, title_justify="left", show_header=False)
     table.add_column(style="bold")
@@ -127,8 +118,12 @@ def _fmt(value: float | None, digits: int = 4) -> str:
 @click.option("--render", "render_mode", type=click.Choice(["ansi"]), help="Animate the episodes in the terminal (stderr).")
 @click.option("--delay", type=click.FloatRange(0, 10), default=0.15, show_default=True,
               help="Seconds between frames with --render.")
+@click.option("--planner", type=click.Choice(["global", "greedy"]), default=None,
+              help="global: plan over the bundle's state goals (default where it has them); greedy: the paper's "
+              "skill machine.")
+@click.option("--explain", is_flag=True, help="Print the global plan's stages from the first episode's start (stderr).")
 @click.option("--record", "record_path", type=OutputFile("svg", "png"), metavar="PATH.svg|.png",
-              help="Draw the first episode's path over the env picture.")
+              help="Draw the first episode's path over the env picture (and the global plan's targets, numbered).")
 @click.option("--learn", "learn_steps", type=click.IntRange(min=1), metavar="STEPS",
               help="Few-shot: learn a task Q-function with the skill machine in the behaviour policy (QL-SM).")
 @click.option("--compare-ql", is_flag=True, help="With --learn, also run plain Q-learning on the same budget.")
@@ -156,6 +151,8 @@ def command(
     as_json: bool,
     render_mode: str | None,
     delay: float,
+    planner: str | None,
+    explain: bool,
     record_path: str | None,
     learn_steps: int | None,
     compare_ql: bool,
@@ -171,8 +168,9 @@ def command(
     Compiles a task on the fly with the env's possible labels, executes it
     with the env's WVF bundle, and prints success, failure and timeout rates,
     mean steps and mean discounted return, and, where the env has a model,
-    the optimal return from the same starts and the ratio. With --learn,
-    continues few-shot with QL-SM and reports the learning curve.
+    the optimal return from the same starts and the ratio. Plans globally
+    over the bundle's state goals where it has them (--planner). With
+    --learn, continues few-shot with QL-SM and reports the learning curve.
     """
     from smc.envs import make_env
     from smc.runtime.run import RunOptions, run_task
@@ -187,14 +185,14 @@ def command(
         if env_name is None:
             raise InputError("give --env NAME (the task file has no '# env:' header)")
     propositions = parse_names(propositions_text, what="proposition", option="--propositions") if propositions_text else None
-    kwargs = _start_kwargs(start)
+    kwargs = start_kwargs(start)
     if render_mode is not None:
         kwargs["render_mode"] = render_mode
     options = RunOptions(
         episodes=episodes, all_starts=all_starts, seed=seed, max_steps=max_steps, gamma=gamma,
         constraints=parse_constraints(constraints_text) if constraints_text is not None else None,
         use_alphabet=not no_alphabet, repeat=repeat, record=record_path is not None,
-        learn_steps=learn_steps, compare_ql=compare_ql, eval_every=eval_every,
+        learn_steps=learn_steps, compare_ql=compare_ql, eval_every=eval_every, planner=planner,
     )
     env = make_env(env_name, labeller=labeller, propositions=propositions, **kwargs)
     try:
@@ -230,8 +228,12 @@ def command(
                     progress.stop()
         for message in report.warnings:
             warn(message)
+        if explain:
+            if report.route is None:
+                raise InputError("--explain shows the global plan, and this run used the greedy planner")
+            print_route(env, report.route)
         if record_path is not None:
-            _record(env, report.first_episode, record_path)
+            _record(env, report, record_path)
         if report.learning is not None:
             _write_learning_files(report.learning, curve_path, q_path)
     finally:
@@ -252,12 +254,12 @@ def _learned(report: RunReport) -> str:
     return "".join(f" and {r.steps:,} of {r.config.steps:,} {name} learning steps" for name, r in report.learning.items())
 
 
-def _record(env: gymnasium.Env, episode: Any, path: str) -> None:
+def _record(env: gymnasium.Env, report: RunReport, path: str) -> None:
     from smc.canvas import save_picture
     from smc.envs import draw_grid
     from smc.envs.moving_targets import MovingTargetsEnv
 
-    cells = [c for c in episode.cells if c is not None]
+    cells = [c for c in report.first_episode.cells if c is not None]
     if not cells:
         raise InputError("--record needs a grid env that reports info['cell']")
     if isinstance(env.unwrapped, MovingTargetsEnv):  # the board as the episode left it, and the path
@@ -265,7 +267,8 @@ def _record(env: gymnasium.Env, episode: Any, path: str) -> None:
 
         save_picture(board_drawing(env.unwrapped, path=cells), path)
         return
-    save_picture(draw_grid(env, agent=cells[-1], path=cells), path)
+    marks = [] if report.route is None else route_cells(env, report.route)
+    save_picture(draw_grid(env, agent=cells[-1], path=cells, marks=marks), path)
 
 
 def _write_learning_files(learning: Mapping[str, Any], curve_path: str | None, q_path: str | None) -> None:
@@ -289,6 +292,7 @@ def _print_report(report: RunReport) -> None:
     summary, sm = report.summary, report.skill_machine
     console = Console(highlight=False)
     rows = [
+        ("planner", report.planner),
         ("episodes", str(summary.episodes)),
         ("success rate", f"{summary.success_rate:.1%}"),
         ("failure rate", f"{summary.failure_rate:.1%}"),
@@ -313,6 +317,8 @@ def _print_report(report: RunReport) -> None:
         ]
     elif sm.reward_machine.repeat:
         rows.append(("mean total reward", _fmt(summary.mean_total_reward)))
+    if report.plan is not None:
+        rows.append(("episodes that re-planned on a surprise", str(summary.surprised_episodes)))
     title = f"{sm.formula if sm.formula is not None else 'task'}  on {report.env}"
     console.print(_table(title, rows), markup=False)
     if report.learning:

@@ -35,6 +35,7 @@ _HYPERPARAMETERS = {
     "episode_length": "episode_length",
     "replay": "replay",
     "seed": "seed",  # the saved generator state continues; a new seed would be silently unused
+    "goals": "goals",  # the saved learner keeps its goal axis
 }
 
 
@@ -64,6 +65,8 @@ def _default_output(env: str) -> str:
               help="Exploration steps between resets.")
 @click.option("--replay", type=click.IntRange(0, MAX_REPLAY), default=_DEFAULTS.replay, show_default=True,
               help="Past transitions replayed per step.")
+@click.option("--goals", type=click.Choice(["labels", "states"]), default="labels", show_default=True,
+              help="Goal per label set (skill machines), or per state (also the global planner of smc run).")
 @click.option("--checkpoint-every", type=click.IntRange(min=1), default=None, metavar="N",
               help="Write a partial bundle every N steps (default: a tenth of --steps, at least 10000).")
 @click.option("--learner", type=click.Choice(["table", "dqn"]), default=None,
@@ -88,6 +91,7 @@ def command(
     learning_rate: float,
     episode_length: int,
     replay: int,
+    goals: str,
     checkpoint_every: int | None,
     learner: str | None,
     device: str,
@@ -107,6 +111,7 @@ def command(
     Examples:
       smc train --env office -o office.wvf
       smc train --env office --method value-iteration -o office.wvf
+      smc train --env office --goals states --steps 10000 -o office-states.wvf
       smc train --env FrozenLake-v1 --labeller smc.envs.frozenlake:frozenlake_labeller \\
                 --learning-rate 0.1 --steps 200000
     See man smc-train(1) for the bundle format.
@@ -145,6 +150,7 @@ def command(
         learner=learner,
         device=device,
         deep_config=deep_config,
+        goals=goals,
     )
     if method == "value-iteration":
         result = train_bundle(env, target, options)

@@ -36,6 +36,8 @@ WALL = "#1f1f1f"
 SOLID = "#3b3b3b"
 LABEL = "#555555"
 AGENT = "#d62728"
+#: The numbered marks of a plan's targets.
+MARK = "#1f5fa8"
 GENERIC_COLORS = ("#e0a100", "#2f8fbf", "#8e5cc2", "#3aa37a", "#d05a5a", "#6b7a8f")
 
 
@@ -88,6 +90,7 @@ def draw_grid(
     agent: Cell | None = None,
     show_agent: bool = True,
     path: Sequence[Cell] = (),
+    marks: Sequence[Cell] = (),
 ) -> Drawing:
     """Draw a gridworld env (its current agent cell included) or a :class:`GridLayout`.
 
@@ -97,10 +100,12 @@ def draw_grid(
         agent: draw the agent here instead of where the env has it.
         show_agent: draw the agent at all.
         path: cells of a trajectory, drawn as a line under the agent.
+        marks: cells to number 1, 2, ... in a corner (a plan's targets, in order).
     """
     layout, env_agent = layout_of(target)
     return draw_layout(
-        layout, cell_size=cell_size, agent=agent if agent is not None else env_agent, show_agent=show_agent, path=path
+        layout, cell_size=cell_size, agent=agent if agent is not None else env_agent, show_agent=show_agent,
+        path=path, marks=marks,
     )
 
 
@@ -111,8 +116,9 @@ def draw_layout(
     agent: Cell | None = None,
     show_agent: bool = True,
     path: Sequence[Cell] = (),
+    marks: Sequence[Cell] = (),
 ) -> Drawing:
-    """Draw ``layout`` with the agent at ``agent`` (if given and shown) and a path under it."""
+    """Draw ``layout`` with the agent at ``agent`` (if given and shown), a path under it and numbered marks."""
     if cell_size < 24:
         raise InputError(f"cell_size must be at least 24 pixels, got {cell_size}")
     margin = cell_size // 4
@@ -169,6 +175,12 @@ def draw_layout(
                 tuple(centre(c) for c in path), fill=None, outline="#e8836f", width=max(2, cell_size / 14), closed=False
             )
         )
+    badge = cell_size * 0.17
+    for number, cell in enumerate(marks, start=1):
+        x0, y0 = corner(cell[0], cell[1] + 1)
+        cx, cy = x0 + cell_size - badge * 1.1, y0 + badge * 1.1
+        shapes.append(Ellipse((cx - badge, cy - badge, cx + badge, cy + badge), fill=MARK, outline="#ffffff", width=1))
+        shapes.append(Text((cx, cy), str(number), "#ffffff", badge * 1.2))
     if show_agent and agent is not None:
         cx, cy = centre(agent)
         r = cell_size * 0.2

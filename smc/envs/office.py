@@ -135,7 +135,7 @@ class OfficeEnv(GridEnv):
     * ``smc/Office-v0`` (short name ``office``)
     """
 
-    suggested_constraints: tuple[str, ...] = ("decoration",)
+    suggested_constraints = ("decoration",)
 
     def __init__(self, *, start: Start = "uniform", render_mode: str | None = None) -> None:
         super().__init__(OFFICE_LAYOUT, start=start, render_mode=render_mode)
@@ -177,11 +177,7 @@ class OfficeSinkEnv(OfficeEnv):
 
     ## Propositions
 
-    As :class:`OfficeEnv`; the sink still carries ``coffee``. The suggested
-    constraints are ``decoration`` and ``office``: the robustness task
-    ``F office & (!office U coffee)`` fails on any route to a coffee that
-    crosses the office, and a constraint is what lets the global planner
-    see such routes (docs/THEORY.md section 10).
+    As :class:`OfficeEnv`; the sink still carries ``coffee``.
 
     ## Arguments
 
@@ -192,8 +188,6 @@ class OfficeSinkEnv(OfficeEnv):
 
     * ``smc/OfficeSink-v0`` (short name ``office-sink``)
     """
-
-    suggested_constraints = ("decoration", "office")
 
     def __init__(self, *, sink: Cell = (8, 2), start: Start = "uniform", render_mode: str | None = None) -> None:
         sink = (int(sink[0]), int(sink[1]))

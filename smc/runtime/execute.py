@@ -48,7 +48,7 @@ from smc.envs.solve import RewardMachineLike
 from smc.errors import InputError
 from smc.limits import MAX_SEED, check_range
 from smc.logic.boolexpr import BoolExpr, variables
-from smc.runtime.planner import PlannedEpisode, plan_globally, planner_for
+from smc.runtime.planner import GlobalPlan, PlannedEpisode, plan_globally, planner_for
 from smc.skills.compose import NEGATIONS, compose, compose_fast, skill_values
 from smc.skills.goals import ConstraintSpace
 from smc.skills.protocol import SkillPrimitives, TabularSkillPrimitives, tabular
@@ -327,6 +327,7 @@ def execute(
     record: bool = False,
     composition: str | None = None,
     planner: str | None = "greedy",
+    plan: GlobalPlan | None = None,
     on_episode: Callable[[Episode], None] | None = None,
 ) -> list[Episode]:
     """Run ``skill_machine`` zero-shot in ``env`` for ``episodes`` episodes.
@@ -348,6 +349,8 @@ def execute(
         planner: ``"greedy"`` (the skill machine, the default), ``"global"``
             (:mod:`smc.runtime.planner`; needs state goals), or ``None``:
             global where the primitives allow it, else greedy.
+        plan: with the global planner, the plan of ``skill_machine`` over
+            ``primitives`` already made (by :func:`~smc.runtime.planner.plan_globally`).
         on_episode: called with each episode as it ends (progress bars).
 
     Raises:
@@ -375,7 +378,7 @@ def execute(
     results = []
     for episode in episodes_of(
         skill_machine, primitives, env, episodes=episodes, seed=seed, max_steps=max_steps,
-        start_states=start_states, record=record, composition=composition, planner=planner,
+        start_states=start_states, record=record, composition=composition, planner=planner, plan=plan,
     ):
         results.append(episode)
         if on_episode is not None:
@@ -395,6 +398,7 @@ def episodes_of(
     record: bool = False,
     composition: str | None = None,
     planner: str | None = "greedy",
+    plan: GlobalPlan | None = None,
     should_stop: Callable[[], bool] | None = None,
 ) -> Iterator[Episode]:
     """The episodes of :func:`execute`, one at a time, so a caller can count a trillion of them in bounded memory.
@@ -426,7 +430,10 @@ def episodes_of(
     planned = None
     if chosen == "global":
         assert isinstance(primitives, TabularSkillPrimitives)
-        planned = PlannedEpisode(plan_globally(skill_machine, primitives), primitives, policy.action)
+        made = plan if plan is not None else plan_globally(skill_machine, primitives)
+        planned = PlannedEpisode(made, primitives, policy.action)
+    elif plan is not None:
+        raise InputError("a plan was given for the greedy planner; give planner='global'")
     return _run_episodes(skill_machine, policy, planned, chosen, env, episodes, seed, cap, start_states, record,
                          should_stop)
 
@@ -483,7 +490,7 @@ def _run_episodes(
             if stop():
                 return
             if record and planned is not None:
-                trace_targets.append(None if planned.target is None else planned.target.state)
+                trace_targets.append(None if planned.leg is None else planned.leg.target)
             action = act(u, observation, violated)
             observation, _, terminated, truncated, info = env.step(action)
             steps += 1

@@ -6,44 +6,55 @@ goals the same world value functions say how well, and how soon, the agent
 can reach one particular state ``x'`` with a given violated set ``c'``:
 from ``s``, ``D(s, (x', c')) = max_a Q_MAX(s, {}, (x', c'), a)`` is
 ``gamma ** d`` for a ``d``-step route in a deterministic env. This module
-plans over the small abstract graph whose nodes are (goal state, machine
-state) pairs, using only those values and the reward machine, never the
-env's transition model:
+plans over the small graph whose nodes are (goal state, machine state)
+pairs, using only those values and the reward machine, never the env's
+transition model:
 
-* a *leg* from ``(s, u)`` to goal ``h = (x', c')`` takes the agent to ``x'``,
-  where the machine reads ``L(x')`` and moves to ``u' = delta(u, L(x'))``
-  with reward ``r``; it is worth ``D / gamma * r + D * V(x', u')``;
-* ``V(x, u)``, the best sum over sequences of legs, is the fixed point of
+* a *leg* from ``(s, u)`` toward goal ``h = (x', c')`` ends in some state
+  ``e``, where the machine reads ``L(e)`` and moves to ``u' = delta(u, L(e))``
+  with reward ``r``; after ``d`` steps it is worth ``gamma ** (d - 1) * r +
+  gamma ** d * V(e, u')``;
+* ``V(e, u)``, the best sum over sequences of legs, is the fixed point of
   value iteration over those nodes (:func:`plan_globally`).
 
-What a leg assumes about the states *between* ``s`` and ``x'``: the machine
-must stay in ``u`` while the agent crosses them. The violated set says what
-the route did with each constraint ``p`` of the bundle: a constraint not in
-``c'`` kept its truth value the whole way; one in ``c'`` but true at neither
-end was crossed. A leg is allowed only if every middle label set consistent
-with that (and shown by some goal state) can keep the machine in ``u``, so
-with constraints covering the task's relevant propositions, routes through a
-decoration or an office the task forbids are never planned. Propositions
-the bundle has no constraint for, and re-entering a proposition already
-toggled at the leg's ends, are *blind*: the plan assumes the route does not
-cross them. :attr:`GlobalPlan.blind_spots` names the blind propositions
-whose crossing would set the task back (the machine moves to a state from
-which its best discounted return is lower), so callers can warn; one-step
-legs have no middle and are always allowed.
+Where the leg ends, and what the machine reads on the way, the values tell
+in one of two ways.
+
+*Followed routes.* In a deterministic env an exact table also says where
+each action leads: terminating right after action ``a`` in ``s`` is worth
+``gamma`` (or 1, entering a state that ends the episode) exactly at the goal
+of the state it enters (thesis section 5.1.4). The planner follows the
+goal-conditioned greedy action ``argmax_a Q_MAX(., {}, h, a)`` from every
+state toward every goal through those successors, as the executor will,
+until the labels first change or the target is reached: that state is
+``e``, and every state before it shows ``L(s)``, so the machine's moves on
+the way are known exactly (a leg whose first steps would already move the
+machine is cut to its first step). Nothing is assumed: in a deterministic
+env the executed return is the product-MDP optimum (the tests check it
+against :func:`smc.envs.solve`).
+
+*Assumed routes.* Where a successor is not known that way (a stochastic env;
+a table learned only part way) a leg ends at ``x'``, and what lies between
+is read from the violated set: a constraint not in ``c'`` kept its truth
+value the whole way; one in ``c'`` but true at neither end was crossed. Such
+a leg of two or more steps is allowed only if every middle label set
+consistent with that (and shown by some goal state) has a completion that
+keeps the machine in ``u``. Propositions the bundle has no constraint for,
+label sets with the same constraint bits, and a constraint re-entered after
+being toggled at a leg's end are *blind*: :attr:`GlobalPlan.blind_spots`
+names those whose crossing would set the task back, so callers can warn.
 
 Executing a plan (:class:`PlannedEpisode`, used by
 :func:`smc.runtime.execute.execute` with ``planner="global"``) follows the
-chosen leg's target with the goal-conditioned greedy action
-``argmax_a Q_MAX(s, c, h, a)`` and re-plans from the true machine state after
-every label change and on reaching the target, so a surprise (a label
-crossed on the way, a stochastic slip into another state) is recovered from.
-In a deterministic env where every route between the places that move the
-machine is visible to the violated sets, the plan is the product-MDP
-optimum (the tests check it against :func:`smc.envs.solve`).
+chosen leg's target with the goal-conditioned greedy action and re-plans from
+the true machine state after every label change, machine move and arrival,
+so a surprise (a label crossed on the way, a stochastic slip into another
+state) is recovered from, and counted.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -62,6 +73,7 @@ __all__ = [
     "Leg",
     "PlannedEpisode",
     "Route",
+    "blind_spot_warnings",
     "plan_globally",
     "planner_for",
     "state_goal_problem",
@@ -70,31 +82,36 @@ __all__ = [
 #: The planners ``smc run --planner`` offers: the paper's skill machine and this module's.
 PLANNERS = ("global", "greedy")
 
-#: Relative slack when telling a one-step leg (``D = gamma``) or a zero-step one (``D = 1``) apart.
+#: Relative slack when telling a one-step value (``gamma``) or a zero-step one (1) apart.
 _ONE_STEP_SLACK = 1e-6
-#: Value iteration over the abstract graph stops when no value moves by more.
+#: Value iteration over the plan's nodes stops when no value moves by more.
 _TOLERANCE = 1e-12
 
 
 @dataclass(frozen=True)
 class Leg:
-    """One planned stretch: reach a goal state, where the machine reads its labels.
+    """One planned stretch: head for a goal state until the labels change there or on the way.
 
     Attributes:
         machine_state: the machine state ``u`` during the leg.
-        goal: index of the target goal ``(x', c')`` in the primitives' goal list.
-        state: the target state ``x'`` (an observation index).
-        labels: ``L(x')``, what the machine reads on arrival.
-        violated: ``c'``, the constraints the route toggles on the way.
-        next_machine_state: ``delta(u, L(x'))``.
+        goal: index of the goal ``(x', c')`` headed for, in the primitives' goal list.
+        target: ``x'``, the state headed for (an observation index).
+        state: where the leg ends: the target, or the first state on the
+            way whose labels differ (then the plan re-plans there).
+        labels: the labels there, what the machine reads on arrival.
+        violated: the constraints the route toggles.
+        next_machine_state: the machine state after reading ``labels``.
         reward: the machine's reward on arrival.
-        steps: the route's length as the values tell it (``log D / log gamma``,
-            rounded; exact in deterministic envs).
+        steps: the leg's length (for an assumed route, ``log D / log gamma``
+            rounded).
         value: the discounted return the plan expects from the leg's start.
+        followed: True when the route was followed through the values (its
+            middle is known), False when it is assumed from the violated set.
     """
 
     machine_state: int
     goal: int
+    target: int
     state: int
     labels: frozenset[str]
     violated: frozenset[str]
@@ -102,10 +119,12 @@ class Leg:
     reward: float
     steps: int
     value: float
+    followed: bool
 
     def to_json(self) -> dict[str, Any]:
         return {
             "machine_state": self.machine_state,
+            "target": self.target,
             "state": self.state,
             "labels": sorted(self.labels),
             "violated": sorted(self.violated),
@@ -113,6 +132,7 @@ class Leg:
             "reward": self.reward,
             "steps": self.steps,
             "value": self.value,
+            "followed": self.followed,
         }
 
 
@@ -140,6 +160,24 @@ class Route:
         """The planned number of env steps (the sum over legs)."""
         return sum(leg.steps for leg in self.legs)
 
+    def stages(self) -> tuple[tuple[Leg, ...], ...]:
+        """The legs grouped by where the machine moves: each group ends with the leg it moves (or pays) on.
+
+        The legs before it end where the labels change on the way (leaving or
+        crossing a labelled state), where the executor re-plans, and the
+        machine stays; a last group that never moves the machine is kept too.
+        """
+        groups: list[tuple[Leg, ...]] = []
+        current: list[Leg] = []
+        for leg in self.legs:
+            current.append(leg)
+            if leg.next_machine_state != leg.machine_state or leg.reward:
+                groups.append(tuple(current))
+                current = []
+        if current:
+            groups.append(tuple(current))
+        return tuple(groups)
+
     def to_json(self) -> dict[str, Any]:
         return {
             "start": self.start,
@@ -153,7 +191,7 @@ class Route:
 
 @dataclass(frozen=True)
 class BlindSpot:
-    """Something on a route the plan cannot see, that would set the task back.
+    """Something an assumed route may cross that the plan cannot see, and that would set the task back.
 
     Attributes:
         proposition: the proposition.
@@ -161,7 +199,7 @@ class BlindSpot:
             False when it is crossing one that lacks it (the plan assumed
             a state showing it, such as a ``p U q`` task's ``p``).
         machine_state: the machine state where it matters.
-        moves_to: the machine state the crossing would move to.
+        moves_to: the machine state a crossing would move to.
         fails: whether that state is a rejecting terminal (the task fails).
         constraint: whether the proposition is one of the bundle's
             constraints (then only re-entering it on a leg that starts or
@@ -188,29 +226,64 @@ class BlindSpot:
 
 
 @dataclass(frozen=True, eq=False)
-class _Tables:
-    """The arrays a plan is computed from and chooses legs with (private, read-only)."""
+class _Routes:
+    """Where a leg from each state toward each goal goes: ``(S, H)`` arrays (private, read-only)."""
 
-    discount: np.ndarray  # (S, H) machine-discount of the leg from s to goal h, 0 where impossible
-    one_step: np.ndarray  # (S, H) bool: a one-step leg (no middle states)
-    goal_state: np.ndarray  # (H,) observation of each goal
-    goal_position: np.ndarray  # (H,) index of each goal's state in the goal-state list
-    goal_violated: np.ndarray  # (H,) violated index of each goal
-    goal_bits: np.ndarray  # (H,) constraint bits of each goal's labels
-    state_bits: np.ndarray  # (S,) constraint bits of each state (-1 where unknown)
-    next_machine: np.ndarray  # (U, H) delta(u, L(x_h))
-    reward: np.ndarray  # (U, H)
-    middle_ok: np.ndarray  # (U, K, K, K) bool: [u, start bits, c', end bits]
+    followed: np.ndarray  # bool: the route was followed through the values
+    reachable: np.ndarray  # bool: the leg ends somewhere (followed), or its target is reachable (assumed)
+    end: np.ndarray  # int: where a followed leg ends (the target for an assumed one)
+    first: np.ndarray  # int: the state a followed leg enters first
+    discount: np.ndarray  # float: the task's discount over the leg's length (assumed: from D)
+    steps: np.ndarray  # int: the leg's length
+    one_step: np.ndarray  # bool: an assumed leg of one step (no middle)
+
+
+@dataclass(frozen=True, eq=False)
+class _Machine:
+    """The reward machine on the label sets the bundle knows (private, read-only)."""
+
+    next_state: np.ndarray  # (U, letters) int
+    reward: np.ndarray  # (U, letters) float
     terminal: np.ndarray  # (U,) bool
-    gamma: float
-    labels: tuple[frozenset[str], ...]  # (H,) labels of each goal
-    violated: tuple[frozenset[str], ...]  # (H,)
-    steps: np.ndarray  # (S, H) int: estimated leg lengths
+    letter_of: np.ndarray  # (S,) int: each state's label set (-1: unknown to the bundle)
+    keeps: np.ndarray  # (U, S) bool: reading the state's labels again keeps the machine in u, unpaid
+    middle_ok: np.ndarray  # (U, K, K, K) bool: an assumed middle [u, start bits, c', end bits] keeps u
+
+
+@dataclass(frozen=True, eq=False)
+class _Goals:
+    """The bundle's goals and the labels of its states (private, read-only)."""
+
+    state: np.ndarray  # (H,) int: each goal's state
+    violated: np.ndarray  # (H,) int: each goal's violated index
+    bits: np.ndarray  # (H,) int: the constraint bits of each goal's labels
+    state_bits: np.ndarray  # (S,) int: the constraint bits of each state's labels (-1: unknown)
+    state_labels: tuple[frozenset[str] | None, ...]  # (S,) each state's labels (None: unknown)
+    position: np.ndarray  # (S,) int: each state's index among the goal states (-1: not one)
+
+
+@dataclass(frozen=True, eq=False)
+class _Options:
+    """Every leg from some rows in one machine state, ``(rows, H)`` arrays (private).
+
+    A leg's value is ``gain + weight * values.ravel()[later]``: the reward on
+    arrival, discounted (``-inf`` where the leg is not allowed), plus the
+    discounted value of where it leads (weight 0 where the machine ends).
+    """
+
+    end: np.ndarray
+    steps: np.ndarray
+    next_state: np.ndarray
+    reward: np.ndarray
+    followed: np.ndarray
+    gain: np.ndarray
+    weight: np.ndarray
+    later: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
 class GlobalPlan:
-    """The solved abstract graph of one task over one bundle.
+    """The solved plan of one task over one bundle.
 
     Attributes:
         gamma: the task's discount.
@@ -222,8 +295,12 @@ class GlobalPlan:
             plan expects after arriving at each goal state in each machine
             state (0 in terminal machine states).
         sweeps: value-iteration sweeps until convergence.
-        blind_spots: propositions whose crossing the plan cannot see and
-            that would set the task back (see the module docstring).
+        followed: the fraction of legs (from every state toward every
+            reachable goal) whose routes were followed through the values;
+            1.0 for an exact bundle of a deterministic env.
+        blind_spots: what assumed routes may cross unseen that would set the
+            task back (see the module docstring); empty when every route is
+            followed.
     """
 
     gamma: float
@@ -233,94 +310,160 @@ class GlobalPlan:
     goal_states: tuple[int, ...]
     values: np.ndarray
     sweeps: int
+    followed: float
     blind_spots: tuple[BlindSpot, ...]
-    _tables: _Tables = field(repr=False)
+    _routes: _Routes = field(repr=False)
+    _machine: _Machine = field(repr=False)
+    _goals: _Goals = field(repr=False)
 
-    def _scores(self, observation: int, machine_state: int, bits: int) -> np.ndarray:
-        t = self._tables
-        following = t.next_machine[machine_state]
-        later = np.where(t.terminal[following], 0.0, self.values[t.goal_position, following])
-        discount = t.discount[observation]
-        allowed = (t.one_step[observation] | t.middle_ok[machine_state, bits, t.goal_violated, t.goal_bits]) & (
-            discount > 0.0
+    def _options(self, rows: np.ndarray, machine_state: int) -> _Options:
+        """Every leg from the states ``rows`` in ``machine_state``, as ``(len(rows), H)`` arrays."""
+        routes, machine, goals = self._routes, self._machine, self._goals
+        followed = routes.followed[rows]
+        keeps = machine.keeps[machine_state, rows][:, None]
+        cut = followed & ~keeps  # the first step already moves the machine: the leg is that step
+        end = np.where(cut, routes.first[rows], routes.end[rows])
+        discount = np.where(cut, self.gamma, routes.discount[rows])
+        steps = np.where(cut, 1, routes.steps[rows])
+        bits = np.maximum(goals.state_bits[rows], 0)
+        assumed_ok = routes.one_step[rows] | machine.middle_ok[machine_state][
+            bits[:, None], goals.violated[None, :], goals.bits[None, :]
+        ]
+        allowed = routes.reachable[rows] & (followed | assumed_ok) & (discount > 0.0)
+        allowed &= (machine.letter_of[rows] >= 0)[:, None]
+        letter = machine.letter_of[end]
+        next_state = machine.next_state[machine_state, letter]
+        reward = machine.reward[machine_state, letter]
+        goes_on = allowed & ~machine.terminal[next_state]
+        return _Options(
+            end=end, steps=steps, next_state=next_state, reward=reward, followed=followed,
+            gain=np.where(allowed, discount * reward / self.gamma, -np.inf),
+            weight=np.where(goes_on, discount, 0.0),
+            later=np.maximum(goals.position[end], 0) * machine.terminal.shape[0] + next_state,
         )
-        scores = discount * (t.reward[machine_state] / self.gamma + later)
-        return np.where(allowed, scores, -np.inf)
 
-    def _bits(self, observation: int, labels: Iterable[str] | None) -> int:
-        """The constraint bits of the labels at ``observation`` (given, or the bundle's)."""
-        if labels is not None:
-            return ConstraintSpace(self.constraints).bits(labels)
-        bits = int(self._tables.state_bits[observation])
-        if bits < 0:
-            raise InputError(f"the labels of state {observation} are unknown to the bundle; pass them")
-        return bits
+    def _scores(self, options: _Options, machine_state: int) -> np.ndarray:
+        """Each option's value with the plan's current values: ``-inf`` where the leg is not allowed."""
+        return options.gain + options.weight * self.values.ravel()[options.later]
 
-    def leg(self, observation: int, machine_state: int, labels: Iterable[str] | None = None) -> Leg | None:
+    def _choose(self, rows: np.ndarray, machine_state: int) -> tuple[np.ndarray, np.ndarray, _Options]:
+        """The best goal to head for from each of ``rows``, its score, and the options it was chosen from.
+
+        Among equally good legs the choice prefers one the machine moves on
+        (a waypoint on a shortest route is worth as much but explains
+        nothing), then the longest (fewer re-plans), then the lowest goal
+        index; a score of 0 or less means no leg is worth taking.
+        """
+        options = self._options(rows, machine_state)
+        scores = self._scores(options, machine_state)
+        best = scores.max(axis=1, keepdims=True)
+        ties = scores >= best * (1.0 - 1e-9)
+        moving = (options.next_state != machine_state) | (options.reward != 0.0)
+        preferred = np.where((ties & moving).any(axis=1, keepdims=True), ties & moving, ties)
+        chosen = np.where(preferred, options.steps, -1).argmax(axis=1)
+        return chosen, scores[np.arange(len(rows)), chosen], options
+
+    def leg(self, observation: int, machine_state: int) -> Leg | None:
         """The best leg from ``observation`` in ``machine_state``, or None when none is worth taking.
 
         Args:
-            observation: where the agent is (any state, not only a goal state).
+            observation: where the agent is (any state the bundle knows the labels of).
             machine_state: the true machine state.
-            labels: the labels the agent sees there (default: the bundle's
-                labels of that state).
         """
-        t = self._tables
-        if t.terminal[machine_state]:
+        if self._machine.terminal[machine_state] or not 0 <= observation < len(self._goals.position):
             return None
-        scores = self._scores(int(observation), machine_state, self._bits(int(observation), labels))
-        best = int(np.argmax(scores))
-        if not scores[best] > 0.0:
+        here = int(observation)
+        chosen, scores, options = self._choose(np.array([here]), machine_state)
+        best, score = int(chosen[0]), float(scores[0])
+        if not score > 0.0:
             return None
-        # Among equally good legs prefer one the machine moves on: a waypoint
-        # on a shortest route is worth as much but explains nothing.
-        ties = np.flatnonzero(scores >= scores[best] * (1.0 - 1e-9))
-        moving = ties[(t.next_machine[machine_state, ties] != machine_state) | (t.reward[machine_state, ties] != 0.0)]
-        best = int(moving[0]) if moving.size else best
+        goals = self._goals
+        end = int(options.end[0, best])
+        followed = bool(options.followed[0, best])
+        toggled = goals.state_bits[here] ^ goals.state_bits[end] if followed else goals.violated[best]
         return Leg(
             machine_state=machine_state,
             goal=best,
-            state=int(t.goal_state[best]),
-            labels=t.labels[best],
-            violated=t.violated[best],
-            next_machine_state=int(t.next_machine[machine_state, best]),
-            reward=float(t.reward[machine_state, best]),
-            steps=int(t.steps[int(observation), best]),
-            value=float(scores[best]),
+            target=int(goals.state[best]),
+            state=end,
+            labels=goals.state_labels[end] or frozenset(),
+            violated=ConstraintSpace(self.constraints).subset(int(toggled)),
+            next_machine_state=int(options.next_state[0, best]),
+            reward=float(options.reward[0, best]),
+            steps=int(options.steps[0, best]),
+            value=score,
+            followed=followed,
         )
 
-    def value(self, observation: int, machine_state: int, labels: Iterable[str] | None = None) -> float:
+    def action_table(self, q_max: np.ndarray) -> np.ndarray:
+        """The plan as a policy of ``(machine state, state)``: int ``(U, S)``, -1 where no leg is worth taking.
+
+        Each entry is the goal-conditioned greedy action toward the leg
+        :meth:`leg` would choose there, so acting on the table re-plans at
+        every step (the executor re-plans only when the labels change; with
+        exact values in a deterministic env both reach the same return).
+        States whose labels the bundle does not know get -1. ``q_max`` is
+        the primitives' ``Q_MAX`` table the plan was made from.
+        """
+        machine = self._machine
+        n_states, n_actions = q_max.shape[0], q_max.shape[3] - 1
+        table = np.full((machine.terminal.shape[0], n_states), -1, dtype=np.int64)
+        known = np.flatnonzero(machine.letter_of >= 0)
+        for u in np.flatnonzero(~machine.terminal):
+            chosen, scores, _ = self._choose(known, int(u))
+            actions = q_max[known, 0, chosen, :n_actions].argmax(axis=-1)
+            table[u, known] = np.where(scores > 0.0, actions, -1)
+        table.setflags(write=False)
+        return table
+
+    def value(self, observation: int, machine_state: int) -> float:
         """The return the plan expects from ``observation`` in ``machine_state`` (0 if no leg is worth taking)."""
-        found = self.leg(observation, machine_state, labels)
+        found = self.leg(observation, machine_state)
         return 0.0 if found is None else found.value
 
-    def route(self, start: int, machine_state: int | None = None, labels: Iterable[str] | None = None) -> Route:
+    def route(self, start: int, machine_state: int | None = None) -> Route:
         """The legs the plan takes from ``start`` when nothing surprises it.
 
         Args:
             start: the start observation.
             machine_state: the machine state there (default: the machine's
                 initial state).
-            labels: the labels at ``start`` (default: the bundle's).
         """
         u = self.initial if machine_state is None else machine_state
         legs: list[Leg] = []
-        here, shown = int(start), labels
-        first = self.leg(here, u, shown)
-        value = 0.0 if first is None else first.value
+        here = int(start)
+        first = self.leg(here, u)
         outcome = "none"
-        limit = len(self.goal_states) * self._tables.next_machine.shape[0] + 1
-        while len(legs) < limit:
-            step = self.leg(here, u, shown) if legs else first
-            if step is None:
-                break
-            legs.append(step)
-            here, u, shown = step.state, step.next_machine_state, None
-            if self._tables.terminal[u]:
+        limit = len(self._goals.position) * self._machine.terminal.shape[0] + 1
+        following = first
+        while following is not None and len(legs) < limit:
+            legs.append(following)
+            here, u = following.state, following.next_machine_state
+            if self._machine.terminal[u]:
                 outcome = "accept" if u in self.accepting_states else "reject"
                 break
+            following = self.leg(here, u)
         return Route(start=int(start), machine_state=self.initial if machine_state is None else machine_state,
-                     legs=tuple(legs), value=value, outcome=outcome)
+                     legs=tuple(legs), value=0.0 if first is None else first.value, outcome=outcome)
+
+
+def blind_spot_warnings(plan: GlobalPlan) -> tuple[str, ...]:
+    """One warning per proposition the plan is blind to, naming the machine states and the fix."""
+    by_name: dict[str, list[BlindSpot]] = {}
+    for spot in plan.blind_spots:
+        by_name.setdefault(spot.proposition, []).append(spot)
+    lines = []
+    for name, spots in by_name.items():
+        first = spots[0]
+        more = f" (and in machine states {', '.join(str(s.machine_state) for s in spots[1:])})" if spots[1:] else ""
+        fix = (
+            f"; a bundle with {name} among its constraints sees it (smc train --constraints "
+            f"{','.join([*plan.constraints, name])} --goals states)"
+            if not first.constraint
+            else ""
+        )
+        lines.append(f"the global plan may cross what it cannot see: {first.describe()}{more}{fix}")
+    return tuple(lines)
 
 
 def state_goal_problem(primitives: SkillPrimitives, purpose: str = "the global planner") -> str | None:
@@ -337,8 +480,13 @@ def state_goal_problem(primitives: SkillPrimitives, purpose: str = "the global p
     return None
 
 
-def planner_for(primitives: SkillPrimitives, requested: str | None) -> str:
+def planner_for(primitives: SkillPrimitives, requested: str | None, *, bundle: str | None = None) -> str:
     """The planner to run: ``requested``, or by default ``"global"`` where the bundle allows it, else ``"greedy"``.
+
+    Args:
+        primitives: what the planner would plan over.
+        requested: ``"global"``, ``"greedy"`` or None.
+        bundle: where the primitives came from, named in the error.
 
     Raises:
         InputError: an unknown planner, or ``"global"`` over primitives
@@ -349,9 +497,11 @@ def planner_for(primitives: SkillPrimitives, requested: str | None) -> str:
     if requested not in PLANNERS:
         raise InputError(f"planner must be one of {', '.join(PLANNERS)}, got {requested!r}")
     if requested == "global":
-        problem = state_goal_problem(primitives)
+        problem = state_goal_problem(primitives, "--planner global")
         if problem is not None:
-            raise InputError(problem, hint="train one with smc train --goals states, or use --planner greedy")
+            raise InputError(
+                f"{problem} (train one with smc train --goals states, or use --planner greedy)", file=bundle or None
+            )
     return requested
 
 
@@ -382,6 +532,115 @@ def _machine_values(
     return values
 
 
+def _assumed_lengths(raw: np.ndarray, bundle_gamma: float) -> tuple[np.ndarray, np.ndarray]:
+    """Leg lengths from the values (``log D / log gamma``; whole numbers snapped) and where a leg is possible."""
+    possible = (raw > 0.0) & (raw <= bundle_gamma * (1.0 + _ONE_STEP_SLACK))  # one step or more, reachable
+    lengths = np.log(np.where(possible, raw, 1.0)) / np.log(bundle_gamma)
+    # float32 tables hold gamma ** d to about 1e-7: snap whole step counts, so
+    # equally long routes tie exactly (stochastic values stay as they are).
+    whole = np.rint(lengths)
+    return np.where(np.abs(lengths - whole) < 1e-4, whole, lengths), possible
+
+
+def _follow_routes(
+    q_max: np.ndarray, n_actions: int, bundle_gamma: float, task_gamma: float, goals: _Goals, letter_of: np.ndarray,
+    n_violated: int,
+) -> _Routes:
+    """Every leg's route, followed through the values where they say where each action leads (module docstring)."""
+    n_states, n_goals = q_max.shape[0], q_max.shape[2]
+    rows = q_max[:, 0]
+    # A max over the env actions as a reduction over columns: a last-axis max
+    # of the strided (S, H, A) view is forty times slower.
+    raw = np.maximum.reduce([rows[:, :, a] for a in range(n_actions)]).astype(np.float64)  # (S, H)
+    lengths, possible = _assumed_lengths(raw, bundle_gamma)
+    one_step = possible & (raw >= bundle_gamma * (1.0 - _ONE_STEP_SLACK))
+    # Where each action leads: the goal worth gamma (or 1, entering a state
+    # that ends the episode) when terminating right after it.
+    successor = np.stack([rows[:, :, a].argmax(axis=1) for a in range(n_actions)], axis=1)  # (S, A) goal
+    known = np.take_along_axis(rows[:, :, :n_actions], successor[:, None, :], axis=1)[:, 0, :] >= bundle_gamma * (
+        1.0 - _ONE_STEP_SLACK
+    )
+    successor = goals.state[successor]
+    # A state that ends the episode: every action stays and terminates at once, worth 1 at its own goal.
+    absorbing = np.zeros(n_states, dtype=bool)
+    seen = np.flatnonzero(goals.position >= 0)
+    own = goals.position[seen] * n_violated
+    absorbing[seen] = rows[seen, own, :n_actions].max(axis=1) > bundle_gamma * (1.0 + _ONE_STEP_SLACK)
+
+    # One step toward every goal from every state, then pointer doubling:
+    # a route from s toward h goes on as the route from its next state toward
+    # h does, so log2(S) rounds of "jump to where that route stops" suffice.
+    columns = np.arange(n_goals)[None, :]
+    greedy = np.ascontiguousarray(rows[:, :, :n_actions]).argmax(axis=-1)  # (S, H): the executor's action
+    here = np.arange(n_states)[:, None]
+    first = successor[here, greedy]
+    lost = ~known[here, greedy]  # the values do not say where this action leads
+    done = lost | (letter_of[first] != letter_of[here]) | (first == goals.state[None, :]) | absorbing[first]
+    to, length = first.copy(), np.ones((n_states, n_goals), dtype=np.int64)
+    for _ in range(int(np.ceil(np.log2(max(n_states, 2)))) + 1):
+        if done.all():
+            break
+        later = ~done
+        jump = to[later]
+        cols = np.broadcast_to(columns, to.shape)[later]
+        length[later] += length[jump, cols]
+        lost[later] = lost[jump, cols]
+        done_next = done[jump, cols]
+        to[later] = to[jump, cols]
+        done[later] = done_next
+    # A route that never changes its labels nor arrives goes round in circles: no leg.
+    reachable = possible & done & (letter_of >= 0)[:, None]
+    followed = done & ~lost
+    end = np.where(followed, to, goals.state[None, :])
+    steps = np.where(followed, length, np.where(possible, np.rint(lengths), 0)).astype(np.int64)
+    reachable &= ~absorbing[:, None]
+    discount = np.where(followed, task_gamma ** steps.astype(np.float64), task_gamma**lengths)
+    routes = _Routes(
+        followed=followed, reachable=reachable, end=end, first=first,
+        discount=np.where(reachable, discount, 0.0), steps=steps, one_step=one_step,
+    )
+    for array in vars(routes).values():
+        array.setflags(write=False)
+    return routes
+
+
+def _machine_tables(
+    machine: RewardMachineLike, letters: Sequence[frozenset[str]], letter_of: np.ndarray, space: ConstraintSpace,
+    step: Callable[[int, frozenset[str]], tuple[int, float]],
+) -> _Machine:
+    """The machine's moves on the bundle's label sets, and which assumed middles keep it where it is."""
+    n_machine, k = int(machine.states), space.size
+    terminal = np.zeros(n_machine, dtype=bool)
+    terminal[list(machine.terminal_states)] = True
+    next_state = np.tile(np.arange(n_machine)[:, None], (1, len(letters)))
+    reward = np.zeros((n_machine, len(letters)))
+    for u in np.flatnonzero(~terminal):
+        for i, letter in enumerate(letters):
+            next_state[u, i], reward[u, i] = step(int(u), letter)
+    keeps_letter = (next_state == np.arange(n_machine)[:, None]) & (reward == 0.0) & ~terminal[:, None]
+    keeps = np.where(letter_of >= 0, keeps_letter[:, np.maximum(letter_of, 0)], False)
+    # middle_ok[u, a, c, b]: every middle label set an assumed leg from
+    # constraint bits a to bits b with violated set c may show (some goal
+    # state shows it) has a completion that keeps the machine in u.
+    by_bits: dict[int, list[int]] = {}
+    for i, letter in enumerate(letters):
+        by_bits.setdefault(space.bits(letter), []).append(i)
+    middle_ok = np.zeros((n_machine, k, k, k), dtype=bool)
+    full = k - 1
+    for u in np.flatnonzero(~terminal):
+        kept = {bits: bool(keeps_letter[u, shown].any()) for bits, shown in by_bits.items()}
+        for a in range(k):
+            for c in range(k):
+                base, crossed = a & (full & ~c), c & ~a
+                for b in range(k):
+                    middle_ok[u, a, c, b] = all(kept.get(base | t, True) for t in _submasks(crossed & ~b))
+    tables = _Machine(next_state=next_state, reward=reward, terminal=terminal, letter_of=letter_of, keeps=keeps,
+                      middle_ok=middle_ok)
+    for array in vars(tables).values():
+        array.setflags(write=False)
+    return tables
+
+
 def plan_globally(
     machine: RewardMachineLike,
     primitives: SkillPrimitives,
@@ -409,7 +668,7 @@ def plan_globally(
         >>> sm, _ = skill_machine_for_env(read_compile_input("tasks/office/coffee.ltl"), env,
         ...                               bundle_constraints=primitives.constraints)
         >>> route = plan_globally(sm, primitives).route(env.unwrapped.state_of((2, 1)))
-        >>> route.steps, [sorted(leg.labels) for leg in route.legs]
+        >>> route.steps, [sorted(leg.labels) for leg in route.legs if leg.next_machine_state != leg.machine_state]
         (15, [['coffee'], ['office']])
     """
     problem = state_goal_problem(primitives)
@@ -417,120 +676,66 @@ def plan_globally(
         raise InputError(problem, hint="train one with smc train --goals states")
     assert isinstance(primitives, TabularSkillPrimitives)
     task_gamma = float(gamma if gamma is not None else getattr(machine, "gamma", primitives.gamma))
-    bundle_gamma = float(primitives.gamma)
     space = ConstraintSpace(tuple(primitives.constraints))
-    k, n_actions = space.size, primitives.n_actions
-    goals = primitives.goals
-    goal_states = tuple(int(goal.state) for goal in goals[::k])  # type: ignore[arg-type]
-    n_goals = len(goals)
-
-    # Leg discounts from every state with nothing violated yet, in the task's discount.
-    raw = primitives.q_max[:, 0, :, :n_actions].max(axis=-1).astype(np.float64)  # (S, H)
-    possible = (raw > 0.0) & (raw <= bundle_gamma * (1.0 + _ONE_STEP_SLACK))  # >= 1 step, reachable
-    safe = np.where(possible, raw, 1.0)
-    lengths = np.log(safe) / np.log(bundle_gamma)
-    # float32 tables hold gamma ** d to about 1e-7: snap whole step counts, so
-    # equally long routes tie exactly (stochastic values stay as they are).
-    whole = np.rint(lengths)
-    lengths = np.where(np.abs(lengths - whole) < 1e-4, whole, lengths)
-    discount = np.where(possible, task_gamma**lengths, 0.0)
-    one_step = possible & (raw >= bundle_gamma * (1.0 - _ONE_STEP_SLACK))
-    steps = np.where(possible, np.rint(lengths), 0).astype(np.int64)
-
-    goal_state = np.array([g.state for g in goals], dtype=np.int64)
-    goal_position = np.arange(n_goals) // k
-    goal_violated = np.arange(n_goals) % k
-    labels = tuple(g.labels for g in goals)
-    goal_bits = np.array([space.bits(g.labels) for g in goals], dtype=np.int64)
-    state_bits = np.full(primitives.n_states, -1, dtype=np.int64)
-    state_bits[list(goal_states)] = goal_bits[::k]
+    k, n_states = space.size, primitives.n_states
+    goal_list = primitives.goals
+    goal_states = tuple(int(goal.state) for goal in goal_list[::k])  # type: ignore[arg-type]
+    state_labels: list[frozenset[str] | None] = [None] * n_states
+    position = np.full(n_states, -1, dtype=np.int64)
+    for i, state in enumerate(goal_states):
+        state_labels[state] = goal_list[i * k].labels
+        position[state] = i
+    state_bits = np.array([-1 if labels is None else space.bits(labels) for labels in state_labels], dtype=np.int64)
+    goals = _Goals(
+        state=np.array([g.state for g in goal_list], dtype=np.int64),
+        violated=np.arange(len(goal_list)) % k,
+        bits=np.array([space.bits(g.labels) for g in goal_list], dtype=np.int64),
+        state_bits=state_bits, state_labels=tuple(state_labels), position=position,
+    )
 
     # The machine on every label set the bundle knows of (the goal states' labels).
-    letters = sorted({g.labels for g in goals[::k]}, key=sorted)
+    letters = sorted({g.labels for g in goal_list[::k]}, key=sorted)
+    letter_index = {letter: i for i, letter in enumerate(letters)}
+    letter_of = np.array([-1 if labels is None else letter_index[labels] for labels in state_labels], dtype=np.int64)
     memo: dict[tuple[int, frozenset[str]], tuple[int, float]] = {}
 
     def step(u: int, letter: frozenset[str]) -> tuple[int, float]:
-        key = (u, letter)
-        if key not in memo:
+        if (u, letter) not in memo:
             following, reward = machine.step(u, letter)
-            memo[key] = (int(following), float(reward))
-        return memo[key]
+            memo[(u, letter)] = (int(following), float(reward))
+        return memo[(u, letter)]
 
-    n_machine = int(machine.states)
-    terminal = np.zeros(n_machine, dtype=bool)
-    terminal[list(machine.terminal_states)] = True
-    next_machine = np.zeros((n_machine, n_goals), dtype=np.int64)
-    reward = np.zeros((n_machine, n_goals))
-    letter_index = {letter: i for i, letter in enumerate(letters)}
-    goal_letter = np.array([letter_index[g.labels] for g in goals])
-    for u in range(n_machine):
-        if terminal[u]:
-            next_machine[u] = u
-            continue
-        moves = [step(u, letter) for letter in letters]
-        next_machine[u] = np.array([m[0] for m in moves])[goal_letter]
-        reward[u] = np.array([m[1] for m in moves])[goal_letter]
-
-    # middle_ok[u, a, c, b]: every middle label set a leg from constraint bits
-    # a to bits b with violated set c may show keeps the machine in u.
-    by_bits: dict[int, list[frozenset[str]]] = {}
-    for letter in letters:
-        by_bits.setdefault(space.bits(letter), []).append(letter)
-    middle_ok = np.zeros((n_machine, k, k, k), dtype=bool)
-    full = k - 1
-    for u in range(n_machine):
-        if terminal[u]:
-            continue
-        keeps = {bits: any(step(u, letter) == (u, 0.0) for letter in shown) for bits, shown in by_bits.items()}
-        for a in range(k):
-            for c in range(k):
-                base = a & (full & ~c)
-                crossed = c & ~a
-                for b in range(k):
-                    middle_ok[u, a, c, b] = all(keeps.get(base | t, True) for t in _submasks(crossed & ~b))
-
-    tables = _Tables(
-        discount=discount, one_step=one_step, goal_state=goal_state, goal_position=goal_position,
-        goal_violated=goal_violated, goal_bits=goal_bits, state_bits=state_bits, next_machine=next_machine,
-        reward=reward, middle_ok=middle_ok, terminal=terminal, gamma=task_gamma, labels=labels,
-        violated=tuple(g.violated for g in goals), steps=steps,
+    tables = _machine_tables(machine, letters, letter_of, space, step)
+    routes = _follow_routes(
+        primitives.q_max, primitives.n_actions, float(primitives.gamma), task_gamma, goals, letter_of, k
     )
-    for array in (discount, one_step, goal_state, goal_position, goal_violated, goal_bits, state_bits, next_machine,
-                  reward, middle_ok, terminal, steps):
-        array.setflags(write=False)
-
-    # Value iteration over (goal state, machine state).
-    positions = np.array(goal_states, dtype=np.int64)
-    values = np.zeros((len(goal_states), n_machine))
-    allowed = {}
-    gains = {}
-    for u in range(n_machine):
-        if terminal[u]:
-            continue
-        middle = middle_ok[u][state_bits[positions][:, None], goal_violated[None, :], goal_bits[None, :]]
-        allowed[u] = (one_step[positions] | middle) & (discount[positions] > 0.0)
-        gains[u] = reward[u] / task_gamma
-    sweeps = 0
+    plan = GlobalPlan(
+        gamma=task_gamma, initial=int(machine.initial), accepting_states=frozenset(machine.accepting_states),
+        constraints=space.constraints, goal_states=goal_states, values=np.zeros((len(goal_states), machine.states)),
+        sweeps=0, followed=float(routes.followed[routes.reachable].mean()) if routes.reachable.any() else 1.0,
+        blind_spots=(), _routes=routes, _machine=tables, _goals=goals,
+    )
+    # Value iteration over (goal state, machine state), in place: each machine
+    # state's options from every goal state are fixed, only the values move.
+    rows = np.array(goal_states, dtype=np.int64)
+    live = [int(u) for u in np.flatnonzero(~tables.terminal)]
+    options = {u: plan._options(rows, u) for u in live}
+    values, sweeps = plan.values, 0
     while True:
         sweeps += 1
         change = 0.0
-        for u, ok in allowed.items():
-            following = next_machine[u]
-            later = np.where(terminal[following], 0.0, values[goal_position, following])
-            scores = np.where(ok, discount[positions] * (gains[u] + later)[None, :], 0.0)
-            best = np.maximum(scores.max(axis=1), 0.0)
+        for u in live:
+            best = np.maximum(plan._scores(options[u], u).max(axis=1, initial=-np.inf), 0.0)
             change = max(change, float(np.abs(best - values[:, u]).max(initial=0.0)))
             values[:, u] = best
         if change <= _TOLERANCE or sweeps >= 100_000:
             break
     values.setflags(write=False)
-
-    blind = _blind_spots(machine, letters, space, goals[::k], step, task_gamma, terminal)
-    return GlobalPlan(
-        gamma=task_gamma, initial=int(machine.initial), accepting_states=frozenset(machine.accepting_states),
-        constraints=space.constraints, goal_states=goal_states, values=values, sweeps=sweeps, blind_spots=blind,
-        _tables=tables,
+    assumed = routes.reachable & ~routes.followed
+    blind = () if not assumed.any() else _blind_spots(
+        machine, letters, space, goal_list[::k], step, task_gamma, tables.terminal
     )
+    return dataclasses.replace(plan, sweeps=sweeps, blind_spots=blind)
 
 
 def _blind_spots(
@@ -625,10 +830,10 @@ class PlannedEpisode:
             machine's greedy action, say).
 
     Attributes:
-        target: the leg being followed (None while falling back).
+        leg: the leg being followed (None while falling back).
         surprises: in this episode, steps where the machine moved or paid
-            other than on arriving at the target as planned (while a leg
-            was being followed).
+            other than at the leg's end as planned (while a leg was being
+            followed).
     """
 
     def __init__(
@@ -638,7 +843,7 @@ class PlannedEpisode:
         self.q_max = primitives.q_max
         self.n_actions = primitives.n_actions
         self.fallback = fallback
-        self.target: Leg | None = None
+        self.leg: Leg | None = None
         self.labels: frozenset[str] = frozenset()
         self.surprises = 0
 
@@ -648,21 +853,21 @@ class PlannedEpisode:
         self._replan(observation, machine_state, labels)
 
     def _replan(self, observation: int, machine_state: int, labels: frozenset[str]) -> None:
-        self.target = self.plan.leg(int(observation), machine_state, labels)
+        self.leg = self.plan.leg(int(observation), machine_state)
         self.labels = labels
 
     def action(self, machine_state: int, observation: int, violated: int) -> int:
         """The goal-conditioned greedy action toward the target (the fallback's where there is none)."""
-        if self.target is None:
+        if self.leg is None:
             return self.fallback(machine_state, observation, violated)
-        return int(np.argmax(self.q_max[int(observation), 0, self.target.goal, : self.n_actions]))
+        return int(np.argmax(self.q_max[int(observation), 0, self.leg.goal, : self.n_actions]))
 
     def moved(self, observation: int, labels: frozenset[str], before: int, after: int, reward: float) -> None:
         """Account for a step from machine state ``before`` to ``after``: count a surprise, re-plan where due."""
-        target = self.target
-        arrived = target is not None and int(observation) == target.state
-        planned = arrived and target is not None and after == target.next_machine_state
-        if target is not None and (after != before or reward) and not planned:
+        leg = self.leg
+        arrived = leg is not None and int(observation) in (leg.state, leg.target)
+        planned = leg is not None and int(observation) == leg.state and after == leg.next_machine_state
+        if leg is not None and (after != before or reward) and not planned:
             self.surprises += 1
-        if labels != self.labels or after != before or arrived or target is None:
+        if labels != self.labels or after != before or arrived or leg is None:
             self._replan(observation, after, labels)

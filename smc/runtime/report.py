@@ -48,6 +48,9 @@ class RunSummary:
             iteration on the env's tabular model), the name of an env's own
             yardstick (Moving Targets' ``"shortest-path oracle"``), or None.
         yardstick_total_reward: the yardstick's mean undiscounted reward.
+        surprised_episodes: episodes in which the global plan met a surprise
+            (the machine moved other than planned) and re-planned; 0 for the
+            greedy planner.
     """
 
     episodes: int
@@ -63,6 +66,7 @@ class RunSummary:
     mean_total_reward: float = 0.0
     yardstick: str | None = None
     yardstick_total_reward: float | None = None
+    surprised_episodes: int = 0
 
     def to_json(self) -> dict:
         """Plain JSON values, keys in a fixed order."""
@@ -101,6 +105,8 @@ class EpisodeTally:
     rewards: float = 0.0
     starts: Counter[int] = field(default_factory=Counter)
     """Episodes per start state, where starts are state numbers (what the optimum is looked up by)."""
+    surprised: int = 0
+    """Episodes in which the global plan met a surprise."""
 
     def add(self, episode: Episode) -> None:
         """Count one finished episode."""
@@ -111,6 +117,7 @@ class EpisodeTally:
         self.rewards += episode.total_reward
         if episode.outcome == "success":
             self.success_steps += episode.steps
+        self.surprised += episode.surprises > 0
         if isinstance(episode.start, (int, np.integer)) and not isinstance(episode.start, bool):
             self.starts[int(episode.start)] += 1
 
@@ -169,4 +176,5 @@ def summarize(
         mean_total_reward=tally.rewards / count,
         yardstick=name,
         yardstick_total_reward=reference_total,
+        surprised_episodes=tally.surprised,
     )

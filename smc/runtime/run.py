@@ -32,6 +32,7 @@ from smc.machines.skill import SkillMachine
 from smc.pipeline import CompileInput, read_compile_input, skill_machine_for_env
 from smc.runtime.execute import DEFAULT_MAX_STEPS, Episode, check_compatible, compatibility_warnings, episodes_of
 from smc.runtime.fewshot import FewShotConfig, FewShotResult, learn_few_shot
+from smc.runtime.planner import GlobalPlan, Route, blind_spot_warnings, plan_globally, planner_for
 from smc.runtime.report import EpisodeTally, RunSummary, learning_optimum, summarize
 from smc.skills.protocol import SkillPrimitives
 
@@ -48,7 +49,9 @@ class RunOptions:
     The compile options (``gamma``, ``constraints``, ``use_alphabet``,
     ``repeat``) apply when a task is compiled; for a compiled skill machine
     any of them set is an error. ``gamma`` ``None`` plans with the bundle's
-    discount, so machine and primitives agree.
+    discount, so machine and primitives agree. ``planner`` is ``"greedy"``
+    (the paper's skill machine), ``"global"`` (:mod:`smc.runtime.planner`,
+    needs state goals) or ``None``: global where the primitives allow it.
     """
 
     episodes: int = 100
@@ -66,6 +69,7 @@ class RunOptions:
     learn_steps: int | None = None
     compare_ql: bool = False
     eval_every: int = 1000
+    planner: str | None = None
 
     def compile_options_given(self) -> tuple[str, ...]:
         """The compile options set away from their defaults, as ``smc run`` flags."""
@@ -109,6 +113,10 @@ class RunReport:
         interrupted: ``should_stop`` ended the run early; the summary (and
             any learning curve) covers what finished.
         episodes_requested: how many zero-shot episodes were asked for.
+        planner: the planner that ran, ``"greedy"`` or ``"global"``.
+        plan: the global plan (None for the greedy planner).
+        route: the legs the global plan takes from the first episode's start
+            (None for the greedy planner).
     """
 
     task: str
@@ -122,6 +130,9 @@ class RunReport:
     warnings: tuple[str, ...] = field(default=(), compare=False)
     interrupted: bool = False
     episodes_requested: int = 0
+    planner: str = "greedy"
+    plan: GlobalPlan | None = field(default=None, compare=False)
+    route: Route | None = None
 
     def to_json(self) -> dict[str, Any]:
         """The ``smc.run/1`` document (``man smc-run``)."""
@@ -133,7 +144,9 @@ class RunReport:
             "bundle": self.bundle,
             "formula": None if sm.formula is None else str(sm.formula),
             "alphabet": sm.plan.alphabet is not None,
+            "planner": self.planner,
             "summary": self.summary.to_json(),
+            "route": None if self.route is None else self.route.to_json(),
             "learning": None if self.learning is None else {
                 name: result.to_json() | curve_facts(result, self.learning_optimum)
                 for name, result in self.learning.items()
@@ -172,10 +185,12 @@ def run_task(
     Raises:
         InputError: compile options for a compiled skill machine, a machine the
             primitives or env cannot run, ``all_starts`` or learning without a
-            tabular model, or learning with primitives that are not tables.
+            tabular model, learning with primitives that are not tables, or
+            the global planner over primitives without state goals.
         KeyboardInterrupt: ``should_stop`` ended the run before one episode finished.
     """
     given = task if isinstance(task, CompileInput) else read_compile_input(task)
+    chosen = planner_for(primitives, options.planner, bundle=bundle)
     name = env_name or (env.spec.id if env.spec is not None else type(env.unwrapped).__name__)
     if isinstance(given.value, SkillMachine):
         flags = options.compile_options_given()
@@ -210,12 +225,16 @@ def run_task(
         }
     check_compatible(sm, primitives, env)
     warnings = (*warnings, *compatibility_warnings(sm, primitives))
+    plan = None
+    if chosen == "global":
+        plan = plan_globally(sm, primitives)
+        warnings = (*warnings, *blind_spot_warnings(plan))
     stop = should_stop or (lambda: False)
     tally = EpisodeTally()
     first: Episode | None = None
     for episode in episodes_of(
         sm, primitives, runner or env, episodes=episodes, seed=options.seed, max_steps=options.max_steps,
-        start_states=starts, record=options.record, should_stop=stop,
+        start_states=starts, record=options.record, planner=chosen, plan=plan, should_stop=stop,
     ):
         if first is None:
             first = episode
@@ -253,4 +272,7 @@ def run_task(
         warnings=tuple(warnings),
         interrupted=stop(),
         episodes_requested=episodes,
+        planner=chosen,
+        plan=plan,
+        route=None if plan is None else plan.route(first.start),
     )

@@ -421,6 +421,8 @@ def read_tabular(root: Path, fields: Fields, fingerprint: EnvFingerprint) -> Pri
 def read_manifest(root: Path) -> Fields:
     """A bundle directory's manifest, checked against its own ``sha256`` before any field is trusted.
 
+    Version 1 tabular manifests, which predate the seal, are read without one.
+
     Raises:
         FormatError: the manifest is missing, malformed, or was edited.
     """
@@ -428,6 +430,8 @@ def read_manifest(root: Path) -> Fields:
     if not (root / MANIFEST).is_file():
         raise FormatError(f"{MANIFEST} is missing", file=where)
     fields = Fields(read_document(root / MANIFEST), where)
+    if fields.data.get("schema") == "smc.wvf-bundle/1" and "sha256" not in fields.data:
+        return fields  # version 1 manifests were written before manifests carried their own hash
     recorded = fields.get("sha256", str)
     try:
         digest = manifest_digest(fields.data)

@@ -67,6 +67,8 @@ class TrainOptions:
             None: tables for Discrete observations, else dqn.
         device: where deep q-learning runs (``cpu``, ``cuda``, ``auto``).
         deep_config: deep q-learning's hyper-parameters (ignored when resuming).
+        goals: ``"labels"`` or ``"states"`` (what the global planner needs;
+            ignored when resuming: the saved learner's kind continues).
     """
 
     method: str = "q-learning"
@@ -79,6 +81,7 @@ class TrainOptions:
     learner: str | None = None
     device: str = "cpu"
     deep_config: DQNConfig = DQNConfig()
+    goals: str = "labels"
 
 
 @dataclass(frozen=True)
@@ -128,7 +131,7 @@ def _value_iteration(env: gymnasium.Env, target: Path, options: TrainOptions, co
     if options.resume or options.steps is not None:
         raise InputError("--resume and --steps apply to q-learning only")
     started = time.perf_counter()
-    primitives = value_iteration(env, constraints, gamma=options.config.gamma)
+    primitives = value_iteration(env, constraints, gamma=options.config.gamma, goals=options.goals)
     elapsed = time.perf_counter() - started
     save_bundle(primitives, target)
     return TrainResult(primitives, target, 0, 0, elapsed, False, "")
@@ -202,8 +205,8 @@ def train_bundle(
 
     Raises:
         InputError: an unwritable ``path`` (checked before any work), an
-            unknown method, resume options that do not apply, or a bundle
-            that cannot be resumed.
+            unknown method, resume options that do not apply, a bundle
+            that cannot be resumed, or state goals for deep q-learning.
     """
     if options.method not in METHODS:
         raise InputError(f"method must be one of {', '.join(METHODS)}, got {options.method!r}")
@@ -216,13 +219,18 @@ def train_bundle(
     if learner_kind not in LEARNERS:
         raise InputError(f"learner must be one of {', '.join(LEARNERS)}, got {learner_kind!r}")
     if learner_kind == "dqn":
+        if options.goals != "labels":
+            raise InputError(
+                "deep q-learning learns label goals (a network per state goal would not generalise); "
+                "state goals need --learner table"
+            )
         return _train_networks(env, target, options, tuple(constraints), on_progress, should_stop)
     model = model_of(env)
     if options.resume:
         learner, total = _resumed(env, target, options)
     else:
         total = DEFAULT_STEPS if options.steps is None else options.steps
-        learner = GoalQLearner(env, constraints, options.config, seed=options.seed)
+        learner = GoalQLearner(env, constraints, options.config, seed=options.seed, goals=options.goals)
     every = options.checkpoint_every or max(10_000, total // 10)
     next_checkpoint = (learner.steps // every + 1) * every
     evaluate_every = max(1000, total // 50)

@@ -36,7 +36,7 @@ def test_the_zero_shot_evaluation_is_what_the_executor_measures(suite, experimen
     env = make_env(chosen.env)
     primitives = load_bundle(default_bundle(chosen.env), env)
     task = chosen.tasks[0]
-    report = run_task(text_compile_input(task.text, task.file), env, primitives, RunOptions(all_starts=True))
+    report = run_task(text_compile_input(task.text, task.file), env, primitives, RunOptions(all_starts=True, planner="greedy"))
     returns, success = evaluate(ZeroShot(context), context.product, 1, LearningConfig())
     assert returns[0, 0] == pytest.approx(report.summary.mean_return)
     assert success[0, 0] == pytest.approx(report.summary.success_rate)

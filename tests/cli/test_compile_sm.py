@@ -119,6 +119,22 @@ def test_explain_goes_to_stderr_and_stdout_stays_json():
     assert run("compile", str(COFFEE), "--explain", "--emit", "rm").exit_code == 2
 
 
+def test_explain_with_an_env_adds_the_global_plan_from_a_start():
+    result = run("compile", str(ROBUST), "--env", "office-sink", "--explain", "--start", "4,3")
+    assert result.exit_code == 0, result.stderr
+    json.loads(result.stdout)
+    # From (4, 3) the office is one step away; the plan fetches the far coffee first, around the office.
+    assert "global plan from (4, 3) in machine state 0: 9 steps" in result.stderr
+    assert result.stderr.index("(3, 6)") < result.stderr.index("(4, 4)")
+    classic = run("compile", str(COFFEE), "--env", "office", "--explain")
+    assert "global plan from (2, 1) in machine state 0: 15 steps" in classic.stderr
+    long = run("compile", str(TASKS / "office-long" / "long.ltl"), "--env", "office-long", "--explain")
+    assert long.exit_code == 0 and "no global plan: the global planner needs a bundle with state goals" in long.stderr
+    for flag in ("--start", "--bundle"):
+        refused = run("compile", str(COFFEE), flag, "x")
+        assert refused.exit_code == 2 and "goes with --explain and --env" in refused.stderr
+
+
 def test_sm_formats():
     assert run("compile", str(COFFEE), "--format", "yaml").stdout.startswith("schema: smc.skill-machine/1")
     dot = run("compile", str(COFFEE), "--format", "dot").stdout

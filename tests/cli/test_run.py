@@ -45,12 +45,19 @@ def test_env_defaults_to_the_task_header():
     assert summary_of(run(COFFEE, "--episodes", "5", "--json"))["success_rate"] == 1.0
 
 
-@pytest.mark.parametrize(("task", "minimum_ratio"), [("coffee", 0.85), ("patrol", 0.99), ("coffee-mail", 0.6), ("mail", 0.99)])
-def test_office_tasks_from_every_start(task, minimum_ratio):
-    summary = summary_of(run(str(TASKS / "office" / f"{task}.ltl"), "--all-starts", "--json"))
+@pytest.mark.parametrize(("task", "greedy_ratio"), [("coffee", 0.85), ("patrol", 0.99), ("coffee-mail", 0.6), ("mail", 0.99)])
+def test_office_tasks_from_every_start(task, greedy_ratio):
+    """The shipped bundle has state goals, so the default plan is global: the optimum from every start."""
+    path = str(TASKS / "office" / f"{task}.ltl")
+    result = run(path, "--all-starts", "--json")
+    summary = summary_of(result)
+    assert json.loads(result.stdout)["planner"] == "global"
     assert summary["episodes"] == 94
     assert summary["success_rate"] == 1.0
-    assert summary["return_ratio"] >= minimum_ratio
+    assert summary["return_ratio"] == pytest.approx(1.0)
+    assert summary["mean_steps"] == pytest.approx(summary["optimal_steps"])
+    greedy = summary_of(run(path, "--all-starts", "--planner", "greedy", "--json"))
+    assert greedy["success_rate"] == 1.0 and greedy["return_ratio"] >= greedy_ratio
 
 
 def test_long_task_on_office_long():
@@ -60,8 +67,8 @@ def test_long_task_on_office_long():
 
 def test_robustness_task_needs_the_alphabet():
     task = str(TASKS / "office-sink" / "office-until-coffee.ltl")
-    aware = summary_of(run(task, "--all-starts", "--json"))
-    blind = summary_of(run(task, "--all-starts", "--no-alphabet", "--max-steps", "100", "--json"))
+    aware = summary_of(run(task, "--all-starts", "--planner", "greedy", "--json"))
+    blind = summary_of(run(task, "--all-starts", "--planner", "greedy", "--no-alphabet", "--max-steps", "100", "--json"))
     assert blind["success_rate"] == 0.0
     assert aware["success_rate"] > 0.5
     # What still fails is the absorbing coffee: those episodes time out, stuck.
@@ -81,7 +88,7 @@ def test_record_draws_the_path(tmp_path):
 def test_render_ansi_animates_on_stderr():
     result = run(COFFEE, "--start", "classic", "--episodes", "1", "--render", "ansi", "--delay", "0")
     assert result.exit_code == 0
-    assert result.stderr.count("action ") == 31
+    assert result.stderr.count("action ") == 15  # the global plan's 15 steps (the greedy machine takes 31)
     assert "labels: coffee" in result.stderr
 
 
@@ -235,3 +242,55 @@ def test_compile_options_are_refused_for_a_compiled_machine(tmp_path):
 def test_four_rooms_compositions_are_optimal(task):
     summary = summary_of(run(str(task), "--all-starts", "--json"))
     assert summary["success_rate"] == 1.0 and summary["return_ratio"] >= 0.99
+
+
+def test_the_global_plan_succeeds_where_the_greedy_machine_sinks():
+    """office-sink: heading for the nearest coffee can end in the sink; the plan goes round it."""
+    for name in ("coffee", "office-until-coffee"):
+        result = run(str(TASKS / "office-sink" / f"{name}.ltl"), "--all-starts", "--json")
+        report = json.loads(result.stdout)
+        assert result.exit_code == 0 and report["planner"] == "global" and report["summary"]["surprised_episodes"] == 0
+        assert report["summary"]["success_rate"] == 1.0 and report["summary"]["return_ratio"] == pytest.approx(1.0)
+
+
+def test_explain_prints_the_planned_targets_and_record_numbers_them(tmp_path):
+    picture = tmp_path / "plan.svg"
+    result = run(COFFEE, "--start", "classic", "--episodes", "1", "--explain", "--record", str(picture), "--json")
+    assert result.exit_code == 0, result.stderr
+    assert "global plan from (2, 1) in machine state 0: 15 steps" in result.stderr
+    assert "(3, 6)" in result.stderr and "(4, 4)" in result.stderr
+    route = json.loads(result.stdout)["route"]
+    moving = [leg for leg in route["legs"] if leg["next_machine_state"] != leg["machine_state"]]
+    assert [leg["labels"] for leg in moving] == [["coffee"], ["office"]] and route["steps"] == 15
+    assert all(leg["followed"] for leg in route["legs"])
+    svg = picture.read_text()
+    assert ">1<" in svg and ">2<" in svg and ">3<" not in svg  # the two targets, numbered
+    greedy = run(COFFEE, "--start", "classic", "--episodes", "1", "--planner", "greedy", "--explain")
+    assert greedy.exit_code == 2 and "greedy planner" in greedy.stderr
+
+
+def test_a_label_goal_bundle_cannot_plan_globally(tmp_path):
+    """Old bundles load and run greedily by default; asking for the global plan is one line and exit 2."""
+    old = tmp_path / "old.wvf"
+    save_bundle(value_iteration(make_env("office"), ("decoration",)), old)
+    manifest = json.loads((old / "manifest.json").read_text())
+    manifest["schema"] = "smc.wvf-bundle/1"  # as smc wrote it before state goals (and manifest hashes)
+    del manifest["goal_kind"], manifest["sha256"]
+    (old / "manifest.json").write_text(json.dumps(manifest))
+    default = run(COFFEE, "--bundle", str(old), "--episodes", "3", "--json")
+    assert default.exit_code == 0 and json.loads(default.stdout)["planner"] == "greedy"
+    refused = run(COFFEE, "--bundle", str(old), "--planner", "global")
+    assert refused.exit_code == 2 and refused.stdout == ""
+    lines = refused.stderr.strip().splitlines()
+    assert len(lines) == 1
+    assert lines[0].startswith(f"smc: error: {old}: --planner global needs a bundle with state goals")
+
+
+def test_assumed_routes_warn_with_the_proposition():
+    """FrozenLake is stochastic: the plan cannot follow its routes, so it names what it may cross unseen."""
+    result = run(LAKE, "--episodes", "200", "--json")
+    assert result.exit_code == 0
+    assert "smc: warning: the global plan may cross what it cannot see: crossing a state showing hole" in result.stderr
+    assert "--constraints hole --goals states" in result.stderr
+    report = json.loads(result.stdout)
+    assert report["planner"] == "global" and report["summary"]["surprised_episodes"] >= 1

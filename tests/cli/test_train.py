@@ -35,6 +35,17 @@ def test_value_iteration(tmp_path):
     assert primitives.method == "value-iteration" and primitives.constraints == ("decoration",)
 
 
+def test_state_goals_by_either_method(tmp_path):
+    exact, learned = tmp_path / "exact.wvf", tmp_path / "learned.wvf"
+    result = _run("train", "--env", "four-rooms", "--method", "value-iteration", "--goals", "states", "-o", str(exact))
+    assert result.exit_code == 0 and "solved 104 goals exactly" in result.stderr
+    assert load_bundle(exact, make_env("four-rooms")).goal_kind == "states"
+    result = _run("train", "--env", "four-rooms", "--goals", "states", "--steps", "2000", "-o", str(learned))
+    assert result.exit_code == 0, result.output
+    assert load_bundle(learned).goal_kind == "states"
+    assert json.loads((learned / "manifest.json").read_text())["goal_kind"] == "states"
+
+
 def test_q_learning_then_resume(tmp_path):
     out = tmp_path / "office.wvf"
     result = _run("train", "--env", "office", "--steps", "3000", "--seed", "4", "-o", str(out))

@@ -60,8 +60,8 @@ def test_global_return_is_the_product_optimum_on_labelled_cell_worlds(data):
 
 @settings(max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(st.data())
-def test_without_blind_spots_any_constraints_give_the_optimum(data):
-    """Fewer constraints hide routes; where the plan names nothing hidden, it is still optimal."""
+def test_any_constraints_give_the_optimum_because_routes_are_followed(data):
+    """Fewer constraints do not hide routes in a deterministic world: the plan follows them through the values."""
     world = data.draw(worlds())
     text = data.draw(tasks(world.propositions))
     constraints = tuple(data.draw(st.lists(st.sampled_from(world.propositions), unique=True)))
@@ -69,10 +69,8 @@ def test_without_blind_spots_any_constraints_give_the_optimum(data):
     assume(found is not None)
     runs, optimum, blind = found
     returns = np.array([e.discounted_return for e in runs["global"]])
-    if not blind:
-        np.testing.assert_allclose(returns, optimum, atol=1e-9, err_msg=f"{text} with constraints {constraints}")
-    else:
-        assert all(spot.proposition in world.propositions for spot in blind)
+    np.testing.assert_allclose(returns, optimum, atol=1e-9, err_msg=f"{text} with constraints {constraints}")
+    assert blind == ()
 
 
 @settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
@@ -104,37 +102,48 @@ def test_the_classic_coffee_route_is_the_published_optimum(office_states):
     start = env.unwrapped.state_of((2, 1))
     route = plan.route(start)
     assert route.outcome == "accept" and route.steps == 15
-    assert [sorted(leg.labels) for leg in route.legs] == [["coffee"], ["office"]]
-    assert route.legs[0].state == env.unwrapped.state_of((3, 6))  # the far coffee, not the nearest
+    stages = route.stages()
+    assert [sorted(legs[-1].labels) for legs in stages] == [["coffee"], ["office"]]
+    assert stages[0][-1].state == env.unwrapped.state_of((3, 6))  # the far coffee, not the nearest
+    assert [sum(leg.steps for leg in legs) for legs in stages] == [12, 3]
+    # The legs before a stage's last end where the labels change on the way: there the executor re-plans.
+    assert all(leg.next_machine_state == leg.machine_state for legs in stages for leg in legs[:-1])
     assert route.value == pytest.approx(0.9**14)
-    assert plan.blind_spots == ()
+    assert plan.followed == 1.0 and plan.blind_spots == ()
     (episode,) = execute(sm, primitives, env, start_states=[start], planner="global", record=True)
     assert episode.steps == 15 and episode.success and episode.planner == "global"
-    assert episode.targets[0] == route.legs[0].state and episode.targets[-1] == route.legs[1].state
+    assert episode.observations[12] == stages[0][-1].state and episode.surprises == 0
     assert plan.values.flags.writeable is False
 
 
-def test_a_route_through_an_unseen_proposition_is_named_and_measured():
-    """With only decoration as a constraint the plan cannot see routes through the office."""
+def test_routes_are_followed_in_a_deterministic_env_and_assumed_in_a_stochastic_one():
+    """Deterministic: the plan follows each route through the values, so a decoration-only bundle sees the
+    office on the way to a coffee. Stochastic: routes are assumed, the blind spot is named, slips are counted."""
     env = make_env("office-sink")
     task = read_compile_input("tasks/office-sink/office-until-coffee.ltl")
-    blind = value_iteration(env, ("decoration",), goals="states")
-    seeing = value_iteration(env, ("decoration", "office"), goals="states")
-    model = model_of(env)
-    starts = list(model.start_states)
-    outcomes = {}
-    for name, primitives in (("blind", blind), ("seeing", seeing)):
-        sm, _ = skill_machine_for_env(task, env, bundle_constraints=primitives.constraints)
-        plan = plan_globally(sm, primitives)
-        outcomes[name] = (plan, execute(sm, primitives, env, episodes=len(starts), start_states=starts,
-                                        planner="global"))
-    plan, episodes = outcomes["blind"]
-    assert [(b.proposition, b.shown, b.fails, b.constraint) for b in plan.blind_spots] == [("office", True, True, False)]
-    assert "office" in plan.blind_spots[0].describe()
-    failed = [e for e in episodes if not e.success]
-    assert failed and all(e.surprises == 1 for e in failed)  # measured: where the route crossed the office
-    plan, episodes = outcomes["seeing"]
-    assert plan.blind_spots == () and all(e.success and e.surprises == 0 for e in episodes)
+    primitives = value_iteration(env, ("decoration",), goals="states")
+    sm, _ = skill_machine_for_env(task, env, bundle_constraints=primitives.constraints)
+    plan = plan_globally(sm, primitives)
+    assert plan.followed == 1.0 and plan.blind_spots == ()
+    starts = list(model_of(env).start_states)
+    episodes = execute(sm, primitives, env, episodes=len(starts), start_states=starts, planner="global")
+    assert all(e.success and e.surprises == 0 for e in episodes)
+    # From (4, 3) the nearest coffee's route crosses the office, which would fail the task: the plan goes round.
+    (close,) = execute(sm, primitives, env, start_states=[env.unwrapped.state_of((4, 3))], planner="global",
+                       record=True)
+    assert close.success and env.unwrapped.state_of((4, 4)) not in close.observations[:-1]
+
+    lake = make_env("frozen-lake")
+    primitives = value_iteration(lake, goals="states")
+    sm, _ = skill_machine_for_env(read_compile_input("tasks/frozen-lake/goal.ltl"), lake,
+                                  bundle_constraints=primitives.constraints)
+    plan = plan_globally(sm, primitives)
+    assert plan.followed == 0.0
+    assert [(b.proposition, b.shown, b.fails, b.constraint) for b in plan.blind_spots] == [("hole", True, True, False)]
+    assert "hole is not one of the bundle's constraints" in plan.blind_spots[0].describe()
+    episodes = execute(sm, primitives, lake, episodes=300, seed=0, planner="global")
+    failed = [e for e in episodes if e.outcome == "failure"]
+    assert failed and all(e.surprises == 1 for e in failed)  # measured: each slip into a hole
 
 
 def test_label_goal_and_network_primitives_are_refused_with_the_reason():
@@ -156,3 +165,27 @@ def test_label_goal_and_network_primitives_are_refused_with_the_reason():
 
     with pytest.raises(InputError, match="tabular primitives with state goals"):
         planner_for(Network(), "global")  # type: ignore[arg-type]
+
+
+def test_the_action_table_replans_every_step_to_the_same_returns(office_states):
+    """A stateless policy for vectorised evaluators: acting on the table reaches the executor's returns."""
+    env, primitives = office_states
+    model = model_of(env)
+    starts = np.array(model.start_states)
+    for path in ("tasks/office/coffee.ltl", "tasks/office/coffee-mail.ltl"):
+        sm, _ = skill_machine_for_env(read_compile_input(path), env, bundle_constraints=primitives.constraints)
+        plan = plan_globally(sm, primitives)
+        table = plan.action_table(primitives.q_max)
+        assert table.shape == (sm.states, 108) and not table.flags.writeable
+        assert np.all(table[list(sm.terminal_states)] == -1)
+        returns = []
+        for start in starts:
+            s, u, total, discount = int(start), sm.initial, 0.0, 1.0
+            while u not in sm.terminal_states:
+                s = int(model.successors.states[s, table[u, s], 0])
+                u, reward = sm.step(u, model.labels[s])
+                total += discount * reward
+                discount *= sm.gamma
+            returns.append(total)
+        episodes = execute(sm, primitives, env, episodes=len(starts), start_states=list(starts), planner="global")
+        np.testing.assert_allclose(returns, [e.discounted_return for e in episodes], atol=1e-12)

@@ -243,13 +243,18 @@ def test_state_goal_manifest_damage_refused(tmp_path, office_state_goals, edit, 
 
 
 def test_version_1_bundles_still_load_with_label_goals(bundle, office_primitives):
+    """As smc wrote them before state goals: no goal kind, and no hash of the manifest itself."""
     manifest = _manifest(bundle)
     manifest["schema"] = "smc.wvf-bundle/1"
-    del manifest["goal_kind"]
-    _write_manifest(bundle, manifest)
+    del manifest["goal_kind"], manifest["sha256"]
+    (bundle / "manifest.json").write_text(json.dumps(manifest))
     loaded = load_bundle(bundle, make_env("office"))
     assert loaded.goal_kind == "labels" and loaded.goals == office_primitives.goals
     assert np.array_equal(loaded.q_max, office_primitives.q_max)
+    manifest["sha256"] = "sha256:0"  # a version 1 manifest that carries a hash is held to it
+    (bundle / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(FormatError, match="does not match its sha256"):
+        load_bundle(bundle)
 
 
 def test_unreadable_inputs(tmp_path, bundle):
