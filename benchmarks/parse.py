@@ -159,7 +159,7 @@ def main() -> None:
         return
     sizes = (0.1, 1.0) if args.quick else (0.1, 1.0, 5.0)
     print("formula parsing, CPU seconds (MB/s, peak RSS); ratio = peer time / smc parse time")
-    print(f"{'size':>6}  " + "".join(f"{tool:>28}" for tool in PARSERS))
+    print(f"{'size':>6}  " + "".join(f"{tool:>34}" for tool in PARSERS))
     for megabytes in sizes:
         results = {tool: measure(tool, megabytes, args.timeout, args.memory, budget=5.0) for tool in PARSERS}
         base = results["smc parse"]
@@ -174,7 +174,7 @@ def main() -> None:
             if tool not in ("smc parse", "smc check") and isinstance(base, dict):
                 cell += f" x{result['seconds'] / base['seconds']:.2f}"
             cells.append(cell)
-        print(f"{megabytes:>5}M  " + "".join(f"{c:>28}" for c in cells))
+        print(f"{megabytes:>5}M  " + "".join(f"{c:>34}" for c in cells))
     if not args.quick:
         rm_txt_scaling()
 

@@ -133,6 +133,9 @@ class Alphabet:
             for v, name in self._name_of.items()
             for positive in (True, False)
         }
+        self._negated = {
+            self._literals[v, positive]: self._literals[v, not positive] for v in self.variables for positive in (True, False)
+        }
         self._level_of = {v: i for i, v in enumerate(self.variables)}
         #: ``(p, !p)`` as BDDs, per proposition level.
         self.literals = tuple((self.manager.var(v), ~self.manager.var(v)) for v in self.variables)
@@ -221,8 +224,14 @@ class Alphabet:
         if f == self.manager.false:
             return bx.B_FALSE
         cube = self._cube(f)
+        clause = self._cube(~f) if cube is None else None
         if cube is not None:
             result = _junction("&", list(cube))
+        elif clause is not None:
+            # A disjunction of literals: its irredundant cover is those
+            # literals, in variable order, as ISOP gives them (but without
+            # ISOP's list copying, quadratic in the number of literals).
+            result = _junction("|", [self._negated[literal] for literal in clause])
         else:
             cover, _ = self._isop(f, f)
             literals = self._literals
