@@ -253,23 +253,30 @@ class Alphabet:
         """The literals of ``f`` if it is a single cube (one path to ``true``), else ``None``.
 
         Memoised per node: the labels of one automaton share their lower
-        parts, so each label costs about one step of the walk.
+        parts, so a label's walk stops at the first node an earlier walk
+        resolved. Iterative, and each walk builds its tuple once: a recursive
+        walk that copied the rest at every level was quadratic in the cube's
+        length (an rm-txt label of 12,000 literals took 20 s).
         """
         memo = self._cube_memo
         if f in memo:
             return memo[f]
-        if f == self.manager.true:
-            return ()
-        false = self.manager.false
-        low, high = cofactors(f)
-        if low == false:
-            rest = self._cube(high)
-            result = None if rest is None else (self._literals[f.var, True], *rest)
-        elif high == false:
-            rest = self._cube(low)
-            result = None if rest is None else (self._literals[f.var, False], *rest)
-        else:
-            result = None
+        true, false = self.manager.true, self.manager.false
+        literals = []
+        node = f
+        while node not in memo and node != true:
+            low, high = cofactors(node)
+            if low == false:
+                literals.append(self._literals[node.var, True])
+                node = high
+            elif high == false:
+                literals.append(self._literals[node.var, False])
+                node = low
+            else:
+                memo[f] = None
+                return None
+        rest = () if node == true else memo[node]
+        result = None if rest is None else (*literals, *rest)
         memo[f] = result
         return result
 

@@ -71,6 +71,7 @@ def assert_reference_reads(machine: RewardMachine, text: str) -> None:
     """
     reference = ReferenceMachine(text)
     all_letters = letters(machine.propositions)
+    absorbing: dict[int, bool] = {}  # reference state -> loops on every letter without reward
     seen = {(machine.initial, reference.initial)}
     queue = deque(seen)
     while queue:
@@ -81,7 +82,11 @@ def assert_reference_reads(machine: RewardMachine, text: str) -> None:
             assert reward == their_reward, (ours, theirs, sorted(letter))
             assert done == (target in machine.accepting_states), (ours, theirs, sorted(letter))
             if target in machine.failure_states:
-                assert all(reference.step(their_target, x) == (their_target, 0.0, False) for x in all_letters)
+                if their_target not in absorbing:
+                    absorbing[their_target] = all(
+                        reference.step(their_target, x) == (their_target, 0.0, False) for x in all_letters
+                    )
+                assert absorbing[their_target], (ours, theirs, sorted(letter))
             elif not done and (target, their_target) not in seen:
                 seen.add((target, their_target))
                 queue.append((target, their_target))
