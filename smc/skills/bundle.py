@@ -19,7 +19,7 @@ learner's full state for ``smc train --resume``. The manifest fields (the
 first block is what every kind shares, :func:`read_common`):
 
 ======================  ====================================================
-``schema``              ``"smc.wvf-bundle/1"``
+``schema``              ``"smc.wvf-bundle/2"`` (``/1``: label goals, no ``goal_kind``)
 ``smc_version``         the smc that wrote it
 ``env``                 ``id``, ``observation_space``, ``action_space``,
                         ``propositions`` and ``fingerprint`` (sha256 of those)
