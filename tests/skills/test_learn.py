@@ -183,7 +183,7 @@ def test_state_goals_learned_equal_exact_on_the_office():
     env = make_env("office")
     exact = value_iteration(env, ("decoration",), goals="states")
     learner = GoalQLearner(env, ("decoration",), seed=0, goals="states")
-    learner.run(10_000)
+    learner.run(8_000)  # equal from 7,000 steps with this seed (benchmarks/planner.py: 5,000-7,000 over 3 seeds)
     learned = learner.primitives()
     assert learned.goal_kind == "states" and learned.goals == exact.goals
     assert np.array_equal(learned.q_max, exact.q_max)
