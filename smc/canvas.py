@@ -184,14 +184,14 @@ class Drawing:
 
 
 def save_picture(picture: Image.Image | Drawing, path: str | Path) -> None:
-    """Write a picture to ``path`` atomically; the suffix picks PNG or SVG.
+    """Write a picture to ``path`` atomically; the suffix picks PNG or SVG (none: SVG).
 
     A :class:`Drawing` can become either; a Pillow image only PNG. The file
     is written next to ``path`` under a temporary name and renamed into
     place, so a failure never leaves half a picture behind.
     """
     target = Path(path)
-    suffix = syntax_of(target)
+    suffix = syntax_of(target) or ("svg" if not target.suffix else None)  # a device or FIFO: SVG, as on stdout
     if suffix == "svg":
         if not isinstance(picture, Drawing):
             raise InputError(f"cannot write {target} as SVG from a raster image; pass draw_grid(...) instead")

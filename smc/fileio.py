@@ -25,6 +25,7 @@ The rules, each decided here and nowhere else:
 from __future__ import annotations
 
 import contextlib
+import io
 import os
 import shutil
 import stat
@@ -45,6 +46,7 @@ __all__ = [
     "read_bytes",
     "read_stream",
     "same_file",
+    "write_all",
 ]
 
 #: The largest input file smc reads whole (a task, a machine file, a manifest, an alphabet).
@@ -97,6 +99,17 @@ def same_file(first: str | Path, second: str | Path) -> bool:
         return os.path.realpath(first) == os.path.realpath(second)
 
 
+def write_all(fd: int, data: bytes) -> None:
+    """Write every byte of ``data`` to the file descriptor ``fd``, or raise the OSError that stopped it.
+
+    Python's buffered files can report a partial write to a pipe whose reader
+    has gone (``| head -1``) as a success and drop the rest; this loop never does.
+    """
+    view = memoryview(data)
+    while view:
+        view = view[os.write(fd, view) :]
+
+
 def _umask() -> int:
     current = os.umask(0)
     os.umask(current)
@@ -104,9 +117,20 @@ def _umask() -> int:
 
 
 def output_target(path: str | Path) -> Path:
-    """Where writing ``path`` lands: a symbolic link's final target, else ``path`` itself."""
+    """Where writing ``path`` lands: a symbolic link's final target, else ``path`` itself.
+
+    A link to a device, FIFO, socket or pipe (``/dev/stdout`` is a link to
+    ``/proc/self/fd/1``, which may name a pipe with no path) is written
+    through the link itself.
+    """
     target = Path(path)
-    return Path(os.path.realpath(target)) if target.is_symlink() else target
+    if not target.is_symlink():
+        return target
+    try:
+        mode = os.stat(target).st_mode
+    except OSError:  # a dangling link: its target is created
+        return Path(os.path.realpath(target))
+    return Path(os.path.realpath(target)) if stat.S_ISREG(mode) or stat.S_ISDIR(mode) else target
 
 
 def _is_special(target: Path) -> bool:
@@ -170,9 +194,17 @@ def atomic_writer(path: str | Path, mode: str = "w") -> Iterator[IO]:
     target = check_output_file(path)
     encoding = None if "b" in mode else "utf-8"
     if _is_special(target):
+        # Gathered first, then written whole: a buffered file object may drop
+        # the rest of a large write to a pipe whose reader left, silently.
+        gathered: io.BytesIO | io.StringIO = io.BytesIO() if "b" in mode else io.StringIO()
+        yield gathered
+        data = gathered.getvalue()
         try:
-            with open(target, mode, encoding=encoding) as handle:
-                yield handle
+            fd = os.open(target, os.O_WRONLY)
+            try:
+                write_all(fd, data if isinstance(data, bytes) else data.encode("utf-8"))
+            finally:
+                os.close(fd)
         except OSError as error:
             raise OutputError(f"cannot write {path}: {error.strerror or error}") from None
         return

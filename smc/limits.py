@@ -21,6 +21,7 @@ __all__ = [
     "MAX_RENDER_ELEMENTS",
     "MAX_REPLAY",
     "MAX_SEED",
+    "MAX_SEEDS",
     "MAX_STATES_LIMIT",
     "MAX_TABLE_BYTES",
     "check_range",
@@ -29,6 +30,9 @@ __all__ = [
 
 #: Seeds are what numpy and Gymnasium accept everywhere: ``0 .. 2**32 - 1``.
 MAX_SEED = 2**32 - 1
+
+#: Seeds one benchmark run learns side by side (``smc bench --seeds``): each is a row of every table.
+MAX_SEEDS = 10_000
 
 #: Past transitions replayed per learning step (each one is a batched update over every goal).
 MAX_REPLAY = 1024

@@ -30,7 +30,7 @@ from typing import Any
 from smc.automata import DEFAULT_MAX_STATES, DFA, check_task, translate
 from smc.discount import DEFAULT_GAMMA
 from smc.documents import Source, parse_document, syntax_of
-from smc.errors import FormatError, InputError
+from smc.errors import FormatError, InputError, SmcError
 from smc.fileio import read_bytes
 from smc.logic.boolexpr import to_string
 from smc.logic.boolexpr import variables as bool_variables
@@ -245,7 +245,10 @@ def build_skill_machine(
     machine, given = build_reward_machine(given, repeat=repeat, max_states=max_states)
     chosen = tuple(constraints) if constraints is not None else given.declared_constraints
     source = given.source if given.source is not None else Source("", given.file)
-    sm = skill_machine(machine, source=source, gamma=gamma, constraints=chosen, alphabet=alphabet)
+    try:
+        sm = skill_machine(machine, source=source, gamma=gamma, constraints=chosen, alphabet=alphabet)
+    except SmcError as error:  # planning knows no file names; the input does
+        raise error.with_file(given.file) if given.file else error from None
     for state in sm.plan.unachievable_states():
         given = given.warn(f"state {state}: nothing rewarding can be reached from it with the given alphabet")
     return sm, given

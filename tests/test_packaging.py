@@ -37,6 +37,33 @@ def test_wheel_contents(wheel: Path) -> None:
     assert "smc = smc.cli.entry:main" in zipfile.ZipFile(wheel).read(entry_points).decode()
 
 
+def test_wheel_installs_every_man_page(wheel: Path) -> None:
+    names = set(zipfile.ZipFile(wheel).namelist())
+    for page in sorted((ROOT / "man").iterdir()):
+        section = page.suffix.lstrip(".")
+        (member,) = [n for n in names if n.endswith(f".data/data/share/man/man{section}/{page.name}")]
+        assert zipfile.ZipFile(wheel).read(member) == page.read_bytes()
+
+
+def test_man_finds_the_installed_pages(wheel: Path, tmp_path: Path) -> None:
+    # `man` searches share/man next to every bin/ on PATH, so an installed
+    # environment's pages are found once its bin/ is on PATH.
+    if subprocess.run(["sh", "-c", "command -v man"], capture_output=True, check=False).returncode != 0:
+        pytest.skip("no man program on this machine")
+    prefix = tmp_path / "prefix"
+    subprocess.run(
+        [sys.executable, "-m", "pip", "install", "--no-deps", "--no-index", "--ignore-installed", "-q", "--prefix", str(prefix),
+         str(wheel)],  # --ignore-installed: never uninstall the smc running this test
+        check=True,
+        capture_output=True,
+    )
+    env = {**os.environ, "PATH": f"{prefix / 'bin'}:{os.environ.get('PATH', '')}", "MANPATH": ""}
+    env.pop("MANPATH")
+    found = subprocess.run(["man", "-w", "smc-run"], env=env, capture_output=True, text=True, check=False)
+    assert found.returncode == 0, found.stderr
+    assert found.stdout.strip() == str(prefix / "share" / "man" / "man1" / "smc-run.1")
+
+
 def test_installed_package_finds_its_grammar(wheel: Path, tmp_path: Path) -> None:
     target = tmp_path / "site"
     subprocess.run(

@@ -26,7 +26,7 @@ from smc.bench.runner import BenchConfig, Run, Unit, run_grid, skipped
 from smc.errors import InputError
 from smc.fileio import atomic_writer, check_directory_target
 
-__all__ = ["BenchReport", "markdown_table", "run_bench"]
+__all__ = ["BenchReport", "check_results_directory", "markdown_table", "run_bench"]
 
 
 @dataclass(frozen=True)
@@ -66,6 +66,11 @@ def markdown_table(summaries: Sequence[Summary]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def check_results_directory(out: str | Path) -> Path:
+    """Refuse a results directory that cannot be written (its folder missing or unwritable, or a file), before any run."""
+    return check_directory_target(out, replaceable=lambda _: True, what="directory")
+
+
 def run_bench(
     config: BenchConfig,
     out: str | Path,
@@ -79,7 +84,7 @@ def run_bench(
     on_unit: Callable[[Unit, int], None] | None = None,
 ) -> BenchReport:
     """Run ``config`` into ``out`` and write its data, summary, table and figure (see the module docstring)."""
-    out = check_directory_target(out, replaceable=lambda _: True, what="directory")
+    out = check_results_directory(out)
     out.mkdir(exist_ok=True)
     runs = run_grid(config, out, jobs=jobs, backend=backend, address=address, force=force,
                     seeds_per_unit=seeds_per_unit, on_unit=on_unit)

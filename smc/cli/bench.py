@@ -12,9 +12,11 @@ from smc.baselines import LearningConfig
 from smc.bench import METHODS, SUITES, BenchConfig, run_bench
 from smc.bench.methods import method
 from smc.bench.results import TARGET
+from smc.bench.run import check_results_directory
 from smc.bench.runner import BACKENDS, Unit
-from smc.cli.common import stderr, warn
+from smc.cli.common import OutputDirectory, SmcCommand, stderr, warn
 from smc.errors import InputError
+from smc.limits import MAX_SEEDS
 
 __all__ = ["command"]
 
@@ -33,21 +35,22 @@ def _names(text: str | None, known: tuple[str, ...], default: tuple[str, ...], o
     return names
 
 
-@click.command("bench")
+@click.command("bench", cls=SmcCommand)
 @click.argument("suite_name", metavar="SUITE", type=click.Choice(sorted(SUITES)))
 @click.option("--methods", "methods_text", metavar="LIST",
               help=f"Comma-separated methods (default all: {','.join(METHODS)}).")
 @click.option("--tasks", "tasks_text", metavar="LIST",
               help="Comma-separated experiments (office: all,1,2,3,4, default all,1,3,4; office-sink: 1,2).")
-@click.option("--seeds", type=click.IntRange(min=1), default=25, show_default=True, help="Seeds 0..N-1 per run.")
+@click.option("--seeds", type=click.IntRange(1, MAX_SEEDS), default=25, show_default=True,
+              help="Seeds 0..N-1 per run (learned together, vectorised).")
 @click.option("--steps", type=click.IntRange(min=0), default=_DEFAULTS.steps, show_default=True,
               help="Learning steps per run (the thesis' budget).")
 @click.option("--eval-every", type=click.IntRange(min=1), default=_DEFAULTS.eval_every, show_default=True,
               help="Evaluate every K steps.")
-@click.option("--epsilon", type=float, default=_DEFAULTS.epsilon, show_default=True, help="Training exploration.")
-@click.option("--eval-epsilon", type=float, default=_DEFAULTS.eval_epsilon, show_default=True,
+@click.option("--epsilon", type=click.FloatRange(0, 1), default=_DEFAULTS.epsilon, show_default=True, help="Training exploration.")
+@click.option("--eval-epsilon", type=click.FloatRange(0, 1), default=_DEFAULTS.eval_epsilon, show_default=True,
               help="Evaluation exploration (0: greedy; the thesis' Table B.1 says 0.1).")
-@click.option("--learning-rate", type=float, default=None, help="Step size (default 1.0 on deterministic envs).")
+@click.option("--learning-rate", type=click.FloatRange(0, 1, min_open=True), default=None, help="Step size (default 1.0 on deterministic envs).")
 @click.option("--jobs", "-j", type=click.IntRange(min=1), default=1, show_default=True,
               help="Worker processes on this machine.")
 @click.option("--backend", type=click.Choice(BACKENDS), default="local", show_default=True,
@@ -55,7 +58,8 @@ def _names(text: str | None, known: tuple[str, ...], default: tuple[str, ...], o
 @click.option("--address", metavar="ADDRESS", help="Ray cluster address (default: RAY_ADDRESS, else a local Ray).")
 @click.option("--seeds-per-job", type=click.IntRange(min=1), default=None,
               help="Seeds per unit of work (default: all of a run's seeds together, vectorised).")
-@click.option("-o", "--out", "out", metavar="DIR", default=None, help="Results directory [default: bench-SUITE].")
+@click.option("-o", "--out", "out", metavar="DIR", default=None, type=OutputDirectory(check_results_directory),
+              help="Results directory [default: bench-SUITE]; runs already in it are kept and skipped.")
 @click.option("--force", is_flag=True, help="Run everything again, even runs already stored in DIR.")
 @click.option("--no-plot", is_flag=True, help="Do not draw the figure.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON on stdout.")

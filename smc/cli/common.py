@@ -29,7 +29,7 @@ from rich.console import Console
 
 from smc.documents import SUFFIXES, syntax_of
 from smc.errors import InputError, OutputError, SmcError
-from smc.fileio import atomic_writer, check_output_file, read_stream, same_file
+from smc.fileio import atomic_writer, check_output_file, read_stream, same_file, write_all
 from smc.limits import MAX_SEED, MAX_STATES_LIMIT
 from smc.logic.syntaxes import SYNTAXES, SyntaxName
 from smc.logic.taskfile import decode_task
@@ -57,6 +57,7 @@ __all__ = [
     "syntax_option",
     "warn",
     "write_output",
+    "write_stdout",
 ]
 
 #: Everything human-facing (progress bars, warnings, tables for people) goes to
@@ -273,14 +274,29 @@ def write_output(text: str, output: str | None) -> None:
         OutputError: stdout is closed or full.
     """
     if output is None or output == "-":
-        try:
-            sys.stdout.write(text)
-            sys.stdout.flush()
-        except OSError as error:
-            raise OutputError(f"cannot write to standard output: {error.strerror}") from None
+        write_stdout(text.encode("utf-8"))
         return
     with atomic_writer(output) as handle:
         handle.write(text)
+
+
+def write_stdout(data: bytes) -> None:
+    """Write ``data`` to standard output whole (text or a PNG), after anything already printed.
+
+    Raises:
+        OutputError: stdout is closed (``| head -1``) or full (``> /dev/full``).
+    """
+    try:
+        sys.stdout.flush()
+        try:
+            fd = sys.stdout.fileno()
+        except (OSError, ValueError):  # not a file (a test runner's capture): it keeps what it is given
+            sys.stdout.buffer.write(data)
+            sys.stdout.flush()
+            return
+        write_all(fd, data)
+    except OSError as error:
+        raise OutputError(f"cannot write to standard output: {error.strerror}") from None
 
 
 def syntax_option(command):  # noqa: ANN001, ANN201 - a click decorator

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import json
 import sys
 import time
@@ -184,6 +185,7 @@ def command(
         env_name = given.value.env if isinstance(given.value, Task) else None
         if env_name is None:
             raise InputError("give --env NAME (the task file has no '# env:' header)")
+        _check_header_env(env_name, task)
     propositions = parse_names(propositions_text, what="proposition", option="--propositions") if propositions_text else None
     kwargs = start_kwargs(start)
     if render_mode is not None:
@@ -248,6 +250,20 @@ def command(
         click.get_current_context().exit(INTERRUPTED)
 
 
+def _check_header_env(name: str, task: str) -> None:
+    """Refuse a task whose ``# env:`` header names an env this smc lacks, saying what can be done today."""
+    from smc.envs.registry import resolve_env_id
+
+    try:
+        resolve_env_id(name)
+    except InputError:
+        raise InputError(
+            f"the task's '# env: {name}' header names an environment this smc does not have",
+            file=task,
+            hint=f"smc envs lists the environments; the task can still be compiled or drawn: smc compile {task}",
+        ) from None
+
+
 def _learned(report: RunReport) -> str:
     if not report.learning:
         return ""
@@ -284,8 +300,10 @@ def _write_learning_files(learning: Mapping[str, Any], curve_path: str | None, q
             text = "\n".join(lines) + "\n"
         write_output(text, curve_path)
     if q_path is not None:
+        buffer = io.BytesIO()  # np.save seeks: a FIFO or /dev/stdout cannot, so the bytes are made first
+        np.save(buffer, np.asarray(main.q), allow_pickle=False)
         with atomic_writer(q_path, "wb") as handle:
-            np.save(handle, np.asarray(main.q), allow_pickle=False)
+            handle.write(buffer.getvalue())
 
 
 def _print_report(report: RunReport) -> None:
@@ -322,7 +340,8 @@ def _print_report(report: RunReport) -> None:
     title = f"{sm.formula if sm.formula is not None else 'task'}  on {report.env}"
     console.print(_table(title, rows), markup=False)
     if report.learning:
-        table = Table(title="few-shot learning", title_justify="left")
+        # Curves are measured from every start state, the zero-shot table above from the episodes' own starts.
+        table = Table(title="few-shot learning (returns from every start state)", title_justify="left")
         for header in ("method", "steps", "initial return", "final return", "steps to 95% of optimal"):
             table.add_column(header, justify="right")
         for name, result in report.learning.items():

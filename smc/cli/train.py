@@ -108,6 +108,14 @@ def command(
     value-iteration solves them exactly from the env's tabular model.
 
     \b
+    The progress line's "primitives N/M near optimal" is the learner's own
+    evaluation, on envs with a tabular model: of the M single-proposition
+    primitives (one per proposition), N reach their proposition within 200
+    steps nearly as often (within 2 points) as the exact primitives do,
+    computed exactly on the model from the start states. A bundle that ends
+    with primitives far from that gets a warning.
+
+    \b
     Examples:
       smc train --env office -o office.wvf
       smc train --env office --method value-iteration -o office.wvf
@@ -203,3 +211,5 @@ def command(
         f"smc: learned {result.primitives.n_goals} goals{f' ({spec.describe()})' if spec else ''} "
         f"from {result.steps:,} steps{'; ' + result.report if result.report else ''}; wrote {target}"
     )
+    for message in result.warnings:
+        warn(message)

@@ -39,6 +39,7 @@ from smc.cli.common import (
     syntax_option,
     warn,
     write_output,
+    write_stdout,
 )
 from smc.documents import syntax_of
 from smc.errors import InputError
@@ -205,8 +206,7 @@ def _write_figure(figure: Figure, output: str | None, render_format: str | None,
         if render_format == "png":
             stream = io.BytesIO()
             figure.to_image().save(stream, format="PNG")
-            sys.stdout.buffer.write(stream.getvalue())
-            sys.stdout.buffer.flush()
+            write_stdout(stream.getvalue())
             return
         write_output(figure.to_svg(), None)
         return
@@ -216,8 +216,7 @@ def _write_figure(figure: Figure, output: str | None, render_format: str | None,
     _check_render_size(figure, force)
     picture = render(figure, render_format)
     if output in (None, "-"):
-        sys.stdout.buffer.write(picture)
-        sys.stdout.buffer.flush()
+        write_stdout(picture)
         return
     with atomic_writer(output, "wb") as handle:
         handle.write(picture)

@@ -428,7 +428,7 @@ class _FormulaReader:
 
     def checked(self, node: Formula, index: int) -> Formula:
         if node.depth > MAX_DEPTH + 1:  # depth counts the proposition too
-            raise _Failure(self.tokens.start(index), f"formula nested more than {MAX_DEPTH} operators deep")
+            raise _Failure(self.tokens.start(index), f"formula nested more than {MAX_DEPTH} operators deep (the subformula marked is)")
         return node
 
     # the loop

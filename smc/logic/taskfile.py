@@ -153,11 +153,14 @@ def decode_task(data: bytes, name: str = "<stdin>") -> str:
     """The text of a task file's bytes, refusing binary data with a located error.
 
     Use it for any byte source (a file, standard input) before :func:`parse_task`.
+    A leading UTF-8 byte-order mark (which some editors write) is not part
+    of the text.
 
     Raises:
         InputError: the bytes are not UTF-8 or contain NUL; the error names
             line and column (in characters) and carries the line for a caret.
     """
+    data = data.removeprefix(b"\xef\xbb\xbf")
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as error:

@@ -134,7 +134,8 @@ class _Reader:
         for term in text.split("|"):
             literals = []
             for literal in term.split("&"):
-                at = column + offset + (len(literal) - len(literal.lstrip()))
+                start = offset + (len(literal) - len(literal.lstrip()))  # where the literal starts in the label
+                at = column + start
                 offset += len(literal) + 1
                 item = literal.strip()
                 negated = False
@@ -148,10 +149,11 @@ class _Reader:
                 elif _NAME.match(item):
                     atom = bx.var(item)
                 else:
-                    shown = item or "nothing"
+                    # An empty literal sits before the next '&' or '|', or at the label's end.
+                    shown = repr(item) if item else repr(text[start]) if start < len(text) else "the end of the label"
                     raise self.error(
                         number,
-                        f"expected a proposition, True or False in the label, found {shown!r}",
+                        f"expected a proposition, True or False in the label, found {shown}",
                         column=at,
                         hint="labels are DNF: literals joined by '&', terms by '|', '!' for not; no parentheses",
                     )

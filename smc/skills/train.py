@@ -13,7 +13,7 @@ nothing is printed.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -21,7 +21,7 @@ from typing import Any
 import gymnasium
 
 from smc.envs.model import TabularModel, model_of, suggested_constraints_of
-from smc.errors import InputError
+from smc.errors import InputError, LimitError
 from smc.skills.bundle import MANIFEST, check_bundle_target, load_bundle, read_learner_state, save_bundle
 from smc.skills.deep import DQNConfig, NetworkPrimitives
 from smc.skills.evaluate import primitive_success
@@ -36,7 +36,9 @@ __all__ = [
     "TrainOptions",
     "TrainProgress",
     "TrainResult",
-    "primitive_report",
+    "CONVERGED_WITHIN",
+    "PrimitiveCheck",
+    "check_primitives",
     "train_bundle",
 ]
 
@@ -106,7 +108,10 @@ class TrainResult:
         total: the budget.
         seconds: wall-clock time spent.
         interrupted: ``should_stop`` ended it early (the bundle is partial).
-        report: "primitives 7/8" where the env has a model, else "".
+        check: the learner's own evaluation of its primitives where the env
+            has a model (None for value iteration, or without a model).
+        warnings: what the user should know about the bundle (primitives far
+            from converged; a learning rate that cannot average a stochastic env).
     """
 
     primitives: Primitives | NetworkPrimitives
@@ -115,16 +120,74 @@ class TrainResult:
     total: int
     seconds: float
     interrupted: bool
-    report: str
+    check: PrimitiveCheck | None = None
+    warnings: tuple[str, ...] = ()
+
+    @property
+    def report(self) -> str:
+        """``primitives 7/8 near optimal`` where the env has a model, else ""."""
+        return "" if self.check is None else self.check.text()
 
 
-def primitive_report(primitives: Primitives, model: TabularModel | None) -> str:
-    """``primitives N/M``: how many primitives reach their proposition surely (needs a model)."""
+#: A learned primitive counts as converged when it reaches its proposition at most this much less
+#: often than the exact primitive does (probabilities from the start states, on the env's model).
+CONVERGED_WITHIN = 0.02
+
+
+@dataclass(frozen=True)
+class PrimitiveCheck:
+    """The learner's own evaluation: its single-proposition primitives against the exact ones.
+
+    For each proposition ``p``, ``reach[p]`` is the probability that acting
+    greedily on the primitive ``p`` enters a ``p`` state within 200 steps,
+    averaged over the start states and computed exactly on the env's model
+    (:func:`smc.skills.evaluate.primitive_success`); ``optimum[p]`` is the
+    same for the exact primitives (value iteration), which on a stochastic
+    env is below 1 (slippery FrozenLake reaches its goal 74% of the time).
+    """
+
+    reach: Mapping[str, float]
+    optimum: Mapping[str, float]
+
+    @property
+    def converged(self) -> tuple[str, ...]:
+        """The propositions whose primitive is within :data:`CONVERGED_WITHIN` of the optimum."""
+        return tuple(p for p, value in self.reach.items() if value >= self.optimum[p] - CONVERGED_WITHIN)
+
+    def text(self) -> str:
+        """``primitives 1/2 near optimal``, as the progress line shows it."""
+        return f"primitives {len(self.converged)}/{len(self.reach)} near optimal"
+
+    def warning(self) -> str | None:
+        """What to say when some primitives are far from converged; None when all are near the optimum."""
+        far = [p for p in self.reach if p not in self.converged]
+        if not far:
+            return None
+        shown = ", ".join(f"{p} {self.reach[p]:.0%} (optimum {self.optimum[p]:.0%})" for p in far)
+        return (
+            f"the learner's own evaluation shows {len(far)} of {len(self.reach)} primitives far from converged "
+            f"(how often each reaches its proposition: {shown}): skill machines run on this bundle will do "
+            "poorly; train longer (--steps)"
+        )
+
+
+def check_primitives(
+    primitives: Primitives, model: TabularModel | None, optimum: Mapping[str, float] | None
+) -> PrimitiveCheck | None:
+    """The :class:`PrimitiveCheck` of ``primitives`` (None without a model to evaluate on)."""
+    if model is None or optimum is None:
+        return None
+    return PrimitiveCheck(primitive_success(primitives, model), optimum)
+
+
+def _optimum(env: gymnasium.Env, model: TabularModel | None, constraints: tuple[str, ...], gamma: float) -> dict[str, float] | None:
+    """How often the exact primitives reach each proposition: what the learner's are held to."""
     if model is None:
-        return ""
-    success = primitive_success(primitives, model)
-    good = sum(v >= 0.999 for v in success.values())
-    return f"primitives {good}/{len(success)}"
+        return None
+    try:
+        return primitive_success(value_iteration(env, constraints, gamma=gamma), model)
+    except LimitError:  # too large to solve exactly: hold the learner to certainty instead
+        return dict.fromkeys(model.propositions, 1.0)
 
 
 def _value_iteration(env: gymnasium.Env, target: Path, options: TrainOptions, constraints: tuple[str, ...]) -> TrainResult:
@@ -134,7 +197,7 @@ def _value_iteration(env: gymnasium.Env, target: Path, options: TrainOptions, co
     primitives = value_iteration(env, constraints, gamma=options.config.gamma, goals=options.goals)
     elapsed = time.perf_counter() - started
     save_bundle(primitives, target)
-    return TrainResult(primitives, target, 0, 0, elapsed, False, "")
+    return TrainResult(primitives, target, 0, 0, elapsed, False)
 
 
 def _resumed(env: gymnasium.Env, target: Path, options: TrainOptions) -> tuple[GoalQLearner, int]:
@@ -189,7 +252,7 @@ def _train_networks(
     )
     return TrainResult(
         primitives=trained.primitives, path=target, steps=learner.steps, total=total,
-        seconds=time.perf_counter() - started, interrupted=trained.interrupted, report="",
+        seconds=time.perf_counter() - started, interrupted=trained.interrupted,
     )
 
 
@@ -231,6 +294,13 @@ def train_bundle(
     else:
         total = DEFAULT_STEPS if options.steps is None else options.steps
         learner = GoalQLearner(env, constraints, options.config, seed=options.seed, goals=options.goals)
+    warnings = []
+    if model is not None and not model.successors.deterministic and learner.config.learning_rate == 1.0:
+        warnings.append(
+            "the env is stochastic, and a learning rate of 1 replaces each value by the last outcome instead of "
+            "averaging them, so the primitives cannot converge; use --learning-rate 0.1"
+        )
+    optimum = _optimum(env, model, learner.constraints, learner.config.gamma)
     every = options.checkpoint_every or max(10_000, total // 10)
     next_checkpoint = (learner.steps // every + 1) * every
     evaluate_every = max(1000, total // 50)
@@ -245,7 +315,8 @@ def train_bundle(
     def on_episode(current: GoalQLearner) -> bool:
         nonlocal next_checkpoint, next_evaluation, report
         if current.steps >= next_evaluation:
-            report = primitive_report(current.primitives(), model)
+            check = check_primitives(current.primitives(), model, optimum)
+            report = "" if check is None else check.text()
             next_evaluation = current.steps + evaluate_every
         if current.steps >= next_checkpoint:
             write(partial=True)
@@ -260,6 +331,8 @@ def train_bundle(
     interrupted = learner.steps < total
     write(partial=interrupted)
     primitives = learner.primitives(steps_requested=total, partial=interrupted)
+    check = None if interrupted else check_primitives(primitives, model, optimum)
+    far = None if check is None else check.warning()
     return TrainResult(
         primitives=primitives,
         path=target,
@@ -267,5 +340,6 @@ def train_bundle(
         total=total,
         seconds=time.perf_counter() - started,
         interrupted=interrupted,
-        report="" if interrupted else primitive_report(primitives, model),
+        check=check,
+        warnings=(*warnings, *([far] if far else [])),
     )

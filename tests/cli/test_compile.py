@@ -186,7 +186,7 @@ def test_bad_rm_txt_names_file_and_line(tmp_path):
     path = tmp_path / "bad.txt"
     path.write_text(RM_TXT + "(0,2,'f|',ConstantRewardFunction(1))\n")
     line = _one_line_error(run(str(path)))
-    assert line == f"smc: error: {path}:7:9: expected a proposition, True or False in the label, found 'nothing'"
+    assert line == f"smc: error: {path}:7:9: expected a proposition, True or False in the label, found the end of the label"
 
 
 def test_machine_files_convert(tmp_path):

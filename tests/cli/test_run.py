@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -294,3 +295,83 @@ def test_assumed_routes_warn_with_the_proposition():
     assert "--constraints hole --goals states" in result.stderr
     report = json.loads(result.stdout)
     assert report["planner"] == "global" and report["summary"]["surprised_episodes"] >= 1
+
+
+def test_the_readme_shows_what_smc_run_prints() -> None:
+    # Regression: the README's sample table had drifted from the real output.
+    root = Path(__file__).resolve().parents[2]
+    readme = (root / "README.md").read_text(encoding="utf-8")
+    block = readme.split("```console\n$ smc run --env office tasks/office/coffee.ltl\n", 1)[1].split("```", 1)[0]
+    smc = Path(sys.executable).with_name("smc")
+    done = subprocess.run([str(smc), "run", "--env", "office", "tasks/office/coffee.ltl"], cwd=root,
+                          capture_output=True, text=True, check=False, env={**os.environ, "COLUMNS": "80"})
+    assert done.returncode == 0, done.stderr
+    shown = [line.rstrip() for line in done.stdout.splitlines()]
+    assert shown == block.splitlines()
+
+
+def _smc_json(*args: str, cwd: Path | None = None) -> dict:
+    done = subprocess.run([str(Path(sys.executable).with_name("smc")), *args, "--json"], cwd=cwd,
+                          capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout)
+
+
+def test_all_starts_runs_episodes_per_start_on_a_stochastic_env() -> None:
+    # Regression: --all-starts ran one episode per start and ignored --episodes, even on slippery ice.
+    lake = _smc_json("run", str(ROOT / "tasks" / "frozen-lake" / "goal.ltl"), "--all-starts", "--episodes", "40")
+    assert lake["summary"]["episodes"] == 40  # FrozenLake has one start state
+    office = _smc_json("run", str(COFFEE), "--all-starts", "--episodes", "40")
+    assert office["summary"]["episodes"] == 94  # deterministic: one episode per start says it all
+
+
+def test_until_avoids_what_it_fails_on(tmp_path: Path) -> None:
+    # Regression: `!decoration U coffee` planned plain `coffee` and failed 40% of episodes from all starts.
+    task = tmp_path / "until.ltl"
+    task.write_text("# constraints: decoration\n!decoration U coffee\n")
+    report = _smc_json("run", str(task), "--env", "office", "--all-starts")
+    assert report["summary"]["success_rate"] == 1.0
+
+
+def test_every_command_taking_env_plans_the_same_machine(tmp_path: Path) -> None:
+    # A task without a constraints header: with --env, every command plans with the env's constraints.
+    task = tmp_path / "t.ltl"
+    task.write_text("F (coffee & X F office) & G !decoration\n")
+    smc = str(Path(sys.executable).with_name("smc"))
+    compiled = tmp_path / "t.sm.json"
+    run = lambda *a: subprocess.run([smc, *a], capture_output=True, text=True, check=True).stdout  # noqa: E731
+    run("compile", str(task), "--env", "office", "-o", str(compiled))
+    assert json.loads(compiled.read_text())["constraints"] == ["decoration"]
+    assert run("viz", str(task), "--emit", "sm", "--env", "office") == run("viz", str(compiled))
+    assert run("viz", str(task), "--emit", "sm") != run("viz", str(compiled))  # without --env: no constraints
+    from_task = _smc_json("run", str(task), "--env", "office", "--episodes", "20")
+    from_machine = _smc_json("run", str(compiled), "--env", "office", "--episodes", "20")
+    assert from_task["summary"] == from_machine["summary"]
+
+
+def test_a_labeller_in_the_current_folder_is_found(tmp_path: Path) -> None:
+    # Regression: --labeller mylabels:cliff did not find ./mylabels.py, as the README promises.
+    (tmp_path / "mylabels.py").write_text(
+        "def cliff(obs, info):\n    return {'goal'} if obs == 47 else ()\ncliff.propositions = ('goal',)\n"
+    )
+    (tmp_path / "cliff.ltl").write_text("F goal\n")
+    smc = str(Path(sys.executable).with_name("smc"))
+    trained = subprocess.run([smc, "train", "--env", "CliffWalking-v1", "--labeller", "mylabels:cliff",
+                              "--method", "value-iteration", "-o", "cliff.wvf"], cwd=tmp_path, capture_output=True,
+                             text=True, check=False)
+    assert trained.returncode == 0, trained.stderr
+    report = _smc_json("run", "cliff.ltl", "--env", "CliffWalking-v1", "--labeller", "mylabels:cliff",
+                       "--bundle", "cliff.wvf", "--episodes", "5", cwd=tmp_path)
+    assert report["summary"]["success_rate"] == 1.0
+
+
+def test_frozen_lake_8x8_runs_labelled_from_its_own_map(tmp_path: Path) -> None:
+    # Regression: FrozenLake's labeller read the 4 x 4 map: an IndexError on FrozenLake8x8.
+    smc = str(Path(sys.executable).with_name("smc"))
+    trained = subprocess.run([smc, "train", "--env", "FrozenLake8x8-v1", "--method", "value-iteration", "-o", "l.wvf"],
+                             cwd=tmp_path, capture_output=True, text=True, check=False)
+    assert trained.returncode == 0, trained.stderr
+    for labeller in ([], ["--labeller", "smc.envs.frozenlake:frozenlake_labeller"]):
+        report = _smc_json("run", str(ROOT / "tasks" / "frozen-lake" / "goal.ltl"), "--env", "FrozenLake8x8-v1",
+                           *labeller, "--bundle", "l.wvf", "--episodes", "30", cwd=tmp_path)
+        assert report["summary"]["success_rate"] > 0.3  # the optimum on slippery 8 x 8 ice is well above this

@@ -362,7 +362,7 @@ def test_import_agrees_with_the_reference(text):
         ("0\n2", 2, 1, "expected the terminal states as a list"),
         ("0\n[1]\n(0,1,'a',RewardControl())", 3, 1, "expected an edge"),
         ("0\n[1]\n(0,1,'a&(b)',ConstantRewardFunction(1))", 3, 9, "expected a proposition, True or False"),
-        ("0\n[1]\n(0,1,'a|',ConstantRewardFunction(1))", 3, 9, "found 'nothing'"),
+        ("0\n[1]\n(0,1,'a|',ConstantRewardFunction(1))", 3, 9, "found the end of the label"),
     ],
 )
 def test_errors_name_file_and_line(text, line, column, message):

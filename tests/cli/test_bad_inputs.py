@@ -1,0 +1,344 @@
+"""Every bad input we know of, one line each, run through a real ``smc`` process.
+
+The rule every row is held to: exit status 2 for bad input or usage (1 for a
+failure while running), one ``smc: error:`` line naming what is wrong (plus,
+at most, the offending line, a caret and a hint), never a traceback, and
+nothing written: the folder the command ran in holds exactly what it held
+before. Rows with status 0 are inputs smc accepts but must warn about; the
+``says`` text is then looked for among the warnings.
+
+To add a case, add a line to ``CASES``: the arguments (after ``smc``), the
+expected status, a piece of the message, and the files the command needs
+(``files``: name -> text, bytes or a function of the case folder returning
+either). In the arguments, ``{tasks}`` is the repository's ``tasks/``
+folder and ``{ro}`` a folder nothing can be written in.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from collections.abc import Callable, Mapping
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from functools import cache
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+TASKS = ROOT / "tasks"
+SMC = [str(Path(sys.executable).with_name("smc"))]
+TIMEOUT = 120  # a case that started real work (training 10**9 steps) instead of refusing it fails here
+
+FileMaker = Callable[[Path], "str | bytes"]
+
+
+@dataclass(frozen=True)
+class Case:
+    """One bad input: ``smc ARGS`` must exit with ``status`` and say ``says``."""
+
+    name: str
+    args: tuple[str, ...]
+    status: int
+    says: str
+    files: Mapping[str, str | bytes | FileMaker] = field(default_factory=dict)
+    stdin: bytes = b""
+    writes: tuple[str, ...] = ()  # what a status-0 case may write
+
+
+def case(name: str, args: str, status: int, says: str, **extra: object) -> Case:
+    """A row: ``args`` is split on spaces (use ``files`` for names with spaces)."""
+    return Case(name, tuple(args.split()), status, says, **extra)  # type: ignore[arg-type]
+
+
+# -- file makers (each builds a valid file, then breaks one thing) -------------------
+
+
+@cache
+def _coffee_sm() -> dict:
+    done = subprocess.run([*SMC, "compile", str(TASKS / "office" / "coffee.ltl")], capture_output=True, check=True)
+    return json.loads(done.stdout)
+
+
+def sm_with(**changes: object) -> FileMaker:
+    def make(_: Path) -> str:
+        document = dict(_coffee_sm())
+        document.update(changes)
+        return json.dumps(document)
+
+    return make
+
+
+def bundle_copy(edit: Callable[[dict], None] | None = None, *, reseal: bool = False, partial: bool = False) -> FileMaker:
+    """A copy of the shipped office bundle as ``office.wvf`` (the maker writes the directory itself)."""
+
+    def make(folder: Path) -> str:
+        from smc.skills import default_bundle
+        from smc.skills.bundle import manifest_digest
+
+        target = folder / "office.wvf"
+        shutil.copytree(default_bundle("office"), target)
+        manifest = json.loads((target / "manifest.json").read_text())
+        if partial:
+            manifest["partial"] = True
+            reseal_now = True
+        else:
+            reseal_now = reseal
+        if edit is not None:
+            edit(manifest)
+        if reseal_now:
+            manifest["sha256"] = manifest_digest(manifest)
+        (target / "manifest.json").write_text(json.dumps(manifest))
+        return ""  # nothing more to write: the directory is made
+
+    return make
+
+
+RM_TXT = "0 # initial state\n[1] # terminal states\n(0,1,'coffee',ConstantRewardFunction(1))\n(0,0,'!coffee',ConstantRewardFunction(0))\n"
+EXITING_LABELLER = "import sys\nsys.exit(0)\ndef cliff(obs, info):\n    return ()\ncliff.propositions = ('cliff',)\n"
+LABELLER = "def cliff(obs, info):\n    return {'cliff'} if 37 <= obs <= 46 else ()\ncliff.propositions = ('cliff',)\n"
+COFFEE = "{tasks}/office/coffee.ltl"
+
+
+def _deep(depth: int) -> str:
+    return "[" * depth + "]" * depth
+
+
+CASES: list[Case] = [
+    # -- outputs: checked before any work, never harming anything -------------------
+    case("compile -o into a missing folder", f"compile {COFFEE} -o missing/x.json", 2, "directory missing does not exist"),
+    case("compile -o an existing folder", f"compile {COFFEE} -o folder", 2, "it is a directory", files={"folder/keep": "x"}),
+    case("compile -o into an unwritable folder", f"compile {COFFEE} -o {{ro}}/x.json", 2, "is not writable"),
+    case("viz -o into an unwritable folder", f"viz {COFFEE} -o {{ro}}/x.svg", 2, "is not writable"),
+    case("train -o into an unwritable folder (before training)",
+         "train --env office --steps 1000000000 -o {ro}/x.wvf", 2, "is not writable"),
+    case("train -o an existing folder that is no bundle (before training)",
+         "train --env office --steps 1000000000 -o folder", 2, "is not a WVF bundle", files={"folder/keep": "x"}),
+    case("run --record into an unwritable folder", f"run {COFFEE} --record {{ro}}/p.png", 2, "is not writable"),
+    case("run --curve into a missing folder", f"run {COFFEE} --learn 100 --curve missing/c.csv", 2, "does not exist"),
+    case("run --save-q onto a folder", f"run {COFFEE} --learn 100 --save-q folder.npy", 2, "it is a directory",
+         files={"folder.npy/keep": "x"}),
+    case("bench -o into an unwritable folder", "bench office --steps 100 -o {ro}/bench", 2, "is not writable"),
+    case("compile -o /dev/full", f"compile {COFFEE} -o /dev/full", 1, "No space left on device"),
+    case("compile > /dev/full", f"compile {COFFEE} -o /dev/full --emit dfa", 1, "No space left on device"),
+    case("compile a machine file onto itself", "compile sm.json -o sm.json", 2, "is the same file as TASK",
+         files={"sm.json": sm_with()}),
+    case("compile an rm-txt file onto itself", "compile rm.txt --emit rm -o ./rm.txt", 2, "is the same file as TASK",
+         files={"rm.txt": RM_TXT}),
+    case("compile -o the alphabet it reads", f"compile {COFFEE} --alphabet a.json -o a.json", 2,
+         "is the same file as --alphabet", files={"a.json": '[["coffee"], ["office"], []]'}),
+    case("run --curve onto the machine file it runs", "run sm.json --env office --learn 100 --curve sm.json", 2,
+         "is the same file as TASK", files={"sm.json": sm_with()}),
+    case("viz -o out.jpg", f"viz {COFFEE} -o out.jpg", 2, "does not write .jpg files"),
+    case("compile -o x.foo", f"compile {COFFEE} -o x.foo", 2, "does not write .foo files"),
+    case("compile -o x.svg", f"compile {COFFEE} -o x.svg", 2, "does not write .svg files"),
+    case("run --record x.jpg", f"run {COFFEE} --record x.jpg", 2, "does not write .jpg files"),
+    case("run --curve x.txt", f"run {COFFEE} --learn 100 --curve x.txt", 2, "does not write .txt files"),
+    case("run --save-q x.csv", f"run {COFFEE} --learn 100 --save-q x.csv", 2, "does not write .csv files"),
+    case("--emit sm as HOA", f"compile {COFFEE} --format hoa", 2, "--emit sm cannot be written as hoa"),
+    # -- numbers: every size bounded, the bound said --------------------------------
+    case("run --seed -1", f"run {COFFEE} --seed -1", 2, "--seed"),
+    case("run --seed 2**32", f"run {COFFEE} --seed 4294967296", 2, "4294967295"),
+    case("train --seed -1", "train --env office --seed -1", 2, "--seed"),
+    case("train --replay 10**9", "train --env office --replay 1000000000 --steps 100", 2, "--replay"),
+    case("train tables too large", "train --env office --method value-iteration -o x.wvf "
+         "--constraints a,b,c,d,coffee,mail,office,decoration", 2, "GiB"),
+    case("run --max-steps 10**7", f"run {COFFEE} --max-steps 10000000", 2, "--max-steps"),
+    case("run --learn 10**12 with evaluations every 1000", f"run {COFFEE} --learn 1000000000000", 2,
+         "a learning curve holds at most 100,000"),
+    case("run --delay 100", f"run {COFFEE} --render ansi --delay 100", 2, "--delay"),
+    case("compile --max-states 10**7", f"compile {COFFEE} --max-states 10000000", 2, "--max-states"),
+    case("compile --gamma 1.5", f"compile {COFFEE} --gamma 1.5", 2, "--gamma"),
+    case("bench --seeds 10**5", "bench office --seeds 100000", 2, "--seeds"),
+    case("skill machine with 10**12 states", "run sm.json --env office", 2, "states: 1,000,000,000,000 states",
+         files={"sm.json": sm_with(states=10**12)}),
+    case("skill machine with 1e12 states", "run sm.json --env office", 2, "states: expected an integer",
+         files={"sm.json": sm_with(states=1e12)}),
+    case("task file read from /dev/zero", "check /dev/zero", 2, "the most smc reads from an input file"),
+    case("machine file read from /dev/zero", "compile /dev/zero", 2, "the most smc reads from an input file"),
+    # -- files that are not what they claim -----------------------------------------
+    case("JSON nested 100,000 deep", "compile deep.json", 2, "deep.json: invalid JSON: nested too deeply",
+         files={"deep.json": _deep(100_000)}),
+    case("YAML nested 100,000 deep", "run deep.yaml --env office", 2, "deep.yaml: invalid YAML: nested too deeply",
+         files={"deep.yaml": _deep(100_000)}),
+    case("invalid JSON", "compile bad.json", 2, "bad.json:1:", files={"bad.json": '{"schema": '}),
+    case("a run report given as a machine", "compile report.json", 2, "this is a run report",
+         files={"report.json": '{"schema": "smc.run/1"}'}),
+    case("skill machine alphabet with an unknown proposition", "run sm.json --env office", 2,
+         "alphabet: entry 0 names 'tea'", files={"sm.json": sm_with(alphabet=[["coffee", "tea"]])}),
+    case("skill machine source edited", "run sm.json --env office", 2, "source.sha256: does not match",
+         files={"sm.json": sm_with(source={**_coffee_sm()["source"], "text": "F coffee\n"})}),
+    case("skill machine whose initial state has failed", "run sm.json --env office", 2,
+         "the initial state 3 is a failure state", files={"sm.json": sm_with(initial=3)}),
+    case("rm-txt whose initial state has failed", "compile rm.txt", 2, "the initial state 0 is a failure state",
+         files={"rm.txt": "0 # initial state\n[0] # terminal states\n(0,1,'coffee',ConstantRewardFunction(1))\n"
+                          "(1,1,'True',ConstantRewardFunction(0))\n"}),
+    case("rm-txt label 'a&&|b'", "compile rm.txt", 2, "found '&'",
+         files={"rm.txt": "0\n[1]\n(0,1,'coffee&&|office',ConstantRewardFunction(1))\n"}),
+    case("rm-txt label ending in '|'", "compile rm.txt", 2, "found the end of the label",
+         files={"rm.txt": "0\n[1]\n(0,1,'coffee|',ConstantRewardFunction(1))\n"}),
+    case("binary task file", "check t.ltl", 2, "binary file", files={"t.ltl": bytes(range(256)) * 4}),
+    case("Latin-1 task file", "check t.ltl", 2, "not UTF-8", files={"t.ltl": "F caf\u00e9\n".encode("latin-1")}),
+    case("missing task", "check nope.ltl", 2, "nope.ltl: no such file"),
+    case("both a task and a formula", "check t.ltl -e a", 2, "give exactly one of TASK or --formula",
+         files={"t.ltl": "F a\n"}),
+    case("two formulas in one file", "check t.ltl", 2, "after a complete formula", files={"t.ltl": "F a\nG b\n"}),
+    case("formula nested 1,001 deep", "check t.ltl", 2, "nested more than 1000 operators deep",
+         files={"t.ltl": "a & " + "!" * 1001 + "b\n"}),
+    case("unachievable task", "compile -e F(a)&G(!a)", 2, "the task can never be achieved"),
+    case("unachievable in the env", "run co.ltl --env office", 2, "co.ltl: task cannot be achieved",
+         files={"co.ltl": "F (coffee & office)\n"}),
+    # -- bundles ----------------------------------------------------------------------
+    case("bundle manifest gamma edited", f"run {COFFEE} --bundle office.wvf", 2, "does not match its sha256",
+         files={"office.wvf": bundle_copy(lambda m: m.update(gamma=0.5))}),
+    case("bundle manifest steps edited", f"run {COFFEE} --bundle office.wvf", 2, "does not match its sha256",
+         files={"office.wvf": bundle_copy(lambda m: m.update(steps=10))}),
+    case("bundle manifest shape wrong but sealed", f"run {COFFEE} --bundle office.wvf", 2,
+         "arrays.q_max: shape [1, 2, 3, 4] differs from",
+         files={"office.wvf": bundle_copy(lambda m: m["arrays"]["q_max"].update(shape=[1, 2, 3, 4]), reseal=True)}),
+    case("bundle of another env", f"run {COFFEE} --bundle fr.wvf", 2, "bundle was trained on another env",
+         files={"fr.wvf": lambda folder: _shipped("four-rooms", folder / "fr.wvf")}),
+    case("a bundle that does not exist", f"run {COFFEE} --bundle nope.wvf", 2, "does not exist"),
+    # -- envs and labellers -------------------------------------------------------------
+    case("--start on FrozenLake", "run {tasks}/frozen-lake/goal.ltl --start classic", 2, "has no option 'start'"),
+    case("unknown env", f"run {COFFEE} --env offfice", 2, "unknown environment 'offfice'"),
+    case("task header names an env smc lacks", "run {tasks}/safety-gym/task1.ltl", 2,
+         "header names an environment this smc does not have"),
+    case("moving-targets task (an env that may be missing)", "run t.ltl", 2,
+         "header names an environment this smc does not have",
+         files={"t.ltl": "# env: moving-targets-of-the-future\nF circle\n"}),
+    case("proposition the env lacks", "compile -e F(tea) --env office", 2, "proposition 'tea' does not exist in env office"),
+    case("labeller calling sys.exit on import", "train --env CliffWalking-v1 --labeller exits:cliff --steps 100 -o c.wvf",
+         2, "it called sys.exit(0) while being imported", files={"exits.py": EXITING_LABELLER}),
+    case("labeller calling sys.exit while labelling", "train --env CliffWalking-v1 --labeller quits:cliff --steps 100",
+         2, "SystemExit", files={"quits.py": "import sys\ndef cliff(o, i):\n    sys.exit(0)\ncliff.propositions = ('c',)\n"}),
+    case("labeller module that does not exist", "train --env CliffWalking-v1 --labeller nolabels:cliff", 2,
+         "cannot import module 'nolabels'"),
+    case("--propositions goal,goal (train)", "train --env CliffWalking-v1 --labeller mylabels:cliff "
+         "--propositions goal,goal", 2, "--propositions", files={"mylabels.py": LABELLER}),
+    case("--propositions goal,goal (run)", f"run {COFFEE} --env CliffWalking-v1 --labeller mylabels:cliff "
+         "--propositions goal,goal", 2, "--propositions", files={"mylabels.py": LABELLER}),
+    # -- usage ----------------------------------------------------------------------------
+    case("--compare-ql without --learn", f"run {COFFEE} --compare-ql", 2, "--compare-ql needs --learn"),
+    case("no --env and no header", "run t.ltl", 2, "give --env NAME", files={"t.ltl": "F coffee\n"}),
+    case("--explain with --emit dfa", f"compile {COFFEE} --emit dfa --explain", 2, "--explain describes skill machines"),
+    case("--alphabet with --env", f"compile {COFFEE} --alphabet a.json --env office", 2, "give --alphabet or --env",
+         files={"a.json": "[[]]"}),
+    case("value iteration with --steps", "train --env office --method value-iteration --steps 10 -o v.wvf", 2,
+         "apply to q-learning only"),
+    case("--resume without a bundle", "train --env office --resume -o fresh.wvf", 2, "is not a bundle to resume"),
+    case("viz with nothing to draw", "viz", 2, "give a TASK, FILE or BUNDLE"),
+    case("huge graph to PNG without --force", "viz big.json -o big.png", 2, "refusing to render a graph",
+         files={"big.json": lambda folder: _compiled("F p1 & F p2 & F p3 & F p4 & F p5 & F p6 & F p7", "dfa")}),
+    # -- accepted, with a warning: safety the bundle cannot enforce, said out loud ------
+    case("a proposition the bundle cannot avoid (run)", "run t.ltl --env office --episodes 3", 0,
+         "must avoid coffee, which no constraint of the skill machine sees",
+         files={"t.ltl": "F (mail & X F office) & G !coffee & G !decoration\n"}),
+    case("a proposition the bundle cannot avoid (compile --env)", "compile t.ltl --env office -o t.json", 0,
+         "must avoid coffee", files={"t.ltl": "F (mail & X F office) & G !coffee & G !decoration\n"},
+         writes=("t.json",)),
+    case("a pure safety task", "run t.ltl --env office --episodes 3", 0, "the task is decided by the first step",
+         files={"t.ltl": "G !decoration\n"}),
+    case("a machine achieved before any step", "run sm.json --env office --episodes 3", 0,
+         "the initial state 2 is accepting", files={"sm.json": sm_with(initial=2)}),
+    case("an rm-txt machine achieved before any step", "compile rm.txt -o rm.json", 0,
+         "the initial state 1 is accepting", writes=("rm.json",),
+         files={"rm.txt": "1 # initial state\n[1] # terminal states\n(0,1,'coffee',ConstantRewardFunction(1))\n"
+                          "(0,0,'!coffee',ConstantRewardFunction(0))\n(1,1,'True',ConstantRewardFunction(0))\n"}),
+    case("a partial bundle", f"run {COFFEE} --bundle office.wvf --episodes 3", 0, "the bundle is partial",
+         files={"office.wvf": bundle_copy(partial=True)}),
+    case("primitives far from converged", "train --env frozen-lake --steps 3000 -o lake.wvf", 0,
+         "primitives far from converged", writes=("lake.wvf",)),
+    case("a learning rate of 1 on a stochastic env", "train --env frozen-lake --steps 1000 -o lake.wvf", 0,
+         "use --learning-rate 0.1", writes=("lake.wvf",)),
+    case("a UTF-8 byte-order mark (accepted)", "check bom.ltl", 0, "", files={"bom.ltl": b"\xef\xbb\xbfF coffee\n"}),
+    case("a UTF-8 byte-order mark, then an error", "check bom.ltl", 2, "bom.ltl:1:3: ",
+         files={"bom.ltl": b"\xef\xbb\xbfF & coffee\n"}),
+]
+
+
+def _shipped(name: str, target: Path) -> str:
+    from smc.skills import default_bundle
+
+    shutil.copytree(default_bundle(name), target)
+    return ""
+
+
+def _compiled(formula: str, emit: str) -> str:
+    done = subprocess.run([*SMC, "compile", "-e", formula, "--emit", emit], capture_output=True, text=True, check=True)
+    return done.stdout
+
+
+@pytest.fixture(scope="module")
+def unwritable(tmp_path_factory: pytest.TempPathFactory) -> str:
+    """A folder nothing can be created in: read-only for a user, /sys for root (whom permissions do not stop)."""
+    if os.geteuid() != 0:
+        folder = tmp_path_factory.mktemp("ro")
+        folder.chmod(0o555)
+        return str(folder)
+    return "/sys"
+
+
+def _snapshot(folder: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What one case did: its process, and its folder before and after."""
+
+    done: subprocess.CompletedProcess
+    before: dict[str, bytes]
+    after: dict[str, bytes]
+
+
+def _run(bad: Case, folder: Path, unwritable: str) -> Outcome:
+    folder.mkdir(parents=True)
+    for name, content in bad.files.items():
+        path = folder / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        made = content(folder) if callable(content) else content
+        if made:
+            path.write_bytes(made if isinstance(made, bytes) else made.encode("utf-8"))
+    args = [a.format(tasks=TASKS, ro=unwritable) for a in bad.args]
+    before = _snapshot(folder)
+    done = subprocess.run([*SMC, *args], cwd=folder, input=bad.stdin, capture_output=True, timeout=TIMEOUT, check=False)
+    return Outcome(done, before, _snapshot(folder))
+
+
+@pytest.fixture(scope="module")
+def outcomes(tmp_path_factory: pytest.TempPathFactory, unwritable: str) -> dict[str, Outcome]:
+    """Every case, run side by side (each process spends most of its time importing, one core each)."""
+    root = tmp_path_factory.mktemp("cases")
+    with ThreadPoolExecutor(max_workers=max(2, os.cpu_count() or 1)) as pool:
+        futures = {c.name: pool.submit(_run, c, root / f"case-{i}", unwritable) for i, c in enumerate(CASES)}
+        return {name: future.result() for name, future in futures.items()}
+
+
+@pytest.mark.parametrize("bad", CASES, ids=[c.name for c in CASES])
+def test_bad_input(bad: Case, outcomes: dict[str, Outcome]) -> None:
+    outcome = outcomes[bad.name]
+    done = outcome.done
+    stderr = done.stderr.decode("utf-8", "replace")
+    assert "Traceback" not in stderr, stderr
+    assert done.returncode == bad.status, stderr
+    if bad.status == 0:
+        assert bad.says in stderr, stderr
+        kept = {k: v for k, v in outcome.after.items() if k.split("/")[0] not in bad.writes}
+        assert kept == outcome.before
+        return
+    lines = stderr.splitlines()
+    assert lines and lines[0].startswith("smc: error: "), stderr
+    assert any(bad.says in line for line in lines), stderr
+    assert len(lines) <= 4, stderr  # the error, the offending line and a caret, a hint
+    assert done.stdout == b""
+    assert outcome.after == outcome.before, "a failed command wrote something"
+
+
+def test_the_suite_counts_its_cases() -> None:
+    # The closing note of issue 10 quotes these numbers; this keeps them honest.
+    assert len(CASES) == len({c.name for c in CASES}) >= 80

@@ -1,0 +1,226 @@
+"""Writing an output never harms anything but that output, for every output option, through a real ``smc``.
+
+One table, ``OUTPUTS``, lists every output option of every command (a new
+option is one more line); each is written onto a symbolic link (the link is
+kept, its target replaced), into a FIFO and a character device (written in
+place, never replaced), to ``/dev/stdout``, and refused onto a read-only
+file. Then: a full disk and a closed pipe are one line and status 1, Ctrl-C
+at any moment is status 130 without a traceback, and a long run interrupted
+keeps what it measured.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import stat
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+COFFEE = str(ROOT / "tasks" / "office" / "coffee.ltl")
+SMC = str(Path(sys.executable).with_name("smc"))
+
+
+@dataclass(frozen=True)
+class Output:
+    """An output option: the command writing it to ``{out}`` (a name ending in ``suffix``)."""
+
+    name: str
+    args: tuple[str, ...]
+    suffix: str
+    directory: bool = False  # a bundle directory, not a file
+
+
+OUTPUTS = [
+    Output("compile -o", ("compile", COFFEE, "-o", "{out}"), ".json"),
+    Output("compile -o (DOT)", ("compile", COFFEE, "--emit", "dfa", "-o", "{out}"), ".dot"),
+    Output("viz -o (DOT)", ("viz", COFFEE, "-o", "{out}"), ".dot"),
+    Output("viz -o (SVG of an env)", ("viz", "--env", "office", "-o", "{out}"), ".svg"),
+    Output("run --record", ("run", COFFEE, "--episodes", "1", "--record", "{out}"), ".svg"),
+    Output("run --curve", ("run", COFFEE, "--episodes", "1", "--learn", "200", "--curve", "{out}"), ".csv"),
+    Output("run --save-q", ("run", COFFEE, "--episodes", "1", "--learn", "200", "--save-q", "{out}"), ".npy"),
+    Output("train -o", ("train", "--env", "four-rooms", "--method", "value-iteration", "-o", "{out}"), ".wvf",
+           directory=True),
+]
+FILE_OUTPUTS = [o for o in OUTPUTS if not o.directory]
+
+
+def smc(*args: str, cwd: Path, **kwargs: object) -> subprocess.CompletedProcess:
+    return subprocess.run([SMC, *args], cwd=cwd, capture_output=True, timeout=300, check=False, **kwargs)  # type: ignore[call-overload]
+
+
+def _args(output: Output, target: str) -> list[str]:
+    return [a.replace("{out}", target) for a in output.args]
+
+
+@pytest.mark.parametrize("output", OUTPUTS, ids=[o.name for o in OUTPUTS])
+def test_a_symbolic_link_is_kept_and_its_target_replaced(output: Output, tmp_path: Path) -> None:
+    real = tmp_path / "real" / f"target{output.suffix}"
+    real.parent.mkdir()
+    if output.directory:  # an existing bundle, replaced through a link to it
+        assert smc(*_args(output, str(real)), cwd=tmp_path).returncode == 0
+        before = (real / "manifest.json").stat().st_mtime_ns
+    else:
+        real.write_text("old")
+    link = tmp_path / f"link{output.suffix}"
+    link.symlink_to(real)
+    done = smc(*_args(output, str(link)), cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert link.is_symlink() and link.resolve() == real
+    if output.directory:
+        assert (real / "manifest.json").stat().st_mtime_ns != before
+    else:
+        assert real.read_bytes() not in (b"", b"old")
+    assert sorted(p.name for p in real.parent.iterdir()) == [real.name], "nothing left beside the target"
+
+
+def _read_fifo(fifo: Path, into: list[bytes]) -> threading.Thread:
+    reader = threading.Thread(target=lambda: into.append(fifo.read_bytes()), daemon=True)
+    reader.start()
+    return reader
+
+
+@pytest.mark.parametrize("output", FILE_OUTPUTS, ids=[o.name for o in FILE_OUTPUTS])
+def test_a_fifo_is_written_in_place(output: Output, tmp_path: Path) -> None:
+    fifo = tmp_path / f"pipe{output.suffix}"
+    os.mkfifo(fifo)
+    received: list[bytes] = []
+    reader = _read_fifo(fifo, received)
+    done = smc(*_args(output, str(fifo)), cwd=tmp_path)
+    reader.join(timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode), "the FIFO is still a FIFO"
+    assert received and received[0], "the output went through the FIFO"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [fifo.name]
+
+
+def _null_device(tmp_path: Path) -> Path:
+    """A character device to write onto: a private copy of /dev/null where we may make one, else /dev/null."""
+    device = tmp_path / "null"
+    try:
+        os.mknod(device, 0o666 | stat.S_IFCHR, os.makedev(1, 3))
+    except (PermissionError, OSError):
+        if os.geteuid() == 0:
+            pytest.skip("cannot make a device node here, and root must not risk the real /dev/null")
+        return Path("/dev/null")  # a user cannot replace /dev/null, so the test cannot harm it
+    return device
+
+
+@pytest.mark.parametrize("output", FILE_OUTPUTS, ids=[o.name for o in FILE_OUTPUTS])
+def test_a_device_is_written_in_place(output: Output, tmp_path: Path) -> None:
+    device = _null_device(tmp_path)
+    done = smc(*_args(output, str(device)), cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert stat.S_ISCHR(os.stat(device).st_mode), "the device is still a device"
+
+
+@pytest.mark.parametrize("output", [o for o in FILE_OUTPUTS if o.suffix in (".json", ".dot", ".svg", ".csv")],
+                         ids=lambda o: o.name)
+def test_dev_stdout_works(output: Output, tmp_path: Path) -> None:
+    done = smc(*_args(output, "/dev/stdout"), cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip(), "the output arrived on standard output"
+
+
+@pytest.mark.parametrize("output", FILE_OUTPUTS, ids=[o.name for o in FILE_OUTPUTS])
+def test_an_unknown_suffix_is_refused_before_any_work(output: Output, tmp_path: Path) -> None:
+    done = smc(*_args(output, str(tmp_path / "out.foo")), cwd=tmp_path)
+    assert done.returncode == 2 and b"does not write .foo files" in done.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes read-only files anyway")
+@pytest.mark.parametrize("output", FILE_OUTPUTS, ids=[o.name for o in FILE_OUTPUTS])
+def test_a_read_only_file_is_refused(output: Output, tmp_path: Path) -> None:
+    target = tmp_path / f"kept{output.suffix}"
+    target.write_text("mine")
+    target.chmod(0o444)
+    done = smc(*_args(output, str(target)), cwd=tmp_path)
+    assert done.returncode == 2 and b"read-only" in done.stderr
+    assert target.read_text() == "mine"
+
+
+# -- a full disk, a closed pipe ------------------------------------------------------------
+
+
+def _one_error_line(stderr: bytes) -> str:
+    text = stderr.decode()
+    assert "Traceback" not in text and "Exception ignored" not in text, text
+    (line,) = text.splitlines()
+    assert line.startswith("smc: error: "), line
+    return line
+
+
+@pytest.mark.parametrize("args", [["compile", COFFEE], ["envs", "--json"], ["check", COFFEE]], ids=" ".join)
+def test_stdout_on_a_full_disk_is_one_line_and_status_1(args: list[str], tmp_path: Path) -> None:
+    with open("/dev/full", "wb") as full:
+        done = subprocess.run([SMC, *args], stdout=full, stderr=subprocess.PIPE, timeout=120, check=False, cwd=tmp_path)
+    assert done.returncode == 1
+    assert "No space left on device" in _one_error_line(done.stderr)
+
+
+def test_a_closed_pipe_is_one_line_and_status_1(tmp_path: Path) -> None:
+    # Like `| head -1`: the reader goes away while smc still has output to write.
+    big = " & ".join(f"F p{i}" for i in range(7))
+    pipeline = f"set -o pipefail; {SMC} compile -e '{big}' --emit dfa --format dot | head -1"
+    done = subprocess.run(["bash", "-c", pipeline], capture_output=True, timeout=120, check=False, cwd=tmp_path)
+    assert done.stdout.decode().startswith("digraph")
+    assert done.returncode == 1
+    assert "Broken pipe" in _one_error_line(done.stderr)
+
+
+# -- Ctrl-C ------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("delay", [0.15, 0.3, 0.5, 0.8, 1.2, 2.0])
+def test_ctrl_c_at_any_moment_exits_130_quietly(delay: float, tmp_path: Path) -> None:
+    # From the first imports to the episodes: no moment gives a traceback.
+    process = subprocess.Popen([SMC, "run", COFFEE, "--episodes", "100000"], cwd=tmp_path,
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    time.sleep(delay)
+    process.send_signal(signal.SIGINT)
+    out, err = process.communicate(timeout=120)
+    assert process.returncode in (130, -signal.SIGINT), err  # -2: before Python had started
+    assert b"Traceback" not in err and len(err.decode().strip().splitlines()) <= 16, err
+
+
+def _wait_for(process: subprocess.Popen, predicate, timeout: float = 120) -> None:
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        assert process.poll() is None and time.monotonic() < deadline, "the command ended or never got going"
+        time.sleep(0.2)
+
+
+def test_ctrl_c_keeps_what_a_trillion_episodes_measured(tmp_path: Path) -> None:
+    process = subprocess.Popen([SMC, "run", COFFEE, "--episodes", "1000000000000", "--json"], cwd=tmp_path,
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    time.sleep(8)  # some episodes run (memory stays bounded: they are counted, not kept)
+    process.send_signal(signal.SIGINT)
+    out, err = process.communicate(timeout=120)
+    assert process.returncode == 130, err
+    report = json.loads(out)
+    assert report["summary"]["episodes"] >= 1 and 0.0 <= report["summary"]["success_rate"] <= 1.0
+    assert b"interrupted after" in err and b"of 1,000,000,000,000 episodes" in err and b"Traceback" not in err
+
+
+def test_ctrl_c_keeps_the_learning_curve_so_far(tmp_path: Path) -> None:
+    curve = tmp_path / "curve.csv"
+    process = subprocess.Popen(
+        [SMC, "run", COFFEE, "--episodes", "1", "--learn", "1000000000", "--eval-every", "100000", "--curve", str(curve)],
+        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    )
+    time.sleep(10)
+    process.send_signal(signal.SIGINT)
+    out, err = process.communicate(timeout=120)
+    assert process.returncode == 130, err
+    rows = curve.read_text().splitlines()
+    assert rows[0] == "method,steps,mean_return,success_rate" and len(rows) >= 3  # before learning, and at the stop
+    assert b"learning steps" in err and b"Traceback" not in err
