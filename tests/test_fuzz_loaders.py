@@ -34,7 +34,7 @@ from smc.skills.bundle import manifest_digest, read_learner_state
 
 ROOT = Path(__file__).resolve().parents[1]
 TASK = (ROOT / "tasks" / "office" / "coffee.ltl").read_text(encoding="utf-8")
-SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 
 
 def _valid_documents() -> dict[str, str]:

@@ -48,7 +48,7 @@ def test_bad_input_is_one_line_and_status_2(tmp_path: Path) -> None:
         (["office", "--tasks", "5"], "unknown name '5'"),
         (["office", "--methods", "ql,ql"], "repeated"),
         (["office", *TINY, "-o", str(file)], "not a directory"),
-        (["office", "--eval-epsilon", "2"], "eval epsilon must be in [0, 1]"),
+        (["office", "--eval-epsilon", "2"], "--eval-epsilon': 2.0 is not in the range 0<=x<=1"),
         (["kitchen"], "Invalid value"),
     ):
         result = bench(*args)

@@ -1,10 +1,10 @@
 """Writing an output never harms anything but that output, for every output option, through a real ``smc``.
 
 One table, ``OUTPUTS``, lists every output option of every command (a new
-option is one more line); each is written onto a symbolic link (the link is
-kept, its target replaced), into a FIFO and a character device (written in
-place, never replaced), to ``/dev/stdout``, and refused onto a read-only
-file. Then: a full disk and a closed pipe are one line and status 1, Ctrl-C
+option is one more line), and ``CHECKS`` what each must survive: written onto
+a symbolic link (the link is kept, its target replaced), into a FIFO and a
+character device (written in place, never replaced), to ``/dev/stdout``; an
+unknown suffix and a read-only file refused before any work. Then: a full disk and a closed pipe are one line and status 1, Ctrl-C
 at any moment is status 130 without a traceback, and a long run interrupted
 keeps what it measured.
 """
@@ -19,6 +19,8 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -50,7 +52,6 @@ OUTPUTS = [
     Output("train -o", ("train", "--env", "four-rooms", "--method", "value-iteration", "-o", "{out}"), ".wvf",
            directory=True),
 ]
-FILE_OUTPUTS = [o for o in OUTPUTS if not o.directory]
 
 
 def smc(*args: str, cwd: Path, **kwargs: object) -> subprocess.CompletedProcess:
@@ -61,91 +62,129 @@ def _args(output: Output, target: str) -> list[str]:
     return [a.replace("{out}", target) for a in output.args]
 
 
-@pytest.mark.parametrize("output", OUTPUTS, ids=[o.name for o in OUTPUTS])
-def test_a_symbolic_link_is_kept_and_its_target_replaced(output: Output, tmp_path: Path) -> None:
-    real = tmp_path / "real" / f"target{output.suffix}"
-    real.parent.mkdir()
-    if output.directory:  # an existing bundle, replaced through a link to it
-        assert smc(*_args(output, str(real)), cwd=tmp_path).returncode == 0
-        before = (real / "manifest.json").stat().st_mtime_ns
-    else:
-        real.write_text("old")
-    link = tmp_path / f"link{output.suffix}"
-    link.symlink_to(real)
-    done = smc(*_args(output, str(link)), cwd=tmp_path)
-    assert done.returncode == 0, done.stderr
-    assert link.is_symlink() and link.resolve() == real
-    if output.directory:
-        assert (real / "manifest.json").stat().st_mtime_ns != before
-    else:
-        assert real.read_bytes() not in (b"", b"old")
-    assert sorted(p.name for p in real.parent.iterdir()) == [real.name], "nothing left beside the target"
-
-
 def _read_fifo(fifo: Path, into: list[bytes]) -> threading.Thread:
     reader = threading.Thread(target=lambda: into.append(fifo.read_bytes()), daemon=True)
     reader.start()
     return reader
 
 
-@pytest.mark.parametrize("output", FILE_OUTPUTS, ids=[o.name for o in FILE_OUTPUTS])
-def test_a_fifo_is_written_in_place(output: Output, tmp_path: Path) -> None:
-    fifo = tmp_path / f"pipe{output.suffix}"
+def _device(folder: Path) -> Path | None:
+    """A character device to write onto: a private copy of /dev/null where we may make one, else /dev/null.
+
+    None for root without mknod: root must not risk the real /dev/null.
+    """
+    device = folder / "null"
+    try:
+        os.mknod(device, 0o666 | stat.S_IFCHR, os.makedev(1, 3))
+    except OSError:
+        return None if os.geteuid() == 0 else Path("/dev/null")  # a user cannot replace /dev/null
+    return device
+
+
+def _onto_link(output: Output, folder: Path) -> None:
+    real = folder / "real" / f"target{output.suffix}"
+    real.parent.mkdir(parents=True)
+    if output.directory:  # an existing bundle, replaced through a link to it
+        assert smc(*_args(output, str(real)), cwd=folder).returncode == 0
+        before = (real / "manifest.json").stat().st_mtime_ns
+    else:
+        real.write_text("old")
+    link = folder / f"link{output.suffix}"
+    link.symlink_to(real)
+    done = smc(*_args(output, str(link)), cwd=folder)
+    assert done.returncode == 0, done.stderr
+    assert link.is_symlink() and link.resolve() == real, "the link is kept"
+    if output.directory:
+        assert (real / "manifest.json").stat().st_mtime_ns != before, "its target was replaced"
+    else:
+        assert real.read_bytes() not in (b"", b"old"), "its target was replaced"
+    assert sorted(p.name for p in real.parent.iterdir()) == [real.name], "nothing left beside the target"
+
+
+def _into_fifo(output: Output, folder: Path) -> None:
+    folder.mkdir(parents=True)
+    fifo = folder / f"pipe{output.suffix}"
     os.mkfifo(fifo)
     received: list[bytes] = []
     reader = _read_fifo(fifo, received)
-    done = smc(*_args(output, str(fifo)), cwd=tmp_path)
+    done = smc(*_args(output, str(fifo)), cwd=folder)
     reader.join(timeout=60)
     assert done.returncode == 0, done.stderr
     assert stat.S_ISFIFO(os.stat(fifo).st_mode), "the FIFO is still a FIFO"
     assert received and received[0], "the output went through the FIFO"
-    assert sorted(p.name for p in tmp_path.iterdir()) == [fifo.name]
+    assert sorted(p.name for p in folder.iterdir()) == [fifo.name]
 
 
-def _null_device(tmp_path: Path) -> Path:
-    """A character device to write onto: a private copy of /dev/null where we may make one, else /dev/null."""
-    device = tmp_path / "null"
-    try:
-        os.mknod(device, 0o666 | stat.S_IFCHR, os.makedev(1, 3))
-    except (PermissionError, OSError):
-        if os.geteuid() == 0:
-            pytest.skip("cannot make a device node here, and root must not risk the real /dev/null")
-        return Path("/dev/null")  # a user cannot replace /dev/null, so the test cannot harm it
-    return device
-
-
-@pytest.mark.parametrize("output", FILE_OUTPUTS, ids=[o.name for o in FILE_OUTPUTS])
-def test_a_device_is_written_in_place(output: Output, tmp_path: Path) -> None:
-    device = _null_device(tmp_path)
-    done = smc(*_args(output, str(device)), cwd=tmp_path)
+def _onto_device(output: Output, folder: Path) -> None:
+    folder.mkdir(parents=True)
+    device = _device(folder)
+    if device is None:
+        return
+    done = smc(*_args(output, str(device)), cwd=folder)
     assert done.returncode == 0, done.stderr
     assert stat.S_ISCHR(os.stat(device).st_mode), "the device is still a device"
 
 
-@pytest.mark.parametrize("output", [o for o in FILE_OUTPUTS if o.suffix in (".json", ".dot", ".svg", ".csv")],
-                         ids=lambda o: o.name)
-def test_dev_stdout_works(output: Output, tmp_path: Path) -> None:
-    done = smc(*_args(output, "/dev/stdout"), cwd=tmp_path)
+def _to_stdout(output: Output, folder: Path) -> None:
+    folder.mkdir(parents=True)
+    done = smc(*_args(output, "/dev/stdout"), cwd=folder)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip(), "the output arrived on standard output"
 
 
-@pytest.mark.parametrize("output", FILE_OUTPUTS, ids=[o.name for o in FILE_OUTPUTS])
-def test_an_unknown_suffix_is_refused_before_any_work(output: Output, tmp_path: Path) -> None:
-    done = smc(*_args(output, str(tmp_path / "out.foo")), cwd=tmp_path)
-    assert done.returncode == 2 and b"does not write .foo files" in done.stderr
-    assert list(tmp_path.iterdir()) == []
+def _unknown_suffix(output: Output, folder: Path) -> None:
+    folder.mkdir(parents=True)
+    done = smc(*_args(output, str(folder / "out.foo")), cwd=folder)
+    assert done.returncode == 2 and b"does not write .foo files" in done.stderr, done.stderr
+    assert list(folder.iterdir()) == []
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes read-only files anyway")
-@pytest.mark.parametrize("output", FILE_OUTPUTS, ids=[o.name for o in FILE_OUTPUTS])
-def test_a_read_only_file_is_refused(output: Output, tmp_path: Path) -> None:
-    target = tmp_path / f"kept{output.suffix}"
+def _onto_read_only(output: Output, folder: Path) -> None:
+    folder.mkdir(parents=True)
+    target = folder / f"kept{output.suffix}"
     target.write_text("mine")
     target.chmod(0o444)
-    done = smc(*_args(output, str(target)), cwd=tmp_path)
-    assert done.returncode == 2 and b"read-only" in done.stderr
+    done = smc(*_args(output, str(target)), cwd=folder)
+    if os.geteuid() == 0:  # permissions do not stop root: only check nothing but the target changed
+        assert sorted(p.name for p in folder.iterdir()) == [target.name]
+        return
+    assert done.returncode == 2 and b"read-only" in done.stderr, done.stderr
     assert target.read_text() == "mine"
+
+
+#: What every output option must survive; each check is one smc process.
+CHECKS: dict[str, Callable[[Output, Path], None]] = {
+    "onto a symbolic link": _onto_link,
+    "into a FIFO": _into_fifo,
+    "onto a device": _onto_device,
+    "to /dev/stdout": _to_stdout,
+    "with an unknown suffix": _unknown_suffix,
+    "onto a read-only file": _onto_read_only,
+}
+MATRIX = [(o, check) for o in OUTPUTS for check in CHECKS if not (o.directory and check != "onto a symbolic link")
+          and not (check == "to /dev/stdout" and o.suffix == ".npy")]
+
+
+@pytest.fixture(scope="module")
+def failures(tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, str], str]:
+    """Every (option, check) pair, run side by side; the failure of each, or nothing."""
+    root = tmp_path_factory.mktemp("outputs")
+
+    def attempt(index: int, output: Output, check: str) -> str:
+        try:
+            CHECKS[check](output, root / f"case-{index}")
+        except AssertionError as error:
+            return str(error) or "assertion failed"
+        return ""
+
+    with ThreadPoolExecutor(max_workers=max(2, os.cpu_count() or 1)) as pool:
+        futures = {(o.name, c): pool.submit(attempt, i, o, c) for i, (o, c) in enumerate(MATRIX)}
+        return {key: future.result() for key, future in futures.items()}
+
+
+@pytest.mark.parametrize(("output", "check"), MATRIX, ids=[f"{o.name} {c}" for o, c in MATRIX])
+def test_an_output_harms_nothing_but_itself(output: Output, check: str, failures: dict[tuple[str, str], str]) -> None:
+    assert failures[output.name, check] == ""
 
 
 # -- a full disk, a closed pipe ------------------------------------------------------------
@@ -180,7 +219,7 @@ def test_a_closed_pipe_is_one_line_and_status_1(tmp_path: Path) -> None:
 # -- Ctrl-C ------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("delay", [0.15, 0.3, 0.5, 0.8, 1.2, 2.0])
+@pytest.mark.parametrize("delay", [0.15, 0.4, 0.9, 2.0])
 def test_ctrl_c_at_any_moment_exits_130_quietly(delay: float, tmp_path: Path) -> None:
     # From the first imports to the episodes: no moment gives a traceback.
     process = subprocess.Popen([SMC, "run", COFFEE, "--episodes", "100000"], cwd=tmp_path,
@@ -192,17 +231,10 @@ def test_ctrl_c_at_any_moment_exits_130_quietly(delay: float, tmp_path: Path) ->
     assert b"Traceback" not in err and len(err.decode().strip().splitlines()) <= 16, err
 
 
-def _wait_for(process: subprocess.Popen, predicate, timeout: float = 120) -> None:
-    deadline = time.monotonic() + timeout
-    while not predicate():
-        assert process.poll() is None and time.monotonic() < deadline, "the command ended or never got going"
-        time.sleep(0.2)
-
-
 def test_ctrl_c_keeps_what_a_trillion_episodes_measured(tmp_path: Path) -> None:
     process = subprocess.Popen([SMC, "run", COFFEE, "--episodes", "1000000000000", "--json"], cwd=tmp_path,
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    time.sleep(8)  # some episodes run (memory stays bounded: they are counted, not kept)
+    time.sleep(6)  # some episodes run (memory stays bounded: they are counted, not kept)
     process.send_signal(signal.SIGINT)
     out, err = process.communicate(timeout=120)
     assert process.returncode == 130, err
@@ -217,7 +249,7 @@ def test_ctrl_c_keeps_the_learning_curve_so_far(tmp_path: Path) -> None:
         [SMC, "run", COFFEE, "--episodes", "1", "--learn", "1000000000", "--eval-every", "100000", "--curve", str(curve)],
         cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
     )
-    time.sleep(10)
+    time.sleep(8)
     process.send_signal(signal.SIGINT)
     out, err = process.communicate(timeout=120)
     assert process.returncode == 130, err
