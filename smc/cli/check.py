@@ -7,7 +7,7 @@ import sys
 
 import click
 
-from smc.cli.common import syntax_option, warn, write_output
+from smc.cli.common import SmcCommand, syntax_option, warn, write_output
 from smc.errors import InputError
 from smc.logic.report import check_report
 from smc.logic.syntaxes import SyntaxName
@@ -16,7 +16,7 @@ from smc.logic.taskfile import decode_task, parse_task, read_task
 __all__ = ["command"]
 
 
-@click.command("check")
+@click.command("check", cls=SmcCommand)
 @click.argument("task", required=False, type=click.Path(dir_okay=False, allow_dash=True))
 @click.option("-e", "--formula", "formula_text", metavar="LTL", help="Check this formula text instead of a file.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object (schema smc.check/1) on stdout.")

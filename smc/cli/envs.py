@@ -6,13 +6,13 @@ import json
 
 import click
 
-from smc.cli.common import write_output
+from smc.cli.common import SmcCommand, write_output
 from smc.envs import describe_envs
 
 __all__ = ["command"]
 
 
-@click.command("envs")
+@click.command("envs", cls=SmcCommand)
 @click.option("--json", "as_json", is_flag=True, help="Print a JSON list (one object per env) instead of text.")
 def command(as_json: bool) -> None:
     """List the environments smc knows by short name.
