@@ -25,7 +25,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from smc.envs import make_env, model_of  # noqa: E402
 from smc.pipeline import skill_machine_for_env  # noqa: E402
-from smc.runtime.fewshot import FewShotConfig, learn_few_shot  # noqa: E402
+from smc.runtime.fewshot import FewShotConfig, learn_few_shot_seeds  # noqa: E402
 from smc.runtime.report import learning_optimum  # noqa: E402
 from smc.skills import default_bundle, load_bundle  # noqa: E402
 
@@ -57,10 +57,11 @@ def main() -> None:
         starts, reached, missed = {}, {}, {}
         for method, use_sm in (("QL-SM", True), ("QL", False)):
             initial, steps, never = [], [], 0
-            for seed in range(options.seeds):
-                config = FewShotConfig(steps=options.steps, epsilon=options.epsilon,
-                                       learning_rate=options.learning_rate, use_skill_machine=use_sm, seed=seed)
-                curve = learn_few_shot(sm, primitives, model, config).curve
+            config = FewShotConfig(steps=options.steps, epsilon=options.epsilon,
+                                   learning_rate=options.learning_rate, use_skill_machine=use_sm)
+            # All seeds learn side by side; each learns exactly what learn_few_shot gives it alone.
+            for result in learn_few_shot_seeds(sm, primitives, model, config, range(options.seeds)):
+                curve = result.curve
                 initial.append(curve.mean_return[0])
                 hit = curve.steps_to_reach(0.95 * optimal)
                 never += hit is None

@@ -19,8 +19,8 @@ state at once.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -39,6 +39,7 @@ __all__ = [
     "FewShotResult",
     "skill_value_table",
     "learn_few_shot",
+    "learn_few_shot_seeds",
 ]
 
 
@@ -162,13 +163,33 @@ def learn_few_shot(
         primitives: the env's WVF bundle: its constraints, and with
             ``use_skill_machine`` its tables.
         model: the env's tabular model; its states must be the bundle's.
-        config: hyper-parameters.
+        config: hyper-parameters (``config.seed`` seeds the learner).
         on_progress: called with the number of steps done, now and then.
         should_stop: polled every few hundred steps (Ctrl-C); True ends
             learning, and the curve ends with an evaluation of what was learned.
 
     Raises:
         InputError: primitives that are not tables, or tables of another env.
+    """
+    (result,) = learn_few_shot_seeds(
+        sm, primitives, model, config, [config.seed], on_progress=on_progress, should_stop=should_stop
+    )
+    return result
+
+
+def learn_few_shot_seeds(
+    sm: SkillMachineLike,
+    primitives: SkillPrimitives,
+    model: TabularModel,
+    config: FewShotConfig,
+    seeds: Sequence[int],
+    *,
+    on_progress: Callable[[int], None] | None = None,
+    should_stop: Callable[[], bool] | None = None,
+) -> list[FewShotResult]:
+    """:func:`learn_few_shot` for several seeds at once, vectorised: each result is what that seed gives alone.
+
+    ``config.seed`` is ignored; each result's config carries its own seed.
     """
     if primitives.n_actions != model.n_actions:
         raise InputError(f"bundle is for {primitives.n_actions} actions, the env has {model.n_actions}")
@@ -183,13 +204,16 @@ def learn_few_shot(
         prior = (1.0 - sm.gamma) * skill_value_table(sm, table)
     product = task_product(model, [sm], sm.gamma, constraints=primitives.constraints)
     learning = config.learning()
-    learner = QLearning(product, 1, learning, prior=prior)
-    curves = train(learner, product, [config.seed], learning, on_progress=on_progress, should_stop=should_stop)
-    q = learner.q[0]
-    q.setflags(write=False)
-    curve = LearningCurve(
-        tuple(int(s) for s in curves.steps),
-        tuple(float(r) for r in curves.returns[0, :, 0]),
-        tuple(float(p) for p in curves.success[0, :, 0]),
-    )
-    return FewShotResult(curve=curve, q=q, config=config, interrupted=curve.steps[-1] < config.steps)
+    learner = QLearning(product, len(seeds), learning, prior=prior)
+    curves = train(learner, product, seeds, learning, on_progress=on_progress, should_stop=should_stop)
+    learner.q.setflags(write=False)
+    results = []
+    for row, seed in enumerate(seeds):
+        curve = LearningCurve(
+            tuple(int(s) for s in curves.steps),
+            tuple(float(r) for r in curves.returns[row, :, 0]),
+            tuple(float(p) for p in curves.success[row, :, 0]),
+        )
+        results.append(FewShotResult(curve=curve, q=learner.q[row], config=replace(config, seed=int(seed)),
+                                     interrupted=curve.steps[-1] < config.steps))
+    return results

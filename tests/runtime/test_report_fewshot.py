@@ -185,3 +185,15 @@ def test_curve_ends_at_the_last_step(office):
     result = learn_few_shot(sm, primitives, model, FewShotConfig(steps=1500, eval_every=1000))
     assert result.curve.steps == (0, 1000, 1500)
     assert len(result.curve.mean_return) == len(result.curve.success_rate) == 3
+
+
+def test_seeds_learned_together_learn_what_each_learns_alone(office):
+    from smc.runtime.fewshot import learn_few_shot_seeds
+
+    _, model, primitives = office
+    sm = machine(office, "coffee")
+    config = FewShotConfig(steps=1500, eval_every=500)
+    together = learn_few_shot_seeds(sm, primitives, model, config, [5, 9])
+    alone = learn_few_shot(sm, primitives, model, FewShotConfig(steps=1500, eval_every=500, seed=9))
+    assert together[1].curve == alone.curve and np.array_equal(together[1].q, alone.q)
+    assert together[1].config == alone.config
