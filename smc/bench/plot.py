@@ -64,8 +64,11 @@ def plot_summaries(summaries: Sequence[Summary], suite_name: str, paths: Sequenc
         axis.set_ylim(-0.05, 1.08)
         axis.grid(alpha=0.3)
     axes[0][0].set_ylabel("return / optimal")
-    handles, labels = axes[0][0].get_legend_handles_labels()
-    figure.legend(handles, labels, loc="lower center", ncol=len(labels), frameon=False)
+    legend: dict[str, object] = {}  # every method once, whichever panel drew it (the planner skips some)
+    for axis in axes[0]:
+        for handle, label in zip(*axis.get_legend_handles_labels()):
+            legend.setdefault(label, handle)
+    figure.legend(list(legend.values()), list(legend), loc="lower center", ncol=len(legend), frameon=False)
     figure.suptitle(f"smc bench {suite_name} ({chosen.figure} of the thesis)", fontsize=11)
     figure.tight_layout(rect=(0, 0.08, 1, 0.95))
     for path, fmt in zip(paths, formats):
