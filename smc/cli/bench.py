@@ -68,7 +68,7 @@ def command(
     epsilon: float, eval_epsilon: float, learning_rate: float | None, jobs: int, backend: str, address: str | None,
     seeds_per_job: int | None, out: str | None, force: bool, no_plot: bool, as_json: bool,
 ) -> None:
-    """Reproduce the thesis' office experiments: SM, QL-SM and the baselines QL, CRM, HRM, RS.
+    """Reproduce the thesis' office experiments: SM, its global planner, QL-SM and the baselines QL, CRM, HRM, RS.
 
     \b
     smc bench office        Figure 9.8: tasks 1-4 together (one drawn per episode), tasks 1, 3, 4 alone
