@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from smc.bench.methods import method
 from smc.bench.results import TARGET, Summary
@@ -64,7 +65,7 @@ def plot_summaries(summaries: Sequence[Summary], suite_name: str, paths: Sequenc
         axis.set_ylim(-0.05, 1.08)
         axis.grid(alpha=0.3)
     axes[0][0].set_ylabel("return / optimal")
-    legend: dict[str, object] = {}  # every method once, whichever panel drew it (the planner skips some)
+    legend: dict[str, Any] = {}  # every method once, whichever panel drew it (the planner skips some)
     for axis in axes[0]:
         for handle, label in zip(*axis.get_legend_handles_labels()):
             legend.setdefault(label, handle)
