@@ -304,6 +304,7 @@ def _position_tokens(text: str, syntax: Syntax) -> _Tokens:
         else:
             if after_constant and syntax.names is not None:
                 _spot_after_constant(text, syntax, start)
+            after_constant = False  # after "(true)" Spot's lexer is past the constant: "(true)Ua" is "true U a"
             match = operator_match(text, position)
             if match is None:
                 raise _bad_operator(text, syntax, start)

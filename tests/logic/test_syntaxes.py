@@ -155,6 +155,13 @@ def test_spot_syntax_examples(text: str, reading: Formula) -> None:
     assert parse_formula(text, syntax="spot") is reading
 
 
+def test_spot_syntax_splits_operator_words_after_a_parenthesised_constant() -> None:
+    """After ``(true)`` the lexer is past the constant, so ``Ua`` is ``U a`` (Spot reads it so); bare ``true Ua`` is not."""
+    assert parse_formula("(true)Ua", syntax="spot") is parse_formula("true U a", syntax="spot")
+    with pytest.raises(ParseError, match="unexpected 'Ua'"):
+        parse_formula("true Ua", syntax="spot")
+
+
 # -- ltlf2dfa -------------------------------------------------------------------------------------------------------
 
 _LTLF2DFA_ATOMS = ["a", "b", "p0", "true", "TRUE", "faLse", "last", "Last", "mail_left", "end", "x1"]
