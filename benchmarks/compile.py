@@ -157,6 +157,10 @@ def serve(tool: str) -> None:
     run("F a")  # warm up: imports, parsers, sympy for ltlf2dfa
     for line in sys.stdin:
         job = json.loads(line)
+        # The CPU budget is enforced by the kernel (SIGXCPU), the wall clock only by the driver.
+        used = resource.getrusage(resource.RUSAGE_SELF)
+        ceiling = int(used.ru_utime + used.ru_stime + job["timeout"]) + 2
+        resource.setrlimit(resource.RLIMIT_CPU, (ceiling, resource.RLIM_INFINITY))
         times: list[float] = []
         states = 0
         started = time.perf_counter()
@@ -223,10 +227,13 @@ class Worker:
             self.process, self.warming = self._start(), True
         process = self.process
         assert process.stdin is not None and process.stdout is not None and process.stderr is not None
-        deadline = time.monotonic() + timeout + (30 if self.warming else 0)  # a new worker warms up first
+        # Times are CPU seconds; the wall-clock guard only stops runaway workers,
+        # so it allows for a loaded machine (and for a new worker's warm-up).
+        deadline = time.monotonic() + 4 * timeout + (30 if self.warming else 0)
         self.warming = False
         try:
-            process.stdin.write(json.dumps({"formula": text, "budget": budget, "repeat": repeat}) + "\n")
+            job = {"formula": text, "budget": budget, "repeat": repeat, "timeout": timeout}
+            process.stdin.write(json.dumps(job) + "\n")
             process.stdin.flush()
         except BrokenPipeError:
             pass
@@ -238,6 +245,8 @@ class Worker:
         if not line:
             error = process.stderr.read()
             self.stop()
+            if process.returncode == -signal.SIGXCPU:
+                return Result(None, None, failure=f"timeout>{timeout:g}s")
             if "MemoryError" in error or "bad_alloc" in error or "out of memory" in error:
                 return Result(None, None, failure=f"memory>{self.memory_mb}MB")
             if "no DFA from MONA" in error:
@@ -462,7 +471,7 @@ def main() -> None:
     parser.add_argument("--sizes", default="2-16", help="family sizes, e.g. 2-16 or 10 (default 2-16)")
     parser.add_argument("--sets", nargs="?", const="all", metavar="PREFIXES", help="published sets (all or prefixes)")
     parser.add_argument("--limit", type=int, default=0, help="at most this many formulas per set")
-    parser.add_argument("--timeout", type=float, default=20.0, help="seconds per tool and formula (default 20)")
+    parser.add_argument("--timeout", type=float, default=20.0, help="CPU seconds per tool and formula (default 20)")
     parser.add_argument("--memory", type=int, default=4096, help="MB of address space per worker (default 4096)")
     parser.add_argument("--budget", type=float, default=1.0, help="seconds of repeated runs per measurement")
     parser.add_argument("--tools", help="comma-separated subset of smc,ltlf2dfa,mona,spot")

@@ -74,10 +74,13 @@ def new_manager() -> Any:
 
     CUDD's default initial cache costs about 3 ms to allocate, more than a
     whole small task takes to compile, so it starts small and grows on demand
-    (its memory ceiling stays unlimited).
+    (its cache ceiling stays unlimited). The memory estimate sizes the
+    initial tables: 4 MB makes a manager in 15 us where 16 MB took 70 us,
+    a quarter of a small task's translation, with no measurable effect on
+    large ones.
     """
     if BACKEND == "cudd":
-        manager = _backend.BDD(memory_estimate=2**24, initial_cache_size=2**12)
+        manager = _backend.BDD(memory_estimate=2**22, initial_cache_size=2**12)
     else:  # pragma: no cover
         manager = _backend.BDD()
     manager.configure(reordering=False)
@@ -97,6 +100,15 @@ def cofactors(f: Function) -> tuple[Function, Function]:
 def _level(f: Function) -> int:
     """The level of ``f``'s top variable (constants are deepest)."""
     return int(f.level)
+
+
+def _restrict(f: Function, cube: Function) -> Function:
+    """``f`` with the variables of ``cube`` set as in ``cube`` (one CUDD call where available)."""
+    if BACKEND == "cudd":
+        return _backend.restrict(f, cube)
+    manager = f.bdd  # pragma: no cover - the pure-Python backend
+    values = {name: value for name, value in manager.pick(cube).items()}  # pragma: no cover
+    return manager.let(values, f)  # pragma: no cover
 
 
 def _junction(op: str, parts: list[BoolExpr]) -> BoolExpr:
@@ -141,6 +153,8 @@ class Alphabet:
         self.literals = tuple((self.manager.var(v), ~self.manager.var(v)) for v in self.variables)
         self._expr_memo: dict[Function, BoolExpr] = {}
         self._cube_memo: dict[Function, tuple[BoolExpr, ...] | None] = {}
+        self._label_memo: dict[Function, BoolExpr] = {}
+        self._implied_memo: dict[Function, tuple[tuple[tuple[str, bool], ...], Function]] = {}
         self._isop_memo: dict[tuple[Function, Function], tuple[list[Cube], Function]] = {}
 
     @property
@@ -237,6 +251,62 @@ class Alphabet:
             literals = self._literals
             result = _junction("|", [_junction("&", [literals[x, value] for x, value in c]) for c in cover])
         self._expr_memo[f] = result
+        return result
+
+    def to_label(self, f: Function) -> BoolExpr:
+        """``f`` as an edge label: its ISOP, with the literals every product shares written once.
+
+        A DNF repeats what all its products have in common: the label into
+        one state of a task with "at most one of n" constraints would spell
+        the target's literals n times. Writing them once in front (``a & !b
+        & (c | d)``) keeps the label canonical, since the common literals are
+        those ``f`` implies and the rest is the ISOP of ``f`` restricted to
+        them, and the rest is shared between all the labels that need it.
+        """
+        done = self._label_memo.get(f)
+        if done is not None:
+            return done
+        if f.var is None or self._cube(f) is not None:
+            return self.to_expr(f)
+        common, cube = self._implied(f)
+        if common:
+            literals = self._literals
+            result = _junction("&", [*(literals[x, value] for x, value in common), self.to_expr(_restrict(f, cube))])
+        else:
+            result = self.to_expr(f)
+        self._label_memo[f] = result
+        return result
+
+    def _implied(self, f: Function) -> tuple[tuple[tuple[str, bool], ...], Function]:
+        """The literals ``f`` implies, top variable first, and their cube (the smallest containing ``f``)."""
+        done = self._implied_memo.get(f)
+        if done is not None:
+            return done
+        manager = self.manager
+        result: tuple[tuple[tuple[str, bool], ...], Function]
+        if f.var is None:
+            result = ((), manager.true)
+        else:
+            low, high = cofactors(f)
+            name = f.var
+            if low == manager.false:
+                below, cube = self._implied(high)
+                result = (((name, True), *below), manager.var(name) & cube)
+            elif high == manager.false:
+                below, cube = self._implied(low)
+                result = (((name, False), *below), ~manager.var(name) & cube)
+            else:
+                (on_low, cube_low), (on_high, cube_high) = self._implied(low), self._implied(high)
+                if on_low == on_high:
+                    result = (on_low, cube_low)
+                else:
+                    shared = set(on_high)
+                    common = tuple(literal for literal in on_low if literal in shared)
+                    cube = manager.true
+                    for x, value in reversed(common):
+                        cube = (manager.var(x) if value else ~manager.var(x)) & cube
+                    result = (common, cube)
+        self._implied_memo[f] = result
         return result
 
     def to_expr_where(self, f: Function, care: Function) -> BoolExpr:

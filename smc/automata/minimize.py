@@ -221,8 +221,8 @@ def canonical(machine: SymbolicMachine) -> SymbolicMachine:
 
 
 def to_dfa(machine: SymbolicMachine, formula: Formula | None) -> DFA:
-    """The :class:`DFA` of a (canonically numbered) machine, with simplified labels."""
-    to_expr = machine.alphabet.to_expr
+    """The :class:`DFA` of a (canonically numbered) machine, with labels as :meth:`Alphabet.to_label` writes them."""
+    to_expr = machine.alphabet.to_label
     edges = [
         Edge(source, target, to_expr(guard))
         for source, moves in enumerate(machine.moves)

@@ -69,3 +69,29 @@ def test_constraint_primitives_and_unknown_names_are_refused():
         alphabet.from_expr(bx.constraint("a"))
     with pytest.raises(FormatError, match="'z', which is not a declared proposition"):
         alphabet.from_expr(bx.var("z"))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.booleans(), min_size=16, max_size=16))
+def test_labels_are_the_function_with_shared_literals_in_front(truth):
+    alphabet = Alphabet(NAMES)
+    f = _function(alphabet, truth)
+    label = alphabet.to_label(f)
+    assert alphabet.from_expr(label) == f
+    if label.op == "&" and label.args[-1].op == "|":  # factored: literals every product shares, then a DNF
+        *shared, rest = label.args
+        assert all(alphabet.from_expr(lit) & f == f for lit in shared), "a shared literal is not implied"
+        products = [c.args if c.op == "&" else (c,) for c in rest.args]
+        for lit in {lit for product in products for lit in product}:
+            assert not all(lit in product for product in products), "a literal common to all products was left in"
+    elif label.op == "|":
+        products = [c.args if c.op == "&" else (c,) for c in label.args]
+        assert not set.intersection(*(set(p) for p in products)), "common literals were not factored out"
+
+
+def test_labels_factor_what_every_product_shares():
+    alphabet = Alphabet(("a", "b", "c", "d"))
+    a, b, c, d = (alphabet.proposition(n) for n in "abcd")
+    assert bx.to_string(alphabet.to_label(a & ~b & (c | d))) == "a & !b & (c | d)"
+    assert bx.to_string(alphabet.to_label(a & ~b)) == "a & !b"
+    assert bx.to_string(alphabet.to_label(c | d)) == "c | d"
