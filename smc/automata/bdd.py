@@ -296,7 +296,7 @@ class Alphabet:
                 below, cube = self._implied(low)
                 result = (((name, False), *below), ~manager.var(name) & cube)
             else:
-                (on_low, cube_low), (on_high, cube_high) = self._implied(low), self._implied(high)
+                (on_low, cube_low), (on_high, _) = self._implied(low), self._implied(high)
                 if on_low == on_high:
                     result = (on_low, cube_low)
                 else:
