@@ -22,9 +22,10 @@ Three modes, any combination:
 - **Sets** (``benchmarks/ltlf-sets.tsv.xz``, see ``collect_sets.py``):
   every published formula against MONA, per formula and per set.
 
-Tools, all timed *in process* after a warm-up (imports excluded), in CPU
-seconds (the worker's and MONA's, so that other work on a shared machine
-counts as little as it can), best of several runs within a time budget: ``smc`` from formula text to minimal DFA
+Tools, all timed *in process* after a warm-up (imports excluded), best of
+several runs within a time budget, in CPU seconds (the worker's and MONA's,
+so that other work on a shared machine counts as little as it can) from
+50 ms on and in wall-clock seconds below (CPU clocks can tick in 4 ms steps): ``smc`` from formula text to minimal DFA
 (parse included); ``ltlf2dfa`` from text to its DOT output (parse, MONA
 program, MONA run, guards simplified with sympy); ``mona`` the same without
 the DOT conversion (parse, MONA program, MONA run: MONA's own time through
@@ -141,6 +142,10 @@ def _run_spot(text: str) -> int:
     return spot.to_finite(spot.translate(formula, "deterministic", "sbacc")).num_states()
 
 
+#: CPU times are trusted from this many seconds on (the clock ticks at 250 Hz on some machines).
+CPU_RESOLUTION = 0.05
+
+
 def _cpu_seconds() -> float:
     """CPU time of this worker and its finished children (MONA): load from other processes does not count."""
     children = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -161,18 +166,23 @@ def serve(tool: str) -> None:
         used = resource.getrusage(resource.RUSAGE_SELF)
         ceiling = int(used.ru_utime + used.ru_stime + job["timeout"]) + 2
         resource.setrlimit(resource.RLIMIT_CPU, (ceiling, resource.RLIM_INFINITY))
-        times: list[float] = []
+        walls: list[float] = []
+        cpus: list[float] = []
         states = 0
         started = time.perf_counter()
-        while len(times) < job["repeat"] and (not times or time.perf_counter() - started < job["budget"]):
-            t0 = _cpu_seconds()
+        while len(walls) < job["repeat"] and (not walls or time.perf_counter() - started < job["budget"]):
+            wall, cpu = time.perf_counter(), _cpu_seconds()
             states = run(job["formula"])
-            times.append(_cpu_seconds() - t0)
+            walls.append(time.perf_counter() - wall)
+            cpus.append(_cpu_seconds() - cpu)
+        # CPU time ignores the rest of a shared machine but ticks in 4 ms steps
+        # here; below CPU_RESOLUTION the best wall time of the runs is used.
+        times = cpus if min(cpus) >= CPU_RESOLUTION else walls
         peak = max(
             resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
             resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss,
         )
-        print(json.dumps({"seconds": min(times), "runs": len(times), "states": states, "peak_kb": peak}), flush=True)
+        print(json.dumps({"seconds": min(times), "runs": len(walls), "states": states, "peak_kb": peak}), flush=True)
 
 
 # ------------------------------------------------------------------ driver
