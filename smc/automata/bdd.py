@@ -266,7 +266,10 @@ class Alphabet:
         done = self._label_memo.get(f)
         if done is not None:
             return done
-        if f.var is None or self._cube(f) is not None:
+        if f.var is None or self._cube(f) is not None or self._cube(~f) is not None:
+            # A cube shares all its literals and a clause none: to_expr
+            # writes both without recursion (an rm-txt clause can have
+            # thousands of literals, deeper than Python's stack).
             return self.to_expr(f)
         common, cube = self._implied(f)
         if common:

@@ -4,10 +4,14 @@ A :class:`DFA` reads a trace one label set at a time. Its edges carry
 :class:`~smc.logic.boolexpr.BoolExpr` labels instead of letters, so a task over
 thirty propositions has a handful of edges rather than ``2**30``. The
 automata :func:`smc.automata.translate` builds are complete, minimal and
-numbered canonically; the invariants that make them usable (one edge per
-``(source, target)`` pair, labels of a state pairwise disjoint and covering
-every letter) are checked by :func:`smc.machines.formats.parse_edges` when
-an automaton comes from a file.
+numbered canonically, and their labels are canonical too: an irredundant
+sum of products with the literals all its products share written once in
+front (``a & !b & (c | d)``, :meth:`smc.automata.bdd.Alphabet.to_label`),
+so one language always prints the same automaton. The invariants that make
+them usable (one edge per ``(source, target)`` pair, labels of a state
+pairwise disjoint and covering every letter) are checked by
+:func:`smc.machines.formats.parse_edges` when an automaton comes from a
+file.
 """
 
 from __future__ import annotations

@@ -95,3 +95,12 @@ def test_labels_factor_what_every_product_shares():
     assert bx.to_string(alphabet.to_label(a & ~b & (c | d))) == "a & !b & (c | d)"
     assert bx.to_string(alphabet.to_label(a & ~b)) == "a & !b"
     assert bx.to_string(alphabet.to_label(c | d)) == "c | d"
+
+
+def test_a_wide_clause_is_labelled_without_deep_recursion():
+    names = [f"x{i}" for i in range(3000)]
+    alphabet = Alphabet(names)
+    clause = alphabet.disjunction(alphabet.proposition(n) for n in names)
+    label = alphabet.to_label(clause)
+    assert label.op == "|" and len(label.args) == len(names)
+    assert alphabet.from_expr(label) == clause
