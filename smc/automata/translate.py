@@ -38,7 +38,7 @@ from smc.automata.progression import EDGES_PER_STATE, Progression, explore
 from smc.errors import UnachievableTaskError
 from smc.limits import MAX_STATES_LIMIT, check_range
 from smc.logic import formula as fm
-from smc.logic.formula import BINARY_TEMPORAL, UNARY_TEMPORAL, Formula, propositions
+from smc.logic.formula import Formula, is_propositional, propositions
 from smc.logic.recursion import deep_recursion
 from smc.logic.transform import nnf, simplify
 
@@ -75,50 +75,25 @@ def _collector_paused(function: Callable[P, R]) -> Callable[P, R]:
     return wrapper
 
 
-_TEMPORAL = frozenset(UNARY_TEMPORAL + BINARY_TEMPORAL)
-
-
 class _Compiler:
     """Minimal automata for the subformulas of one task, sharing one BDD manager."""
 
     def __init__(self, progression: Progression, max_states: int) -> None:
         self.progression = progression
         self.max_states = max_states
-        self._propositional_memo: dict[Formula, bool] = {}
 
     def machine(self, f: Formula) -> SymbolicMachine:
         """The minimal automaton of ``f`` (in negation normal form), all states reachable."""
         if f.op in ("&", "|"):
-            nested = [a for a in f.args if not self._flat(a)]
+            nested = [a for a in f.args if not _flat(a)]
             if nested:
-                flat = [a for a in f.args if self._flat(a)]
+                flat = [a for a in f.args if _flat(a)]
                 operands = nested
                 if flat:  # explored together: their product is already as small as it gets
                     operands = [(fm.And if f.op == "&" else fm.Or)(*flat), *nested]
                 if len(operands) > 1:
                     return self._fold(f.op == "&", operands)
         return self._explore(self.progression.strong_next(f))
-
-    def _flat(self, f: Formula) -> bool:
-        """Whether ``f`` is propositional, or temporal operators applied to propositional formulas only.
-
-        Such formulas have one state besides the sinks (``F a``, ``a U b``,
-        ``G (a -> b)``) or a chain of them (``X X a``): a product of them
-        meets no state that a minimised intermediate product would have
-        merged, so they are explored together rather than folded one by one.
-        """
-        if self._propositional(f):
-            return True
-        if f.op in ("X", "WX"):
-            return self._flat(f.args[0])
-        return f.op not in ("&", "|") and all(self._propositional(a) for a in f.args)
-
-    def _propositional(self, f: Formula) -> bool:
-        done = self._propositional_memo.get(f)
-        if done is None:
-            done = f.op not in _TEMPORAL and all(self._propositional(a) for a in f.args)
-            self._propositional_memo[f] = done
-        return done
 
     def _explore(self, initial: Function) -> SymbolicMachine:
         return refine(explore(self.progression, initial, self.max_states))
@@ -164,6 +139,21 @@ class _Compiler:
     def _product(self, conjunction: bool, left: SymbolicMachine, right: SymbolicMachine) -> SymbolicMachine:
         a, b = self.progression.embed(left), self.progression.embed(right)
         return self._explore(~self.progression.end & (a & b if conjunction else a | b))
+
+
+def _flat(f: Formula) -> bool:
+    """Whether ``f`` is propositional, or temporal operators applied to propositional formulas only.
+
+    Such formulas have one state besides the sinks (``F a``, ``a U b``,
+    ``G (a -> b)``) or a chain of them (``X X a``): a product of them
+    meets no state that a minimised intermediate product would have
+    merged, so they are explored together rather than folded one by one.
+    """
+    if is_propositional(f):
+        return True
+    if f.op in ("X", "WX"):
+        return _flat(f.args[0])
+    return f.op not in ("&", "|") and all(is_propositional(a) for a in f.args)
 
 
 def _decides(machine: SymbolicMachine, conjunction: bool) -> bool:
