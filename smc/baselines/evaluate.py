@@ -12,6 +12,10 @@ All agents of all seeds step in lockstep. Agents that finish drop out; on a
 deterministic model a greedy policy that revisits a state it was in before
 loops for ever, so such agents are stopped as soon as Brent's cycle check
 sees the repeat (one comparison per step), instead of running to the cap.
+The state compared is everything the next step depends on (env and machine
+state, violated set, standing constraints, option); a cycle that paid a
+reward (a repeating task, ``--repeat``) is not stopped: it pays again every
+time round, as the executor's episode does until the cap.
 """
 
 from __future__ import annotations
@@ -63,6 +67,7 @@ def evaluate(
     s = np.tile(starts, rows * n_tasks)
     u = product.initials[task]
     c = np.zeros_like(s)
+    standing = product.constraint_bits[s]  # the constraints counted as true where each agent stands
     option = np.full_like(s, -1)
     total = np.zeros(len(s))
     succeeded = np.zeros(len(s), dtype=bool)
@@ -70,6 +75,7 @@ def evaluate(
     random = config.eval_epsilon > 0 or not product.deterministic
     check_cycles = not random
     seen = np.full(len(s), -1, dtype=np.int64)
+    paid = np.zeros(len(s))  # reward since ``seen`` was taken
     n_machine, n_violated = product.n_machine, product.space.size
     discount = 1.0
     gamma = product.gamma
@@ -85,20 +91,23 @@ def evaluate(
         else:
             s2 = product.sample(s, a, np.zeros(len(s)))
         u2 = product.next_machine[s2, u]
-        total[index] += discount * product.reward[s2, u]
+        reward = product.reward[s2, u]
+        total[index] += discount * reward
         discount *= gamma
         succeeded[index] |= product.accepting[u2]
-        bits = product.constraint_bits
-        c = product.space.stage_step(c, bits[s], bits[s2], u2 == u)
+        c, standing = product.space.advance(c, standing, product.constraint_bits[s2], u, u2, reward)
         option = np.where(u2 == u, option, -1)
         live = ~product.ends[s2, u2]
         if check_cycles:
-            key = ((s2 * n_machine + u2) * n_violated + c) * (1 << 16) + option + 1
-            live &= key != seen
+            # standing is the state's bits or none, so one bit says which.
+            key = (((s2 * n_machine + u2) * n_violated + c) * (1 << 16) + option + 1) * 2 + (standing != 0)
+            paid += reward
+            live &= (key != seen) | (paid > 0)
             if step & (step + 1) == 0:  # steps 0, 1, 3, 7, ...: Brent's powers of two
-                seen = key
-            seen = seen[live]
+                seen, paid = key, np.zeros(len(key))
+            seen, paid = seen[live], paid[live]
         row, s, u, c, option, index = row[live], s2[live], u2[live], c[live], option[live], index[live]
+        standing = standing[live]
     returns = total.reshape(rows, n_tasks, n_starts).mean(axis=2)
     success = succeeded.reshape(rows, n_tasks, n_starts).mean(axis=2)
     return returns, success

@@ -184,6 +184,7 @@ def train(
     s = np.zeros(rows, dtype=np.int64)
     u = np.zeros(rows, dtype=np.int64)
     c = np.zeros(rows, dtype=np.int64)
+    standing = np.zeros(rows, dtype=np.int64)  # the constraints counted as true where each row stands
     t = np.zeros(rows, dtype=np.int64)
     fresh = np.ones(rows, dtype=bool)
     n_starts, n_tasks, n_machine = len(product.starts), product.n_tasks, product.n_machine
@@ -209,6 +210,7 @@ def train(
             s = np.where(fresh, start, s)
             u = np.where(fresh, product.initials[task], u)
             c = np.where(fresh, 0, c)
+            standing = np.where(fresh, bits[s], standing)
             t = np.where(fresh, 0, t)
             learner.start_episodes(fresh)
         a = learner.act(s, u, c, draws)
@@ -218,7 +220,7 @@ def train(
         ended = ends[s2 * n_machine + u2]
         learner.update(s, u, a, s2, u2, reward[move], ended)
         if tracks_constraints:
-            c = product.space.stage_step(c, bits[s], bits[s2], u2 == u)
+            c, standing = product.space.advance(c, standing, bits[s2], u, u2, reward[move])
         t += 1
         fresh = ended | (t >= config.max_episode_steps)
         s, u = s2, u2

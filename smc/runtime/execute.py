@@ -457,7 +457,7 @@ def _run_episodes(
     gamma = float(skill_machine.gamma)
     terminal, accepting = skill_machine.terminal_states, skill_machine.accepting_states
     act = policy.action if planned is None else planned.action
-    step_machine, stage_step = skill_machine.step, space.stage_step
+    step_machine, advance = skill_machine.step, space.advance
     stop = should_stop or (lambda: False)
 
     for index in range(episodes):
@@ -499,14 +499,7 @@ def _run_episodes(
             if new_bits is None:
                 new_bits = bits_of[labels] = space.bits(labels)
             next_u, reward = step_machine(u, labels)
-            same_stage = next_u == u and not reward
-            violated = stage_step(violated, bits, new_bits, same_stage)
-            # A new stage starts as a primitive episode does: nothing violated
-            # and no constraint standing. (Each built-in gridworld changes
-            # stage only where no constraint holds; Moving Targets'
-            # propositions last one step, so the object just picked up is
-            # not a change still to come.)
-            bits = new_bits if same_stage else 0
+            violated, bits = advance(violated, bits, new_bits, u, next_u, reward)
             if planned is not None:
                 planned.moved(observation, labels, u, next_u, reward)
             total += discount * reward

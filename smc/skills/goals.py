@@ -219,6 +219,67 @@ class ConstraintSpace:
         """The violated set after a step of a skill machine: :meth:`step`, or empty when the stage changed.
 
         A skill machine starts every stage with nothing violated
-        (docs/THEORY.md §5), so ``c`` is reset whenever the machine state moves.
+        (docs/THEORY.md §5), so ``c`` is reset whenever a new stage starts
+        (:meth:`same_stage`).
         """
         return ConstraintSpace.step(index, before_bits, after_bits) * same_stage
+
+    @overload
+    @staticmethod
+    def same_stage(state: int, next_state: int, reward: float) -> bool: ...
+    @overload
+    @staticmethod
+    def same_stage(state: np.ndarray, next_state: np.ndarray, reward: np.ndarray) -> np.ndarray: ...
+
+    @staticmethod
+    def same_stage(state: Any, next_state: Any, reward: Any) -> Any:
+        """Whether a machine step stays in its stage: the state did not move and nothing was paid.
+
+        A repeating task (``--repeat``) that pays and stays in its state has
+        finished a stage as surely as one that moves: the next starts afresh.
+        Ints or arrays (broadcast).
+        """
+        return (next_state == state) & (reward == 0)
+
+    @overload
+    @staticmethod
+    def standing_bits(after_bits: int, same_stage: bool) -> int: ...
+    @overload
+    @staticmethod
+    def standing_bits(after_bits: np.ndarray, same_stage: np.ndarray) -> np.ndarray: ...
+
+    @staticmethod
+    def standing_bits(after_bits: Any, same_stage: Any) -> Any:
+        """The constraint bits counted as true after a step: the state's, or none when a new stage starts.
+
+        A new stage begins as a primitive episode does, with no change of a
+        constraint still to come: labels that hold only on the step that
+        ended the stage (Moving Targets' pickups) must not count as violated
+        when they go off. The ``before_bits`` of the next :meth:`stage_step`.
+        """
+        return after_bits * same_stage
+
+    @overload
+    @staticmethod
+    def advance(
+        index: int, standing: int, after_bits: int, state: int, next_state: int, reward: float
+    ) -> tuple[int, int]: ...
+    @overload
+    @staticmethod
+    def advance(
+        index: np.ndarray, standing: np.ndarray, after_bits: np.ndarray, state: np.ndarray, next_state: np.ndarray,
+        reward: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]: ...
+
+    @staticmethod
+    def advance(index: Any, standing: Any, after_bits: Any, state: Any, next_state: Any, reward: Any) -> Any:
+        """A skill machine's ``(violated set, standing bits)`` after one step: the one rule every runner applies.
+
+        The executor, the baselines' learner and their evaluation all call
+        this, so a skill machine measured by ``smc bench`` behaves as
+        ``smc run`` runs it. ``standing`` is what the previous call (or, at
+        the start of an episode, the start state's bits) returned.
+        """
+        same = ConstraintSpace.same_stage(state, next_state, reward)
+        return (ConstraintSpace.stage_step(index, standing, after_bits, same),
+                ConstraintSpace.standing_bits(after_bits, same))
