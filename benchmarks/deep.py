@@ -4,6 +4,7 @@ Run from the repository root with the ``smc[deep]`` extra installed::
 
     nice -n 10 .venv/bin/python benchmarks/deep.py office
     nice -n 10 .venv/bin/python benchmarks/deep.py moving-targets --bundle MT.wvf [--dqn-steps N]
+    nice -n 10 .venv/bin/python benchmarks/deep.py moving-targets --reference [--bundle MT.wvf]
     nice -n 10 .venv/bin/python benchmarks/deep.py doorkey [--steps N]
 
 ``office``: the deep learner on one-hot office observations against exact
@@ -17,7 +18,12 @@ start.
 episodes of 50 steps, against the shortest-path oracle on as many episodes
 (seeded alike), and a DQN trained directly on each task for ``--dqn-steps``
 (the paper's comparator; the same budget as the bundle's pretraining by
-default).
+default). With ``--reference`` the skill machines run on
+:class:`~smc.skills.reference.ReferencePrimitives` instead (the env's own
+search for each goal's optimal value; the bundle's goals, constraints and
+discount if one is given, else every goal the env can show): what
+composition and the skill machine reach with values as good as they get,
+so the gap to the oracle that is left is not the learner's. No DQN then.
 
 ``doorkey``: MiniGrid DoorKey-5x5, ``F goal`` through the skill machine of a
 bundle learned for ``--steps``, against a DQN trained on that task for the
@@ -50,6 +56,7 @@ from smc.skills.compose import compose  # noqa: E402
 from smc.skills.deep import DeepGoalLearner, DQNConfig  # noqa: E402
 from smc.skills.exact import exact_values  # noqa: E402
 from smc.skills.networks import build_pair, choose_network, encode_observations  # noqa: E402
+from smc.skills.reference import ReferencePrimitives  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 MT_TASKS = ("any", "blue-purple-other", "blue-or-square", "blue-then-square")
@@ -192,11 +199,17 @@ def run_policy(env, machine, act, episodes: int, seed: int, max_steps: int):
 # -- moving targets ---------------------------------------------------------------
 
 
-def moving_targets(bundle: str, dqn_steps: int | None, episodes: int) -> None:
+def moving_targets(bundle: str | None, dqn_steps: int | None, episodes: int, reference: bool) -> None:
     env = make_env("moving-targets")
-    primitives = load_bundle(bundle, env)
-    print(f"moving targets, bundle {bundle}: {primitives.spec.describe()}, {primitives.steps} steps; "
-          f"training {primitives.training}")
+    learned = load_bundle(bundle, env) if bundle else None
+    if reference:
+        primitives = ReferencePrimitives.like(learned, env) if learned else ReferencePrimitives.for_env(env)
+        print(f"moving targets, reference values by search: {len(primitives.goals)} goals, constraints "
+              f"{','.join(primitives.constraints)}, gamma {primitives.gamma}")
+    else:
+        primitives = learned
+        print(f"moving targets, bundle {bundle}: {primitives.spec.describe()}, {primitives.steps} steps; "
+              f"training {primitives.training}")
     print(f"{'task':18} {'SM reward':>9} {'oracle':>7} {'ratio':>6} {'SM fail':>7} {'SM disc':>8} {'oracle disc':>11}"
           f"{'  DQN reward  DQN fail' if dqn_steps else ''}")
     for task in MT_TASKS:
@@ -247,6 +260,8 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=None, help="office/doorkey: learning steps")
     parser.add_argument("--dqn-steps", type=int, default=None, help="moving-targets: steps of the per-task DQN (0: skip)")
     parser.add_argument("--episodes", type=int, default=100)
+    parser.add_argument("--reference", action="store_true",
+                        help="moving-targets: run the skill machines on the env's searched values, not a bundle's")
     args = parser.parse_args()
     print("(timings on a machine shared with other engineers: wall-clock noisy)")
     if args.what == "office":
@@ -254,9 +269,12 @@ def main() -> None:
     elif args.what == "moving-targets":
         from smc.skills import default_bundle
 
-        bundle = args.bundle or str(default_bundle("moving-targets"))
-        steps = args.dqn_steps if args.dqn_steps is not None else load_bundle(bundle).steps
-        moving_targets(bundle, steps, args.episodes)
+        if args.reference:
+            moving_targets(args.bundle, None, args.episodes, reference=True)
+        else:
+            bundle = args.bundle or str(default_bundle("moving-targets"))
+            steps = args.dqn_steps if args.dqn_steps is not None else load_bundle(bundle).steps
+            moving_targets(bundle, steps, args.episodes, reference=False)
     else:
         doorkey(args.steps or 20_000, args.episodes)
 

@@ -44,6 +44,7 @@ __all__ = [
     "OracleEpisode",
     "ShortestPathOracle",
     "board_distances",
+    "goal_values",
     "run_oracle",
 ]
 
@@ -293,6 +294,16 @@ class MovingTargetsEnv(gymnasium.Env):
         """Every label set a step can show: none, or one object's colour and shape."""
         return frozenset({frozenset(), *(frozenset(o) for o in OBJECTS)})
 
+    def reference_values(self, goals: Sequence[tuple[frozenset[str], frozenset[str]]], constraints: Sequence[str],
+                         violated: frozenset[str], gamma: float) -> np.ndarray:
+        """``Q_MAX`` of every goal for the four actions from the current board, by search (:func:`goal_values`).
+
+        ``goals`` are ``(labels, violated)`` pairs, ``constraints`` the
+        ordered constraint propositions, ``violated`` the set ``c`` now. What
+        learned primitives are measured against (``smc.skills.reference``).
+        """
+        return goal_values(self._agent, self._objects, violated, goals, constraints, gamma)
+
     def yardstick(self, machine: Any, *, episodes: int, seed: int, max_steps: int, gamma: float) -> tuple[str, list[float], list[float]]:
         """The shortest-path oracle's discounted returns and total rewards on comparable episodes.
 
@@ -473,6 +484,87 @@ class ShortestPathOracle:
         if best is None:  # every object is forbidden or walled off: any move will do
             return 0
         return -best[2]
+
+
+#: Pickups a reference value looks ahead: a goal's violated set needs at most three (its own object and
+#: one per colour still missing, which can carry the missing shape).
+VALUE_DEPTH = 3
+
+
+def goal_values(
+    agent: Cell,
+    objects: Sequence[Cell],
+    violated: frozenset[str],
+    goals: Sequence[tuple[frozenset[str], frozenset[str]]],
+    constraints: Sequence[str],
+    gamma: float,
+) -> np.ndarray:
+    """The optimal ``Q_MAX(s, c, g, a)`` of a task primitive on this board: ``(G, 4)`` floats.
+
+    Terminating at goal ``g = (l, c_g)`` ``k`` env steps from now pays
+    ``gamma**k`` (1 on arrival, discounted per step), never reaching it 0.
+    The search enumerates, after each action, every sequence of up to
+    :data:`VALUE_DEPTH` pickups, each leg a shortest path that crosses no
+    object not yet picked (crossing one *is* a pickup, another sequence);
+    each pickup adds its object's constraints to ``c``. A sequence ending
+    in object ``o`` with violated set ``c'`` reaches goal ``(labels(o), c')``;
+    one more step back the way the agent came (a cell now empty) reaches
+    ``({}, c')``. Objects picked on the way respawn somewhere
+    unforeseeable; the search treats them as gone, so values of goals that
+    need two or more pickups ignore where they reappear, and routes of more
+    than :data:`VALUE_DEPTH` pickups are not searched (a lower bound there;
+    exact for goals of one pickup or none, which is what the primitives of
+    a skill machine mostly pursue).
+    """
+    names = tuple(constraints)
+    bit = {name: 1 << i for i, name in enumerate(names)}
+    c0 = sum(bit[name] for name in violated)
+    object_bits = [sum(bit.get(p, 0) for p in labels) for labels in OBJECTS]
+    label_of = {frozenset(labels): i for i, labels in enumerate(OBJECTS)}
+    best: dict[tuple[int, int], float] = {}  # (object index or -1 for no labels, violated mask) -> value
+    cells = tuple(objects)
+    searched: dict[tuple[Cell, frozenset[int]], dict[Cell, tuple[int, int]]] = {}
+
+    def record(key: tuple[int, int], value: float) -> None:
+        if value > best.get(key, 0.0):
+            best[key] = value
+
+    def extend(position: Cell, remaining: frozenset[int], c: int, discount: float, depth: int) -> None:
+        if depth == VALUE_DEPTH:
+            return
+        key = (position, remaining)
+        if key not in searched:
+            searched[key] = _paths(position, frozenset(cells[i] for i in remaining))
+        reached = searched[key]
+        for target in remaining:
+            found = reached.get(cells[target])
+            if found is None:
+                continue
+            value, c_next, left = discount * gamma ** found[0], c | object_bits[target], remaining - {target}
+            record((target, c_next), value)
+            record((-1, c_next), value * gamma)
+            extend(cells[target], left, c_next, value, depth + 1)
+
+    values = np.zeros((len(goals), len(_MOVES)))
+    everything = frozenset(range(len(cells)))
+    for action, (dr, dc) in enumerate(_MOVES):
+        best.clear()
+        nxt = (agent[0] + dr, agent[1] + dc)
+        nxt = agent if _WALL[nxt] else nxt
+        if nxt in cells:
+            picked = cells.index(nxt)
+            c1 = c0 | object_bits[picked]
+            record((picked, c1), gamma)
+            record((-1, c1), gamma * gamma)
+            extend(nxt, everything - {picked}, c1, gamma, 1)
+        else:
+            record((-1, c0), gamma)
+            extend(nxt, everything, c0, gamma, 0)
+        for g, (labels, goal_violated) in enumerate(goals):
+            who = -1 if not labels else label_of.get(frozenset(labels))
+            if who is not None:
+                values[g, action] = best.get((who, sum(bit[name] for name in goal_violated)), 0.0)
+    return values
 
 
 @dataclass(frozen=True)

@@ -15,12 +15,15 @@ from smc.envs.moving_targets import (
     FREE_CELLS,
     MOVING_TARGETS_PROPOSITIONS,
     OBJECTS,
+    VALUE_DEPTH,
     MovingTargetsEnv,
     ShortestPathOracle,
     board_distances,
+    goal_values,
     run_oracle,
 )
 from smc.errors import InputError
+from smc.skills.goals import ConstraintSpace
 
 MOVES = ((-1, 0), (0, 1), (1, 0), (0, -1))
 
@@ -166,3 +169,64 @@ def test_oracle_never_fails_task_3_and_collects_often() -> None:
     assert np.mean([r.rewards for r in results]) > 8  # about one object in four steps
     again = run_oracle(_NeverBlueSquare(), episodes=20, seed=1, max_steps=50)
     assert [r.rewards for r in again] == [r.rewards for r in results]
+
+
+def _brute_force_values(agent, objects, violated, goals, constraints, gamma):
+    """``Q_MAX`` by breadth-first search over (cell, objects picked, just picked), as goal_values defines it.
+
+    Picked objects are gone (no respawn) and at most ``VALUE_DEPTH`` may be
+    picked, the first move included; terminating in a state pays ``gamma**k``
+    at its goal: the labels of the object just picked (or none) and the
+    violated set ``c`` plus every picked object's constraints.
+    """
+    names = tuple(constraints)
+
+    def goal_of(picked, just):
+        labels = frozenset(OBJECTS[just]) if just is not None else frozenset()
+        return labels, frozenset(violated) | {p for i in picked for p in OBJECTS[i] if p in names}
+
+    def moved(cell, picked, action):
+        r, c = cell[0] + MOVES[action][0], cell[1] + MOVES[action][1]
+        nxt = cell if BOARD[r][c] == "#" else (r, c)
+        here = [i for i, o in enumerate(objects) if o == nxt and i not in picked]
+        if not here:
+            return nxt, picked, None
+        if len(picked) == VALUE_DEPTH:
+            return None
+        return nxt, picked | {here[0]}, here[0]
+
+    values = np.zeros((len(goals), 4))
+    index = {goal: g for g, goal in enumerate(goals)}
+    for action in range(4):
+        first = moved(agent, frozenset(), action)
+        if first is None:
+            continue
+        seen = {first: 1}
+        queue = deque([first])
+        while queue:
+            state = queue.popleft()
+            goal = goal_of(state[1], state[2])
+            if goal in index and values[index[goal], action] == 0:
+                values[index[goal], action] = gamma ** seen[state]
+            for a in range(4):
+                nxt = moved(state[0], state[1], a)
+                if nxt is not None and nxt not in seen:
+                    seen[nxt] = seen[state] + 1
+                    queue.append(nxt)
+    return values
+
+
+@settings(max_examples=25, deadline=None)
+@given(cells=st.lists(st.sampled_from(FREE_CELLS), min_size=7, max_size=7, unique=True),
+       constraints=st.lists(st.sampled_from(MOVING_TARGETS_PROPOSITIONS), unique=True, max_size=5),
+       violated_bits=st.integers(0, 31))
+def test_goal_values_are_the_breadth_first_values_of_every_goal(cells, constraints, violated_bits) -> None:
+    space = ConstraintSpace(tuple(constraints))
+    violated = space.subset(violated_bits % space.size)
+    label_sets = sorted({frozenset(), frozenset({"blue"}), *(frozenset(o) for o in OBJECTS)}, key=sorted)
+    goals = [(g.labels, g.violated) for g in space.goals_of(label_sets)]
+    agent, objects = cells[0], cells[1:]
+    found = goal_values(agent, objects, violated, goals, space.constraints, 0.9)
+    np.testing.assert_allclose(found, _brute_force_values(agent, objects, violated, goals, space.constraints, 0.9),
+                               atol=1e-12)
+
