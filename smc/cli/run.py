@@ -126,7 +126,8 @@ def _fmt(value: float | None, digits: int = 4) -> str:
 @click.option("--record", "record_path", type=OutputFile("svg", "png"), metavar="PATH.svg|.png",
               help="Draw the first episode's path over the env picture (and the global plan's targets, numbered).")
 @click.option("--learn", "learn_steps", type=click.IntRange(min=1), metavar="STEPS",
-              help="Few-shot: learn a task Q-function with the skill machine in the behaviour policy (QL-SM).")
+              help="Few-shot: learn a task Q-function with the skill machine in the behaviour policy (QL-SM; a DQN "
+              "over network primitives).")
 @click.option("--compare-ql", is_flag=True, help="With --learn, also run plain Q-learning on the same budget.")
 @click.option("--eval-every", type=click.IntRange(min=1), default=1000, show_default=True, help="With --learn: evaluate every K steps.")
 @click.option("--curve", "curve_path", type=OutputFile("csv", "json"), metavar="PATH.csv|.json",
@@ -171,11 +172,13 @@ def command(
     mean steps and mean discounted return, and, where the env has a model,
     the optimal return from the same starts and the ratio. Plans globally
     over the bundle's state goals where it has them (--planner). With
-    --learn, continues few-shot with QL-SM and reports the learning curve.
+    --learn, continues few-shot with QL-SM (a table over tabular bundles, a
+    DQN over network bundles) and reports the learning curve.
     """
     from smc.envs import make_env
     from smc.runtime.run import RunOptions, run_task
     from smc.skills import default_bundle, load_bundle
+    from smc.skills.protocol import tabular
 
     for flag, value in (("--compare-ql", compare_ql), ("--curve", curve_path), ("--save-q", q_path)):
         if value and learn_steps is None:
@@ -200,6 +203,9 @@ def command(
     try:
         bundle = str(bundle_path or default_bundle(env_name))
         primitives = load_bundle(bundle, env)
+        if q_path is not None and not tabular(primitives):
+            raise InputError("--save-q saves a table, and over network primitives Q_T is a network",
+                             hint="leave out --save-q; --curve still writes the learning curve")
         runner = AnsiAnimation(env, sys.stderr, delay) if render_mode else env
         # The bars appear with the first episode, so an error found while
         # compiling or checking is the only thing on the terminal.
@@ -340,8 +346,9 @@ def _print_report(report: RunReport) -> None:
     title = f"{sm.formula if sm.formula is not None else 'task'}  on {report.env}"
     console.print(_table(title, rows), markup=False)
     if report.learning:
-        # Curves are measured from every start state, the zero-shot table above from the episodes' own starts.
-        table = Table(title="few-shot learning (returns from every start state)", title_justify="left")
+        # Tabular curves are measured from every start state, the zero-shot table above from the episodes' own starts.
+        measured = next(iter(report.learning.values())).config.evaluation
+        table = Table(title=f"few-shot learning (returns over {measured})", title_justify="left")
         for header in ("method", "steps", "initial return", "final return", "steps to 95% of optimal"):
             table.add_column(header, justify="right")
         for name, result in report.learning.items():

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -32,6 +33,9 @@ from smc.envs.model import TabularModel
 from smc.errors import InputError
 from smc.runtime.execute import SkillMachineLike, ZeroShotPolicy
 from smc.skills.protocol import SkillPrimitives, TabularSkillPrimitives, require_tabular
+
+if TYPE_CHECKING:
+    from smc.runtime.deep_fewshot import DeepFewShotConfig
 
 __all__ = [
     "FewShotConfig",
@@ -70,6 +74,11 @@ class FewShotConfig:
 
     def __post_init__(self) -> None:
         self.learning()  # the learner's own checks
+
+    @property
+    def evaluation(self) -> str:
+        """What a curve point is measured over, for people."""
+        return "every start state"
 
     def learning(self) -> LearningConfig:
         """The shared learner's hyper-parameters."""
@@ -110,11 +119,15 @@ class LearningCurve:
 
 @dataclass(frozen=True)
 class FewShotResult:
-    """What a learning run produces: the curve, the learned ``Q_T`` and its settings."""
+    """What a learning run produces: the curve, the learned ``Q_T`` and its settings.
+
+    ``q`` is the table ``Q_T(s, u, a)``, or None where ``Q_T`` is a network
+    (:mod:`smc.runtime.deep_fewshot`, whose config is a ``DeepFewShotConfig``).
+    """
 
     curve: LearningCurve
-    q: np.ndarray
-    config: FewShotConfig
+    q: np.ndarray | None
+    config: FewShotConfig | DeepFewShotConfig
     interrupted: bool = False
     """``should_stop`` ended learning before ``config.steps``; the curve ends at the steps learned."""
 

@@ -30,11 +30,13 @@ from smc.envs.model import model_of
 from smc.errors import InputError
 from smc.machines.skill import SkillMachine
 from smc.pipeline import CompileInput, read_compile_input, skill_machine_for_env
+from smc.runtime.deep_fewshot import DeepFewShotConfig, learn_few_shot_deep
 from smc.runtime.execute import DEFAULT_MAX_STEPS, Episode, check_compatible, compatibility_warnings, episodes_of
 from smc.runtime.fewshot import FewShotConfig, FewShotResult, learn_few_shot
 from smc.runtime.planner import GlobalPlan, Route, blind_spot_warnings, plan_globally, planner_for
 from smc.runtime.report import EpisodeTally, RunSummary, learning_optimum, summarize
-from smc.skills.protocol import SkillPrimitives
+from smc.skills.protocol import SkillPrimitives, tabular
+from smc.skills.torch_support import require_torch
 
 __all__ = ["RUN_SCHEMA", "RunOptions", "RunReport", "curve_facts", "run_task"]
 
@@ -108,7 +110,8 @@ class RunReport:
         summary: the episodes' rates and returns, against the optimum where known.
         learning: few-shot results by method (``ql-sm``, ``ql``), or None.
         learning_optimum: the mean optimal return over every start state,
-            what learning curves are measured against (None without learning).
+            what learning curves are measured against (None without learning,
+            and for a network's curve, measured on seeded episodes).
         warnings: messages for the user, collected while compiling and checking.
         interrupted: ``should_stop`` ended the run early; the summary (and
             any learning curve) covers what finished.
@@ -172,7 +175,8 @@ def run_task(
     Args:
         task: a task, machine file or skill-machine file (or one already read).
         env: the env to run in; ``primitives`` must belong to it.
-        primitives: the skill primitives (any kind; learning needs tables).
+        primitives: the skill primitives (any kind; learning over tables is
+            tabular QL-SM, over anything else a DQN, :mod:`smc.runtime.deep_fewshot`).
         options: see :class:`RunOptions`.
         env_name: the env's name for the report (default: its id).
         bundle: where the primitives came from, for the report.
@@ -185,7 +189,8 @@ def run_task(
     Raises:
         InputError: compile options for a compiled skill machine, a machine the
             primitives or env cannot run, ``all_starts`` or learning without a
-            tabular model, learning with primitives that are not tables, or
+            tabular model where the primitives are tables, learning over
+            network primitives without PyTorch, or
             the global planner over primitives without state goals.
         KeyboardInterrupt: ``should_stop`` ended the run before one episode finished.
     """
@@ -212,17 +217,21 @@ def run_task(
             raise InputError(f"--all-starts needs an env with a tabular model; {name} has none")
         starts = list(model.start_states)
         episodes = len(starts) * (1 if model.successors.deterministic else options.episodes)
-    if options.learn_steps is not None and model is None:
+    # Tables learn a tabular Q_T on the model; any other primitives a DQN in the env.
+    deep = options.learn_steps is not None and not tabular(primitives)
+    if options.learn_steps is not None and model is None and not deep:
         raise InputError(f"--learn needs an env with a tabular model; {name} has none")
-    configs = {}  # made before any episode runs, so a learning budget out of bounds wastes nothing
+    configs: dict[str, FewShotConfig | DeepFewShotConfig] = {}  # made before any episode runs, so a bad budget wastes nothing
     if options.learn_steps is not None:
         methods = {"ql-sm": True, **({"ql": False} if options.compare_ql else {})}
+        kind = DeepFewShotConfig if deep else FewShotConfig
         configs = {
-            method: FewShotConfig(
-                steps=options.learn_steps, eval_every=options.eval_every, use_skill_machine=use_sm, seed=options.seed
-            )
+            method: kind(steps=options.learn_steps, eval_every=options.eval_every, use_skill_machine=use_sm,
+                         seed=options.seed)
             for method, use_sm in methods.items()
         }
+        if deep:
+            require_torch("few-shot learning over network primitives")
     check_compatible(sm, primitives, env)
     warnings = (*warnings, *compatibility_warnings(sm, primitives))
     plan = None
@@ -252,14 +261,21 @@ def run_task(
     summary = summarize(tally, model=model, machine=sm if model is not None else None, yardstick=yardstick)
     learning: dict[str, FewShotResult] | None = None
     optimum = None
-    if configs and model is not None and not stop():
+    if configs and not stop():
         learning = {}
         for method, config in configs.items():
             progress = None if on_learning is None else (lambda done, method=method: on_learning(method, done))
-            learning[method] = learn_few_shot(sm, primitives, model, config, on_progress=progress, should_stop=stop)
+            if isinstance(config, DeepFewShotConfig):
+                learning[method] = learn_few_shot_deep(sm, primitives, env, config, on_progress=progress,
+                                                       should_stop=stop)
+            else:
+                assert model is not None
+                learning[method] = learn_few_shot(sm, primitives, model, config, on_progress=progress,
+                                                  should_stop=stop)
             if stop():
                 break
-        optimum = learning_optimum(model, sm)
+        # A network's curve is measured on seeded episodes, not on every start: no optimum to compare it with.
+        optimum = learning_optimum(model, sm) if model is not None and not deep else None
     return RunReport(
         task=str(given.file),
         env=name,

@@ -36,7 +36,7 @@ from gymnasium import spaces
 
 from smc.errors import FormatError, InputError
 
-__all__ = ["KINDS", "NATURE_CONV", "NetworkSpec", "build_pair", "choose_network", "encode_observations"]
+__all__ = ["KINDS", "NATURE_CONV", "NetworkSpec", "build_network", "build_pair", "choose_network", "encode_observations"]
 
 #: The torso kinds.
 KINDS = ("onehot", "mlp", "cnn")
@@ -220,7 +220,12 @@ def encode_observations(spec: NetworkSpec, observations: Any, torch: Any, device
     return tensor
 
 
-def _network(spec: NetworkSpec, torch: Any) -> Any:
+def build_network(spec: NetworkSpec, torch: Any) -> Any:
+    """One network of ``spec`` with fresh weights: observations and violated bits -> ``(B, G, A)`` values.
+
+    Each WVF is one (:func:`build_pair`); few-shot learning's ``Q_T`` is
+    another, with machine states for goals and no violated bits.
+    """
     nn = torch.nn
 
     class WorldValueNetwork(nn.Module):  # type: ignore[name-defined]
@@ -262,7 +267,7 @@ def build_pair(spec: NetworkSpec, torch: Any) -> Any:
     class WorldValuePair(nn.Module):  # type: ignore[name-defined]
         def __init__(self) -> None:
             super().__init__()
-            self.q_max = _network(spec, torch)
-            self.q_min = _network(spec, torch)
+            self.q_max = build_network(spec, torch)
+            self.q_min = build_network(spec, torch)
 
     return WorldValuePair()

@@ -135,3 +135,23 @@ def test_tabular_options_are_refused_for_dqn(tmp_path, monkeypatch) -> None:
     result = smc("train", "--env", "moving-targets", "--learner", "dqn", "--replay", "3", "--steps", "10")
     assert "applies to --learner table only" in _one_line_error(result)
     assert not list(tmp_path.iterdir())
+
+
+def test_learn_over_a_network_bundle_runs_a_dqn_on_top_of_the_skill_machine(tiny_bundle, tmp_path) -> None:
+    curve = tmp_path / "curve.csv"
+    result = smc("run", "--env", "moving-targets", "--bundle", str(tiny_bundle), ANY, "--repeat", "--episodes", "1",
+                 "--learn", "100", "--eval-every", "100", "--compare-ql", "--curve", str(curve), "--json")
+    assert result.exit_code == 0, result.output
+    learning = json.loads(result.stdout)["learning"]
+    assert set(learning) == {"ql-sm", "ql"}
+    assert all(r["steps"] == [0, 100] and r["steps_to_95_percent_of_optimal"] is None for r in learning.values())
+    assert learning["ql-sm"]["config"]["eval_episodes"] == 10
+    assert curve.read_text().splitlines()[0] == "method,steps,mean_return,success_rate"
+
+
+def test_saving_q_over_a_network_bundle_is_one_line_and_writes_nothing(tiny_bundle, tmp_path) -> None:
+    out = tmp_path / "q.npy"
+    result = smc("run", "--env", "moving-targets", "--bundle", str(tiny_bundle), ANY, "--repeat", "--learn", "10",
+                 "--save-q", str(out))
+    assert "Q_T is a network" in _one_line_error(result)
+    assert not out.exists()

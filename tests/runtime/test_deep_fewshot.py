@@ -1,0 +1,64 @@
+"""Few-shot learning over network-like primitives (a DQN Q_T on top of the skill machine), on Moving Targets."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from smc.envs import make_env
+from smc.errors import InputError
+from smc.pipeline import skill_machine_for_env
+from smc.runtime import execute
+from smc.skills.reference import ReferencePrimitives
+
+pytest.importorskip("torch")
+
+from smc.runtime.deep_fewshot import DeepFewShotConfig, learn_few_shot_deep  # noqa: E402
+
+ANY = Path(__file__).resolve().parents[2] / "tasks" / "moving-targets" / "any.ltl"
+CONFIG = DeepFewShotConfig(steps=300, eval_every=150, eval_episodes=2, eval_max_steps=30, learning_starts=64,
+                           batch=16)
+
+
+@pytest.fixture(scope="module")
+def setting():
+    env = make_env("moving-targets", observation="symbolic")
+    primitives = ReferencePrimitives.for_env(env)
+    sm, _ = skill_machine_for_env(ANY, env, bundle_constraints=primitives.constraints, repeat=True)
+    return env, primitives, sm
+
+
+def test_the_curve_starts_at_the_zero_shot_skill_machine(setting) -> None:
+    env, primitives, sm = setting
+    result = learn_few_shot_deep(sm, primitives, env, CONFIG)
+    zero_shot = [execute(sm, primitives, env, seed=seed, max_steps=CONFIG.eval_max_steps)[0]
+                 for seed in CONFIG.evaluation_seeds()]
+    assert result.curve.steps == (0, 150, 300) and not result.interrupted and result.q is None
+    assert result.curve.mean_return[0] == pytest.approx(np.mean([e.discounted_return for e in zero_shot]))
+    assert result.curve.mean_return[0] > 0
+    assert all(0 <= rate <= 1 for rate in result.curve.success_rate)
+
+
+def test_without_the_skill_machine_learning_starts_from_nothing(setting) -> None:
+    env, primitives, sm = setting
+    plain = learn_few_shot_deep(sm, primitives, env, DeepFewShotConfig(
+        steps=1, eval_every=1, eval_episodes=2, eval_max_steps=30, use_skill_machine=False))
+    guided = learn_few_shot_deep(sm, primitives, env, DeepFewShotConfig(
+        steps=1, eval_every=1, eval_episodes=2, eval_max_steps=30))
+    # Q_T = 0 picks the first action (north) everywhere: it walks into the wall and stays.
+    assert plain.curve.mean_return[0] < guided.curve.mean_return[0]
+
+
+def test_stopping_keeps_a_curve_of_what_was_learned(setting) -> None:
+    env, primitives, sm = setting
+    result = learn_few_shot_deep(sm, primitives, env, CONFIG, should_stop=lambda: True)
+    assert result.interrupted and result.curve.steps == (0, 150, 255)
+
+
+def test_bad_settings_are_input_errors() -> None:
+    with pytest.raises(InputError, match="eval episodes"):
+        DeepFewShotConfig(eval_episodes=0)
+    with pytest.raises(InputError, match="epsilon end"):
+        DeepFewShotConfig(epsilon_end=1.5)
