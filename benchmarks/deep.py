@@ -6,6 +6,7 @@ Run from the repository root with the ``smc[deep]`` extra installed::
     nice -n 10 .venv/bin/python benchmarks/deep.py moving-targets --bundle MT.wvf [--dqn-steps N]
     nice -n 10 .venv/bin/python benchmarks/deep.py moving-targets --reference [--bundle MT.wvf]
     nice -n 10 .venv/bin/python benchmarks/deep.py doorkey [--steps N]
+    nice -n 10 .venv/bin/python benchmarks/deep.py values --steps N [--view pad] [--observation symbolic] [--hindsight K]
 
 ``office``: the deep learner on one-hot office observations against exact
 value iteration (the largest error over every state, violated set, goal and
@@ -28,6 +29,14 @@ so the gap to the oracle that is left is not the learner's. No DQN then.
 ``doorkey``: MiniGrid DoorKey-5x5, ``F goal`` through the skill machine of a
 bundle learned for ``--steps``, against a DQN trained on that task for the
 same steps.
+
+``values``: the deep learner on Moving Targets for ``--steps`` with the
+given observation, view and hindsight horizon, then its ``Q_MAX`` against
+the env's searched values (:func:`smc.skills.reference.value_errors`: error
+by distance to the goal, how often the greedy action is optimal, per goal
+and for the composed skills of Table 9.2's tasks), and the four tasks
+zero-shot against the oracle on ``--episodes`` episodes: a fixed small
+budget to compare learner settings by.
 
 Every timing is wall-clock on whatever machine runs it, with peak memory;
 the project's machine has two cores shared with other engineers, so the
@@ -56,7 +65,7 @@ from smc.skills.compose import compose  # noqa: E402
 from smc.skills.deep import DeepGoalLearner, DQNConfig  # noqa: E402
 from smc.skills.exact import exact_values  # noqa: E402
 from smc.skills.networks import build_pair, choose_network, encode_observations  # noqa: E402
-from smc.skills.reference import ReferencePrimitives  # noqa: E402
+from smc.skills.reference import ReferencePrimitives, value_errors  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 MT_TASKS = ("any", "blue-purple-other", "blue-or-square", "blue-then-square")
@@ -231,6 +240,31 @@ def moving_targets(bundle: str | None, dqn_steps: int | None, episodes: int, ref
         print(line + f"   ({per_step * 1000:.2f} ms/step)", flush=True)
 
 
+def values(steps: int, episodes: int, observation: str, view: str, hindsight: int | None) -> None:
+    env = make_env("moving-targets", observation=observation, view=view)
+    config = DQNConfig() if hindsight is None else DQNConfig(hindsight_steps=hindsight)
+    started = time.perf_counter()
+    learner = DeepGoalLearner(env, env.unwrapped.suggested_constraints, config, seed=0)
+    learner.run(steps)
+    wall = time.perf_counter() - started
+    primitives = learner.primitives()
+    print(f"moving targets values: {observation} {view}, hindsight {config.hindsight_steps}, {steps} steps in "
+          f"{wall:.0f} s ({steps / wall:.0f} steps/s, peak {peak_mb():.0f} MB), {primitives.spec.describe()}")
+    machines = {task: skill_machine_for_env(ROOT / "tasks" / "moving-targets" / f"{task}.ltl", env,
+                                            bundle_constraints=primitives.constraints, repeat=True)[0]
+                for task in MT_TASKS}
+    skills = sorted({sm.skill(u) for sm in machines.values() for u in range(sm.states) if u not in sm.terminal_states},
+                    key=str)
+    for line in value_errors(primitives, env, samples=500, skills=skills).lines():
+        print("  " + line)
+    for task, sm in machines.items():
+        runs = execute(sm, primitives, env, episodes=episodes, seed=0, max_steps=50)
+        _, _, oracle = env.unwrapped.yardstick(sm, episodes=episodes, seed=0, max_steps=50, gamma=sm.gamma)
+        reward = float(np.mean([e.total_reward for e in runs]))
+        print(f"  {task:18} reward {reward:6.2f}  oracle {np.mean(oracle):6.2f}  ratio {reward / np.mean(oracle):.3f}",
+              flush=True)
+
+
 # -- minigrid ---------------------------------------------------------------------
 
 
@@ -255,11 +289,14 @@ def doorkey(steps: int, episodes: int) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("what", choices=["office", "moving-targets", "doorkey"])
+    parser.add_argument("what", choices=["office", "moving-targets", "doorkey", "values"])
     parser.add_argument("--bundle", help="moving-targets: the network bundle (default: the shipped one)")
     parser.add_argument("--steps", type=int, default=None, help="office/doorkey: learning steps")
     parser.add_argument("--dqn-steps", type=int, default=None, help="moving-targets: steps of the per-task DQN (0: skip)")
     parser.add_argument("--episodes", type=int, default=100)
+    parser.add_argument("--observation", choices=["rgb", "symbolic"], default="rgb", help="values: the observation")
+    parser.add_argument("--view", choices=["wrap", "pad"], default="wrap", help="values: the egocentric view")
+    parser.add_argument("--hindsight", type=int, default=None, help="values: hindsight horizon (0: off)")
     parser.add_argument("--reference", action="store_true",
                         help="moving-targets: run the skill machines on the env's searched values, not a bundle's")
     args = parser.parse_args()
@@ -275,6 +312,8 @@ def main() -> None:
             bundle = args.bundle or str(default_bundle("moving-targets"))
             steps = args.dqn_steps if args.dqn_steps is not None else load_bundle(bundle).steps
             moving_targets(bundle, steps, args.episodes, reference=False)
+    elif args.what == "values":
+        values(args.steps or 20_000, args.episodes, args.observation, args.view, args.hindsight)
     else:
         doorkey(args.steps or 20_000, args.episodes)
 
