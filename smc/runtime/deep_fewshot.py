@@ -213,6 +213,8 @@ def learn_few_shot_deep(
     """
     torch = require_torch("few-shot learning over network primitives")
     chosen = resolve_device(device)
+    if not isinstance(env.action_space, gymnasium.spaces.Discrete):
+        raise InputError(f"few-shot deep q-learning needs a Discrete action space, got {env.action_space}")
     n_actions = int(env.action_space.n)
     if primitives.n_actions != n_actions:
         raise InputError(f"bundle is for {primitives.n_actions} actions, the env has {n_actions}")

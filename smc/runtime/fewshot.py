@@ -20,8 +20,8 @@ state at once.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, replace
-from typing import TYPE_CHECKING
+from dataclasses import dataclass, replace
+from typing import Protocol
 
 import numpy as np
 
@@ -34,12 +34,10 @@ from smc.errors import InputError
 from smc.runtime.execute import SkillMachineLike, ZeroShotPolicy
 from smc.skills.protocol import SkillPrimitives, TabularSkillPrimitives, require_tabular
 
-if TYPE_CHECKING:
-    from smc.runtime.deep_fewshot import DeepFewShotConfig
-
 __all__ = [
     "FewShotConfig",
     "LearningCurve",
+    "LearningSettings",
     "FewShotResult",
     "skill_value_table",
     "learn_few_shot",
@@ -117,6 +115,20 @@ class LearningCurve:
         return "\n".join(rows) + "\n"
 
 
+class LearningSettings(Protocol):
+    """What the report reads of a learning run's settings, tabular (:class:`FewShotConfig`) or deep."""
+
+    @property
+    def steps(self) -> int:
+        """The learning budget."""
+        ...
+
+    @property
+    def evaluation(self) -> str:
+        """What each point of the curve is measured over, for people."""
+        ...
+
+
 @dataclass(frozen=True)
 class FewShotResult:
     """What a learning run produces: the curve, the learned ``Q_T`` and its settings.
@@ -127,7 +139,7 @@ class FewShotResult:
 
     curve: LearningCurve
     q: np.ndarray | None
-    config: FewShotConfig | DeepFewShotConfig
+    config: LearningSettings
     interrupted: bool = False
     """``should_stop`` ended learning before ``config.steps``; the curve ends at the steps learned."""
 
@@ -140,7 +152,7 @@ class FewShotResult:
         """The curve and settings as plain JSON values."""
         return {
             "schema": "smc.learning-curve/1",
-            "config": asdict(self.config),
+            "config": dict(vars(self.config)),  # a flat dataclass of either kind
             "steps": list(self.curve.steps),
             "mean_return": list(self.curve.mean_return),
             "success_rate": list(self.curve.success_rate),

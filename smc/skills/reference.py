@@ -54,7 +54,8 @@ def reference_q_max(env: gymnasium.Env, goals: Sequence[Goal], constraints: Sequ
         raise InputError(f"the env {type(env.unwrapped).__name__} cannot compute reference values")
     space = ConstraintSpace(tuple(constraints))
     pairs = [(goal.labels, goal.violated) for goal in goals]
-    return np.asarray(env.unwrapped.reference_values(pairs, space.constraints, space.subset(violated), gamma))
+    searcher: Any = env.unwrapped  # has_reference checked it offers the method
+    return np.asarray(searcher.reference_values(pairs, space.constraints, space.subset(violated), gamma))
 
 
 class ReferencePrimitives:
@@ -80,6 +81,8 @@ class ReferencePrimitives:
         self.space = ConstraintSpace(self.constraints)
         self.gamma = float(gamma)
         self.env: EnvFingerprint = fingerprint_of(env)
+        if not isinstance(env.action_space, gymnasium.spaces.Discrete):
+            raise InputError(f"reference values need a Discrete action space, got {env.action_space}")
         self.n_actions = int(env.action_space.n)
 
     @classmethod
@@ -168,7 +171,7 @@ def value_errors(primitives: Any, env: gymnasium.Env, *, samples: int = 500, see
     for index in range(samples):
         observation, _ = env.reset(seed=int(rng.integers(2**31)) if index == 0 else None)
         for _ in range(int(rng.integers(walk + 1))):
-            observation, *_ = env.step(int(rng.integers(env.action_space.n)))
+            observation, *_ = env.step(int(rng.integers(primitives.n_actions)))
         for c in violated:
             observations.append(observation)
             sets.append(c)

@@ -79,6 +79,7 @@ class _Distorted:
 
     def __init__(self, reference: ReferencePrimitives, boards: _Boards, change) -> None:
         self.goals, self.constraints, self.gamma = reference.goals, reference.constraints, reference.gamma
+        self.n_actions = reference.n_actions
         self._boards, self._change = boards, change
         self._twin = MovingTargetsEnv(observation="symbolic", view="pad")
 
