@@ -7,6 +7,7 @@ Run from the repository root with the ``smc[deep]`` extra installed::
     nice -n 10 .venv/bin/python benchmarks/deep.py moving-targets --reference [--bundle MT.wvf]
     nice -n 10 .venv/bin/python benchmarks/deep.py doorkey [--steps N]
     nice -n 10 .venv/bin/python benchmarks/deep.py values --steps N [--view pad] [--observation symbolic] [--hindsight K]
+        [--train-every K]
 
 ``office``: the deep learner on one-hot office observations against exact
 value iteration (the largest error over every state, violated set, goal and
@@ -31,7 +32,7 @@ bundle learned for ``--steps``, against a DQN trained on that task for the
 same steps.
 
 ``values``: the deep learner on Moving Targets for ``--steps`` with the
-given observation, view and hindsight horizon, then its ``Q_MAX`` against
+given observation, view, hindsight horizon and update rate, then its ``Q_MAX`` against
 the env's searched values (:func:`smc.skills.reference.value_errors`: error
 by distance to the goal, how often the greedy action is optimal, per goal
 and for the composed skills of Table 9.2's tasks), and the four tasks
@@ -240,15 +241,17 @@ def moving_targets(bundle: str | None, dqn_steps: int | None, episodes: int, ref
         print(line + f"   ({per_step * 1000:.2f} ms/step)", flush=True)
 
 
-def values(steps: int, episodes: int, observation: str, view: str, hindsight: int | None) -> None:
+def values(steps: int, episodes: int, observation: str, view: str, hindsight: int | None, train_every: int | None) -> None:
     env = make_env("moving-targets", observation=observation, view=view)
-    config = DQNConfig() if hindsight is None else DQNConfig(hindsight_steps=hindsight)
+    changes = {"hindsight_steps": hindsight, "train_every": train_every}
+    config = DQNConfig(**{name: value for name, value in changes.items() if value is not None})
     started = time.perf_counter()
     learner = DeepGoalLearner(env, env.unwrapped.suggested_constraints, config, seed=0)
     learner.run(steps)
     wall = time.perf_counter() - started
     primitives = learner.primitives()
-    print(f"moving targets values: {observation} {view}, hindsight {config.hindsight_steps}, {steps} steps in "
+    print(f"moving targets values: {observation} {view}, hindsight {config.hindsight_steps}, an update every "
+          f"{config.train_every} steps, {steps} steps in "
           f"{wall:.0f} s ({steps / wall:.0f} steps/s, peak {peak_mb():.0f} MB), {primitives.spec.describe()}")
     machines = {task: skill_machine_for_env(ROOT / "tasks" / "moving-targets" / f"{task}.ltl", env,
                                             bundle_constraints=primitives.constraints, repeat=True)[0]
@@ -297,6 +300,7 @@ def main() -> None:
     parser.add_argument("--observation", choices=["rgb", "symbolic"], default="rgb", help="values: the observation")
     parser.add_argument("--view", choices=["wrap", "pad"], default="wrap", help="values: the egocentric view")
     parser.add_argument("--hindsight", type=int, default=None, help="values: hindsight horizon (0: off)")
+    parser.add_argument("--train-every", type=int, default=None, help="values: env steps between updates")
     parser.add_argument("--reference", action="store_true",
                         help="moving-targets: run the skill machines on the env's searched values, not a bundle's")
     args = parser.parse_args()
@@ -313,7 +317,7 @@ def main() -> None:
             steps = args.dqn_steps if args.dqn_steps is not None else load_bundle(bundle).steps
             moving_targets(bundle, steps, args.episodes, reference=False)
     elif args.what == "values":
-        values(args.steps or 20_000, args.episodes, args.observation, args.view, args.hindsight)
+        values(args.steps or 20_000, args.episodes, args.observation, args.view, args.hindsight, args.train_every)
     else:
         doorkey(args.steps or 20_000, args.episodes)
 
