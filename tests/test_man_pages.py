@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from smc.cli.main import cli
+from smc.cli.main import COMMAND_MODULES
 from smc.logic.parser import parse_formula
 from smc.logic.report import check_report
 from smc.logic.taskfile import read_task
@@ -34,7 +34,7 @@ def test_the_overview_page_exists() -> None:
     assert (MAN / "smc.1").is_file()
 
 
-@pytest.mark.parametrize("command", sorted(cli.commands))
+@pytest.mark.parametrize("command", sorted(COMMAND_MODULES))
 def test_every_command_has_a_page(command: str) -> None:
     page = MAN / f"smc-{command}.1"
     assert page.is_file(), f"`smc {command}` has no man page {page.relative_to(ROOT)}"
@@ -104,7 +104,7 @@ def test_overview_sections() -> None:
     for heading in ("SYNTAXES", "WARNINGS"):
         assert re.search(rf"^{heading}$", text, flags=re.MULTILINE), heading
     commands = _section(text, "COMMANDS", "OPTIONS")
-    for command in cli.commands:
+    for command in COMMAND_MODULES:
         assert re.search(rf"^\s+{command}\b", commands, flags=re.MULTILINE), (
             f"smc(1) does not list `smc {command}`: add it under COMMANDS in man/smc.1"
         )

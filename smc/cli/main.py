@@ -1,33 +1,56 @@
 """The ``smc`` command group and the one place errors become exit statuses.
 
 The console script is :func:`smc.cli.entry.main`, which takes charge of
-Ctrl-C before this module's heavy imports load.
+Ctrl-C before this module's heavy imports load. Each command's module is
+imported only when that command runs (or ``smc --help`` lists them all), so
+``smc check`` and ``smc compile`` do not pay for numpy, Gymnasium and the
+learners that ``smc run``, ``train`` and ``bench`` load.
 """
 
 from __future__ import annotations
 
+import importlib
 import sys
 
 import click
 
 from smc._version import __version__
-from smc.cli import bench, check, envs, train
-from smc.cli import compile as compile_cmd
-from smc.cli import run as run_cmd
-from smc.cli import viz as viz_cmd
 from smc.cli.common import SmcClickError
 from smc.errors import INTERRUPTED, OutputError, SmcError
 
-__all__ = ["cli"]
+__all__ = ["COMMAND_MODULES", "cli"]
+
+
+#: Each command's name and the module whose ``command`` it is, imported when the command is asked for.
+COMMAND_MODULES: dict[str, str] = {
+    "bench": "smc.cli.bench",
+    "check": "smc.cli.check",
+    "compile": "smc.cli.compile",
+    "envs": "smc.cli.envs",
+    "run": "smc.cli.run",
+    "train": "smc.cli.train",
+    "viz": "smc.cli.viz",
+}
 
 
 class _Group(click.Group):
-    """A group that turns every error into one clean line, never a traceback.
+    """A group that turns every error into one clean line, never a traceback, and loads commands lazily.
 
     Library errors (:class:`SmcError`) keep their exit status (2 for bad
     input, 1 for failures); click's usage errors become
     ``smc: error: message`` plus a hint, with status 2.
     """
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return sorted(COMMAND_MODULES)
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        if cmd_name not in COMMAND_MODULES:
+            return None
+        if cmd_name not in self.commands:
+            command: click.Command = importlib.import_module(COMMAND_MODULES[cmd_name]).command
+            self.add_command(command, cmd_name)
+        return self.commands[cmd_name]
 
     def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
         if not standalone_mode:
@@ -85,13 +108,3 @@ def cli(ctx: click.Context, debug: bool) -> None:
     """
     ctx.ensure_object(dict)
     ctx.obj["debug"] = debug
-
-
-cli.add_command(check.command)
-cli.add_command(compile_cmd.command)
-cli.add_command(viz_cmd.command)
-cli.add_command(envs.command)
-cli.add_command(train.command)
-cli.add_command(run_cmd.command)
-cli.add_command(bench.command)
-

@@ -11,7 +11,7 @@ import pytest
 from click.testing import CliRunner
 
 import smc
-from smc.cli.main import cli
+from smc.cli.main import COMMAND_MODULES, cli
 from smc.logic.parser import parse_formula
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -139,7 +139,7 @@ def test_help_lists_every_command() -> None:
     assert result.exit_code == 0
     commands = result.stdout.split("Commands:", 1)[1]
     listed = {line.split()[0] for line in commands.splitlines() if line.strip()}
-    assert listed == set(cli.commands) and "check" in listed
+    assert listed == set(COMMAND_MODULES) and "check" in listed
 
 
 def test_check_help() -> None:
@@ -220,3 +220,22 @@ def test_compile_and_run_take_the_syntax_too(tmp_path: Path) -> None:
     machine.write_text("0\n[1]\n(0,1,'a',ConstantRewardFunction(1))\n(0,0,'!a',ConstantRewardFunction(0))\n")
     refused = run("compile", str(machine), "--syntax", "spot")
     assert refused.exit_code == 2 and "--syntax applies to task files" in refused.stderr
+
+
+def test_a_command_loads_only_its_own_module() -> None:
+    """``smc check`` must not pay for the learners, the runtime or the other commands' modules."""
+    probe = (
+        "import sys\n"
+        "from smc.cli.main import cli\n"
+        "try:\n"
+        "    cli.main(['check', sys.argv[1]], prog_name='smc')\n"
+        "except SystemExit as done:\n"
+        "    assert done.code == 0, done.code\n"
+        "heavy = [m for m in ('smc.cli.run', 'smc.cli.train', 'smc.cli.bench', 'smc.runtime', 'smc.skills',"
+        " 'smc.baselines', 'gymnasium') if m in sys.modules]\n"
+        "print(heavy, file=sys.stderr)\n"
+        "sys.exit(1 if heavy else 0)\n"
+    )
+    task = Path(__file__).resolve().parents[2] / "tasks" / "office" / "coffee.ltl"
+    result = subprocess.run([sys.executable, "-c", probe, str(task)], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
