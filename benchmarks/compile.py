@@ -156,7 +156,15 @@ RUNNERS = {"smc": _run_smc, "ltlf2dfa": _run_ltlf2dfa, "mona": _run_mona, "spot"
 
 
 def serve(tool: str) -> None:
-    """Worker loop: one JSON job per stdin line, one JSON result per stdout line."""
+    """Worker loop: one JSON job per stdin line, one JSON result per stdout line.
+
+    The results go to a copy of the original stdout and file descriptor 1
+    becomes stderr: a peer that prints (in Python or in C) must not put a
+    line the driver would read as a result (a family run once died on one).
+    """
+    results = os.fdopen(os.dup(1), "w")
+    os.dup2(2, 1)
+    sys.stdout = sys.stderr
     sys.path.insert(0, str(ROOT))
     run = RUNNERS[tool]
     run("F a")  # warm up: imports, parsers, sympy for ltlf2dfa
@@ -182,7 +190,7 @@ def serve(tool: str) -> None:
             resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
             resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss,
         )
-        print(json.dumps({"seconds": min(times), "runs": len(walls), "states": states, "peak_kb": peak}), flush=True)
+        print(json.dumps({"seconds": min(times), "runs": len(walls), "states": states, "peak_kb": peak}), file=results, flush=True)
 
 
 # ------------------------------------------------------------------ driver
