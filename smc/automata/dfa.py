@@ -17,14 +17,13 @@ file.
 from __future__ import annotations
 
 from collections.abc import Iterable
-from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import NamedTuple, Protocol, runtime_checkable
 
 from smc.errors import SmcError
 from smc.logic.boolexpr import B_TRUE, BoolExpr, evaluate
 from smc.logic.formula import Formula
 
-__all__ = ["Edge", "DFA"]
+__all__ = ["Edge", "EdgeSource", "DFA"]
 
 
 class Edge(NamedTuple):
@@ -40,7 +39,27 @@ class Edge(NamedTuple):
     label: BoolExpr
 
 
-@dataclass(frozen=True)
+@runtime_checkable
+class EdgeSource(Protocol):
+    """Makes the edges of one state on demand: how a translated automaton defers its labels.
+
+    Writing a label (an irredundant cover of the edge's letters, as text
+    terms) costs more than finding the edge: on ``F p1 & ... & F p10``,
+    59,049 edges, it was more than half of the translation. The translator
+    keeps each edge's letters as a BDD and only the states something reads
+    (a file, a picture, a run) get labels; what they get is exactly what
+    an eager translation would have written.
+    """
+
+    def edges_from(self, state: int) -> tuple[Edge, ...]:
+        """The edges leaving ``state``, sorted by target."""
+        ...
+
+    def targets_from(self, state: int) -> tuple[int, ...]:
+        """The targets of those edges, in the same order, without making their labels."""
+        ...
+
+
 class DFA:
     """A complete deterministic automaton over the letters ``2**propositions``.
 
@@ -49,6 +68,8 @@ class DFA:
     the state reached after its last label set is in ``accepting``. The
     initial state of a translated automaton is never accepting, because the
     empty trace is not a trace.
+
+    Immutable; two automata are equal when every attribute below is.
 
     Attributes:
         propositions: the alphabet, in the order the task first mentions them.
@@ -59,33 +80,98 @@ class DFA:
         formula: the task this automaton was compiled from, if any.
     """
 
+    __slots__ = ("propositions", "initial", "accepting", "states", "formula", "deferred", "_outgoing", "_memo")
+
     propositions: tuple[str, ...]
     initial: int
     accepting: frozenset[int]
     states: int
-    edges: tuple[Edge, ...]
-    formula: Formula | None = None
-    _outgoing: tuple[tuple[Edge, ...], ...] = field(init=False, repr=False, compare=False)
-    _memo: dict = field(init=False, repr=False, compare=False, hash=False)
+    formula: Formula | None
+    #: Where the labels come from when they are made on demand (``None``: given as edges).
+    deferred: EdgeSource | None
 
-    def __post_init__(self) -> None:
-        if self.states < 1:
+    def __init__(
+        self,
+        propositions: tuple[str, ...],
+        initial: int,
+        accepting: frozenset[int],
+        states: int,
+        edges: Iterable[Edge] | EdgeSource,
+        formula: Formula | None = None,
+    ) -> None:
+        if states < 1:
             raise ValueError("a DFA has at least one state")
-        if not 0 <= self.initial < self.states:
-            raise ValueError(f"initial state {self.initial} is not a state")
-        if any(not 0 <= s < self.states for s in self.accepting):
+        if not 0 <= initial < states:
+            raise ValueError(f"initial state {initial} is not a state")
+        if any(not 0 <= s < states for s in accepting):
             raise ValueError("accepting states must be states")
-        outgoing: list[list[Edge]] = [[] for _ in range(self.states)]
-        for edge in self.edges:
-            if not (0 <= edge.source < self.states and 0 <= edge.target < self.states):
-                raise ValueError(f"edge {edge.source} -> {edge.target} leaves the state range")
-            outgoing[edge.source].append(edge)
-        object.__setattr__(self, "_outgoing", tuple(tuple(es) for es in outgoing))
-        object.__setattr__(self, "_memo", {})
+        outgoing: list[tuple[Edge, ...] | None]
+        source: EdgeSource | None = None
+        if isinstance(edges, EdgeSource):
+            source = edges
+            outgoing = [None] * states
+        else:
+            grouped: list[list[Edge]] = [[] for _ in range(states)]
+            for edge in edges:
+                if not (0 <= edge.source < states and 0 <= edge.target < states):
+                    raise ValueError(f"edge {edge.source} -> {edge.target} leaves the state range")
+                grouped[edge.source].append(edge)
+            outgoing = [tuple(es) for es in grouped]
+        for name, value in (
+            ("propositions", tuple(propositions)), ("initial", initial), ("accepting", frozenset(accepting)),
+            ("states", states), ("formula", formula), ("deferred", source), ("_outgoing", outgoing), ("_memo", {}),
+        ):
+            object.__setattr__(self, name, value)
+
+    def __setattr__(self, name: str, value: object) -> None:
+        raise AttributeError(f"a DFA is immutable (cannot set {name})")
+
+    def __delattr__(self, name: str) -> None:
+        raise AttributeError(f"a DFA is immutable (cannot delete {name})")
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, DFA):
+            return NotImplemented
+        return (self.propositions, self.initial, self.accepting, self.states, self.formula) == (
+            other.propositions, other.initial, other.accepting, other.states, other.formula
+        ) and self.edges == other.edges
+
+    def __hash__(self) -> int:
+        return hash((self.propositions, self.initial, self.accepting, self.states, self.formula))
+
+    def __repr__(self) -> str:
+        return (
+            f"DFA(propositions={self.propositions!r}, initial={self.initial}, accepting={set(self.accepting)!r}, "
+            f"states={self.states}, formula={self.formula!r})"
+        )
+
+    def __reduce__(self) -> tuple[type[DFA], tuple[object, ...]]:
+        # Labels made on demand hold BDDs, which do not pickle: a copy gets them written out.
+        return DFA, (self.propositions, self.initial, self.accepting, self.states, self.edges, self.formula)
+
+    def with_formula(self, formula: Formula | None) -> DFA:
+        """The same automaton, said to be compiled from ``formula`` (``None``: from nothing known)."""
+        return DFA(self.propositions, self.initial, self.accepting, self.states, self.deferred or self.edges, formula)
+
+    @property
+    def edges(self) -> tuple[Edge, ...]:
+        """Every transition, sorted by ``(source, target)`` (labels made now where they were deferred)."""
+        return tuple(edge for state in range(self.states) for edge in self.successors(state))
 
     def successors(self, state: int) -> tuple[Edge, ...]:
         """The edges leaving ``state``, in target order."""
-        return self._outgoing[state]
+        edges = self._outgoing[state]
+        if edges is None:
+            assert self.deferred is not None  # only deferred states are None
+            edges = self._outgoing[state] = self.deferred.edges_from(state)
+        return edges
+
+    def _targets(self, state: int) -> tuple[int, ...]:
+        edges = self._outgoing[state]
+        if edges is None:
+            assert self.deferred is not None
+            return self.deferred.targets_from(state)
+        return tuple(edge.target for edge in edges)
 
     def step(self, state: int, labels: Iterable[str]) -> int:
         """The state reached from ``state`` on the letter ``labels``.
@@ -98,7 +184,7 @@ class DFA:
         key = (state, letter)
         target = self._memo.get(key)
         if target is None:
-            for edge in self._outgoing[state]:
+            for edge in self.successors(state):
                 if evaluate(edge.label, letter):
                     target = edge.target
                     break
@@ -127,8 +213,11 @@ class DFA:
         for state in range(self.states):
             if state in self.accepting:
                 continue
-            out = self._outgoing[state]
-            if len(out) == 1 and out[0].target == state and out[0].label is B_TRUE:
+            if self._targets(state) != (state,):
+                continue
+            # A complete automaton's only edge is taken on every letter; one
+            # read from a file must also say so plainly.
+            if self._outgoing[state] is None or self.successors(state)[0].label is B_TRUE:
                 return state
         return None
 
@@ -141,8 +230,8 @@ class DFA:
             state = stack.pop()
             if state in self.accepting:
                 return False
-            for edge in self._outgoing[state]:
-                if edge.target not in seen:
-                    seen.add(edge.target)
-                    stack.append(edge.target)
+            for target in self._targets(state):
+                if target not in seen:
+                    seen.add(target)
+                    stack.append(target)
         return True

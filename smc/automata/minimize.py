@@ -220,20 +220,37 @@ def canonical(machine: SymbolicMachine) -> SymbolicMachine:
     return SymbolicMachine(alphabet, 0, [machine.accepting[s] for s in order], moves)
 
 
+class MachineEdges:
+    """A machine's edges, labelled on demand (:class:`~smc.automata.dfa.EdgeSource`).
+
+    The labels are those :meth:`Alphabet.to_label` writes, in target order:
+    the same a DFA built with every label at once would hold.
+    """
+
+    __slots__ = ("machine",)
+
+    def __init__(self, machine: SymbolicMachine) -> None:
+        self.machine = machine
+
+    def edges_from(self, state: int) -> tuple[Edge, ...]:
+        to_label = self.machine.alphabet.to_label
+        moves = self.machine.moves[state]
+        return tuple(Edge(state, target, to_label(guard)) for (target, _), guard in sorted(moves.items()))
+
+    def targets_from(self, state: int) -> tuple[int, ...]:
+        return tuple(sorted(target for target, _ in self.machine.moves[state]))
+
+
 def to_dfa(machine: SymbolicMachine, formula: Formula | None) -> DFA:
-    """The :class:`DFA` of a (canonically numbered) machine, with labels as :meth:`Alphabet.to_label` writes them."""
-    to_expr = machine.alphabet.to_label
-    edges = [
-        Edge(source, target, to_expr(guard))
-        for source, moves in enumerate(machine.moves)
-        for (target, _), guard in sorted(moves.items(), key=lambda item: item[0])
-    ]
+    """The :class:`DFA` of a (canonically numbered) machine; labels are written when first read."""
     accepting = frozenset(s for s, a in enumerate(machine.accepting) if a)
-    return DFA(machine.alphabet.propositions, machine.initial, accepting, machine.states, tuple(edges), formula)
+    return DFA(machine.alphabet.propositions, machine.initial, accepting, machine.states, MachineEdges(machine), formula)
 
 
 def from_dfa(dfa: DFA) -> SymbolicMachine:
-    """The symbolic form of ``dfa`` (labels become BDDs, in a fresh manager)."""
+    """The symbolic form of ``dfa``: its own machine if it has one, else its labels as BDDs in a fresh manager."""
+    if isinstance(dfa.deferred, MachineEdges):
+        return dfa.deferred.machine
     alphabet = Alphabet(dfa.propositions)
     moves: list[dict[Move, Function]] = [{} for _ in range(dfa.states)]
     for edge in dfa.edges:

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import functools
 import gc
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import ParamSpec, TypeVar
 
 from smc.automata.bdd import Alphabet, Function, releases_bdds
@@ -46,6 +46,7 @@ __all__ = ["translate", "check_task", "first_step_warning", "DEFAULT_MAX_STATES"
 
 P = ParamSpec("P")
 R = TypeVar("R")
+_Item = TypeVar("_Item")
 
 #: Default bound on the states explored while translating. The paper's tasks
 #: need fewer than 20; ``F p1 & ... & F p10`` needs 1024.
@@ -105,18 +106,47 @@ class _Compiler:
         products are minimised as they are made, so a product never grows
         beyond what its operands need together (``G F a & G F b & ...`` stays
         at two states, where exploring the conjunction at once meets
-        ``2**n``). Products are formed like the runs of a merge sort: a new
-        automaton is merged with the one before it while that one is no
+        ``2**n``). Operands that share propositions are combined first
+        (:func:`_components`): they constrain each other, and their product
+        may be far smaller than either would be times the independent rest
+        (``G (a -> X b) & G (b -> X a)`` forbids ``a`` and ``b`` outright on
+        finite traces). Products are formed like the runs of a merge sort:
+        a new automaton is merged with the one before it while that one is no
         larger, so equal operands combine as a balanced tree (each large
         product is made once, ``F p1 & ... & F pn`` costs about one
         exploration of the result) and neighbours combine first (``G (p1 ->
         F p2) & G (p2 -> F p3) & ...`` stays linear). A product that absorbs
         everything (empty for ``&``, every trace for ``|``) ends the work
-        before the larger operands are translated at all.
+        before the larger operands are translated at all; to find one early,
+        what is on the stack is combined before an operand larger than all of
+        it is translated.
         """
+        parts: list[SymbolicMachine] = []
+        for component in _components(operands):
+            part = self._fold_runs(conjunction, component, lambda f: f.size, self.machine)
+            if _decides(part, conjunction):
+                return part
+            parts.append(part)
+        return self._fold_runs(conjunction, parts, lambda m: m.states, lambda m: m)
+
+    def _fold_runs(
+        self,
+        conjunction: bool,
+        items: Sequence[_Item],
+        size: Callable[[_Item], int],
+        build: Callable[[_Item], SymbolicMachine],
+    ) -> SymbolicMachine:
+        """The merge-sort fold of :meth:`_fold` over ``items``, built in order of ``size``."""
         stack: list[SymbolicMachine] = []
-        for operand in sorted(operands, key=lambda f: f.size):
-            part = self.machine(operand)
+        stacked = 0  # the size of what the stack holds
+        for item in sorted(items, key=size):
+            if len(stack) > 1 and size(item) > stacked:
+                merged = self._collapse(conjunction, stack)
+                if _decides(merged, conjunction):
+                    return merged
+                stack = [merged]
+            part = build(item)
+            stacked += size(item)
             if _decides(part, conjunction):
                 return part
             if _decides(part, not conjunction):  # the unit: true in a conjunction, false in a disjunction
@@ -127,18 +157,43 @@ class _Compiler:
                 if _decides(merged, conjunction):
                     return merged
                 stack.append(merged)
+        if not stack:  # every operand was the unit
+            return self._explore(self.progression.strong_next(fm.TRUE if conjunction else fm.FALSE))
+        return self._collapse(conjunction, stack)
+
+    def _collapse(self, conjunction: bool, stack: list[SymbolicMachine]) -> SymbolicMachine:
+        """The product of everything on ``stack``, smallest last first (stops at an absorbing one)."""
+        stack = list(stack)
         while len(stack) > 1:
             merged = self._product(conjunction, stack.pop(-2), stack.pop())
             if _decides(merged, conjunction):
                 return merged
             stack.append(merged)
-        if not stack:  # every operand was the unit
-            return self._explore(self.progression.strong_next(fm.TRUE if conjunction else fm.FALSE))
         return stack[0]
 
     def _product(self, conjunction: bool, left: SymbolicMachine, right: SymbolicMachine) -> SymbolicMachine:
         a, b = self.progression.embed(left), self.progression.embed(right)
         return self._explore(~self.progression.end & (a & b if conjunction else a | b))
+
+
+def _components(operands: list[Formula]) -> list[list[Formula]]:
+    """The operands grouped by shared propositions (connected components), in order of first operand."""
+    parent: dict[str, str] = {}
+
+    def root(name: str) -> str:
+        while parent.setdefault(name, name) != name:
+            parent[name] = parent[parent[name]]
+            name = parent[name]
+        return name
+
+    names = [propositions(f) for f in operands]
+    for group in names:
+        for name in group[1:]:
+            parent[root(name)] = root(group[0])
+    components: dict[str | None, list[Formula]] = {}
+    for f, group in zip(operands, names, strict=True):
+        components.setdefault(root(group[0]) if group else None, []).append(f)
+    return list(components.values())
 
 
 def _flat(f: Formula) -> bool:

@@ -13,7 +13,6 @@ other (under pytest-xdist, use ``--dist loadfile``).
 
 from __future__ import annotations
 
-import dataclasses
 import random
 
 import pytest
@@ -135,7 +134,7 @@ def _check(text: str, read_peer) -> None:
     assert trace is None, f"disagree on {[sorted(letter) for letter in trace]}"
     minimal = as_minimal_dfa(theirs, ours.propositions)
     assert minimal.states == ours.states
-    assert minimal == dataclasses.replace(ours, formula=None)
+    assert minimal == ours.with_formula(None)
 
 
 @pytest.mark.skipif(mona_missing() is not None, reason=mona_missing() or "")

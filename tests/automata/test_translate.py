@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import itertools
 import subprocess
 import sys
@@ -144,7 +143,7 @@ def test_minimize_merges_duplicated_states():
         4,
         (Edge(0, 1, a), Edge(0, 2, not_a), Edge(1, 1, t), Edge(2, 1, a), Edge(2, 2, not_a), Edge(3, 3, t)),
     )
-    assert minimize(bloated) == dataclasses.replace(dfa, formula=None)
+    assert minimize(bloated) == dfa.with_formula(None)
 
 
 def test_output_is_identical_across_processes():

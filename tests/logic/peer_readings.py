@@ -12,7 +12,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import warnings
 
@@ -148,7 +147,7 @@ def _minimal_dfa(f: Formula, names: tuple[str, ...]):
     # Tautologies first, so both automata have the same propositions in the
     # same order (their canonical numbering depends on it); formula dropped.
     alphabet = [fm.Or(fm.prop(n), fm.Not(fm.prop(n))) for n in names]
-    return dataclasses.replace(translate(fm.And(*alphabet, f)), formula=None)
+    return translate(fm.And(*alphabet, f)).with_formula(None)
 
 
 def same_meaning(f: Formula, g: Formula) -> bool:
