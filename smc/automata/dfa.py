@@ -89,6 +89,8 @@ class DFA:
     formula: Formula | None
     #: Where the labels come from when they are made on demand (``None``: given as edges).
     deferred: EdgeSource | None
+    _outgoing: list[tuple[Edge, ...] | None]  # per state; None until a deferred state is read
+    _memo: dict[tuple[int, frozenset[str]], int]
 
     def __init__(
         self,

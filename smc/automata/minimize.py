@@ -140,11 +140,24 @@ def refine(machine: SymbolicMachine) -> SymbolicMachine:
         into: dict[int, Function] = {}
         for target in members[splitter]:
             for source, guard in predecessors[target]:
+                # A state alone in its block has nothing left to split from:
+                # late in the refinement that is most of them.
+                if len(members[block_of[source]]) == 1:
+                    continue
                 previous = into.get(source)
                 into[source] = guard if previous is None else previous | guard
         touched: dict[int, dict[Function, list[int]]] = {}
         for source, letters in into.items():
-            touched.setdefault(block_of[source], {}).setdefault(letters, []).append(source)
+            block = block_of[source]
+            groups = touched.get(block)
+            if groups is None:
+                touched[block] = {letters: [source]}
+            else:
+                group = groups.get(letters)
+                if group is None:
+                    groups[letters] = [source]
+                else:
+                    group.append(source)
         for block, groups in touched.items():
             parts = list(groups.values())
             untouched = len(members[block]) - sum(len(part) for part in parts)

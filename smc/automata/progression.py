@@ -306,14 +306,17 @@ def _split(alphabet: Alphabet, advanced: Function) -> dict[Function, Function]:
     innermost one.
     """
     letters = len(alphabet.variables)
+    top = advanced.level
+    if top >= letters:
+        return {advanced: alphabet.true}
     guards = {advanced: alphabet.true}
-    level = advanced.level
-    if level >= letters:
-        return guards
     pending: list[list[Function]] = [[] for _ in range(letters)]
-    pending[level].append(advanced)
+    pending[top].append(advanced)
     literals = alphabet.literals
-    for level, nodes in enumerate(pending):
+    for level in range(top, letters):
+        nodes = pending[level]
+        if not nodes:
+            continue
         positive, negative = literals[level]
         for node in nodes:
             guard = guards.pop(node)
@@ -321,15 +324,24 @@ def _split(alphabet: Alphabet, advanced: Function) -> dict[Function, Function]:
                 low, high = ~node.low, ~node.high
             else:
                 low, high = node.low, node.high
-            for child, branch in ((low, guard & negative), (high, guard & positive)):
-                previous = guards.get(child)
-                if previous is None:
-                    guards[child] = branch
-                    child_level = child.level
-                    if child_level < letters:
-                        pending[child_level].append(child)
-                else:
-                    guards[child] = previous | branch
+            # The two branches written out: this runs once per node of every
+            # state read, and a loop over them cost a fifth of the time.
+            previous = guards.get(low)
+            if previous is None:
+                guards[low] = guard & negative
+                below = low.level
+                if below < letters:
+                    pending[below].append(low)
+            else:
+                guards[low] = previous | (guard & negative)
+            previous = guards.get(high)
+            if previous is None:
+                guards[high] = guard & positive
+                below = high.level
+                if below < letters:
+                    pending[below].append(high)
+            else:
+                guards[high] = previous | (guard & positive)
     return guards
 
 
@@ -339,8 +351,13 @@ def _split(alphabet: Alphabet, advanced: Function) -> dict[Function, Function]:
 EDGES_PER_STATE = 100
 
 
-def explore(progression: Progression, initial: Function, max_states: int) -> SymbolicMachine:
+def explore(progression: Progression, initial: Function, max_states: int, *, merge: bool = True) -> SymbolicMachine:
     """The automaton reachable from ``initial`` by reading letters (state 0 is ``initial``).
+
+    ``merge=False`` skips :meth:`Progression.canonical` on the states read:
+    a product of embedded automata (``initial`` over their obligations
+    only) never meets an obligation with a formula, so there is nothing to
+    merge, and looking costs a support computation per state.
 
     Raises:
         LimitError: more than ``max_states`` states, or more than
@@ -353,7 +370,8 @@ def explore(progression: Progression, initial: Function, max_states: int) -> Sym
     edges = 0
     for state in found:  # grows while iterating: a breadth-first search
         successors: dict[Move, Function] = {}
-        split = _split(alphabet, progression.canonical(progression.advance(state)))
+        advanced = progression.advance(state)
+        split = _split(alphabet, progression.canonical(advanced) if merge else advanced)
         edges += len(split)
         if edges > EDGES_PER_STATE * max_states:
             raise LimitError(

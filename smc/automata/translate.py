@@ -96,8 +96,8 @@ class _Compiler:
                     return self._fold(f.op == "&", operands)
         return self._explore(self.progression.strong_next(f))
 
-    def _explore(self, initial: Function) -> SymbolicMachine:
-        return refine(explore(self.progression, initial, self.max_states))
+    def _explore(self, initial: Function, *, merge: bool = True) -> SymbolicMachine:
+        return refine(explore(self.progression, initial, self.max_states, merge=merge))
 
     def _fold(self, conjunction: bool, operands: list[Formula]) -> SymbolicMachine:
         """The conjunction (or disjunction) of the operands, built from their minimal automata.
@@ -173,7 +173,7 @@ class _Compiler:
 
     def _product(self, conjunction: bool, left: SymbolicMachine, right: SymbolicMachine) -> SymbolicMachine:
         a, b = self.progression.embed(left), self.progression.embed(right)
-        return self._explore(~self.progression.end & (a & b if conjunction else a | b))
+        return self._explore(~self.progression.end & (a & b if conjunction else a | b), merge=False)
 
 
 def _components(operands: list[Formula]) -> list[list[Formula]]:
