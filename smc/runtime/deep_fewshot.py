@@ -3,20 +3,48 @@
 Where the primitives are networks, or the env has no tabular model, the
 task's ``Q_T(s, u, a)`` cannot be a table: here it is a DQN with one output
 head per machine state, on the torso the primitives' own networks would use
-for the observation space (:func:`~smc.skills.networks.choose_network`). The
-behaviour policy is epsilon-greedy on ``max(gamma * Q_T, (1 - gamma) *
-delta_Q(u))``, as in the tabular QL-SM (:mod:`smc.runtime.fewshot`):
-``delta_Q(u)`` is the composed skill of the machine state at the
-observation and violated set, composed by the executor's own policy
-(:class:`~smc.runtime.execute.ZeroShotPolicy`) with the violated set
-tracked by :meth:`~smc.skills.goals.ConstraintSpace.advance`. So learning
-starts from the zero-shot behaviour and hands over to ``Q_T`` as it grows;
-the targets are plain DQN ones on ``Q_T`` (a target network, Huber loss),
-so it still learns the task's own optimum. Without the skill machine it is
-a DQN on the product of env and machine, the paper's comparator.
+for the observation space (:func:`~smc.skills.networks.choose_network`).
 
-``Q_T`` starts at 0 (its output layer zeroed), as the table does, so the
-first point of the curve is the zero-shot skill machine. Evaluations run the
+The tabular QL-SM (:mod:`smc.runtime.fewshot`) acts on ``max(gamma * Q_T,
+(1 - gamma) * delta_Q(u))``, where ``delta_Q(u)`` is the composed skill of
+machine state ``u``. It keeps the skill machine's behaviour because a table
+is exactly 0 wherever it was never updated: there the skill decides, and
+``Q_T`` takes over only where it has learned the task's value. A network is
+not 0 where it was not trained (it generalises from where it was), and its
+first rough estimates beat a skill scaled by ``1 - gamma`` almost
+everywhere: on Moving Targets that rule fell from the zero-shot return to a
+sixth of it within 2,000 steps. What carries over is the property, "the
+skill decides wherever ``Q_T`` has not learned better", and here it is built
+into ``Q_T`` itself:
+
+``Q_T(s, u, c, a) = scale(u) * delta_Q(u)(s, c, a) + V(s, u) + A(s, u, a)``
+
+* ``delta_Q(u)`` is the skill, composed by the executor's own policy
+  (:class:`~smc.runtime.execute.ZeroShotPolicy`) at the observation and the
+  violated set (tracked by :meth:`~smc.skills.goals.ConstraintSpace.advance`),
+  once per step; the replay keeps its values at both ends of each transition.
+* ``scale(u) > 0``, one learned number per machine state, starting at 1:
+  a skill is worth 1 at its goal, the task pays what that stage leads to
+  (a repeating task several rewards, an early stage a discounted later one).
+  Scaling keeps the skill's ranking of actions.
+* ``V`` (the state's level, which ranks no actions) and ``A`` (the
+  correction to the skill's ranking, centred over the actions) are the
+  network's heads, one per machine state, output layer zeroed: at first
+  ``Q_T`` is the skill and the first curve point is the zero-shot machine.
+* The loss is the Huber loss to plain DQN targets on the whole ``Q_T``
+  (``r + gamma * max_a' Q_T(s', u', c', a')``, a target network) plus
+  ``correction_penalty * mean(A ** 2)``: a prior that holds the correction
+  at 0 wherever the targets do not keep pulling it away, which is the deep
+  counterpart of the table's untouched zeros. It trades some of the
+  correction for that (at the fixed point a correction is shrunk, not
+  removed), so ``Q_T`` moves the greedy action off the skill's only where
+  the learned advantage is consistent; set it to 0 for an unbiased ``Q_T``.
+
+Without the skill machine ``Q_T`` is the network's head alone (no level,
+no penalty, no scale): a DQN on the product of env and machine, the
+paper's comparator.
+
+Evaluations run the
 greedy policy for ``eval_episodes`` episodes whose resets are seeded the same
 way every time (:meth:`DeepFewShotConfig.evaluation_seeds`), so the points of
 a curve compare like with like; the env's learning episode starts afresh
@@ -36,7 +64,7 @@ from smc.errors import InputError
 from smc.runtime.execute import SkillMachineLike, ZeroShotPolicy
 from smc.runtime.fewshot import FewShotResult, LearningCurve
 from smc.skills.goals import ConstraintSpace
-from smc.skills.networks import NetworkSpec, build_network, choose_network, encode_observations
+from smc.skills.networks import build_network, choose_network, encode_observations
 from smc.skills.protocol import SkillPrimitives
 from smc.skills.task_primitive import labels_of_info
 from smc.skills.torch_support import require_torch, resolve_device
@@ -61,12 +89,18 @@ class DeepFewShotConfig:
     epsilon_start: float | None = None
     """Exploration at the start; ``None``: the tabular QL-SM's 0.5 with the skill machine, 1 without."""
     epsilon_end: float = 0.1
-    """Exploration after ``explore_fraction`` of the steps (linear in between)."""
-    explore_fraction: float = 0.5
+    """Exploration after ``epsilon_fraction`` of the steps (linear in between)."""
+    epsilon_fraction: float = 0.5
+    """Share of the steps over which epsilon decays linearly."""
     learning_rate: float = 5e-4
     """Adam's step size."""
-    batch: int = 64
-    replay: int = 50_000
+    scale_learning_rate: float = 0.05
+    """Adam's step size for the scale of each machine state's skill values (one number each: it moves fast)."""
+    correction_penalty: float = 1.0
+    """Weight of the squared correction to the skill's ranking of actions in the loss (0: none; see the module docstring)."""
+    batch_size: int = 64
+    """Transitions per update."""
+    buffer_capacity: int = 50_000
     """Transitions the replay buffer keeps."""
     train_every: int = 4
     """One update every this many steps..."""
@@ -82,7 +116,7 @@ class DeepFewShotConfig:
     """PyTorch's CPU threads: one, as the goal learner's (a second made small updates slower on a shared machine)."""
 
     def __post_init__(self) -> None:
-        counts = ("steps", "eval_every", "eval_episodes", "max_episode_steps", "eval_max_steps", "batch", "replay",
+        counts = ("steps", "eval_every", "eval_episodes", "max_episode_steps", "eval_max_steps", "batch_size", "buffer_capacity",
                   "train_every", "target_update_every", "threads")
         for name in counts:
             value = getattr(self, name)
@@ -90,12 +124,15 @@ class DeepFewShotConfig:
                 raise InputError(f"{name.replace('_', ' ')} must be a positive integer, got {value!r}")
         if self.learning_starts < 0:
             raise InputError(f"learning starts must be at least 0, got {self.learning_starts}")
-        for name in ("epsilon_start", "epsilon_end", "explore_fraction"):
+        for name in ("epsilon_start", "epsilon_end", "epsilon_fraction"):
             value = getattr(self, name)
             if value is not None and not 0.0 <= value <= 1.0:
                 raise InputError(f"{name.replace('_', ' ')} must be within [0, 1], got {value!r}")
-        if not self.learning_rate > 0:
-            raise InputError(f"learning rate must be positive, got {self.learning_rate!r}")
+        for name in ("learning_rate", "scale_learning_rate"):
+            if not getattr(self, name) > 0:
+                raise InputError(f"{name.replace('_', ' ')} must be positive, got {getattr(self, name)!r}")
+        if not self.correction_penalty >= 0:
+            raise InputError(f"correction penalty must be at least 0, got {self.correction_penalty!r}")
 
     @property
     def evaluation(self) -> str:
@@ -109,72 +146,114 @@ class DeepFewShotConfig:
     def epsilon(self, step: int) -> float:
         """The exploration rate at learning step ``step`` (1-based)."""
         start = self.epsilon_start if self.epsilon_start is not None else (0.5 if self.use_skill_machine else 1.0)
-        ramp = max(1.0, self.explore_fraction * self.steps)
+        ramp = max(1.0, self.epsilon_fraction * self.steps)
         return start + (self.epsilon_end - start) * min(1.0, step / ramp)
 
 
 class _Replay:
-    """A ring buffer of product transitions ``(o, u, a, r, o', u', done)``, observations stored raw."""
+    """A ring buffer of product transitions ``(o, u, a, r, o', u', done)``, observations stored raw.
 
-    def __init__(self, capacity: int, observation: np.ndarray) -> None:
+    With each transition, the composed skill's action values at both ends
+    (``delta_Q(u)(o, c)`` and ``delta_Q(u')(o', c')``; zeros without the
+    skill machine or at a terminal ``u'``), so an update never composes.
+    """
+
+    def __init__(self, capacity: int, observation: np.ndarray, n_actions: int) -> None:
         self.capacity, self.size, self.position = capacity, 0, 0
         self.observations = np.zeros((capacity, *observation.shape), dtype=observation.dtype)
         self.next_observations = np.zeros_like(self.observations)
         self.states, self.actions, self.next_states = (np.zeros(capacity, dtype=np.int64) for _ in range(3))
         self.rewards = np.zeros(capacity, dtype=np.float32)
         self.done = np.zeros(capacity, dtype=bool)
+        self.skill, self.next_skill = (np.zeros((capacity, n_actions), dtype=np.float32) for _ in range(2))
 
     def add(self, observation: Any, u: int, action: int, reward: float, next_observation: Any, u2: int,
-            done: bool) -> None:
+            done: bool, skill: np.ndarray, next_skill: np.ndarray) -> None:
         i = self.position
         self.observations[i], self.next_observations[i] = observation, next_observation
         self.states[i], self.actions[i], self.next_states[i] = u, action, u2
         self.rewards[i], self.done[i] = reward, done
+        self.skill[i], self.next_skill[i] = skill, next_skill
         self.position, self.size = (i + 1) % self.capacity, min(self.size + 1, self.capacity)
 
 
 class _TaskQ:
-    """``Q_T``: the online and target networks, their optimiser, and the greedy choice on top of the skills."""
+    """``Q_T``: the online and target networks, their optimiser, and the greedy values (see the module docstring).
 
-    def __init__(self, spec: NetworkSpec, sm: SkillMachineLike, policy: ZeroShotPolicy | None,
-                 config: DeepFewShotConfig, device: Any, torch: Any) -> None:
-        self.spec, self.sm, self.policy, self.config, self.device, self.torch = spec, sm, policy, config, device, torch
-        self.online = build_network(spec, torch).to(device)
-        # The output layer starts at zero: Q_T = 0, as the tabular Q_T starts, so the
-        # first evaluation is the skill machine's zero-shot behaviour.
+    With the skill machine, each head has one output more than the env has
+    actions: the state's level ``V``, beside the correction ``A`` (centred
+    over the actions), so ``Q_T = scale(u) * delta_Q(u) + V + A``; without,
+    the head is ``Q_T`` itself.
+    """
+
+    def __init__(self, sm: SkillMachineLike, policy: ZeroShotPolicy | None, observation_space: gymnasium.Space,
+                 n_actions: int, config: DeepFewShotConfig, device: Any, torch: Any) -> None:
+        self.sm, self.policy, self.config, self.device, self.torch = sm, policy, config, device, torch
+        self.guided = policy is not None
+        self.spec = choose_network(observation_space, constraints=0, goals=sm.states,
+                                   actions=n_actions + self.guided)
+        self.online = build_network(self.spec, torch).to(device)
+        # The output layer starts at zero: V = A = 0 (and Q_T = 0 without the skill
+        # machine, as the tabular Q_T starts), so the first evaluation is the
+        # skill machine's zero-shot behaviour.
         torch.nn.init.zeros_(self.online.head[-1].weight)
         torch.nn.init.zeros_(self.online.head[-1].bias)
-        self.target = build_network(spec, torch).to(device)
+        self.target = build_network(self.spec, torch).to(device)
         self.target.load_state_dict(self.online.state_dict())
-        self.optimizer = torch.optim.Adam(self.online.parameters(), lr=config.learning_rate)
-        self.none = torch.zeros(1, 0, device=device)  # Q_T reads no violated bits
+        # log scale(u): the skill's values start at their own scale (1) and move to the task's.
+        self.log_scale = torch.zeros(sm.states, device=device, requires_grad=self.guided)
+        self.target_scale = self.log_scale.detach().exp()
+        groups: list[dict[str, Any]] = [{"params": list(self.online.parameters())}]
+        if self.guided:
+            groups.append({"params": [self.log_scale], "lr": config.scale_learning_rate})
+        self.optimizer = torch.optim.Adam(groups, lr=config.learning_rate)
+        self.none = torch.zeros(1, 0, device=device)  # the network reads no violated bits; the skill does
+        self.no_skill = np.zeros(n_actions, dtype=np.float32)
         self.updates = 0
         self.loss = float("nan")
 
-    def values(self, observation: Any, u: int, violated: int) -> np.ndarray:
-        """What the greedy choice maximises: ``max(gamma * Q_T, (1 - gamma) * delta_Q(u))``, or ``Q_T`` alone."""
-        with self.torch.no_grad():
+    def skill(self, observation: Any, u: int, violated: int) -> np.ndarray:
+        """``delta_Q(u)`` at the observation and violated set (zeros without the skill machine, or at a terminal u)."""
+        if self.policy is None or u in self.sm.terminal_states:
+            return self.no_skill
+        return self.policy.values(u, observation, violated).astype(np.float32)
+
+    def _learned(self, network: Any, x: Any) -> tuple[Any, Any]:
+        """The network's share of ``Q_T`` for every machine state and action, ``(N, U, A)``, and the correction ``A``."""
+        out = network(x, self.none.expand(x.shape[0], 0))
+        if not self.guided:
+            return out, None
+        correction = out[..., :-1] - out[..., :-1].mean(dim=-1, keepdim=True)
+        return out[..., -1:] + correction, correction
+
+    def values(self, observation: Any, u: int, skill: np.ndarray) -> np.ndarray:
+        """``Q_T`` of the env actions at an observation, given the skill's values there."""
+        with self.torch.inference_mode():
             x = encode_observations(self.spec, np.asarray(observation)[None], self.torch, self.device)
-            q = self.online(x, self.none)[0, u].cpu().numpy().astype(np.float64)
-        if self.policy is None:
-            return q
-        gamma = float(self.sm.gamma)
-        return np.maximum(gamma * q, (1.0 - gamma) * self.policy.values(u, observation, violated))
+            learned = self._learned(self.online, x)[0][0, u].cpu().numpy()
+        return float(self.log_scale[u].detach().exp()) * skill + learned
 
     def update(self, replay: _Replay, rng: np.random.Generator) -> None:
         torch, spec, device = self.torch, self.spec, self.device
-        index = rng.integers(replay.size, size=self.config.batch)
+        index = rng.integers(replay.size, size=self.config.batch_size)
         x = encode_observations(spec, replay.observations[index], torch, device)
         x2 = encode_observations(spec, replay.next_observations[index], torch, device)
         rows = torch.arange(len(index), device=device)
-        none = self.none.expand(len(index), 0)
+        states = torch.as_tensor(replay.states[index], device=device)
+        next_states = torch.as_tensor(replay.next_states[index], device=device)
+        actions = torch.as_tensor(replay.actions[index], device=device)
         with torch.no_grad():
-            after = self.target(x2, none)[rows, torch.as_tensor(replay.next_states[index], device=device)]
+            after = self._learned(self.target, x2)[0][rows, next_states]
+            after = after + self.target_scale[next_states, None] * torch.as_tensor(replay.next_skill[index], device=device)
             alive = torch.as_tensor(~replay.done[index], device=device).float()
             y = torch.as_tensor(replay.rewards[index], device=device) + self.sm.gamma * after.max(dim=1).values * alive
-        q = self.online(x, none)[rows, torch.as_tensor(replay.states[index], device=device),
-                                 torch.as_tensor(replay.actions[index], device=device)]
+            skill = torch.as_tensor(replay.skill[index], device=device)[rows, actions]
+        learned, correction = self._learned(self.online, x)
+        q = learned[rows, states, actions] + self.log_scale[states].exp() * skill
         loss = torch.nn.functional.smooth_l1_loss(q, y)
+        if correction is not None and self.config.correction_penalty > 0:
+            # A prior on the correction: 0 wherever the targets do not keep pulling it away.
+            loss = loss + self.config.correction_penalty * correction.pow(2).mean()
         self.optimizer.zero_grad()
         loss.backward()
         self.optimizer.step()
@@ -182,6 +261,7 @@ class _TaskQ:
         self.updates += 1
         if self.updates % self.config.target_update_every == 0:
             self.target.load_state_dict(self.online.state_dict())
+            self.target_scale = self.log_scale.detach().exp()
 
 
 def learn_few_shot_deep(
@@ -223,14 +303,13 @@ def learn_few_shot_deep(
         torch.set_num_threads(config.threads)
     rng = np.random.default_rng(config.seed)
     eval_seeds = config.evaluation_seeds()
-    spec = choose_network(env.observation_space, constraints=0, goals=sm.states, actions=n_actions)
     policy = ZeroShotPolicy(sm, primitives) if config.use_skill_machine else None
-    task = _TaskQ(spec, sm, policy, config, chosen, torch)
+    task = _TaskQ(sm, policy, env.observation_space, n_actions, config, chosen, torch)
     space = ConstraintSpace(tuple(primitives.constraints))
     terminal, accepting = sm.terminal_states, sm.accepting_states
 
     def greedy(observation: Any, u: int, violated: int) -> int:
-        return int(task.values(observation, u, violated).argmax())
+        return int(task.values(observation, u, task.skill(observation, u, violated)).argmax())
 
     def evaluate() -> tuple[float, float]:
         returns, successes = [], 0
@@ -258,6 +337,7 @@ def learn_few_shot_deep(
     steps, means, rates = [0], [mean], [rate]
     replay: _Replay | None = None
     fresh, t, observation, u, violated, standing = True, 0, None, sm.initial, 0, 0
+    skill = task.no_skill
     done_steps = 0
     for step in range(1, config.steps + 1):
         if should_stop is not None and step % 256 == 0 and should_stop():
@@ -265,20 +345,22 @@ def learn_few_shot_deep(
         if fresh:
             observation, info = env.reset(seed=int(rng.integers(2**31)))
             u, violated, standing, t = sm.initial, 0, space.bits(labels_of_info(info, "reset()")), 0
+            skill = task.skill(observation, u, violated)
             fresh = False
         if rng.random() < config.epsilon(step):
             action = int(rng.integers(n_actions))
         else:
-            action = greedy(observation, u, violated)
+            action = int(task.values(observation, u, skill).argmax())
         next_observation, _, terminated, truncated, info = env.step(action)
         labels = labels_of_info(info, "step()")
         u2, reward = sm.step(u, labels)
         violated, standing = space.advance(violated, standing, space.bits(labels), u, u2, reward)
         done = bool(terminated) or u2 in terminal
+        next_skill = task.no_skill if done else task.skill(next_observation, u2, violated)
         if replay is None:
-            replay = _Replay(config.replay, np.asarray(observation))
-        replay.add(observation, u, action, reward, next_observation, u2, done)
-        observation, u, t = next_observation, u2, t + 1
+            replay = _Replay(config.buffer_capacity, np.asarray(observation), n_actions)
+        replay.add(observation, u, action, reward, next_observation, u2, done, skill, next_skill)
+        observation, u, skill, t = next_observation, u2, next_skill, t + 1
         fresh = done or bool(truncated) or t >= config.max_episode_steps
         done_steps = step
         if replay.size >= max(config.learning_starts, 1) and step % config.train_every == 0:

@@ -19,7 +19,7 @@ from smc.runtime.deep_fewshot import DeepFewShotConfig, learn_few_shot_deep  # n
 
 ANY = Path(__file__).resolve().parents[2] / "tasks" / "moving-targets" / "any.ltl"
 CONFIG = DeepFewShotConfig(steps=300, eval_every=150, eval_episodes=2, eval_max_steps=30, learning_starts=64,
-                           batch=16)
+                           batch_size=16)
 
 
 @pytest.fixture(scope="module")
@@ -62,3 +62,16 @@ def test_bad_settings_are_input_errors() -> None:
         DeepFewShotConfig(eval_episodes=0)
     with pytest.raises(InputError, match="epsilon end"):
         DeepFewShotConfig(epsilon_end=1.5)
+
+
+def test_learning_keeps_the_skill_machines_head_start(setting) -> None:
+    # Enough updates for a DQN's first estimates to take over: the rule of the
+    # tabular QL-SM, max(gamma Q_T, (1 - gamma) delta_Q), fell here to a fifth of
+    # the zero-shot return; the skill machine's behaviour must survive them.
+    env, primitives, sm = setting
+    config = DeepFewShotConfig(steps=900, eval_every=300, eval_episodes=3, eval_max_steps=30, learning_starts=100,
+                               train_every=1, batch_size=32, target_update_every=50)
+    curve = learn_few_shot_deep(sm, primitives, env, config).curve
+    assert curve.steps == (0, 300, 600, 900)
+    assert curve.mean_return[0] > 0
+    assert min(curve.mean_return) >= 0.8 * curve.mean_return[0], curve.mean_return
