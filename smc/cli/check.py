@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import json
 import sys
 
@@ -40,6 +41,10 @@ def command(task: str | None, formula_text: str | None, as_json: bool, syntax: S
         parsed = read_task(task, syntax=syntax)
     for warning in parsed.warnings:
         warn(str(warning))
+    # The formula lives as long as the command: no collection need walk its
+    # nodes again while the report is made (a megabyte of formula is
+    # hundreds of thousands of them).
+    gc.freeze()
     report = check_report(parsed)
     if as_json:
         write_output(json.dumps(report, indent=2, ensure_ascii=False) + "\n", None)

@@ -22,7 +22,7 @@ import sys
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import click
 from rich.console import Console
@@ -33,7 +33,9 @@ from smc.fileio import atomic_writer, check_output_file, read_stream, same_file,
 from smc.limits import MAX_SEED, MAX_STATES_LIMIT
 from smc.logic.syntaxes import SYNTAXES, SyntaxName
 from smc.logic.taskfile import decode_task
-from smc.pipeline import CompileInput, read_compile_input, text_compile_input
+
+if TYPE_CHECKING:  # the compiler (BDDs, networkx) loads only for the commands that compile: not for smc check
+    from smc.pipeline import CompileInput
 
 __all__ = [
     "DISCOUNT",
@@ -319,6 +321,8 @@ def read_input(
     task: str | None, formula_text: str | None = None, syntax: SyntaxName | None = None
 ) -> CompileInput:
     """Read TASK (a file, or ``-`` for stdin) or ``--formula`` text: the input of compile and viz."""
+    from smc.pipeline import read_compile_input, text_compile_input
+
     if (task is None) == (formula_text is None):
         raise InputError("give exactly one of TASK or --formula")
     if formula_text is not None:

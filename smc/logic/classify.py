@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-from smc.logic.formula import Formula, to_string
+from smc.logic.formula import Formula, to_strings
 
 __all__ = ["Classification", "classify", "fragment"]
 
@@ -29,66 +29,92 @@ _DUAL = {"&": "|", "|": "&", "X": "WX", "WX": "X", "F": "G", "G": "F", "U": "R",
          "true": "false", "false": "true"}
 
 
+# Each operator of a negation normal form as one bit, so that the operators
+# of a subformula are an int and their union an "or".
+_BIT = {op: 1 << i for i, op in enumerate(sorted(_BOOLEAN_OPS | _COSAFE_OPS | _SAFE_OPS))}
+_BOOLEAN_BITS = sum(_BIT[op] for op in _BOOLEAN_OPS)
+_COSAFE_BITS = _BOOLEAN_BITS | sum(_BIT[op] for op in _COSAFE_OPS)
+_SAFE_BITS = _BOOLEAN_BITS | sum(_BIT[op] for op in _SAFE_OPS)
+# (op, positive) -> the bits a node adds itself (for -> <-> xor, those of their expansions).
+_EXPANDED = _BIT["&"] | _BIT["|"]
+_OWN: dict[str, tuple[int, int]] = {
+    **{op: (_BIT[op], _BIT[_DUAL[op]]) for op in _BIT if op not in ("!", "ap")},
+    "ap": (_BIT["ap"], _BIT["ap"] | _BIT["!"]), "->": (_BIT["|"], _BIT["&"]),
+    "<->": (_EXPANDED, _EXPANDED), "xor": (_EXPANDED, _EXPANDED),
+}
+
+
+# Each operator of a negation normal form as one bit, so that the operators
+# of a subformula are an int and their union an "or".
+_BIT = {op: 1 << i for i, op in enumerate(sorted(_BOOLEAN_OPS | _COSAFE_OPS | _SAFE_OPS))}
+_BOOLEAN_BITS = sum(_BIT[op] for op in _BOOLEAN_OPS)
+_COSAFE_BITS = _BOOLEAN_BITS | sum(_BIT[op] for op in _COSAFE_OPS)
+_SAFE_BITS = _BOOLEAN_BITS | sum(_BIT[op] for op in _SAFE_OPS)
+# op -> the bits a node adds itself, where it stands positively and negated
+# (for -> <-> xor, the operators of their expansions).
+_OWN = {
+    **{op: (_BIT[op], _BIT[_DUAL[op]]) for op in _BIT if op not in ("!", "ap")},
+    "ap": (_BIT["ap"], _BIT["ap"] | _BIT["!"]), "->": (_BIT["|"], _BIT["&"]),
+    "<->": (_BIT["&"] | _BIT["|"],) * 2, "xor": (_BIT["&"] | _BIT["|"],) * 2,
+}
+
+
 class _NormalOperators:
     """The operators of a formula's negation normal form, without building it.
 
-    Memoised on (subformula, polarity) across calls, so classifying every
-    conjunct of a task and then the task costs one walk of its distinct
-    subformulas; :func:`smc.logic.transform.nnf` would be rebuilt per call.
+    Each distinct subformula gets two sets of operators at once, for where it
+    stands positively and negated (as bits, :data:`_BIT`), from its
+    operands' in one walk, children first; memoised across calls, so
+    classifying every conjunct of a task and then the task costs one walk of
+    its distinct subformulas. (:func:`smc.logic.transform.nnf` would build
+    the normal form.)
     """
 
     def __init__(self) -> None:
-        self.memo: dict[tuple[Formula, bool], frozenset[str]] = {}
+        self.memo: dict[Formula, tuple[int, int]] = {}
 
-    def of(self, f: Formula) -> frozenset[str]:
+    def of(self, f: Formula) -> int:
+        """The bits of the operators of ``f``'s negation normal form."""
         memo = self.memo
-        stack: list[tuple[Formula, bool, bool]] = [(f, True, False)]
+        stack: list[tuple[Formula, bool]] = [(f, False)]
         while stack:  # iterative: formulas may be deep
-            node, positive, ready = stack.pop()
-            if (node, positive) in memo:
+            node, ready = stack.pop()
+            if node in memo:
                 continue
-            children = self._children(node, positive)
-            if not ready and any(child not in memo for child in children):
-                stack.append((node, positive, True))
-                stack.extend((child, polarity, False) for child, polarity in children if (child, polarity) not in memo)
+            if ready or not node.args:
+                memo[node] = self._bits(node)
                 continue
-            ops = set(self._own(node, positive))
-            for child in children:
-                ops |= memo[child]
-            memo[node, positive] = frozenset(ops)
-        return memo[f, True]
+            stack.append((node, True))
+            stack.extend([(a, False) for a in node.args if a not in memo])
+        return memo[f][0]
 
-    @staticmethod
-    def _children(node: Formula, positive: bool) -> list[tuple[Formula, bool]]:
-        op, args = node.op, node.args
+    def _bits(self, node: Formula) -> tuple[int, int]:
+        """``node``'s bits (positive, negated) from its operands'."""
+        op, memo = node.op, self.memo
         if op == "!":
-            return [(args[0], not positive)]
+            positive, negated = memo[node.args[0]]
+            return negated, positive
+        positive, negated = _OWN[op]
         if op == "->":
-            return [(args[0], not positive), (args[1], positive)]
-        if op in ("<->", "xor"):  # each side appears in both polarities
-            return [(a, polarity) for a in args for polarity in (True, False)]
-        return [(a, positive) for a in args]
-
-    @staticmethod
-    def _own(node: Formula, positive: bool) -> tuple[str, ...]:
-        op = node.op
-        if op == "ap":
-            return ("ap",) if positive else ("ap", "!")
-        if op == "!":
-            return ()
-        if op == "->":
-            return ("|",) if positive else ("&",)
-        if op in ("<->", "xor"):
-            return ("&", "|")
-        return (op,) if positive else (_DUAL[op],)
+            (left_positive, left_negated), (right_positive, right_negated) = memo[node.args[0]], memo[node.args[1]]
+            return positive | left_negated | right_positive, negated | left_positive | right_negated
+        if op in ("<->", "xor"):  # each side stands in both polarities
+            for arg in node.args:
+                positive |= memo[arg][0] | memo[arg][1]
+            return positive, positive
+        for arg in node.args:
+            arg_positive, arg_negated = memo[arg]
+            positive |= arg_positive
+            negated |= arg_negated
+        return positive, negated
 
 
-def _fragment_of(ops: frozenset[str]) -> Fragment:
-    if ops <= _BOOLEAN_OPS:
+def _fragment_of(bits: int) -> Fragment:
+    if not bits & ~_BOOLEAN_BITS:
         return "propositional"
-    if ops <= _BOOLEAN_OPS | _COSAFE_OPS:
+    if not bits & ~_COSAFE_BITS:
         return "co-safe"
-    if ops <= _BOOLEAN_OPS | _SAFE_OPS:
+    if not bits & ~_SAFE_BITS:
         return "safe"
     return "neither"
 
@@ -113,10 +139,13 @@ class Classification:
     Attributes:
         fragment: the class of the whole formula.
         conjuncts: ``(conjunct text, its fragment, what it means for an episode)``.
+        text: the canonical text of the whole formula (printed with the
+            conjuncts, which share it: a big formula is printed once).
     """
 
     fragment: Fragment
     conjuncts: tuple[tuple[str, Fragment, str], ...]
+    text: str
 
     def explanation(self) -> str:
         """Several sentences, one per conjunct, for people."""
@@ -128,5 +157,6 @@ def classify(f: Formula) -> Classification:
     parts = f.args if f.op == "&" else (f,)
     operators = _NormalOperators()
     fragments = [_fragment_of(operators.of(p)) for p in parts]
-    conjuncts = tuple((to_string(p), kind, _MEANING[kind]) for p, kind in zip(parts, fragments, strict=True))
-    return Classification(_fragment_of(operators.of(f)), conjuncts)
+    text, *texts = to_strings([f, *parts]) if f.op == "&" else to_strings([f]) * 2
+    conjuncts = tuple((text, kind, _MEANING[kind]) for text, kind in zip(texts, fragments, strict=True))
+    return Classification(_fragment_of(operators.of(f)), conjuncts, text)

@@ -19,8 +19,9 @@ from __future__ import annotations
 
 import re
 import weakref
+from _weakref import _remove_dead_weakref  # type: ignore[attr-defined]
 from collections.abc import Iterable, Iterator
-from typing import ClassVar, Literal
+from typing import Literal
 
 __all__ = [
     "Formula",
@@ -49,6 +50,7 @@ __all__ = [
     "PRECEDENCE",
     "quote_name",
     "to_string",
+    "to_strings",
     "to_unicode",
 ]
 
@@ -56,6 +58,27 @@ __all__ = [
 UNARY_TEMPORAL = ("X", "WX", "F", "G")
 #: Binary temporal operators, by their canonical spelling.
 BINARY_TEMPORAL = ("U", "R", "W", "M")
+
+
+class _NodeRef(weakref.ref):
+    """A weak reference to a node that knows the node's key in :data:`_NODES`.
+
+    What ``WeakValueDictionary`` keeps, without its Python-level
+    ``__setitem__`` and ``KeyedRef.__init__``: a megabyte of formula makes
+    hundreds of thousands of nodes, and those cost microseconds each.
+    """
+
+    __slots__ = ("key",)
+    key: tuple
+
+
+# Every live node by (op, args, name): the hash-consing table. A node's
+# entry goes when the node does (nodes of formulas no longer used are freed).
+_NODES: dict[tuple, _NodeRef] = {}
+
+
+def _forget(ref: _NodeRef) -> None:
+    _remove_dead_weakref(_NODES, ref.key)  # only if the entry is still this dead reference
 
 
 class Formula:
@@ -77,10 +100,8 @@ class Formula:
     # node's key (its operands among it) cheap, where a Python __hash__ per
     # operand cost microseconds per node built.
     __slots__ = ("op", "args", "name", "depth", "size", "__weakref__")
-    _table: ClassVar[weakref.WeakValueDictionary] = weakref.WeakValueDictionary()
 
     op: str
-    _hash: int
     args: tuple[Formula, ...]
     name: str | None
     depth: int
@@ -88,28 +109,30 @@ class Formula:
 
     def __new__(cls, op: str, args: tuple[Formula, ...] = (), name: str | None = None) -> Formula:
         key = (op, args, name)
-        # The table's own dict of weak references: WeakValueDictionary.get is
-        # Python code, and parsing a megabyte makes hundreds of thousands of
-        # look-ups (a dead reference reads as absent, as get would say).
-        ref = cls._table.data.get(key)  # type: ignore[attr-defined]
+        ref = _NODES.get(key)
         if ref is not None:
             node = ref()
             if node is not None:
                 return node
-        node = super().__new__(cls)
-        object.__setattr__(node, "op", op)
-        object.__setattr__(node, "args", args)
-        object.__setattr__(node, "name", name)
-        if len(args) == 1:
+        node = object.__new__(cls)
+        _set_op(node, op)
+        _set_args(node, args)
+        _set_name(node, name)
+        if not args:
+            depth = size = 0
+        elif len(args) == 1:
             depth, size = args[0].depth, args[0].size
         elif len(args) == 2:
             left, right = args
-            depth, size = max(left.depth, right.depth), left.size + right.size
+            depth = left.depth if left.depth > right.depth else right.depth
+            size = left.size + right.size
         else:
-            depth, size = max((a.depth for a in args), default=0), sum(a.size for a in args)
-        object.__setattr__(node, "depth", 1 + depth)
-        object.__setattr__(node, "size", 1 + size)
-        cls._table[key] = node
+            depth, size = max([a.depth for a in args]), sum([a.size for a in args])
+        _set_depth(node, 1 + depth)
+        _set_size(node, 1 + size)
+        ref = _NodeRef(node, _forget)
+        ref.key = key
+        _NODES[key] = ref
         return node
 
     def __setattr__(self, key: str, value: object) -> None:
@@ -137,6 +160,11 @@ class Formula:
     def __invert__(self) -> Formula:
         return Not(self)
 
+
+# The slots' own setters: the only way to fill a node (its __setattr__
+# refuses), and cheaper than object.__setattr__ by a name.
+_set_op, _set_args, _set_name, _set_depth, _set_size = (
+    getattr(Formula, slot).__set__ for slot in ("op", "args", "name", "depth", "size"))
 
 TRUE = Formula("true")
 FALSE = Formula("false")
@@ -325,59 +353,70 @@ _UNICODE = {
 }
 
 
-def _render(f: Formula, symbols: dict[str, str]) -> str:
+def _render(f: Formula, symbols: dict[str, str], results: dict[Formula, str] | None = None) -> str:
     # An explicit stack instead of recursion: formulas may be deep.
-    results: dict[Formula, str] = {}
+    if results is None:
+        results = {}
     stack: list[tuple[Formula, bool]] = [(f, False)]
+    push, pop = stack.append, stack.pop
     while stack:
-        node, ready = stack.pop()
+        node, ready = pop()
         if node in results:
             continue
         if node.args and not ready:
-            stack.append((node, True))
-            stack.extend((a, False) for a in node.args if a not in results)
+            push((node, True))
+            stack.extend([(a, False) for a in node.args if a not in results])
             continue
         results[node] = _node_text(node, results, symbols)
     return results[f]
 
 
-def _level(node: Formula) -> int:
-    return PRECEDENCE.get(node.op, _ATOM)
-
-
 def _node_text(node: Formula, done: dict[Formula, str], symbols: dict[str, str]) -> str:
+    """The text of ``node``, its operands' texts ``done``, with the parentheses precedence needs.
+
+    An operand is wrapped when it binds looser than ``node``, or as tightly
+    on the side its operator does not group to (the left of a
+    right-associative operator, the right of a left-associative one); a
+    prefix operator's operand only when it binds looser.
+    """
     op = node.op
     if op == "ap":
         return quote_name(node.name)  # type: ignore[arg-type]
-    if op in ("true", "false"):
+    args = node.args
+    if not args:
         return symbols[op]
     level = PRECEDENCE[op]
-
-    def child(arg: Formula, position: str) -> str:
+    precedence = PRECEDENCE
+    if len(args) == 1:
+        (arg,) = args
         text = done[arg]
-        inner = _level(arg)
-        wrap = inner < level or (
-            inner == level
-            and level < 6
-            and (
-                (op in _RIGHT_ASSOCIATIVE and position == "left")
-                or (op not in _RIGHT_ASSOCIATIVE and position == "right")
-            )
-        )
-        return f"({text})" if wrap else text
-
-    if len(node.args) == 1:
-        return symbols[op] + child(node.args[0], "only")
+        return symbols[op] + (f"({text})" if precedence.get(arg.op, _ATOM) < level else text)
     if op in ("&", "|"):
-        first, *rest = node.args
-        return symbols[op].join([child(first, "left")] + [child(a, "right") for a in rest])
-    left, right = node.args
-    return child(left, "left") + symbols[op] + child(right, "right")
+        return symbols[op].join([
+            f"({done[a]})" if (inner := precedence.get(a.op, _ATOM)) < level or (inner == level and i) else done[a]
+            for i, a in enumerate(args)
+        ])
+    left, right = args
+    left_text, right_text = done[left], done[right]
+    left_level, right_level = precedence.get(left.op, _ATOM), precedence.get(right.op, _ATOM)
+    right_grouping = op in _RIGHT_ASSOCIATIVE
+    if left_level < level or (left_level == level and right_grouping):
+        left_text = f"({left_text})"
+    if right_level < level or (right_level == level and not right_grouping):
+        right_text = f"({right_text})"
+    return left_text + symbols[op] + right_text
 
 
 def to_string(f: Formula, style: Literal["ascii", "unicode"] = "ascii") -> str:
     """The canonical text of ``f`` (ASCII by default)."""
     return _render(f, _UNICODE if style == "unicode" else _ASCII)
+
+
+def to_strings(formulas: Iterable[Formula], style: Literal["ascii", "unicode"] = "ascii") -> list[str]:
+    """The canonical texts of several formulas, each shared subformula printed once for all."""
+    symbols = _UNICODE if style == "unicode" else _ASCII
+    results: dict[Formula, str] = {}
+    return [_render(f, symbols, results) for f in formulas]
 
 
 def to_unicode(f: Formula) -> str:

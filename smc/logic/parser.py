@@ -5,8 +5,12 @@ One operator-precedence (shunting-yard) loop reads every syntax of
 operand may start, after a complete operand) gives the next token, and two
 explicit stacks hold operands and pending operators, so neither deep
 parentheses nor long chains cost Python recursion, and the work is one step
-per token: several megabytes a second. ``&`` and ``|`` chains are built
-once, when complete, not one copy per operand.
+per token. ``&`` and ``|`` chains are built once, when complete, not one
+copy per operand. Default-syntax text with nothing to warn about or refuse,
+which is what big generated formulas are, first takes a faster road with no
+positions (:func:`_fast_formula`: words cut at C speed, one loop, nodes
+made once per parse); anything else on that road hands the text to the
+general loop, so every message comes from one place.
 
 The grammar of the default syntax is also written down in
 ``grammars/ltl.lark`` (shipped inside the package), which the tests hold
@@ -22,6 +26,7 @@ changes meaning.
 
 from __future__ import annotations
 
+import gc
 import re
 from dataclasses import dataclass
 from importlib import resources
@@ -196,80 +201,293 @@ def _flatten(chain: _Chain) -> list[Any]:
 class _Tokens:
     """A formula's tokens: their kinds and texts, ending with ``EOF``, and where each starts."""
 
-    __slots__ = ("kinds", "words", "_starts", "_pieces")
+    __slots__ = ("kinds", "words", "starts")
 
-    def __init__(self, kinds: list[str], words: list[str], starts: list[int] | None = None,
-                 pieces: list[str] | None = None) -> None:
+    def __init__(self, kinds: list[str], words: list[str], starts: list[int]) -> None:
         self.kinds = kinds
         self.words = words
-        self._starts = starts
-        self._pieces = pieces  # what re.split gave: separator, token, separator, ...
+        self.starts = starts
 
     def start(self, index: int) -> int:
-        """The offset of token ``index`` in the text (computed once, when first needed, for split tokens)."""
-        if self._starts is None:
-            starts, offset = [], 0
-            for number, piece in enumerate(self._pieces):  # type: ignore[arg-type]
-                if number % 2:
-                    starts.append(offset)
-                offset += len(piece)
-            starts.append(offset)  # the end
-            self._starts = starts
-        return self._starts[index]
+        """The offset of token ``index`` in the text."""
+        return self.starts[index]
 
+
+# -- the fast path: the default syntax, read with no positions ----------------------------------------------------
 
 # The default syntax's tokens wherever they stand: no two of them compete for
-# the same text except as the position-aware lexer resolves it, so a token
-# that cannot stand where it is found sends the reader to that lexer (below).
+# the same text except as the position-aware lexer resolves it, so where a
+# token cannot stand where it is found, the fast path gives up and the text
+# is read by position (below).
 _FAST_TOKEN = re.compile(
-    r"((?:true|false|last|end|xor)(?![A-Za-z0-9_])|[a-z_][a-zA-Z0-9_]*|\"(?:[^\"\\\n]|\\[\"\\])+\""
+    r"(?:true|false|last|end|xor)(?![A-Za-z0-9_])|[a-z_][a-zA-Z0-9_]*|\"(?:[^\"\\\n]|\\[\"\\])+\""
     r"|(?:T(?i:rue)|F(?i:alse)|L(?i:ast)|E(?i:nd))(?![A-Za-z0-9_])|X[ \t\f\r\n]*\[!\]|WX(?![a-z0-9_])"
     r"|F(?![0-9])(?!(?i:alse))(?![ \t\f\r\n]*\[(?!\]))|[GX](?![0-9])(?![ \t\f\r\n]*\[(?!\]))|[URVWM](?![0-9])"
-    r"|<->|<=>|->|=>|&&|\|\||/\\|\\/|\(\)|<>|\[\]|[01](?![A-Za-z0-9_])|[&|!~¬()^∧∨→↔○◇□⊤⊥])"
+    r"|<->|<=>|->|=>|&&|\|\||/\\|\\/|\(\)|<>|\[\]|[01](?![A-Za-z0-9_])|[&|!~¬()^∧∨→↔○◇□⊤⊥]"
 )
-_BLANKS = re.compile(r"[ \t\f\r\n]*")
 _FAST_KINDS = {
-    "true": "TRUE", "1": "TRUE", "⊤": "TRUE", "false": "FALSE", "0": "FALSE", "⊥": "FALSE", "last": "LAST",
-    "end": "END", "xor": "XOR", "^": "XOR", "!": "NOT", "~": "NOT", "¬": "NOT", "X": "NEXT", "()": "NEXT",
+    "true": "TRUE", "1": "TRUE", "⊤": "TRUE", "false": "FALSE", "0": "FALSE", "⊥": "FALSE",
+    "xor": "XOR", "^": "XOR", "!": "NOT", "~": "NOT", "¬": "NOT", "X": "NEXT", "()": "NEXT",
     "○": "NEXT", "WX": "WEAK_NEXT", "F": "EVENTUALLY", "<>": "EVENTUALLY", "◇": "EVENTUALLY", "G": "ALWAYS",
-    "[]": "ALWAYS", "□": "ALWAYS", "(": "LPAR", ")": "RPAR", "&": "AND", "&&": "AND", "/\\": "AND", "∧": "AND",
+    "[]": "ALWAYS", "□": "ALWAYS", "&": "AND", "&&": "AND", "/\\": "AND", "∧": "AND",
     "|": "OR", "||": "OR", "\\/": "OR", "∨": "OR", "->": "IMPLIES", "=>": "IMPLIES", "→": "IMPLIES",
     "<->": "EQUIV", "<=>": "EQUIV", "↔": "EQUIV", "U": "UNTIL", "R": "RELEASE", "V": "RELEASE",
     "W": "WEAK_UNTIL", "M": "STRONG_RELEASE",
 }
-_NAME_START = frozenset("abcdefghijklmnopqrstuvwxyz_")
+_SMC = SYNTAXES["smc"]
+# word -> what it is where an operand may start, and after one.
+_FAST_PREFIX = {w: _SMC.prefix[k](fm.TRUE).op for w, k in _FAST_KINDS.items() if k in _SMC.prefix}
+_FAST_CONSTANTS = {w: _SMC.constants[k] for w, k in _FAST_KINDS.items() if k in ("TRUE", "FALSE")}
+_FAST_BINARY = {w: _SMC.binary[k][::2] for w, k in _FAST_KINDS.items() if k in _SMC.binary}
+# The levels of the default syntax's binary operators: & and | (chains),
+# xor (folds to the left), and the right-folding -> <-> and U R W M, whose
+# unparenthesised chains may deserve a warning.
+_AND_LEVEL, _OR_LEVEL, _XOR_LEVEL = _SMC.binary["AND"][0], _SMC.binary["OR"][0], _SMC.binary["XOR"][0]
+_IMPLICATION_LEVEL = _SMC.binary["IMPLIES"][0]
+#: Parentheses nested deeper than this send the text to the general path,
+#: whose pending chains keep ``a & (b & (c & ...))`` linear.
+_FAST_NESTING = 64
+_BLANK_CHARS = " \t\f\r\n"
+# Tokens made of symbols, which never glue to a name inside a token: the
+# several-character ones in the order the token pattern tries them, then the
+# one-character ones. Spacing them out leaves blanks between all tokens but
+# glued letters (GFa, Xb): str.split finds the words at C speed.
+_SYMBOLS = ("<->", "<=>", "->", "=>", "&&", "||", "/\\", "\\/", "()", "<>")
+_LONE_SYMBOLS = "&|()^∧∨→↔⊤⊥"
+_PLACEHOLDERS = tuple(chr(0xE000 + i) for i in range(len(_SYMBOLS)))  # private-use characters
+# What no token holds: the placeholders, and the white space str.split would
+# take for a blank that smc's syntax does not.
+_NOT_TEXT = re.compile("[\ue000-\ue0ff\x0b\x1c-\x1f\x85\xa0\u1680\u2000-\u200a\u2028\u2029\u202f\u205f\u3000]")
+_OPEN = object()  # an open parenthesis on the fast path's stack
 
 
-def _fast_kind(word: str) -> str:
-    """The kind of a token that is not a fixed spelling: a quoted name, a capitalised constant, X [!]."""
-    if word[0] == '"':
-        return "QUOTED"
-    if word[0] == "X":
-        return "NEXT"
-    return {"t": "TRUE", "f": "FALSE", "l": "LAST", "e": "END"}[word[0].lower()]
+def _blanks(text: str) -> int:
+    return sum(text.count(c) for c in _BLANK_CHARS)
 
 
-def _fast_tokens(text: str) -> _Tokens | None:
-    """The default syntax's tokens, read in one pass over the whole text; ``None`` if something is not a token.
+def _fast_words(text: str) -> list[str] | None:
+    """The words of default-syntax text, each one token or glued prefix operators and an atom; ``None`` if some text is no token.
 
-    Comments are blanked out first (quoted names may hold a ``#``), so offsets
-    stay those of the text.
+    Text with quoted names (which may hold blanks, ``#`` and symbols) or
+    ``[`` (where ``F``, ``G`` and ``X`` look past blanks for a bounded
+    operator) is cut by the token pattern itself, slower.
     """
-    if "#" in text:
-        text = _COMMENT.sub(lambda m: m.group() if m.group().startswith('"') else " " * len(m.group()), text)
-    pieces = _FAST_TOKEN.split(text)
-    if not _BLANKS.fullmatch("".join(pieces[0::2])):
+    if '"' in text or "[" in text:
+        if "#" in text:
+            text = _COMMENT.sub(lambda m: m.group() if m.group().startswith('"') else " " * len(m.group()), text)
+        words = _FAST_TOKEN.findall(text)
+        # Every character is a blank or inside a token, else something is no token at all.
+        if len(text) - _blanks(text) != len(joined := "".join(words)) - _blanks(joined):
+            return None
+        return words
+    if _NOT_TEXT.search(text):
         return None
-    words = pieces[1::2]
-    kind_of = _FAST_KINDS.get
-    kinds = [kind_of(w) or ("NAME" if w[0] in _NAME_START else _fast_kind(w)) for w in words]
-    kinds.append("EOF")
-    words.append("")
-    return _Tokens(kinds, words, pieces=pieces)
+    if "#" in text:
+        text = re.sub(r"#[^\n]*", "", text)
+    present = [(symbol, placeholder) for symbol, placeholder in zip(_SYMBOLS, _PLACEHOLDERS) if symbol in text]
+    for symbol, placeholder in present:
+        text = text.replace(symbol, placeholder)
+    for symbol in _LONE_SYMBOLS:
+        if symbol in text:
+            text = text.replace(symbol, f" {symbol} ")
+    for symbol, placeholder in present:
+        text = text.replace(placeholder, f" {symbol} ")
+    return text.split()
 
 
-class _Misplaced(Exception):
-    """A token the one-pass tokens put where the position-aware lexer would read something else."""
+def _fast_operand(word: str) -> Formula | tuple[str, ...] | None:
+    """What a word stands for where an operand may start: an atom (its prefix operators applied) or prefix operators.
+
+    ``None`` for anything else, and for what deserves a warning (``last``,
+    ``end``, a name spelt like a keyword of another tool) or an error: the
+    general path says so.
+    """
+    if _PLAIN_NAME.fullmatch(word) and word.lower() not in _KEYWORDS and word not in _FAST_BINARY:
+        return Formula("ap", (), word)  # the common case: a proposition, with nothing glued to it
+    tokens = _FAST_TOKEN.findall(word)
+    if "".join(tokens) != word:
+        return None
+    ops: list[str] = []
+    for token in tokens[:-1]:
+        op = _fast_prefix(token)
+        if op is None:
+            return None
+        ops.append(op)
+    last = tokens[-1]
+    op = _fast_prefix(last)
+    if op is not None:
+        return (*ops, op)
+    first, lowered = last[0], last.lower()
+    if first == '"':
+        atom = fm.prop(_unquote(last))  # the token admits neither an empty name nor a line break
+    elif last in _FAST_CONSTANTS:
+        atom = _FAST_CONSTANTS[last]
+    elif first in _NAME_START:
+        if lowered in _KEYWORDS or last in _FAST_BINARY:
+            return None
+        atom = fm.prop(last)
+    elif first in "TF" and lowered in ("true", "false"):
+        atom = fm.TRUE if lowered == "true" else fm.FALSE
+    else:
+        return None
+    for op in reversed(ops):
+        atom = Formula(op, (atom,))
+    return atom
+
+
+def _fast_prefix(token: str) -> str | None:
+    """The prefix operator a token is (``X [!]`` included), else ``None``."""
+    op = _FAST_PREFIX.get(token)
+    if op is None and token[0] == "X" and token.endswith("[!]"):
+        return "X"
+    return op
+
+
+_NAME_START = frozenset("abcdefghijklmnopqrstuvwxyz_")
+_PLAIN_NAME = re.compile(r"[a-z_][a-zA-Z0-9_]*")
+_KEYWORDS = frozenset({"true", "false", "last", "end"})
+
+
+def _fast_formula(text: str) -> Formula | None:
+    """The formula of default-syntax text that needs neither a warning nor an error, else ``None``.
+
+    Most big formulas are of this kind, and reading them needs no
+    positions: the words are found at C speed (:func:`_fast_words`), and one
+    loop reduces them by precedence, with prefix operators applied as soon
+    as their operand is complete, ``&``/``|`` chains gathered into one list
+    each, and every node made once per parse (a dictionary look-up after
+    that, where hash-consing would cost a Python call). Whatever would need
+    a position (an error, a warning, a token the position-aware lexer would
+    read differently, a formula nested too deep) returns ``None``, and
+    :class:`_FormulaReader` reads the text again by position, so that every
+    message is the general path's.
+    """
+    words = _fast_words(text)
+    if words is None:
+        return None
+    # Nodes and the parse's own lists form no cycles, so the cyclic garbage
+    # collector has nothing to find here, but would walk every young node
+    # again and again (a third of the time of a big formula of distinct parts).
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        return _fast_reduce(words)
+    finally:
+        if collecting:
+            gc.enable()
+
+
+def _fast_reduce(words: list[str]) -> Formula | None:
+    """:func:`_fast_formula`'s loop over the words."""
+    prefixes: dict[str, str | tuple[str, ...]] = dict(_FAST_PREFIX)
+    atoms: dict[str, Formula] = dict(_FAST_CONSTANTS)
+    prefix_of, binary_of, atom_of = prefixes.get, _FAST_BINARY.get, atoms.get
+    made: dict[tuple, Formula] = {}  # (op, operand) and (op, left, right) -> node
+    made_get = made.get
+
+    def made2(op: str, left: Formula, right: Formula) -> Formula:
+        key = (op, left, right)
+        node = made_get(key)
+        if node is None:
+            node = made[key] = Formula(op, (left, right))
+        return node
+
+    def reduced(entry: list, right: Formula) -> Formula:
+        """The node of a binary entry ``[level, op, left operands...]`` closed by its right operand."""
+        op = entry[1]
+        if op == "&" or op == "|":
+            if len(entry) == 3 and entry[2].op != op and right.op != op:
+                return made2(op, entry[2], right)
+            return fm.And(*entry[2:], right) if op == "&" else fm.Or(*entry[2:], right)
+        return made2(op, entry[2], right)
+
+    # Open parentheses (_OPEN), pending prefix operators (their op, a str) and
+    # binary operators waiting for their right operand, [level, op, left operands...].
+    stack: list = []
+    push, pop = stack.append, stack.pop
+    value: Formula = fm.TRUE
+    nesting = 0
+    expect_operand = True
+    for word in words:
+        if expect_operand:
+            op = prefix_of(word)
+            if op is not None:
+                if op.__class__ is str:
+                    push(op)
+                else:
+                    stack.extend(op)
+                continue
+            if word == "(":
+                nesting += 1
+                if nesting > _FAST_NESTING:
+                    return None
+                push(_OPEN)
+                continue
+            atom = atom_of(word)
+            if atom is None:
+                found = _fast_operand(word)
+                if found is None:
+                    return None
+                if isinstance(found, tuple):
+                    prefixes[word] = found
+                    stack.extend(found)
+                    continue
+                atom = atoms[word] = found
+            value = atom
+            while stack and stack[-1].__class__ is str:
+                key = (pop(), value)
+                node = made_get(key)
+                if node is None:
+                    node = made[key] = Formula(key[0], (value,))
+                value = node
+            expect_operand = False
+            continue
+        binary = binary_of(word)
+        if binary is not None:
+            level, op = binary
+            expect_operand = True
+            while stack:
+                top = stack[-1]
+                if top is _OPEN or top[0] < level:
+                    push([level, op, value])
+                    break
+                if top[0] == level:
+                    if level == _AND_LEVEL or level == _OR_LEVEL:  # the chain goes on
+                        top.append(value)
+                        break
+                    if level != _XOR_LEVEL:  # right-folding: a chain another tool may group differently
+                        if level == _IMPLICATION_LEVEL or top[1] != op:
+                            return None
+                        push([level, op, value])
+                        break
+                value = reduced(pop(), value)
+            else:
+                push([level, op, value])
+            continue
+        if word != ")":
+            return None
+        while stack:
+            top = pop()
+            if top is _OPEN:
+                break
+            value = reduced(top, value)
+        else:
+            return None  # unbalanced
+        nesting -= 1
+        while stack and stack[-1].__class__ is str:
+            key = (pop(), value)
+            node = made_get(key)
+            if node is None:
+                node = made[key] = Formula(key[0], (value,))
+            value = node
+    if expect_operand:
+        return None
+    while stack:
+        top = pop()
+        if top is _OPEN:
+            return None
+        value = reduced(top, value)
+    return value if value.depth <= MAX_DEPTH + 1 else None
 
 
 def _position_tokens(text: str, syntax: Syntax) -> _Tokens:
@@ -385,25 +603,22 @@ class _FormulaReader:
         self.syntax = syntax
         self.file = file
         self.notes: list[tuple[int, str]] = []  # (token index, message)
-        self.tokens = _Tokens([], [])
+        self.tokens = _Tokens([], [], [])
 
     def read(self) -> tuple[Formula, list[tuple[int, str]]]:
         """The formula and the warnings, as (offset, message).
 
-        The default syntax is first tokenised in one pass; should a token turn
-        up where the position-aware lexer reads something else (``WX`` after
-        an operand, an operator letter where a name was due), or anything be
-        wrong at all, the text is read again by position, which also makes
-        every error message the same, whichever way it was found.
+        Default-syntax text is first read by :func:`_fast_formula`, with no
+        positions; should that give up (anything to warn about or wrong at
+        all, or a token where the position-aware lexer reads something
+        else), the text is read again by position, which also makes every
+        error message the same, whichever way it was found.
         """
         if self.syntax.name == "smc":
-            tokens = _fast_tokens(self.text)
-            if tokens is not None:
-                try:
-                    return self.parse(tokens, fast=True)
-                except _Misplaced:
-                    self.notes.clear()
-        return self.parse(_position_tokens(self.text, self.syntax), fast=False)
+            formula = _fast_formula(self.text)
+            if formula is not None:
+                return formula, []
+        return self.parse(_position_tokens(self.text, self.syntax))
 
     # building nodes
 
@@ -434,7 +649,7 @@ class _FormulaReader:
 
     # the loop
 
-    def parse(self, tokens: _Tokens, *, fast: bool) -> tuple[Formula, list[tuple[int, str]]]:
+    def parse(self, tokens: _Tokens) -> tuple[Formula, list[tuple[int, str]]]:
         """Reduce the tokens as precedence says (the hot loop, hence inlined)."""
         self.tokens = tokens
         kinds, words = tokens.kinds, tokens.words
@@ -484,8 +699,6 @@ class _FormulaReader:
                 elif kind == "QUOTED":
                     operands.append(self.proposition("QUOTED", words[index], index))
                     break
-                elif fast:
-                    raise _Misplaced
                 else:  # the end: position-aware tokens put nothing else here
                     raise self.missing_operand_at_end(operands, operators)
                 index += 1
@@ -494,8 +707,6 @@ class _FormulaReader:
             while True:
                 kind = kinds[index]
                 found = binary.get(kind)
-                if found is None and kind != "RPAR" and kind != "EOF":
-                    raise _Misplaced  # only the one-pass tokens put an operand here
                 # Reduce what binds tighter than this operator; a ')' or the
                 # end (level 0) reduces everything down to an open parenthesis.
                 level, associativity, op, group = found if found is not None else (0, "left", "", 0)

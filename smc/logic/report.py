@@ -11,7 +11,7 @@ from __future__ import annotations
 from typing import Any
 
 from smc.logic.classify import classify
-from smc.logic.formula import propositions, to_string, to_unicode
+from smc.logic.formula import propositions, to_unicode
 from smc.logic.taskfile import Task
 
 __all__ = ["CHECK_SCHEMA", "check_report"]
@@ -28,7 +28,7 @@ def check_report(task: Task) -> dict[str, Any]:
         "file": task.path,
         "name": task.name,
         "env": task.env,
-        "formula": to_string(task.formula),
+        "formula": classification.text,
         "unicode": to_unicode(task.formula),
         "propositions": list(propositions(task.formula)),
         "constraints": list(task.constraints),

@@ -115,7 +115,7 @@ def parse_task(text: str, path: str = "<string>", *, syntax: SyntaxName | None =
     constraints = parse_name_list(
         headers.get("constraints", ""), what="constraint", file=path, line=header_lines.get("constraints")
     )
-    known = set(propositions(formula))
+    known = set(propositions(formula)) if constraints else set()  # a walk of the formula only when needed
     for name in constraints:
         if name not in known:
             raise InputError(

@@ -56,6 +56,22 @@ def test_structurally_equal_formulas_are_one_object() -> None:
     assert parse("a R b") is not parse("!(!a U !b)")
 
 
+def test_nodes_no_formula_uses_are_freed_and_parsing_restores_the_collector() -> None:
+    import gc
+    import weakref
+
+    text = " & ".join(f"G (fresh{i} -> F other{i})" for i in range(2000))
+    assert gc.isenabled()
+    f = parse(text)
+    assert gc.isenabled()  # the parser pauses the collector and puts it back
+    probe = weakref.ref(f.args[-1])
+    del f
+    gc.collect()
+    assert probe() is None
+    # a node built again after its formula went is a new, working node
+    assert parse("G (fresh1999 -> F other1999)").args[0].args[0].name == "fresh1999"
+
+
 def test_constructor_edge_cases() -> None:
     assert fm.And() is fm.TRUE and fm.Or() is fm.FALSE
     assert fm.And(fm.prop("a")) is fm.prop("a")

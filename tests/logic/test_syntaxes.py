@@ -27,7 +27,7 @@ from smc.logic.parser import parse, parse_formula
 
 from .lark_reference import reference_formula
 from .peer_readings import from_ltlf2dfa, same_meaning
-from .strategies import SETTINGS, grammar_strings
+from .strategies import SETTINGS, formulas, grammar_strings
 
 a, b, c, d = (fm.prop(x) for x in "abcd")
 
@@ -89,26 +89,61 @@ def test_glued_text_reads_as_the_grammar_says(text: str) -> None:
 
 @settings(max_examples=300, deadline=None)
 @given(_glued(_SMC_ATOMS, _SMC_PREFIX, _SMC_BINARY))
-def test_one_pass_and_positional_tokens_read_alike(text: str) -> None:
-    """The default syntax's fast one-pass tokens give what the position-aware lexer gives, warnings included."""
+def test_fast_path_and_positional_tokens_read_alike(text: str) -> None:
+    """The default syntax's fast path gives what the position-aware reader gives, or hands over to it.
+
+    It hands over wherever that reader errs or warns, so ``parse`` keeps every
+    message and warning (checked against the positional reading too).
+    """
     from smc.logic import parser
     from smc.logic.syntaxes import SYNTAXES
 
-    def positional():
-        reader = parser._FormulaReader(text, SYNTAXES["smc"], "t")
-        return reader.parse(parser._position_tokens(text, SYNTAXES["smc"]), fast=False)
-
+    fast = parser._fast_formula(text)
     try:
-        expected = positional()
+        expected = parser._FormulaReader(text, SYNTAXES["smc"], "t").parse(
+            parser._position_tokens(text, SYNTAXES["smc"]))
     except parser._Failure:
+        assert fast is None
         with pytest.raises(ParseError):
             parse(text)
         return
+    if fast is not None:
+        assert fast is expected[0]
+        assert expected[1] == []
     found = parse(text, "t")
     assert found.formula is expected[0]
     assert [(w.line, w.column, w.message) for w in found.warnings] == [
         (*parser._position(text, offset), message) for offset, message in sorted(expected[1])
     ]
+
+
+@SETTINGS
+@given(formulas(name_strategy=st.sampled_from(["a", "b", "p0", "q_1", "aUb", "Fa", '"room A"', "True"]),
+                binary=("&", "|", "xor", "U", "->")))
+def test_fast_path_reads_printed_formulas(f: Formula) -> None:
+    """Printed formulas over plain names are read by the fast path, not handed over.
+
+    (It hands over a chain of two right-folding operators, ``a -> b -> c``
+    or ``a U b R c``, which other tools may group differently: the operators
+    drawn here leave ``->`` chains to the printer's parentheses.)
+    """
+    from smc.logic import parser
+
+    text = fm.to_string(f)
+    if "->" in text and parse(text).warnings:
+        return
+    assert parser._fast_formula(text) is f
+
+
+def test_fast_path_hands_over_deep_nesting_and_keywords() -> None:
+    from smc.logic import parser
+
+    assert parser._fast_formula("(" * 100 + "a" + ")" * 100) is None
+    assert parse_formula("(" * 100 + "a" + ")" * 100) is a
+    for text in ("last & a", "a -> b -> c", "a U b R c", "tRUE", "a &", "(a", "a)", "a b", "a @ b", "F [2] a"):
+        assert parser._fast_formula(text) is None, text
+    assert parser._fast_formula("a U b U c & (a -> b) # note") is parse_formula("a U b U c & (a -> b)")
+    assert parser._fast_formula("X[!] a & X [!]b") is fm.And(fm.Next(a), fm.Next(b))
 
 
 # -- Spot -----------------------------------------------------------------------------------------------------------
