@@ -434,46 +434,41 @@ def _fast_reduce(words: list[str]) -> Formula | None:
                     continue
                 atom = atoms[word] = found
             value = atom
-            while stack and stack[-1].__class__ is str:
-                key = (pop(), value)
-                node = made_get(key)
-                if node is None:
-                    node = made[key] = Formula(key[0], (value,))
-                value = node
             expect_operand = False
-            continue
-        binary = binary_of(word)
-        if binary is not None:
-            level, op = binary
-            expect_operand = True
-            while stack:
-                top = stack[-1]
-                if top is _OPEN or top[0] < level:
-                    push([level, op, value])
-                    break
-                if top[0] == level:
-                    if level == _AND_LEVEL or level == _OR_LEVEL:  # the chain goes on
-                        top.append(value)
-                        break
-                    if level != _XOR_LEVEL:  # right-folding: a chain another tool may group differently
-                        if level == _IMPLICATION_LEVEL or top[1] != op:
-                            return None
+        else:
+            binary = binary_of(word)
+            if binary is not None:
+                level, op = binary
+                expect_operand = True
+                while stack:
+                    top = stack[-1]
+                    if top is _OPEN or top[0] < level:
                         push([level, op, value])
                         break
-                value = reduced(pop(), value)
+                    if top[0] == level:
+                        if level == _AND_LEVEL or level == _OR_LEVEL:  # the chain goes on
+                            top.append(value)
+                            break
+                        if level != _XOR_LEVEL:  # right-folding: a chain another tool may group differently
+                            if level == _IMPLICATION_LEVEL or top[1] != op:
+                                return None
+                            push([level, op, value])
+                            break
+                    value = reduced(pop(), value)
+                else:
+                    push([level, op, value])
+                continue
+            if word != ")":
+                return None
+            while stack:
+                top = pop()
+                if top is _OPEN:
+                    break
+                value = reduced(top, value)
             else:
-                push([level, op, value])
-            continue
-        if word != ")":
-            return None
-        while stack:
-            top = pop()
-            if top is _OPEN:
-                break
-            value = reduced(top, value)
-        else:
-            return None  # unbalanced
-        nesting -= 1
+                return None  # unbalanced
+            nesting -= 1
+        # An operand is complete: the prefix operators before it apply now.
         while stack and stack[-1].__class__ is str:
             key = (pop(), value)
             node = made_get(key)
