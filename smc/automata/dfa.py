@@ -17,7 +17,7 @@ file.
 from __future__ import annotations
 
 from collections.abc import Iterable
-from typing import NamedTuple, Protocol, runtime_checkable
+from typing import NamedTuple, Protocol, cast
 
 from smc.errors import SmcError
 from smc.logic.boolexpr import B_TRUE, BoolExpr, evaluate
@@ -39,7 +39,6 @@ class Edge(NamedTuple):
     label: BoolExpr
 
 
-@runtime_checkable
 class EdgeSource(Protocol):
     """Makes the edges of one state on demand: how a translated automaton defers its labels.
 
@@ -109,8 +108,8 @@ class DFA:
             raise ValueError("accepting states must be states")
         outgoing: list[tuple[Edge, ...] | None]
         source: EdgeSource | None = None
-        if isinstance(edges, EdgeSource):
-            source = edges
+        if hasattr(edges, "edges_from"):  # an EdgeSource (isinstance on a protocol costs 0.1 ms)
+            source = cast(EdgeSource, edges)
             outgoing = [None] * states
         else:
             grouped: list[list[Edge]] = [[] for _ in range(states)]

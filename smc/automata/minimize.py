@@ -134,15 +134,16 @@ def refine(machine: SymbolicMachine) -> SymbolicMachine:
     largest = max(range(len(members)), key=lambda b: len(members[b]))
     waiting = [b for b in range(len(members)) if b != largest]
     queued = set(waiting)
+    # A state alone in its block has nothing left to split from: late in
+    # the refinement that is most of them, and their guards are skipped.
+    alone = [len(members[b]) == 1 for b in block_of]
     while waiting and len(members) < states:
         splitter = waiting.pop()
         queued.discard(splitter)
         into: dict[int, Function] = {}
         for target in members[splitter]:
             for source, guard in predecessors[target]:
-                # A state alone in its block has nothing left to split from:
-                # late in the refinement that is most of them.
-                if len(members[block_of[source]]) == 1:
+                if alone[source]:
                     continue
                 previous = into.get(source)
                 into[source] = guard if previous is None else previous | guard
@@ -172,7 +173,12 @@ def refine(machine: SymbolicMachine) -> SymbolicMachine:
                 members[block].difference_update(part)
                 for state in part:
                     block_of[state] = new
+                if len(part) == 1:
+                    alone[part[0]] = True
                 sizes[new] = len(part)
+            if sizes[block] == 1:
+                (last,) = members[block]
+                alone[last] = True
             if block in queued:
                 fresh = [b for b in sizes if b != block]
             else:

@@ -42,9 +42,9 @@ from smc.automata.bdd import Alphabet, Function, cofactors
 from smc.automata.implication import Implications
 from smc.automata.minimize import Move, SymbolicMachine
 from smc.errors import LimitError
-from smc.logic.formula import Formula
+from smc.logic.formula import Formula, propositions, subformulas
 
-__all__ = ["Progression", "explore"]
+__all__ = ["Progression", "check_size", "explore"]
 
 _END = "end"
 
@@ -69,6 +69,7 @@ class Progression:
         self._unfolded: dict[Formula, Function] = {}
         self._embedded: dict[Formula, Function] = {}
         self._related: dict[tuple[str, str], bool] = {}
+        self._scopes: dict[str, frozenset[str] | None] = {}
         self._canonical: dict[Function, Function] = {}
         self._count = 0
 
@@ -286,8 +287,26 @@ class Progression:
         key = (stronger, weaker)
         done = self._related.get(key)
         if done is None:
-            done = self._related[key] = self._implications.implies(self._body[stronger], self._body[weaker])
+            ours, theirs = self._scope(stronger), self._scope(weaker)
+            if ours is not None and theirs is not None and ours.isdisjoint(theirs):
+                # Every implication rule ends at a subformula the two share, or
+                # at a constant: over disjoint propositions none can apply, and
+                # a disjunction of n goals (F p1 | ... | F pn) would otherwise
+                # try all n * (n - 1) pairs.
+                done = False
+            else:
+                done = self._implications.implies(self._body[stronger], self._body[weaker])
+            self._related[key] = done
         return done
+
+    def _scope(self, name: str) -> frozenset[str] | None:
+        """The propositions of an obligation's formula; ``None`` when it has a constant in it."""
+        if name in self._scopes:
+            return self._scopes[name]
+        body = self._body[name]
+        scope = None if any(g.op in ("true", "false") for g in subformulas(body)) else frozenset(propositions(body))
+        self._scopes[name] = scope
+        return scope
 
     def _assume_implication(self, f: Function, stronger: str, weaker: str) -> Function:
         manager = self.manager
@@ -351,6 +370,25 @@ def _split(alphabet: Alphabet, advanced: Function) -> dict[Function, Function]:
 EDGES_PER_STATE = 100
 
 
+def check_size(states: int, edges: int, max_states: int) -> None:
+    """Stop an exploration that has met more than ``max_states`` states or :data:`EDGES_PER_STATE` times as many edges.
+
+    Raises:
+        LimitError: it has.
+    """
+    if states > max_states:
+        raise LimitError(
+            f"more than {max_states} states were needed while building the automaton",
+            hint="raise --max-states, or split the task into smaller ones",
+        )
+    if edges > EDGES_PER_STATE * max_states:
+        raise LimitError(
+            f"more than {EDGES_PER_STATE * max_states} edges were needed while building the automaton "
+            f"({EDGES_PER_STATE} per allowed state)",
+            hint="raise --max-states, or split the task into smaller ones",
+        )
+
+
 def explore(progression: Progression, initial: Function, max_states: int, *, merge: bool = True) -> SymbolicMachine:
     """The automaton reachable from ``initial`` by reading letters (state 0 is ``initial``).
 
@@ -373,22 +411,13 @@ def explore(progression: Progression, initial: Function, max_states: int, *, mer
         advanced = progression.advance(state)
         split = _split(alphabet, progression.canonical(advanced) if merge else advanced)
         edges += len(split)
-        if edges > EDGES_PER_STATE * max_states:
-            raise LimitError(
-                f"more than {EDGES_PER_STATE * max_states} edges were needed while building the automaton "
-                f"({EDGES_PER_STATE} per allowed state)",
-                hint="raise --max-states, or split the task into smaller ones",
-            )
+        check_size(len(found), edges, max_states)
         for successor, guard in split.items():
             target = number.get(successor)
             if target is None:
-                if len(found) >= max_states:
-                    raise LimitError(
-                        f"more than {max_states} states were needed while building the automaton",
-                        hint="raise --max-states, or split the task into smaller ones",
-                    )
                 target = number[successor] = len(found)
                 found.append(successor)
+                check_size(len(found), edges, max_states)
             successors[(target, 0.0)] = guard  # successors are distinct BDDs, so targets are distinct
         moves.append(successors)
     accepting = [False] + [progression.accepts(s) for s in found[1:]]

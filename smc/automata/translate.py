@@ -6,10 +6,13 @@ The construction (see also ``man smc-compile``):
    operator appears positively and has an unfolding law.
 2. A conjunction or disjunction of temporal formulas is built from the
    minimal automata of its operands, combined pairwise and minimised after
-   every product (:meth:`_Compiler._fold`): intermediate results then stay
-   as small as the operands need together, which exploring the whole
-   conjunction at once does not achieve (``G F a & G F b & ...`` has two
-   states, its progression ``2**n``).
+   every product (:meth:`_Compiler._fold`), operands that share
+   propositions first: intermediate results then stay as small as the
+   operands need together, which exploring the whole conjunction at once
+   does not achieve (``G F a & G F b & ...`` has two states, its
+   progression ``2**n``). A product pairs the two automata's edges where
+   most pairs meet (:mod:`smc.automata.product`) and is explored by
+   progression over the embedded automata otherwise.
 3. Any other formula is translated by progression over BDDs
    (:mod:`smc.automata.progression`): states are BDDs over obligations,
    reading a letter substitutes their unfoldings, and the successors and
@@ -19,6 +22,7 @@ The construction (see also ``man smc-compile``):
    (:mod:`smc.automata.implication`).
 4. Each automaton is minimised (Hopcroft's algorithm over symbolic letter
    sets) and the result numbered canonically (:mod:`smc.automata.minimize`).
+   Its labels are written when first read (:class:`~smc.automata.dfa.EdgeSource`).
 
 The cost therefore follows the sizes of the minimal automata of the task and
 of its conjuncts, not the closure of its subformulas.
@@ -34,6 +38,7 @@ from typing import ParamSpec, TypeVar
 from smc.automata.bdd import Alphabet, Function, releases_bdds
 from smc.automata.dfa import DFA
 from smc.automata.minimize import SymbolicMachine, canonical, refine, to_dfa
+from smc.automata.product import dense, product
 from smc.automata.progression import EDGES_PER_STATE, Progression, explore
 from smc.errors import UnachievableTaskError
 from smc.limits import MAX_STATES_LIMIT, check_range
@@ -172,6 +177,8 @@ class _Compiler:
         return stack[0]
 
     def _product(self, conjunction: bool, left: SymbolicMachine, right: SymbolicMachine) -> SymbolicMachine:
+        if dense(left, right):
+            return refine(product(left, right, conjunction, self.max_states))
         a, b = self.progression.embed(left), self.progression.embed(right)
         return self._explore(~self.progression.end & (a & b if conjunction else a | b), merge=False)
 
