@@ -30,7 +30,10 @@ so that other work on a shared machine counts as little as it can) from
 program, MONA run, guards simplified with sympy); ``mona`` the same without
 the DOT conversion (parse, MONA program, MONA run: MONA's own time through
 ltlf2dfa's translation); ``spot`` from text to ``to_finite(translate(
-from_ltlf(f), "deterministic", "sbacc"))``. Each tool runs in its own worker
+from_ltlf(f), "deterministic", "sbacc"))``. smc's DFA keeps each edge's
+letters as a BDD and writes its labels when first read, as Spot's automaton
+keeps BDD labels; ``--labels`` times smc with every label written too
+(what ``smc compile --emit dfa`` needs). Each tool runs in its own worker
 process with a wall-clock timeout and an address-space limit; a worker that
 times out or runs out of memory is replaced.
 
@@ -95,6 +98,15 @@ def _run_smc(text: str) -> int:
     return translate(parse_formula(text), max_states=1_000_000).states
 
 
+def _run_smc_labels(text: str) -> int:
+    from smc.automata import translate
+    from smc.logic.parser import parse_formula
+
+    dfa = translate(parse_formula(text), max_states=1_000_000)
+    _ = dfa.edges  # every label written, as --emit dfa needs them
+    return dfa.states
+
+
 def _run_ltlf2dfa(text: str) -> int:
     from ltlf2dfa.parser.ltlf import LTLfParser
 
@@ -152,7 +164,14 @@ def _cpu_seconds() -> float:
     return time.process_time() + children.ru_utime + children.ru_stime
 
 
-RUNNERS = {"smc": _run_smc, "ltlf2dfa": _run_ltlf2dfa, "mona": _run_mona, "spot": _run_spot}
+RUNNERS = {
+    "smc": _run_smc, "smc-labels": _run_smc_labels, "ltlf2dfa": _run_ltlf2dfa, "mona": _run_mona, "spot": _run_spot,
+}
+
+
+def _runner(tool: str, args: argparse.Namespace) -> str:
+    """The worker's runner for ``tool``: smc's writes every label under ``--labels``."""
+    return "smc-labels" if tool == "smc" and args.labels else tool
 
 
 def serve(tool: str) -> None:
@@ -303,7 +322,7 @@ def run_paper(args: argparse.Namespace, tools: list[str]) -> None:
     ratios: dict[str, list[float]] = {t: [] for t in peers}
     ours_times = []
     for name, text in cases:
-        results = {t: measure_fresh(t, text, args.timeout, args.memory, args.budget) for t in tools}
+        results = {t: measure_fresh(_runner(t, args), text, args.timeout, args.memory, args.budget) for t in tools}
         line = f"{name:28} " + " ".join(
             f"{r.time_text():>12} {r.states if r.states is not None else '-':>6} "
             f"{f'{r.peak_mb:.0f}' if r.peak_mb else '-':>5}"
@@ -338,7 +357,7 @@ def run_families(args: argparse.Namespace, tools: list[str], record: list[dict])
     table = families()
     names = list(table) if args.families == "all" else args.families.split(",")
     sizes = _sizes(args.sizes)
-    workers = {t: Worker(t, args.memory) for t in tools}
+    workers = {t: Worker(_runner(t, args), args.memory) for t in tools}
     peers = [t for t in tools if t != "smc"]
     misses: list[str] = []
     worst: tuple[float, str, list] = (0.0, "", [])
@@ -415,7 +434,7 @@ def run_sets(args: argparse.Namespace, tools: list[str], record: list[dict]) -> 
                 kept[row[0]] = kept.get(row[0], 0) + 1
                 limited.append(row)
         rows = limited
-    workers = {t: Worker(t, args.memory) for t in tools}
+    workers = {t: Worker(_runner(t, args), args.memory) for t in tools}
     summary: dict[str, dict[str, list]] = {}
     try:
         for set_name, source, text in rows:
@@ -493,6 +512,7 @@ def main() -> None:
     parser.add_argument("--memory", type=int, default=4096, help="MB of address space per worker (default 4096)")
     parser.add_argument("--budget", type=float, default=1.0, help="seconds of repeated runs per measurement")
     parser.add_argument("--tools", help="comma-separated subset of smc,ltlf2dfa,mona,spot")
+    parser.add_argument("--labels", action="store_true", help="time smc with every edge label written")
     parser.add_argument("--json", metavar="PATH", help="write every measurement to this JSON file")
     parser.add_argument("--plot", metavar="PATH", help="draw smc time against minimal DFA size (needs matplotlib)")
     parser.add_argument("--serve", metavar="TOOL", help=argparse.SUPPRESS)

@@ -111,6 +111,11 @@ def _restrict(f: Function, cube: Function) -> Function:
     return manager.let(values, f)  # pragma: no cover
 
 
+#: Cubes up to this many literals have their tails remembered too (copying
+#: every tail is quadratic in the length; an rm-txt label can have thousands).
+_SHARED_TAILS = 64
+
+
 def _junction(op: str, parts: list[BoolExpr]) -> BoolExpr:
     """``&``/``|`` of distinct parts that are neither constants nor of the same operator.
 
@@ -336,8 +341,10 @@ class Alphabet:
             return memo[f]
         true, false = self.manager.true, self.manager.false
         literals = []
+        path = []
         node = f
         while node not in memo and node != true:
+            path.append(node)
             low, high = cofactors(node)
             if low == false:
                 literals.append(self._literals[node.var, True])
@@ -346,11 +353,22 @@ class Alphabet:
                 literals.append(self._literals[node.var, False])
                 node = low
             else:
-                memo[f] = None
+                for visited in path:
+                    memo[visited] = None
                 return None
         rest = () if node == true else memo[node]
-        result = None if rest is None else (*literals, *rest)
-        memo[f] = result
+        if rest is None:
+            for visited in path:
+                memo[visited] = None
+            return None
+        result = (*literals, *rest)
+        if len(result) <= _SHARED_TAILS:
+            # The cubes of one automaton share their lower parts: remembered
+            # for every node walked, the next walk stops where they meet.
+            for i, visited in enumerate(path):
+                memo[visited] = result[i:]
+        else:
+            memo[f] = result
         return result
 
     def _isop(self, lower: Function, upper: Function) -> tuple[list[Cube], Function]:

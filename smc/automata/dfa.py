@@ -7,7 +7,9 @@ automata :func:`smc.automata.translate` builds are complete, minimal and
 numbered canonically, and their labels are canonical too: an irredundant
 sum of products with the literals all its products share written once in
 front (``a & !b & (c | d)``, :meth:`smc.automata.bdd.Alphabet.to_label`),
-so one language always prints the same automaton. The invariants that make
+so one language always prints the same automaton. A translated automaton
+keeps each edge's letters as a BDD and writes a state's labels when they
+are first read (:class:`EdgeSource`). The invariants that make
 them usable (one edge per ``(source, target)`` pair, labels of a state
 pairwise disjoint and covering every letter) are checked by
 :func:`smc.machines.formats.parse_edges` when an automaton comes from a
@@ -16,14 +18,44 @@ file.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
-from typing import NamedTuple, Protocol, cast
+import functools
+import gc
+from collections.abc import Callable, Iterable
+from typing import NamedTuple, ParamSpec, Protocol, TypeVar, cast
 
 from smc.errors import SmcError
 from smc.logic.boolexpr import B_TRUE, BoolExpr, evaluate
 from smc.logic.formula import Formula
 
-__all__ = ["Edge", "EdgeSource", "DFA"]
+__all__ = ["Edge", "EdgeSource", "DFA", "collector_paused"]
+
+
+P = ParamSpec("P")
+R = TypeVar("R")
+
+
+def collector_paused(function: Callable[P, R]) -> Callable[P, R]:
+    """``function`` with Python's cyclic garbage collector paused while it runs.
+
+    Translating and writing labels allocate a few objects per edge (labels,
+    edges, BDD handles), none of them in reference cycles, and for automata
+    with hundreds of thousands of edges the collector's full passes over the
+    growing heap took as long as the work itself (labels of
+    ``F p1 & ... & F p12``: 3.3 s with it, 1.6 s without). Cycles made
+    meanwhile are collected once it is switched back on.
+    """
+
+    @functools.wraps(function)
+    def wrapper(*args: P.args, **kwargs: P.kwargs) -> R:
+        if not gc.isenabled():
+            return function(*args, **kwargs)
+        gc.disable()
+        try:
+            return function(*args, **kwargs)
+        finally:
+            gc.enable()
+
+    return wrapper
 
 
 class Edge(NamedTuple):
@@ -155,6 +187,7 @@ class DFA:
         return DFA(self.propositions, self.initial, self.accepting, self.states, self.deferred or self.edges, formula)
 
     @property
+    @collector_paused
     def edges(self) -> tuple[Edge, ...]:
         """Every transition, sorted by ``(source, target)`` (labels made now where they were deferred)."""
         return tuple(edge for state in range(self.states) for edge in self.successors(state))
@@ -164,7 +197,7 @@ class DFA:
         edges = self._outgoing[state]
         if edges is None:
             assert self.deferred is not None  # only deferred states are None
-            edges = self._outgoing[state] = self.deferred.edges_from(state)
+            edges = self._outgoing[state] = collector_paused(self.deferred.edges_from)(state)
         return edges
 
     def _targets(self, state: int) -> tuple[int, ...]:

@@ -30,13 +30,11 @@ of its conjuncts, not the closure of its subformulas.
 
 from __future__ import annotations
 
-import functools
-import gc
 from collections.abc import Callable, Sequence
-from typing import ParamSpec, TypeVar
+from typing import TypeVar
 
 from smc.automata.bdd import Alphabet, Function, releases_bdds
-from smc.automata.dfa import DFA
+from smc.automata.dfa import DFA, collector_paused
 from smc.automata.minimize import SymbolicMachine, canonical, refine, to_dfa
 from smc.automata.product import dense, product
 from smc.automata.progression import EDGES_PER_STATE, Progression, explore
@@ -49,36 +47,11 @@ from smc.logic.transform import nnf, simplify
 
 __all__ = ["translate", "check_task", "first_step_warning", "DEFAULT_MAX_STATES", "EDGES_PER_STATE"]
 
-P = ParamSpec("P")
-R = TypeVar("R")
 _Item = TypeVar("_Item")
 
 #: Default bound on the states explored while translating. The paper's tasks
 #: need fewer than 20; ``F p1 & ... & F p10`` needs 1024.
 DEFAULT_MAX_STATES = 10_000
-
-
-def _collector_paused(function: Callable[P, R]) -> Callable[P, R]:
-    """``function`` with Python's cyclic garbage collector paused while it runs.
-
-    Translating allocates a few objects per edge (labels, edges, BDD
-    handles), none of them in reference cycles, and for automata with
-    hundreds of thousands of edges the collector's full passes over the
-    growing heap took as long as the translation itself. Cycles made
-    meanwhile are collected once it is switched back on.
-    """
-
-    @functools.wraps(function)
-    def wrapper(*args: P.args, **kwargs: P.kwargs) -> R:
-        if not gc.isenabled():
-            return function(*args, **kwargs)
-        gc.disable()
-        try:
-            return function(*args, **kwargs)
-        finally:
-            gc.enable()
-
-    return wrapper
 
 
 class _Compiler:
@@ -91,14 +64,18 @@ class _Compiler:
     def machine(self, f: Formula) -> SymbolicMachine:
         """The minimal automaton of ``f`` (in negation normal form), all states reachable."""
         if f.op in ("&", "|"):
-            nested = [a for a in f.args if not _flat(a)]
-            if nested:
-                flat = [a for a in f.args if _flat(a)]
-                operands = nested
-                if flat:  # explored together: their product is already as small as it gets
-                    operands = [(fm.And if f.op == "&" else fm.Or)(*flat), *nested]
+            conjunction = f.op == "&"
+            flat = [a for a in f.args if _flat(a)]
+            multiplying = [a for a in flat if _multiplies(a, conjunction)]
+            if len(multiplying) < _SEPARATELY:
+                multiplying = []
+            together = [a for a in flat if a not in multiplying]
+            operands = [a for a in f.args if not _flat(a)] + multiplying
+            if operands:
+                if together:  # explored together: their product is already as small as it gets
+                    operands.append((fm.And if conjunction else fm.Or)(*together))
                 if len(operands) > 1:
-                    return self._fold(f.op == "&", operands)
+                    return self._fold(conjunction, operands)
         return self._explore(self.progression.strong_next(f))
 
     def _explore(self, initial: Function, *, merge: bool = True) -> SymbolicMachine:
@@ -203,6 +180,24 @@ def _components(operands: list[Formula]) -> list[list[Formula]]:
     return list(components.values())
 
 
+#: Flat operands that each double the states (:func:`_multiplies`) are folded
+#: one by one from this many on: a product paired from edges is cheaper
+#: than exploring ``2**n`` states together, and below it the fixed cost of
+#: one translation per operand is not.
+_SEPARATELY = 4
+
+
+def _multiplies(f: Formula, conjunction: bool) -> bool:
+    """Whether a flat operand keeps a bit of state that the others do not share.
+
+    In a conjunction a goal still pending (``F a``, ``a U b``, ``a M b``) is
+    remembered until met, so ``n`` of them need ``2**n`` states; in a
+    disjunction an invariant not yet broken (``G a``, ``a R b``, ``a W b``)
+    is. Such formulas are never merged by exploring them together.
+    """
+    return f.op in (("F", "U", "M") if conjunction else ("G", "R", "W"))
+
+
 def _flat(f: Formula) -> bool:
     """Whether ``f`` is propositional, or temporal operators applied to propositional formulas only.
 
@@ -232,7 +227,7 @@ def _decides(machine: SymbolicMachine, conjunction: bool) -> bool:
 
 @releases_bdds
 @deep_recursion
-@_collector_paused
+@collector_paused
 def translate(formula: Formula, *, max_states: int = DEFAULT_MAX_STATES) -> DFA:
     """The minimal complete DFA of ``formula`` over non-empty finite traces.
 
