@@ -145,14 +145,6 @@ class Alphabet:
         self._name_of = dict(zip(self.variables, self.propositions, strict=True))
         if self.variables:
             self.manager.declare(*self.variables)
-        self._literals = {
-            (v, positive): bx.var(name) if positive else bx.neg(bx.var(name))
-            for v, name in self._name_of.items()
-            for positive in (True, False)
-        }
-        self._negated = {
-            self._literals[v, positive]: self._literals[v, not positive] for v in self.variables for positive in (True, False)
-        }
         self._level_of = {v: i for i, v in enumerate(self.variables)}
         #: ``(p, !p)`` as BDDs, per proposition level.
         self.literals = tuple((self.manager.var(v), ~self.manager.var(v)) for v in self.variables)
@@ -161,6 +153,25 @@ class Alphabet:
         self._label_memo: dict[Function, BoolExpr] = {}
         self._implied_memo: dict[Function, tuple[tuple[tuple[str, bool], ...], Function]] = {}
         self._isop_memo: dict[tuple[Function, Function], tuple[list[Cube], Function]] = {}
+
+    @functools.cached_property
+    def _literals(self) -> dict[tuple[str, bool], BoolExpr]:
+        """Each proposition's literals as label terms, by ``(variable, polarity)``.
+
+        Made on first use: only labels need them, and a translation whose
+        labels are never read should not pay for them.
+        """
+        return {
+            (v, positive): bx.var(name) if positive else bx.neg(bx.var(name))
+            for v, name in self._name_of.items()
+            for positive in (True, False)
+        }
+
+    @functools.cached_property
+    def _negated(self) -> dict[BoolExpr, BoolExpr]:
+        """Each literal's complement."""
+        literals = self._literals
+        return {literals[v, positive]: literals[v, not positive] for v in self.variables for positive in (True, False)}
 
     @property
     def true(self) -> Function:

@@ -274,7 +274,7 @@ class Progression:
         result = state
         if state.var is not None:
             support = [name for name in self.manager.support(state) if name in self._body]
-            if len(support) > 1:
+            if len(support) > 1 and not self._independent(support):
                 implies = self._implies
                 for name in support:
                     for other in support:
@@ -298,6 +298,20 @@ class Progression:
                 done = self._implications.implies(self._body[stronger], self._body[weaker])
             self._related[key] = done
         return done
+
+    def _independent(self, names: list[str]) -> bool:
+        """Whether no two of the obligations' formulas share a proposition (and none has a constant).
+
+        Then :meth:`_implies` is false for every pair: one pass over the
+        propositions instead of a check per pair.
+        """
+        seen: set[str] = set()
+        for name in names:
+            scope = self._scope(name)
+            if scope is None or not seen.isdisjoint(scope):
+                return False
+            seen.update(scope)
+        return True
 
     def _scope(self, name: str) -> frozenset[str] | None:
         """The propositions of an obligation's formula; ``None`` when it has a constant in it."""

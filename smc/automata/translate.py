@@ -65,12 +65,13 @@ class _Compiler:
         """The minimal automaton of ``f`` (in negation normal form), all states reachable."""
         if f.op in ("&", "|"):
             conjunction = f.op == "&"
-            flat = [a for a in f.args if _flat(a)]
+            is_flat = [_flat(a) for a in f.args]
+            flat = [a for a, yes in zip(f.args, is_flat, strict=True) if yes]
             multiplying = [a for a in flat if _multiplies(a, conjunction)]
             if len(multiplying) < _SEPARATELY:
                 multiplying = []
             together = [a for a in flat if a not in multiplying]
-            operands = [a for a in f.args if not _flat(a)] + multiplying
+            operands = [a for a, yes in zip(f.args, is_flat, strict=True) if not yes] + multiplying
             if operands:
                 if together:  # explored together: their product is already as small as it gets
                     operands.append((fm.And if conjunction else fm.Or)(*together))
