@@ -379,9 +379,10 @@ def _fast_formula(text: str) -> Formula | None:
 
 def _fast_reduce(words: list[str]) -> Formula | None:
     """:func:`_fast_formula`'s loop over the words."""
-    prefixes: dict[str, str | tuple[str, ...]] = dict(_FAST_PREFIX)
-    atoms: dict[str, Formula] = dict(_FAST_CONSTANTS)
-    prefix_of, binary_of, atom_of = prefixes.get, _FAST_BINARY.get, atoms.get
+    # word -> what it is where an operand may start: an atom (a Formula), a
+    # prefix operator (str), glued prefix operators (tuple) or "(" (_OPEN).
+    operands: dict[str, object] = {**_FAST_PREFIX, **_FAST_CONSTANTS, "(": _OPEN}
+    operand_of, binary_of = operands.get, _FAST_BINARY.get
     made: dict[tuple, Formula] = {}  # (op, operand) and (op, left, right) -> node
     made_get = made.get
 
@@ -410,31 +411,26 @@ def _fast_reduce(words: list[str]) -> Formula | None:
     expect_operand = True
     for word in words:
         if expect_operand:
-            op = prefix_of(word)
-            if op is not None:
-                if op.__class__ is str:
-                    push(op)
-                else:
-                    stack.extend(op)
+            found = operand_of(word)
+            if found is None:
+                found = operands[word] = _fast_operand(word)
+                if found is None:
+                    return None
+            if found.__class__ is Formula:
+                value = found
+                expect_operand = False
+            elif found.__class__ is str:
+                push(found)
                 continue
-            if word == "(":
+            elif found is _OPEN:
                 nesting += 1
                 if nesting > _FAST_NESTING:
                     return None
                 push(_OPEN)
                 continue
-            atom = atom_of(word)
-            if atom is None:
-                found = _fast_operand(word)
-                if found is None:
-                    return None
-                if isinstance(found, tuple):
-                    prefixes[word] = found
-                    stack.extend(found)
-                    continue
-                atom = atoms[word] = found
-            value = atom
-            expect_operand = False
+            else:
+                stack.extend(found)  # type: ignore[arg-type]
+                continue
         else:
             binary = binary_of(word)
             if binary is not None:
