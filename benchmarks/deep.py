@@ -61,11 +61,11 @@ from smc.envs import make_env, model_of  # noqa: E402
 from smc.logic.boolexpr import conj, disj, var  # noqa: E402
 from smc.pipeline import skill_machine_for_env  # noqa: E402
 from smc.runtime import execute  # noqa: E402
+from smc.runtime.deep_fewshot import DeepFewShotConfig, learn_few_shot_deep  # noqa: E402
 from smc.skills.bundle import load_bundle  # noqa: E402
 from smc.skills.compose import compose  # noqa: E402
 from smc.skills.deep import DeepGoalLearner, DQNConfig  # noqa: E402
 from smc.skills.exact import exact_values  # noqa: E402
-from smc.skills.networks import build_pair, choose_network, encode_observations  # noqa: E402
 from smc.skills.reference import ReferencePrimitives, value_errors  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -127,65 +127,17 @@ def office(steps: int) -> None:
 # -- a DQN trained directly on one task (the paper's comparator) ----------------------------
 
 
-def task_dqn(env, machine, steps: int, seed: int = 0, episode_length: int = 50):
-    """DQN on the product of the env and the reward machine: one head per machine state, same torso as the WVFs."""
-    import torch
+def task_dqn(env, machine, primitives, steps: int, seed: int = 0, episode_length: int = 50):
+    """A plain DQN on the product of the env and the reward machine (few-shot learning without the skill machine).
 
-    torch.manual_seed(seed)
-    torch.set_num_threads(1)
-    rng = np.random.default_rng(seed)
-    spec = choose_network(env.observation_space, constraints=0, goals=machine.states, actions=int(env.action_space.n))
-    online, target = build_pair(spec, torch).q_max, build_pair(spec, torch).q_max
-    target.load_state_dict(online.state_dict())
-    optimizer = torch.optim.Adam(online.parameters(), lr=5e-4, fused=True)
-    capacity, batch, gamma = 50_000, 64, machine.gamma
-    obs, _ = env.reset(seed=seed)
-    buffer_obs = np.zeros((capacity, *np.asarray(obs).shape), dtype=np.asarray(obs).dtype)
-    buffer_next = np.zeros_like(buffer_obs)
-    buffer_u, buffer_a, buffer_u2 = (np.zeros(capacity, dtype=np.int64) for _ in range(3))
-    buffer_r, buffer_done = np.zeros(capacity, dtype=np.float32), np.zeros(capacity, dtype=bool)
-    none = torch.zeros(batch, 0)
-    size = position = 0
-    u, t = machine.initial, 0
-    for step in range(1, steps + 1):
-        epsilon = max(0.1, 1.0 - 0.9 * step / (0.5 * steps))
-        if rng.random() < epsilon:
-            action = int(rng.integers(env.action_space.n))
-        else:
-            with torch.no_grad():
-                action = int(online(encode_observations(spec, np.asarray(obs)[None], torch, "cpu"), none[:1])[0, u].argmax())
-        next_obs, _, terminated, truncated, info = env.step(action)
-        u2, reward = machine.step(u, info["labels"])
-        done = terminated or u2 in machine.terminal_states
-        i = position
-        buffer_obs[i], buffer_next[i], buffer_u[i], buffer_a[i] = obs, next_obs, u, action
-        buffer_u2[i], buffer_r[i], buffer_done[i] = u2, reward, done
-        position, size = (position + 1) % capacity, min(size + 1, capacity)
-        obs, u, t = next_obs, u2, t + 1
-        if done or truncated or t >= episode_length:
-            obs, _ = env.reset(seed=int(rng.integers(2**31)))
-            u, t = machine.initial, 0
-        if step >= 1000 and step % 4 == 0:
-            index = rng.integers(size, size=batch)
-            x = encode_observations(spec, buffer_obs[index], torch, "cpu")
-            x2 = encode_observations(spec, buffer_next[index], torch, "cpu")
-            rows = torch.arange(batch)
-            with torch.no_grad():
-                best = target(x2, none)[rows, torch.as_tensor(buffer_u2[index])].max(dim=1).values
-                y = torch.as_tensor(buffer_r[index]) + gamma * best * torch.as_tensor(~buffer_done[index]).float()
-            q = online(x, none)[rows, torch.as_tensor(buffer_u[index]), torch.as_tensor(buffer_a[index])]
-            loss = torch.nn.functional.smooth_l1_loss(q, y)
-            optimizer.zero_grad()
-            loss.backward()
-            optimizer.step()
-            if step % 800 == 0:
-                target.load_state_dict(online.state_dict())
-
-    def act(observation, state):
-        with torch.no_grad():
-            return int(online(encode_observations(spec, np.asarray(observation)[None], torch, "cpu"), none[:1])[0, state].argmax())
-
-    return act
+    One head per machine state on the torso the WVFs use; ``primitives``
+    only lend their constraints. Returns its greedy policy ``act(obs, u)``.
+    """
+    config = DeepFewShotConfig(steps=steps, eval_every=steps, eval_episodes=1, max_episode_steps=episode_length,
+                               use_skill_machine=False, seed=seed)
+    policy = learn_few_shot_deep(machine, primitives, env, config).policy
+    # A plain DQN reads no violated set.
+    return lambda observation, state: policy(observation, state, 0)
 
 
 def run_policy(env, machine, act, episodes: int, seed: int, max_steps: int):
@@ -235,7 +187,7 @@ def moving_targets(bundle: str | None, dqn_steps: int | None, episodes: int, ref
                 f"{sum(e.outcome == 'failure' for e in runs):7d} {np.mean([e.discounted_return for e in runs]):8.3f} "
                 f"{np.mean(oracle_disc):11.3f}")
         if dqn_steps:
-            act = task_dqn(make_env("moving-targets"), sm, dqn_steps)
+            act = task_dqn(make_env("moving-targets"), sm, primitives, dqn_steps)
             dqn_reward, dqn_fail, _ = run_policy(make_env("moving-targets"), sm, act, episodes, 0, 50)
             line += f"  {dqn_reward:10.2f} {dqn_fail:9d}"
         print(line + f"   ({per_step * 1000:.2f} ms/step)", flush=True)
@@ -285,7 +237,7 @@ def doorkey(steps: int, episodes: int) -> None:
     mean_steps = np.mean([e.steps for e in runs if e.success]) if success else float("nan")
     print(f"doorkey: WVFs from {steps} steps ({wall:.0f} s, {len(primitives.goals)} goals); "
           f"F goal zero-shot: success {success}/{episodes}, mean steps {mean_steps:.1f}")
-    act = task_dqn(make_env("doorkey"), sm, steps, episode_length=100)
+    act = task_dqn(make_env("doorkey"), sm, primitives, steps, episode_length=100)
     _, _, dqn_success = run_policy(make_env("doorkey"), sm, act, episodes, 0, 100)
     print(f"doorkey: DQN on the task for the same {steps} steps: success {dqn_success}/{episodes}")
 

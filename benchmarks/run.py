@@ -71,14 +71,18 @@ def main() -> None:
         print(f"{name:12} {sum(lengths):7d} {ours:10.3f} {theirs:10.3f} {ours / theirs:6.2f} {general:14.2f}")
 
 
-def deep() -> None:
+def deep(rounds: int = 3) -> None:
     """Network primitives: a step of the executor against one batched forward pass of both networks.
 
     The networks are Moving Targets' default architecture with fresh weights
     (what they learned does not change what a pass costs). The executor's
     step includes that pass, composing the skill over every goal, the env
     step, the labels and the machine; the bare cost is ``batch_values`` on
-    the same observations, one at a time.
+    the same observations (recorded by an untimed run first; the timed runs
+    repeat it exactly), one at a time. The two alternate for ``rounds``
+    rounds and each keeps its fastest, so a burst of load from other work
+    on the machine does not land on one side only. The env's own step is
+    shown for scale: it is part of the executor's step.
     """
     from smc.skills.deep import DeepGoalLearner
     from smc.skills.torch_support import has_torch
@@ -88,23 +92,28 @@ def deep() -> None:
         return
     env = make_env("moving-targets")
     primitives = DeepGoalLearner(env, env.unwrapped.suggested_constraints, seed=0).primitives()
-    print(f"moving targets, network primitives ({primitives.spec.describe()}), 40 episodes of 50 steps per task")
-    print(f"{'task':18} {'steps':>6} {'executor ms/step':>16} {'forward ms':>10} {'ratio':>6}")
+    print(f"moving targets, network primitives ({primitives.spec.describe()}), 40 episodes of 50 steps per task, "
+          f"best of {rounds} rounds")
+    print(f"{'task':18} {'steps':>6} {'executor ms/step':>16} {'forward ms':>10} {'env step ms':>11} {'ratio':>6}")
     for name in ("any", "blue-or-square", "blue-then-square"):
         sm, _ = skill_machine_for_env(ROOT / "tasks" / "moving-targets" / f"{name}.ltl", env,
                                       bundle_constraints=primitives.constraints, repeat=True)
-        execute(sm, primitives, env, episodes=2, seed=1, max_steps=50)  # warm up
-        started = time.perf_counter()
-        episodes = execute(sm, primitives, env, episodes=40, seed=0, max_steps=50, record=True)
-        ours = time.perf_counter() - started
-        steps = sum(e.steps for e in episodes)
-        observations = [o for e in episodes for o in e.observations[:-1]]
-        started = time.perf_counter()
-        for observation in observations:
-            primitives.batch_values(np.asarray(observation)[None], [0])
-        forward = time.perf_counter() - started
-        print(f"{name:18} {steps:6d} {ours / steps * 1000:16.3f} {forward / len(observations) * 1000:10.3f} "
-              f"{ours / forward:6.2f}")
+        recorded = execute(sm, primitives, env, episodes=40, seed=0, max_steps=50, record=True)
+        observations = [np.asarray(o)[None] for e in recorded for o in e.observations[:-1]]
+        lengths = [e.steps for e in recorded]
+        ours = forward = float("inf")
+        for _ in range(rounds):
+            started = time.perf_counter()
+            execute(sm, primitives, env, episodes=40, seed=0, max_steps=50)
+            ours = min(ours, time.perf_counter() - started)
+            started = time.perf_counter()
+            for observation in observations:
+                primitives.batch_values(observation, [0])
+            forward = min(forward, time.perf_counter() - started)
+        steps = len(observations)
+        env_step = min(bare(env, lengths, seed) for seed in range(rounds)) / steps
+        print(f"{name:18} {steps:6d} {ours / steps * 1000:16.3f} {forward / steps * 1000:10.3f} "
+              f"{env_step * 1000:11.3f} {ours / forward:6.2f}")
 
 
 if __name__ == "__main__":

@@ -379,4 +379,5 @@ def learn_few_shot_deep(
         means.append(mean)
         rates.append(rate)
     curve = LearningCurve(tuple(steps), tuple(means), tuple(rates))
-    return FewShotResult(curve=curve, q=None, config=config, interrupted=done_steps < config.steps)
+    return FewShotResult(curve=curve, q=None, config=config, interrupted=done_steps < config.steps,
+                         policy=greedy)

@@ -51,7 +51,7 @@ from smc.logic.boolexpr import BoolExpr, variables
 from smc.runtime.planner import GlobalPlan, PlannedEpisode, plan_globally, planner_for
 from smc.skills.compose import NEGATIONS, compose, compose_fast, skill_values
 from smc.skills.goals import ConstraintSpace
-from smc.skills.protocol import SkillPrimitives, TabularSkillPrimitives, tabular
+from smc.skills.protocol import BatchedSkillPrimitives, SkillPrimitives, TabularSkillPrimitives, tabular
 from smc.skills.task_primitive import labels_of_info
 
 __all__ = [
@@ -289,6 +289,9 @@ class ZeroShotPolicy:
             u: skill_machine.skill(u) for u in range(skill_machine.states) if u not in skill_machine.terminal_states
         }
         self._masks: dict[BoolExpr, np.ndarray] = {}  # each primitive's goal mask, composed at every step
+        # The general path composes over the env actions only (terminate is disabled).
+        self._action_values = (self._batched_action_values if isinstance(primitives, BatchedSkillPrimitives)
+                               else self._sliced_action_values)
         self.value_tables: dict[int, np.ndarray] = {}
         self.action_tables: dict[int, list[list[int]]] = {}
         if isinstance(primitives, TabularSkillPrimitives) and composition == "table":
@@ -298,15 +301,24 @@ class ZeroShotPolicy:
                 self.value_tables[u] = values  # (S, K, A)
                 self.action_tables[u] = values.argmax(axis=-1).tolist()
 
+    def _sliced_action_values(self, observation: Any, violated: int) -> tuple[np.ndarray, np.ndarray]:
+        q_max, q_min = self.primitives.values(observation, violated)
+        return q_max[:, : self.n_actions], q_min[:, : self.n_actions]
+
+    def _batched_action_values(self, observation: Any, violated: int) -> tuple[np.ndarray, np.ndarray]:
+        primitives: Any = self.primitives
+        q_max, q_min = primitives.batch_values(np.asarray(observation)[None], (violated,))
+        return q_max[0], q_min[0]
+
     def values(self, state: int, observation: Any, violated: int) -> np.ndarray:
         """The composed skill's values of the env actions, shape ``(A,)``."""
         if self.composition == "table":
             return self.value_tables[state][observation, violated]
-        q_max, q_min = self.primitives.values(observation, violated)
+        q_max, q_min = self._action_values(observation, violated)
         composed = compose(
             self.skills[state], q_max, q_min, self.primitives.goals, negation_kind=self.negation, masks=self._masks
         )
-        return skill_values(composed, self.n_actions)
+        return skill_values(composed)
 
     def action(self, state: int, observation: Any, violated: int) -> int:
         """The greedy env action (lowest index among ties)."""

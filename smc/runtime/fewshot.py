@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -134,7 +134,8 @@ class FewShotResult:
     """What a learning run produces: the curve, the learned ``Q_T`` and its settings.
 
     ``q`` is the table ``Q_T(s, u, a)``, or None where ``Q_T`` is a network
-    (:mod:`smc.runtime.deep_fewshot`, whose config is a ``DeepFewShotConfig``).
+    (:mod:`smc.runtime.deep_fewshot`, whose config is a ``DeepFewShotConfig``);
+    then ``policy`` is the learned greedy policy instead.
     """
 
     curve: LearningCurve
@@ -142,6 +143,8 @@ class FewShotResult:
     config: LearningSettings
     interrupted: bool = False
     """``should_stop`` ended learning before ``config.steps``; the curve ends at the steps learned."""
+    policy: Callable[[Any, int, int], int] | None = None
+    """Where ``Q_T`` is a network: its greedy env action at (observation, machine state, violated-set index)."""
 
     @property
     def steps(self) -> int:

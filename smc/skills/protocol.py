@@ -156,6 +156,19 @@ class SkillPrimitives(Protocol):
 
 
 @runtime_checkable
+class BatchedSkillPrimitives(SkillPrimitives, Protocol):
+    """Primitives that evaluate many observations in one call, over the env actions only (networks do).
+
+    The executor composes skills on these directly: no terminate column to
+    build (it is disabled when executing) and then drop.
+    """
+
+    def batch_values(self, observations: Any, violated: Any) -> tuple[np.ndarray, np.ndarray]:
+        """``(q_max, q_min)`` for ``N`` observations and violated indices, each ``(N, G, A)``."""
+        ...
+
+
+@runtime_checkable
 class TabularSkillPrimitives(SkillPrimitives, Protocol):
     """Primitives that are whole tables ``(S, K, G, A + 1)`` over a ``Discrete`` observation."""
 

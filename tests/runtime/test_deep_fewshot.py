@@ -11,6 +11,7 @@ from smc.envs import make_env
 from smc.errors import InputError
 from smc.pipeline import skill_machine_for_env
 from smc.runtime import execute
+from smc.runtime.execute import ZeroShotPolicy
 from smc.skills.reference import ReferencePrimitives
 
 pytest.importorskip("torch")
@@ -75,3 +76,17 @@ def test_learning_keeps_the_skill_machines_head_start(setting) -> None:
     assert curve.steps == (0, 300, 600, 900)
     assert curve.mean_return[0] > 0
     assert min(curve.mean_return) >= 0.8 * curve.mean_return[0], curve.mean_return
+
+
+def test_the_result_carries_the_greedy_policy_it_evaluated(setting) -> None:
+    env, primitives, sm = setting
+    guided = learn_few_shot_deep(sm, primitives, env, DeepFewShotConfig(steps=1, eval_every=1, eval_episodes=1))
+    plain = learn_few_shot_deep(sm, primitives, env, DeepFewShotConfig(steps=1, eval_every=1, eval_episodes=1,
+                                                                        use_skill_machine=False))
+    zero_shot = ZeroShotPolicy(sm, primitives)
+    observation, _ = env.reset(seed=3)
+    for _ in range(10):
+        # Before any update, Q_T is the skill (with the machine) or 0 (without: the first action).
+        assert guided.policy(observation, sm.initial, 0) == zero_shot.action(sm.initial, observation, 0)
+        assert plain.policy(observation, sm.initial, 0) == 0
+        observation, *_ = env.step(zero_shot.action(sm.initial, observation, 0))
