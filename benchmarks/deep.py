@@ -5,7 +5,7 @@ Run from the repository root with the ``smc[deep]`` extra installed::
     nice -n 10 .venv/bin/python benchmarks/deep.py office
     nice -n 10 .venv/bin/python benchmarks/deep.py moving-targets --bundle MT.wvf [--dqn-steps N]
     nice -n 10 .venv/bin/python benchmarks/deep.py moving-targets --reference [--bundle MT.wvf]
-    nice -n 10 .venv/bin/python benchmarks/deep.py doorkey [--steps N]
+    nice -n 10 .venv/bin/python benchmarks/deep.py doorkey [--steps N] [--save-bundle B | --bundle B]
     nice -n 10 .venv/bin/python benchmarks/deep.py values --steps N [--view pad] [--observation symbolic] [--hindsight K]
         [--train-every K]
 
@@ -28,8 +28,9 @@ composition and the skill machine reach with values as good as they get,
 so the gap to the oracle that is left is not the learner's. No DQN then.
 
 ``doorkey``: MiniGrid DoorKey-5x5, ``F goal`` through the skill machine of a
-bundle learned for ``--steps``, against a DQN trained on that task for the
-same steps.
+bundle learned for ``--steps`` (or read with ``--bundle``), against a DQN
+trained on that task for the same steps: success rate and the mean steps
+of the successful episodes, over 100-step episodes.
 
 ``values``: the deep learner on Moving Targets for ``--steps`` with the
 given observation, view, hindsight horizon and update rate, then its ``Q_MAX`` against
@@ -141,21 +142,24 @@ def task_dqn(env, machine, primitives, steps: int, seed: int = 0, episode_length
 
 
 def run_policy(env, machine, act, episodes: int, seed: int, max_steps: int):
-    """Mean total reward, failures and successes of ``act(obs, u)`` over ``episodes`` episodes."""
-    totals, failures, successes = [], 0, 0
+    """Mean total reward, failures, successes and the successes' mean steps of ``act(obs, u)`` over ``episodes`` episodes."""
+    totals, failures, successes, lengths = [], 0, 0, []
     for index in range(episodes):
         obs, _ = env.reset(seed=seed if index == 0 else None)
-        u, total = machine.initial, 0.0
+        u, total, taken = machine.initial, 0.0, 0
         for _ in range(max_steps):
             obs, _, terminated, truncated, info = env.step(act(obs, u))
+            taken += 1
             u, reward = machine.step(u, info["labels"])
             total += reward
             if u in machine.terminal_states or terminated or truncated:
                 break
         failures += u in machine.terminal_states and u not in machine.accepting_states
         successes += u in machine.accepting_states
+        if u in machine.accepting_states:
+            lengths.append(taken)
         totals.append(total)
-    return float(np.mean(totals)), failures, successes
+    return float(np.mean(totals)), failures, successes, float(np.mean(lengths)) if lengths else float("nan")
 
 
 # -- moving targets ---------------------------------------------------------------
@@ -188,7 +192,7 @@ def moving_targets(bundle: str | None, dqn_steps: int | None, episodes: int, ref
                 f"{np.mean(oracle_disc):11.3f}")
         if dqn_steps:
             act = task_dqn(make_env("moving-targets"), sm, primitives, dqn_steps)
-            dqn_reward, dqn_fail, _ = run_policy(make_env("moving-targets"), sm, act, episodes, 0, 50)
+            dqn_reward, dqn_fail, _, _ = run_policy(make_env("moving-targets"), sm, act, episodes, 0, 50)
             line += f"  {dqn_reward:10.2f} {dqn_fail:9d}"
         print(line + f"   ({per_step * 1000:.2f} ms/step)", flush=True)
 
@@ -223,29 +227,44 @@ def values(steps: int, episodes: int, observation: str, view: str, hindsight: in
 # -- minigrid ---------------------------------------------------------------------
 
 
-def doorkey(steps: int, episodes: int) -> None:
+def doorkey(steps: int, episodes: int, bundle: str | None, save: str | None) -> None:
     env = make_env("doorkey")
-    started = time.perf_counter()
-    learner = DeepGoalLearner(env, (), DQNConfig(episode_length=100), seed=0)
-    learner.run(steps)
-    wall = time.perf_counter() - started
-    primitives = learner.primitives()
+    if bundle:
+        primitives = load_bundle(bundle, env)
+        steps = primitives.steps
+        print(f"doorkey: WVFs of {bundle} ({steps} steps, {len(primitives.goals)} goals)")
+    else:
+        started = time.perf_counter()
+        learner = DeepGoalLearner(env, (), DQNConfig(episode_length=100), seed=0)
+        learner.run(steps)
+        wall = time.perf_counter() - started
+        primitives = learner.primitives()
+        print(f"doorkey: WVFs from {steps} steps ({wall:.0f} s, {steps / wall:.0f} steps/s, peak {peak_mb():.0f} MB, "
+              f"{len(primitives.goals)} goals)")
+        if save:
+            from smc.skills.netbundle import save_network_bundle
+
+            save_network_bundle(primitives, save)
     task = ROOT / "tasks" / "minigrid" / "doorkey-goal.ltl"
     sm, _ = skill_machine_for_env(task, env, bundle_constraints=())
     runs = execute(sm, primitives, env, episodes=episodes, seed=0, max_steps=100)
     success = sum(e.success for e in runs)
     mean_steps = np.mean([e.steps for e in runs if e.success]) if success else float("nan")
-    print(f"doorkey: WVFs from {steps} steps ({wall:.0f} s, {len(primitives.goals)} goals); "
-          f"F goal zero-shot: success {success}/{episodes}, mean steps {mean_steps:.1f}")
+    print(f"  F goal, skill machine zero-shot: success {success}/{episodes}, mean steps of successes {mean_steps:.1f}")
+    started = time.perf_counter()
     act = task_dqn(make_env("doorkey"), sm, primitives, steps, episode_length=100)
-    _, _, dqn_success = run_policy(make_env("doorkey"), sm, act, episodes, 0, 100)
-    print(f"doorkey: DQN on the task for the same {steps} steps: success {dqn_success}/{episodes}")
+    wall = time.perf_counter() - started
+    _, _, dqn_success, dqn_steps = run_policy(make_env("doorkey"), sm, act, episodes, 0, 100)
+    print(f"  F goal, DQN trained on the task for the same {steps} steps ({wall:.0f} s): success "
+          f"{dqn_success}/{episodes}, mean steps of successes {dqn_steps:.1f}")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("what", choices=["office", "moving-targets", "doorkey", "values"])
-    parser.add_argument("--bundle", help="moving-targets: the network bundle (default: the shipped one)")
+    parser.add_argument("--bundle", help="moving-targets: the network bundle (default: the shipped one); "
+                        "doorkey: a bundle to run instead of training one")
+    parser.add_argument("--save-bundle", help="doorkey: write the bundle it trains here")
     parser.add_argument("--steps", type=int, default=None, help="office/doorkey: learning steps")
     parser.add_argument("--dqn-steps", type=int, default=None, help="moving-targets: steps of the per-task DQN (0: skip)")
     parser.add_argument("--episodes", type=int, default=100)
@@ -271,7 +290,7 @@ def main() -> None:
     elif args.what == "values":
         values(args.steps or 20_000, args.episodes, args.observation, args.view, args.hindsight, args.train_every)
     else:
-        doorkey(args.steps or 20_000, args.episodes)
+        doorkey(args.steps or 20_000, args.episodes, args.bundle, args.save_bundle)
 
 
 if __name__ == "__main__":
