@@ -8,6 +8,8 @@ Run from the repository root with the ``smc[deep]`` extra installed::
     nice -n 10 .venv/bin/python benchmarks/deep.py doorkey [--steps N] [--save-bundle B | --bundle B]
     nice -n 10 .venv/bin/python benchmarks/deep.py values --steps N [--view pad] [--observation symbolic] [--hindsight K]
         [--train-every K]
+    nice -n 10 .venv/bin/python benchmarks/deep.py values --bundle MT.wvf
+    nice -n 10 .venv/bin/python benchmarks/deep.py fit [--updates N] [--states N] [--hidden 1024x1024] [--observation ...]
 
 ``office``: the deep learner on one-hot office observations against exact
 value iteration (the largest error over every state, violated set, goal and
@@ -38,7 +40,13 @@ the env's searched values (:func:`smc.skills.reference.value_errors`: error
 by distance to the goal, how often the greedy action is optimal, per goal
 and for the composed skills of Table 9.2's tasks), and the four tasks
 zero-shot against the oracle on ``--episodes`` episodes: a fixed small
-budget to compare learner settings by.
+budget to compare learner settings by. With ``--bundle`` it measures that
+bundle instead of training one.
+
+``fit``: the same measurement for the network alone, regressed for
+``--updates`` onto the searched values of ``--states`` random-walk states
+(no bootstrapping, no exploration): the ceiling any RL targets could reach
+with that network and that many updates.
 
 Every timing is wall-clock on whatever machine runs it, with peak memory;
 the project's machine has two cores shared with other engineers, so the
@@ -67,7 +75,8 @@ from smc.skills.bundle import load_bundle  # noqa: E402
 from smc.skills.compose import compose  # noqa: E402
 from smc.skills.deep import DeepGoalLearner, DQNConfig  # noqa: E402
 from smc.skills.exact import exact_values  # noqa: E402
-from smc.skills.reference import ReferencePrimitives, value_errors  # noqa: E402
+from smc.skills.networks import encode_observations  # noqa: E402
+from smc.skills.reference import ReferencePrimitives, reference_q_max, value_errors  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 MT_TASKS = ("any", "blue-purple-other", "blue-or-square", "blue-then-square")
@@ -209,6 +218,57 @@ def values(steps: int, episodes: int, observation: str, view: str, hindsight: in
     print(f"moving targets values: {observation} {view}, hindsight {config.hindsight_steps}, an update every "
           f"{config.train_every} steps, {steps} steps in "
           f"{wall:.0f} s ({steps / wall:.0f} steps/s, peak {peak_mb():.0f} MB), {primitives.spec.describe()}")
+    report_values(primitives, env, episodes)
+
+
+def fit(updates: int, states: int, episodes: int, observation: str, view: str, hidden: tuple[int, ...] | None) -> None:
+    """The ceiling of the network alone: regress Q_MAX onto the searched values, no bootstrapping.
+
+    States come from random walks of up to 20 steps from seeded resets,
+    each with a violated set drawn as the learner draws them (every bit
+    with one probability drawn per sample, plus the constraints true where
+    the agent stands); the loss is the squared error over every reachable
+    goal and action. If this cannot fit, no choice of RL targets will.
+    """
+    import torch
+
+    env = make_env("moving-targets", observation=observation, view=view)
+    board = env.unwrapped
+    learner = DeepGoalLearner(env, board.suggested_constraints, DQNConfig(hidden=hidden), seed=0)
+    rng = np.random.default_rng(1)
+    observations, violated, targets = [], [], []
+    started = time.perf_counter()
+    for _ in range(states):
+        observation_now, _ = board.reset(seed=int(rng.integers(2**31)))
+        labels: frozenset[str] = frozenset()
+        for _ in range(int(rng.integers(21))):
+            observation_now, _, _, _, info = board.step(int(rng.integers(4)))
+            labels = info["labels"]
+        c = int(learner._sample_violated(1, np.array([learner.space.bits(labels)]))[0])
+        observations.append(observation_now)
+        violated.append(c)
+        targets.append(reference_q_max(env, learner.goals, learner.constraints, c, learner.config.gamma))
+    searched = time.perf_counter() - started
+    inputs, bits = np.asarray(observations), np.asarray(violated)
+    values = torch.as_tensor(np.asarray(targets, dtype=np.float32))
+    network, batch = learner.online.q_max, learner.config.batch_size
+    started = time.perf_counter()
+    for _ in range(updates):
+        index = rng.integers(states, size=batch)
+        out = network(encode_observations(learner.spec, inputs[index], torch, learner.device), learner._bit_table[bits[index]])
+        live = torch.as_tensor(learner._reachable[bits[index]])[:, :, None].float()
+        loss = (((out - values[index]) ** 2) * live).sum() / (live.sum() * learner.n_actions)
+        learner.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        learner.optimizer.step()
+    wall = time.perf_counter() - started
+    print(f"moving targets fit: {observation} {view}, {states} searched states ({searched:.0f} s), {updates} updates "
+          f"of {batch} in {wall:.0f} s, final loss {float(loss.detach()):.4f}, {learner.spec.describe()}")
+    report_values(learner.primitives(), env, episodes)
+
+
+def report_values(primitives, env, episodes: int) -> None:
+    """Learned Q_MAX against the searched values, then Table 9.2's tasks against the oracle."""
     machines = {task: skill_machine_for_env(ROOT / "tasks" / "moving-targets" / f"{task}.ltl", env,
                                             bundle_constraints=primitives.constraints, repeat=True)[0]
                 for task in MT_TASKS}
@@ -261,9 +321,9 @@ def doorkey(steps: int, episodes: int, bundle: str | None, save: str | None) -> 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("what", choices=["office", "moving-targets", "doorkey", "values"])
+    parser.add_argument("what", choices=["office", "moving-targets", "doorkey", "values", "fit"])
     parser.add_argument("--bundle", help="moving-targets: the network bundle (default: the shipped one); "
-                        "doorkey: a bundle to run instead of training one")
+                        "doorkey: a bundle to run instead of training one; values: a bundle to measure instead of training")
     parser.add_argument("--save-bundle", help="doorkey: write the bundle it trains here")
     parser.add_argument("--steps", type=int, default=None, help="office/doorkey: learning steps")
     parser.add_argument("--dqn-steps", type=int, default=None, help="moving-targets: steps of the per-task DQN (0: skip)")
@@ -272,6 +332,9 @@ def main() -> None:
     parser.add_argument("--view", choices=["wrap", "pad"], default="wrap", help="values: the egocentric view")
     parser.add_argument("--hindsight", type=int, default=None, help="values: hindsight horizon (0: off)")
     parser.add_argument("--train-every", type=int, default=None, help="values: env steps between updates")
+    parser.add_argument("--updates", type=int, default=5_000, help="fit: regression updates")
+    parser.add_argument("--states", type=int, default=20_000, help="fit: searched states to regress on")
+    parser.add_argument("--hidden", default=None, help="fit: MLP widths, e.g. 1024x1024 (default: the network choice's)")
     parser.add_argument("--reference", action="store_true",
                         help="moving-targets: run the skill machines on the env's searched values, not a bundle's")
     args = parser.parse_args()
@@ -287,8 +350,14 @@ def main() -> None:
             bundle = args.bundle or str(default_bundle("moving-targets"))
             steps = args.dqn_steps if args.dqn_steps is not None else load_bundle(bundle).steps
             moving_targets(bundle, steps, args.episodes, reference=False)
+    elif args.what == "values" and args.bundle:
+        env = make_env("moving-targets", observation=args.observation, view=args.view)
+        report_values(load_bundle(args.bundle, env), env, args.episodes)
     elif args.what == "values":
         values(args.steps or 20_000, args.episodes, args.observation, args.view, args.hindsight, args.train_every)
+    elif args.what == "fit":
+        hidden = tuple(int(width) for width in args.hidden.split("x")) if args.hidden else None
+        fit(args.updates, args.states, args.episodes, args.observation, args.view, hidden)
     else:
         doorkey(args.steps or 20_000, args.episodes, args.bundle, args.save_bundle)
 
