@@ -8,8 +8,8 @@ run on them) wherever the tables fit (:func:`~smc.skills.exact.check_goal_kind`)
 office-long, whose 2700 states would need 583 MiB per table, ships label
 goals. Moving Targets, which has no model, gets a network bundle learned by
 deep q-learning with the defaults (:data:`NETWORK_BUNDLES`; the
-``smc[deep]`` extra, about half an hour on two quiet cores); ``--check``
-compares its provenance (settings, budget, seed, architecture) with what
+``smc[deep]`` extra; 19 minutes of CPU, 36 of wall time on the shared
+two cores); ``--check`` compares its provenance (settings, budget, seed, architecture) with what
 would be made now instead of retraining. MiniGrid's DoorKey ships nothing.
 Run from a source checkout::
 

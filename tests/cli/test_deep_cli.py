@@ -155,3 +155,14 @@ def test_saving_q_over_a_network_bundle_is_one_line_and_writes_nothing(tiny_bund
                  "--save-q", str(out))
     assert "Q_T is a network" in _one_line_error(result)
     assert not out.exists()
+
+
+def test_moving_targets_runs_on_its_shipped_network_bundle() -> None:
+    pytest.importorskip("torch")
+    from smc.skills import default_bundle
+
+    result = smc("run", "--env", "moving-targets", ANY, "--repeat", "--episodes", "1", "--json")
+    assert result.exit_code == 0, result.output
+    report = json.loads(result.stdout)
+    assert report["bundle"] == str(default_bundle("moving-targets"))
+    assert report["summary"]["yardstick"] == "shortest-path oracle" and report["summary"]["failure_rate"] == 0.0
