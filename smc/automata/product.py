@@ -46,45 +46,61 @@ def product(left: SymbolicMachine, right: SymbolicMachine, conjunction: bool, ma
         LimitError: more than ``max_states`` states, or too many edges, were met.
     """
     false = left.alphabet.false
+    width = right.states
+    absorbed = -1  # every pair holding an absorbing state; pair (a, b) is a * width + b
     absorbing = [left.is_sink(s) if conjunction else left.is_accepting_sink(s) for s in range(left.states)]
     absorbing_right = [right.is_sink(s) if conjunction else right.is_accepting_sink(s) for s in range(right.states)]
-    left_moves = [[(target, guard) for (target, _), guard in moves.items()] for moves in left.moves]
-    right_moves = [[(target, guard) for (target, _), guard in moves.items()] for moves in right.moves]
-    absorbed = (-1, -1)  # every pair holding an absorbing state
-    start = (left.initial, right.initial)
+    left_moves = [[(t * width, g, absorbing[t]) for (t, _), g in moves.items()] for moves in left.moves]
+    right_moves = [[(t, g, absorbing_right[t]) for (t, _), g in moves.items()] for moves in right.moves]
+    start = left.initial * width + right.initial
     if absorbing[left.initial] or absorbing_right[right.initial]:
         start = absorbed
-    number: dict[tuple[int, int], int] = {start: 0}
+    number: dict[int, int] = {start: 0}
     found = [start]
     moves: list[dict[Move, Function]] = []
     edges = 0
-    for a, b in found:  # grows while iterating: a breadth-first search
+    for pair in found:  # grows while iterating: a breadth-first search
         successors: dict[Move, Function] = {}
-        if (a, b) == absorbed:
-            successors[(number[absorbed], 0.0)] = left.alphabet.true
+        into_absorbed = false
+        if pair == absorbed:
+            into_absorbed = left.alphabet.true
         else:
-            for ta, ga in left_moves[a]:
-                for tb, gb in right_moves[b]:
+            a, b = divmod(pair, width)
+            for base, ga, stops in left_moves[a]:
+                if stops:  # every pair with this target is absorbed, on ga whatever b reads
+                    into_absorbed = into_absorbed | ga
+                    continue
+                for tb, gb, stops_right in right_moves[b]:
                     guard = ga & gb
                     if guard == false:
                         continue
-                    pair = absorbed if absorbing[ta] or absorbing_right[tb] else (ta, tb)
-                    target = number.get(pair)
+                    if stops_right:
+                        into_absorbed = into_absorbed | guard
+                        continue
+                    # Distinct (ta, tb) pairs are distinct targets, met once each here.
+                    target = number.get(base + tb)
                     if target is None:
-                        target = number[pair] = len(found)
-                        found.append(pair)
+                        target = number[base + tb] = len(found)
+                        found.append(base + tb)
                         check_size(len(found), edges, max_states)
-                    key = (target, 0.0)
-                    previous = successors.get(key)
-                    successors[key] = guard if previous is None else previous | guard
+                    successors[(target, 0.0)] = guard
+        if into_absorbed != false:
+            target = number.get(absorbed)
+            if target is None:
+                target = number[absorbed] = len(found)
+                found.append(absorbed)
+                check_size(len(found), edges, max_states)
+            successors[(target, 0.0)] = into_absorbed
         edges += len(successors)
         check_size(len(found), edges, max_states)
         moves.append(successors)
     accepting = []
-    for a, b in found:
-        if (a, b) == absorbed:
+    for pair in found:
+        if pair == absorbed:
             accepting.append(not conjunction)
-        elif conjunction:
+            continue
+        a, b = divmod(pair, width)
+        if conjunction:
             accepting.append(left.accepting[a] and right.accepting[b])
         else:
             accepting.append(left.accepting[a] or right.accepting[b])
