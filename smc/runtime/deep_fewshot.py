@@ -96,8 +96,10 @@ class DeepFewShotConfig:
     """Adam's step size."""
     scale_learning_rate: float = 0.05
     """Adam's step size for the scale of each machine state's skill values (one number each: it moves fast)."""
-    correction_penalty: float = 1.0
-    """Weight of the squared correction to the skill's ranking of actions in the loss (0: none; see the module docstring)."""
+    correction_penalty: float = 10.0
+    """Weight of the squared correction to the skill's ranking of actions in the loss (0: none; see the module
+    docstring). Measured on Moving Targets over 5,000 steps: 1 kept task 1's head start but lost 60% of task 2's
+    for a while; 10 kept both."""
     batch_size: int = 64
     """Transitions per update."""
     buffer_capacity: int = 50_000
