@@ -27,6 +27,7 @@ from typing import IO, TYPE_CHECKING, Any
 import click
 from rich.console import Console
 
+from smc.cli.interrupts import interrupt_requested
 from smc.documents import SUFFIXES, syntax_of
 from smc.errors import InputError, OutputError, SmcError
 from smc.fileio import atomic_writer, check_output_file, read_stream, same_file, write_all
@@ -195,7 +196,7 @@ def interruptible() -> Iterator[list[bool]]:
     ``smc train`` writes a partial bundle and ``smc run`` reports the
     episodes that finished; both then exit 130.
     """
-    flag = [False]
+    flag = [interrupt_requested()]  # a Ctrl-C whose exception something swallowed still counts
 
     def handler(signum: int, frame: object) -> None:
         flag[0] = True

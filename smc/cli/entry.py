@@ -7,6 +7,9 @@ once with status 130; while the command runs, it raises
 :class:`KeyboardInterrupt` as usual, so a command can keep what it has done
 (``smc train`` writes a partial bundle, ``smc run`` reports the episodes
 it finished) before exiting 130.
+
+A Ctrl-C whose exception something swallowed is still honoured (see
+:mod:`smc.cli.interrupts`).
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ import signal
 import sys
 from types import FrameType
 
+from smc.cli.interrupts import forget_interrupt, interrupt, interrupt_requested
 from smc.errors import INTERRUPTED
 
 __all__ = ["main"]
@@ -37,11 +41,12 @@ def _silence_stdout() -> None:
 def main(argv: list[str] | None = None) -> None:
     """Run ``smc`` with ``argv`` (default: the process's arguments) and exit with its status."""
     signal.signal(signal.SIGINT, _quit)
+    forget_interrupt()
     status = 0
     try:
         from smc.cli.main import cli
 
-        signal.signal(signal.SIGINT, signal.default_int_handler)
+        signal.signal(signal.SIGINT, interrupt)
         try:
             cli.main(args=argv, prog_name="smc")
         except SystemExit as done:
@@ -49,6 +54,9 @@ def main(argv: list[str] | None = None) -> None:
     except KeyboardInterrupt:
         _quit(signal.SIGINT, None)
     signal.signal(signal.SIGINT, _quit)
+    if interrupt_requested() and status == 0:  # the interrupt was swallowed and the command ran on to the end
+        os.write(2, b"smc: interrupted\n")
+        status = INTERRUPTED
     try:
         sys.stdout.flush()
     except OSError as error:  # stdout closed (`| head -1`) or full (`> /dev/full`) at the last flush

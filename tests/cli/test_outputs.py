@@ -19,6 +19,7 @@ import subprocess
 import sys
 import threading
 import time
+import weakref
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -229,6 +230,53 @@ def test_ctrl_c_at_any_moment_exits_130_quietly(delay: float, tmp_path: Path) ->
     out, err = process.communicate(timeout=120)
     assert process.returncode in (130, -signal.SIGINT), err  # -2: before Python had started
     assert b"Traceback" not in err and len(err.decode().strip().splitlines()) <= 16, err
+
+
+def _swallowed_ctrl_c() -> None:
+    """Ctrl-C arriving while the garbage collector runs a weak-reference callback: Python only prints it."""
+    from smc.cli.interrupts import interrupt
+
+    class Node:
+        pass
+
+    node = Node()
+    keep = weakref.ref(node, lambda _: interrupt(signal.SIGINT, None))  # noqa: F841 (the callback needs it alive)
+    ignored: list[type[BaseException] | None] = []
+    hook, sys.unraisablehook = sys.unraisablehook, lambda report: ignored.append(report.exc_type)
+    try:
+        del node  # Python reports the KeyboardInterrupt as "ignored", and the program goes on
+    finally:
+        sys.unraisablehook = hook
+    assert ignored == [KeyboardInterrupt]
+
+
+def test_a_swallowed_ctrl_c_still_stops_long_work(monkeypatch: pytest.MonkeyPatch) -> None:
+    from smc.cli import interrupts
+    from smc.cli.common import interruptible
+
+    monkeypatch.setattr(interrupts, "_CTRL_C", [False])
+    with interruptible() as interrupted:
+        assert not interrupted[0]
+    _swallowed_ctrl_c()
+    with interruptible() as interrupted:
+        assert interrupted[0]
+
+
+def test_a_command_that_ran_on_after_a_swallowed_ctrl_c_exits_130(monkeypatch: pytest.MonkeyPatch,
+                                                                  capfd: pytest.CaptureFixture[str]) -> None:
+    from smc.cli import entry, interrupts
+    from smc.cli.main import cli
+
+    monkeypatch.setattr(interrupts, "_CTRL_C", [False])
+    monkeypatch.setattr(cli, "main", lambda **_: _swallowed_ctrl_c())  # finishes as if nothing happened
+    previous = signal.getsignal(signal.SIGINT)
+    try:
+        with pytest.raises(SystemExit) as done:
+            entry.main(["envs"])
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert done.value.code == 130
+    assert capfd.readouterr().err.strip() == "smc: interrupted"
 
 
 def test_ctrl_c_keeps_what_a_trillion_episodes_measured(tmp_path: Path) -> None:
