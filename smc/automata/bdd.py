@@ -153,6 +153,7 @@ class Alphabet:
         self._label_memo: dict[Function, BoolExpr] = {}
         self._implied_memo: dict[Function, tuple[tuple[tuple[str, bool], ...], Function]] = {}
         self._isop_memo: dict[tuple[Function, Function], tuple[list[Cube], Function]] = {}
+        self._codes: dict[str, list[Function]] = {}
 
     @functools.cached_property
     def _literals(self) -> dict[tuple[str, bool], BoolExpr]:
@@ -172,6 +173,20 @@ class Alphabet:
         """Each literal's complement."""
         literals = self._literals
         return {literals[v, positive]: literals[v, not positive] for v in self.variables for positive in (True, False)}
+
+    def code_variables(self, prefix: str, count: int) -> tuple[Function, ...]:
+        """``count`` variables ``{prefix}0``, ``{prefix}1``, ... for binary codes, declared on first use.
+
+        Declared after the propositions, so below them, as every variable
+        but the propositions must be; the same names serve every caller
+        that asks for them (products use them one at a time).
+        """
+        codes = self._codes.setdefault(prefix, [])
+        while len(codes) < count:
+            name = f"{prefix}{len(codes)}"
+            self.manager.declare(name)
+            codes.append(self.manager.var(name))
+        return tuple(codes[:count])
 
     @property
     def true(self) -> Function:

@@ -1,32 +1,50 @@
 """Products of two minimal automata, built from their edges.
 
 A conjunction or disjunction of two automata (:mod:`smc.automata.translate`
-folds conjunctions this way) can be explored by progression, with each
-automaton's states embedded as obligations: every product state is then a
-BDD whose top part, over the propositions, is read node by node to find the
-successors and their letters. Where most pairs of the two automata's edges
-meet (operands over different propositions always do), pairing the edges
-directly is several times cheaper: one BDD conjunction per pair of edges
-instead of a dozen Python-level steps per BDD node, and the same states,
-since both identify a product state by its pair of operand states, with
-every pair holding an absorbing sink (the rejecting one for ``&``, the
-accepting one for ``|``) made one state.
+folds conjunctions this way) is explored pair by pair: a product state is a
+pair of operand states, with every pair holding an absorbing sink (the
+rejecting one for ``&``, the accepting one for ``|``) made one state, and
+its edge into ``(ta, tb)`` is taken on the letters of both operands' edges,
+``ga & gb``. Only finding which pairs of edges meet differs:
+
+- Where most pairs meet (operands over different propositions always do),
+  every pair is tried: one BDD conjunction each.
+- Elsewhere (operands over mostly the same propositions, where a state's
+  hundreds of edges meet a handful of the other's) trying every pair, or
+  reading the product's BDD node by node with the letters of each node as
+  progression does, costs several microseconds per edge in Python. Instead
+  each operand state's transitions become one BDD, its edges' letters
+  each joined to the binary code of their target in extra variables below
+  the propositions; one conjunction of two such BDDs, done inside CUDD,
+  leaves below the proposition levels exactly the pairs of targets whose
+  letters meet, each as the cube of their two codes. Those nodes are
+  collected without computing any letters on the way, and each edge's
+  letters are then ``ga & gb``.
+
+Both give the states progression over the embedded automata gives, in the
+same order of discovery rules (breadth first), and the same minimal
+automaton once minimised (``tests/automata/test_product.py``).
 """
 
 from __future__ import annotations
 
-from smc.automata.bdd import Function
+from collections.abc import Callable
+
+from smc.automata.bdd import Function, cofactors
 from smc.automata.minimize import Move, SymbolicMachine
 from smc.automata.progression import check_size
 
 __all__ = ["dense", "product"]
 
-#: Edge pairs that must meet, per pair tried, for :func:`dense` to choose pairing.
+#: Edge pairs that must meet, per pair tried, for :func:`dense` to choose trying every pair.
 DENSITY = 0.125
+
+#: The edges met from a pair of states: ``(ta * width + tb, ga & gb)``, none into an absorbing state.
+_Meeting = Callable[[int, int], list[tuple[int, Function]]]
 
 
 def dense(left: SymbolicMachine, right: SymbolicMachine) -> bool:
-    """Whether pairing edges pays: enough edges of the two initial states meet (see :data:`DENSITY`)."""
+    """Whether trying every pair of edges pays: enough edges of the two initial states meet (see :data:`DENSITY`)."""
     false = left.alphabet.false
     ours, theirs = left.moves[left.initial].values(), right.moves[right.initial].values()
     pairs = len(ours) * len(theirs)
@@ -36,22 +54,31 @@ def dense(left: SymbolicMachine, right: SymbolicMachine) -> bool:
     return meeting >= DENSITY * pairs
 
 
-def product(left: SymbolicMachine, right: SymbolicMachine, conjunction: bool, max_states: int) -> SymbolicMachine:
+def product(
+    left: SymbolicMachine, right: SymbolicMachine, conjunction: bool, max_states: int, *, paired: bool | None = None
+) -> SymbolicMachine:
     """The reachable product of ``left`` and ``right`` accepting where both (``conjunction``) or either accepts.
 
     The machines share one alphabet, accept no empty trace (their initial
-    states are not accepting) and have output 0 on every edge.
+    states are not accepting) and have output 0 on every edge. ``paired``
+    says whether to try every pair of edges or join coded transitions (see
+    the module docstring); by default :func:`dense` decides.
 
     Raises:
         LimitError: more than ``max_states`` states, or too many edges, were met.
     """
-    false = left.alphabet.false
+    alphabet = left.alphabet
+    false = alphabet.false
     width = right.states
     absorbed = -1  # every pair holding an absorbing state; pair (a, b) is a * width + b
     absorbing = [left.is_sink(s) if conjunction else left.is_accepting_sink(s) for s in range(left.states)]
     absorbing_right = [right.is_sink(s) if conjunction else right.is_accepting_sink(s) for s in range(right.states)]
-    left_moves = [[(t * width, g, absorbing[t]) for (t, _), g in moves.items()] for moves in left.moves]
-    right_moves = [[(t, g, absorbing_right[t]) for (t, _), g in moves.items()] for moves in right.moves]
+    # A pair is absorbed when either side's target is: on the union of the two sides' letters into one.
+    stops = [_into(moves, absorbing, false) for moves in left.moves]
+    stops_right = [_into(moves, absorbing_right, false) for moves in right.moves]
+    if paired is None:
+        paired = dense(left, right)
+    meeting = (_paired if paired else _joined)(left, right, absorbing, absorbing_right)
     start = left.initial * width + right.initial
     if absorbing[left.initial] or absorbing_right[right.initial]:
         start = absorbed
@@ -61,29 +88,18 @@ def product(left: SymbolicMachine, right: SymbolicMachine, conjunction: bool, ma
     edges = 0
     for pair in found:  # grows while iterating: a breadth-first search
         successors: dict[Move, Function] = {}
-        into_absorbed = false
         if pair == absorbed:
-            into_absorbed = left.alphabet.true
+            into_absorbed, met = alphabet.true, []
         else:
             a, b = divmod(pair, width)
-            for base, ga, stops in left_moves[a]:
-                if stops:  # every pair with this target is absorbed, on ga whatever b reads
-                    into_absorbed = into_absorbed | ga
-                    continue
-                for tb, gb, stops_right in right_moves[b]:
-                    guard = ga & gb
-                    if guard == false:
-                        continue
-                    if stops_right:
-                        into_absorbed = into_absorbed | guard
-                        continue
-                    # Distinct (ta, tb) pairs are distinct targets, met once each here.
-                    target = number.get(base + tb)
-                    if target is None:
-                        target = number[base + tb] = len(found)
-                        found.append(base + tb)
-                        check_size(len(found), edges, max_states)
-                    successors[(target, 0.0)] = guard
+            into_absorbed, met = stops[a] | stops_right[b], meeting(a, b)
+        for key, guard in met:  # distinct (ta, tb) pairs are distinct targets, met once each here
+            target = number.get(key)
+            if target is None:
+                target = number[key] = len(found)
+                found.append(key)
+                check_size(len(found), edges, max_states)
+            successors[(target, 0.0)] = guard
         if into_absorbed != false:
             target = number.get(absorbed)
             if target is None:
@@ -104,4 +120,129 @@ def product(left: SymbolicMachine, right: SymbolicMachine, conjunction: bool, ma
             accepting.append(left.accepting[a] and right.accepting[b])
         else:
             accepting.append(left.accepting[a] or right.accepting[b])
-    return SymbolicMachine(left.alphabet, 0, accepting, moves)
+    return SymbolicMachine(alphabet, 0, accepting, moves)
+
+
+def _into(moves: dict[Move, Function], absorbing: list[bool], false: Function) -> Function:
+    """The letters on which a state moves into an absorbing state."""
+    letters = false
+    for (target, _), guard in moves.items():
+        if absorbing[target]:
+            letters = letters | guard
+    return letters
+
+
+def _paired(
+    left: SymbolicMachine, right: SymbolicMachine, absorbing: list[bool], absorbing_right: list[bool]
+) -> _Meeting:
+    """Edges met by trying every pair of the two states' edges into states that do not absorb."""
+    false = left.alphabet.false
+    width = right.states
+    left_moves = [[(t * width, g) for (t, _), g in moves.items() if not absorbing[t]] for moves in left.moves]
+    right_moves = [[(t, g) for (t, _), g in moves.items() if not absorbing_right[t]] for moves in right.moves]
+
+    def meeting(a: int, b: int) -> list[tuple[int, Function]]:
+        met = []
+        theirs = right_moves[b]
+        for base, ga in left_moves[a]:
+            for tb, gb in theirs:
+                guard = ga & gb
+                if guard != false:
+                    met.append((base + tb, guard))
+        return met
+
+    return meeting
+
+
+def _joined(
+    left: SymbolicMachine, right: SymbolicMachine, absorbing: list[bool], absorbing_right: list[bool]
+) -> _Meeting:
+    """Edges met by one conjunction of the two states' coded transitions (see the module docstring)."""
+    alphabet = left.alphabet
+    false = alphabet.false
+    letters = len(alphabet.variables)
+    width = right.states
+    left_bits = alphabet.code_variables("x", max(1, (left.states - 1).bit_length()))
+    right_bits = alphabet.code_variables("y", max(1, (right.states - 1).bit_length()))
+    # Each code variable's worth in the pair key ta * width + tb.
+    worth = {v.var: width << i for i, v in enumerate(left_bits)}
+    worth.update({v.var: 1 << i for i, v in enumerate(right_bits)})
+    coded = _coded(left, absorbing, left_bits)
+    coded_right = _coded(right, absorbing_right, right_bits)
+    guards = [{t: g for (t, _), g in moves.items()} for moves in left.moves]
+    guards_right = [{t: g for (t, _), g in moves.items()} for moves in right.moves]
+    key_of: dict[Function, int] = {}  # a cube of two codes -> its pair key
+
+    def meeting(a: int, b: int) -> list[tuple[int, Function]]:
+        ours, theirs = guards[a], guards_right[b]
+        met = []
+        for cube in _below(coded[a] & coded_right[b], letters, false):
+            key = key_of.get(cube)
+            if key is None:
+                key = key_of[cube] = _decoded(cube, worth, false)
+            ta, tb = divmod(key, width)
+            met.append((key, ours[ta] & theirs[tb]))
+        return met
+
+    return meeting
+
+
+def _coded(machine: SymbolicMachine, absorbing: list[bool], bits: tuple[Function, ...]) -> list[Function]:
+    """Per state, its transitions as one BDD: each edge's letters joined to its target's code (absorbing ones left out)."""
+    false = machine.alphabet.false
+    codes = []
+    for target in range(machine.states):
+        code = machine.alphabet.true
+        for i in reversed(range(len(bits))):  # deepest first: one node per step
+            code = code & (bits[i] if target >> i & 1 else ~bits[i])
+        codes.append(code)
+    result = []
+    for moves in machine.moves:
+        coded = false
+        for (target, _), guard in moves.items():
+            if not absorbing[target]:
+                coded = coded | (guard & codes[target])
+        result.append(coded)
+    return result
+
+
+def _below(root: Function, letters: int, false: Function) -> list[Function]:
+    """The nodes below the proposition levels that ``root`` reaches, ``false`` left out.
+
+    Only nodes are visited, no letters computed: this is the loop that runs
+    once per node of every product state's BDD.
+    """
+    found: list[Function] = []
+    seen: set[Function] = set()
+    stack = [root]
+    pop, push, add = stack.pop, stack.append, seen.add
+    while stack:
+        node = pop()
+        if node in seen:
+            continue
+        add(node)
+        if node.level >= letters:
+            if node != false:
+                found.append(node)
+            continue
+        low, high = node.low, node.high
+        if node.negated:
+            low, high = ~low, ~high
+        if low not in seen:
+            push(low)
+        if high not in seen:
+            push(high)
+    return found
+
+
+def _decoded(cube: Function, worth: dict[str, int], false: Function) -> int:
+    """The pair key a cube of two codes stands for (every code variable is in it)."""
+    key = 0
+    while cube.var is not None:
+        low, high = cofactors(cube)
+        if low == false:
+            key += worth[cube.var]
+            cube = high
+        else:
+            cube = low
+    return key

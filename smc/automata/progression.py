@@ -23,9 +23,10 @@ each are collected by one pass over the proposition levels (no letter is
 enumerated).
 
 An obligation can also stand for a state of an automaton built earlier
-(:meth:`Progression.embed`): its unfolding is that state's transitions. This
-is how conjunctions and disjunctions are built compositionally
-(:mod:`smc.automata.translate`).
+(:meth:`Progression.embed`): its unfolding is that state's transitions, so
+a product of two automata can be explored like a formula. The translator
+builds products from edges instead (:mod:`smc.automata.product`), which is
+tested against this.
 
 Progression meets states that differ as BDDs but agree on every trace. Two
 kinds are merged on the way, which keeps the exploration near the minimal
@@ -67,7 +68,6 @@ class Progression:
         self._body: dict[str, Formula] = {}
         self._unfolding: dict[str, Function] = {}
         self._unfolded: dict[Formula, Function] = {}
-        self._embedded: dict[Formula, Function] = {}
         self._related: dict[tuple[str, str], bool] = {}
         self._scopes: dict[str, frozenset[str] | None] = {}
         self._canonical: dict[Function, Function] = {}
@@ -102,10 +102,6 @@ class Progression:
         done = self._variable.get(body)
         if done is not None:
             return done
-        embedded = self._embedded.get(body)
-        if embedded is not None:
-            self._variable[body] = embedded
-            return embedded
         if self._implications.unsatisfiable(body):
             variable = self.manager.false
         else:
@@ -122,16 +118,16 @@ class Progression:
         """``WX body``: the trace stops here or its rest satisfies ``body``."""
         return self.end | self.holds_next(body)
 
-    def embed(self, machine: SymbolicMachine, formula: Formula | None = None) -> Function:
+    def embed(self, machine: SymbolicMachine) -> Function:
         """Obligations for the states of a (minimal) automaton; returns its initial state's.
 
         Every state that is not a sink becomes an obligation whose unfolding
         is the state's transitions, so "the rest of the trace is accepted
-        from the initial state" is a BDD like any ``holds_next``. Given the
-        ``formula`` the automaton accepts, it also stands for that formula
-        from then on: the formula unfolds to the initial state's
-        transitions, and whatever contains it sees the automaton's
-        (canonical, minimal) states instead of formulas.
+        from the initial state" is a BDD like any ``holds_next``, and a
+        product of two automata is an exploration from the conjunction (or
+        disjunction) of their initial obligations: the plain construction
+        that :mod:`smc.automata.product` builds faster from edges, and the
+        reference it is tested against.
         """
         manager = self.manager
         atoms: list[Function] = []
@@ -155,14 +151,8 @@ class Progression:
                 unfolding = unfolding | (guard & atoms[target])
             self._unfolding[known] = unfolding
         initial = variables[machine.initial]
-        if initial is None:  # the initial state never accepts, so a sink there is the rejecting one
-            result, unfolding = manager.false, manager.false
-        else:
-            result, unfolding = manager.var(initial), self._unfolding[initial]
-        if formula is not None:
-            self._embedded[formula] = result
-            self._unfolded[formula] = unfolding
-        return result
+        # The initial state never accepts, so a sink there is the rejecting one.
+        return manager.false if initial is None else manager.var(initial)
 
     # ------------------------------------------------------------ unfolding
 
@@ -403,13 +393,8 @@ def check_size(states: int, edges: int, max_states: int) -> None:
         )
 
 
-def explore(progression: Progression, initial: Function, max_states: int, *, merge: bool = True) -> SymbolicMachine:
+def explore(progression: Progression, initial: Function, max_states: int) -> SymbolicMachine:
     """The automaton reachable from ``initial`` by reading letters (state 0 is ``initial``).
-
-    ``merge=False`` skips :meth:`Progression.canonical` on the states read:
-    a product of embedded automata (``initial`` over their obligations
-    only) never meets an obligation with a formula, so there is nothing to
-    merge, and looking costs a support computation per state.
 
     Raises:
         LimitError: more than ``max_states`` states, or more than
@@ -423,7 +408,7 @@ def explore(progression: Progression, initial: Function, max_states: int, *, mer
     for state in found:  # grows while iterating: a breadth-first search
         successors: dict[Move, Function] = {}
         advanced = progression.advance(state)
-        split = _split(alphabet, progression.canonical(advanced) if merge else advanced)
+        split = _split(alphabet, progression.canonical(advanced))
         edges += len(split)
         check_size(len(found), edges, max_states)
         for successor, guard in split.items():

@@ -10,9 +10,10 @@ The construction (see also ``man smc-compile``):
    propositions first: intermediate results then stay as small as the
    operands need together, which exploring the whole conjunction at once
    does not achieve (``G F a & G F b & ...`` has two states, its
-   progression ``2**n``). A product pairs the two automata's edges where
-   most pairs meet (:mod:`smc.automata.product`) and is explored by
-   progression over the embedded automata otherwise.
+   progression ``2**n``). A product is built from the two automata's edges
+   (:mod:`smc.automata.product`): every pair tried where most meet, and
+   otherwise the pairs that meet found by one BDD conjunction per pair of
+   states, inside CUDD.
 3. Any other formula is translated by progression over BDDs
    (:mod:`smc.automata.progression`): states are BDDs over obligations,
    reading a letter substitutes their unfoldings, and the successors and
@@ -36,7 +37,7 @@ from typing import TypeVar
 from smc.automata.bdd import Alphabet, Function, releases_bdds
 from smc.automata.dfa import DFA, collector_paused
 from smc.automata.minimize import SymbolicMachine, canonical, refine, to_dfa
-from smc.automata.product import dense, product
+from smc.automata.product import product
 from smc.automata.progression import EDGES_PER_STATE, Progression, explore
 from smc.errors import UnachievableTaskError
 from smc.limits import MAX_STATES_LIMIT, check_range
@@ -79,8 +80,8 @@ class _Compiler:
                     return self._fold(conjunction, operands)
         return self._explore(self.progression.strong_next(f))
 
-    def _explore(self, initial: Function, *, merge: bool = True) -> SymbolicMachine:
-        return refine(explore(self.progression, initial, self.max_states, merge=merge))
+    def _explore(self, initial: Function) -> SymbolicMachine:
+        return refine(explore(self.progression, initial, self.max_states))
 
     def _fold(self, conjunction: bool, operands: list[Formula]) -> SymbolicMachine:
         """The conjunction (or disjunction) of the operands, built from their minimal automata.
@@ -155,10 +156,7 @@ class _Compiler:
         return stack[0]
 
     def _product(self, conjunction: bool, left: SymbolicMachine, right: SymbolicMachine) -> SymbolicMachine:
-        if dense(left, right):
-            return refine(product(left, right, conjunction, self.max_states))
-        a, b = self.progression.embed(left), self.progression.embed(right)
-        return self._explore(~self.progression.end & (a & b if conjunction else a | b), merge=False)
+        return refine(product(left, right, conjunction, self.max_states))
 
 
 def _components(operands: list[Formula]) -> list[list[Formula]]:

@@ -1,4 +1,4 @@
-"""Products paired from edges (``smc.automata.product``) against products by progression."""
+"""Products built from edges (``smc.automata.product``) against products by progression."""
 
 from __future__ import annotations
 
@@ -16,15 +16,40 @@ from .strategies import PROPS, formulas
 
 
 @settings(max_examples=150, deadline=None)
-@given(formulas(PROPS[:3], max_leaves=7), formulas(PROPS[:3], max_leaves=7), st.booleans())
-def test_paired_edges_give_the_product_progression_gives(f, g, conjunction):
+@given(
+    formulas(PROPS[:3], max_leaves=7),
+    formulas(PROPS[:3], max_leaves=7),
+    st.booleans(),
+    st.sampled_from([None, True, False]),
+)
+def test_edge_products_give_the_product_progression_gives(f, g, conjunction, paired):
     # Both constructions over the same two minimal automata, in one manager:
-    # after minimisation and numbering, the same automaton, labels included.
+    # after minimisation and numbering, the same automaton, labels included,
+    # whether every pair of edges is tried (paired), coded transitions are
+    # joined (not paired) or the density of the initial states decides.
     progression = Progression(Alphabet(PROPS[:3]))
     compiler = _Compiler(progression, DEFAULT_MAX_STATES)
     left, right = compiler.machine(nnf(simplify(f))), compiler.machine(nnf(simplify(g)))
-    paired = canonical(refine(product(left, right, conjunction, DEFAULT_MAX_STATES)))
+    built = canonical(refine(product(left, right, conjunction, DEFAULT_MAX_STATES, paired=paired)))
     a, b = progression.embed(left), progression.embed(right)
     initial = ~progression.end & (a & b if conjunction else a | b)
-    progressed = canonical(refine(explore(progression, initial, DEFAULT_MAX_STATES, merge=False)))
-    assert to_dfa(paired, None) == to_dfa(progressed, None)
+    progressed = canonical(refine(explore(progression, initial, DEFAULT_MAX_STATES)))
+    assert to_dfa(built, None) == to_dfa(progressed, None)
+
+
+@settings(max_examples=60, deadline=None)
+@given(formulas(PROPS[:3], max_leaves=9), formulas(PROPS[1:], max_leaves=9), st.booleans())
+def test_joined_products_of_larger_automata_sharing_some_propositions(f, g, conjunction):
+    # Operands over a, b, c and b, c, d: the pairs of edges that meet depend
+    # on the shared propositions only partly, and a product state's coded
+    # transitions need several code bits per side.
+    progression = Progression(Alphabet(PROPS))
+    compiler = _Compiler(progression, DEFAULT_MAX_STATES)
+    left, right = compiler.machine(nnf(simplify(f))), compiler.machine(nnf(simplify(g)))
+    joined = canonical(refine(product(left, right, conjunction, DEFAULT_MAX_STATES, paired=False)))
+    paired = canonical(refine(product(left, right, conjunction, DEFAULT_MAX_STATES, paired=True)))
+    assert to_dfa(joined, None) == to_dfa(paired, None)
+    a, b = progression.embed(left), progression.embed(right)
+    initial = ~progression.end & (a & b if conjunction else a | b)
+    progressed = canonical(refine(explore(progression, initial, DEFAULT_MAX_STATES)))
+    assert to_dfa(joined, None) == to_dfa(progressed, None)
