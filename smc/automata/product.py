@@ -89,10 +89,13 @@ def product(
     for pair in found:  # grows while iterating: a breadth-first search
         successors: dict[Move, Function] = {}
         if pair == absorbed:
-            into_absorbed, met = alphabet.true, []
+            met = [(absorbed, alphabet.true)]
         else:
             a, b = divmod(pair, width)
-            into_absorbed, met = stops[a] | stops_right[b], meeting(a, b)
+            met = meeting(a, b)
+            into_absorbed = stops[a] | stops_right[b]
+            if into_absorbed != false:
+                met.append((absorbed, into_absorbed))
         for key, guard in met:  # distinct (ta, tb) pairs are distinct targets, met once each here
             target = number.get(key)
             if target is None:
@@ -100,13 +103,6 @@ def product(
                 found.append(key)
                 check_size(len(found), edges, max_states)
             successors[(target, 0.0)] = guard
-        if into_absorbed != false:
-            target = number.get(absorbed)
-            if target is None:
-                target = number[absorbed] = len(found)
-                found.append(absorbed)
-                check_size(len(found), edges, max_states)
-            successors[(target, 0.0)] = into_absorbed
         edges += len(successors)
         check_size(len(found), edges, max_states)
         moves.append(successors)
