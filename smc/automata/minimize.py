@@ -16,7 +16,6 @@ if any, last.
 
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass
 
 from smc.automata.bdd import Alphabet, Function, releases_bdds
@@ -108,8 +107,12 @@ def _reachable(machine: SymbolicMachine) -> SymbolicMachine:
     return SymbolicMachine(machine.alphabet, renumber[machine.initial], [machine.accepting[s] for s in order], moves)
 
 
-def refine(machine: SymbolicMachine) -> SymbolicMachine:
+def refine(machine: SymbolicMachine, *, explored: bool = False) -> SymbolicMachine:
     """The minimal machine equivalent to ``machine``: unreachable states dropped, equivalent ones merged.
+
+    ``explored`` says that every state is reachable already and every
+    output 0, as in what the translator's explorations and products build,
+    which spares two passes over every edge.
 
     Two states are equivalent when they agree on acceptance and, for every
     letter, move with the same output to equivalent states. This is
@@ -122,9 +125,10 @@ def refine(machine: SymbolicMachine) -> SymbolicMachine:
     in its block (progression usually builds states that are already
     distinct, as in ``F p1 & ... & F pn``).
     """
-    machine = _reachable(machine)
+    if not explored:
+        machine = _reachable(machine)
     states = machine.states
-    block_of, members = _initial_partition(machine)
+    block_of, members = _initial_partition(machine, outputs=not explored)
     if len(members) == states:
         return machine
     predecessors: list[list[tuple[int, Function]]] = [[] for _ in range(states)]
@@ -191,15 +195,15 @@ def refine(machine: SymbolicMachine) -> SymbolicMachine:
     return _quotient(machine, block_of, len(members))
 
 
-def _initial_partition(machine: SymbolicMachine) -> tuple[list[int], list[set[int]]]:
-    """States grouped by acceptance and, if the machine has several outputs, by the letters giving each."""
-    outputs = {output for moves in machine.moves for _, output in moves}
+def _initial_partition(machine: SymbolicMachine, *, outputs: bool) -> tuple[list[int], list[set[int]]]:
+    """States grouped by acceptance and, if the machine may have (``outputs``) and has several outputs, by the letters giving each."""
+    several = outputs and len({output for moves in machine.moves for _, output in moves}) > 1
     number: dict[object, int] = {}
     block_of: list[int] = []
     members: list[set[int]] = []
     for state, moves in enumerate(machine.moves):
         key: object = machine.accepting[state]
-        if len(outputs) > 1:
+        if several:
             by_output: dict[float, Function] = {}
             for (_, output), guard in moves.items():
                 previous = by_output.get(output)
@@ -217,24 +221,28 @@ def _initial_partition(machine: SymbolicMachine) -> tuple[list[int], list[set[in
 def canonical(machine: SymbolicMachine) -> SymbolicMachine:
     """``machine`` renumbered canonically (see the module docstring); all states must be reachable."""
     alphabet = machine.alphabet
-    sinks = [s for s in range(machine.states) if machine.is_sink(s)]
+    states = machine.states
+    sinks = [s for s in range(states) if machine.is_sink(s)]
     sink = sinks[0] if len(sinks) == 1 and sinks[0] != machine.initial else None
-    number = {machine.initial: 0}
+    number = [-1] * states
+    number[machine.initial] = 0
     order = [machine.initial]
-    queue = deque(order)
-    while queue:
-        state = queue.popleft()
+    if sink is not None:
+        number[sink] = states - 1  # numbered last, and never among the targets to order
+    for state in order:  # grows while iterating: a breadth-first search
+        if len(order) == states - (sink is not None):
+            break  # every state is numbered (often early: an initial state reaching all of them)
         fresh: dict[int, Function] = {}  # only targets still to be numbered need ordering
         for (target, _), guard in machine.moves[state].items():
-            if target not in number and target != sink:
+            if number[target] < 0:
                 fresh[target] = fresh[target] | guard if target in fresh else guard
         for target in sorted(fresh, key=lambda t: alphabet.greatest_letter(fresh[t]), reverse=True):
             number[target] = len(order)
             order.append(target)
-            queue.append(target)
     if sink is not None:
-        number[sink] = len(order)
         order.append(sink)
+    if order == list(range(states)):
+        return machine
     moves = [{(number[t], o): g for (t, o), g in machine.moves[s].items()} for s in order]
     return SymbolicMachine(alphabet, 0, [machine.accepting[s] for s in order], moves)
 

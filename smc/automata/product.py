@@ -209,14 +209,15 @@ def _below(root: Function, letters: int, false: Function) -> list[Function]:
     once per node of every product state's BDD.
     """
     found: list[Function] = []
-    seen: set[Function] = set()
+    seen: set[int] = set()  # nodes by int(): a node hashes through int() anyway; converted once per visit
     stack = [root]
     pop, push, add = stack.pop, stack.append, seen.add
     while stack:
         node = pop()
-        if node in seen:
+        key = int(node)
+        if key in seen:
             continue
-        add(node)
+        add(key)
         if node.level >= letters:
             if node != false:
                 found.append(node)
@@ -224,10 +225,8 @@ def _below(root: Function, letters: int, false: Function) -> list[Function]:
         low, high = node.low, node.high
         if node.negated:
             low, high = ~low, ~high
-        if low not in seen:
-            push(low)
-        if high not in seen:
-            push(high)
+        push(low)
+        push(high)
     return found
 
 

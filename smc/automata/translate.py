@@ -81,7 +81,7 @@ class _Compiler:
         return self._explore(self.progression.strong_next(f))
 
     def _explore(self, initial: Function) -> SymbolicMachine:
-        return refine(explore(self.progression, initial, self.max_states))
+        return refine(explore(self.progression, initial, self.max_states), explored=True)
 
     def _fold(self, conjunction: bool, operands: list[Formula]) -> SymbolicMachine:
         """The conjunction (or disjunction) of the operands, built from their minimal automata.
@@ -156,7 +156,7 @@ class _Compiler:
         return stack[0]
 
     def _product(self, conjunction: bool, left: SymbolicMachine, right: SymbolicMachine) -> SymbolicMachine:
-        return refine(product(left, right, conjunction, self.max_states))
+        return refine(product(left, right, conjunction, self.max_states), explored=True)
 
 
 def _components(operands: list[Formula]) -> list[list[Formula]]:

@@ -46,9 +46,12 @@ def test_joined_products_of_larger_automata_sharing_some_propositions(f, g, conj
     progression = Progression(Alphabet(PROPS))
     compiler = _Compiler(progression, DEFAULT_MAX_STATES)
     left, right = compiler.machine(nnf(simplify(f))), compiler.machine(nnf(simplify(g)))
-    joined = canonical(refine(product(left, right, conjunction, DEFAULT_MAX_STATES, paired=False)))
+    built = product(left, right, conjunction, DEFAULT_MAX_STATES, paired=False)
+    joined = canonical(refine(built, explored=True))
     paired = canonical(refine(product(left, right, conjunction, DEFAULT_MAX_STATES, paired=True)))
     assert to_dfa(joined, None) == to_dfa(paired, None)
+    # A product reaches every state it has, as refine(explored=True) takes on trust.
+    assert canonical(refine(built)) == joined
     a, b = progression.embed(left), progression.embed(right)
     initial = ~progression.end & (a & b if conjunction else a | b)
     progressed = canonical(refine(explore(progression, initial, DEFAULT_MAX_STATES)))
