@@ -87,9 +87,12 @@ class Progression:
         Distributes over ``&`` and ``|`` and folds constants, so that an
         obligation on a conjunction is the conjunction of obligations: the
         initial state ``X (F a & F b)`` *is* the state "``a`` and ``b`` pending".
+        A propositional body is one obligation however many propositions it
+        has: the next letter decides it at once, so there is nothing pending
+        to share (``X p1 & ... & X pn`` is one obligation, not ``n``).
         """
         op = body.op
-        if op in ("&", "|"):
+        if op in ("&", "|") and body.temporal:
             parts = [self.holds_next(a) for a in body.args]
             result = parts[0]
             for part in parts[1:]:
@@ -200,7 +203,9 @@ class Progression:
         # Merging here, not only in the states read, keeps unfoldings small:
         # p1 U (p2 U (... pn)) unfolds to a decision list, not to the 2**n
         # disjunctions of obligations its BDD would otherwise distinguish.
-        result = self.canonical(result)
+        # A propositional formula unfolds to letters alone: nothing to merge.
+        if f.temporal:
+            result = self.canonical(result)
         self._unfolded[f] = result
         return result
 

@@ -73,11 +73,11 @@ class _Compiler:
                 multiplying = []
             together = [a for a in flat if a not in multiplying]
             operands = [a for a, yes in zip(f.args, is_flat, strict=True) if not yes] + multiplying
-            if operands:
-                if together:  # explored together: their product is already as small as it gets
-                    operands.append((fm.And if conjunction else fm.Or)(*together))
-                if len(operands) > 1:
-                    return self._fold(conjunction, operands)
+            if not operands:  # explored together: their product is already as small as it gets
+                return self._explore(self.progression.strong_next(_gathered(conjunction, together)))
+            if together:
+                operands.append(_gathered(conjunction, together))
+            return self._fold(conjunction, operands)
         return self._explore(self.progression.strong_next(f))
 
     def _explore(self, initial: Function) -> SymbolicMachine:
@@ -210,6 +210,42 @@ def _flat(f: Formula) -> bool:
     if f.op in ("X", "WX"):
         return _flat(f.args[0])
     return f.op not in ("&", "|") and all(is_propositional(a) for a in f.args)
+
+
+#: Per junction (``&``: True), the unary operators that distribute over it.
+_DISTRIBUTING = {True: ("G", "X", "WX"), False: ("F", "X", "WX")}
+
+
+def _gathered(conjunction: bool, operands: Sequence[Formula]) -> Formula:
+    """The junction of ``operands``, those under one operator that distributes over it gathered under one.
+
+    ``G a & G b = G (a & b)``, ``X a & X b = X (a & b)`` and ``WX a & WX b =
+    WX (a & b)`` hold on finite traces as on infinite ones, as do ``F a | F
+    b = F (a | b)`` and ``X``, ``WX`` over ``|``; the bodies are gathered
+    the same way (``X X a & X X b = X X (a & b)``). Explored together, ``G
+    p1 & ... & G pn`` then needs one obligation instead of ``n``, with the
+    same states. Only for operands explored together: gathering operands
+    that are folded one by one would turn cheap products into one large
+    exploration.
+    """
+    op, junction = ("&", fm.And) if conjunction else ("|", fm.Or)
+    bodies: dict[str, list[Formula]] = {}
+    order: list[Formula | str] = []
+    for f in operands:
+        if f.op in _DISTRIBUTING[conjunction]:
+            if f.op not in bodies:
+                bodies[f.op] = []
+                order.append(f.op)
+            body = f.args[0]
+            bodies[f.op].extend(body.args if body.op == op else (body,))
+        else:
+            order.append(f)
+    if len(order) == len(operands):  # no operator twice: nothing to gather
+        return junction(*operands)
+    return junction(*(
+        item if isinstance(item, Formula) else Formula(item, (_gathered(conjunction, bodies[item]),))
+        for item in order
+    ))
 
 
 def _decides(machine: SymbolicMachine, conjunction: bool) -> bool:

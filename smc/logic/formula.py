@@ -72,6 +72,8 @@ class _NodeRef(weakref.ref):
     key: tuple
 
 
+_TEMPORAL = frozenset(UNARY_TEMPORAL + BINARY_TEMPORAL)
+
 # Every live node by (op, args, name): the hash-consing table. A node's
 # entry goes when the node does (nodes of formulas no longer used are freed).
 _NODES: dict[tuple, _NodeRef] = {}
@@ -93,19 +95,23 @@ class Formula:
         depth: nesting depth (a proposition has depth 1); kept so that
             recursive algorithms can refuse absurdly deep input up front.
         size: number of nodes counted as a tree.
+        temporal: whether a temporal operator occurs in it (kept like
+            ``depth``: the translator asks of every operand, and a walk per
+            question cost more than the node).
     """
 
     # No __hash__ or __eq__ of our own: nodes are unique, so identity is
     # equality, and object's C-level identity hash keeps the look-up of a
     # node's key (its operands among it) cheap, where a Python __hash__ per
     # operand cost microseconds per node built.
-    __slots__ = ("op", "args", "name", "depth", "size", "__weakref__")
+    __slots__ = ("op", "args", "name", "depth", "size", "temporal", "__weakref__")
 
     op: str
     args: tuple[Formula, ...]
     name: str | None
     depth: int
     size: int
+    temporal: bool
 
     def __new__(cls, op: str, args: tuple[Formula, ...] = (), name: str | None = None) -> Formula:
         key = (op, args, name)
@@ -120,16 +126,21 @@ class Formula:
         _set_name(node, name)
         if not args:
             depth = size = 0
+            temporal = False
         elif len(args) == 1:
-            depth, size = args[0].depth, args[0].size
+            (arg,) = args
+            depth, size, temporal = arg.depth, arg.size, arg.temporal or op in _TEMPORAL
         elif len(args) == 2:
             left, right = args
             depth = left.depth if left.depth > right.depth else right.depth
             size = left.size + right.size
-        else:
+            temporal = left.temporal or right.temporal or op in _TEMPORAL
+        else:  # only & and | have more operands
             depth, size = max([a.depth for a in args]), sum([a.size for a in args])
+            temporal = True in [a.temporal for a in args]
         _set_depth(node, 1 + depth)
         _set_size(node, 1 + size)
+        _set_temporal(node, temporal)
         ref = _NodeRef(node, _forget)
         ref.key = key
         _NODES[key] = ref
@@ -163,8 +174,8 @@ class Formula:
 
 # The slots' own setters: the only way to fill a node (its __setattr__
 # refuses), and cheaper than object.__setattr__ by a name.
-_set_op, _set_args, _set_name, _set_depth, _set_size = (
-    getattr(Formula, slot).__set__ for slot in ("op", "args", "name", "depth", "size"))
+_set_op, _set_args, _set_name, _set_depth, _set_size, _set_temporal = (
+    getattr(Formula, slot).__set__ for slot in ("op", "args", "name", "depth", "size", "temporal"))
 
 TRUE = Formula("true")
 FALSE = Formula("false")
@@ -302,7 +313,7 @@ def propositions(f: Formula) -> tuple[str, ...]:
 
 def is_propositional(f: Formula) -> bool:
     """True when ``f`` uses no temporal operator."""
-    return all(n.op not in UNARY_TEMPORAL and n.op not in BINARY_TEMPORAL for n in subformulas(f))
+    return not f.temporal
 
 
 # -- printing ------------------------------------------------------------------

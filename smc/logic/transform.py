@@ -43,7 +43,10 @@ def nnf(f: Formula) -> Formula:
             result = go(node.args[0], not negative)
         elif op in ("&", "|"):
             parts = [go(a, negative) for a in node.args]
-            result = fm.And(*parts) if (op == "&") != negative else fm.Or(*parts)
+            if not negative and all(p is a for p, a in zip(parts, node.args, strict=True)):
+                result = node  # already in negation normal form (building it again costs a look-up)
+            else:
+                result = fm.And(*parts) if (op == "&") != negative else fm.Or(*parts)
         elif op == "->":
             a, b = node.args
             result = go(fm.Or(fm.Not(a), b), negative)
@@ -55,8 +58,8 @@ def nnf(f: Formula) -> Formula:
             negative_form = differ if op == "<->" else same
             result = go(negative_form if negative else positive_form, False)
         else:
-            new_op = _DUAL[op] if negative else op
-            result = fm.Formula(new_op, tuple(go(a, negative) for a in node.args))
+            args = tuple([go(a, negative) for a in node.args])
+            result = node if not negative and args == node.args else fm.Formula(_DUAL[op] if negative else op, args)
         memo[key] = result
         return result
 
@@ -82,8 +85,9 @@ def _junction(op: str, args: tuple[Formula, ...]) -> Formula:
             if part is not unit:
                 kept.setdefault(part, None)
     items = list(kept)
-    present = set(items)
-    if any(fm.Not(x) in present for x in items):
+    # a & !a: a negation whose operand is kept too (nodes are unique, so
+    # no node needs building to ask).
+    if any(x.op == "!" and x.args[0] in kept for x in items):
         return zero
     return fm.And(*items) if op == "&" else fm.Or(*items)
 
