@@ -263,6 +263,8 @@ class Progression:
         with ``state`` on every trace, and equal states often become equal
         BDDs (``X (p U q) | X (a U (p U q))`` becomes ``X (a U (p U q))``).
         """
+        if len(self._body) < 2:  # no two obligations to relate (the support is not worth computing)
+            return state
         done = self._canonical.get(state)
         if done is not None:
             return done

@@ -191,10 +191,14 @@ def simplify(f: Formula) -> Formula:
             return done
         rebuilt = node
         if node.args:
-            children = tuple(go(a) for a in node.args)
+            children = tuple([go(a) for a in node.args])
             if node.op in ("&", "|"):
-                rebuilt = _junction(node.op, children)
-            elif children != node.args:
+                # The junction rules are all the rules for & and |, and what
+                # they give is already simplified (operands simplified, none
+                # repeated, no unit, no complementary pair).
+                result = memo[node] = _junction(node.op, children)
+                return result
+            if children != node.args:
                 rebuilt = fm.Formula(node.op, children)
         result = rebuilt
         while True:
