@@ -12,7 +12,7 @@ from smc.automata.bdd import Alphabet
 from smc.logic import formula as fm
 from smc.logic.formula import Formula
 
-__all__ = ["PROPS", "formulas", "traces", "letters", "assert_partitions", "assert_minimal"]
+__all__ = ["PROPS", "formulas", "flat_junctions", "traces", "letters", "assert_partitions", "assert_minimal"]
 
 PROPS = ("a", "b", "c", "d")
 
@@ -33,6 +33,28 @@ def formulas(props: Sequence[str] = PROPS[:3], max_leaves: int = 10) -> st.Searc
         return unary | binary
 
     return st.recursive(atoms, extend, max_leaves=max_leaves)
+
+
+def flat_junctions(props: Sequence[str] = PROPS[:3], max_operands: int = 6) -> st.SearchStrategy[Formula]:
+    """``&``/``|`` of operands that are temporal operators over propositional formulas, maybe negated.
+
+    What the translator explores together, with one operator often repeated
+    (``G a & G (b | c) & X a & X X b``), so that its gathering under one
+    operator is exercised, nested next operators and propositional bodies
+    of several propositions included.
+    """
+    atoms = st.sampled_from([fm.prop(p) for p in props] + [fm.Not(fm.prop(p)) for p in props])
+    propositional = st.recursive(
+        atoms, lambda c: st.builds(fm.And, c, c) | st.builds(fm.Or, c, c), max_leaves=3)
+    unary = st.builds(lambda op, f: _UNARY[op](f), st.sampled_from(["X", "WX", "F", "G"]), propositional)
+    binary = st.builds(lambda op, f, g: _BINARY[op](f, g), st.sampled_from("URWM"), propositional, propositional)
+    nexts = st.recursive(
+        unary, lambda c: st.builds(lambda op, f: _UNARY[op](f), st.sampled_from(["X", "WX"]), c), max_leaves=3)
+    operand = propositional | unary | binary | nexts
+    junction = st.builds(
+        lambda op, parts: (fm.And if op == "&" else fm.Or)(*parts),
+        st.sampled_from("&|"), st.lists(operand, min_size=2, max_size=max_operands))
+    return junction | junction.map(fm.Not)
 
 
 def traces(props: Sequence[str] = PROPS[:3], max_size: int = 7) -> st.SearchStrategy[list[frozenset[str]]]:

@@ -17,9 +17,12 @@ from smc.logic import boolexpr as bx
 from smc.logic import formula as fm
 from smc.logic.parser import parse_formula
 from smc.logic.semantics import holds
+from smc.logic.transform import nnf, simplify
 from smc.machines.formats import dump_dfa
 
-from .strategies import PROPS, assert_minimal, assert_partitions, formulas, letters, traces
+from .strategies import PROPS, assert_minimal, assert_partitions, flat_junctions, formulas, letters, traces
+
+translate_module = sys.modules["smc.automata.translate"]  # the module (the package exports its function)
 
 OFFICE_COFFEE = "F (coffee & X F office) & G !decoration"
 
@@ -55,6 +58,30 @@ def test_minimal_complete_and_partitioned(f):
     assert_minimal(dfa, PROPS[:3])
     assert [(e.source, e.target) for e in dfa.edges] == sorted((e.source, e.target) for e in dfa.edges)
     assert minimize(dfa) == dfa
+
+
+@settings(max_examples=200, deadline=None)
+@given(flat_junctions())
+def test_flat_junctions_on_every_short_trace(f):
+    """Operands explored together, gathered under one operator (G a & G b = G (a & b)), one obligation
+    per propositional body: the automaton is still exactly the formula's, and minimal."""
+    dfa = translate(f)
+    for length in range(1, 4):
+        for trace in itertools.product(letters(PROPS[:3]), repeat=length):
+            assert dfa.accepts(trace) == holds(f, trace), (str(f), trace)
+    assert_minimal(dfa, PROPS[:3])
+    assert minimize(dfa) == dfa
+
+
+@settings(max_examples=200, deadline=None)
+@given(flat_junctions(), st.lists(traces(max_size=5), min_size=1, max_size=10))
+def test_gathering_under_one_operator_keeps_the_semantics(f, sampled):
+    g = nnf(simplify(f))
+    if g.op not in ("&", "|"):
+        return
+    gathered = translate_module._gathered(g.op == "&", g.args)
+    for trace in sampled:
+        assert holds(gathered, trace) == holds(f, trace), (str(f), str(gathered), trace)
 
 
 def test_office_coffee_task():
