@@ -13,7 +13,10 @@ The construction (see also ``man smc-compile``):
    progression ``2**n``). A product is built from the two automata's edges
    (:mod:`smc.automata.product`): every pair tried where most meet, and
    otherwise the pairs that meet found by one BDD conjunction per pair of
-   states, inside CUDD.
+   states, inside CUDD. Operands that are temporal operators over
+   propositional formulas are explored together instead, those under one
+   operator that distributes over the junction gathered under it (``G a &
+   G b`` is ``G (a & b)``, :func:`_gathered`).
 3. Any other formula is translated by progression over BDDs
    (:mod:`smc.automata.progression`): states are BDDs over obligations,
    reading a letter substitutes their unfoldings, and the successors and
