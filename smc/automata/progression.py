@@ -43,11 +43,14 @@ from smc.automata.bdd import Alphabet, Function, cofactors
 from smc.automata.implication import Implications
 from smc.automata.minimize import Move, SymbolicMachine
 from smc.errors import LimitError
-from smc.logic.formula import Formula, propositions, subformulas
+from smc.logic.formula import And, Formula, Or, propositions, subformulas
 
 __all__ = ["Progression", "check_size", "explore"]
 
 _END = "end"
+
+#: In :meth:`Progression._next_readers`: a proposition read under next operators by several nodes.
+_SEVERAL = object()
 
 
 class Progression:
@@ -58,8 +61,15 @@ class Progression:
         end: the BDD variable ``end``.
     """
 
-    def __init__(self, alphabet: Alphabet) -> None:
+    def __init__(self, alphabet: Alphabet, task: Formula | None = None) -> None:
+        """``task``: the formula (in negation normal form) whose subformulas will be unfolded, if known.
+
+        It lets :meth:`unfold` gather next operators whose propositions no
+        other part of the task reads under a next operator (:meth:`_junction`).
+        """
         self.alphabet = alphabet
+        self._task = task
+        self._readers: dict[str, object] | None = None
         self.manager = alphabet.manager
         self.manager.declare(_END)
         self.end = self.manager.var(_END)
@@ -176,11 +186,11 @@ class Progression:
             result = ~self.alphabet.proposition(args[0].name)  # type: ignore[arg-type]
         elif op == "&":
             result = manager.true
-            for a in args:
+            for a in self._junction(f):
                 result = result & self.unfold(a)
         elif op == "|":
             result = manager.false
-            for a in args:
+            for a in self._junction(f):
                 result = result | self.unfold(a)
         elif op == "X":
             result = self.strong_next(args[0])
@@ -208,6 +218,66 @@ class Progression:
             result = self.canonical(result)
         self._unfolded[f] = result
         return result
+
+    def _junction(self, f: Formula) -> tuple[Formula, ...]:
+        """The operands of ``f`` (``&`` or ``|``), its next operators over propositions read nowhere else gathered.
+
+        ``X a & X b = X (a & b)``, and likewise for ``WX`` and under ``|``:
+        gathered, ``F (p1 & X p2 & ... & X pn)`` has one obligation where
+        it had ``n - 1``. Only where each of those propositions is read
+        under a next operator by this junction alone: where others read it
+        too (``G (X !a | X !b) & G (X !a | X !c)``), each one obligation
+        per literal is shared by all of them, and gathering would make one
+        per junction instead, which meets more states.
+        """
+        args = f.args
+        candidates = [a for a in args if a.op in ("X", "WX") and not a.args[0].temporal]
+        if len(candidates) < 2 or self._task is None:
+            return args
+        readers = self._next_readers()
+        gathered: dict[str, list[Formula]] = {"X": [], "WX": []}
+        for a in candidates:
+            if all(readers.get(name) is f for name in propositions(a)):
+                gathered[a.op].append(a)
+        merged = {a for parts in gathered.values() if len(parts) > 1 for a in parts}
+        if not merged:
+            return args
+        junction = And if f.op == "&" else Or
+        kept = [a for a in args if a not in merged]
+        return (*kept, *(
+            Formula(op, (junction(*(a.args[0] for a in parts)),)) for op, parts in gathered.items() if len(parts) > 1
+        ))
+
+    def _next_readers(self) -> dict[str, object]:
+        """Per proposition read under a next operator over a propositional formula, the one task node with such operands reading it, or :data:`_SEVERAL`."""
+        if self._readers is None:
+            readers: dict[str, object] = {}
+            task = self._task
+            assert task is not None
+            if task.op in ("X", "WX") and not task.args[0].temporal:
+                readers.update(dict.fromkeys(propositions(task), _SEVERAL))  # read at the top: by no junction
+            names: dict[Formula, tuple[str, ...]] = {}  # of each next operator met
+            seen: set[Formula] = set()
+            stack = [task]
+            while stack:  # over temporal nodes only: below the others no next operator is left
+                node = stack.pop()
+                if node in seen:
+                    continue
+                seen.add(node)
+                for a in node.args:
+                    if not a.temporal:
+                        continue
+                    if a.op in ("X", "WX") and not a.args[0].temporal:
+                        read = names.get(a)
+                        if read is None:
+                            read = names[a] = propositions(a)
+                        for name in read:
+                            if readers.setdefault(name, node) is not node:
+                                readers[name] = _SEVERAL
+                    else:
+                        stack.append(a)
+            self._readers = readers
+        return self._readers
 
     def _unfolding_of(self, name: str) -> Function:
         done = self._unfolding.get(name)

@@ -16,7 +16,10 @@ The construction (see also ``man smc-compile``):
    states, inside CUDD. Operands that are temporal operators over
    propositional formulas are explored together instead, those under one
    operator that distributes over the junction gathered under it (``G a &
-   G b`` is ``G (a & b)``, :func:`_gathered`).
+   G b`` is ``G (a & b)``, :func:`_gathered`); four or more that each keep a
+   goal pending (``F a`` under ``&``) are folded, in runs of up to three
+   neighbours that share propositions, each run explored together
+   (:func:`_runs`).
 3. Any other formula is translated by progression over BDDs
    (:mod:`smc.automata.progression`): states are BDDs over obligations,
    reading a letter substitutes their unfoldings, and the successors and
@@ -75,7 +78,7 @@ class _Compiler:
             if len(multiplying) < _SEPARATELY:
                 multiplying = []
             together = [a for a in flat if a not in multiplying]
-            operands = [a for a, yes in zip(f.args, is_flat, strict=True) if not yes] + multiplying
+            operands = [a for a, yes in zip(f.args, is_flat, strict=True) if not yes] + _runs(conjunction, multiplying)
             if not operands:  # explored together: their product is already as small as it gets
                 return self._explore(self.progression.strong_next(_gathered(conjunction, together)))
             if together:
@@ -189,6 +192,37 @@ def _components(operands: list[Formula]) -> list[list[Formula]]:
 _SEPARATELY = 4
 
 
+#: Multiplying flat operands that share propositions are folded in runs of
+#: this many, each run explored together (fewer than :data:`_SEPARATELY`, so
+#: a run is never split again).
+_RUN = _SEPARATELY - 1
+
+
+def _runs(conjunction: bool, operands: list[Formula]) -> list[Formula]:
+    """The operands in runs of up to :data:`_RUN` neighbours that share a proposition, each run one junction.
+
+    Operands that constrain each other often keep their product as small
+    as each of them (``(p1 M p2) & (p2 M p3) & ...`` has four states
+    throughout), and then the fold's cost is the fixed one of each
+    translation, product and minimisation: exploring three such operands
+    together costs about what one of them and one product do. Operands
+    over different propositions are left alone: their product does grow
+    (``F p1 & F p2 & F p3`` has eight states), and pairing edges builds
+    it more cheaply than exploring it.
+    """
+    junction = fm.And if conjunction else fm.Or
+    runs: list[list[Formula]] = []
+    previous: frozenset[str] = frozenset()
+    for f in operands:
+        names = frozenset(propositions(f))
+        if runs and len(runs[-1]) < _RUN and not names.isdisjoint(previous):
+            runs[-1].append(f)
+        else:
+            runs.append([f])
+        previous = names
+    return [run[0] if len(run) == 1 else junction(*run) for run in runs]
+
+
 def _multiplies(f: Formula, conjunction: bool) -> bool:
     """Whether a flat operand keeps a bit of state that the others do not share.
 
@@ -289,7 +323,8 @@ def translate(formula: Formula, *, max_states: int = DEFAULT_MAX_STATES) -> DFA:
     """
     check_range("the state limit", max_states, 1, MAX_STATES_LIMIT)
     alphabet = Alphabet(propositions(formula))
-    machine = _Compiler(Progression(alphabet), max_states).machine(nnf(simplify(formula)))
+    task = nnf(simplify(formula))
+    machine = _Compiler(Progression(alphabet, task), max_states).machine(task)
     return to_dfa(canonical(machine), formula)
 
 

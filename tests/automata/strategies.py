@@ -57,6 +57,46 @@ def flat_junctions(props: Sequence[str] = PROPS[:3], max_operands: int = 6) -> s
     return junction | junction.map(fm.Not)
 
 
+def multiplying_junctions(props: Sequence[str] = PROPS[:3], max_operands: int = 7) -> st.SearchStrategy[Formula]:
+    """Conjunctions of 4 or more ``F U M`` operands, or disjunctions of ``G R W`` ones, over propositional bodies.
+
+    The operands the translator folds one by one, in runs of neighbours
+    that share propositions explored together; over three propositions
+    neighbours often share one, and sometimes do not.
+    """
+    atoms = st.sampled_from([fm.prop(p) for p in props] + [fm.Not(fm.prop(p)) for p in props])
+    propositional = atoms | st.builds(fm.And, atoms, atoms) | st.builds(fm.Or, atoms, atoms)
+
+    def operands(ops: str) -> st.SearchStrategy[list[Formula]]:
+        unary = st.builds(lambda f, op=ops[0]: _UNARY[op](f), propositional)
+        binary = st.builds(lambda op, f, g: _BINARY[op](f, g), st.sampled_from(ops[1:]), propositional, propositional)
+        return st.lists(unary | binary, min_size=4, max_size=max_operands)
+
+    return st.builds(lambda parts: fm.And(*parts), operands("FUM")) | st.builds(
+        lambda parts: fm.Or(*parts), operands("GRW"))
+
+
+def next_junctions(props: Sequence[str] = PROPS[:3]) -> st.SearchStrategy[Formula]:
+    """Temporal operators over junctions of next operators on propositional formulas (``F (a & X b & X c)``).
+
+    Two or three of them side by side, often reading the same propositions
+    under next operators, so that the translator's gathering of a
+    junction's next operators (only those whose propositions no other
+    junction reads so) is both taken and refused.
+    """
+    atoms = st.sampled_from([fm.prop(p) for p in props] + [fm.Not(fm.prop(p)) for p in props])
+    propositional = atoms | st.builds(fm.And, atoms, atoms) | st.builds(fm.Or, atoms, atoms)
+    nexts = st.builds(lambda op, f: _UNARY[op](f), st.sampled_from(["X", "WX"]), propositional)
+    junction = st.builds(
+        lambda op, parts: (fm.And if op == "&" else fm.Or)(*parts),
+        st.sampled_from("&|"), st.lists(nexts | atoms, min_size=2, max_size=4))
+    unary = st.builds(lambda op, f: _UNARY[op](f), st.sampled_from(["F", "G", "X"]), junction)
+    binary = st.builds(lambda op, f, g: _BINARY[op](f, g), st.sampled_from("URWM"), propositional, junction)
+    return st.builds(
+        lambda op, parts: (fm.And if op == "&" else fm.Or)(*parts),
+        st.sampled_from("&|"), st.lists(unary | binary | junction, min_size=1, max_size=3))
+
+
 def traces(props: Sequence[str] = PROPS[:3], max_size: int = 7) -> st.SearchStrategy[list[frozenset[str]]]:
     """Non-empty finite traces over ``props``."""
     return st.lists(st.frozensets(st.sampled_from(list(props))), min_size=1, max_size=max_size)

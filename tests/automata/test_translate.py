@@ -12,6 +12,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from smc.automata import DFA, Edge, check_task, minimize, translate
+from smc.automata.bdd import Alphabet
+from smc.automata.progression import Progression
 from smc.errors import InputError, LimitError, UnachievableTaskError
 from smc.logic import boolexpr as bx
 from smc.logic import formula as fm
@@ -20,7 +22,17 @@ from smc.logic.semantics import holds
 from smc.logic.transform import nnf, simplify
 from smc.machines.formats import dump_dfa
 
-from .strategies import PROPS, assert_minimal, assert_partitions, flat_junctions, formulas, letters, traces
+from .strategies import (
+    PROPS,
+    assert_minimal,
+    assert_partitions,
+    flat_junctions,
+    formulas,
+    letters,
+    multiplying_junctions,
+    next_junctions,
+    traces,
+)
 
 translate_module = sys.modules["smc.automata.translate"]  # the module (the package exports its function)
 
@@ -82,6 +94,52 @@ def test_gathering_under_one_operator_keeps_the_semantics(f, sampled):
     gathered = translate_module._gathered(g.op == "&", g.args)
     for trace in sampled:
         assert holds(gathered, trace) == holds(f, trace), (str(f), str(gathered), trace)
+
+
+@settings(max_examples=120, deadline=None)
+@given(multiplying_junctions())
+def test_multiplying_operands_folded_in_runs_on_every_short_trace(f):
+    """Runs of neighbours sharing propositions explored together, the runs folded: still exactly the
+    formula's automaton, and minimal."""
+    dfa = translate(f)
+    for length in range(1, 4):
+        for trace in itertools.product(letters(PROPS[:3]), repeat=length):
+            assert dfa.accepts(trace) == holds(f, trace), (str(f), trace)
+    assert_minimal(dfa, PROPS[:3])
+    assert minimize(dfa) == dfa
+
+
+@settings(max_examples=150, deadline=None)
+@given(next_junctions())
+def test_next_operators_gathered_in_junctions_on_every_short_trace(f):
+    """A junction's next operators gathered under one where no other junction reads their propositions
+    under a next operator: still exactly the formula's automaton, and minimal."""
+    dfa = translate(f)
+    for length in range(1, 4):
+        for trace in itertools.product(letters(PROPS[:3]), repeat=length):
+            assert dfa.accepts(trace) == holds(f, trace), (str(f), trace)
+    assert_minimal(dfa, PROPS[:3])
+    assert minimize(dfa) == dfa
+
+
+def test_next_operators_gathered_only_where_no_other_junction_reads_their_propositions():
+    def junction_operands(text: str) -> list[str]:
+        task = nnf(simplify(parse_formula(text)))
+        progression = Progression(Alphabet(fm.propositions(task)), task)
+        body = next(g for g in fm.subformulas(task) if g.op == "&" and any(a.op == "X" for a in g.args))
+        return sorted(str(a) for a in progression._junction(body))
+
+    assert junction_operands("F (a & X b & X c)") == sorted(["a", str(parse_formula("X (b & c)"))])
+    assert junction_operands("F (a & X b & X c) & G (d -> X b)") == sorted(["a", "X b", "X c"])
+
+
+def test_runs_join_neighbours_that_share_a_proposition():
+    chain = [parse_formula(f"p{i} M p{i + 1}") for i in range(1, 6)]
+    assert translate_module._runs(True, chain) == [fm.And(*chain[:3]), fm.And(*chain[3:])]
+    apart = [parse_formula(f"F p{i}") for i in range(1, 5)]
+    assert translate_module._runs(True, apart) == apart
+    mixed = [parse_formula(t) for t in ("G a", "a W b", "G c", "c R d", "d W e")]
+    assert translate_module._runs(False, mixed) == [fm.Or(*mixed[:2]), fm.Or(*mixed[2:])]
 
 
 def test_office_coffee_task():
