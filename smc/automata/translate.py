@@ -17,7 +17,7 @@ The construction (see also ``man smc-compile``):
    propositional formulas are explored together instead, those under one
    operator that distributes over the junction gathered under it (``G a &
    G b`` is ``G (a & b)``, :func:`_gathered`); four or more that each keep a
-   goal pending (``F a`` under ``&``) are folded, in runs of up to three
+   goal pending (``F a`` under ``&``) are folded, in runs of up to four
    neighbours that share propositions, each run explored together
    (:func:`_runs`).
 3. Any other formula is translated by progression over BDDs
@@ -75,10 +75,11 @@ class _Compiler:
             is_flat = [_flat(a) for a in f.args]
             flat = [a for a, yes in zip(f.args, is_flat, strict=True) if yes]
             multiplying = [a for a in flat if _multiplies(a, conjunction)]
-            if len(multiplying) < _SEPARATELY:
-                multiplying = []
+            runs = _runs(conjunction, multiplying) if len(multiplying) >= _SEPARATELY else []
+            if len(runs) < 2:  # a single run is explored with the other flat operands
+                runs = multiplying = []
             together = [a for a in flat if a not in multiplying]
-            operands = [a for a, yes in zip(f.args, is_flat, strict=True) if not yes] + _runs(conjunction, multiplying)
+            operands = [a for a, yes in zip(f.args, is_flat, strict=True) if not yes] + runs
             if not operands:  # explored together: their product is already as small as it gets
                 return self._explore(self.progression.strong_next(_gathered(conjunction, together)))
             if together:
@@ -186,16 +187,16 @@ def _components(operands: list[Formula]) -> list[list[Formula]]:
 
 
 #: Flat operands that each double the states (:func:`_multiplies`) are folded
-#: one by one from this many on: a product paired from edges is cheaper
-#: than exploring ``2**n`` states together, and below it the fixed cost of
-#: one translation per operand is not.
+#: from this many on (one by one, or in runs where neighbours share
+#: propositions): a product paired from edges is cheaper than exploring
+#: ``2**n`` states together, and below it the fixed cost of one translation
+#: per operand is not.
 _SEPARATELY = 4
 
 
 #: Multiplying flat operands that share propositions are folded in runs of
-#: this many, each run explored together (fewer than :data:`_SEPARATELY`, so
-#: a run is never split again).
-_RUN = _SEPARATELY - 1
+#: at most this many, each run explored together (:func:`_runs`).
+_RUN = 4
 
 
 def _runs(conjunction: bool, operands: list[Formula]) -> list[Formula]:
@@ -204,23 +205,36 @@ def _runs(conjunction: bool, operands: list[Formula]) -> list[Formula]:
     Operands that constrain each other often keep their product as small
     as each of them (``(p1 M p2) & (p2 M p3) & ...`` has four states
     throughout), and then the fold's cost is the fixed one of each
-    translation, product and minimisation: exploring three such operands
-    together costs about what one of them and one product do. Operands
+    translation, product and minimisation: exploring four such operands
+    together costs about what two of them and one product do. Operands
     over different propositions are left alone: their product does grow
     (``F p1 & F p2 & F p3`` has eight states), and pairing edges builds
-    it more cheaply than exploring it.
+    it more cheaply than exploring it. A chain of neighbours is cut into
+    runs as equal as can be, the shorter ones first: the fold takes the
+    smallest first, so the runs are then combined in the chain's order,
+    neighbours with neighbours (the shorter ones last would combine the
+    chain's end with its start, whose product is far larger).
     """
     junction = fm.And if conjunction else fm.Or
-    runs: list[list[Formula]] = []
+    chains: list[list[Formula]] = []
     previous: frozenset[str] = frozenset()
     for f in operands:
         names = frozenset(propositions(f))
-        if runs and len(runs[-1]) < _RUN and not names.isdisjoint(previous):
-            runs[-1].append(f)
+        if chains and not names.isdisjoint(previous):
+            chains[-1].append(f)
         else:
-            runs.append([f])
+            chains.append([f])
         previous = names
-    return [run[0] if len(run) == 1 else junction(*run) for run in runs]
+    runs: list[Formula] = []
+    for chain in chains:
+        count = -(-len(chain) // _RUN)
+        shorter, longer = divmod(len(chain), count)
+        start = 0
+        for i in range(count):
+            end = start + shorter + (i >= count - longer)
+            runs.append(chain[start] if end - start == 1 else junction(*chain[start:end]))
+            start = end
+    return runs
 
 
 def _multiplies(f: Formula, conjunction: bool) -> bool:

@@ -134,7 +134,7 @@ def test_next_operators_gathered_only_where_no_other_junction_reads_their_propos
 
 
 def test_runs_join_neighbours_that_share_a_proposition():
-    chain = [parse_formula(f"p{i} M p{i + 1}") for i in range(1, 6)]
+    chain = [parse_formula(f"p{i} M p{i + 1}") for i in range(1, 8)]  # seven: runs of three and four, shorter first
     assert translate_module._runs(True, chain) == [fm.And(*chain[:3]), fm.And(*chain[3:])]
     apart = [parse_formula(f"F p{i}") for i in range(1, 5)]
     assert translate_module._runs(True, apart) == apart
