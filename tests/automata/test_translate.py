@@ -72,17 +72,22 @@ def test_minimal_complete_and_partitioned(f):
     assert minimize(dfa) == dfa
 
 
-@settings(max_examples=200, deadline=None)
-@given(flat_junctions())
-def test_flat_junctions_on_every_short_trace(f):
-    """Operands explored together, gathered under one operator (G a & G b = G (a & b)), one obligation
-    per propositional body: the automaton is still exactly the formula's, and minimal."""
+def _assert_exact_and_minimal(f) -> None:
+    """The automaton of ``f`` accepts exactly the traces up to length 3 that satisfy it, and is minimal."""
     dfa = translate(f)
     for length in range(1, 4):
         for trace in itertools.product(letters(PROPS[:3]), repeat=length):
             assert dfa.accepts(trace) == holds(f, trace), (str(f), trace)
     assert_minimal(dfa, PROPS[:3])
     assert minimize(dfa) == dfa
+
+
+@settings(max_examples=200, deadline=None)
+@given(flat_junctions())
+def test_flat_junctions_on_every_short_trace(f):
+    """Operands explored together, gathered under one operator (G a & G b = G (a & b)), one obligation
+    per propositional body: the automaton is still exactly the formula's, and minimal."""
+    _assert_exact_and_minimal(f)
 
 
 @settings(max_examples=200, deadline=None)
@@ -101,12 +106,7 @@ def test_gathering_under_one_operator_keeps_the_semantics(f, sampled):
 def test_multiplying_operands_folded_in_runs_on_every_short_trace(f):
     """Runs of neighbours sharing propositions explored together, the runs folded: still exactly the
     formula's automaton, and minimal."""
-    dfa = translate(f)
-    for length in range(1, 4):
-        for trace in itertools.product(letters(PROPS[:3]), repeat=length):
-            assert dfa.accepts(trace) == holds(f, trace), (str(f), trace)
-    assert_minimal(dfa, PROPS[:3])
-    assert minimize(dfa) == dfa
+    _assert_exact_and_minimal(f)
 
 
 @settings(max_examples=150, deadline=None)
@@ -114,12 +114,7 @@ def test_multiplying_operands_folded_in_runs_on_every_short_trace(f):
 def test_next_operators_gathered_in_junctions_on_every_short_trace(f):
     """A junction's next operators gathered under one where no other junction reads their propositions
     under a next operator: still exactly the formula's automaton, and minimal."""
-    dfa = translate(f)
-    for length in range(1, 4):
-        for trace in itertools.product(letters(PROPS[:3]), repeat=length):
-            assert dfa.accepts(trace) == holds(f, trace), (str(f), trace)
-    assert_minimal(dfa, PROPS[:3])
-    assert minimize(dfa) == dfa
+    _assert_exact_and_minimal(f)
 
 
 def test_next_operators_gathered_only_where_no_other_junction_reads_their_propositions():
