@@ -34,8 +34,13 @@ DOORKEY_PROPOSITIONS: tuple[str, ...] = ("key", "door", "goal", "carrying", "ope
 
 
 def _consistent(labels: frozenset[str]) -> bool:
-    """DoorKey's facts: the agent faces one cell; it cannot face the key it holds; the goal is behind the door."""
-    return not ({"key", "door"} <= labels or {"key", "carrying"} <= labels or ("goal" in labels and "open" not in labels))
+    """DoorKey's facts: the agent faces one cell, and it cannot face the key it holds.
+
+    The goal does not imply ``open``: an agent through the door can turn
+    and close it behind itself before stepping onto the goal (exploration
+    was seen to do it).
+    """
+    return not ({"key", "door"} <= labels or {"key", "carrying"} <= labels)
 
 
 #: Every label set the DoorKey labeller can return (a superset of those an

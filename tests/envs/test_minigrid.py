@@ -34,6 +34,23 @@ def test_doorkey_reports_its_labels_from_the_env_state() -> None:
     assert {"key", "carrying"} <= seen
 
 
+def test_the_goal_reached_behind_a_door_closed_again_is_a_possible_label_set() -> None:
+    """Through the door, turn, close it, walk to the goal: ``goal`` without ``open`` (a learner met it exploring)."""
+    from smc.envs.minigrid import DOORKEY_LABEL_SETS
+
+    env = make_env("doorkey")
+    env.reset(seed=0)  # agent at (1, 3) facing west, key north of it, door east of (1, 1), goal at (3, 3)
+    right, left, forward, pickup, toggle = 1, 0, 2, 3, 5
+    plan = [right, pickup, forward, forward, right, toggle, forward, forward, right, right, toggle, left, forward, forward]
+    seen = []
+    for action in plan:
+        _, _, terminated, _, info = env.step(action)
+        seen.append(info["labels"])
+        assert info["labels"] in DOORKEY_LABEL_SETS
+    assert terminated and seen[-1] == {"carrying", "goal"}
+    assert {"carrying", "door", "open"} in seen and {"carrying", "door"} in seen[seen.index({"carrying", "door", "open"}):]
+
+
 def test_a_doorkey_task_compiles_trains_and_runs_end_to_end() -> None:
     pytest.importorskip("torch")
     from smc.pipeline import skill_machine_for_env
