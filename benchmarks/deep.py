@@ -6,6 +6,7 @@ Run from the repository root with the ``smc[deep]`` extra installed::
     nice -n 10 .venv/bin/python benchmarks/deep.py moving-targets --bundle MT.wvf [--dqn-steps N]
     nice -n 10 .venv/bin/python benchmarks/deep.py moving-targets --reference [--bundle MT.wvf]
     nice -n 10 .venv/bin/python benchmarks/deep.py doorkey [--steps N] [--save-bundle B | --bundle B]
+        [--episode-length N] [--dqn-steps N]
     nice -n 10 .venv/bin/python benchmarks/deep.py values --steps N [--view pad] [--observation symbolic] [--hindsight K]
         [--train-every K]
     nice -n 10 .venv/bin/python benchmarks/deep.py values --bundle MT.wvf
@@ -31,8 +32,11 @@ so the gap to the oracle that is left is not the learner's. No DQN then.
 
 ``doorkey``: MiniGrid DoorKey-5x5, ``F goal`` through the skill machine of a
 bundle learned for ``--steps`` (or read with ``--bundle``), against a DQN
-trained on that task for the same steps: success rate and the mean steps
-of the successful episodes, over 100-step episodes.
+trained on that task for the same steps (``--dqn-steps``): success rate and
+the mean steps of the successful episodes, over 100-step episodes, next to
+the shortest paths of the same episodes (breadth-first search). Both
+learners explore in ``--episode-length`` episodes (default 100; MiniGrid's
+own limit for DoorKey-5x5 is 250 steps).
 
 ``values``: the deep learner on Moving Targets for ``--steps`` with the
 given observation, view, hindsight horizon and update rate, then its ``Q_MAX`` against
@@ -151,8 +155,9 @@ def task_dqn(env, machine, primitives, steps: int, seed: int = 0, episode_length
 
 
 def run_policy(env, machine, act, episodes: int, seed: int, max_steps: int):
-    """Mean total reward, failures, successes and the successes' mean steps of ``act(obs, u)`` over ``episodes`` episodes."""
-    totals, failures, successes, lengths = [], 0, 0, []
+    """Mean total reward, failures, successes, the successes' mean steps of ``act(obs, u)`` over ``episodes`` episodes,
+    and each episode's steps if it succeeded (else None)."""
+    totals, failures, successes, lengths, taken_each = [], 0, 0, [], []
     for index in range(episodes):
         obs, _ = env.reset(seed=seed if index == 0 else None)
         u, total, taken = machine.initial, 0.0, 0
@@ -167,8 +172,9 @@ def run_policy(env, machine, act, episodes: int, seed: int, max_steps: int):
         successes += u in machine.accepting_states
         if u in machine.accepting_states:
             lengths.append(taken)
+        taken_each.append(taken if u in machine.accepting_states else None)
         totals.append(total)
-    return float(np.mean(totals)), failures, successes, float(np.mean(lengths)) if lengths else float("nan")
+    return float(np.mean(totals)), failures, successes, float(np.mean(lengths)) if lengths else float("nan"), taken_each
 
 
 # -- moving targets ---------------------------------------------------------------
@@ -201,7 +207,7 @@ def moving_targets(bundle: str | None, dqn_steps: int | None, episodes: int, ref
                 f"{np.mean(oracle_disc):11.3f}")
         if dqn_steps:
             act = task_dqn(make_env("moving-targets"), sm, primitives, dqn_steps)
-            dqn_reward, dqn_fail, _, _ = run_policy(make_env("moving-targets"), sm, act, episodes, 0, 50)
+            dqn_reward, dqn_fail, _, _, _ = run_policy(make_env("moving-targets"), sm, act, episodes, 0, 50)
             line += f"  {dqn_reward:10.2f} {dqn_fail:9d}"
         print(line + f"   ({per_step * 1000:.2f} ms/step)", flush=True)
 
@@ -287,7 +293,39 @@ def report_values(primitives, env, episodes: int) -> None:
 # -- minigrid ---------------------------------------------------------------------
 
 
-def doorkey(steps: int, episodes: int, bundle: str | None, save: str | None) -> None:
+def doorkey_shortest(episodes: int, seed: int) -> list[int]:
+    """The fewest steps to the goal cell in each evaluation episode (resets seeded as the executor's are).
+
+    Breadth-first search over copies of the MiniGrid env, every action but
+    ``done``; the episodes' layouts are those ``execute`` and
+    :func:`run_policy` meet (seed on the first reset only).
+    """
+    import copy
+    from collections import deque
+
+    def key(grid_env) -> tuple:
+        return tuple(grid_env.agent_pos), grid_env.agent_dir, grid_env.carrying is not None, grid_env.grid.encode().tobytes()
+
+    env, fewest = make_env("doorkey"), []
+    for index in range(episodes):
+        env.reset(seed=seed if index == 0 else None)
+        queue, seen, found = deque([(copy.deepcopy(env.unwrapped), 0)]), {key(env.unwrapped)}, None
+        while queue and found is None:
+            state, depth = queue.popleft()
+            for action in range(6):
+                after = copy.deepcopy(state)
+                if after.step(action)[2]:
+                    found = depth + 1
+                    break
+                if key(after) not in seen:
+                    seen.add(key(after))
+                    queue.append((after, depth + 1))
+        fewest.append(found)
+    return fewest
+
+
+def doorkey(steps: int, episodes: int, bundle: str | None, save: str | None, episode_length: int,
+            dqn_steps: int | None) -> None:
     env = make_env("doorkey")
     if bundle:
         primitives = load_bundle(bundle, env)
@@ -295,12 +333,12 @@ def doorkey(steps: int, episodes: int, bundle: str | None, save: str | None) -> 
         print(f"doorkey: WVFs of {bundle} ({steps} steps, {len(primitives.goals)} goals)")
     else:
         started = time.perf_counter()
-        learner = DeepGoalLearner(env, (), DQNConfig(episode_length=100), seed=0)
+        learner = DeepGoalLearner(env, (), DQNConfig(episode_length=episode_length), seed=0)
         learner.run(steps)
         wall = time.perf_counter() - started
         primitives = learner.primitives()
         print(f"doorkey: WVFs from {steps} steps ({wall:.0f} s, {steps / wall:.0f} steps/s, peak {peak_mb():.0f} MB, "
-              f"{len(primitives.goals)} goals)")
+              f"{len(primitives.goals)} goals, {episode_length}-step episodes)")
         if save:
             from smc.skills.netbundle import save_network_bundle
 
@@ -308,15 +346,27 @@ def doorkey(steps: int, episodes: int, bundle: str | None, save: str | None) -> 
     task = ROOT / "tasks" / "minigrid" / "doorkey-goal.ltl"
     sm, _ = skill_machine_for_env(task, env, bundle_constraints=())
     runs = execute(sm, primitives, env, episodes=episodes, seed=0, max_steps=100)
-    success = sum(e.success for e in runs)
-    mean_steps = np.mean([e.steps for e in runs if e.success]) if success else float("nan")
-    print(f"  F goal, skill machine zero-shot: success {success}/{episodes}, mean steps of successes {mean_steps:.1f}")
+    fewest = doorkey_shortest(episodes, seed=0)
+    print(f"  shortest paths: mean {np.mean(fewest):.1f} steps over the {episodes} episodes")
+
+    def against_shortest(taken: list[int | None]) -> str:
+        done = [(t, f) for t, f in zip(taken, fewest, strict=True) if t is not None]
+        if not done:
+            return "no successes"
+        return (f"success {len(done)}/{episodes}, mean steps of successes {np.mean([t for t, _ in done]):.1f} "
+                f"(shortest {np.mean([f for _, f in done]):.1f} on those episodes; "
+                f"{sum(t == f for t, f in done)} of them in the fewest steps)")
+
+    print("  F goal, skill machine zero-shot: " + against_shortest([e.steps if e.success else None for e in runs]))
+    dqn_steps = steps if dqn_steps is None else dqn_steps
+    if not dqn_steps:
+        return
     started = time.perf_counter()
-    act = task_dqn(make_env("doorkey"), sm, primitives, steps, episode_length=100)
+    act = task_dqn(make_env("doorkey"), sm, primitives, dqn_steps, episode_length=episode_length)
     wall = time.perf_counter() - started
-    _, _, dqn_success, dqn_steps = run_policy(make_env("doorkey"), sm, act, episodes, 0, 100)
-    print(f"  F goal, DQN trained on the task for the same {steps} steps ({wall:.0f} s): success "
-          f"{dqn_success}/{episodes}, mean steps of successes {dqn_steps:.1f}")
+    taken = run_policy(make_env("doorkey"), sm, act, episodes, 0, 100)[4]
+    print(f"  F goal, DQN trained on the task for {dqn_steps} steps ({episode_length}-step episodes, {wall:.0f} s): "
+          + against_shortest(taken))
 
 
 def main() -> None:
@@ -326,8 +376,11 @@ def main() -> None:
                         "doorkey: a bundle to run instead of training one; values: a bundle to measure instead of training")
     parser.add_argument("--save-bundle", help="doorkey: write the bundle it trains here")
     parser.add_argument("--steps", type=int, default=None, help="office/doorkey: learning steps")
-    parser.add_argument("--dqn-steps", type=int, default=None, help="moving-targets: steps of the per-task DQN (0: skip)")
+    parser.add_argument("--dqn-steps", type=int, default=None,
+                        help="moving-targets/doorkey: steps of the per-task DQN (0: skip; default the WVFs' steps)")
     parser.add_argument("--episodes", type=int, default=100)
+    parser.add_argument("--episode-length", type=int, default=100,
+                        help="doorkey: exploration episode length of both learners (MiniGrid's own limit is 250)")
     parser.add_argument("--observation", choices=["rgb", "symbolic"], default="rgb", help="values: the observation")
     parser.add_argument("--view", choices=["wrap", "pad"], default="wrap", help="values: the egocentric view")
     parser.add_argument("--hindsight", type=int, default=None, help="values: hindsight horizon (0: off)")
@@ -359,7 +412,7 @@ def main() -> None:
         hidden = tuple(int(width) for width in args.hidden.split("x")) if args.hidden else None
         fit(args.updates, args.states, args.episodes, args.observation, args.view, hidden)
     else:
-        doorkey(args.steps or 20_000, args.episodes, args.bundle, args.save_bundle)
+        doorkey(args.steps or 20_000, args.episodes, args.bundle, args.save_bundle, args.episode_length, args.dqn_steps)
 
 
 if __name__ == "__main__":

@@ -5,7 +5,11 @@ MiniGrid knows nothing of smc. Three standard pieces make it an smc env:
 1. MiniGrid's own ``FullyObsWrapper`` and ``ImgObsWrapper``: the observation
    becomes the whole grid as an ``H x W x 3`` uint8 image (object type,
    colour, state per cell), which is Markov (the partial 7 x 7 view is
-   not: it hides whether the key was picked up);
+   not: it hides whether the key was picked up). Its channels hold small
+   codes (object 0-10, colour 0-5, state or the agent's direction 0-3),
+   which a network reading 8-bit pixels scales into 0-0.04; so
+   :class:`SpreadCodes` spreads each channel's codes over 0-255 (same
+   shape, same information);
 2. a labeller, :func:`doorkey_labeller`, reading the env's state after each
    step: ``key`` (the agent faces the key), ``door`` (it faces the door),
    ``goal`` (it stands on the goal), ``carrying`` (it holds the key) and
@@ -24,10 +28,11 @@ from collections.abc import Iterable
 from typing import Any
 
 import gymnasium
+import numpy as np
 
 from smc.errors import InputError
 
-__all__ = ["DOORKEY_LABEL_SETS", "DOORKEY_PROPOSITIONS", "doorkey_labeller", "make_doorkey"]
+__all__ = ["DOORKEY_LABEL_SETS", "DOORKEY_PROPOSITIONS", "SpreadCodes", "doorkey_labeller", "make_doorkey"]
 
 #: The DoorKey labeller's propositions, in order.
 DOORKEY_PROPOSITIONS: tuple[str, ...] = ("key", "door", "goal", "carrying", "open")
@@ -50,6 +55,28 @@ DOORKEY_LABEL_SETS: frozenset[frozenset[str]] = frozenset(
     for mask in range(1 << len(DOORKEY_PROPOSITIONS))
     if _consistent(labels := frozenset(p for i, p in enumerate(DOORKEY_PROPOSITIONS) if mask >> i & 1))
 )
+
+
+class SpreadCodes(gymnasium.ObservationWrapper):
+    """MiniGrid's ``H x W x 3`` code image with each channel's codes spread over 0-255.
+
+    The codes (object type up to 10, colour up to 5, door state or agent
+    direction up to 3) read as pixels would use 4% of the input range of a
+    network that scales 8-bit images by 1/255, so two states would differ
+    by a few hundredths at its input. Multiplying each channel by
+    ``255 // its largest code`` keeps the dtype, the shape and every
+    distinction.
+    """
+
+    #: Per-channel factors: 255 // the largest object, colour and state code.
+    FACTORS = np.array([25, 51, 85], dtype=np.uint8)
+
+    def __init__(self, env: gymnasium.Env) -> None:
+        super().__init__(env)
+        self.observation_space = env.observation_space
+
+    def observation(self, observation: Any) -> Any:
+        return np.asarray(observation, dtype=np.uint8) * self.FACTORS
 
 
 def _minigrid_state(env: gymnasium.Env) -> Any:
@@ -96,7 +123,7 @@ def make_doorkey(size: int = 5, **kwargs: Any) -> gymnasium.Env:
     from smc.envs.labelled import Labelled
 
     base = gymnasium.make(f"MiniGrid-DoorKey-{size}x{size}-v0", **kwargs)
-    image = ImgObsWrapper(FullyObsWrapper(base))
+    image = SpreadCodes(ImgObsWrapper(FullyObsWrapper(base)))
 
     def label(obs: Any, info: dict[str, Any]) -> Iterable[str]:
         return doorkey_labeller(obs, info, env=base)

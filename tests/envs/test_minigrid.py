@@ -34,6 +34,26 @@ def test_doorkey_reports_its_labels_from_the_env_state() -> None:
     assert {"key", "carrying"} <= seen
 
 
+def test_the_observation_is_minigrids_code_image_with_each_channel_spread_over_0_255() -> None:
+    import gymnasium
+    from minigrid.core.constants import COLOR_TO_IDX, OBJECT_TO_IDX
+    from minigrid.wrappers import FullyObsWrapper, ImgObsWrapper
+
+    env = make_env("doorkey")
+    raw = ImgObsWrapper(FullyObsWrapper(gymnasium.make("MiniGrid-DoorKey-5x5-v0")))
+    largest = np.array([max(OBJECT_TO_IDX.values()), max(COLOR_TO_IDX.values()), 3])  # state: door 0-2, direction 0-3
+    rng = np.random.default_rng(1)
+    obs, codes = env.reset(seed=3)[0], raw.reset(seed=3)[0]
+    for _ in range(200):
+        assert obs.dtype == np.uint8 and np.array_equal(obs, codes * (255 // largest))
+        action = int(rng.integers(7))
+        obs, _, done, _, _ = env.step(action)
+        codes, _, raw_done, _, _ = raw.step(action)
+        assert done == raw_done
+        if done:
+            obs, codes = env.reset(seed=4)[0], raw.reset(seed=4)[0]
+
+
 def test_the_goal_reached_behind_a_door_closed_again_is_a_possible_label_set() -> None:
     """Through the door, turn, close it, walk to the goal: ``goal`` without ``open`` (a learner met it exploring)."""
     from smc.envs.minigrid import DOORKEY_LABEL_SETS
