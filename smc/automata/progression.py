@@ -52,6 +52,10 @@ _END = "end"
 #: In :meth:`Progression._next_readers`: a proposition read under next operators by several nodes.
 _SEVERAL = object()
 
+#: States of at most this many BDD nodes are composed node by node here; larger
+#: ones by CUDD's vector composition, whose set-up walks every declared variable.
+_COMPOSED_IN_PYTHON = 24
+
 
 class Progression:
     """Obligation variables, unfoldings and one step of reading, in one BDD manager.
@@ -291,12 +295,21 @@ class Progression:
         """The state after one more letter, as a BDD over propositions, ``end`` and obligations.
 
         A vector composition (``end`` := false, every obligation := its
-        unfolding) done here node by node with ``ite``: ``dd``'s own
-        ``let`` walks every declared variable on each call, which costs more
-        than the composition itself once automata have been embedded.
+        unfolding). Small states are composed here node by node with
+        ``ite``: ``dd``'s own ``let`` walks every declared variable on each
+        call, which costs more than composing a few nodes. Large ones (a
+        counter's states have hundreds of nodes) go to CUDD's vector
+        composition, which does the whole walk in C (SYNTCOMP's
+        Single-Counter 7: 1.6 s -> 0.6 s).
         """
-        memo: dict[Function, Function] = {}
-        return self._compose(state, memo)
+        if len(state) <= _COMPOSED_IN_PYTHON:
+            memo: dict[Function, Function] = {}
+            return self._compose(state, memo)
+        manager = self.manager
+        substitution = {
+            name: manager.false if name == _END else self._unfolding_of(name) for name in manager.support(state)
+        }
+        return manager.let(substitution, state)
 
     def _compose(self, node: Function, memo: dict[Function, Function]) -> Function:
         if node.var is None:

@@ -248,3 +248,26 @@ def test_formula_is_kept_and_propositions_in_order_of_appearance():
     f = fm.And(fm.Eventually(fm.prop("z")), fm.Always(fm.Or(fm.prop("y"), fm.Not(fm.prop("y")))))
     dfa = translate(f)
     assert dfa.formula is f and dfa.propositions == ("z", "y")
+
+
+@settings(max_examples=80, deadline=None)
+@given(formulas(PROPS[:3], max_leaves=12))
+def test_large_states_composed_by_cudd_as_small_ones_are_here(f):
+    # advance() composes states of more than _COMPOSED_IN_PYTHON nodes with
+    # CUDD's vector composition and smaller ones node by node: on every
+    # state an exploration reads, both give the same BDD.
+    from smc.automata.bdd import Alphabet
+    from smc.automata.progression import _END, Progression, explore
+
+    progression = Progression(Alphabet(PROPS[:3]))
+    read = []
+    advance = progression.advance
+    progression.advance = lambda state: read.append(state) or advance(state)  # type: ignore[method-assign]
+    explore(progression, progression.strong_next(nnf(simplify(f))), 10_000)
+    manager = progression.manager
+    for state in read:
+        substitution = {
+            name: manager.false if name == _END else progression._unfolding_of(name) for name in manager.support(state)
+        }
+        by_cudd = manager.let(substitution, state) if substitution else state
+        assert progression._compose(state, {}) == by_cudd
