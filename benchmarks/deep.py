@@ -60,6 +60,7 @@ numbers are noisy and say so.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import resource
 import sys
 import time
@@ -212,22 +213,31 @@ def moving_targets(bundle: str | None, dqn_steps: int | None, episodes: int, ref
         print(line + f"   ({per_step * 1000:.2f} ms/step)", flush=True)
 
 
-def values(steps: int, episodes: int, observation: str, view: str, hindsight: int | None, train_every: int | None) -> None:
-    env = make_env("moving-targets", observation=observation, view=view)
-    changes = {"hindsight_steps": hindsight, "train_every": train_every}
-    config = DQNConfig(**{name: value for name, value in changes.items() if value is not None})
-    started = time.perf_counter()
+def learner_for(env, config: DQNConfig, iterations: int | None) -> DeepGoalLearner:
+    """The learner on Moving Targets, its VIN's sweeps changed to ``iterations`` if given."""
     learner = DeepGoalLearner(env, env.unwrapped.suggested_constraints, config, seed=0)
+    if iterations is None or learner.spec.kind != "vin":
+        return learner
+    spec = dataclasses.replace(learner.spec, iterations=iterations)
+    return DeepGoalLearner(env, env.unwrapped.suggested_constraints, config, seed=0, network=spec)
+
+
+def values(steps: int, episodes: int, observation: str, view: str, changes: dict, iterations: int | None) -> None:
+    env = make_env("moving-targets", observation=observation, view=view)
+    config = DQNConfig(**{name: value for name, value in changes.items() if value is not None})
+    started, cpu = time.perf_counter(), time.process_time()
+    learner = learner_for(env, config, iterations)
     learner.run(steps)
-    wall = time.perf_counter() - started
+    wall, cpu = time.perf_counter() - started, time.process_time() - cpu
     primitives = learner.primitives()
     print(f"moving targets values: {observation} {view}, hindsight {config.hindsight_steps}, an update every "
-          f"{config.train_every} steps, {steps} steps in "
-          f"{wall:.0f} s ({steps / wall:.0f} steps/s, peak {peak_mb():.0f} MB), {primitives.spec.describe()}")
+          f"{config.train_every} steps, learning rate {config.learning_rate}, {steps} steps, {learner.updates} updates in "
+          f"{wall:.0f} s wall, {cpu:.0f} s CPU ({steps / wall:.0f} steps/s, peak {peak_mb():.0f} MB), {primitives.spec.describe()}")
     report_values(primitives, env, episodes)
 
 
-def fit(updates: int, states: int, episodes: int, observation: str, view: str, hidden: tuple[int, ...] | None) -> None:
+def fit(updates: int, states: int, episodes: int, observation: str, view: str, hidden: tuple[int, ...] | None,
+        network: str | None, learning_rate: float | None, iterations: int | None) -> None:
     """The ceiling of the network alone: regress Q_MAX onto the searched values, no bootstrapping.
 
     States come from random walks of up to 20 steps from seeded resets,
@@ -240,7 +250,8 @@ def fit(updates: int, states: int, episodes: int, observation: str, view: str, h
 
     env = make_env("moving-targets", observation=observation, view=view)
     board = env.unwrapped
-    learner = DeepGoalLearner(env, board.suggested_constraints, DQNConfig(hidden=hidden), seed=0)
+    config = DQNConfig(hidden=hidden, network=network, **({"learning_rate": learning_rate} if learning_rate else {}))
+    learner = learner_for(env, config, iterations)
     rng = np.random.default_rng(1)
     observations, violated, targets = [], [], []
     started = time.perf_counter()
@@ -258,7 +269,7 @@ def fit(updates: int, states: int, episodes: int, observation: str, view: str, h
     inputs, bits = np.asarray(observations), np.asarray(violated)
     values = torch.as_tensor(np.asarray(targets, dtype=np.float32))
     network, batch = learner.online.q_max, learner.config.batch_size
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.process_time()
     for _ in range(updates):
         index = rng.integers(states, size=batch)
         out = network(encode_observations(learner.spec, inputs[index], torch, learner.device), learner._bit_table[bits[index]])
@@ -267,9 +278,10 @@ def fit(updates: int, states: int, episodes: int, observation: str, view: str, h
         learner.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         learner.optimizer.step()
-    wall = time.perf_counter() - started
+    wall, cpu = time.perf_counter() - started, time.process_time() - cpu
     print(f"moving targets fit: {observation} {view}, {states} searched states ({searched:.0f} s), {updates} updates "
-          f"of {batch} in {wall:.0f} s, final loss {float(loss.detach()):.4f}, {learner.spec.describe()}")
+          f"of {batch} in {wall:.0f} s wall, {cpu:.0f} s CPU ({cpu / max(updates, 1) * 1000:.1f} ms CPU per update), "
+          f"learning rate {learner.config.learning_rate}, final loss {float(loss.detach()):.5f}, {learner.spec.describe()}")
     report_values(learner.primitives(), env, episodes)
 
 
@@ -388,6 +400,9 @@ def main() -> None:
     parser.add_argument("--updates", type=int, default=5_000, help="fit: regression updates")
     parser.add_argument("--states", type=int, default=20_000, help="fit: searched states to regress on")
     parser.add_argument("--hidden", default=None, help="fit: MLP widths, e.g. 1024x1024 (default: the network choice's)")
+    parser.add_argument("--network", choices=["cnn", "vin"], default=None, help="fit/values: the network (default: the choice's)")
+    parser.add_argument("--learning-rate", type=float, default=None, help="fit/values: Adam's step size")
+    parser.add_argument("--iterations", type=int, default=None, help="fit/values: a VIN's value-iteration sweeps")
     parser.add_argument("--reference", action="store_true",
                         help="moving-targets: run the skill machines on the env's searched values, not a bundle's")
     args = parser.parse_args()
@@ -407,10 +422,13 @@ def main() -> None:
         env = make_env("moving-targets", observation=args.observation, view=args.view)
         report_values(load_bundle(args.bundle, env), env, args.episodes)
     elif args.what == "values":
-        values(args.steps or 20_000, args.episodes, args.observation, args.view, args.hindsight, args.train_every)
+        changes = {"hindsight_steps": args.hindsight, "train_every": args.train_every, "network": args.network,
+                   "learning_rate": args.learning_rate}
+        values(args.steps or 20_000, args.episodes, args.observation, args.view, changes, args.iterations)
     elif args.what == "fit":
         hidden = tuple(int(width) for width in args.hidden.split("x")) if args.hidden else None
-        fit(args.updates, args.states, args.episodes, args.observation, args.view, hidden)
+        fit(args.updates, args.states, args.episodes, args.observation, args.view, hidden, args.network, args.learning_rate,
+            args.iterations)
     else:
         doorkey(args.steps or 20_000, args.episodes, args.bundle, args.save_bundle, args.episode_length, args.dqn_steps)
 

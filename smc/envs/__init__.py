@@ -29,10 +29,12 @@ from smc.envs.layout import GridLayout
 from smc.envs.model import (
     START_OPTION,
     TabularModel,
+    ViewGeometry,
     model_of,
     possible_labels_of,
     propositions_of,
     suggested_constraints_of,
+    view_geometry_of,
 )
 from smc.envs.office import OfficeEnv, OfficeLongEnv, OfficeSinkEnv
 from smc.envs.registry import (
@@ -58,6 +60,7 @@ __all__ = [
     "SHORT_NAMES",
     "Solution",
     "TabularModel",
+    "ViewGeometry",
     "describe_envs",
     "draw_grid",
     "frozenlake_labeller",
@@ -71,6 +74,7 @@ __all__ = [
     "resolve_env_id",
     "solve",
     "suggested_constraints_of",
+    "view_geometry_of",
 ]
 
 register_envs()

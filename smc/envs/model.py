@@ -28,12 +28,14 @@ __all__ = [
     "LabellingWrapper",
     "TabularModel",
     "Successors",
+    "ViewGeometry",
     "model_of",
     "possible_labels_of",
     "propositions_of",
     "suggested_constraints_of",
     "reachable_labels",
     "toy_text_model",
+    "view_geometry_of",
 ]
 
 
@@ -305,6 +307,53 @@ def _first_offering(env: gymnasium.Env, method: str):
             if callable(offered):
                 return offered()
     return None
+
+
+@dataclass(frozen=True)
+class ViewGeometry:
+    """How an egocentric grid image lays out board cells, and where each action moves the agent.
+
+    An env whose observation is a picture of a grid centred on the agent can
+    declare this (``view_geometry()``), and deep learners then use it to
+    read the picture cell by cell and to plan on it (a value-iteration
+    network, :mod:`smc.skills.networks`): the agent is always at view cell
+    ``centre``, action ``a`` moves it to ``centre + moves[a]`` unless that
+    cell is a wall (then it stays), and the view's cells are ``pixels``
+    pixels square. With ``wrap`` the view is a cyclic shift of the board
+    (what leaves one edge comes back on the opposite one, so neighbours
+    are taken modulo the view's size); otherwise nothing lies beyond its
+    edges. Declaring it also promises that the env never ends an episode
+    itself (only a time limit truncates it), so never terminating is worth
+    0 and every world value is at least 0.
+
+    Attributes:
+        cells: the view's ``(rows, columns)`` of cells.
+        pixels: pixels per cell side (the image is ``rows * pixels`` high).
+        centre: the agent's view cell ``(row, column)``.
+        moves: each action's ``(row step, column step)``, in action order.
+        wrap: the view wraps around (a cyclic shift of the board).
+    """
+
+    cells: tuple[int, int]
+    pixels: int
+    centre: tuple[int, int]
+    moves: tuple[tuple[int, int], ...]
+    wrap: bool
+
+    def __post_init__(self) -> None:
+        rows, columns = self.cells
+        if rows < 1 or columns < 1 or self.pixels < 1:
+            raise InputError(f"a view needs at least one cell of at least one pixel, got {self.cells} cells of {self.pixels}")
+        if not (0 <= self.centre[0] < rows and 0 <= self.centre[1] < columns):
+            raise InputError(f"the agent's view cell {self.centre} is outside a {rows} x {columns} view")
+        if not self.moves or any(abs(dr) + abs(dc) != 1 for dr, dc in self.moves):
+            raise InputError(f"every action must move one cell north, east, south or west, got {self.moves}")
+
+
+def view_geometry_of(env: gymnasium.Env) -> ViewGeometry | None:
+    """The env's :class:`ViewGeometry` (``view_geometry()``), looking through wrappers; None if it declares none."""
+    geometry = _first_offering(env, "view_geometry")
+    return geometry if isinstance(geometry, ViewGeometry) else None
 
 
 def model_of(env: gymnasium.Env) -> TabularModel | None:

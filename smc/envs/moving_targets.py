@@ -28,6 +28,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
+from smc.envs.model import ViewGeometry
 from smc.errors import InputError
 
 __all__ = [
@@ -293,6 +294,19 @@ class MovingTargetsEnv(gymnasium.Env):
     def possible_labels(self) -> frozenset[frozenset[str]]:
         """Every label set a step can show: none, or one object's colour and shape."""
         return frozenset({frozenset(), *(frozenset(o) for o in OBJECTS)})
+
+    def view_geometry(self) -> ViewGeometry | None:
+        """Where cells and moves are in the observation, when each cell is a whole number of pixels.
+
+        The agent's view cell is the view's centre (5, 5) wrapped, (8, 8)
+        padded; ``None`` for a resized picture (84 x 84 is 8.4 pixels per
+        cell), which no cell-by-cell reader can take apart.
+        """
+        pixels = 1 if self.observation == "symbolic" else self._pixels
+        if self.observation == "rgb" and self.size != pixels * self.cells:
+            return None
+        centre = _SIZE // 2 if self.view == "wrap" else _PADDED // 2
+        return ViewGeometry((self.cells, self.cells), pixels, (centre, centre), _MOVES, self.view == "wrap")
 
     def reference_values(self, goals: Sequence[tuple[frozenset[str], frozenset[str]]], constraints: Sequence[str],
                          violated: frozenset[str], gamma: float) -> np.ndarray:

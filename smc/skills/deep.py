@@ -60,7 +60,7 @@ from typing import Any
 import gymnasium
 import numpy as np
 
-from smc.envs.model import model_of, possible_labels_of
+from smc.envs.model import model_of, possible_labels_of, view_geometry_of
 from smc.errors import InputError
 from smc.skills.goals import PENALTY, R_MAX, R_MIN, ConstraintSpace, Goal, order_goals
 from smc.skills.networks import NetworkSpec, build_pair, choose_network, encode_observations
@@ -113,6 +113,9 @@ class DQNConfig:
     max_grad_norm: float = 10.0
     hidden: tuple[int, ...] | None = None
     """MLP widths (default: the network choice's)."""
+    network: str | None = None
+    """``cnn`` or ``vin`` for image observations (default: the network choice's, a VIN
+    where the env declares its view geometry; :func:`~smc.skills.networks.choose_network`)."""
     threads: int = 1
     """``torch.set_num_threads`` for training on a CPU (1: these networks are
     small, and on a shared 2-core machine a second thread was measured to
@@ -128,6 +131,8 @@ class DQNConfig:
         for name in ("batch_size", "buffer_capacity", "train_every", "target_update_every", "episode_length", "threads"):
             if getattr(self, name) < 1:
                 raise InputError(f"{name.replace('_', ' ')} must be positive, got {getattr(self, name)}")
+        if self.network not in (None, "cnn", "vin"):
+            raise InputError(f"network must be cnn or vin, got {self.network!r}")
         if not 0.0 <= self.labelled_share <= 1.0:
             raise InputError(f"labelled share must be between 0 and 1, got {self.labelled_share}")
         if self.learning_rate <= 0 or self.learning_starts < 0 or self.max_grad_norm <= 0:
@@ -215,6 +220,8 @@ class NetworkPrimitives:
         self.training = dict(training or {})
         if len(self.goals) != spec.goals or order_goals(self.goals) != self.goals:
             raise InputError(f"the network has {spec.goals} heads for {len(self.goals)} goals (which must be in bundle order)")
+        if spec.kind == "vin" and spec.gamma != self.gamma:
+            raise InputError(f"the network plans with gamma {spec.gamma}, the bundle's gamma is {self.gamma}")
         if spec.constraints != len(self.constraints):
             raise InputError(f"the network reads {spec.constraints} constraint bits, the bundle has {len(self.constraints)} constraints")
         self._device_name = device
@@ -264,8 +271,7 @@ class NetworkPrimitives:
         with torch.inference_mode():
             inputs = encode_observations(self.spec, observations, torch, device)
             bits = torch.as_tensor(self._bits[index], device=device)
-            q_max = module.q_max(inputs, bits).cpu().numpy()
-            q_min = module.q_min(inputs, bits).cpu().numpy()
+            q_max, q_min = (values.cpu().numpy() for values in module.both(inputs, bits))
         reachable = self._reachable[index][:, :, None]
         return np.where(reachable, q_max, UNREACHABLE), np.where(reachable, q_min, UNREACHABLE)
 
@@ -391,7 +397,8 @@ class DeepGoalLearner:
         self.n_actions = int(env.action_space.n)
         self.spec = network or choose_network(
             env.observation_space, constraints=len(self.constraints), goals=len(self.goals),
-            actions=self.n_actions, hidden=self.config.hidden,
+            actions=self.n_actions, hidden=self.config.hidden, geometry=view_geometry_of(env),
+            kind=self.config.network, gamma=self.config.gamma,
         )
         self.online = build_pair(self.spec, torch).to(self.device)
         self.target = build_pair(self.spec, torch).to(self.device)
@@ -505,6 +512,8 @@ class DeepGoalLearner:
         hindsight = torch.as_tensor(self._hindsight(index, violated), device=device)
         loss: Any = 0.0
         for name, reward in (("q_max", R_MAX), ("q_min", R_MIN)):
+            if name in self.online.derived:  # computed from the other network (a VIN's Q_MIN), nothing to fit
+                continue
             ends = torch.where(hit, torch.tensor(reward, device=device), torch.tensor(PENALTY, device=device))
             with torch.no_grad():
                 # Double DQN: the online network picks the action, the target network values it,
@@ -620,7 +629,8 @@ class DeepGoalLearner:
         try:
             hidden = scalars["config"].get("hidden")
             config = DQNConfig(**{**scalars["config"], "hidden": None if hidden is None else tuple(hidden)})
-            spec = NetworkSpec.from_json(scalars["network"], where)
+            network = scalars["network"]
+            spec = NetworkSpec.from_json(network, where, version=2 if isinstance(network, dict) and "gamma" in network else 1)
             label_sets = [frozenset(names) for names in scalars["label_sets"]]
             learner = cls(env, scalars["constraints"], config, seed=int(scalars["seed"]), device=device,
                           network=spec, label_sets=label_sets)

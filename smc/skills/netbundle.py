@@ -7,15 +7,17 @@ constraints, goals, gamma, rewards, method, steps, seed, partial,
 hyperparameters) plus:
 
 ======================  ====================================================
-``schema``              ``"smc.wvf-network/1"``
+``schema``              ``"smc.wvf-network/2"`` (version 1, before the
+                        VIN, is read too)
 ``network``             the architecture (:class:`~smc.skills.networks.NetworkSpec`
                         as JSON): torso kind, observation shape, layers,
-                        goals ``G`` and env actions ``A`` per head
+                        goals ``G`` and env actions ``A`` per head; a
+                        VIN's view geometry, sweeps and discount
 ``actions``             ``{"env": A, "terminate": null}``: the terminate
                         value is exact and never stored
 ``training``            provenance: updates, episodes, wall time, steps/s,
                         device, torch version, final loss
-``tensors``             per parameter (``q_max.*`` and ``q_min.*``):
+``tensors``             per parameter (``q_max.*`` and ``q_min.*``; a VIN has no ``q_min.*``):
                         ``shape``, ``dtype`` (float32) and ``sha256`` of its
                         C-order bytes, as the tabular arrays are hashed
 ``files``               per file: ``sha256`` and ``bytes``
@@ -68,7 +70,7 @@ __all__ = [
 ]
 
 #: The schema name and version of network bundles.
-NETWORK_SCHEMA = "smc.wvf-network/1"
+NETWORK_SCHEMA = "smc.wvf-network/2"
 
 WEIGHTS = "weights.safetensors"
 LEARNER_TENSORS = "learner.safetensors"
@@ -116,20 +118,20 @@ def save_network_bundle(
 
 
 def read_network(root: Path, fields: Fields, fingerprint: EnvFingerprint) -> Any:
-    """Read the network kind (``smc.wvf-network/1``) into :class:`~smc.skills.deep.NetworkPrimitives`.
+    """Read the network kind (``smc.wvf-network/1`` or ``/2``) into :class:`~smc.skills.deep.NetworkPrimitives`.
 
     Raises:
         InputError: PyTorch is not installed (the ``smc[deep]`` extra).
         FormatError: anything that does not match the manifest (see the
             module docstring).
     """
-    check_schema(fields, "smc.wvf-network", 1)
+    version = check_schema(fields, "smc.wvf-network", 2)
     require_torch(f"the network bundle {root}")
     from smc.skills.deep import NetworkPrimitives
 
     where = str(root)
     common = read_common(fields, fingerprint)
-    spec = NetworkSpec.from_json(fields.get("network", dict), where)
+    spec = NetworkSpec.from_json(fields.get("network", dict), where, version)
     if fields.get("actions", dict) != {"env": spec.actions, "terminate": None}:
         raise fields.fail("actions", f"must be {{'env': {spec.actions}, 'terminate': null}}")
     if spec.goals != len(common["goals"]) or spec.constraints != len(common["constraints"]):

@@ -19,10 +19,46 @@ torch modules are built from it by :func:`build_pair`. The choice
                           64 4x4/2, 64 3x3/1) for sides of 36 pixels and
                           more, a compact one (16 3x3, 32 3x3/2; the first
                           with stride 3 from 24 pixels) for small images
+an image whose env        a value-iteration network (below)
+declares its view
+geometry
 ========================  ===================================================
 
 The violated set enters as ``|C|`` bits next to the features. Images are
 scaled from ``[0, 255]`` to ``[0, 1]``.
+
+**The value-iteration network** (``vin``; Tamar et al., NIPS 2016) is for
+egocentric grid pictures whose env says where the cells and moves are
+(:class:`~smc.envs.model.ViewGeometry`). Measured on Moving Targets
+(benchmarks/deep.py fit), a CNN with an MLP head cannot fit world values
+closely enough for a greedy skill machine (mean errors 0.07 where 0.02 is
+needed): it must learn shortest paths from scratch for every placement of
+the objects. The VIN is told the structure instead and learns only what is
+local:
+
+- a cell encoder (a convolution whose kernel and stride are the cell size,
+  so each cell is read whole, then 1 x 1 convolutions) gives per cell
+  ``wall(x)`` and ``pass(x)`` in ``[0, 1]`` (``pass`` is 0 where entering
+  the cell changes the board, e.g. picks an object up), and, with the
+  violated bits broadcast to every cell, the exit values ``A(x, g)`` in
+  ``[0, 1]`` of every goal: what arriving in ``x`` is worth besides moving
+  on (terminating there, or what a pickup leads to);
+- ``K = iterations`` sweeps of value iteration, ``E(x) = (1 - wall(x)) *
+  max(A(x), pass(x) * gamma * max over x's neighbours y of E(y))``, give
+  ``Q(s, a) = gamma * (wall(n_a) * E(centre) + E(n_a))`` at the agent's
+  neighbour ``n_a`` (a wall move stays put). Neighbours are taken
+  cyclically on a wrapped view.
+
+The recursion is computed from its five readout cells outwards rather than
+for every goal: ``E(x) = max_y D(x, y) * A(y)`` where ``D(x, y)`` is the best
+product of ``(1 - wall) * pass * gamma`` along a path of at most ``K``
+steps (times ``1 - wall(y)``), which is goal-independent, so the sweeps run
+on 5 maps instead of ``G``. With the true walls, passable cells and exit
+values it is exact value iteration (tests/skills/test_vin.py checks it
+against breadth-first search). Its ``Q_MIN`` has no weights: in an env that
+never ends episodes itself (what declaring a view geometry promises),
+never terminating is worth 0 and only terminating at the goal pays, so
+``Q_MIN = (R_MIN / R_MAX) * Q_MAX`` exactly (0 with smc's rewards).
 """
 
 from __future__ import annotations
@@ -34,12 +70,33 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
+from smc.envs.model import ViewGeometry
 from smc.errors import FormatError, InputError
+from smc.skills.goals import R_MAX, R_MIN
 
-__all__ = ["KINDS", "NATURE_CONV", "NetworkSpec", "build_network", "build_pair", "choose_network", "encode_observations"]
+__all__ = [
+    "KINDS",
+    "NATURE_CONV",
+    "VIN_ENCODER",
+    "VIN_HIDDEN",
+    "VIN_ITERATIONS",
+    "NetworkSpec",
+    "build_network",
+    "build_pair",
+    "choose_network",
+    "encode_observations",
+]
 
 #: The torso kinds.
-KINDS = ("onehot", "mlp", "cnn")
+KINDS = ("onehot", "mlp", "cnn", "vin")
+
+#: Value-iteration sweeps of the default VIN: paths of up to this many steps are planned (Moving Targets'
+#: longest shortest path is 14 steps; objects in the way make detours).
+VIN_ITERATIONS = 24
+#: Channels of the VIN's cell encoder (one layer reading each cell whole, one 1 x 1).
+VIN_ENCODER = (32, 32)
+#: Hidden widths of the VIN's exit-value head (1 x 1 convolutions).
+VIN_HIDDEN = (128,)
 
 #: Mnih et al. (2015)'s convolutions: (channels, kernel, stride).
 NATURE_CONV: tuple[tuple[int, int, int], ...] = ((32, 8, 4), (64, 4, 2), (64, 3, 1))
@@ -50,15 +107,21 @@ class NetworkSpec:
     """One WVF network as plain data.
 
     Attributes:
-        kind: ``onehot``, ``mlp`` or ``cnn`` (the torso).
+        kind: ``onehot``, ``mlp``, ``cnn`` or ``vin`` (the torso).
         observation_shape: the observation's shape (``()`` for ``Discrete``).
         observation_size: ``n`` of a ``Discrete`` observation, else 0.
-        conv: the CNN's ``(channels, kernel, stride)`` layers (``cnn`` only).
-        hidden: the widths of the MLP's hidden layers.
+        conv: the CNN's ``(channels, kernel, stride)`` layers (``cnn``; for
+            ``vin`` the cell encoder: the first with kernel and stride the
+            cell size, the others 1 x 1).
+        hidden: the widths of the MLP's hidden layers (``vin``: of the
+            exit-value head).
         constraints: how many violated-constraint bits are inputs.
         goals: ``G``, the output heads.
         actions: ``A``, the env actions per head.
         scale: what image pixels are multiplied by (1/255 for uint8).
+        geometry: the view's cells and moves (``vin`` only).
+        iterations: value-iteration sweeps (``vin`` only).
+        gamma: the discount the sweeps apply per step (``vin`` only, else 0).
     """
 
     kind: str
@@ -70,16 +133,25 @@ class NetworkSpec:
     goals: int
     actions: int
     scale: float = 1.0
+    geometry: ViewGeometry | None = None
+    iterations: int = 0
+    gamma: float = 0.0
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
             raise InputError(f"network kind must be one of {', '.join(KINDS)}, got {self.kind!r}")
         if self.goals < 1 or self.actions < 1 or self.constraints < 0 or any(h < 1 for h in self.hidden):
             raise InputError("a network needs at least one goal and action, and positive hidden widths")
-        if self.kind == "cnn" and (len(self.observation_shape) != 3 or not self.conv):
-            raise InputError("a CNN needs an H x W x C observation and at least one convolution")
+        if self.kind in ("cnn", "vin") and (len(self.observation_shape) != 3 or not self.conv):
+            raise InputError(f"a {self.kind.upper()} needs an H x W x C observation and at least one convolution")
+        vin = self.kind == "vin"
+        if vin != (self.geometry is not None) or vin != (self.iterations > 0) or vin != (0.0 < self.gamma < 1.0):
+            raise InputError("a view geometry, value-iteration sweeps and a discount in (0, 1) go with a VIN, and only with one")
+        if self.geometry is not None:
+            _check_vin(self.geometry, self.observation_shape, self.conv, self.actions)
 
     def to_json(self) -> dict[str, Any]:
+        geometry = self.geometry
         return {
             "kind": self.kind,
             "observation_shape": list(self.observation_shape),
@@ -90,12 +162,24 @@ class NetworkSpec:
             "goals": self.goals,
             "actions": self.actions,
             "scale": self.scale,
+            "geometry": None if geometry is None else {
+                "cells": list(geometry.cells), "pixels": geometry.pixels, "centre": list(geometry.centre),
+                "moves": [list(move) for move in geometry.moves], "wrap": geometry.wrap,
+            },
+            "iterations": self.iterations,
+            "gamma": self.gamma,
         }
 
     @classmethod
-    def from_json(cls, data: Any, where: str) -> NetworkSpec:
-        """Read :meth:`to_json` output; anything else is a FormatError naming ``where``."""
+    def from_json(cls, data: Any, where: str, version: int = 2) -> NetworkSpec:
+        """Read :meth:`to_json` output; anything else is a FormatError naming ``where``.
+
+        ``version`` is the manifest's: version 1 (before the VIN) has no
+        ``geometry``, ``iterations`` and ``gamma``.
+        """
         keys = {"kind", "observation_shape", "observation_size", "conv", "hidden", "constraints", "goals", "actions", "scale"}
+        if version >= 2:
+            keys |= {"geometry", "iterations", "gamma"}
         if not isinstance(data, dict) or set(data) != keys:
             raise FormatError(f"manifest field 'network' must have exactly {', '.join(sorted(keys))}", file=where)
 
@@ -113,17 +197,43 @@ class NetworkSpec:
                 raise FormatError(f"manifest field 'network.{name}' must be an integer", file=where)
         if not isinstance(data["scale"], (int, float)) or isinstance(data["scale"], bool) or not isinstance(data["kind"], str):
             raise FormatError("manifest fields 'network.kind' and 'network.scale' must be a name and a number", file=where)
+        iterations, gamma = data.get("iterations", 0), data.get("gamma", 0.0)
+        if not isinstance(iterations, int) or isinstance(iterations, bool):
+            raise FormatError("manifest field 'network.iterations' must be an integer", file=where)
+        if not isinstance(gamma, (int, float)) or isinstance(gamma, bool):
+            raise FormatError("manifest field 'network.gamma' must be a number", file=where)
+        geometry = data.get("geometry")
+        if geometry is not None:
+            fields = {"cells", "pixels", "centre", "moves", "wrap"}
+            if not isinstance(geometry, dict) or set(geometry) != fields:
+                raise FormatError(f"manifest field 'network.geometry' must have exactly {', '.join(sorted(fields))}", file=where)
+            moves = geometry["moves"]
+            if not isinstance(moves, list) or not all(isinstance(m, list) and len(m) == 2 for m in moves):
+                raise FormatError("manifest field 'network.geometry.moves' must list [row step, column step] pairs", file=where)
+            cells, centre = ints(geometry["cells"], "geometry.cells"), ints(geometry["centre"], "geometry.centre")
+            pixels, wrap = geometry["pixels"], geometry["wrap"]
+            if len(cells) != 2 or len(centre) != 2 or not isinstance(wrap, bool) or not isinstance(pixels, int) or isinstance(pixels, bool):
+                raise FormatError("manifest field 'network.geometry' needs two cells, two centre coordinates, "
+                                  "integer pixels and a true/false wrap", file=where)
         try:
+            if geometry is not None:
+                geometry = ViewGeometry(
+                    (cells[0], cells[1]), pixels, (centre[0], centre[1]),
+                    tuple((dr, dc) for dr, dc in (ints(m, "geometry.moves") for m in moves)), wrap,
+                )
             return cls(
                 kind=data["kind"], observation_shape=ints(data["observation_shape"], "observation_shape"),
                 observation_size=data["observation_size"], conv=layers, hidden=ints(data["hidden"], "hidden"),
                 constraints=data["constraints"], goals=data["goals"], actions=data["actions"], scale=float(data["scale"]),
+                geometry=geometry, iterations=iterations, gamma=float(gamma),
             )
         except InputError as error:
             raise FormatError(f"manifest field 'network': {error.message}", file=where) from None
 
     def features(self) -> int:
-        """Width of the torso's output (before the violated bits are appended)."""
+        """Width of the torso's output (before the violated bits are appended; ``vin``: per cell)."""
+        if self.kind == "vin":
+            return self.conv[-1][0]
         if self.kind == "onehot":
             return self.observation_size
         if self.kind == "mlp":
@@ -139,6 +249,21 @@ class NetworkSpec:
         """The shape of every parameter of :func:`build_pair`'s state dict, by name."""
         shapes: dict[str, tuple[int, ...]] = {}
         layers: list[tuple[str, tuple[int, ...], int]] = []  # (module path, weight shape, bias width)
+        if self.kind == "vin":
+            width = self.observation_shape[2] * self.conv[0][1] ** 2  # a cell's pixels, every channel
+            for i, (out, _kernel, _stride) in enumerate(self.conv):
+                layers.append((f"torso.{2 * i}", (out, width), out))
+                width = out
+            layers.append(("cells", (2, width), 2))
+            width += self.constraints
+            for i, size in enumerate((*self.hidden, self.goals)):
+                layers.append((f"head.{2 * i}", (size, width), size))
+                width = size
+            # Q_MIN is derived from Q_MAX (module docstring): no weights of its own.
+            for path, weight, bias in layers:
+                shapes[f"q_max.{path}.weight"] = weight
+                shapes[f"q_max.{path}.bias"] = (bias,)
+            return shapes
         if self.kind == "cnn":
             channels = self.observation_shape[2]
             for i, (out, kernel, _stride) in enumerate(self.conv):
@@ -160,9 +285,24 @@ class NetworkSpec:
             "onehot": f"one-hot {self.observation_size}",
             "mlp": f"vector {'x'.join(map(str, self.observation_shape))}",
             "cnn": "cnn " + "-".join(f"{c}x{k}/{s}" for c, k, s in self.conv),
+            "vin": "cells " + "-".join(f"{c}x{k}/{s}" for c, k, s in self.conv),
         }[self.kind]
         hidden = "x".join(map(str, self.hidden)) or "linear"
+        if self.kind == "vin":
+            return f"vin: {torso}, exits {hidden}, {self.iterations} sweeps -> {self.goals} goals x {self.actions} actions"
         return f"{torso} + mlp {hidden} -> {self.goals} goals x {self.actions} actions"
+
+
+def _check_vin(geometry: ViewGeometry, shape: tuple[int, ...], conv: tuple[tuple[int, int, int], ...], actions: int) -> None:
+    """A VIN's view must be whole cells, its encoder must read one cell per output, one move per action."""
+    rows, columns = geometry.cells
+    if shape[:2] != (rows * geometry.pixels, columns * geometry.pixels):
+        raise InputError(f"a {rows} x {columns}-cell view of {geometry.pixels} pixels per cell is not a {shape} image")
+    first, *rest = conv
+    if first[1:] != (geometry.pixels, geometry.pixels) or any(layer[1:] != (1, 1) for layer in rest):
+        raise InputError("a VIN's first convolution has kernel and stride the cell size, the others are 1 x 1")
+    if len(geometry.moves) != actions:
+        raise InputError(f"the view geometry has {len(geometry.moves)} moves for {actions} actions")
 
 
 def choose_network(
@@ -173,14 +313,40 @@ def choose_network(
     actions: int,
     hidden: Sequence[int] | None = None,
     conv: Sequence[Sequence[int]] | None = None,
+    geometry: ViewGeometry | None = None,
+    kind: str | None = None,
+    gamma: float = 0.9,
 ) -> NetworkSpec:
     """The default network for an observation space (see the module docstring's table).
 
+    ``geometry`` is the env's view geometry, if it declares one; ``kind``
+    asks for ``cnn`` or ``vin`` instead of the default choice for images;
+    ``gamma`` is the discount a VIN plans with (the learner's).
+
     Raises:
         InputError: an observation space no network here reads (``Dict``,
-            ``Tuple``, images of rank other than 3...).
+            ``Tuple``, images of rank other than 3...), or a ``kind`` it
+            cannot have.
     """
+    if kind not in (None, "cnn", "vin"):
+        raise InputError(f"network must be cnn or vin, got {kind!r}")
+    image = isinstance(observation_space, spaces.Box) and len(observation_space.shape) == 3
+    if kind is not None and not image:
+        raise InputError(f"--network {kind} needs image observations, not {observation_space}")
+    if kind == "vin" and geometry is None:
+        raise InputError("a VIN needs an env that declares its view geometry (cells, pixels per cell, the agent's cell, "
+                         "the moves)", hint="Moving Targets declares one for its default observations")
     widths = tuple(hidden) if hidden is not None else None
+    if image and geometry is not None and kind != "cnn":
+        assert isinstance(observation_space, spaces.Box)
+        encoder = tuple(conv) if conv is not None else (
+            (VIN_ENCODER[0], geometry.pixels, geometry.pixels), *((c, 1, 1) for c in VIN_ENCODER[1:])
+        )
+        layers = tuple((int(c), int(k), int(s)) for c, k, s in encoder)
+        scale = 1.0 / 255.0 if observation_space.dtype == np.uint8 and float(np.max(observation_space.high)) > 1 else 1.0
+        shape = tuple(int(n) for n in observation_space.shape)
+        return NetworkSpec("vin", shape, 0, layers, widths or VIN_HIDDEN, constraints, goals, actions, scale,
+                           geometry=geometry, iterations=VIN_ITERATIONS, gamma=gamma)
     if isinstance(observation_space, spaces.Discrete):
         return NetworkSpec("onehot", (), int(observation_space.n), (), widths or (256,), constraints, goals, actions)
     if isinstance(observation_space, spaces.Box):
@@ -213,7 +379,7 @@ def encode_observations(spec: NetworkSpec, observations: Any, torch: Any, device
         index = torch.as_tensor(array.astype(np.int64).reshape(-1), device=device)
         return torch.nn.functional.one_hot(index, spec.observation_size).float()
     tensor = torch.as_tensor(array, device=device).float()
-    if spec.kind == "cnn":
+    if spec.kind in ("cnn", "vin"):
         tensor = tensor.permute(0, 3, 1, 2)
         if spec.scale != 1.0:
             tensor = tensor * spec.scale
@@ -226,6 +392,8 @@ def build_network(spec: NetworkSpec, torch: Any) -> Any:
     Each WVF is one (:func:`build_pair`); few-shot learning's ``Q_T`` is
     another, with machine states for goals and no violated bits.
     """
+    if spec.kind == "vin":
+        return _value_iteration_network(spec, torch)
     nn = torch.nn
 
     class WorldValueNetwork(nn.Module):  # type: ignore[name-defined]
@@ -260,14 +428,177 @@ def build_network(spec: NetworkSpec, torch: Any) -> Any:
     return WorldValueNetwork()
 
 
-def build_pair(spec: NetworkSpec, torch: Any) -> Any:
-    """A module holding the two networks, ``q_max`` and ``q_min``, with fresh weights."""
+def _value_iteration_network(spec: NetworkSpec, torch: Any) -> Any:
+    """The VIN of the module docstring: observations and violated bits -> ``(B, G, A)`` values."""
     nn = torch.nn
+    geometry = spec.geometry
+    assert geometry is not None
+    rows, columns = geometry.cells
+    centre = geometry.centre
+    inside = [0 <= centre[0] + dr < rows and 0 <= centre[1] + dc < columns for dr, dc in geometry.moves]
+    if not geometry.wrap and not all(inside):
+        raise InputError("on a view that does not wrap, every move from the agent's cell must stay in the view")
+    # The readout cells: the agent's, then where each action leads.
+    sources = [centre] + [((centre[0] + dr) % rows, (centre[1] + dc) % columns) for dr, dc in geometry.moves]
+    flat = [r * columns + c for r, c in sources]
+    gamma = spec.gamma
+    cells = rows * columns
+
+    pixels, depth = geometry.pixels, spec.observation_shape[2]
+
+    class ValueIterationNetwork(nn.Module):  # type: ignore[name-defined]
+        """Cells -> walls, passable cells and exit values -> K sweeps of value iteration -> ``(B, G, A)``.
+
+        Every layer reads one cell (its first its ``pixels x pixels``
+        patch), so they are linear layers over a channels-last
+        ``(B, rows, columns, features)`` layout: the same as convolutions
+        with kernel and stride the cell size and then 1 x 1, and faster.
+        """
+
+        def __init__(self) -> None:
+            super().__init__()
+            layers: list[Any] = []
+            width = pixels * pixels * depth
+            for out, _kernel, _stride in spec.conv:
+                layers += [nn.Linear(width, out), nn.ReLU()]
+                width = out
+            self.torso = nn.Sequential(*layers)
+            self.cells = nn.Linear(width, 2)
+            head: list[Any] = []
+            width += spec.constraints
+            for size in spec.hidden:
+                head += [nn.Linear(width, size), nn.ReLU()]
+                width = size
+            head.append(nn.Linear(width, spec.goals))
+            self.head = nn.Sequential(*head)
+            with torch.no_grad():
+                # Start with open floor that passes (walls and pickups are what the data teaches),
+                # so values reach far from the first update instead of vanishing after a few cells.
+                self.cells.bias.copy_(torch.tensor([-3.0, 3.0]))
+                head[-1].bias.fill_(-3.0)
+            source = torch.zeros(1, len(flat), rows, columns)
+            for index, (r, c) in enumerate(sources):
+                source[0, index, r, c] = 1.0
+            self.register_buffer("source", source, persistent=False)
+
+        def forward(self, observations: Any, violated_bits: Any) -> Any:
+            batch = observations.shape[0]
+            # (B, C, H, W) -> one row of pixels * pixels * C values per cell, channels last.
+            patches = observations.reshape(batch, depth, rows, pixels, columns, pixels)
+            patches = patches.permute(0, 2, 4, 3, 5, 1).reshape(batch, cells, pixels * pixels * depth)
+            kinds, which = _distinct_rows(patches.reshape(batch * cells, -1), torch)
+            if len(kinds) > cells:  # cells rarely repeat: read each one
+                kinds, which = patches, None
+            features = self.torso(kinds)  # (K, F) for K distinct cells, or (B, cells, F)
+            wall, passable = torch.sigmoid(self.cells(features)).unbind(-1)
+            if which is not None:
+                which = which.view(batch, cells)
+                wall, passable = wall[which], passable[which]
+                features = features[None].expand(batch, -1, -1)
+            if spec.constraints:
+                features = torch.cat([features, violated_bits[:, None, :].expand(-1, features.shape[1], -1)], dim=2)
+            exits = torch.sigmoid(self.head(features))  # (B, K or cells, G)
+            return self.plan(wall, passable, exits, which)
+
+        def plan(self, wall: Any, passable: Any, exits: Any, which: Any = None) -> Any:
+            """``Q`` from per-cell walls and passable cells ``(B, cells)`` and exit values ``(B, K, G)``.
+
+            ``which`` ``(B, cells)`` says which of the ``K`` exit values each
+            cell has (``None``: ``K`` is the cells, in order). Cells that look
+            alike have alike values (every layer reads one cell), so the
+            best exit of a kind is its best-reached cell: exit values are
+            computed once per kind of cell (Moving Targets shows 9), not
+            once per cell.
+
+            The sweeps run without gradients; only the last one is
+            differentiated (the one-step, "Jacobian-free" gradient of a
+            fixed point: exact in value once the sweeps have converged, and
+            it reaches every cell on a best path through the link it
+            takes), which keeps an update several times cheaper than
+            differentiating all ``K`` sweeps.
+            """
+            batch = wall.shape[0]
+            grid = (batch, 1, rows, columns)
+            onward = ((1.0 - wall) * passable * gamma).view(grid)  # what a step from the cell keeps
+            start = self.source.expand(batch, -1, -1, -1)
+            with torch.no_grad():
+                fixed = onward.detach()
+                reach = start.clone()  # (B, S, rows, columns): best path weight from each readout cell
+                for _ in range(spec.iterations - 1):
+                    torch.maximum(reach, _neighbour_max(reach * fixed, geometry.wrap, torch), out=reach)
+            reach = torch.maximum(start, _neighbour_max(reach * onward, geometry.wrap, torch))
+            paths = reach.flatten(2) * (1.0 - wall)[:, None]  # (B, S, cells)
+            if which is not None:  # the best-reached cell of each kind
+                index = which[:, None].expand(-1, len(flat), -1)
+                paths = paths.new_zeros(batch, len(flat), exits.shape[1]).scatter_reduce(2, index, paths, "amax")
+            best = (paths[:, :, :, None] * exits[:, None]).amax(dim=2)  # (B, S, G): E at the readout cells
+            bumps = wall[:, flat[1:]]  # (B, A): the move's cell is a wall, the agent stays
+            here, there = best[:, :1], best[:, 1:]  # E at the agent's cell and at each move's
+            return (gamma * (bumps[:, :, None] * here + there)).transpose(1, 2)
+
+    return ValueIterationNetwork()
+
+
+def _distinct_rows(rows: Any, torch: Any) -> tuple[Any, Any]:
+    """The distinct rows of a float matrix and, for each row, which of them it is.
+
+    Rows are grouped by a hash of their bits, then checked equal to their
+    group's representative; any collision gives every row its own group,
+    so the answer is always exact.
+    """
+    bits = rows.contiguous().view(torch.int32).long()
+    weights = torch.arange(1, bits.shape[1] + 1, dtype=torch.int64, device=rows.device) * 0x9E3779B97F4A7C15 % (1 << 61) | 1
+    keys = (bits * weights).sum(dim=1)
+    _, which = torch.unique(keys, return_inverse=True)
+    first = torch.empty(int(which.max()) + 1, dtype=torch.int64, device=rows.device)
+    first.scatter_(0, which, torch.arange(len(which), device=rows.device))
+    kinds = rows[first]
+    if not torch.equal(kinds[which], rows):
+        return rows, torch.arange(len(rows), device=rows.device)
+    return kinds, which
+
+
+def _neighbour_max(values: Any, wrap: bool, torch: Any) -> Any:
+    """Per cell, the largest of its four neighbours' ``values`` (``(B, S, rows, columns)``), cyclic if ``wrap``.
+
+    Without wrap, what lies beyond the edges counts as 0.
+    """
+    if wrap:
+        shifted = [torch.roll(values, shift, dim) for shift, dim in ((1, 2), (-1, 2), (1, 3), (-1, 3))]
+    else:
+        padded = torch.nn.functional.pad(values, (1, 1, 1, 1))
+        rows, columns = values.shape[2], values.shape[3]
+        shifted = [padded[:, :, :rows, 1:-1], padded[:, :, 2:, 1:-1], padded[:, :, 1:-1, :columns], padded[:, :, 1:-1, 2:]]
+    return torch.stack(shifted).amax(dim=0)
+
+
+def build_pair(spec: NetworkSpec, torch: Any) -> Any:
+    """A module holding the two networks, ``q_max`` and ``q_min``, with fresh weights.
+
+    ``pair.both(inputs, bits)`` gives both outputs; ``pair.derived`` names
+    the networks computed from the other rather than learned (a VIN's
+    ``q_min``), which learners skip.
+    """
+    nn = torch.nn
+    ratio = R_MIN / R_MAX
 
     class WorldValuePair(nn.Module):  # type: ignore[name-defined]
         def __init__(self) -> None:
             super().__init__()
             self.q_max = build_network(spec, torch)
-            self.q_min = build_network(spec, torch)
+            if spec.kind == "vin":
+                self.derived: tuple[str, ...] = ("q_min",)
+            else:
+                self.q_min = build_network(spec, torch)
+                self.derived = ()
+
+        def __getattr__(self, name: str) -> Any:
+            if name == "q_min" and spec.kind == "vin":
+                return lambda inputs, bits: self.q_max(inputs, bits) * ratio
+            return super().__getattr__(name)
+
+        def both(self, inputs: Any, bits: Any) -> tuple[Any, Any]:
+            q_max = self.q_max(inputs, bits)
+            return q_max, (q_max * ratio if self.derived else self.q_min(inputs, bits))
 
     return WorldValuePair()
