@@ -231,7 +231,7 @@ def values(steps: int, episodes: int, observation: str, view: str, changes: dict
     wall, cpu = time.perf_counter() - started, time.process_time() - cpu
     primitives = learner.primitives()
     print(f"moving targets values: {observation} {view}, hindsight {config.hindsight_steps}, an update every "
-          f"{config.train_every} steps, learning rate {config.learning_rate}, {steps} steps, {learner.updates} updates in "
+          f"{config.train_every} steps, learning rate {learner.learning_rate}, {steps} steps, {learner.updates} updates in "
           f"{wall:.0f} s wall, {cpu:.0f} s CPU ({steps / wall:.0f} steps/s, peak {peak_mb():.0f} MB), {primitives.spec.describe()}")
     report_values(primitives, env, episodes)
 
@@ -281,7 +281,7 @@ def fit(updates: int, states: int, episodes: int, observation: str, view: str, h
     wall, cpu = time.perf_counter() - started, time.process_time() - cpu
     print(f"moving targets fit: {observation} {view}, {states} searched states ({searched:.0f} s), {updates} updates "
           f"of {batch} in {wall:.0f} s wall, {cpu:.0f} s CPU ({cpu / max(updates, 1) * 1000:.1f} ms CPU per update), "
-          f"learning rate {learner.config.learning_rate}, final loss {float(loss.detach()):.5f}, {learner.spec.describe()}")
+          f"learning rate {learner.learning_rate}, final loss {float(loss.detach()):.5f}, {learner.spec.describe()}")
     report_values(learner.primitives(), env, episodes)
 
 

@@ -36,6 +36,7 @@ _HYPERPARAMETERS = {
     "replay": "replay",
     "seed": "seed",  # the saved generator state continues; a new seed would be silently unused
     "goals": "goals",  # the saved learner keeps its goal axis
+    "network": "network",  # ... and its architecture
 }
 
 
@@ -74,6 +75,9 @@ def _default_output(env: str) -> str:
                    "needs smc[deep]). Default: table for Discrete observations, else dqn.")
 @click.option("--device", type=click.Choice(["cpu", "cuda", "auto"]), default="cpu", show_default=True,
               help="Where deep q-learning runs.")
+@click.option("--network", type=click.Choice(["cnn", "vin"]), default=None,
+              help="Deep q-learning's network for images: a CNN, or a value-iteration network (envs that declare "
+                   "their view geometry, e.g. moving-targets). Default: vin where the env declares one, else cnn.")
 @click.option("--labeller", metavar="MODULE:FUNCTION", help="Labelling function for an env without labels.")
 @click.option("--propositions", metavar="A,B", help="The labeller's propositions (default: its attribute).")
 @click.pass_context
@@ -95,6 +99,7 @@ def command(
     checkpoint_every: int | None,
     learner: str | None,
     device: str,
+    network: str | None,
     labeller: str | None,
     propositions: str | None,
 ) -> None:
@@ -137,6 +142,8 @@ def command(
                if ctx.get_parameter_source(name) == click.core.ParameterSource.COMMANDLINE}
     deep = learner == "dqn" or (learner is None and not isinstance(env.observation_space, gymnasium.spaces.Discrete))
     tables_only = sorted(on_line & {"epsilon", "learning_rate", "replay"})
+    if network is not None and not deep:
+        raise InputError("--network applies to deep q-learning only (--learner dqn)")
     if deep and tables_only:
         raise InputError(f"--{tables_only[0].replace('_', '-')} applies to --learner table only "
                          "(deep q-learning's settings are in man smc-train)")
@@ -144,6 +151,7 @@ def command(
     deep_config = DQNConfig(
         gamma=gamma if "gamma" in on_line else defaults.gamma,
         episode_length=episode_length if "episode_length" in on_line else defaults.episode_length,
+        network=network,
     )
     options = TrainOptions(
         method=method,

@@ -68,7 +68,11 @@ from smc.skills.protocol import EnvFingerprint, fingerprint_of
 from smc.skills.task_primitive import TaskPrimitive
 from smc.skills.torch_support import require_torch, resolve_device
 
-__all__ = ["UNREACHABLE", "DQNConfig", "DeepGoalLearner", "NetworkPrimitives", "discover_label_sets", "reachable_goals"]
+__all__ = ["LEARNING_RATES", "UNREACHABLE", "DQNConfig", "DeepGoalLearner", "NetworkPrimitives", "discover_label_sets", "reachable_goals"]
+
+
+#: Adam's default step size by network kind (:attr:`DQNConfig.learning_rate`).
+LEARNING_RATES = {"onehot": 5e-4, "mlp": 5e-4, "cnn": 5e-4, "vin": 3e-3}
 
 
 @dataclass(frozen=True)
@@ -83,8 +87,10 @@ class DQNConfig:
     gamma: float = 0.9
     """Discount (Table B.2: 0.99; 0.9 keeps the values of neighbouring cells a
     tenth apart, which approximate values must resolve to act right)."""
-    learning_rate: float = 5e-4
-    """Adam's step size."""
+    learning_rate: float | None = None
+    """Adam's step size (default :data:`LEARNING_RATES` of the network's kind: 3e-3 for a
+    VIN, whose few per-cell weights need large steps to close walls and open floor
+    within a few thousand updates, measured; 5e-4 for the others)."""
     batch_size: int = 64
     """Transitions per update (each teaches every goal; Table B.2: 32)."""
     buffer_capacity: int = 50_000
@@ -135,7 +141,7 @@ class DQNConfig:
             raise InputError(f"network must be cnn or vin, got {self.network!r}")
         if not 0.0 <= self.labelled_share <= 1.0:
             raise InputError(f"labelled share must be between 0 and 1, got {self.labelled_share}")
-        if self.learning_rate <= 0 or self.learning_starts < 0 or self.max_grad_norm <= 0:
+        if (self.learning_rate is not None and self.learning_rate <= 0) or self.learning_starts < 0 or self.max_grad_norm <= 0:
             raise InputError("learning rate and gradient clip must be positive, learning starts non-negative")
 
     def to_json(self) -> dict[str, Any]:
@@ -405,7 +411,8 @@ class DeepGoalLearner:
         self.target.load_state_dict(self.online.state_dict())
         self.target.eval()
         # fused: one kernel for the whole parameter set, measured 1.5x faster per update on a CPU
-        self.optimizer = torch.optim.Adam(self.online.parameters(), lr=self.config.learning_rate, fused=True)
+        self.learning_rate = self.config.learning_rate or LEARNING_RATES[self.spec.kind]
+        self.optimizer = torch.optim.Adam(self.online.parameters(), lr=self.learning_rate, fused=True)
         self._bit_table = torch.as_tensor(
             np.array([[(c >> i) & 1 for i in range(len(self.constraints))] for c in range(k)], dtype=np.float32),
             device=self.device,
@@ -683,6 +690,7 @@ class DeepGoalLearner:
                 "steps_per_second": None if rate is None else round(rate, 1),
                 "device": str(self.device),
                 "torch": self.torch.__version__,
+                "learning_rate": self.learning_rate,
                 "final_loss": None if not self.losses else self.losses[-1],
             },
         )

@@ -445,6 +445,7 @@ def _value_iteration_network(spec: NetworkSpec, torch: Any) -> Any:
     cells = rows * columns
 
     pixels, depth = geometry.pixels, spec.observation_shape[2]
+    sweep = _path_sweeps(geometry, spec.iterations, torch)
 
     class ValueIterationNetwork(nn.Module):  # type: ignore[name-defined]
         """Cells -> walls, passable cells and exit values -> K sweeps of value iteration -> ``(B, G, A)``.
@@ -476,9 +477,8 @@ def _value_iteration_network(spec: NetworkSpec, torch: Any) -> Any:
                 # so values reach far from the first update instead of vanishing after a few cells.
                 self.cells.bias.copy_(torch.tensor([-3.0, 3.0]))
                 head[-1].bias.fill_(-3.0)
-            source = torch.zeros(1, len(flat), rows, columns)
-            for index, (r, c) in enumerate(sources):
-                source[0, index, r, c] = 1.0
+            source = torch.zeros(1, len(flat), cells)
+            source[0, torch.arange(len(flat)), torch.tensor(flat)] = 1.0
             self.register_buffer("source", source, persistent=False)
 
         def forward(self, observations: Any, violated_bits: Any) -> Any:
@@ -510,24 +510,19 @@ def _value_iteration_network(spec: NetworkSpec, torch: Any) -> Any:
             computed once per kind of cell (Moving Targets shows 9), not
             once per cell.
 
-            The sweeps run without gradients; only the last one is
-            differentiated (the one-step, "Jacobian-free" gradient of a
-            fixed point: exact in value once the sweeps have converged, and
-            it reaches every cell on a best path through the link it
-            takes), which keeps an update several times cheaper than
-            differentiating all ``K`` sweeps.
+            The sweeps are differentiated by :func:`_path_sweeps`, not by
+            autograd: several times cheaper, and the same gradient.
             """
             batch = wall.shape[0]
-            grid = (batch, 1, rows, columns)
-            onward = ((1.0 - wall) * passable * gamma).view(grid)  # what a step from the cell keeps
-            start = self.source.expand(batch, -1, -1, -1)
-            with torch.no_grad():
-                fixed = onward.detach()
-                reach = start.clone()  # (B, S, rows, columns): best path weight from each readout cell
-                for _ in range(spec.iterations - 1):
-                    torch.maximum(reach, _neighbour_max(reach * fixed, geometry.wrap, torch), out=reach)
-            reach = torch.maximum(start, _neighbour_max(reach * onward, geometry.wrap, torch))
-            paths = reach.flatten(2) * (1.0 - wall)[:, None]  # (B, S, cells)
+            # The agent's own cell is open floor whatever it shows (the agent), and no exit: what standing
+            # there is worth is what can be reached from it (its exit value would be a free number per
+            # goal that the fit learns to put every value into, with the walls around it closed).
+            elsewhere = self.source[0, 0] == 0
+            wall = wall * elsewhere
+            passable = torch.where(elsewhere, passable, 1.0)
+            onward = ((1.0 - wall) * passable * gamma).view(batch, 1, cells)  # what a step from the cell keeps
+            reach = sweep.apply(onward, self.source.expand(batch, -1, -1))  # (B, S, cells): best path weight from each readout
+            paths = reach * ((1.0 - wall) * elsewhere)[:, None]  # (B, S, cells)
             if which is not None:  # the best-reached cell of each kind
                 index = which[:, None].expand(-1, len(flat), -1)
                 paths = paths.new_zeros(batch, len(flat), exits.shape[1]).scatter_reduce(2, index, paths, "amax")
@@ -558,18 +553,82 @@ def _distinct_rows(rows: Any, torch: Any) -> tuple[Any, Any]:
     return kinds, which
 
 
-def _neighbour_max(values: Any, wrap: bool, torch: Any) -> Any:
-    """Per cell, the largest of its four neighbours' ``values`` (``(B, S, rows, columns)``), cyclic if ``wrap``.
+def _path_sweeps(geometry: ViewGeometry, iterations: int, torch: Any) -> Any:
+    """The sweeps of a VIN as an autograd function: ``(onward (B, 1, cells), start (B, S, cells)) -> reach``.
 
-    Without wrap, what lies beyond the edges counts as 0.
+    ``reach[b, s, y]`` is the largest product of ``onward`` over the cells a
+    path of at most ``iterations`` steps from the readout cell ``s`` leaves
+    before arriving in ``y`` (1 at ``s`` itself): ``iterations`` rounds of
+    ``reach = max(reach, max over neighbours z of reach(z) * onward(z))``,
+    neighbours taken cyclically where the view wraps, nothing beyond its
+    edges where it does not.
+
+    Its gradient is computed on the best paths rather than by autograd
+    through every round: ``reach(y)`` is the product of ``onward`` along
+    the path that won it, so ``d reach(y) / d onward(z) = reach(y) /
+    onward(z)`` for each cell ``z`` that path leaves, and the gradient of
+    ``onward(z)`` sums ``grad(y) * reach(y)`` over the cells ``y`` whose path
+    goes through ``z`` (its descendants in the tree of best
+    predecessors), divided by ``onward(z)``. Summing over a tree of depth
+    at most ``iterations`` is ``iterations`` scatter-adds, where autograd
+    would replay every round's maxima; the result is the same (ties aside,
+    where it picks one best path and autograd splits between them).
     """
-    if wrap:
-        shifted = [torch.roll(values, shift, dim) for shift, dim in ((1, 2), (-1, 2), (1, 3), (-1, 3))]
-    else:
-        padded = torch.nn.functional.pad(values, (1, 1, 1, 1))
-        rows, columns = values.shape[2], values.shape[3]
-        shifted = [padded[:, :, :rows, 1:-1], padded[:, :, 2:, 1:-1], padded[:, :, 1:-1, :columns], padded[:, :, 1:-1, 2:]]
-    return torch.stack(shifted).amax(dim=0)
+    rows, columns = geometry.cells
+    cells = rows * columns
+    steps = ((-1, 0), (0, 1), (1, 0), (0, -1))
+    # neighbour[y, d]: the cell one step in direction d from y; off a view that does not wrap, the extra cell `cells`.
+    neighbour = torch.tensor([
+        [
+            ((r + dr) % rows) * columns + (c + dc) % columns
+            if geometry.wrap or (0 <= r + dr < rows and 0 <= c + dc < columns) else cells
+            for dr, dc in steps
+        ]
+        for r in range(rows) for c in range(columns)
+    ])
+
+    # The view with a border of one cell: the opposite edge's cells where it wraps, nothing (cell ``cells``) where not.
+    bordered = torch.tensor([
+        ((r - 1) % rows) * columns + (c - 1) % columns
+        if geometry.wrap or (0 < r <= rows and 0 < c <= columns) else cells
+        for r in range(rows + 2) for c in range(columns + 2)
+    ])
+
+    def neighbours(values: Any) -> Any:
+        """``(B, S, cells)`` -> ``(B, S, cells, 4)``: each cell's four neighbours' values (0 beyond the edges)."""
+        return torch.nn.functional.pad(values, (0, 1))[:, :, neighbour.to(values.device)]
+
+    def best_neighbour(values: Any) -> Any:
+        """``(B, S, cells)`` -> the largest of each cell's four neighbours' values (the sweeps' inner step)."""
+        framed = torch.nn.functional.pad(values, (0, 1)).index_select(2, bordered.to(values.device))
+        framed = framed.view(*values.shape[:2], rows + 2, columns + 2)
+        north, south = framed[:, :, :-2, 1:-1], framed[:, :, 2:, 1:-1]
+        west, east = framed[:, :, 1:-1, :-2], framed[:, :, 1:-1, 2:]
+        return torch.maximum(torch.maximum(north, south), torch.maximum(west, east)).flatten(2)
+
+    class PathSweeps(torch.autograd.Function):
+        @staticmethod
+        def forward(ctx: Any, onward: Any, start: Any) -> Any:
+            reach = start.clone()
+            for _ in range(iterations):
+                torch.maximum(reach, best_neighbour(reach * onward), out=reach)
+            best, direction = neighbours(reach * onward).max(dim=3)  # each cell's best predecessor at the fixed point
+            # Readout cells and cells no path reaches have no predecessor: their parent is the extra cell.
+            root = (start > 0) | (best < reach) | (reach <= 0)
+            parent = torch.where(root, cells, neighbour.to(reach.device)[torch.arange(cells, device=reach.device), direction])
+            ctx.save_for_backward(onward, reach, parent)
+            return reach
+
+        @staticmethod
+        def backward(ctx: Any, grad: Any) -> Any:
+            onward, reach, parent = ctx.saved_tensors
+            own = grad * reach  # d L / d log reach(y)
+            below = torch.zeros(*own.shape[:2], cells + 1, dtype=own.dtype, device=own.device)
+            for _ in range(iterations):  # the sum over each cell's strict descendants, one tree level per round
+                below = torch.zeros_like(below).scatter_add_(2, parent, own + below[:, :, :cells])
+            return below[:, :, :cells].sum(dim=1, keepdim=True) / onward.clamp(min=1e-12), None
+
+    return PathSweeps
 
 
 def build_pair(spec: NetworkSpec, torch: Any) -> Any:

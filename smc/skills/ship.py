@@ -37,8 +37,9 @@ from smc.skills.primitives import Primitives
 
 __all__ = ["NETWORK_BUNDLES", "SHIPPED", "bundle_directory", "main", "make_shipped", "shipped_goals", "stale_bundles"]
 
-#: Shipped bundles made by deep q-learning rather than value iteration.
-NETWORK_BUNDLES = ("moving-targets",)
+#: Shipped bundles made by deep q-learning rather than value iteration, with their step budgets: Moving
+#: Targets' value-iteration network reaches the yardstick in a quarter of the 2e5-step default.
+NETWORK_BUNDLES = {"moving-targets": 50_000}
 #: The built-in envs that have a bundle recipe here (MiniGrid, an optional package, has none).
 SHIPPED = tuple(name for name in SHORT_NAMES if name != "doorkey")
 
@@ -93,12 +94,12 @@ def _network_provenance(name: str) -> dict[str, Any]:
     """What a freshly made network bundle's manifest would say about how it was made."""
     from smc.envs import make_env, suggested_constraints_of
     from smc.skills.deep import DeepGoalLearner, DQNConfig
-    from smc.skills.deep_train import DEFAULT_DQN_STEPS
 
     env = make_env(name)
     learner = DeepGoalLearner(env, suggested_constraints_of(env), DQNConfig(), seed=0)
+    steps = NETWORK_BUNDLES[name]
     return {
-        "method": "dqn", "seed": 0, "steps": DEFAULT_DQN_STEPS, "steps_requested": DEFAULT_DQN_STEPS, "partial": False,
+        "method": "dqn", "seed": 0, "steps": steps, "steps_requested": steps, "partial": False,
         "hyperparameters": DQNConfig().to_json(), "network": learner.spec.to_json(),
         "constraints": list(learner.constraints), "goals": [g.to_json() for g in learner.goals],
     }
@@ -110,7 +111,7 @@ def _make_network(name: str, path: Path) -> Path:
     from smc.skills.netbundle import save_network_bundle
 
     env = make_env(name)
-    learner, total = start_learner(env, path, steps=None, constraints=suggested_constraints_of(env), seed=0)
+    learner, total = start_learner(env, path, steps=NETWORK_BUNDLES[name], constraints=suggested_constraints_of(env), seed=0)
     last = [0]
 
     def report(current: Any) -> None:
