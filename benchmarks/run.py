@@ -74,8 +74,9 @@ def main() -> None:
 def deep(rounds: int = 3) -> None:
     """Network primitives: a step of the executor against one batched forward pass of both networks.
 
-    The networks are Moving Targets' default architecture with fresh weights
-    (what they learned does not change what a pass costs). The executor's
+    The networks are Moving Targets' default architecture (a
+    value-iteration network) and the CNN, with fresh weights (what they
+    learned does not change what a pass costs). The executor's
     step includes that pass, composing the skill over every goal, the env
     step, the labels and the machine; the bare cost is ``batch_values`` on
     the same observations (recorded by an untimed run first; the timed runs
@@ -84,14 +85,20 @@ def deep(rounds: int = 3) -> None:
     on the machine does not land on one side only. The env's own step is
     shown for scale: it is part of the executor's step.
     """
-    from smc.skills.deep import DeepGoalLearner
+    from smc.skills.deep import DeepGoalLearner, DQNConfig
     from smc.skills.torch_support import has_torch
 
     if not has_torch():
         print("deep: skipped (pip install 'smc[deep]')")
         return
     env = make_env("moving-targets")
-    primitives = DeepGoalLearner(env, env.unwrapped.suggested_constraints, seed=0).primitives()
+    for network in ("vin", "cnn"):
+        config = DQNConfig(network=network)
+        deep_rows(env, DeepGoalLearner(env, env.unwrapped.suggested_constraints, config, seed=0).primitives(), rounds)
+
+
+def deep_rows(env, primitives, rounds: int) -> None:
+    """The rows of :func:`deep` for one architecture."""
     print(f"moving targets, network primitives ({primitives.spec.describe()}), 40 episodes of 50 steps per task, "
           f"best of {rounds} rounds")
     print(f"{'task':18} {'steps':>6} {'executor ms/step':>16} {'forward ms':>10} {'env step ms':>11} {'ratio':>6}")

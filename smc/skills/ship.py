@@ -7,9 +7,10 @@ no ``--bundle`` is given. They have state goals (so the global planner can
 run on them) wherever the tables fit (:func:`~smc.skills.exact.check_goal_kind`);
 office-long, whose 2700 states would need 583 MiB per table, ships label
 goals. Moving Targets, which has no model, gets a network bundle learned by
-deep q-learning with the defaults (:data:`NETWORK_BUNDLES`; the
-``smc[deep]`` extra; 19 minutes of CPU, 36 of wall time on the shared
-two cores); ``--check`` compares its provenance (settings, budget, seed, architecture) with what
+deep q-learning with the defaults (a value-iteration network) for the
+budget :data:`NETWORK_BUNDLES` gives (5e4 steps; the ``smc[deep]`` extra;
+8.5 minutes of CPU, 16 of wall time on the shared two cores, 83 KiB);
+``--check`` compares its provenance (settings, budget, seed, architecture) with what
 would be made now instead of retraining. MiniGrid's DoorKey ships nothing.
 Run from a source checkout::
 
@@ -19,7 +20,7 @@ Run from a source checkout::
 
 Each is equivalent to ``smc train --env NAME --method value-iteration
 --goals GOALS -o smc/bundles/NAME.wvf`` with the goals :func:`shipped_goals`
-picks (``smc train --env moving-targets --learner dqn -o
+picks (``smc train --env moving-targets --learner dqn --steps 50000 -o
 smc/bundles/moving-targets.wvf`` for the network bundle).
 """
 

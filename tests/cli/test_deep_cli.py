@@ -65,7 +65,7 @@ def tiny_bundle(tmp_path_factory) -> Path:
 
 def test_train_writes_a_network_bundle_and_run_reports_against_the_yardstick(tiny_bundle) -> None:
     manifest = json.loads((tiny_bundle / "manifest.json").read_text())
-    assert manifest["schema"] == "smc.wvf-network/1" and manifest["steps"] == 600 and not manifest["partial"]
+    assert manifest["schema"] == "smc.wvf-network/2" and manifest["steps"] == 600 and not manifest["partial"]
     assert manifest["training"]["steps_per_second"] > 0
     result = smc("run", "--env", "moving-targets", "--bundle", str(tiny_bundle), ANY, "--repeat", "--episodes", "3", "--json")
     assert result.exit_code == 0, result.output

@@ -122,7 +122,7 @@ def test_network_bundles_round_trip_through_safetensors(saved) -> None:
     loaded = load_bundle(saved, env)
     assert sorted(p.name for p in saved.iterdir()) == ["manifest.json", "weights.safetensors"]
     manifest = json.loads((saved / "manifest.json").read_text())
-    assert manifest["schema"] == "smc.wvf-network/1" and manifest["network"]["kind"] == "onehot"
+    assert manifest["schema"] == "smc.wvf-network/2" and manifest["network"]["kind"] == "onehot"
     assert set(loaded.weights) == set(manifest["tensors"])
     first = loaded.batch_values(np.arange(108), np.zeros(108, dtype=int))
     again = load_bundle(saved).batch_values(np.arange(108), np.zeros(108, dtype=int))
