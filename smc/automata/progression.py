@@ -6,7 +6,8 @@ BDD over two kinds of variable below the propositions:
 - ``end``, true when the rest of the trace is empty (declared right after
   the propositions, so it is the top variable of every state);
 - one *obligation* variable per formula ``g`` met under a next operator,
-  true when the (non-empty) rest of the trace satisfies ``g``.
+  true when the (non-empty) rest of the trace satisfies ``g``; a negated
+  proposition ``!p`` has none of its own, it is the complement of ``p``'s.
 
 ``X g`` is ``!end & g`` and ``WX g`` is ``end | g`` over the same variable, so a
 strong and a weak obligation on one formula are one variable, and ``X a &
@@ -104,6 +105,18 @@ class Progression:
         A propositional body is one obligation however many propositions it
         has: the next letter decides it at once, so there is nothing pending
         to share (``X p1 & ... & X pn`` is one obligation, not ``n``).
+
+        ``!p`` is the complement of ``p``'s obligation, not a variable of
+        its own: where the trace goes on, its rest satisfies ``!p`` exactly
+        where it does not satisfy ``p``, and where it stops, ``X`` and
+        ``WX`` do not read the obligation. So ``X p -> g`` (``WX !p | g``)
+        and ``g -> WX p`` read one variable. With two, the rules that tie
+        one bit's next value to another's (SYNTCOMP's counters: ``X
+        counter_0 -> !(counter_0 <-> X carry_0)`` and its converse under
+        ``WX``) each constrain a different variable of the same bit, and
+        the states grow with the bits: Single-Counter 5's had 680 BDD
+        nodes on average, 13 with one variable per bit, and Single-Counter
+        8 took 3.8 s instead of 0.2 s.
         """
         op = body.op
         if op in ("&", "|") and body.temporal:
@@ -116,6 +129,8 @@ class Progression:
             return self.manager.true
         if op == "false":
             return self.manager.false
+        if op == "!":
+            return ~self.holds_next(body.args[0])
         done = self._variable.get(body)
         if done is not None:
             return done

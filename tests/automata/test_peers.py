@@ -96,6 +96,53 @@ NEXTS = [
 ]
 
 
+def _counter(bits: int) -> str:
+    """SYNTCOMP's Single-Counter game at ``bits`` bits (the shape of its finite-trace TLSF specification).
+
+    Each letter carries a counter and its carries; from the second letter
+    on the counter is the previous one plus ``inc``, and it must come back
+    to zero, if the environment never skips ``inc`` twice in a row. Every
+    rule reads a proposition under ``X`` and its negation under ``WX``,
+    which share one obligation.
+    """
+    init = " & ".join(
+        f"(X counter_{i} -> init_counter_{i}) & (init_counter_{i} -> WX counter_{i})" for i in range(bits)
+    )
+    rules = ["(X carry_0 -> inc)", "(inc -> WX carry_0)"]
+    rules += [f"(X carry_{i} -> (counter_{i - 1} & X carry_{i - 1}))" for i in range(1, bits)]
+    rules += [f"((counter_{i - 1} & WX carry_{i - 1}) -> WX carry_{i})" for i in range(1, bits)]
+    rules += [
+        f"(X counter_{i} -> !(counter_{i} <-> X carry_{i})) & (!(counter_{i} <-> WX carry_{i}) -> WX counter_{i})"
+        for i in range(bits)
+    ]
+    zero = " & ".join(f"!counter_{i}" for i in range(bits))
+    return f"({init}) & (G (!inc -> X inc) -> (X G ({' & '.join(rules)}) & X F ({zero})))"
+
+
+def _double_counter(bits: int) -> str:
+    """SYNTCOMP's Double-Counter game: the system's counter must catch up with the environment's."""
+    init = " & ".join(
+        [f"(X counter_env_{i} -> init_counter_{i}) & (init_counter_{i} -> WX counter_env_{i})" for i in range(bits)]
+        + [f"!counter_sys_{i}" for i in range(bits)]
+    )
+    rules = ["(X carry_env_0 -> inc_env)", "(inc_env -> WX carry_env_0)", "(carry_sys_0 <-> inc_sys)"]
+    sides = ("env", "sys")
+    rules += [
+        f"(X carry_{s}_{i} -> (counter_{s}_{i - 1} & X carry_{s}_{i - 1}))" for i in range(1, bits) for s in sides
+    ]
+    rules += [
+        f"((counter_{s}_{i - 1} & WX carry_{s}_{i - 1}) -> WX carry_{s}_{i})" for i in range(1, bits) for s in sides
+    ]
+    rules += [
+        f"(X counter_{s}_{i} -> !(counter_{s}_{i} <-> X carry_{s}_{i}))"
+        f" & (!(counter_{s}_{i} <-> WX carry_{s}_{i}) -> WX counter_{s}_{i})"
+        for i in range(bits)
+        for s in sides
+    ]
+    same = " & ".join(f"(counter_env_{i} <-> counter_sys_{i})" for i in range(bits))
+    return f"({init} & !inc_sys) & (G (inc_env -> !X inc_env) -> (X G ({' & '.join(rules)}) & X F ({same})))"
+
+
 def _random_formulas(count: int, seed: int) -> list[str]:
     rng = random.Random(seed)
     props = [fm.prop(p) for p in "abc"]
@@ -123,7 +170,12 @@ FAMILY_CASES = [formula(name, 3) for name in FAMILIES] + [
     )
 ]
 
-CORPUS = PAPER_TASKS + PATTERNS + CHAINS + NEXTS + _random_formulas(25, seed=2024) + FAMILY_CASES
+#: The Two-player games of SYNTCOMP's finite-trace track at sizes the peers translate in about a
+#: second (ltlf2dfa takes 9 s on the 3-bit counter, 160 s on the 2-bit double counter): states
+#: that relate each bit's next value to its carry, read under both ``X`` and ``WX``.
+COUNTERS = [_counter(1), _counter(2), _double_counter(1)]
+
+CORPUS = PAPER_TASKS + PATTERNS + CHAINS + NEXTS + _random_formulas(25, seed=2024) + FAMILY_CASES + COUNTERS
 
 
 def _check(text: str, read_peer) -> None:
