@@ -86,6 +86,7 @@ class Progression:
         self._related: dict[tuple[str, str], bool] = {}
         self._scopes: dict[str, frozenset[str] | None] = {}
         self._canonical: dict[Function, Function] = {}
+        self._pairs: dict[frozenset[str], tuple[tuple[str, str], ...]] = {}
         self._count = 0
 
     # ------------------------------------------------------------ obligations
@@ -368,15 +369,29 @@ class Progression:
             return done
         result = state
         if state.var is not None:
-            support = [name for name in self.manager.support(state) if name in self._body]
-            if len(support) > 1 and not self._independent(support):
-                implies = self._implies
-                for name in support:
-                    for other in support:
-                        if other != name and implies(name, other):
-                            result = self._assume_implication(result, name, other)
+            for stronger, weaker in self._implications_among(self.manager.support(state)):
+                result = self._assume_implication(result, stronger, weaker)
         self._canonical[state] = result
         return result
+
+    def _implications_among(self, support: set[str]) -> tuple[tuple[str, str], ...]:
+        """The pairs of obligations in ``support`` whose first formula implies the second, in order of creation.
+
+        Remembered per set of obligations: the states of one exploration
+        read few distinct sets, and trying every pair of a set of 20 costs
+        400 look-ups per state (SYNTCOMP's Double-Counter 5: 860,000
+        look-ups, a fifth of its time, for 2,254 states).
+        """
+        names = frozenset(name for name in support if name in self._body)
+        done = self._pairs.get(names)
+        if done is None:
+            ordered = sorted(names, key=_creation)
+            done = ()
+            if len(ordered) > 1 and not self._independent(ordered):
+                implies = self._implies
+                done = tuple((name, other) for name in ordered for other in ordered if other != name and implies(name, other))
+            self._pairs[names] = done
+        return done
 
     def _implies(self, stronger: str, weaker: str) -> bool:
         key = (stronger, weaker)
@@ -422,6 +437,11 @@ class Progression:
         s, w = manager.var(stronger), manager.var(weaker)
         f = manager.ite(s, manager.let({weaker: manager.true}, f), f)
         return manager.ite(w, f, manager.let({stronger: manager.false}, f))
+
+
+def _creation(name: str) -> int:
+    """The rank of obligation ``t{i}`` among the obligations: ``i``."""
+    return int(name[1:])
 
 
 def _split(alphabet: Alphabet, advanced: Function) -> dict[Function, Function]:
