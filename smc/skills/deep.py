@@ -91,6 +91,13 @@ class DQNConfig:
     """Adam's step size (default :data:`LEARNING_RATES` of the network's kind: 3e-3 for a
     VIN, whose few per-cell weights need large steps to close walls and open floor
     within a few thousand updates, measured; 5e-4 for the others)."""
+    learning_rate_final: float = 0.1
+    """Adam's step size at the end of the run, as a share of :attr:`learning_rate`; it
+    decays linearly over the whole run (1 keeps it constant). A greedy executor acts on
+    values a tenth apart per cell, so the weights it gets must have stopped moving: on
+    Moving Targets at a constant 3e-3, 5e4 steps reached 0.96/0.94/0.97/0.90 of the
+    yardstick and 1e5 steps fell back to 0.87/0.82/0.80/0.65; decaying to a tenth, 5e4
+    steps reached 0.98/0.94/0.97/0.92 (benchmarks/deep.py moving-targets)."""
     batch_size: int = 64
     """Transitions per update (each teaches every goal; Table B.2: 32)."""
     buffer_capacity: int = 50_000
@@ -139,6 +146,8 @@ class DQNConfig:
                 raise InputError(f"{name.replace('_', ' ')} must be positive, got {getattr(self, name)}")
         if self.network not in (None, "cnn", "vin"):
             raise InputError(f"network must be cnn or vin, got {self.network!r}")
+        if not 0.0 < self.learning_rate_final <= 1.0:
+            raise InputError(f"final learning rate share must be in (0, 1], got {self.learning_rate_final}")
         if not 0.0 <= self.labelled_share <= 1.0:
             raise InputError(f"labelled share must be between 0 and 1, got {self.labelled_share}")
         if (self.learning_rate is not None and self.learning_rate <= 0) or self.learning_starts < 0 or self.max_grad_norm <= 0:
@@ -437,6 +446,13 @@ class DeepGoalLearner:
         share = min(1.0, self.steps / decay)
         return config.epsilon_start + share * (config.epsilon_end - config.epsilon_start)
 
+    def _anneal(self, total: int) -> None:
+        """Set Adam's step size for ``self.steps`` of a ``total``-step run (linear decay)."""
+        share = min(1.0, self.steps / max(1, total))
+        rate = self.learning_rate * (1.0 + share * (self.config.learning_rate_final - 1.0))
+        for group in self.optimizer.param_groups:
+            group["lr"] = rate
+
     def _greedy(self, observation: Any, violated: int, goal: int) -> int:
         torch = self.torch
         with torch.inference_mode():
@@ -577,6 +593,7 @@ class DeepGoalLearner:
                     self.replay.add(obs, action, bits, next_obs, next_bits, next_label, bool(terminated), self.episodes)
                     self.steps += 1
                     if self.steps >= config.learning_starts and self.steps % config.train_every == 0:
+                        self._anneal(steps)
                         loss = self._update()
                         if self.updates % 100 == 0:
                             self.losses.append(loss)

@@ -9,7 +9,7 @@ office-long, whose 2700 states would need 583 MiB per table, ships label
 goals. Moving Targets, which has no model, gets a network bundle learned by
 deep q-learning with the defaults (a value-iteration network) for the
 budget :data:`NETWORK_BUNDLES` gives (5e4 steps; the ``smc[deep]`` extra;
-8.5 minutes of CPU, 16 of wall time on the shared two cores, 83 KiB);
+9.8 minutes of CPU, 18 of wall time on the shared two cores, 83 KiB);
 ``--check`` compares its provenance (settings, budget, seed, architecture) with what
 would be made now instead of retraining. MiniGrid's DoorKey ships nothing.
 Run from a source checkout::

@@ -75,6 +75,30 @@ def test_reachable_goals_are_those_whose_violated_set_contains_c(constraints, da
         assert table[c, g] == (space.subset(c) <= goal.violated)
 
 
+def test_the_step_size_decays_linearly_to_its_final_share_over_the_run() -> None:
+    config = DQNConfig(learning_starts=10, train_every=1, batch_size=8, learning_rate=1e-3, learning_rate_final=0.25)
+    learner = DeepGoalLearner(make_env("office"), (), config, seed=0)
+    seen: list[tuple[int, float]] = []
+    step = learner.optimizer.step
+
+    def recording_step(*args, **kwargs):
+        seen.append((learner.steps, learner.optimizer.param_groups[0]["lr"]))
+        return step(*args, **kwargs)
+
+    learner.optimizer.step = recording_step
+    learner.run(120)
+    assert len(seen) == 120 - 10 + 1
+    for steps, rate in seen:
+        assert rate == pytest.approx(1e-3 * (1 - 0.75 * steps / 120))
+    assert seen[-1][1] == pytest.approx(0.25e-3)
+
+
+@pytest.mark.parametrize("share", [0.0, -0.5, 1.5])
+def test_a_final_step_size_share_outside_0_1_is_refused(share) -> None:
+    with pytest.raises(InputError, match="final learning rate share"):
+        DQNConfig(learning_rate_final=share)
+
+
 @pytest.fixture(scope="module")
 def office_learner() -> DeepGoalLearner:
     env = make_env("office")
