@@ -9,7 +9,9 @@ sum of products with the literals all its products share written once in
 front (``a & !b & (c | d)``, :meth:`smc.automata.bdd.Alphabet.to_label`),
 so one language always prints the same automaton. A translated automaton
 keeps each edge's letters as a BDD and writes a state's labels when they
-are first read (:class:`EdgeSource`). The invariants that make
+are first read (:class:`EdgeSource`); one whose edges are too many to
+build at once is counted first and built when first read
+(:meth:`DFA.pending`). The invariants that make
 them usable (one edge per ``(source, target)`` pair, labels of a state
 pairwise disjoint and covering every letter) are checked by
 :func:`smc.machines.formats.parse_edges` when an automaton comes from a
@@ -111,17 +113,19 @@ class DFA:
         formula: the task this automaton was compiled from, if any.
     """
 
-    __slots__ = ("propositions", "initial", "accepting", "states", "formula", "deferred", "_outgoing", "_memo")
+    __slots__ = (
+        "propositions", "initial", "_accepting", "states", "formula", "_deferred", "_outgoing", "_memo", "_pending"
+    )
 
     propositions: tuple[str, ...]
     initial: int
-    accepting: frozenset[int]
+    _accepting: frozenset[int]
     states: int
     formula: Formula | None
-    #: Where the labels come from when they are made on demand (``None``: given as edges).
-    deferred: EdgeSource | None
+    _deferred: EdgeSource | None
     _outgoing: list[tuple[Edge, ...] | None]  # per state; None until a deferred state is read
     _memo: dict[tuple[int, frozenset[str]], int]
+    _pending: Callable[[], DFA] | None  # builds the rest of an automaton known so far by its size
 
     def __init__(
         self,
@@ -151,10 +155,56 @@ class DFA:
                 grouped[edge.source].append(edge)
             outgoing = [tuple(es) for es in grouped]
         for name, value in (
-            ("propositions", tuple(propositions)), ("initial", initial), ("accepting", frozenset(accepting)),
-            ("states", states), ("formula", formula), ("deferred", source), ("_outgoing", outgoing), ("_memo", {}),
+            ("propositions", tuple(propositions)), ("initial", initial), ("_accepting", frozenset(accepting)),
+            ("states", states), ("formula", formula), ("_deferred", source), ("_outgoing", outgoing), ("_memo", {}),
+            ("_pending", None),
         ):
             object.__setattr__(self, name, value)
+
+    @classmethod
+    def pending(cls, propositions: tuple[str, ...], states: int, build: Callable[[], DFA], formula: Formula | None) -> DFA:
+        """An automaton of ``states`` states numbered from 0, the rest of it (``build()``) made when first read.
+
+        The translator counts the minimal automaton of a product over
+        disjoint propositions without its edges (:mod:`smc.automata.factored`),
+        which may be ``10**8``; whoever reads more than the size (the
+        accepting states, an edge, a run) pays for building it, and meets
+        the translator's limits (:class:`~smc.errors.LimitError`) then.
+        ``build`` is called at most once per automaton, and must return
+        one with these propositions, states and an initial state 0.
+        """
+        dfa = cls.__new__(cls)
+        for name, value in (
+            ("propositions", tuple(propositions)), ("initial", 0), ("_accepting", frozenset()), ("states", states),
+            ("formula", formula), ("_deferred", None), ("_outgoing", []), ("_memo", {}), ("_pending", build),
+        ):
+            object.__setattr__(dfa, name, value)
+        return dfa
+
+    def _settle(self) -> None:
+        """Build what a :meth:`pending` automaton left for later."""
+        assert self._pending is not None
+        built = self._pending()
+        assert (built.propositions, built.states, built.initial) == (self.propositions, self.states, self.initial)
+        for name, value in (
+            ("_accepting", built.accepting), ("_deferred", built.deferred), ("_outgoing", list(built._outgoing)),
+            ("_pending", None),
+        ):
+            object.__setattr__(self, name, value)
+
+    @property
+    def accepting(self) -> frozenset[int]:
+        """The accepting states."""
+        if self._pending is not None:
+            self._settle()
+        return self._accepting
+
+    @property
+    def deferred(self) -> EdgeSource | None:
+        """Where the labels come from when they are made on demand (``None``: given as edges)."""
+        if self._pending is not None:
+            self._settle()
+        return self._deferred
 
     def __setattr__(self, name: str, value: object) -> None:
         raise AttributeError(f"a DFA is immutable (cannot set {name})")
@@ -184,6 +234,8 @@ class DFA:
 
     def with_formula(self, formula: Formula | None) -> DFA:
         """The same automaton, said to be compiled from ``formula`` (``None``: from nothing known)."""
+        if self._pending is not None:
+            return DFA.pending(self.propositions, self.states, self._pending, formula)
         return DFA(self.propositions, self.initial, self.accepting, self.states, self.deferred or self.edges, formula)
 
     @property
@@ -194,6 +246,8 @@ class DFA:
 
     def successors(self, state: int) -> tuple[Edge, ...]:
         """The edges leaving ``state``, in target order."""
+        if self._pending is not None:
+            self._settle()
         edges = self._outgoing[state]
         if edges is None:
             assert self.deferred is not None  # only deferred states are None
@@ -201,6 +255,8 @@ class DFA:
         return edges
 
     def _targets(self, state: int) -> tuple[int, ...]:
+        if self._pending is not None:
+            self._settle()
         edges = self._outgoing[state]
         if edges is None:
             assert self.deferred is not None

@@ -22,7 +22,7 @@ from smc.automata.bdd import Alphabet, Function, releases_bdds
 from smc.automata.dfa import DFA, Edge
 from smc.logic.formula import Formula
 
-__all__ = ["SymbolicMachine", "minimize", "refine", "canonical", "from_dfa", "to_dfa"]
+__all__ = ["SymbolicMachine", "minimize", "refine", "partition", "canonical", "from_dfa", "to_dfa"]
 
 #: A transition key: ``(target state, output)``; the output is a DFA's ``0.0``
 #: or a reward machine's reward.
@@ -127,10 +127,24 @@ def refine(machine: SymbolicMachine, *, explored: bool = False) -> SymbolicMachi
     """
     if not explored:
         machine = _reachable(machine)
-    states = machine.states
-    block_of, members = _initial_partition(machine, outputs=not explored)
-    if len(members) == states:
+    block_of, blocks = partition(machine, outputs=not explored)
+    if blocks == machine.states:  # nothing to merge
         return machine
+    return _quotient(machine, block_of, blocks)
+
+
+def partition(machine: SymbolicMachine, *, outputs: bool = True) -> tuple[list[int], int]:
+    """Each state's block of equivalent states, and the number of blocks (the states of :func:`refine`).
+
+    Unlike :func:`refine` this keeps unreachable states (each gets its
+    block): :mod:`smc.automata.factored` asks which states of one machine
+    are equivalent, whichever of them a product reaches. ``outputs=False``
+    says every output is 0.
+    """
+    states = machine.states
+    block_of, members = _initial_partition(machine, outputs=outputs)
+    if len(members) == states:
+        return block_of, states
     predecessors: list[list[tuple[int, Function]]] = [[] for _ in range(states)]
     for source, moves in enumerate(machine.moves):
         for (target, _), guard in moves.items():
@@ -190,9 +204,7 @@ def refine(machine: SymbolicMachine, *, explored: bool = False) -> SymbolicMachi
                 fresh = [b for b in sizes if b != biggest]
             waiting.extend(fresh)
             queued.update(fresh)
-    if len(members) == states:  # nothing to merge
-        return machine
-    return _quotient(machine, block_of, len(members))
+    return block_of, len(members)
 
 
 def _initial_partition(machine: SymbolicMachine, *, outputs: bool) -> tuple[list[int], list[set[int]]]:

@@ -37,11 +37,14 @@ of its conjuncts, not the closure of its subformulas.
 
 from __future__ import annotations
 
+import functools
+import math
 from collections.abc import Callable, Sequence
 from typing import TypeVar
 
 from smc.automata.bdd import Alphabet, Function, releases_bdds
 from smc.automata.dfa import DFA, collector_paused
+from smc.automata.factored import FactoredProduct, factored
 from smc.automata.minimize import SymbolicMachine, canonical, refine, to_dfa
 from smc.automata.product import product
 from smc.automata.progression import EDGES_PER_STATE, Progression, explore
@@ -70,6 +73,12 @@ class _Compiler:
 
     def machine(self, f: Formula) -> SymbolicMachine:
         """The minimal automaton of ``f`` (in negation normal form), all states reachable."""
+        machine = self.task(f, factoring=False)
+        assert isinstance(machine, SymbolicMachine)  # only a factoring junction keeps a product factored
+        return machine
+
+    def task(self, f: Formula, *, factoring: bool = True) -> SymbolicMachine | FactoredProduct:
+        """The minimal automaton of ``f``, kept factored if ``factoring`` and its edges would be too many (:meth:`_fold`)."""
         if f.op in ("&", "|"):
             conjunction = f.op == "&"
             is_flat = [_flat(a) for a in f.args]
@@ -84,13 +93,13 @@ class _Compiler:
                 return self._explore(self.progression.strong_next(_gathered(conjunction, together)))
             if together:
                 operands.append(_gathered(conjunction, together))
-            return self._fold(conjunction, operands)
+            return self._fold(conjunction, operands, factoring)
         return self._explore(self.progression.strong_next(f))
 
     def _explore(self, initial: Function) -> SymbolicMachine:
         return refine(explore(self.progression, initial, self.max_states), explored=True)
 
-    def _fold(self, conjunction: bool, operands: list[Formula]) -> SymbolicMachine:
+    def _fold(self, conjunction: bool, operands: list[Formula], factoring: bool) -> SymbolicMachine | FactoredProduct:
         """The conjunction (or disjunction) of the operands, built from their minimal automata.
 
         Each operand is translated on its own, smallest formula first, and
@@ -111,13 +120,24 @@ class _Compiler:
         before the larger operands are translated at all; to find one early,
         what is on the stack is combined before an operand larger than all of
         it is translated.
+
+        Components over disjoint propositions whose explicit product would
+        have :data:`FACTORED_EDGES` edges or more (counted as the product
+        of their edge counts) are, if ``factoring``, kept as a factored
+        product (:mod:`smc.automata.factored`): its states are counted
+        exactly and its edges built only when read.
         """
         parts: list[SymbolicMachine] = []
         for component in _components(operands):
             part = self._fold_runs(conjunction, component, lambda f: f.size, self.machine)
             if _decides(part, conjunction):
                 return part
-            parts.append(part)
+            if not _decides(part, not conjunction):  # the unit: nothing to multiply
+                parts.append(part)
+        if factoring and len(parts) > 1 and math.prod(_edges(m) for m in parts) >= FACTORED_EDGES:
+            kept = factored(parts, conjunction, self.max_states)
+            if kept is not None:
+                return kept
         return self._fold_runs(conjunction, parts, lambda m: m.states, lambda m: m)
 
     def _fold_runs(
@@ -164,6 +184,16 @@ class _Compiler:
 
     def _product(self, conjunction: bool, left: SymbolicMachine, right: SymbolicMachine) -> SymbolicMachine:
         return refine(product(left, right, conjunction, self.max_states), explored=True)
+
+
+#: Explicit products of disjoint components are built up to this many edges
+#: (the product of theirs); from it on the task's own junction stays
+#: factored (:meth:`_Compiler._fold`). Measured: ...
+FACTORED_EDGES = 20_000
+
+
+def _edges(machine: SymbolicMachine) -> int:
+    return sum(len(moves) for moves in machine.moves)
 
 
 def _components(operands: list[Formula]) -> list[list[Formula]]:
@@ -338,7 +368,17 @@ def translate(formula: Formula, *, max_states: int = DEFAULT_MAX_STATES) -> DFA:
     check_range("the state limit", max_states, 1, MAX_STATES_LIMIT)
     alphabet = Alphabet(propositions(formula))
     task = nnf(simplify(formula))
-    machine = _Compiler(Progression(alphabet, task), max_states).machine(task)
+    machine = _Compiler(Progression(alphabet, task), max_states).task(task)
+    if isinstance(machine, FactoredProduct):
+        product = machine
+
+        @functools.cache
+        @releases_bdds
+        @collector_paused
+        def build() -> DFA:
+            return to_dfa(canonical(product.machine(max_states)), formula)
+
+        return DFA.pending(alphabet.propositions, product.states, build, formula)
     return to_dfa(canonical(machine), formula)
 
 

@@ -1,0 +1,81 @@
+"""Factored products over disjoint propositions (``smc.automata.factored``) against explicit products."""
+
+from __future__ import annotations
+
+import importlib
+
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from smc.automata.bdd import Alphabet
+from smc.automata.factored import factored
+from smc.automata.minimize import canonical, to_dfa
+from smc.automata.progression import Progression
+from smc.automata.translate import DEFAULT_MAX_STATES, _Compiler, translate
+from smc.errors import LimitError
+from smc.logic import formula as fm
+from smc.logic.parser import parse_formula
+from smc.logic.semantics import holds
+from smc.logic.transform import nnf, simplify
+
+from .strategies import formulas, traces
+
+translation = importlib.import_module("smc.automata.translate")  # the module, not the function it exports
+
+#: Two propositions per group, none shared between groups.
+GROUPS = [(f"a{i}", f"b{i}") for i in range(4)]
+
+
+def grouped(count: int) -> st.SearchStrategy[list[fm.Formula]]:
+    """One random formula per group, each over that group's own propositions (nested junctions included)."""
+    return st.tuples(*(formulas(GROUPS[i], max_leaves=6) for i in range(count))).map(list)
+
+
+@settings(max_examples=120, deadline=None)
+@given(st.integers(2, 4).flatmap(grouped), st.booleans())
+def test_factored_products_are_the_minimal_explicit_products(parts, conjunction):
+    # The explicit product of the groups' minimal automata, minimised by the
+    # existing fold, is the reference: the factored product must count its
+    # states exactly (before any edge is built) and build the same automaton,
+    # labels included, once read.
+    names = [p for group in GROUPS[: len(parts)] for p in group]
+    progression = Progression(Alphabet(names))
+    compiler = _Compiler(progression, DEFAULT_MAX_STATES)
+    machines = [compiler.machine(nnf(simplify(f))) for f in parts]
+    kept = factored(machines, conjunction, DEFAULT_MAX_STATES)
+    assume(kept is not None)
+    explicit = canonical(compiler._fold_runs(conjunction, machines, lambda m: m.states, lambda m: m))
+    assert kept.states == explicit.states
+    assert to_dfa(canonical(kept.machine(DEFAULT_MAX_STATES)), None) == to_dfa(explicit, None)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(2, 3).flatmap(grouped), st.booleans(), st.lists(traces([p for g in GROUPS[:3] for p in g]), max_size=8))
+def test_translations_kept_factored_accept_what_the_formula_says(parts, conjunction, runs):
+    # Through translate, with every junction of disjoint components kept
+    # factored: the automaton is built when read, equals the translation
+    # without factoring, and accepts exactly the traces that satisfy the
+    # formula (trace semantics, an independent reference).
+    formula = (fm.And if conjunction else fm.Or)(*parts)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(translation, "FACTORED_EDGES", 0)
+        dfa = translate(formula)
+    reference = translate(formula)  # FACTORED_EDGES: far more than these products have
+    assert dfa.states == reference.states
+    assert dfa == reference
+    for trace in runs:
+        assert dfa.accepts(trace) == holds(formula, trace)
+
+
+def test_large_factored_products_are_counted_without_their_edges():
+    # G p1 & F p2 & ... & F p13: 4,097 states and 531,444 edges, more than
+    # the 100 per allowed state that 4,097 allow. The count comes first; the
+    # automaton is built once read, under the limits any product meets.
+    text = " & ".join(["G p1"] + [f"F p{i}" for i in range(2, 14)])
+    dfa = translate(parse_formula(text), max_states=4_097)
+    assert dfa.states == 4_097
+    with pytest.raises(LimitError, match="more than 409700 edges"):
+        _ = dfa.accepting
+    with pytest.raises(LimitError, match="more than 4096 states"):
+        translate(parse_formula(text), max_states=4_096)
