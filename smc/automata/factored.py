@@ -254,8 +254,8 @@ class FactoredProduct:
                         self._sink_reached = True
                         continue
                     after.append(((*states, state), now_reached, now, code + state * weight))
+                check_size(len(after), 0, max_states)  # tuples, counted before merging as any product's states are
             level = after
-            check_size(len(level), 0, max_states)  # tuples, counted before merging as any product's states are
         for states, _, lengths, code in level:
             key = self._key(code, states, lengths)
             if key not in self._number:

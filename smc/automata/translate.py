@@ -19,7 +19,12 @@ The construction (see also ``man smc-compile``):
    G b`` is ``G (a & b)``, :func:`_gathered`); four or more that each keep a
    goal pending (``F a`` under ``&``) are folded, in runs of up to four
    neighbours that share propositions, each run explored together
-   (:func:`_runs`).
+   (:func:`_runs`). The task's own junction, where its operands fall into
+   groups over disjoint propositions whose explicit product would have
+   :data:`FACTORED_EDGES` edges or more, is kept factored
+   (:mod:`smc.automata.factored`): its minimal automaton's states are
+   counted from the groups' automata, and its edges are built when the
+   automaton is first read (:meth:`~smc.automata.dfa.DFA.pending`).
 3. Any other formula is translated by progression over BDDs
    (:mod:`smc.automata.progression`): states are BDDs over obligations,
    reading a letter substitutes their unfoldings, and the successors and
@@ -188,7 +193,13 @@ class _Compiler:
 
 #: Explicit products of disjoint components are built up to this many edges
 #: (the product of theirs); from it on the task's own junction stays
-#: factored (:meth:`_Compiler._fold`). Measured: ...
+#: factored (:meth:`_Compiler._fold`). Below it an explicit product takes a
+#: few milliseconds, about what counting the factored one costs; above it
+#: counting is far cheaper (``G p1 & F p2 & ... & F p12``, 885,735 such
+#: edges: 12 ms against 330 ms), while building the factored automaton's
+#: edges when read costs about what the explicit fold did (1.0x at 98,415,
+#: 1.4x at 885,735: every edge is one BDD per group's edge combined, in
+#: Python, where the explicit product pairs only two automata at a time).
 FACTORED_EDGES = 20_000
 
 
