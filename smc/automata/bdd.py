@@ -154,6 +154,7 @@ class Alphabet:
         self._implied_memo: dict[Function, tuple[tuple[tuple[str, bool], ...], Function]] = {}
         self._isop_memo: dict[tuple[Function, Function], tuple[list[Cube], Function]] = {}
         self._codes: dict[str, list[Function]] = {}
+        self._code_memo: dict[tuple[str, int, int], Function] = {}
 
     @functools.cached_property
     def _literals(self) -> dict[tuple[str, bool], BoolExpr]:
@@ -187,6 +188,22 @@ class Alphabet:
             self.manager.declare(name)
             codes.append(self.manager.var(name))
         return tuple(codes[:count])
+
+    def code(self, prefix: str, count: int, value: int) -> Function:
+        """The cube of ``value`` in binary over the code variables ``{prefix}0 .. {prefix}{count - 1}`` (bit ``i`` on ``{prefix}i``).
+
+        Remembered: an exploration codes every state's successors with the
+        same few cubes.
+        """
+        key = (prefix, count, value)
+        done = self._code_memo.get(key)
+        if done is None:
+            bits = self.code_variables(prefix, count)
+            done = self.manager.true
+            for i in reversed(range(count)):  # deepest first: one node per step
+                done = done & (bits[i] if value >> i & 1 else ~bits[i])
+            self._code_memo[key] = done
+        return done
 
     @property
     def true(self) -> Function:

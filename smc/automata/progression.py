@@ -53,6 +53,9 @@ _END = "end"
 #: In :meth:`Progression._next_readers`: a proposition read under next operators by several nodes.
 _SEVERAL = object()
 
+#: The prefix of the code variables that number a state's successors in :func:`_split`.
+_CODE = "s"
+
 #: States of at most this many BDD nodes are composed node by node here; larger
 #: ones by CUDD's vector composition, whose set-up walks every declared variable.
 _COMPOSED_IN_PYTHON = 24
@@ -444,29 +447,71 @@ def _creation(name: str) -> int:
     return int(name[1:])
 
 
-def _split(alphabet: Alphabet, advanced: Function) -> dict[Function, Function]:
-    """Successor state -> letters leading to it, read off at the proposition boundary.
+#: A state read with at most this many successors and at least
+#: :data:`_CODED_NODES` proposition nodes says that the next state of its
+#: exploration is read by codes (:func:`_split`).
+_CODED_SUCCESSORS = 8
 
-    Nodes are visited level by level (propositions are the top levels, in
-    order, and reordering is off), so a node's guard is complete (the union
-    over every path from the root) before it is passed down. This loop runs
-    once per node of every state read, which makes it the translator's
-    innermost one.
+#: See :data:`_CODED_SUCCESSORS`.
+_CODED_NODES = 32
+
+
+def _split(alphabet: Alphabet, advanced: Function, by_codes: bool) -> tuple[dict[Function, Function], bool]:
+    """Successor state -> letters leading to it, read off at the proposition boundary; and how to read the next state.
+
+    The successors are the nodes where paths through the proposition levels
+    (the top levels, in order; reordering is off) leave them, in the order a
+    level-by-level walk first meets them. Their letters are collected in one
+    of two ways, which give the same result:
+
+    - along the walk (``by_codes`` false), parents before children: a
+      child's letters are its parents' with the parent's literal added
+      (one ``&`` per node and child), complete before it is passed on;
+    - from a copy of the proposition levels whose paths end in a binary
+      code of their successor instead (one ``ite`` per node, whose variable
+      is above both children, so CUDD only looks the node up), cofactored
+      on the code bits inside CUDD.
+
+    The first adds each literal at the bottom of a BDD over every level
+    above, so it costs more the deeper the walk goes; the second walks the
+    nodes twice and costs two cofactors per successor whatever the depth.
+    SYNTCOMP's Double-Counter 5 (22 propositions, 62 proposition nodes and
+    6 successors per state): 1.5 s along the walk, 0.4 s by codes; but a
+    left-nested chain such as ``(((p1 R p2) R p3) ...) R p9`` has a few
+    dozen successors per state and shallow letters, where codes cost 4-7
+    times as much. Which way pays is only known once the nodes are
+    counted, and the states of one exploration look alike, so each state
+    tells the next: codes after a state of few successors over many nodes
+    (:data:`_CODED_SUCCESSORS`, :data:`_CODED_NODES`). This runs once per
+    node of every state read, which makes it the translator's innermost
+    loop.
     """
     letters = len(alphabet.variables)
+    if advanced.level >= letters:
+        return {advanced: alphabet.true}, by_codes
+    if by_codes:
+        guards, nodes = _letters_by_codes(alphabet, advanced)
+    else:
+        guards, nodes = _letters_along(alphabet, advanced)
+    return guards, len(guards) <= _CODED_SUCCESSORS and nodes >= _CODED_NODES
+
+
+def _letters_along(alphabet: Alphabet, advanced: Function) -> tuple[dict[Function, Function], int]:
+    """The successors' letters collected along the walk (see :func:`_split`), and the proposition nodes met."""
+    letters = len(alphabet.variables)
     top = advanced.level
-    if top >= letters:
-        return {advanced: alphabet.true}
     guards = {advanced: alphabet.true}
     pending: list[list[Function]] = [[] for _ in range(letters)]
     pending[top].append(advanced)
     literals = alphabet.literals
+    nodes = 0
     for level in range(top, letters):
-        nodes = pending[level]
-        if not nodes:
+        at_level = pending[level]
+        if not at_level:
             continue
+        nodes += len(at_level)
         positive, negative = literals[level]
-        for node in nodes:
+        for node in at_level:
             guard = guards.pop(node)
             if node.negated:
                 low, high = ~node.low, ~node.high
@@ -490,7 +535,53 @@ def _split(alphabet: Alphabet, advanced: Function) -> dict[Function, Function]:
                     pending[below].append(high)
             else:
                 guards[high] = previous | (guard & positive)
-    return guards
+    return guards, nodes
+
+
+def _letters_by_codes(alphabet: Alphabet, advanced: Function) -> tuple[dict[Function, Function], int]:
+    """The successors' letters read off a copy of the proposition levels over codes (see :func:`_split`), and the proposition nodes met."""
+    letters = len(alphabet.variables)
+    top = advanced.level
+    pending: list[list[Function]] = [[] for _ in range(letters)]
+    pending[top].append(advanced)
+    seen = {advanced}
+    inner: list[tuple[Function, Function, Function, Function]] = []  # (literal, node, low, high), parents first
+    successors: list[Function] = []
+    literals = alphabet.literals
+    for level in range(top, letters):
+        positive = literals[level][0]
+        for node in pending[level]:
+            if node.negated:
+                low, high = ~node.low, ~node.high
+            else:
+                low, high = node.low, node.high
+            inner.append((positive, node, low, high))
+            for child in (low, high):
+                if child not in seen:
+                    seen.add(child)
+                    below = child.level
+                    if below < letters:
+                        pending[below].append(child)
+                    else:
+                        successors.append(child)
+    manager = alphabet.manager
+    bits = (len(successors) - 1).bit_length()
+    coded = {successor: alphabet.code(_CODE, bits, i) for i, successor in enumerate(successors)}
+    for positive, node, low, high in reversed(inner):
+        coded[node] = manager.ite(positive, coded[high], coded[low])
+    false, true = manager.false, manager.true
+    parts = [coded[advanced]]
+    for i in range(bits):  # part v + 2**i * b: code bits 0..i set to v + 2**i * b
+        weight = 1 << i
+        split = [false] * (2 * weight)
+        name = f"{_CODE}{i}"
+        unset, set_ = {name: false}, {name: true}  # BDD constants, not bools: one CUDD composition, no cube to build
+        for value, part in enumerate(parts):
+            if part != false:
+                split[value] = manager.let(unset, part)
+                split[value + weight] = manager.let(set_, part)
+        parts = split
+    return dict(zip(successors, parts)), len(inner)  # codes past the last successor's are never used
 
 
 #: Edges allowed per allowed state. States can have exponentially many
@@ -530,10 +621,11 @@ def explore(progression: Progression, initial: Function, max_states: int) -> Sym
     found = [initial]
     moves: list[dict[Move, Function]] = []
     edges = 0
+    by_codes = False  # how to read the next state's successors (see _split)
     for state in found:  # grows while iterating: a breadth-first search
         successors: dict[Move, Function] = {}
         advanced = progression.advance(state)
-        split = _split(alphabet, progression.canonical(advanced))
+        split, by_codes = _split(alphabet, progression.canonical(advanced), by_codes)
         edges += len(split)
         check_size(len(found), edges, max_states)
         for successor, guard in split.items():

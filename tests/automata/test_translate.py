@@ -271,3 +271,39 @@ def test_large_states_composed_by_cudd_as_small_ones_are_here(f):
         }
         by_cudd = manager.let(substitution, state) if substitution else state
         assert progression._compose(state, {}) == by_cudd
+
+
+@settings(max_examples=80, deadline=None)
+@given(formulas(PROPS, max_leaves=12))
+def test_successors_and_their_letters_are_the_cofactors_by_each_letter(f):
+    # _split collects a state's successors' letters along its walk or from
+    # a copy of the proposition levels over binary codes of the successors.
+    # Both ways are checked on every state an exploration reads against
+    # cofactoring the state by each of the 16 letters over four
+    # propositions, one by one: every letter lies in the letters of its own
+    # successor, the successors' letters are disjoint and never empty, and
+    # both ways meet the successors in the same order.
+    from smc.automata.bdd import Alphabet
+    from smc.automata.progression import Progression, _split
+
+    alphabet = Alphabet(PROPS)
+    progression = Progression(alphabet, nnf(simplify(f)))
+    manager = alphabet.manager
+    found = [progression.strong_next(nnf(simplify(f)))]
+    known = set(found)
+    for state in found:
+        advanced = progression.canonical(progression.advance(state))
+        (along, _), (by_codes, _) = _split(alphabet, advanced, False), _split(alphabet, advanced, True)
+        assert list(along) == list(by_codes)
+        for letters_of in (along, by_codes):
+            guards = list(letters_of.values())
+            assert all(guard != manager.false for guard in guards)
+            assert all(a & b == manager.false for i, a in enumerate(guards) for b in guards[i + 1:])
+            for letter in itertools.product((False, True), repeat=len(PROPS)):
+                values = dict(zip(alphabet.variables, letter, strict=True))
+                successor = manager.let(values, advanced)
+                assert manager.let(values, letters_of[successor]) == manager.true
+        for successor in along:
+            if successor not in known:
+                known.add(successor)
+                found.append(successor)
