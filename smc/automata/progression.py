@@ -20,8 +20,9 @@ obligations for the rest): ``F g = g | X F g``, ``G g = g & WX G g``, ``f U g = 
 | (f & X(f U g))``, ``f R g = g & (f | WX(f R g))``, ``f W g = g | (f & WX(f W
 g))``, ``f M g = g & (f | X(f M g))``. The result has the propositions on top;
 the nodes where they end are the successor states, and the letters leading to
-each are collected by one pass over the proposition levels (no letter is
-enumerated).
+each are read off the proposition levels without enumerating a letter: along
+one walk over them, or from a copy of them over binary codes of the
+successors where the letters are deep BDDs (:func:`_split`).
 
 An obligation can also stand for a state of an automaton built earlier
 (:meth:`Progression.embed`): its unfolding is that state's transitions, so
