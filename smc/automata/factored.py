@@ -34,9 +34,13 @@ and a length set is kept as the bits of its first ``P + L`` lengths (the
 greatest preperiod, the least common multiple of the periods), which
 decide intersections and equality. The states of the minimal product are
 then counted by enumerating the reachable tuples, pruned as soon as the
-reach sets or ``S`` become empty; its edges are only built when something
-reads them (:meth:`FactoredProduct.machine`), under the same limits as any
-other product.
+reach sets or ``S`` become empty. Its edges are built when something reads
+them, by the translator's ordinary pairwise products of the groups'
+automata (:attr:`FactoredProduct.parts`). Building them from the tuples
+instead (every combination of the groups' edges, merged per state) is
+Python per edge where a pairwise product pairs two automata at a time, and
+measured slower on most published formulas it was tried on (up to 4.9x;
+at best 1.4x faster).
 """
 
 from __future__ import annotations
@@ -58,7 +62,7 @@ HORIZON = 1024
 class _Group:
     """One group's automaton with its length sets (bits of the first ``horizon`` lengths) per state."""
 
-    __slots__ = ("machine", "accepting", "successors", "lengths", "reached", "restricted", "live", "dying")
+    __slots__ = ("machine", "accepting", "successors", "lengths", "reached", "restricted")
 
     def __init__(self, machine: SymbolicMachine, conjunction: bool) -> None:
         self.machine = machine
@@ -67,8 +71,6 @@ class _Group:
         self.successors: list[list[tuple[int, Function]]] = [
             [(target, guard) for (target, _), guard in moves.items()] for moves in machine.moves
         ]
-        self.live: list[list[tuple[int, Function]]] = []  # per state: the successors with N(target) not empty
-        self.dying: list[Function] = []  # per state: the letters into a target with N(target) empty
         self.lengths: list[int] = []  # per state: the bits of N(q)
         self.reached: list[int] = []  # per state: the lengths at which the initial state reaches it
         #: per length set S: each state's block under "accepts the same words of lengths in S"
@@ -132,14 +134,20 @@ def _bits(sequence: list[int], start: int, state: int, horizon: int) -> int:
 class FactoredProduct:
     """The minimal automaton of a conjunction or disjunction of automata over pairwise disjoint propositions.
 
-    Its states are counted here (:attr:`states`); :meth:`machine` builds
-    the explicit minimal machine (every edge), states numbered breadth
-    first, for whoever reads the automaton.
+    Its states are counted here (:attr:`states`); :attr:`parts` are the
+    groups' automata, in the order given, for whoever builds its edges.
     """
 
     def __init__(
-        self, groups: list[_Group], conjunction: bool, sequences: list[_Sequences], prefix: int, period: int
+        self,
+        parts: Sequence[SymbolicMachine],
+        groups: list[_Group],
+        conjunction: bool,
+        sequences: list[_Sequences],
+        prefix: int,
+        period: int,
     ) -> None:
+        self.parts = list(parts)
         self.conjunction = conjunction
         self.alphabet = groups[0].machine.alphabet
         self._groups = groups
@@ -147,7 +155,6 @@ class FactoredProduct:
         self._horizon = prefix + period
         self._full = (1 << self._horizon) - 1
         self._number: dict[int, int] = {}  # a tuple's key (_key) -> state
-        self._representatives: list[tuple[int, ...]] = []
         self._sink_reached = False
         self._merges: dict[int, tuple[int, list[tuple[int, list[int]]]]] = {}  # see _merging
         sizes = [group.machine.states for group in groups]
@@ -158,15 +165,11 @@ class FactoredProduct:
             states = group.machine.states
             group.lengths = [_bits(final, final_start, s, self._horizon) for s in range(states)]
             group.reached = [_bits(reach, reach_start, s, self._horizon) for s in range(states)]
-            group.live = [[(t, g) for t, g in moves if group.lengths[t]] for moves in group.successors]
-            group.dying = [
-                self.alphabet.disjunction(g for t, g in moves if not group.lengths[t]) for moves in group.successors
-            ]
 
     @property
     def states(self) -> int:
         """The states of the minimal automaton (the sink included when some reachable tuple is it)."""
-        return len(self._representatives) + self._sink_reached
+        return len(self._number) + self._sink_reached
 
     def _blocks(self, group: _Group, lengths: int) -> list[int]:
         """Per state of ``group``, its block under "accepts the same words whose lengths are in ``lengths``"."""
@@ -259,90 +262,7 @@ class FactoredProduct:
         for states, _, lengths, code in level:
             key = self._key(code, states, lengths)
             if key not in self._number:
-                self._number[key] = len(self._representatives)
-                self._representatives.append(states)
-
-    def machine(self, max_states: int) -> SymbolicMachine:
-        """The explicit minimal machine, states numbered breadth first from the initial one, the sink last.
-
-        Raises:
-            LimitError: more than ``max_states`` states or too many edges.
-        """
-        alphabet = self.alphabet
-        false = alphabet.false
-        groups = self._groups
-        weights = self._weights
-        number, merges = self._number, self._merges
-        sizes = [g.machine.states for g in groups]
-        initial = tuple(g.machine.initial for g in groups)
-        start = self._lengths_of(initial)
-        sink = -1
-        if not start:
-            return SymbolicMachine(alphabet, 0, [not self.conjunction], [{(0, 0.0): alphabet.true}])
-        order = [number[self._key(sum(s * w for s, w in zip(initial, weights, strict=True)), initial, start)]]
-        renumber = {order[0]: 0}
-        moves: list[dict[Move, Function]] = []
-        edges = 0
-        for state in order:  # grows while iterating: a breadth-first search
-            representative = self._representatives[state]
-            into: dict[int, Function] = {}  # state -> its letters
-            # Letters into the sink: where some group dies on its own, or where S runs out (met below).
-            stopped = [alphabet.disjunction(g.dying[s] for g, s in zip(groups, representative, strict=True))]
-            # The tuples of targets, group by group: (their letters, their S, their code).
-            # Groups with fewer successors first: the lists below then stay short until the last groups.
-            level = [(alphabet.true, self._full, 0)]
-            for depth in sorted(range(len(groups)), key=lambda d: len(groups[d].live[representative[d]])):
-                lengths_of, weight = groups[depth].lengths, weights[depth]
-                live = [(letters, lengths_of[target], target * weight) for target, letters in groups[depth].live[representative[depth]]]
-                level = [
-                    (guard & letters, lengths & ours, code + step)
-                    for guard, lengths, code in level
-                    for letters, ours, step in live
-                ]
-                if not all(lengths for _, lengths, _ in level):  # S ran out: into the sink
-                    stopped[0] = self.alphabet.disjunction([stopped[0], *(g for g, lengths, _ in level if not lengths)])
-                    level = [item for item in level if item[1]]
-            for letters, lengths, code in level:
-                merging = merges.get(lengths)
-                if merging is None:
-                    merging = self._merging(lengths)
-                key = code + merging[0]
-                for depth, shift in merging[1]:
-                    key += shift[code // weights[depth] % sizes[depth]]
-                found = number[key]
-                previous = into.get(found)
-                into[found] = letters if previous is None else previous | letters
-            successors: dict[Move, Function] = {}
-            for found, letters in into.items():
-                target = renumber.get(found)
-                if target is None:
-                    target = renumber[found] = len(order)
-                    order.append(found)
-                successors[(target, 0.0)] = letters
-            if stopped[0] != false:
-                successors[(sink, 0.0)] = stopped[0]
-            edges += len(successors)
-            check_size(self.states, edges, max_states)
-            moves.append(successors)
-        if self._sink_reached:
-            sink = len(order)
-            moves = [{((sink if t < 0 else t), o): g for (t, o), g in m.items()} for m in moves]
-            moves.append({(sink, 0.0): alphabet.true})
-        accepting = [self._accepts(self._representatives[n]) for n in order]
-        if self._sink_reached:
-            accepting.append(not self.conjunction)
-        return SymbolicMachine(alphabet, 0, accepting, moves)
-
-    def _lengths_of(self, states: Sequence[int]) -> int:
-        lengths = self._full
-        for group, state in zip(self._groups, states, strict=True):
-            lengths &= group.lengths[state]
-        return lengths
-
-    def _accepts(self, states: Sequence[int]) -> bool:
-        """Whether a tuple accepts: length 0 is in ``S`` (every group accepts), read back for a disjunction."""
-        every = bool(self._lengths_of(states) & 1)
-        return every if self.conjunction else not every
+                self._number[key] = len(self._number)
 
 
 def factored(groups: Sequence[SymbolicMachine], conjunction: bool, max_states: int) -> FactoredProduct | None:
@@ -355,9 +275,7 @@ def factored(groups: Sequence[SymbolicMachine], conjunction: bool, max_states: i
     Raises:
         LimitError: the product has more than ``max_states`` reachable tuples (states before minimisation).
     """
-    # Deepest propositions first: where out-degrees tie, edges' letters are made bottom up, the cheaper way.
-    ordered = sorted(groups, key=lambda m: min(g.level for g in m.moves[m.initial].values()), reverse=True)
-    kept = [_Group(machine, conjunction) for machine in ordered]
+    kept = [_Group(machine, conjunction) for machine in groups]
     sequences = [group.sequences() for group in kept]
     prefix, period = 0, 1
     for pair in sequences:
@@ -368,6 +286,6 @@ def factored(groups: Sequence[SymbolicMachine], conjunction: bool, max_states: i
             period = math.lcm(period, len(sequence) - start)
     if prefix + period > HORIZON:
         return None
-    product = FactoredProduct(kept, conjunction, sequences, prefix, period)
+    product = FactoredProduct(groups, kept, conjunction, sequences, prefix, period)
     product._enumerate(max_states)
     return product

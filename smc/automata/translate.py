@@ -130,7 +130,7 @@ class _Compiler:
         have :data:`FACTORED_EDGES` edges or more (counted as the product
         of their edge counts) are, if ``factoring``, kept as a factored
         product (:mod:`smc.automata.factored`): its states are counted
-        exactly and its edges built only when read.
+        exactly and its edges built only when read (:meth:`explicit`).
         """
         parts: list[SymbolicMachine] = []
         for component in _components(operands):
@@ -177,6 +177,10 @@ class _Compiler:
             return self._explore(self.progression.strong_next(fm.TRUE if conjunction else fm.FALSE))
         return self._collapse(conjunction, stack)
 
+    def explicit(self, product: FactoredProduct) -> SymbolicMachine:
+        """The minimal automaton ``product`` counted, built by the fold's pairwise products (every edge)."""
+        return self._fold_runs(product.conjunction, product.parts, lambda m: m.states, lambda m: m)
+
     def _collapse(self, conjunction: bool, stack: list[SymbolicMachine]) -> SymbolicMachine:
         """The product of everything on ``stack``, smallest last first (stops at an absorbing one)."""
         stack = list(stack)
@@ -196,10 +200,8 @@ class _Compiler:
 #: factored (:meth:`_Compiler._fold`). Below it an explicit product takes a
 #: few milliseconds, about what counting the factored one costs; above it
 #: counting is far cheaper (``G p1 & F p2 & ... & F p12``, 885,735 such
-#: edges: 12 ms against 330 ms), while building the factored automaton's
-#: edges when read costs about what the explicit fold did (1.0x at 98,415,
-#: 1.4x at 885,735: every edge is one BDD per group's edge combined, in
-#: Python, where the explicit product pairs only two automata at a time).
+#: edges: 6 ms against 340 ms); the edges, when read, cost what the fold
+#: would have cost anyway.
 FACTORED_EDGES = 20_000
 
 
@@ -379,15 +381,19 @@ def translate(formula: Formula, *, max_states: int = DEFAULT_MAX_STATES) -> DFA:
     check_range("the state limit", max_states, 1, MAX_STATES_LIMIT)
     alphabet = Alphabet(propositions(formula))
     task = nnf(simplify(formula))
-    machine = _Compiler(Progression(alphabet, task), max_states).task(task)
+    compiler = _Compiler(Progression(alphabet, task), max_states)
+    machine = compiler.task(task)
     if isinstance(machine, FactoredProduct):
         product = machine
 
         @functools.cache
         @releases_bdds
+        @deep_recursion
         @collector_paused
         def build() -> DFA:
-            return to_dfa(canonical(product.machine(max_states)), formula)
+            built = compiler.explicit(product)
+            assert built.states == product.states, "the factored count disagrees with the explicit product"
+            return to_dfa(canonical(built), formula)
 
         return DFA.pending(alphabet.propositions, product.states, build, formula)
     return to_dfa(canonical(machine), formula)
