@@ -154,13 +154,9 @@ class FactoredProduct:
         self._prefix, self._period = prefix, period
         self._horizon = prefix + period
         self._full = (1 << self._horizon) - 1
-        self._number: dict[int, int] = {}  # a tuple's key (_key) -> state
+        self._count = 0  # states other than the sink
         self._sink_reached = False
-        self._merges: dict[int, tuple[int, list[tuple[int, list[int]]]]] = {}  # see _merging
-        sizes = [group.machine.states for group in groups]
-        #: A tuple's code is the sum of its states times these (mixed radix, the last group's weight 1).
-        self._weights = [math.prod(sizes[i + 1:]) for i in range(len(groups))]
-        self._tuples = math.prod(sizes)
+        self._stand_ins: dict[int, list[list[int]]] = {}  # see _representatives
         for group, ((final, final_start), (reach, reach_start)) in zip(groups, sequences, strict=True):
             states = group.machine.states
             group.lengths = [_bits(final, final_start, s, self._horizon) for s in range(states)]
@@ -169,7 +165,7 @@ class FactoredProduct:
     @property
     def states(self) -> int:
         """The states of the minimal automaton (the sink included when some reachable tuple is it)."""
-        return len(self._number) + self._sink_reached
+        return self._count + self._sink_reached
 
     def _blocks(self, group: _Group, lengths: int) -> list[int]:
         """Per state of ``group``, its block under "accepts the same words whose lengths are in ``lengths``"."""
@@ -208,46 +204,43 @@ class FactoredProduct:
             start -= 1
         return start, period
 
-    def _merging(self, lengths: int) -> tuple[int, list[tuple[int, list[int]]]]:
-        """How to key the tuples with ``S = lengths``: an offset for ``S``, and per group that merges states, the code's corrections.
+    def _representatives(self, lengths: int) -> list[list[int]]:
+        """Per group, each state's stand-in under ``S = lengths``: the least state of its block among those that may meet ``S``.
 
-        Under ``S`` each state stands for the least state of its block
-        among those that may meet ``S`` (whose own length set contains
-        it), so a tuple's key is the code of those states, offset by
-        ``S``'s own number times the number of tuples: two keys are equal
-        exactly when the tuples have the same ``S`` and the same blocks.
-        Most groups merge nothing under most ``S``, and only those that do
-        are corrected, state by state (``representative - state``, times
-        the group's weight).
+        States that may meet ``S`` are those whose own length set contains
+        it (only they occur in tuples with that ``S``). Two tuples with
+        the same ``S`` are the same state exactly when their stand-ins are
+        equal, and stand-ins under ``S`` stay stand-ins' equals under any
+        smaller ``S`` (equal on the words of lengths in ``S``, equal on
+        fewer), which is what lets :meth:`_enumerate` merge partial tuples.
         """
-        known = self._merges.get(lengths)
+        known = self._stand_ins.get(lengths)
         if known is None:
-            corrections = []
-            for depth, group in enumerate(self._groups):
+            known = []
+            for group in self._groups:
                 blocks = self._blocks(group, lengths)
                 least: dict[int, int] = {}
                 for state in range(group.machine.states):
                     if (group.lengths[state] & lengths) == lengths:
                         least.setdefault(blocks[state], state)
-                weight = self._weights[depth]
-                shift = [(least.get(blocks[s], s) - s) * weight for s in range(group.machine.states)]
-                if any(shift):
-                    corrections.append((depth, shift))
-            known = self._merges[lengths] = (len(self._merges) * self._tuples, corrections)
+                known.append([least.get(blocks[s], s) for s in range(group.machine.states)])
+            self._stand_ins[lengths] = known
         return known
 
-    def _key(self, code: int, states: Sequence[int], lengths: int) -> int:
-        """The state of the minimal automaton a tuple (``code``: its number) with ``S = lengths`` (not empty) is (:meth:`_merging`)."""
-        offset, corrections = self._merging(lengths)
-        return code + offset + sum(shift[states[depth]] for depth, shift in corrections)
-
     def _enumerate(self, max_states: int) -> None:
-        """Number the reachable tuples' states (:attr:`states`), pruning tuples no length reaches or accepts."""
-        # Partial tuples, group by group: (their states, the lengths reaching them all, their S, their code).
-        level: list[tuple[tuple[int, ...], int, int, int]] = [((), self._full, self._full, 0)]
-        for group, weight in zip(self._groups, self._weights, strict=True):
-            after = []
-            for states, reached, lengths, code in level:
+        """Count the states of the reachable tuples (:attr:`states`), group by group.
+
+        A partial tuple is kept as its ``S`` so far and its states' stand-ins
+        under it (:meth:`_representatives`), with the lengths at which some
+        partial tuple of that kind is reached: partial tuples alike so far
+        end alike, so ``G F p1 & ... & G F pn`` (two states) meets two
+        partial tuples per group, not ``2**n``. Tuples no length reaches
+        are dropped, those with ``S`` empty are the sink.
+        """
+        level: dict[tuple[int, tuple[int, ...]], int] = {(self._full, ()): self._full}
+        for depth, group in enumerate(self._groups):
+            after: dict[tuple[int, tuple[int, ...]], int] = {}
+            for (lengths, states), reached in level.items():
                 for state in range(group.machine.states):
                     now_reached = reached & group.reached[state]
                     if not now_reached:
@@ -256,13 +249,13 @@ class FactoredProduct:
                     if not now:
                         self._sink_reached = True
                         continue
-                    after.append(((*states, state), now_reached, now, code + state * weight))
+                    stand_ins = self._representatives(now)
+                    key = (now, (*(stand_ins[i][s] for i, s in enumerate(states)), stand_ins[depth][state]))
+                    after[key] = after.get(key, 0) | now_reached
                 check_size(len(after), 0, max_states)  # tuples, counted before merging as any product's states are
             level = after
-        for states, _, lengths, code in level:
-            key = self._key(code, states, lengths)
-            if key not in self._number:
-                self._number[key] = len(self._number)
+        self._count = len(level)
+        check_size(self.states, 0, max_states)
 
 
 def factored(groups: Sequence[SymbolicMachine], conjunction: bool, max_states: int) -> FactoredProduct | None:
@@ -273,7 +266,7 @@ def factored(groups: Sequence[SymbolicMachine], conjunction: bool, max_states: i
     common multiple): such products are multiplied explicitly.
 
     Raises:
-        LimitError: the product has more than ``max_states`` reachable tuples (states before minimisation).
+        LimitError: the product has more than ``max_states`` states, or partial tuples (before merging).
     """
     kept = [_Group(machine, conjunction) for machine in groups]
     sequences = [group.sequences() for group in kept]
