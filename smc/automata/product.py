@@ -158,13 +158,14 @@ def _joined(
     false = alphabet.false
     letters = len(alphabet.variables)
     width = right.states
-    left_bits = alphabet.code_variables("x", max(1, (left.states - 1).bit_length()))
-    right_bits = alphabet.code_variables("y", max(1, (right.states - 1).bit_length()))
+    left_width, right_width = max(1, (left.states - 1).bit_length()), max(1, (right.states - 1).bit_length())
+    left_bits = alphabet.code_variables("x", left_width)
+    right_bits = alphabet.code_variables("y", right_width)
     # Each code variable's worth in the pair key ta * width + tb.
     worth = {v.var: width << i for i, v in enumerate(left_bits)}
     worth.update({v.var: 1 << i for i, v in enumerate(right_bits)})
-    coded = _coded(left, absorbing, left_bits)
-    coded_right = _coded(right, absorbing_right, right_bits)
+    coded = _coded(left, absorbing, "x", left_width)
+    coded_right = _coded(right, absorbing_right, "y", right_width)
     guards = [{t: g for (t, _), g in moves.items()} for moves in left.moves]
     guards_right = [{t: g for (t, _), g in moves.items()} for moves in right.moves]
     key_of: dict[Function, int] = {}  # a cube of two codes -> its pair key
@@ -183,15 +184,11 @@ def _joined(
     return meeting
 
 
-def _coded(machine: SymbolicMachine, absorbing: list[bool], bits: tuple[Function, ...]) -> list[Function]:
+def _coded(machine: SymbolicMachine, absorbing: list[bool], prefix: str, width: int) -> list[Function]:
     """Per state, its transitions as one BDD: each edge's letters joined to its target's code (absorbing ones left out)."""
-    false = machine.alphabet.false
-    codes = []
-    for target in range(machine.states):
-        code = machine.alphabet.true
-        for i in reversed(range(len(bits))):  # deepest first: one node per step
-            code = code & (bits[i] if target >> i & 1 else ~bits[i])
-        codes.append(code)
+    alphabet = machine.alphabet
+    false = alphabet.false
+    codes = [alphabet.code(prefix, width, target) for target in range(machine.states)]
     result = []
     for moves in machine.moves:
         coded = false
