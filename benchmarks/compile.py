@@ -25,8 +25,9 @@ Three modes, any combination:
 Tools, all timed *in process* after a warm-up (imports excluded), best of
 several runs within a time budget, in CPU seconds (the worker's and MONA's,
 so that other work on a shared machine counts as little as it can) from
-50 ms on and in wall-clock seconds below (CPU clocks can tick in 4 ms steps): ``smc`` from formula text to minimal DFA
-(parse included); ``ltlf2dfa`` from text to its DOT output (parse, MONA
+50 ms on and in wall-clock seconds below (CPU clocks can tick in 4 ms steps): ``smc`` from formula text to a minimal DFA
+that can be run (parse included; a product kept factored is counted, then
+numbered, its edges made when read); ``ltlf2dfa`` from text to its DOT output (parse, MONA
 program, MONA run, guards simplified with sympy); ``mona`` the same without
 the DOT conversion (parse, MONA program, MONA run: MONA's own time through
 ltlf2dfa's translation); ``spot`` from text to ``to_finite(translate(
@@ -95,7 +96,9 @@ def _run_smc(text: str) -> int:
     from smc.automata import translate
     from smc.logic.parser import parse_formula
 
-    return translate(parse_formula(text), max_states=1_000_000).states
+    dfa = translate(parse_formula(text), max_states=1_000_000)
+    _ = dfa.accepting  # numbered and runnable: a factored product is counted first, numbered when read
+    return dfa.states
 
 
 def _run_smc_labels(text: str) -> int:

@@ -9,8 +9,8 @@ sum of products with the literals all its products share written once in
 front (``a & !b & (c | d)``, :meth:`smc.automata.bdd.Alphabet.to_label`),
 so one language always prints the same automaton. A translated automaton
 keeps each edge's letters as a BDD and writes a state's labels when they
-are first read (:class:`EdgeSource`); one whose edges are too many to
-build at once is counted first and built when first read
+are first read (:class:`EdgeSource`), and steps without them; one kept
+factored is counted first and numbered when first read
 (:meth:`DFA.pending`). The invariants that make
 them usable (one edge per ``(source, target)`` pair, labels of a state
 pairwise disjoint and covering every letter) are checked by
@@ -84,12 +84,21 @@ class EdgeSource(Protocol):
     an eager translation would have written.
     """
 
+    @property
+    def sink(self) -> int | None:
+        """The first non-accepting state whose one edge loops on every letter, if any (known without labels)."""
+        ...
+
     def edges_from(self, state: int) -> tuple[Edge, ...]:
         """The edges leaving ``state``, sorted by target."""
         ...
 
     def targets_from(self, state: int) -> tuple[int, ...]:
         """The targets of those edges, in the same order, without making their labels."""
+        ...
+
+    def target_on(self, state: int, letter: frozenset[str]) -> int:
+        """The target of the edge ``letter`` takes from ``state``, without making labels."""
         ...
 
 
@@ -168,8 +177,9 @@ class DFA:
         The translator counts the minimal automaton of a product over
         disjoint propositions without its edges (:mod:`smc.automata.factored`),
         which may be ``10**8``; whoever reads more than the size (the
-        accepting states, an edge, a run) pays for building it, and meets
-        the translator's limits (:class:`~smc.errors.LimitError`) then.
+        accepting states, an edge, a run) pays for numbering its states,
+        and whoever reads edges meets the translator's limits
+        (:class:`~smc.errors.LimitError`) then.
         ``build`` is called at most once per automaton, and must return
         one with these propositions, states and an initial state 0.
         """
@@ -274,14 +284,21 @@ class DFA:
         key = (state, letter)
         target = self._memo.get(key)
         if target is None:
-            for edge in self.successors(state):
-                if evaluate(edge.label, letter):
-                    target = edge.target
-                    break
+            if self._pending is not None:
+                self._settle()
+            if self._outgoing[state] is None:  # deferred and not labelled yet: no label needed to step
+                assert self._deferred is not None
+                target = self._deferred.target_on(state, letter)
             else:
-                raise SmcError(f"state {state} has no edge for letter {sorted(letter)}: the DFA is incomplete")
+                target = self._labelled_target(state, letter)
             self._memo[key] = target
         return target
+
+    def _labelled_target(self, state: int, letter: frozenset[str]) -> int:
+        for edge in self.successors(state):
+            if evaluate(edge.label, letter):
+                return edge.target
+        raise SmcError(f"state {state} has no edge for letter {sorted(letter)}: the DFA is incomplete")
 
     def run(self, trace: Iterable[Iterable[str]]) -> int:
         """The state reached after reading every label set of ``trace``."""
@@ -300,14 +317,15 @@ class DFA:
     @property
     def rejecting_sink(self) -> int | None:
         """The non-accepting state that only loops on itself, if there is one."""
+        if self.deferred is not None:
+            return self.deferred.sink
         for state in range(self.states):
             if state in self.accepting:
                 continue
-            if self._targets(state) != (state,):
-                continue
             # A complete automaton's only edge is taken on every letter; one
             # read from a file must also say so plainly.
-            if self._outgoing[state] is None or self.successors(state)[0].label is B_TRUE:
+            edges = self.successors(state)
+            if len(edges) == 1 and edges[0].target == state and edges[0].label is B_TRUE:
                 return state
         return None
 

@@ -34,13 +34,20 @@ and a length set is kept as the bits of its first ``P + L`` lengths (the
 greatest preperiod, the least common multiple of the periods), which
 decide intersections and equality. The states of the minimal product are
 then counted by enumerating the reachable tuples, pruned as soon as the
-reach sets or ``S`` become empty. Its edges are built when something reads
-them, by the translator's ordinary pairwise products of the groups'
-automata (:attr:`FactoredProduct.parts`). Building them from the tuples
-instead (every combination of the groups' edges, merged per state) is
-Python per edge where a pairwise product pairs two automata at a time, and
-measured slower on most published formulas it was tried on (up to 4.9x;
-at best 1.4x faster).
+reach sets or ``S`` become empty (:func:`factored`).
+
+What the count leaves out is made when something reads it
+(:class:`FactoredEdges`): each state is kept as one tuple of its class,
+reading a letter steps each group on it and looks the target's class up,
+and a state's successors, with their letters, are found group by group,
+partial targets alike so far merged as they are made. The states are
+numbered as the explicit product's would be, so the automaton is the one
+an explicit product gives, labels included; but a run, its accepting
+states and its sink need none of its edges, and ``G p1 & F p2 & ... & F
+p12`` (2,049 states, 179,196 edges) is counted and numbered in about 20
+ms. Building every edge by the translator's pairwise products instead
+(the fold) would cost as many BDD operations as the product has edges
+before the first step.
 """
 
 from __future__ import annotations
@@ -49,10 +56,12 @@ import math
 from collections.abc import Callable, Sequence
 
 from smc.automata.bdd import Function
+from smc.automata.dfa import Edge
 from smc.automata.minimize import Move, SymbolicMachine, partition
 from smc.automata.progression import check_size
+from smc.logic.boolexpr import B_TRUE
 
-__all__ = ["FactoredProduct", "factored"]
+__all__ = ["FactoredEdges", "FactoredProduct", "factored"]
 
 #: Length sets are kept as bits of this many lengths at most; groups whose
 #: preperiods and periods need more are multiplied explicitly.
@@ -62,7 +71,7 @@ HORIZON = 1024
 class _Group:
     """One group's automaton with its length sets (bits of the first ``horizon`` lengths) per state."""
 
-    __slots__ = ("machine", "accepting", "successors", "lengths", "reached", "restricted")
+    __slots__ = ("machine", "accepting", "successors", "arcs", "support", "_stepped", "lengths", "reached", "restricted")
 
     def __init__(self, machine: SymbolicMachine, conjunction: bool) -> None:
         self.machine = machine
@@ -71,10 +80,30 @@ class _Group:
         self.successors: list[list[tuple[int, Function]]] = [
             [(target, guard) for (target, _), guard in moves.items()] for moves in machine.moves
         ]
+        alphabet = machine.alphabet
+        #: per state: (target, guard, the guard's greatest letter masked to the group's propositions)
+        self.arcs: list[list[tuple[int, Function, int]]] = []
+        self.support = 0  # the group's propositions, as letter-code bits
+        for successors in self.successors:
+            for _, guard in successors:
+                self.support |= alphabet.support_code(guard)
+        for successors in self.successors:
+            self.arcs.append([(t, g, alphabet.letter_code(g) & self.support) for t, g in successors])
+        self._stepped: dict[tuple[int, frozenset[str]], int] = {}
         self.lengths: list[int] = []  # per state: the bits of N(q)
         self.reached: list[int] = []  # per state: the lengths at which the initial state reaches it
         #: per length set S: each state's block under "accepts the same words of lengths in S"
         self.restricted: dict[int, list[int]] = {}
+
+    def step(self, state: int, letter: frozenset[str]) -> int:
+        """The state ``state`` moves to on ``letter`` (remembered per state and letter)."""
+        key = (state, letter)
+        target = self._stepped.get(key)
+        if target is None:
+            holds = self.machine.alphabet.holds
+            target = next(t for t, guard in self.successors[state] if holds(guard, letter))
+            self._stepped[key] = target
+        return target
 
     def sequences(self) -> _Sequences:
         """The sets reaching acceptance in ``n`` steps and the sets reached in ``n`` steps, each with its preperiod.
@@ -116,6 +145,22 @@ def _cycle(start: int, step: Callable[[int], int]) -> tuple[list[int], int]:
     return sequence, seen.get(mask, -1)
 
 
+#: A class of tuples, or a tuple partly built: ``S`` so far and the members' stand-ins under it.
+_Key = tuple[int, tuple[int, ...]]
+
+#: Per class reached: its greatest letter (as a letter code), its letters (when asked for) and a tuple in it.
+_Targets = dict[_Key, tuple[int, Function | None, tuple[int, ...]]]
+
+def _add(targets: _Targets, key: _Key, letter: int, guard: Function | None, rest: tuple[int, ...]) -> None:
+    """Record that ``letter`` (and ``guard``'s letters) lead to ``key``; a target met again keeps its first tuple."""
+    known = targets.get(key)
+    if known is None:
+        targets[key] = (letter, guard, rest)
+    else:
+        joined = None if guard is None or known[1] is None else known[1] | guard
+        targets[key] = (max(known[0], letter), joined, known[2])
+
+
 #: A group's two eventually periodic sequences of state sets (see :meth:`_Group.sequences`).
 _Sequences = tuple[tuple[list[int], int], tuple[list[int], int]]
 
@@ -134,20 +179,18 @@ def _bits(sequence: list[int], start: int, state: int, horizon: int) -> int:
 class FactoredProduct:
     """The minimal automaton of a conjunction or disjunction of automata over pairwise disjoint propositions.
 
-    Its states are counted here (:attr:`states`); :attr:`parts` are the
-    groups' automata, in the order given, for whoever builds its edges.
+    Its states are counted here (:attr:`states`); :class:`FactoredEdges`
+    numbers them and makes their edges.
     """
 
     def __init__(
         self,
-        parts: Sequence[SymbolicMachine],
         groups: list[_Group],
         conjunction: bool,
         sequences: list[_Sequences],
         prefix: int,
         period: int,
     ) -> None:
-        self.parts = list(parts)
         self.conjunction = conjunction
         self.alphabet = groups[0].machine.alphabet
         self._groups = groups
@@ -227,6 +270,71 @@ class FactoredProduct:
             self._stand_ins[lengths] = known
         return known
 
+    def _key(self, members: tuple[int, ...]) -> _Key:
+        """The class of a whole tuple: its ``S`` and its members' stand-ins under ``S`` (:data:`_EMPTY` if ``S`` is empty)."""
+        lengths = self._full
+        for group, state in zip(self._groups, members, strict=True):
+            lengths &= group.lengths[state]
+        if not lengths:
+            return _EMPTY
+        stand_ins = self._representatives(lengths)
+        return lengths, tuple(stand_ins[i][q] for i, q in enumerate(members))
+
+    def _accepts(self, members: tuple[int, ...]) -> bool:
+        """Whether a tuple's class accepts (``()``: the class of :data:`_EMPTY`, the sink)."""
+        if not members:
+            return not self.conjunction
+        every = all(group.accepting[q] for group, q in zip(self._groups, members, strict=True))
+        return every if self.conjunction else not every
+
+    def _rejects_everything(self, key: _Key, members: tuple[int, ...]) -> bool:
+        """Whether a tuple's class is the rejecting sink (a disjunction's: every member is its group's)."""
+        if self.conjunction:
+            return key == _EMPTY
+        return bool(members) and all(group.machine.is_sink(q) for group, q in zip(self._groups, members, strict=True))
+
+    def _successors(self, members: tuple[int, ...], *, guards: bool) -> _Targets:
+        """The classes a tuple's letters lead to, each with its greatest letter, its letters if ``guards``, and a tuple in it.
+
+        Built group by group, as :meth:`_enumerate` builds tuples: partial
+        targets alike so far (same ``S``, same stand-ins) end alike, so
+        their letters are merged as they are made, and a state of
+        ``F p1 & ... & F pn`` with ``m`` goals pending meets ``2**m``
+        partial targets, not every combination of every group's edges.
+        A partial target whose ``S`` is empty is the sink's whatever
+        follows; the rest of its tuple is left out (``()``).
+        """
+        everything = (1 << len(self.alphabet.variables)) - 1
+        true = self.alphabet.true if guards else None
+        if not members:  # the sink's class
+            return {_EMPTY: (everything, true, ())}
+        free = everything
+        for group in self._groups:
+            free &= ~group.support
+        level: _Targets = {(self._full, ()): (free, true, ())}
+        for depth, (group, state) in enumerate(zip(self._groups, members, strict=True)):
+            after: _Targets = {}
+
+            for (lengths, stand), (letter, guard, rest) in level.items():
+                if not lengths:  # the sink's already: so on every letter of this group
+                    _add(after, _EMPTY, letter | group.support, guard, ())
+                    continue
+                same = self._representatives(lengths)[depth]
+                for target, group_guard, group_letter in group.arcs[state]:
+                    now = lengths & group.lengths[target]
+                    conjoined = None if guard is None else guard & group_guard
+                    if now == lengths:  # stand-ins under S are their own stand-ins: only the new one to find
+                        key = (now, (*stand, same[target]))
+                    elif now:
+                        stand_ins = self._representatives(now)
+                        key = (now, (*(stand_ins[i][s] for i, s in enumerate(stand)), stand_ins[depth][target]))
+                    else:
+                        _add(after, _EMPTY, letter | group_letter, conjoined, ())
+                        continue
+                    _add(after, key, letter | group_letter, conjoined, (*rest, target))
+            level = after
+        return level
+
     def _enumerate(self, max_states: int) -> None:
         """Count the states of the reachable tuples (:attr:`states`), group by group.
 
@@ -258,6 +366,99 @@ class FactoredProduct:
         check_size(self.states, 0, max_states)
 
 
+#: The class of the tuples whose length set ``S`` is empty: the rejecting sink
+#: of a conjunction, the accepting one of a disjunction (of its complement).
+_EMPTY: _Key = (0, ())
+
+
+class FactoredEdges:
+    """The states and edges of a :class:`FactoredProduct`, numbered as :func:`~smc.automata.minimize.canonical` numbers the explicit product.
+
+    A state is kept as one tuple of the groups' states in its class (a
+    *representative*, reached from the initial tuple) and the class's key
+    (its ``S`` and each member's stand-in under it,
+    :meth:`FactoredProduct._key`), so reading a letter is one step per
+    group and one look-up: an agent runs the automaton of ``G (a -> F b) &
+    G (c -> F d) & ...`` with none of its edges made. The states are
+    numbered as the explicit product's would be: breadth-first from the
+    initial state, each state's new successors in decreasing order of the
+    greatest letter that reaches them, the rejecting sink last. That
+    needs the successors (and their greatest letters, as letter codes) of
+    only the states expanded before every state has its number, often
+    the initial state alone (``F p1 & ... & F pn`` reaches all ``2**n`` in
+    one step). Every other state's successors, and the labels of any
+    state, are made when something reads them
+    (:class:`~smc.automata.dfa.EdgeSource`), and count against the same
+    edge limit as an exploration's.
+
+    Raises:
+        LimitError: more than :data:`EDGES_PER_STATE` edges per allowed state were made.
+    """
+
+    __slots__ = ("product", "accepting", "sink", "_representatives", "_number", "_targets", "_max_states", "_edges")
+
+    def __init__(self, product: FactoredProduct, max_states: int) -> None:
+        self.product = product
+        self._max_states, self._edges = max_states, 0
+        states = product.states
+        initial = tuple(group.machine.initial for group in product._groups)
+        first = product._key(initial)
+        self._number: dict[_Key, int] = {first: 0}
+        self._representatives: list[tuple[int, ...]] = [initial]
+        self._targets: dict[int, tuple[int, ...]] = {}
+        #: The rejecting sink's number: the last, as the explicit product's (``None``: it has none).
+        self.sink: int | None = None
+        expanded = 0
+        while len(self._number) < states:  # breadth first; the last states expanded may give nothing new
+            successors = product._successors(self._representatives[expanded], guards=False)
+            fresh = [(letter, target, rest) for target, (letter, _, rest) in successors.items() if target not in self._number]
+            for _, target, rest in sorted(fresh, reverse=True):  # the greatest letters differ: targets never compared
+                if product._rejects_everything(target, rest):
+                    self.sink = self._number[target] = states - 1
+                else:
+                    self._number[target] = len(self._representatives)
+                    self._representatives.append(rest)
+            self._made(expanded, successors)
+            expanded += 1
+        assert len(self._representatives) + (self.sink is not None) == states, "the factored count is wrong"
+        self.accepting = frozenset(
+            number for number, members in enumerate(self._representatives) if product._accepts(members)
+        )
+
+    def _made(self, state: int, successors: _Targets) -> tuple[int, ...]:
+        """Remember the targets of ``state`` (its ``successors``), counting its edges against the limit."""
+        self._edges += len(successors)
+        check_size(0, self._edges, self._max_states)
+        targets = self._targets[state] = tuple(sorted(self._number[target] for target in successors))
+        return targets
+
+    def edges_from(self, state: int) -> tuple[Edge, ...]:
+        if state == self.sink:
+            return (Edge(state, state, B_TRUE),)
+        successors = self.product._successors(self._representatives[state], guards=True)
+        if state not in self._targets:
+            self._made(state, successors)
+        to_label = self.product.alphabet.to_label
+        return tuple(sorted(
+            Edge(state, self._number[target], to_label(guard)) for target, (_, guard, _) in successors.items()
+        ))
+
+    def targets_from(self, state: int) -> tuple[int, ...]:
+        if state == self.sink:
+            return (state,)
+        targets = self._targets.get(state)
+        if targets is None:
+            targets = self._made(state, self.product._successors(self._representatives[state], guards=False))
+        return targets
+
+    def target_on(self, state: int, letter: frozenset[str]) -> int:
+        members = self._representatives[state] if state != self.sink else ()
+        if not members:  # a sink: the rejecting one, or a disjunction's accepting one
+            return state
+        groups = self.product._groups
+        return self._number[self.product._key(tuple(g.step(q, letter) for g, q in zip(groups, members, strict=True)))]
+
+
 def factored(groups: Sequence[SymbolicMachine], conjunction: bool, max_states: int) -> FactoredProduct | None:
     """The factored minimal product of ``groups`` (minimal automata over pairwise disjoint propositions, one manager).
 
@@ -279,6 +480,6 @@ def factored(groups: Sequence[SymbolicMachine], conjunction: bool, max_states: i
             period = math.lcm(period, len(sequence) - start)
     if prefix + period > HORIZON:
         return None
-    product = FactoredProduct(groups, kept, conjunction, sequences, prefix, period)
+    product = FactoredProduct(kept, conjunction, sequences, prefix, period)
     product._enumerate(max_states)
     return product

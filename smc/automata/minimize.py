@@ -266,10 +266,11 @@ class MachineEdges:
     the same a DFA built with every label at once would hold.
     """
 
-    __slots__ = ("machine",)
+    __slots__ = ("machine", "sink")
 
     def __init__(self, machine: SymbolicMachine) -> None:
         self.machine = machine
+        self.sink = next((s for s in range(machine.states) if machine.is_sink(s)), None)
 
     def edges_from(self, state: int) -> tuple[Edge, ...]:
         to_label = self.machine.alphabet.to_label
@@ -278,6 +279,10 @@ class MachineEdges:
 
     def targets_from(self, state: int) -> tuple[int, ...]:
         return tuple(sorted(target for target, _ in self.machine.moves[state]))
+
+    def target_on(self, state: int, letter: frozenset[str]) -> int:
+        holds = self.machine.alphabet.holds
+        return next(target for (target, _), guard in self.machine.moves[state].items() if holds(guard, letter))
 
 
 def to_dfa(machine: SymbolicMachine, formula: Formula | None) -> DFA:

@@ -23,8 +23,9 @@ The construction (see also ``man smc-compile``):
    groups over disjoint propositions whose explicit product would have
    :data:`FACTORED_EDGES` edges or more, is kept factored
    (:mod:`smc.automata.factored`): its minimal automaton's states are
-   counted from the groups' automata, and its edges are built when the
-   automaton is first read (:meth:`~smc.automata.dfa.DFA.pending`).
+   counted from the groups' automata; numbering them, running traces and
+   making edges is done from tuples of the groups' states when the
+   automaton is first read (:class:`~smc.automata.factored.FactoredEdges`).
 3. Any other formula is translated by progression over BDDs
    (:mod:`smc.automata.progression`): states are BDDs over obligations,
    reading a letter substitutes their unfoldings, and the successors and
@@ -49,7 +50,7 @@ from typing import TypeVar
 
 from smc.automata.bdd import Alphabet, Function, releases_bdds
 from smc.automata.dfa import DFA, collector_paused
-from smc.automata.factored import FactoredProduct, factored
+from smc.automata.factored import FactoredEdges, FactoredProduct, factored
 from smc.automata.minimize import SymbolicMachine, canonical, refine, to_dfa
 from smc.automata.product import product
 from smc.automata.progression import EDGES_PER_STATE, Progression, explore
@@ -130,7 +131,8 @@ class _Compiler:
         have :data:`FACTORED_EDGES` edges or more (counted as the product
         of their edge counts) are, if ``factoring``, kept as a factored
         product (:mod:`smc.automata.factored`): its states are counted
-        exactly and its edges built only when read (:meth:`explicit`).
+        exactly, and it is numbered and run from the groups' automata when
+        read, each state's edges made when something reads them.
         """
         parts: list[SymbolicMachine] = []
         for component in _components(operands):
@@ -177,10 +179,6 @@ class _Compiler:
             return self._explore(self.progression.strong_next(fm.TRUE if conjunction else fm.FALSE))
         return self._collapse(conjunction, stack)
 
-    def explicit(self, product: FactoredProduct) -> SymbolicMachine:
-        """The minimal automaton ``product`` counted, built by the fold's pairwise products (every edge)."""
-        return self._fold_runs(product.conjunction, product.parts, lambda m: m.states, lambda m: m)
-
     def _collapse(self, conjunction: bool, stack: list[SymbolicMachine]) -> SymbolicMachine:
         """The product of everything on ``stack``, smallest last first (stops at an absorbing one)."""
         stack = list(stack)
@@ -200,8 +198,7 @@ class _Compiler:
 #: factored (:meth:`_Compiler._fold`). Below it an explicit product takes a
 #: few milliseconds, about what counting the factored one costs; above it
 #: counting is far cheaper (``G p1 & F p2 & ... & F p12``, 885,735 such
-#: edges: 6 ms against 340 ms); the edges, when read, cost what the fold
-#: would have cost anyway.
+#: edges: 6 ms against 340 ms), and it is run without its edges.
 FACTORED_EDGES = 20_000
 
 
@@ -388,12 +385,10 @@ def translate(formula: Formula, *, max_states: int = DEFAULT_MAX_STATES) -> DFA:
 
         @functools.cache
         @releases_bdds
-        @deep_recursion
         @collector_paused
         def build() -> DFA:
-            built = compiler.explicit(product)
-            assert built.states == product.states, "the factored count disagrees with the explicit product"
-            return to_dfa(canonical(built), formula)
+            edges = FactoredEdges(product, max_states)
+            return DFA(alphabet.propositions, 0, edges.accepting, product.states, edges, formula)
 
         return DFA.pending(alphabet.propositions, product.states, build, formula)
     return to_dfa(canonical(machine), formula)

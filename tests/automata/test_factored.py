@@ -36,8 +36,7 @@ def grouped(count: int) -> st.SearchStrategy[list[fm.Formula]]:
 def test_factored_products_are_the_minimal_explicit_products(parts, conjunction):
     # The explicit product of the groups' minimal automata, minimised by the
     # existing fold, is the reference: the factored product must count its
-    # states exactly, without building an edge (its edges, when read, are
-    # that fold's, over the parts it keeps).
+    # states exactly, without building an edge.
     names = [p for group in GROUPS[: len(parts)] for p in group]
     progression = Progression(Alphabet(names))
     compiler = _Compiler(progression, DEFAULT_MAX_STATES)
@@ -46,35 +45,44 @@ def test_factored_products_are_the_minimal_explicit_products(parts, conjunction)
     assume(kept is not None)
     explicit = compiler._fold_runs(conjunction, machines, lambda m: m.states, lambda m: m)
     assert kept.states == explicit.states
-    assert kept.parts == machines
 
 
 @settings(max_examples=60, deadline=None)
 @given(st.integers(2, 3).flatmap(grouped), st.booleans(), st.lists(traces([p for g in GROUPS[:3] for p in g]), max_size=8))
 def test_translations_kept_factored_accept_what_the_formula_says(parts, conjunction, runs):
     # Through translate, with every junction of disjoint components kept
-    # factored: the automaton is built when read, equals the translation
-    # without factoring, and accepts exactly the traces that satisfy the
-    # formula (trace semantics, an independent reference).
+    # factored: the automaton steps through traces before any label is
+    # made and accepts exactly those that satisfy the formula (trace
+    # semantics, an independent reference); then it equals the translation
+    # without factoring, numbering, sink and labels included.
     formula = (fm.And if conjunction else fm.Or)(*parts)
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(translation, "FACTORED_EDGES", 0)
         dfa = translate(formula)
+    for trace in runs:
+        assert dfa.accepts(trace) == holds(formula, trace)
     reference = translate(formula)  # FACTORED_EDGES: far more than these products have
     assert dfa.states == reference.states
+    assert dfa.rejecting_sink == reference.rejecting_sink
     assert dfa == reference
-    for trace in runs:
+    for trace in runs:  # now through the labels
         assert dfa.accepts(trace) == holds(formula, trace)
 
 
-def test_large_factored_products_are_counted_without_their_edges():
+def test_large_factored_products_run_without_their_edges():
     # G p1 & F p2 & ... & F p13: 4,097 states and 531,444 edges, more than
-    # the 100 per allowed state that 4,097 allow. The count comes first; the
-    # automaton is built once read, under the limits any product meets.
-    text = " & ".join(["G p1"] + [f"F p{i}" for i in range(2, 14)])
-    dfa = translate(parse_formula(text), max_states=4_097)
+    # the 100 per allowed state that 4,097 allow. Its states are counted and
+    # numbered, and traces run through it, without those edges; listing
+    # them meets the limit any exploration meets.
+    names = [f"p{i}" for i in range(1, 14)]
+    formula = parse_formula(" & ".join(["G p1"] + [f"F {p}" for p in names[1:]]))
+    dfa = translate(formula, max_states=4_097)
     assert dfa.states == 4_097
+    assert dfa.rejecting_sink == 4_096
+    every = [{"p1", p} for p in names[1:]]
+    for trace in (every, every[:-1], every[::-1], [set(names)], [{"p1"}, set(names[1:])], every + [set(names[1:])]):
+        assert dfa.accepts(trace) == holds(formula, trace)
     with pytest.raises(LimitError, match="more than 409700 edges"):
-        _ = dfa.accepting
+        _ = dfa.edges
     with pytest.raises(LimitError, match="more than 4096 states"):
-        translate(parse_formula(text), max_states=4_096)
+        translate(formula, max_states=4_096)
