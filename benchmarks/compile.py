@@ -26,8 +26,10 @@ Tools, all timed *in process* after a warm-up (imports excluded), best of
 several runs within a time budget, in CPU seconds (the worker's and MONA's,
 so that other work on a shared machine counts as little as it can) from
 50 ms on and in wall-clock seconds below (CPU clocks can tick in 4 ms steps): ``smc`` from formula text to a minimal DFA
-that can be run (parse included; a product kept factored is counted, then
-numbered, its edges made when read); ``ltlf2dfa`` from text to its DOT output (parse, MONA
+that can be run (parse included; numbered as MONA's is, in its own order:
+a product kept factored is numbered in the order it is counted,
+``translate(..., canonical_numbering=False)``, its edges made when read; every other
+automaton is numbered canonically, with every edge's letters as a BDD); ``ltlf2dfa`` from text to its DOT output (parse, MONA
 program, MONA run, guards simplified with sympy); ``mona`` the same without
 the DOT conversion (parse, MONA program, MONA run: MONA's own time through
 ltlf2dfa's translation); ``spot`` from text to ``to_finite(translate(
@@ -96,8 +98,8 @@ def _run_smc(text: str) -> int:
     from smc.automata import translate
     from smc.logic.parser import parse_formula
 
-    dfa = translate(parse_formula(text), max_states=1_000_000)
-    _ = dfa.accepting  # numbered and runnable: a factored product is counted first, numbered when read
+    dfa = translate(parse_formula(text), max_states=1_000_000, canonical_numbering=False)
+    _ = dfa.accepting  # numbered and runnable, as MONA's DFA is (a product kept factored is numbered when read)
     return dfa.states
 
 

@@ -197,8 +197,8 @@ class FactoredProduct:
         self._prefix, self._period = prefix, period
         self._horizon = prefix + period
         self._full = (1 << self._horizon) - 1
-        self._count = 0  # states other than the sink
-        self._sink_reached = False
+        self.classes: list[tuple[_Key, tuple[int, ...]]] = []
+        self.sink_reached = False
         self._stand_ins: dict[int, list[list[int]]] = {}  # see _representatives
         for group, ((final, final_start), (reach, reach_start)) in zip(groups, sequences, strict=True):
             states = group.machine.states
@@ -208,7 +208,7 @@ class FactoredProduct:
     @property
     def states(self) -> int:
         """The states of the minimal automaton (the sink included when some reachable tuple is it)."""
-        return self._count + self._sink_reached
+        return len(self.classes) + self.sink_reached
 
     def _blocks(self, group: _Group, lengths: int) -> list[int]:
         """Per state of ``group``, its block under "accepts the same words whose lengths are in ``lengths``"."""
@@ -345,24 +345,28 @@ class FactoredProduct:
         partial tuples per group, not ``2**n``. Tuples no length reaches
         are dropped, those with ``S`` empty are the sink.
         """
-        level: dict[tuple[int, tuple[int, ...]], int] = {(self._full, ()): self._full}
+        # per partial tuple kind: the lengths some such tuple is reached at, and the first such tuple met
+        level: dict[_Key, tuple[int, tuple[int, ...]]] = {(self._full, ()): (self._full, ())}
         for depth, group in enumerate(self._groups):
-            after: dict[tuple[int, tuple[int, ...]], int] = {}
-            for (lengths, states), reached in level.items():
+            after: dict[_Key, tuple[int, tuple[int, ...]]] = {}
+            for (lengths, states), (reached, members) in level.items():
                 for state in range(group.machine.states):
                     now_reached = reached & group.reached[state]
                     if not now_reached:
                         continue
                     now = lengths & group.lengths[state]
                     if not now:
-                        self._sink_reached = True
+                        self.sink_reached = True
                         continue
                     stand_ins = self._representatives(now)
                     key = (now, (*(stand_ins[i][s] for i, s in enumerate(states)), stand_ins[depth][state]))
-                    after[key] = after.get(key, 0) | now_reached
+                    known = after.get(key)
+                    after[key] = (now_reached, (*members, state)) if known is None else (known[0] | now_reached, known[1])
                 check_size(len(after), 0, max_states)  # tuples, counted before merging as any product's states are
             level = after
-        self._count = len(level)
+        #: The classes other than the sink's, in the order met, each with a tuple in it (of the same language
+        #: as a reachable one, if not always reachable itself).
+        self.classes = [(key, members) for key, (_, members) in level.items()]
         check_size(self.states, 0, max_states)
 
 
@@ -380,14 +384,18 @@ class FactoredEdges:
     :meth:`FactoredProduct._key`), so reading a letter is one step per
     group and one look-up: an agent runs the automaton of ``G (a -> F b) &
     G (c -> F d) & ...`` with none of its edges made. The states are
-    numbered as the explicit product's would be: breadth-first from the
-    initial state, each state's new successors in decreasing order of the
-    greatest letter that reaches them, the rejecting sink last. That
-    needs the successors (and their greatest letters, as letter codes) of
-    only the states expanded before every state has its number, often
-    the initial state alone (``F p1 & ... & F pn`` reaches all ``2**n`` in
-    one step). Every other state's successors, and the labels of any
-    state, are made when something reads them
+    numbered, if ``canonical``, as the explicit product's would be:
+    breadth-first from the initial state, each state's new successors in
+    decreasing order of the greatest letter that reaches them, the
+    rejecting sink last. That needs the successors (and their greatest
+    letters, as letter codes) of only the states expanded before every
+    state has its number, often the initial state alone (``F p1 & ... & F
+    pn`` reaches all ``2**n`` in one step), but sometimes most of them,
+    with tens of thousands of edges each (SYNTCOMP's case_08_50/05: 17 s).
+    Otherwise they are numbered in the order the count met them (the
+    initial state first, the rejecting sink last), with no edge made.
+    Every other state's successors, and the labels of any state, are made
+    when something reads them
     (:class:`~smc.automata.dfa.EdgeSource`), and count against the same
     edge limit as an exploration's.
 
@@ -397,10 +405,9 @@ class FactoredEdges:
 
     __slots__ = ("product", "accepting", "sink", "_representatives", "_number", "_targets", "_max_states", "_edges")
 
-    def __init__(self, product: FactoredProduct, max_states: int) -> None:
+    def __init__(self, product: FactoredProduct, max_states: int, *, canonical: bool = True) -> None:
         self.product = product
         self._max_states, self._edges = max_states, 0
-        states = product.states
         initial = tuple(group.machine.initial for group in product._groups)
         first = product._key(initial)
         self._number: dict[_Key, int] = {first: 0}
@@ -408,6 +415,19 @@ class FactoredEdges:
         self._targets: dict[int, tuple[int, ...]] = {}
         #: The rejecting sink's number: the last, as the explicit product's (``None``: it has none).
         self.sink: int | None = None
+        if canonical:
+            self._number_breadth_first()
+        else:
+            self._number_as_counted(first)
+        assert len(self._representatives) + (self.sink is not None) == product.states, "the factored count is wrong"
+        self.accepting = frozenset(
+            number for number, members in enumerate(self._representatives) if product._accepts(members)
+        )
+
+    def _number_breadth_first(self) -> None:
+        """Number the states as :func:`~smc.automata.minimize.canonical` would, expanding states until all have numbers."""
+        product = self.product
+        states = product.states
         expanded = 0
         while len(self._number) < states:  # breadth first; the last states expanded may give nothing new
             successors = product._successors(self._representatives[expanded], guards=False)
@@ -420,10 +440,27 @@ class FactoredEdges:
                     self._representatives.append(rest)
             self._made(expanded, successors)
             expanded += 1
-        assert len(self._representatives) + (self.sink is not None) == states, "the factored count is wrong"
-        self.accepting = frozenset(
-            number for number, members in enumerate(self._representatives) if product._accepts(members)
-        )
+
+    def _number_as_counted(self, first: _Key) -> None:
+        """Number the states in the order the count met them: the initial one first, the rejecting sink last."""
+        product = self.product
+        rejecting: _Key | None = None
+        for key, members in product.classes:
+            if key == first:
+                continue
+            if product._rejects_everything(key, members):  # a disjunction's rejecting sink
+                rejecting = key
+                continue
+            self._number[key] = len(self._representatives)
+            self._representatives.append(members)
+        if product.sink_reached:
+            if product.conjunction:
+                rejecting = _EMPTY
+            else:  # the accepting sink
+                self._number[_EMPTY] = len(self._representatives)
+                self._representatives.append(())
+        if rejecting is not None and rejecting != first:
+            self.sink = self._number[rejecting] = product.states - 1
 
     def _made(self, state: int, successors: _Targets) -> tuple[int, ...]:
         """Remember the targets of ``state`` (its ``successors``), counting its edges against the limit."""

@@ -354,7 +354,7 @@ def _decides(machine: SymbolicMachine, conjunction: bool) -> bool:
 @releases_bdds
 @deep_recursion
 @collector_paused
-def translate(formula: Formula, *, max_states: int = DEFAULT_MAX_STATES) -> DFA:
+def translate(formula: Formula, *, max_states: int = DEFAULT_MAX_STATES, canonical_numbering: bool = True) -> DFA:
     """The minimal complete DFA of ``formula`` over non-empty finite traces.
 
     Args:
@@ -364,10 +364,18 @@ def translate(formula: Formula, *, max_states: int = DEFAULT_MAX_STATES) -> DFA:
             or disjuncts' automata) has met more states than this, or more
             than :data:`EDGES_PER_STATE` times as many edges. States are
             counted before minimisation, which rarely merges more than a few.
+        canonical_numbering: number the states canonically (see
+            :mod:`smc.automata.minimize`). ``False`` leaves a product kept
+            factored numbered in the order its states were counted (the
+            initial state first, the rejecting sink last), so that running
+            traces through it needs none of its edges, where a canonical
+            numbering may need millions
+            (:class:`~smc.automata.factored.FactoredEdges`); every other
+            automaton is numbered canonically either way.
 
     Returns:
         A :class:`DFA` over ``propositions(formula)`` that accepts exactly the
-        traces satisfying ``formula``, numbered canonically.
+        traces satisfying ``formula``, numbered canonically if ``canonical_numbering``.
 
     Example:
         >>> from smc.logic import parse_formula
@@ -387,7 +395,7 @@ def translate(formula: Formula, *, max_states: int = DEFAULT_MAX_STATES) -> DFA:
         @releases_bdds
         @collector_paused
         def build() -> DFA:
-            edges = FactoredEdges(product, max_states)
+            edges = FactoredEdges(product, max_states, canonical=canonical_numbering)
             return DFA(alphabet.propositions, 0, edges.accepting, product.states, edges, formula)
 
         return DFA.pending(alphabet.propositions, product.states, build, formula)

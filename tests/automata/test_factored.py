@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 
 from smc.automata.bdd import Alphabet
 from smc.automata.factored import factored
+from smc.automata.minimize import minimize
 from smc.automata.progression import Progression
 from smc.automata.translate import DEFAULT_MAX_STATES, _Compiler, translate
 from smc.errors import LimitError
@@ -59,14 +60,19 @@ def test_translations_kept_factored_accept_what_the_formula_says(parts, conjunct
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(translation, "FACTORED_EDGES", 0)
         dfa = translate(formula)
+        counted = translate(formula, canonical_numbering=False)
     for trace in runs:
         assert dfa.accepts(trace) == holds(formula, trace)
+        assert counted.accepts(trace) == holds(formula, trace)
     reference = translate(formula)  # FACTORED_EDGES: far more than these products have
-    assert dfa.states == reference.states
+    assert dfa.states == counted.states == reference.states
     assert dfa.rejecting_sink == reference.rejecting_sink
+    assert counted.rejecting_sink == (None if reference.rejecting_sink is None else counted.states - 1)
     assert dfa == reference
+    assert minimize(counted) == reference  # the same automaton, numbered otherwise
     for trace in runs:  # now through the labels
         assert dfa.accepts(trace) == holds(formula, trace)
+        assert counted.accepts(trace) == holds(formula, trace)
 
 
 def test_large_factored_products_run_without_their_edges():
@@ -76,13 +82,14 @@ def test_large_factored_products_run_without_their_edges():
     # them meets the limit any exploration meets.
     names = [f"p{i}" for i in range(1, 14)]
     formula = parse_formula(" & ".join(["G p1"] + [f"F {p}" for p in names[1:]]))
-    dfa = translate(formula, max_states=4_097)
-    assert dfa.states == 4_097
-    assert dfa.rejecting_sink == 4_096
     every = [{"p1", p} for p in names[1:]]
-    for trace in (every, every[:-1], every[::-1], [set(names)], [{"p1"}, set(names[1:])], every + [set(names[1:])]):
-        assert dfa.accepts(trace) == holds(formula, trace)
-    with pytest.raises(LimitError, match="more than 409700 edges"):
-        _ = dfa.edges
+    for canonical in (True, False):
+        dfa = translate(formula, max_states=4_097, canonical_numbering=canonical)
+        assert dfa.states == 4_097
+        assert dfa.rejecting_sink == 4_096
+        for trace in (every, every[:-1], every[::-1], [set(names)], [{"p1"}, set(names[1:])], every + [set(names[1:])]):
+            assert dfa.accepts(trace) == holds(formula, trace)
+        with pytest.raises(LimitError, match="more than 409700 edges"):
+            _ = dfa.edges
     with pytest.raises(LimitError, match="more than 4096 states"):
         translate(formula, max_states=4_096)
