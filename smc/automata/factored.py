@@ -151,16 +151,6 @@ _Key = tuple[int, tuple[int, ...]]
 #: Per class reached: its greatest letter (as a letter code), its letters (when asked for) and a tuple in it.
 _Targets = dict[_Key, tuple[int, Function | None, tuple[int, ...]]]
 
-def _add(targets: _Targets, key: _Key, letter: int, guard: Function | None, rest: tuple[int, ...]) -> None:
-    """Record that ``letter`` (and ``guard``'s letters) lead to ``key``; a target met again keeps its first tuple."""
-    known = targets.get(key)
-    if known is None:
-        targets[key] = (letter, guard, rest)
-    else:
-        joined = None if guard is None or known[1] is None else known[1] | guard
-        targets[key] = (max(known[0], letter), joined, known[2])
-
-
 #: A group's two eventually periodic sequences of state sets (see :meth:`_Group.sequences`).
 _Sequences = tuple[tuple[list[int], int], tuple[list[int], int]]
 
@@ -317,21 +307,28 @@ class FactoredProduct:
 
             for (lengths, stand), (letter, guard, rest) in level.items():
                 if not lengths:  # the sink's already: so on every letter of this group
-                    _add(after, _EMPTY, letter | group.support, guard, ())
-                    continue
-                same = self._representatives(lengths)[depth]
-                for target, group_guard, group_letter in group.arcs[state]:
-                    now = lengths & group.lengths[target]
-                    conjoined = None if guard is None else guard & group_guard
-                    if now == lengths:  # stand-ins under S are their own stand-ins: only the new one to find
-                        key = (now, (*stand, same[target]))
+                    arcs: list[tuple[int, Function | None, int]] = [(-1, true, group.support)]
+                else:
+                    arcs = group.arcs[state]
+                    same = self._representatives(lengths)[depth]
+                for target, group_guard, group_letter in arcs:
+                    now = lengths & group.lengths[target] if lengths else 0
+                    if now == lengths and now:  # stand-ins under S are their own stand-ins: only the new one to find
+                        key: _Key = (now, (*stand, same[target]))
+                        members = (*rest, target)
                     elif now:
                         stand_ins = self._representatives(now)
                         key = (now, (*(stand_ins[i][s] for i, s in enumerate(stand)), stand_ins[depth][target]))
+                        members = (*rest, target)
                     else:
-                        _add(after, _EMPTY, letter | group_letter, conjoined, ())
-                        continue
-                    _add(after, key, letter | group_letter, conjoined, (*rest, target))
+                        key, members = _EMPTY, ()
+                    conjoined = None if guard is None else guard & group_guard
+                    known = after.get(key)
+                    if known is None:
+                        after[key] = (letter | group_letter, conjoined, members)
+                    else:  # letters of one target: keep the greatest, join the guards, keep the first tuple
+                        joined = None if conjoined is None else known[1] | conjoined
+                        after[key] = (max(known[0], letter | group_letter), joined, known[2])
             level = after
         return level
 
