@@ -40,9 +40,9 @@ What the count leaves out is made when something reads it
 (:class:`FactoredEdges`): each state is kept as one tuple of its class,
 reading a letter steps each group on it and looks the target's class up,
 and a state's successors, with their letters, are found group by group,
-partial targets alike so far merged as they are made. The states are
-numbered as the explicit product's would be, so the automaton is the one
-an explicit product gives, labels included; but a run, its accepting
+partial targets alike so far merged as they are made. By default the
+states are numbered as the explicit product's would be, so the automaton
+is the one an explicit product gives, labels included; but a run, its accepting
 states and its sink need none of its edges, and ``G p1 & F p2 & ... & F
 p12`` (2,049 states, 179,196 edges) is counted and numbered in about 20
 ms. Building every edge by the translator's pairwise products instead
@@ -304,7 +304,6 @@ class FactoredProduct:
         level: _Targets = {(self._full, ()): (free, true, ())}
         for depth, (group, state) in enumerate(zip(self._groups, members, strict=True)):
             after: _Targets = {}
-
             for (lengths, stand), (letter, guard, rest) in level.items():
                 if not lengths:  # the sink's already: so on every letter of this group
                     arcs: list[tuple[int, Function | None, int]] = [(-1, true, group.support)]
@@ -315,17 +314,17 @@ class FactoredProduct:
                     now = lengths & group.lengths[target] if lengths else 0
                     if now == lengths and now:  # stand-ins under S are their own stand-ins: only the new one to find
                         key: _Key = (now, (*stand, same[target]))
-                        members = (*rest, target)
+                        so_far = (*rest, target)
                     elif now:
                         stand_ins = self._representatives(now)
                         key = (now, (*(stand_ins[i][s] for i, s in enumerate(stand)), stand_ins[depth][target]))
-                        members = (*rest, target)
+                        so_far = (*rest, target)
                     else:
-                        key, members = _EMPTY, ()
+                        key, so_far = _EMPTY, ()
                     conjoined = None if guard is None else guard & group_guard
                     known = after.get(key)
                     if known is None:
-                        after[key] = (letter | group_letter, conjoined, members)
+                        after[key] = (letter | group_letter, conjoined, so_far)
                     else:  # letters of one target: keep the greatest, join the guards, keep the first tuple
                         joined = None if conjoined is None else known[1] | conjoined
                         after[key] = (max(known[0], letter | group_letter), joined, known[2])
@@ -340,7 +339,10 @@ class FactoredProduct:
         partial tuple of that kind is reached: partial tuples alike so far
         end alike, so ``G F p1 & ... & G F pn`` (two states) meets two
         partial tuples per group, not ``2**n``. Tuples no length reaches
-        are dropped, those with ``S`` empty are the sink.
+        are dropped, those with ``S`` empty are the sink. Each kind keeps
+        the first partial tuple met (:attr:`classes`), which may be
+        reached at none of those lengths itself, but is equivalent to one
+        that is: a representative that reads letters as its class does.
         """
         # per partial tuple kind: the lengths some such tuple is reached at, and the first such tuple met
         level: dict[_Key, tuple[int, tuple[int, ...]]] = {(self._full, ()): (self._full, ())}
@@ -373,10 +375,10 @@ _EMPTY: _Key = (0, ())
 
 
 class FactoredEdges:
-    """The states and edges of a :class:`FactoredProduct`, numbered as :func:`~smc.automata.minimize.canonical` numbers the explicit product.
+    """The states and edges of a :class:`FactoredProduct`, numbered canonically or in the order they were counted.
 
     A state is kept as one tuple of the groups' states in its class (a
-    *representative*, reached from the initial tuple) and the class's key
+    *representative*: one met on the way, of the class's language) and the class's key
     (its ``S`` and each member's stand-in under it,
     :meth:`FactoredProduct._key`), so reading a letter is one step per
     group and one look-up: an agent runs the automaton of ``G (a -> F b) &
