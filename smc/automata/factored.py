@@ -270,6 +270,15 @@ class FactoredProduct:
         stand_ins = self._representatives(lengths)
         return lengths, tuple(stand_ins[i][q] for i, q in enumerate(members))
 
+    def _extended(self, lengths: int, stand: tuple[int, ...], depth: int, state: int) -> _Key:
+        """The kind of a partial tuple of stand-ins ``stand`` extended by ``state`` of group ``depth``, its ``S`` now ``lengths``.
+
+        Stand-ins under the old ``S`` give the same stand-ins under the
+        smaller one as the states they stand in for (:meth:`_representatives`).
+        """
+        stand_ins = self._representatives(lengths)
+        return lengths, (*(stand_ins[i][s] for i, s in enumerate(stand)), stand_ins[depth][state])
+
     def _accepts(self, members: tuple[int, ...]) -> bool:
         """Whether a tuple's class accepts (``()``: the class of :data:`_EMPTY`, the sink)."""
         if not members:
@@ -316,8 +325,7 @@ class FactoredProduct:
                         key: _Key = (now, (*stand, same[target]))
                         so_far = (*rest, target)
                     elif now:
-                        stand_ins = self._representatives(now)
-                        key = (now, (*(stand_ins[i][s] for i, s in enumerate(stand)), stand_ins[depth][target]))
+                        key = self._extended(now, stand, depth, target)
                         so_far = (*rest, target)
                     else:
                         key, so_far = _EMPTY, ()
@@ -357,8 +365,7 @@ class FactoredProduct:
                     if not now:
                         self.sink_reached = True
                         continue
-                    stand_ins = self._representatives(now)
-                    key = (now, (*(stand_ins[i][s] for i, s in enumerate(states)), stand_ins[depth][state]))
+                    key = self._extended(now, states, depth, state)
                     known = after.get(key)
                     after[key] = (now_reached, (*members, state)) if known is None else (known[0] | now_reached, known[1])
                 check_size(len(after), 0, max_states)  # tuples, counted before merging as any product's states are
