@@ -1,4 +1,4 @@
-"""Deep world value functions, measured (issue 12's acceptance criteria).
+"""Deep world value functions, measured against their yardsticks (the numbers the README quotes).
 
 Run from the repository root with the ``smc[deep]`` extra installed::
 

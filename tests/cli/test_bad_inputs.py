@@ -340,5 +340,5 @@ def test_bad_input(bad: Case, outcomes: dict[str, Outcome]) -> None:
 
 
 def test_the_suite_counts_its_cases() -> None:
-    # The closing note of issue 10 quotes these numbers; this keeps them honest.
+    # Every row is a distinct case, and the table only grows: a row dropped by mistake fails here.
     assert len(CASES) == len({c.name for c in CASES}) >= 80

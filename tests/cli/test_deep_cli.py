@@ -1,4 +1,4 @@
-"""``smc train --learner dqn`` and ``smc run`` on network bundles, and every bad input of issue 12.
+"""``smc train --learner dqn`` and ``smc run`` on network bundles, and every bad input they can meet.
 
 Each bad input is one line on stderr, exit status 2, and nothing written.
 """

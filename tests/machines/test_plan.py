@@ -1,4 +1,4 @@
-"""Planning over reward machines: values, skills, alphabet pruning (issue 4)."""
+"""Planning over reward machines: values, skills, alphabet pruning."""
 
 from __future__ import annotations
 
