@@ -16,10 +16,11 @@ switched off to keep it.
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable, Iterable, Sequence
-from typing import Any, TypeVar
+import sys
+from collections.abc import Iterable, Sequence
+from typing import Any
 
-from smc.errors import FormatError, SmcError
+from smc.errors import FormatError
 from smc.logic import boolexpr as bx
 from smc.logic.boolexpr import BoolExpr
 
@@ -32,7 +33,7 @@ except ImportError:  # pragma: no cover - depends on the installed dd wheel
 
     BACKEND = "autoref"
 
-__all__ = ["BACKEND", "Function", "new_manager", "cofactors", "releases_bdds", "Alphabet"]
+__all__ = ["BACKEND", "Function", "new_manager", "cofactors", "Alphabet"]
 
 #: A BDD node of the active backend (``dd.cudd.Function`` or ``dd.autoref.Function``).
 Function = Any
@@ -41,36 +42,30 @@ Function = Any
 Cube = tuple[tuple[str, bool], ...]
 
 
-_Callable = TypeVar("_Callable", bound=Callable[..., Any])
+#: Every manager :func:`new_manager` made that a node may still refer to.
+_MANAGERS: list[Any] = []
 
 
-def releases_bdds(function: _Callable) -> _Callable:
-    """Let an :class:`~smc.errors.SmcError` leave ``function`` without its traceback.
+def _release_unreferenced_managers() -> None:
+    """Drop the managers that no node or caller refers to any more.
 
-    A traceback keeps every frame's locals alive, BDD nodes among them. When
-    such frames end up in a reference cycle (tracebacks often do), the
-    cyclic collector may free a CUDD manager before its nodes, and ``dd``
-    then prints "Still N nodes referenced upon shutdown" at exit. An
-    ``SmcError`` is a message for the user, not a bug report, so its frames
-    inside the BDD code are dropped (along the whole exception chain).
+    Only this list, the loop's name and ``getrefcount``'s own argument hold
+    such a manager (3 references), so freeing it cannot strand a node.
     """
-
-    @functools.wraps(function)
-    def wrapper(*args: Any, **kwargs: Any) -> Any:
-        try:
-            return function(*args, **kwargs)
-        except SmcError as error:
-            link: BaseException | None = error
-            while link is not None:
-                link.with_traceback(None)
-                link = link.__cause__ or link.__context__
-            raise
-
-    return wrapper  # type: ignore[return-value]
+    _MANAGERS[:] = [manager for manager in _MANAGERS if sys.getrefcount(manager) > 3]
 
 
 def new_manager() -> Any:
-    """A fresh BDD manager with reordering off.
+    """A fresh BDD manager with reordering off, kept alive until its last node is gone.
+
+    A node holds its manager, but when both sit in a reference cycle (a
+    traceback's frames, a test's ``pytest.raises`` holding the frame that
+    holds an automaton) the cyclic collector clears them in no set order:
+    it can free a CUDD manager while nodes still count on it, and ``dd``
+    then prints "Still N nodes referenced upon shutdown" and leaks the
+    manager. Keeping every manager in :data:`_MANAGERS` until nothing else
+    refers to it makes the nodes go first whatever the collector's order;
+    the unreferenced ones are dropped whenever a new one is made.
 
     CUDD's default initial cache costs about 3 ms to allocate, more than a
     whole small task takes to compile, so it starts small and grows on demand
@@ -84,6 +79,8 @@ def new_manager() -> Any:
     else:  # pragma: no cover
         manager = _backend.BDD()
     manager.configure(reordering=False)
+    _release_unreferenced_managers()
+    _MANAGERS.append(manager)
     return manager
 
 
@@ -227,8 +224,8 @@ class Alphabet:
 
     def _from_expr(self, node: BoolExpr, memo: dict[BoolExpr, Function], what: str) -> Function:
         # A method, not a nested recursive function: a closure that refers to
-        # itself is a reference cycle, and BDD nodes freed by the cyclic
-        # garbage collector can outlive their manager (dd then complains).
+        # itself is a reference cycle, which would keep every BDD node it
+        # made alive until the cyclic garbage collector next runs.
         done = memo.get(node)
         if done is not None:
             return done

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from smc.automata.bdd import Alphabet, Function, releases_bdds
+from smc.automata.bdd import Alphabet, Function
 from smc.automata.dfa import DFA, Edge
 from smc.logic.formula import Formula
 
@@ -303,9 +303,6 @@ def from_dfa(dfa: DFA) -> SymbolicMachine:
         moves[edge.source][key] = moves[edge.source][key] | guard if key in moves[edge.source] else guard
     accepting = [s in dfa.accepting for s in range(dfa.states)]
     return SymbolicMachine(alphabet, dfa.initial, accepting, moves)
-
-
-@releases_bdds
 def minimize(dfa: DFA) -> DFA:
     """The minimal, canonically numbered DFA with the same language as ``dfa``.
 

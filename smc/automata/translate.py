@@ -48,7 +48,7 @@ import math
 from collections.abc import Callable, Sequence
 from typing import TypeVar
 
-from smc.automata.bdd import Alphabet, Function, releases_bdds
+from smc.automata.bdd import Alphabet, Function
 from smc.automata.dfa import DFA, collector_paused
 from smc.automata.factored import FactoredEdges, FactoredProduct, factored
 from smc.automata.minimize import SymbolicMachine, canonical, refine, to_dfa
@@ -349,9 +349,6 @@ def _decides(machine: SymbolicMachine, conjunction: bool) -> bool:
         return False
     ((target, _), guard), = moves.items()
     return guard == machine.alphabet.true and machine.is_accepting_sink(target)
-
-
-@releases_bdds
 @deep_recursion
 @collector_paused
 def translate(formula: Formula, *, max_states: int = DEFAULT_MAX_STATES, canonical_numbering: bool = True) -> DFA:
@@ -392,7 +389,6 @@ def translate(formula: Formula, *, max_states: int = DEFAULT_MAX_STATES, canonic
         product = machine
 
         @functools.cache
-        @releases_bdds
         @collector_paused
         def build() -> DFA:
             edges = FactoredEdges(product, max_states, canonical=canonical_numbering)

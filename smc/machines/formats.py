@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from smc._version import __version__
-from smc.automata.bdd import Alphabet, releases_bdds
+from smc.automata.bdd import Alphabet
 from smc.automata.dfa import DFA, Edge
 from smc.documents import Fields, Source, TextFormat, check_schema, read_document, render_document
 from smc.errors import FormatError
@@ -188,9 +188,6 @@ def parse_edges(
         if covered[state] != alphabet.true:
             raise fields.fail("edges", f"state {state} has no edge for '{alphabet.letters_text(~covered[state])}'")
     return parsed
-
-
-@releases_bdds
 def parse_dfa(data: Any, file: str = "<string>") -> DFA:
     """Check a parsed ``smc.dfa/1`` document and build its :class:`DFA`."""
     fields = Fields(data, file)
@@ -202,9 +199,6 @@ def parse_dfa(data: Any, file: str = "<string>") -> DFA:
     if sink != dfa.rejecting_sink:
         raise fields.fail("rejecting_sink", f"says {sink}, but the edges make it {dfa.rejecting_sink}")
     return dfa
-
-
-@releases_bdds
 def parse_reward_machine(data: Any, file: str = "<string>") -> RewardMachine:
     """Check a parsed ``smc.reward-machine/1`` document and build its :class:`RewardMachine`."""
     fields = Fields(data, file)

@@ -18,7 +18,7 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
-from smc.automata.bdd import Function, releases_bdds
+from smc.automata.bdd import Function
 from smc.automata.dfa import DFA
 from smc.automata.minimize import Move, SymbolicMachine, canonical, from_dfa, refine
 from smc.automata.translate import first_step_warning
@@ -137,9 +137,6 @@ def _rewarded(machine: SymbolicMachine, *, repeat: bool) -> SymbolicMachine:
         moves.append(rewarded)
     accepting = [False] * machine.states if repeat else list(machine.accepting)
     return SymbolicMachine(machine.alphabet, machine.initial, accepting, moves)
-
-
-@releases_bdds
 def reward_machine(dfa: DFA, *, repeat: bool = False) -> RewardMachine:
     """The minimal reward machine of a task's DFA.
 

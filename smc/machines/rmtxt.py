@@ -42,7 +42,7 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from smc.automata.bdd import Alphabet, Function, releases_bdds
+from smc.automata.bdd import Alphabet, Function
 from smc.errors import FormatError
 from smc.logic import boolexpr as bx
 from smc.logic.boolexpr import BoolExpr
@@ -291,9 +291,6 @@ class _StateReading:
                 f"(the reward of line {into_terminal[-1].number})"
             )
         return message
-
-
-@releases_bdds
 @deep_recursion
 def read_rm_txt(text: str, file: str = "<string>") -> tuple[RewardMachine, tuple[str, ...]]:
     """Parse a reward-machines text file into a complete :class:`RewardMachine`.
@@ -401,9 +398,6 @@ def read_rm_txt(text: str, file: str = "<string>") -> tuple[RewardMachine, tuple
         edges=tuple(edges),
     )
     return machine, tuple(warnings)
-
-
-@releases_bdds
 @deep_recursion
 def write_rm_txt(machine: RewardMachine) -> str:
     """The machine in the reward-machines text format, as that code's loader reads it.

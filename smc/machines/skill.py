@@ -15,7 +15,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from smc.automata.bdd import releases_bdds
 from smc.discount import DEFAULT_GAMMA, is_discount
 from smc.documents import Fields, Source, TextFormat, name_list, read_document, render_document
 from smc.logic.boolexpr import BoolExpr, to_string, variables
@@ -157,9 +156,6 @@ def skill_machine_document(sm: SkillMachine) -> dict[str, Any]:
 def dump_skill_machine(sm: SkillMachine, fmt: TextFormat = "json") -> str:
     """The file text of ``sm``: byte-for-byte the same for the same machine and smc version."""
     return render_document(skill_machine_document(sm), fmt)
-
-
-@releases_bdds
 def parse_skill_machine(data: Any, file: str = "<string>") -> SkillMachine:
     """Rebuild a :class:`SkillMachine` from a parsed document, validating every field.
 

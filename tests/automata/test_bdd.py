@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
+import gc
 import itertools
+import sys
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from smc.automata import translate
 from smc.automata.bdd import Alphabet
 from smc.errors import FormatError
 from smc.logic import boolexpr as bx
+from smc.logic.parser import parse_formula
 
 NAMES = ("a", "b", "c", "d")
 
@@ -104,3 +108,33 @@ def test_a_wide_clause_is_labelled_without_deep_recursion():
     label = alphabet.to_label(clause)
     assert label.op == "|" and len(label.args) == len(names)
     assert alphabet.from_expr(label) == clause
+
+
+def _automaton_left_in_a_cycle() -> None:
+    """Translate a task and keep a caught exception: its traceback holds this frame, which holds both."""
+    automaton = translate(parse_formula("F (coffee & X F office) & G !decoration"))
+    assert automaton.edges
+    try:
+        raise ValueError("kept")
+    except ValueError as error:
+        kept = error  # frame -> kept -> traceback -> frame, as pytest.raises keeps a test's frame
+    assert kept.__traceback__ is not None
+
+
+def test_a_manager_in_a_reference_cycle_outlives_its_nodes(monkeypatch) -> None:
+    """The cyclic collector frees a cycle's objects in no set order; no manager may go before its nodes."""
+    unraisable: list[str] = []
+    monkeypatch.setattr(sys, "unraisablehook", lambda report: unraisable.append(f"{report.exc_value}"))
+    for _ in range(5):
+        _automaton_left_in_a_cycle()
+        gc.collect()
+    assert unraisable == []
+
+
+def test_managers_nothing_refers_to_are_released() -> None:
+    """Keeping managers for their nodes' sake must not keep them all for ever."""
+    from smc.automata import bdd
+
+    for _ in range(50):
+        Alphabet(("a",)).proposition("a")
+    assert len(bdd._MANAGERS) <= 2
