@@ -80,6 +80,8 @@ KINDS: dict[str, str] = {
     "smc.run": "a run report",
     "smc.check": "a check report",
     "smc.learning-curve": "a learning curve",
+    "smc.bench-run": "a benchmark run",
+    "smc.bench-summary": "a benchmark summary",
 }
 
 
@@ -136,8 +138,10 @@ def _parse(text: str, syntax: TextFormat, file: str) -> Any:
         raise FormatError(f"invalid JSON: {error.msg}", file=file, line=error.lineno, column=error.colno) from None
 
 
-def read_document(path: str | Path) -> Any:
+def read_document(path: str | Path, *, regular: bool = False) -> Any:
     """Read a structured file: YAML when its suffix says so (``.yaml``, ``.yml``, any case), else JSON.
+
+    ``regular`` refuses anything but a regular file, unread (see :func:`smc.fileio.read_bytes`).
 
     Raises:
         InputError: the file cannot be read.
@@ -145,7 +149,7 @@ def read_document(path: str | Path) -> Any:
     """
     name = str(path)
     try:
-        text = read_bytes(path).decode("utf-8-sig")  # a byte-order mark some editors write is not content
+        text = read_bytes(path, regular=regular).decode("utf-8-sig")  # a byte-order mark some editors write is not content
     except UnicodeDecodeError:
         raise FormatError("not UTF-8 text", file=name) from None
     return parse_document(text, "yaml" if syntax_of(name) == "yaml" else "json", name)

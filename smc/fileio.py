@@ -42,6 +42,7 @@ __all__ = [
     "atomic_writer",
     "check_directory_target",
     "check_output_file",
+    "check_writable_directory",
     "output_target",
     "read_bytes",
     "read_stream",
@@ -57,24 +58,37 @@ def _too_large(name: str, limit: int) -> LimitError:
     return LimitError(f"larger than {limit:,} bytes, the most smc reads from an input file", file=name)
 
 
-def read_bytes(path: str | Path, *, limit: int = MAX_INPUT_BYTES) -> bytes:
+def read_bytes(path: str | Path, *, limit: int = MAX_INPUT_BYTES, regular: bool = False) -> bytes:
     """The bytes of ``path``, at most ``limit`` of them.
 
+    ``regular`` refuses anything but a regular file (a FIFO, a device, a
+    socket) without reading it: for files only smc writes, where a FIFO would
+    block the command and a device is never what was meant. It is opened
+    without blocking, so a FIFO with no writer is refused at once.
+
     Raises:
-        InputError: the file is missing, a directory, or unreadable.
+        InputError: the file is missing, a directory, unreadable, or (with
+            ``regular``) not a regular file.
         LimitError: it holds more than ``limit`` bytes (checked while reading,
             so an endless device such as ``/dev/zero`` stops at once).
     """
     name = str(path)
     try:
-        with open(path, "rb") as handle:
-            if stat.S_ISREG(os.fstat(handle.fileno()).st_mode) and os.fstat(handle.fileno()).st_size > limit:
+        fd = os.open(path, os.O_RDONLY | (os.O_NONBLOCK if regular else 0))
+        try:
+            info = os.fstat(fd)
+            if stat.S_ISDIR(info.st_mode):
+                raise InputError("is a directory, expected a file", file=name)
+            if regular and not stat.S_ISREG(info.st_mode):
+                raise InputError("is not a regular file (a FIFO, device or socket)", file=name)
+            if stat.S_ISREG(info.st_mode) and info.st_size > limit:
                 raise _too_large(name, limit)
-            return read_stream(handle, name, limit=limit)
+            with open(fd, "rb", closefd=False) as handle:
+                return read_stream(handle, name, limit=limit)
+        finally:
+            os.close(fd)
     except FileNotFoundError:
         raise InputError("no such file", file=name) from None
-    except IsADirectoryError:
-        raise InputError("is a directory, expected a file", file=name) from None
     except OSError as error:
         raise InputError(f"cannot read: {error.strerror}", file=name) from None
 
@@ -146,8 +160,12 @@ def _directory_of(target: Path) -> Path:
     return target.parent if str(target.parent) else Path(".")
 
 
-def _check_writable_directory(directory: Path, shown: str | Path) -> None:
-    """Refuse a missing folder, or one a file cannot be created in (tried, not guessed: root, read-only mounts)."""
+def check_writable_directory(directory: Path, shown: str | Path) -> None:
+    """Refuse a missing folder, or one a file cannot be created in (tried, not guessed: root, read-only mounts).
+
+    Raises:
+        InputError: ``cannot write SHOWN: ...``, naming ``directory`` and the reason.
+    """
     if not directory.is_dir():
         raise InputError(f"cannot write {shown}: directory {directory} does not exist")
     try:
@@ -173,7 +191,7 @@ def check_output_file(path: str | Path) -> Path:
         raise InputError(f"cannot write {path}: it is a directory")
     if _is_special(target):
         return target
-    _check_writable_directory(_directory_of(target), path)
+    check_writable_directory(_directory_of(target), path)
     if target.exists() and not os.access(target, os.W_OK):
         raise InputError(f"cannot write {path}: the file is read-only")
     return target
@@ -234,7 +252,7 @@ def check_directory_target(path: str | Path, *, replaceable: Callable[[Path], bo
     own target) must be absent or a directory that ``replaceable`` accepts.
     """
     target = output_target(path)
-    _check_writable_directory(_directory_of(target), path)
+    check_writable_directory(_directory_of(target), path)
     if target.exists() and not (target.is_dir() and replaceable(target)):
         raise InputError(f"cannot write {path}: it exists and is not a {what}")
     if Path(path).is_symlink() and not target.exists():

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from smc.errors import InputError
-from smc.fileio import atomic_directory, atomic_writer
+from smc.fileio import atomic_directory, atomic_writer, read_bytes
 
 
 def test_a_fifo_is_written_into_not_replaced(tmp_path: Path) -> None:
@@ -51,3 +51,25 @@ def test_a_directory_is_written_whole_and_replaced_only_when_allowed(tmp_path: P
     with pytest.raises(InputError, match="not a thing"):
         atomic_directory(target, {"d": b"4"}, replaceable=lambda p: (p / "a").is_file(), what="thing")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["d"], "nothing left behind"
+
+
+def test_regular_reads_refuse_a_fifo_or_device_unread(tmp_path: Path) -> None:
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)  # no writer: opening it to read would block for ever
+    refusals: list[str] = []
+
+    def read(path: Path) -> None:
+        try:
+            read_bytes(path, regular=True)
+        except InputError as error:
+            refusals.append(error.message)
+
+    for path in (fifo, Path("/dev/zero")):
+        reader = threading.Thread(target=read, args=(path,), daemon=True)  # a read that blocks fails, not hangs
+        reader.start()
+        reader.join(timeout=10)
+    assert refusals == ["is not a regular file (a FIFO, device or socket)"] * 2
+    (tmp_path / "file").write_bytes(b"text")
+    assert read_bytes(tmp_path / "file", regular=True) == b"text"
+    with pytest.raises(InputError, match="is a directory"):
+        read_bytes(tmp_path, regular=True)
