@@ -3,9 +3,10 @@
 The rule every row is held to: exit status 2 for bad input or usage (1 for a
 failure while running), one ``smc: error:`` line naming what is wrong (plus,
 at most, the offending line, a caret and a hint), never a traceback, and
-nothing written: the folder the command ran in holds exactly what it held
-before. Rows with status 0 are inputs smc accepts but must warn about; the
-``says`` text is then looked for among the warnings.
+nothing written: the folder the command ran in holds exactly the files and
+folders it held before (an empty folder left behind counts). Rows with
+status 0 are inputs smc accepts but must warn about; the ``says`` text is
+then looked for among the warnings.
 
 To add a case, add a line to ``CASES``: the arguments (after ``smc``), the
 expected status, a piece of the message, and the files the command needs
@@ -283,8 +284,10 @@ def unwritable(tmp_path_factory: pytest.TempPathFactory) -> str:
     return "/sys"
 
 
-def _snapshot(folder: Path) -> dict[str, bytes]:
-    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+def _snapshot(folder: Path) -> dict[str, bytes | None]:
+    """Every file's bytes, and every folder (None), so an empty folder left behind shows too."""
+    return {str(p.relative_to(folder)): p.read_bytes() if p.is_file() else None
+            for p in sorted(folder.rglob("*")) if p.is_file() or p.is_dir()}
 
 
 @dataclass(frozen=True)
@@ -292,8 +295,8 @@ class Outcome:
     """What one case did: its process, and its folder before and after."""
 
     done: subprocess.CompletedProcess
-    before: dict[str, bytes]
-    after: dict[str, bytes]
+    before: dict[str, bytes | None]
+    after: dict[str, bytes | None]
 
 
 def _run(bad: Case, folder: Path, unwritable: str) -> Outcome:
