@@ -18,6 +18,7 @@ from smc.errors import LimitError
 __all__ = [
     "MAX_CURVE_POINTS",
     "MAX_EPISODE_STEPS",
+    "MAX_JOBS",
     "MAX_RENDER_ELEMENTS",
     "MAX_REPLAY",
     "MAX_SEED",
@@ -33,6 +34,10 @@ MAX_SEED = 2**32 - 1
 
 #: Seeds one benchmark run learns side by side (``smc bench --seeds``): each is a row of every table.
 MAX_SEEDS = 10_000
+
+#: Worker processes ``smc bench --jobs`` starts on one machine: each is a Python process importing smc and
+#: building an experiment's tables (hundreds of MB); more workers than cores only wait for each other.
+MAX_JOBS = 256
 
 #: Past transitions replayed per learning step (each one is a batched update over every goal).
 MAX_REPLAY = 1024

@@ -13,6 +13,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -21,7 +22,9 @@ import numpy as np
 from smc.bench.methods import method
 from smc.bench.runner import Run
 
-__all__ = ["COLUMNS", "ROW_SCHEMA", "TARGET", "Summary", "csv_text", "jsonl_text", "rows", "summarise", "t_quantile"]
+__all__ = [
+    "COLUMNS", "ROW_SCHEMA", "TARGET", "Summary", "csv_text", "finite", "jsonl_text", "rows", "summarise", "t_quantile",
+]
 
 #: The schema every row names.
 ROW_SCHEMA = "smc.bench/1"
@@ -47,6 +50,15 @@ def t_quantile(degrees: int) -> float:
     return _T975[degrees - 1] if degrees <= len(_T975) else 1.96
 
 
+def finite(value: float | None) -> float | None:
+    """``value`` where it is a finite number, else None (``null``): JSON has no NaN or infinity.
+
+    Run files hold only finite numbers, but a ratio or a mean of extreme
+    ones can still overflow; the rows and the summary stay strict JSON.
+    """
+    return None if value is None or not math.isfinite(value) else float(value)
+
+
 def rows(runs: Sequence[Run]) -> list[dict]:
     """The rows of ``runs``, in run order, then step, then task."""
     out = []
@@ -57,14 +69,14 @@ def rows(runs: Sequence[Run]) -> list[dict]:
                 out.append({
                     "schema": ROW_SCHEMA, "suite": run.suite, "experiment": run.experiment, "method": run.method,
                     "task": task, "seed": run.seed, "step": step, "return": value, "optimal_return": optimum,
-                    "normalised_return": value / optimum if optimum > 0 else 0.0,
+                    "normalised_return": finite(value / optimum) if optimum > 0 else 0.0,
                     "success_rate": run.success[index][task_index],
                 })
     return out
 
 
 def jsonl_text(table: Sequence[dict]) -> str:
-    return "".join(json.dumps(row) + "\n" for row in table)
+    return "".join(json.dumps(row, allow_nan=False) + "\n" for row in table)
 
 
 def csv_text(table: Sequence[dict]) -> str:
@@ -114,10 +126,12 @@ class Summary:
         return float(self.mean[-1])
 
     def to_json(self) -> dict:
+        """The summary as strict JSON: a value that overflowed is ``null`` (see :func:`finite`)."""
         return {"experiment": self.experiment, "method": self.method, "seeds": self.seeds,
-                "initial": self.initial, "final": self.final, "steps_to_95_percent": self.steps_to_target,
-                "seeds_reaching_95_percent": self.seeds_reaching, "steps_per_second": self.steps_per_second,
-                "steps_per_cpu_second": self.steps_per_cpu_second}
+                "initial": finite(self.initial), "final": finite(self.final),
+                "steps_to_95_percent": self.steps_to_target, "seeds_reaching_95_percent": self.seeds_reaching,
+                "steps_per_second": finite(self.steps_per_second),
+                "steps_per_cpu_second": finite(self.steps_per_cpu_second)}
 
 
 def summarise(runs: Sequence[Run]) -> list[Summary]:
@@ -127,11 +141,12 @@ def summarise(runs: Sequence[Run]) -> list[Summary]:
         groups.setdefault((run.experiment, run.method), []).append(run)
     summaries = []
     for (experiment, method_name), members in groups.items():
-        curves = np.array([run.normalised() for run in members])  # (seeds, E)
-        n = len(members)
-        mean = curves.mean(axis=0)
-        spread = curves.std(axis=0, ddof=1) if n > 1 else np.zeros_like(mean)
-        half_width = t_quantile(n - 1) * spread / np.sqrt(n)
+        with np.errstate(over="ignore", invalid="ignore"):  # extreme returns overflow to inf: null in the JSON
+            curves = np.array([run.normalised() for run in members])  # (seeds, E)
+            n = len(members)
+            mean = curves.mean(axis=0)
+            spread = curves.std(axis=0, ddof=1) if n > 1 else np.zeros_like(mean)
+            half_width = t_quantile(n - 1) * spread / np.sqrt(n)
         steps = np.array(members[0].steps)
         reached = np.flatnonzero(mean >= TARGET)
         seconds = sum(run.seconds for run in members)

@@ -20,13 +20,14 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from smc.bench.folder import SUMMARY_SCHEMA, check_results_directory
 from smc.bench.methods import method
 from smc.bench.results import TARGET, Summary, csv_text, jsonl_text, rows, summarise
 from smc.bench.runner import BenchConfig, Run, Unit, run_grid, skipped
 from smc.errors import InputError
-from smc.fileio import atomic_writer, check_directory_target
+from smc.fileio import atomic_writer
 
-__all__ = ["BenchReport", "check_results_directory", "markdown_table", "run_bench"]
+__all__ = ["BenchReport", "markdown_table", "run_bench"]
 
 
 @dataclass(frozen=True)
@@ -40,7 +41,7 @@ class BenchReport:
     warnings: tuple[str, ...] = field(default=())
 
     def to_json(self) -> dict:
-        return {"schema": "smc.bench-summary/1", "suite": self.config.suite, "seeds": len(self.config.seeds),
+        return {"schema": SUMMARY_SCHEMA, "suite": self.config.suite, "seeds": len(self.config.seeds),
                 "steps": self.config.learning.steps, "eval_every": self.config.learning.eval_every,
                 "summaries": [s.to_json() for s in self.summaries]}
 
@@ -66,11 +67,6 @@ def markdown_table(summaries: Sequence[Summary]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def check_results_directory(out: str | Path) -> Path:
-    """Refuse a results directory that cannot be written (its folder missing or unwritable, or a file), before any run."""
-    return check_directory_target(out, replaceable=lambda _: True, what="directory")
-
-
 def run_bench(
     config: BenchConfig,
     out: str | Path,
@@ -83,18 +79,23 @@ def run_bench(
     plot: bool = True,
     on_unit: Callable[[Unit, int], None] | None = None,
 ) -> BenchReport:
-    """Run ``config`` into ``out`` and write its data, summary, table and figure (see the module docstring)."""
+    """Run ``config`` into ``out`` and write its data, summary, table and figure (see the module docstring).
+
+    ``out`` is checked (:func:`~smc.bench.folder.check_results_directory`)
+    and made only once every check of :func:`~smc.bench.runner.run_grid`
+    has passed, so a refused benchmark leaves no folder behind.
+    """
     out = check_results_directory(out)
-    out.mkdir(exist_ok=True)
     runs = run_grid(config, out, jobs=jobs, backend=backend, address=address, force=force,
                     seeds_per_unit=seeds_per_unit, on_unit=on_unit)
+    out.mkdir(exist_ok=True)
     summaries = summarise(runs)
     table = rows(runs)
     report = BenchReport(config, tuple(runs), tuple(summaries), ())
     texts = {
         "results.jsonl": jsonl_text(table),
         "results.csv": csv_text(table),
-        "summary.json": json.dumps(report.to_json(), indent=2) + "\n",
+        "summary.json": json.dumps(report.to_json(), indent=2, allow_nan=False) + "\n",
         "table.md": markdown_table(summaries),
     }
     files = []

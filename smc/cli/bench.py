@@ -10,13 +10,13 @@ from rich.table import Table
 
 from smc.baselines import LearningConfig
 from smc.bench import METHODS, SUITES, BenchConfig, run_bench
+from smc.bench.folder import check_results_directory
 from smc.bench.methods import method
 from smc.bench.results import TARGET
-from smc.bench.run import check_results_directory
 from smc.bench.runner import BACKENDS, Unit
 from smc.cli.common import OutputDirectory, SmcCommand, stderr, warn
 from smc.errors import InputError
-from smc.limits import MAX_SEEDS
+from smc.limits import MAX_JOBS, MAX_SEEDS
 
 __all__ = ["command"]
 
@@ -51,15 +51,18 @@ def _names(text: str | None, known: tuple[str, ...], default: tuple[str, ...], o
 @click.option("--eval-epsilon", type=click.FloatRange(0, 1), default=_DEFAULTS.eval_epsilon, show_default=True,
               help="Evaluation exploration (0: greedy; the thesis' Table B.1 says 0.1).")
 @click.option("--learning-rate", type=click.FloatRange(0, 1, min_open=True), default=None, help="Step size (default 1.0 on deterministic envs).")
-@click.option("--jobs", "-j", type=click.IntRange(min=1), default=1, show_default=True,
-              help="Worker processes on this machine.")
+@click.option("--jobs", "-j", type=click.IntRange(1, MAX_JOBS), default=1, show_default=True,
+              help="Worker processes on this machine (never more than the units of work).")
 @click.option("--backend", type=click.Choice(BACKENDS), default="local", show_default=True,
               help="Run here (joblib) or on a Ray cluster (needs smc[ray]).")
-@click.option("--address", metavar="ADDRESS", help="Ray cluster address (default: RAY_ADDRESS, else a local Ray).")
+@click.option("--address", metavar="ADDRESS",
+              help="Ray cluster: auto, HOST:PORT or ray://HOST:PORT (default: RAY_ADDRESS, else a local Ray); "
+                   "one that does not answer within seconds is refused before any run.")
 @click.option("--seeds-per-job", type=click.IntRange(min=1), default=None,
               help="Seeds per unit of work (default: all of a run's seeds together, vectorised).")
 @click.option("-o", "--out", "out", metavar="DIR", default=None, type=OutputDirectory(check_results_directory),
-              help="Results directory [default: bench-SUITE]; runs already in it are kept and skipped.")
+              help="Results directory [default: bench-SUITE]: new, empty or an earlier benchmark's (its runs are "
+                   "kept and skipped); a folder holding other files is refused.")
 @click.option("--force", is_flag=True, help="Run everything again, even runs already stored in DIR.")
 @click.option("--no-plot", is_flag=True, help="Do not draw the figure.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON on stdout.")
@@ -120,4 +123,4 @@ def command(
         warn(message)
     stderr.print("wrote " + ", ".join(str(p) for p in report.files))
     if as_json:
-        click.echo(json.dumps(report.to_json(), indent=2))
+        click.echo(json.dumps(report.to_json(), indent=2, allow_nan=False))

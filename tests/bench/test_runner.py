@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import csv
 import json
+import re
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -12,8 +14,10 @@ import pytest
 from smc.baselines import LearningConfig
 from smc.bench import BenchConfig, run_bench, run_grid
 from smc.bench.results import COLUMNS, TARGET, rows, summarise
-from smc.bench.runner import pending_units
-from smc.errors import InputError
+from smc.bench.runner import _local, pending_units, ray_address, run_unit
+from smc.errors import InputError, LimitError
+from smc.fileio import MAX_INPUT_BYTES
+from smc.limits import MAX_JOBS
 
 LEARNING = LearningConfig(steps=600, eval_every=200)
 CONFIG = BenchConfig("office", ("1",), ("sm", "ql", "crm", "hrm", "rs", "ql-sm"), (0, 1, 2), LEARNING)
@@ -122,3 +126,84 @@ def test_the_planner_runs_where_the_bundle_has_state_goals(tmp_path: Path) -> No
     assert [(r.experiment, r.method) for r in report.runs] == [("1", "planner"), ("1", "planner")]
     assert report.summaries[0].initial == pytest.approx(1.0)  # in the office the global plan is the optimum
     assert any("planner does not run on experiment all" in w for w in report.warnings)
+
+
+def _zero_shot_units(count: int) -> list:
+    config = BenchConfig("office", ("1",), ("sm",), tuple(range(count)), LearningConfig(steps=0))
+    return pending_units(config, Path("absent"), seeds_per_unit=1)
+
+
+@pytest.mark.parametrize(("units", "jobs", "workers"), [(1, 32, None), (2, 32, 2), (3, 2, 2)])
+def test_never_more_workers_than_units(units: int, jobs: int, workers: int | None,
+                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    import joblib
+
+    started: list[int] = []
+
+    class Recording:
+        """joblib.Parallel that records its worker count and runs the units here."""
+
+        def __init__(self, n_jobs: int, **_: object) -> None:
+            started.append(n_jobs)
+
+        def __call__(self, calls):
+            return (function(*args, **kwargs) for function, args, kwargs in calls)
+
+    monkeypatch.setattr(joblib, "Parallel", Recording)
+    done = list(_local(_zero_shot_units(units), jobs))
+    assert len(done) == units
+    assert started == ([] if workers is None else [workers])  # one unit runs here: no worker at all
+
+
+def test_jobs_are_bounded(tmp_path: Path) -> None:
+    with pytest.raises(LimitError, match=f"jobs must be an integer from 1 to {MAX_JOBS}"):
+        run_grid(CONFIG, tmp_path, jobs=MAX_JOBS + 1)
+    with pytest.raises(LimitError, match="jobs must be"):
+        run_grid(CONFIG, tmp_path, jobs=0)
+
+
+def test_a_huge_run_file_is_refused_unread(tmp_path: Path) -> None:
+    config = BenchConfig("office", ("1",), ("sm",), (0,), LearningConfig(steps=0))
+    path = tmp_path / "runs" / "1" / "sm" / "seed-0.json"
+    path.parent.mkdir(parents=True)
+    with open(path, "wb") as handle:  # sparse: nothing is written, and nothing may be read
+        handle.truncate(MAX_INPUT_BYTES + 1)
+    with pytest.raises(LimitError, match="the most smc reads"):
+        pending_units(config, tmp_path)
+
+
+def test_overflowing_numbers_are_null_in_the_summary_never_infinity() -> None:
+    runs = run_unit(_zero_shot_units(1)[0]) * 2
+    huge = [replace(run, seed=seed, returns=((1e308,),), optimum=(1e-300,), seconds=5e-324)
+            for seed, run in enumerate(runs)]
+    table = rows(huge)
+    assert table[0]["normalised_return"] is None
+    summary = summarise(huge)[0].to_json()
+    assert summary["initial"] is None and summary["final"] is None
+    json.dumps(summary, allow_nan=False)  # strict JSON: raises on NaN or infinity
+    json.dumps(table, allow_nan=False)
+
+
+@pytest.mark.parametrize(("address", "message"), [
+    ("127.0.0.1:abc", "the port must be a number from 1 to 65535, got 'abc'"),
+    ("127.0.0.1:0", "the port must be"),
+    ("127.0.0.1:65536", "the port must be"),
+    ("ray://127.0.0.1:abc", "the port must be"),
+    ("127.0.0.1:\u00b2", "the port must be"),  # a digit to str.isdigit, not to int
+    ("head", "is not auto, local, HOST:PORT or ray://HOST:PORT"),
+    (":6379", "is not auto, local"),
+    ("http://head:6379", "is not auto, local"),
+])
+def test_bad_ray_addresses_are_refused_before_anything(address: str, message: str) -> None:
+    with pytest.raises(InputError, match=re.escape(message)):
+        ray_address(address)
+
+
+def test_good_ray_addresses_and_the_environment(monkeypatch: pytest.MonkeyPatch) -> None:
+    for address in ("auto", "local", "head:6379", "ray://head:10001", "[::1]:6379"):
+        assert ray_address(address) == address
+    monkeypatch.delenv("RAY_ADDRESS", raising=False)
+    assert ray_address(None) is None
+    monkeypatch.setenv("RAY_ADDRESS", "head:abc")
+    with pytest.raises(InputError, match="the port must be"):
+        ray_address(None)

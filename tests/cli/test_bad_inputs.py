@@ -109,6 +109,33 @@ def _deep(depth: int) -> str:
     return "[" * depth + "]" * depth
 
 
+BENCH = "bench office --tasks 1 --methods sm --seeds 1 --no-plot -o d"
+BENCH_RUN = "d/runs/1/sm/seed-0.json"  # the run file of BENCH with --steps 10 --eval-every 5
+
+
+def bench_run(raw: Callable[[str], str] = lambda text: text, **changes: object) -> FileMaker:
+    """A valid run file of ``BENCH --steps 10 --eval-every 5``, with ``changes``, its text then edited by ``raw``."""
+
+    def make(_: Path) -> str:
+        from dataclasses import asdict
+
+        from smc.baselines import LearningConfig
+
+        document = {"schema": "smc.bench-run/1", "suite": "office", "experiment": "1", "method": "sm", "seed": 0,
+                    "learning": asdict(LearningConfig(steps=10, eval_every=5)), "tasks": ["task1"],
+                    "steps": [0, 5, 10], "returns": [[0.25]] * 3, "success": [[1.0]] * 3, "optimum": [0.5],
+                    "seconds": 0.1, "cpu_seconds": 0.1, "bundle": "office.wvf", **changes}
+        return raw(json.dumps(document))
+
+    return make
+
+
+def fifo(folder: Path, name: str) -> str:
+    """Make ``name`` a FIFO (the maker writes nothing more)."""
+    os.mkfifo(folder / name)
+    return ""
+
+
 CASES: list[Case] = [
     # -- outputs: checked before any work, never harming anything -------------------
     case("compile -o into a missing folder", f"compile {COFFEE} -o missing/x.json", 2, "directory missing does not exist"),
@@ -259,6 +286,50 @@ CASES: list[Case] = [
     case("a UTF-8 byte-order mark (accepted)", "check bom.ltl", 0, "", files={"bom.ltl": b"\xef\xbb\xbfF coffee\n"}),
     case("a UTF-8 byte-order mark, then an error", "check bom.ltl", 2, "bom.ltl:1:3: ",
          files={"bom.ltl": b"\xef\xbb\xbfF & coffee\n"}),
+    # -- smc bench: folders, run files, workers, Ray addresses
+    case("bench -o a folder holding the user's results.csv", f"{BENCH} --steps 0", 2, "is not a benchmark's folder",
+         files={"d/results.csv": "mine\n"}),
+    case("bench -o a folder with runs and a file of the user's", f"{BENCH} --steps 0", 2,
+         "is not a benchmark's folder", files={"d/runs/keep": "", "d/notes.txt": "mine\n"}),
+    case("bench -o a summary.json that is not a benchmark's", f"{BENCH} --steps 0", 2, "is not a benchmark's folder",
+         files={"d/summary.json": '{"schema": "smc.run/1"}'}),
+    case("bench -o a folder nothing can be written in", "bench office --steps 100 -o {ro}", 2, "is not writable"),
+    case("bench -o a folder whose runs is a file", f"{BENCH} --steps 0", 2, "d/runs is not a directory",
+         files={"d/runs": "mine\n"}),
+    case("bench -o a folder whose results.csv is a folder", f"{BENCH} --steps 0", 2,
+         "cannot write d/results.csv: it is a directory", files={"d/runs/keep": "", "d/results.csv/keep": "mine"}),
+    case("bench: a run file that is a folder", f"{BENCH} --steps 0", 2, "seed-0.json: is a directory",
+         files={"d/runs/1/sm/seed-0.json/keep": "mine"}),
+    case("bench --force: a run file that is a folder (before training)",
+         "bench office --tasks 1 --methods ql --seeds 1 --steps 1000000000 --eval-every 1000000 --force -o d", 2,
+         "cannot write d/runs/1/ql/seed-0.json: it is a directory", files={"d/runs/1/ql/seed-0.json/keep": "mine"}),
+    case("bench: a run file shorter than its steps", f"{BENCH} --steps 10 --eval-every 5", 2,
+         "returns: expected one row per evaluated step (3), got 2", files={BENCH_RUN: bench_run(returns=[[0.25]] * 2)}),
+    case("bench: a run file whose steps were changed", f"{BENCH} --steps 10 --eval-every 5", 2,
+         "steps: not the evaluations of its settings", files={BENCH_RUN: bench_run(steps=[0, 4, 10])}),
+    case("bench: a run file with an extra task", f"{BENCH} --steps 10 --eval-every 5", 2,
+         "tasks: task1, task9 are not experiment 1's tasks",
+         files={BENCH_RUN: bench_run(tasks=["task1", "task9"], returns=[[0.25, 0.5]] * 3, success=[[1.0, 1.0]] * 3,
+                                     optimum=[0.5, 0.5])}),
+    case("bench: a run file with NaN", f"{BENCH} --steps 10 --eval-every 5", 2,
+         "returns: row 1: task 0: expected a finite number, got nan",
+         files={BENCH_RUN: bench_run(returns=[[0.25], [float("nan")], [0.25]])}),
+    case("bench: a run file with 1e999", f"{BENCH} --steps 10 --eval-every 5", 2,
+         "optimum: task 0: expected a finite number, got inf",
+         files={BENCH_RUN: bench_run(lambda text: text.replace('"optimum": [0.5]', '"optimum": [1e999]'))}),
+    case("bench: a run file that is a FIFO", f"{BENCH} --steps 10 --eval-every 5", 2,
+         "seed-0.json: is not a regular file", files={BENCH_RUN: lambda folder: fifo(folder, BENCH_RUN)}),
+    case("bench --jobs 10**5", f"{BENCH} --steps 0 --jobs 100000", 2, "1<=x<=256"),
+    case("bench --address with a port that is not a number", f"{BENCH} --steps 0 --backend ray --address 127.0.0.1:abc",
+         2, "the port must be a number from 1 to 65535, got 'abc'"),
+    case("bench --address ray:// with a port that is not a number",
+         f"{BENCH} --steps 0 --backend ray --address ray://127.0.0.1:abc", 2, "the port must be a number"),
+    case("bench --address that is not HOST:PORT", f"{BENCH} --steps 0 --backend ray --address head", 2,
+         "is not auto, local, HOST:PORT or ray://HOST:PORT"),
+    case("bench --address where nothing listens", f"{BENCH} --steps 0 --backend ray --address 127.0.0.1:1", 2,
+         "cannot reach the Ray cluster at 127.0.0.1:1"),
+    case("bench --address ray:// where nothing listens", f"{BENCH} --steps 0 --backend ray --address ray://127.0.0.1:1",
+         2, "cannot reach the Ray cluster at ray://127.0.0.1:1"),
 ]
 
 

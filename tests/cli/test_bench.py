@@ -3,12 +3,18 @@
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
+import time
 from pathlib import Path
 
+import pytest
 from click.testing import CliRunner
 
 from smc.cli.main import cli
 
+SMC = str(Path(sys.executable).with_name("smc"))
 TINY = ["--tasks", "1", "--seeds", "2", "--steps", "400", "--eval-every", "200", "--no-plot"]
 
 
@@ -55,3 +61,25 @@ def test_bad_input_is_one_line_and_status_2(tmp_path: Path) -> None:
         assert result.exit_code == 2, (args, result.stderr)
         assert message in result.stderr, (args, result.stderr)
         assert "Traceback" not in result.stderr
+
+
+def test_ray_auto_without_a_cluster_is_one_line_within_seconds(tmp_path: Path) -> None:
+    ray = pytest.importorskip("ray")  # the test extra installs it
+    from ray._private.services import canonicalize_bootstrap_address
+
+    environment = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
+    try:
+        found = canonicalize_bootstrap_address("auto")
+    except ConnectionError:
+        found = None
+    if found is not None or ray.is_initialized():
+        pytest.skip(f"a Ray cluster runs on this machine ({found}): auto would find it")
+    began = time.monotonic()
+    done = subprocess.run([SMC, "bench", "office", "--tasks", "1", "--methods", "sm", "--seeds", "1", "--steps", "0",
+                           "--backend", "ray", "--address", "auto", "-o", "out"],
+                          cwd=tmp_path, env=environment, capture_output=True, text=True, timeout=120, check=False)
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.startswith("smc: error: Ray address auto: no Ray cluster is running on this machine")
+    assert len(done.stderr.splitlines()) == 2 and "Traceback" not in done.stderr  # the error and its hint
+    assert time.monotonic() - began < 60
+    assert list(tmp_path.iterdir()) == [], "no results folder left behind"
