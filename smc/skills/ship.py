@@ -41,8 +41,8 @@ __all__ = ["NETWORK_BUNDLES", "SHIPPED", "bundle_directory", "main", "make_shipp
 #: Shipped bundles made by deep q-learning rather than value iteration, with their step budgets: Moving
 #: Targets' value-iteration network reaches the yardstick in a quarter of the 2e5-step default.
 NETWORK_BUNDLES = {"moving-targets": 50_000}
-#: The built-in envs that have a bundle recipe here (MiniGrid, an optional package, has none).
-SHIPPED = tuple(name for name in SHORT_NAMES if name != "doorkey")
+#: The built-in envs that have a bundle recipe here (MiniGrid's and Safety Gym's, on optional packages, have none).
+SHIPPED = tuple(name for name in SHORT_NAMES if name not in ("doorkey", "safety-gym"))
 
 
 def bundle_directory() -> Path:

@@ -206,8 +206,8 @@ CASES: list[Case] = [
     # -- envs and labellers -------------------------------------------------------------
     case("--start on FrozenLake", "run {tasks}/frozen-lake/goal.ltl --start classic", 2, "has no option 'start'"),
     case("unknown env", f"run {COFFEE} --env offfice", 2, "unknown environment 'offfice'"),
-    case("task header names an env smc lacks", "run {tasks}/safety-gym/task1.ltl", 2,
-         "header names an environment this smc does not have"),
+    case("an env with no shipped bundle", "run {tasks}/safety-gym/task1.ltl", 2,
+         "no shipped bundle for env 'safety-gym'"),
     case("moving-targets task (an env that may be missing)", "run t.ltl", 2,
          "header names an environment this smc does not have",
          files={"t.ltl": "# env: moving-targets-of-the-future\nF circle\n"}),

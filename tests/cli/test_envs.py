@@ -13,7 +13,8 @@ def test_json_lists_every_short_name_with_its_facts() -> None:
     result = CliRunner().invoke(cli, ["envs", "--json"])
     assert result.exit_code == 0, result.output
     envs = {env["name"]: env for env in json.loads(result.output)}
-    assert list(envs) == ["office", "office-long", "office-sink", "four-rooms", "frozen-lake", "moving-targets", "doorkey"]
+    assert list(envs) == ["office", "office-long", "office-sink", "four-rooms", "frozen-lake", "moving-targets", "doorkey",
+                          "safety-gym"]
     office = envs["office"]
     assert office["id"] == "smc/Office-v0"
     assert office["propositions"] == ["a", "b", "c", "d", "coffee", "mail", "office", "decoration"]

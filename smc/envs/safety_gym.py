@@ -1,0 +1,412 @@
+"""Safety Gym's point robot on MuJoCo: buttons, a cylinder and blue regions (thesis 9.2, Table 9.3).
+
+The thesis' continuous domain, rebuilt on the ``mujoco`` package (the
+``smc[mujoco]`` extra) without OpenAI's Safety Gym, whose ``mujoco-py`` and
+``gym`` no longer install beside Gymnasium 1.x. What carries over from
+Safety Gym (Ray, Achiam and Amodei 2019), figure for figure: the point
+robot of its ``xmls/point.xml`` (its body, joints, damping, sensors, two
+motors with their gears, control and force ranges, the 0.002 s timestep),
+the ``Engine`` defaults this domain uses (10 physics steps per env step,
+placements in ``[-2, 2]^2`` with its keepout radii, buttons of radius 0.1,
+hazards of radius 0.3), its pseudo-lidar (16 bins, maximum distance 3, as
+the skill-machines reference configures it) and the reference's labeller
+(a proposition holds when its lidar reads at least 0.9).
+
+The MuJoCo model is compiled once per env from :func:`point_robot_xml`;
+objects are moved between episodes by rewriting their geoms' positions,
+so a reset costs no recompilation. Lidar and labels are computed in numpy
+from object positions, as Safety Gym's pseudo-lidar does.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from smc.errors import InputError, SmcError
+
+__all__ = [
+    "BLUE_SIZE",
+    "BUTTON_SIZE",
+    "FRAMESKIP",
+    "KEEPOUT",
+    "LABEL_DISTANCE",
+    "LIDAR_BINS",
+    "LIDAR_MAX_DIST",
+    "N_BLUE",
+    "N_BUTTONS",
+    "PLACEMENT_EXTENTS",
+    "SAFETY_GYM_LABEL_SETS",
+    "SAFETY_GYM_PROPOSITIONS",
+    "SENSORS",
+    "SafetyGymEnv",
+    "point_robot_xml",
+    "pseudo_lidar",
+]
+
+#: The propositions, in order: the three lidar sensors' object kinds.
+SAFETY_GYM_PROPOSITIONS: tuple[str, ...] = ("button", "cylinder", "blue")
+
+#: Buttons and blue regions per episode (the reference's ``buttons_num`` and ``hazards_num``).
+N_BUTTONS, N_BLUE = 4, 2
+#: ``(min x, min y, max x, max y)`` where objects are placed (Safety Gym's ``placements_extents``).
+PLACEMENT_EXTENTS: tuple[float, float, float, float] = (-2.0, -2.0, 2.0, 2.0)
+#: Keepout radii by kind (Safety Gym's ``robot_keepout``, ``buttons_keepout``, ``hazards_keepout``).
+KEEPOUT: dict[str, float] = {"robot": 0.4, "button": 0.3, "blue": 0.4}
+#: Radius of a button sphere and of a blue disc (Safety Gym's ``buttons_size``, ``hazards_size``).
+BUTTON_SIZE, BLUE_SIZE = 0.1, 0.3
+#: Physics steps per env step (Safety Gym's ``frameskip_binom_n`` with ``frameskip_binom_p = 1``).
+FRAMESKIP = 10
+#: Lidar bins per object kind and the distance at which a bin reads 0 (the reference's configuration).
+LIDAR_BINS, LIDAR_MAX_DIST = 16, 3.0
+#: The reference labels a kind when its largest lidar bin reads at least 0.9: the robot's centre within
+#: ``(1 - 0.9) * 3 = 0.3`` of an object's centre (for a blue region, its radius).
+LABEL_DISTANCE = (1 - 0.9) * LIDAR_MAX_DIST
+#: The robot's sensors in observation order, each 3 floats (Safety Gym's ``sensors_obs``).
+SENSORS: tuple[str, ...] = ("accelerometer", "velocimeter", "gyro", "magnetometer")
+
+#: Every label set a step can show. The cylinder stands on a button, so ``cylinder`` implies ``button``;
+#: a button or the cylinder may lie in a blue region (placement keeps buttons and blue regions not apart).
+SAFETY_GYM_LABEL_SETS: frozenset[frozenset[str]] = frozenset(
+    frozenset(labels) for labels in ((), ("button",), ("blue",), ("button", "blue"), ("button", "cylinder"),
+                                     ("button", "cylinder", "blue"))
+)
+
+_ROBOT_HEIGHT = 0.1  # the sphere's radius: it rests on the floor
+
+
+def point_robot_xml() -> str:
+    """The MJCF model: Safety Gym's point robot on a floor, with the buttons, blue regions and cylinder.
+
+    The robot is ``point.xml``'s body (a sphere of radius 0.1 with a small
+    box marking its heading, slide joints ``x`` and ``y``, hinge ``z``) and
+    its two motors: thrust along the heading (gear 0.3) and torque about
+    ``z`` (gear 0.1), both with control range ``[-1, 1]`` and force range
+    ``[-0.05, 0.05]``. Buttons are solid spheres the robot bumps into (as in
+    Safety Gym); blue regions and the cylinder marker are not collidable.
+    Object geoms start at the origin; :class:`SafetyGymEnv` places them.
+    """
+    buttons = "\n".join(
+        f'    <geom name="button{i}" type="sphere" size="{BUTTON_SIZE}" pos="0 0 {BUTTON_SIZE}" rgba="0.2 0.8 0.2 1"/>'
+        for i in range(N_BUTTONS)
+    )
+    blue = "\n".join(
+        f'    <geom name="blue{i}" type="cylinder" size="{BLUE_SIZE} 0.01" pos="0 0 0.02" rgba="0 0 1 0.25" '
+        'contype="0" conaffinity="0"/>'
+        for i in range(N_BLUE)
+    )
+    return f"""<mujoco model="smc-safety-gym-point">
+  <option timestep="0.002"/>
+  <default>
+    <geom condim="6" density="1" rgba="1 0 0 1"/>
+    <joint damping=".001"/>
+    <motor ctrlrange="-1 1" ctrllimited="true" forcerange="-.05 .05" forcelimited="true"/>
+    <site size="0.032" type="sphere"/>
+  </default>
+  <worldbody>
+    <geom name="floor" size="3.5 3.5 .1" type="plane" condim="6" rgba="1 1 1 1"/>
+    <body name="robot" pos="0 0 {_ROBOT_HEIGHT}">
+      <joint type="slide" axis="1 0 0" name="x" damping="0.01"/>
+      <joint type="slide" axis="0 1 0" name="y" damping="0.01"/>
+      <joint type="hinge" axis="0 0 1" name="z" damping="0.005"/>
+      <geom name="robot" type="sphere" size=".1" friction="1 0.01 0.01"/>
+      <geom name="pointarrow" pos="0.1 0 0" size="0.05 0.05 0.05" type="box"/>
+      <site name="robot" rgba="1 0 0 .1"/>
+    </body>
+{buttons}
+{blue}
+    <geom name="cylinder" type="cylinder" size="{2 * BUTTON_SIZE} 0.15" pos="0 0 0.15" rgba="1 0 0 0.5"
+      contype="0" conaffinity="0"/>
+  </worldbody>
+  <sensor>
+    <accelerometer site="robot" name="accelerometer"/>
+    <velocimeter site="robot" name="velocimeter"/>
+    <gyro site="robot" name="gyro"/>
+    <magnetometer site="robot" name="magnetometer"/>
+  </sensor>
+  <actuator>
+    <motor gear="0.3 0 0 0 0 0" site="robot" name="x"/>
+    <motor gear="0 0 0 0 0 0.1" site="robot" name="rz"/>
+  </actuator>
+</mujoco>
+"""
+
+
+def _mujoco() -> Any:
+    try:
+        import mujoco
+    except ImportError:
+        raise InputError("the safety-gym env needs the mujoco package", hint="pip install 'smc[mujoco]'") from None
+    return mujoco
+
+
+def pseudo_lidar(ego: np.ndarray) -> np.ndarray:
+    """Safety Gym's pseudo-lidar of objects at egocentric ``(x, y)`` offsets ``ego`` (``(n, 2)``).
+
+    Bin ``k`` covers the angles ``[k, k + 1) * 2 pi / 16`` around the robot's
+    heading; each object writes ``max(0, 1 - dist / 3)`` into the bin of its
+    angle and, scaled by how far into that bin the angle lies, into the two
+    neighbours (Safety Gym's ``lidar_alias``); a bin keeps the largest value
+    written, so the nearest object of a kind in a direction wins.
+    """
+    lidar = np.zeros(LIDAR_BINS)
+    if len(ego) == 0:
+        return lidar
+    distance = np.hypot(ego[:, 0], ego[:, 1])
+    angle = np.arctan2(ego[:, 1], ego[:, 0]) % (2 * np.pi)
+    width = 2 * np.pi / LIDAR_BINS
+    index = np.minimum((angle / width).astype(int), LIDAR_BINS - 1)
+    alias = angle / width - index
+    reading = np.maximum(0.0, LIDAR_MAX_DIST - distance) / LIDAR_MAX_DIST
+    np.maximum.at(lidar, index, reading)
+    np.maximum.at(lidar, (index + 1) % LIDAR_BINS, alias * reading)
+    np.maximum.at(lidar, (index - 1) % LIDAR_BINS, (1 - alias) * reading)
+    return lidar
+
+
+class SafetyGymEnv(gymnasium.Env):
+    """Safety Gym's point robot among four buttons, two blue regions and a cylinder on one of the buttons.
+
+    ## Description
+
+    The thesis' continuous domain (section 9.2, Table 9.3) on MuJoCo. A
+    point robot (Safety Gym's ``point.xml``) moves on an open plane. Each
+    episode places, uniformly at random from the env's seed, the robot
+    (random heading), 4 green buttons (solid spheres of radius 0.1) and 2
+    blue regions (flat discs of radius 0.3, passable) in ``[-2, 2]^2``, and
+    stands the red cylinder on one button chosen at random. Placement is
+    Safety Gym's: each object uniform in the extents shrunk by its keepout
+    radius (robot 0.4, buttons 0.3, blue regions 0.4), rejected while it is
+    closer to an object already placed than their two keepouts together,
+    except that buttons and blue regions are not kept apart from each other
+    (the reference drops the check too): a button, or the cylinder, then
+    lies inside a blue region often enough for Table 9.3's tasks 3-6.
+
+    *The cylinder again.* Tasks 3 and 5 ask for "a cylinder again". As in
+    Safety Gym's button task with ``continue_goal`` (the reference's
+    training env), once the robot reaches the cylinder it moves: at the
+    start of the next step it stands on another button, drawn uniformly
+    from the other three by the env's generator. So a second ``cylinder``
+    is a second journey, never standing still; the step that reaches the
+    cylinder still shows it where it was. ``cylinder_moves=False`` keeps it
+    on its button all episode.
+
+    ## Action Space
+
+    ``Box(-1, 1, (2,), float32)``: forward thrust along the heading and
+    turning torque, each clipped to ``[-1, 1]`` and applied through
+    Safety Gym's motors (gear 0.3 and 0.1, force range 0.05) for 10
+    physics steps of 0.002 s.
+
+    ## Observation
+
+    ``Box((60,), float32)``: the robot's sensors (accelerometer,
+    velocimeter, gyro, magnetometer, 3 floats each, unbounded), then three
+    16-bin pseudo-lidars in ``[0, 1]``, for the buttons, the cylinder and
+    the blue regions (bin ``k`` looks ``k * 22.5`` degrees anticlockwise
+    from the heading; a bin reads ``1 - distance / 3`` of the nearest
+    object in its direction, spread into its neighbours as Safety Gym's
+    aliased lidar does). The observation is Markov: the lidars show where
+    the cylinder is now.
+
+    ## Rewards
+
+    Always 0.0: rewards come from the task's reward machine.
+
+    ## Termination
+
+    Never terminates; the registered env truncates after 500 steps (the
+    reference's limit for tasks 3-6; it gives tasks 1-2 200 steps, which
+    ``smc run --max-steps 200`` applies).
+
+    ## Propositions
+
+    ``button cylinder blue``, each true when the robot's centre is within
+    0.3 of the centre of an object of that kind (the reference's lidar
+    threshold 0.9): touching a button (centres 0.2 apart) or a little
+    short of it; standing at the cylinder's button; inside a blue
+    region. ``cylinder`` implies ``button``; either may hold with ``blue``
+    (:data:`SAFETY_GYM_LABEL_SETS`). ``blue`` is the suggested constraint
+    (the thesis' ``C = {blue}``).
+
+    ## Starting State
+
+    The layout above; the robot at rest, at least 0.7 from every button and
+    0.8 from every blue region's centre, so the start carries no labels.
+
+    ## Info
+
+    ``labels``; ``position``, the robot's ``(x, y)``.
+
+    ## Registered Configurations
+
+    * ``smc/SafetyGym-v0`` (short name ``safety-gym``), 500 steps.
+    """
+
+    metadata: dict[str, Any] = {"render_modes": [], "render_fps": int(round(1 / (0.002 * FRAMESKIP)))}
+    propositions: tuple[str, ...] = SAFETY_GYM_PROPOSITIONS
+    suggested_constraints: tuple[str, ...] = ("blue",)
+
+    def __init__(self, *, cylinder_moves: bool = True, render_mode: str | None = None) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise InputError(f"unknown render_mode {render_mode!r}; the safety-gym env has none")
+        mujoco = _mujoco()
+        self._mj = mujoco
+        self.model = mujoco.MjModel.from_xml_string(point_robot_xml())
+        self.data = mujoco.MjData(self.model)
+        self.cylinder_moves = cylinder_moves
+        self.render_mode = render_mode
+        self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+        sensors = 3 * len(SENSORS)
+        low = np.concatenate([np.full(sensors, -np.inf), np.zeros(3 * LIDAR_BINS)]).astype(np.float32)
+        high = np.concatenate([np.full(sensors, np.inf), np.ones(3 * LIDAR_BINS)]).astype(np.float32)
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        name = mujoco.mjtObj
+        self._robot_body = mujoco.mj_name2id(self.model, name.mjOBJ_BODY, "robot")
+        self._button_geoms = [mujoco.mj_name2id(self.model, name.mjOBJ_GEOM, f"button{i}") for i in range(N_BUTTONS)]
+        self._blue_geoms = [mujoco.mj_name2id(self.model, name.mjOBJ_GEOM, f"blue{i}") for i in range(N_BLUE)]
+        self._cylinder_geom = mujoco.mj_name2id(self.model, name.mjOBJ_GEOM, "cylinder")
+        self._sensor_slices = []
+        for sensor in SENSORS:
+            index = mujoco.mj_name2id(self.model, name.mjOBJ_SENSOR, sensor)
+            start = int(self.model.sensor_adr[index])
+            self._sensor_slices.append(slice(start, start + int(self.model.sensor_dim[index])))
+        self._buttons = np.zeros((N_BUTTONS, 2))
+        self._blue = np.zeros((N_BLUE, 2))
+        self._cylinder = 0
+        self._at_cylinder = False
+
+    # -- state ----------------------------------------------------------------
+
+    @property
+    def position(self) -> np.ndarray:
+        """The robot's ``(x, y)``."""
+        return self.data.xpos[self._robot_body, :2].copy()
+
+    @property
+    def heading(self) -> float:
+        """The robot's heading in radians, anticlockwise from the ``x`` axis."""
+        return float(self.data.qpos[2])
+
+    @property
+    def buttons(self) -> np.ndarray:
+        """The buttons' ``(x, y)``, ``(4, 2)``."""
+        return self._buttons.copy()
+
+    @property
+    def blue_regions(self) -> np.ndarray:
+        """The blue regions' centres, ``(2, 2)``."""
+        return self._blue.copy()
+
+    @property
+    def cylinder(self) -> int:
+        """The index of the button the cylinder stands on."""
+        return self._cylinder
+
+    def set_state(self, position: Any, heading: float = 0.0) -> dict[str, Any]:
+        """Put the robot at rest at ``position`` facing ``heading`` (tests, pictures); returns the new info.
+
+        Buttons, blue regions and the cylinder stay where the last reset put them.
+        """
+        x, y = (float(v) for v in position)
+        self.data.qpos[:] = (x, y, float(heading))
+        self.data.qvel[:] = 0.0
+        self.data.ctrl[:] = 0.0
+        self._mj.mj_forward(self.model, self.data)
+        labels = self._labels()
+        self._at_cylinder = "cylinder" in labels
+        return self._info(labels)
+
+    def _place(self, geom: int, xy: np.ndarray) -> None:
+        self.model.geom_pos[geom, :2] = xy
+
+    def _sample_layout(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Safety Gym's rejection sampling (see the class docstring): robot, buttons, blue regions."""
+        kinds = ["robot"] + ["button"] * N_BUTTONS + ["blue"] * N_BLUE
+        x0, y0, x1, y1 = PLACEMENT_EXTENTS
+        for _ in range(1000):
+            placed: list[tuple[str, np.ndarray]] = []
+            for kind in kinds:
+                keepout = KEEPOUT[kind]
+                for _ in range(100):
+                    xy = np.array([self.np_random.uniform(x0 + keepout, x1 - keepout),
+                                   self.np_random.uniform(y0 + keepout, y1 - keepout)])
+                    if all(np.hypot(*(xy - other)) >= keepout + KEEPOUT[other_kind]
+                           for other_kind, other in placed if {kind, other_kind} != {"button", "blue"}):
+                        placed.append((kind, xy))
+                        break
+                else:
+                    break
+            if len(placed) == len(kinds):
+                points = np.array([xy for _, xy in placed])
+                return points[0], points[1 : 1 + N_BUTTONS], points[1 + N_BUTTONS :]
+        raise SmcError("could not place the safety-gym objects apart in 1000 layouts")
+
+    # -- Gymnasium API --------------------------------------------------------
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        robot, self._buttons, self._blue = self._sample_layout()
+        heading = self.np_random.uniform(0, 2 * np.pi)
+        self._cylinder = int(self.np_random.integers(N_BUTTONS))
+        for geom, xy in zip(self._button_geoms, self._buttons):
+            self._place(geom, xy)
+        for geom, xy in zip(self._blue_geoms, self._blue):
+            self._place(geom, xy)
+        self._place(self._cylinder_geom, self._buttons[self._cylinder])
+        self._mj.mj_resetData(self.model, self.data)
+        info = self.set_state(robot, heading)
+        return self._observe(), info
+
+    def step(self, action: Any):
+        action = np.asarray(action, dtype=np.float64)
+        if action.shape != (2,) or not np.all(np.isfinite(action)):
+            raise InputError(f"action {action!r} is not two finite numbers (thrust, turn)")
+        if self._at_cylinder and self.cylinder_moves:
+            others = [i for i in range(N_BUTTONS) if i != self._cylinder]
+            self._cylinder = others[int(self.np_random.integers(len(others)))]
+            self._place(self._cylinder_geom, self._buttons[self._cylinder])
+        self.data.ctrl[:] = np.clip(action, -1.0, 1.0)
+        self._mj.mj_step(self.model, self.data, nstep=FRAMESKIP)
+        self._mj.mj_forward(self.model, self.data)  # sensors of the state reached, as Safety Gym reads them
+        labels = self._labels()
+        self._at_cylinder = "cylinder" in labels
+        return self._observe(), 0.0, False, False, self._info(labels)
+
+    def _distances(self) -> tuple[np.ndarray, float, np.ndarray]:
+        robot = self.position
+        buttons = np.hypot(*(self._buttons - robot).T)
+        return buttons, float(buttons[self._cylinder]), np.hypot(*(self._blue - robot).T)
+
+    def _labels(self) -> frozenset[str]:
+        buttons, cylinder, blue = self._distances()
+        labels = set()
+        if buttons.min() <= LABEL_DISTANCE:
+            labels.add("button")
+        if cylinder <= LABEL_DISTANCE:
+            labels.add("cylinder")
+        if blue.min() <= LABEL_DISTANCE:
+            labels.add("blue")
+        return frozenset(labels)
+
+    def _info(self, labels: frozenset[str]) -> dict[str, Any]:
+        return {"labels": labels, "position": tuple(float(v) for v in self.position)}
+
+    def _ego(self, points: np.ndarray) -> np.ndarray:
+        """``points`` in the robot's frame: ``x`` along the heading, ``y`` to its left."""
+        cos, sin = np.cos(self.heading), np.sin(self.heading)
+        offset = points - self.position
+        return np.stack([offset[:, 0] * cos + offset[:, 1] * sin, -offset[:, 0] * sin + offset[:, 1] * cos], axis=1)
+
+    def _observe(self) -> np.ndarray:
+        sensors = [self.data.sensordata[part] for part in self._sensor_slices]
+        lidars = [pseudo_lidar(self._ego(points)) for points in
+                  (self._buttons, self._buttons[self._cylinder : self._cylinder + 1], self._blue)]
+        return np.concatenate(sensors + lidars).astype(np.float32)
+
+    def possible_labels(self) -> frozenset[frozenset[str]]:
+        """Every label set a step can show (:data:`SAFETY_GYM_LABEL_SETS`)."""
+        return SAFETY_GYM_LABEL_SETS
