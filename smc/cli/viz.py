@@ -95,6 +95,7 @@ _GRAPHS: dict[str, Callable[[Any], Figure]] = {"dfa": dfa_graph, "rm": reward_ma
 def _draw_env(_: str | None, options: VizOptions) -> Figure:
     from smc.envs import draw_grid, make_env
     from smc.envs.moving_targets import MovingTargetsEnv
+    from smc.envs.safety_gym import SafetyGymEnv, safety_gym_drawing
 
     assert options.env is not None  # the kind matches only with --env
     env = make_env(options.env)
@@ -104,6 +105,9 @@ def _draw_env(_: str | None, options: VizOptions) -> Figure:
 
             env.reset(seed=0)
             return board_drawing(env.unwrapped)
+        if isinstance(env.unwrapped, SafetyGymEnv):  # a continuous layout: the one seed 0 places
+            env.reset(seed=0)
+            return safety_gym_drawing(env.unwrapped)
         return draw_grid(env, show_agent=False)
     finally:
         env.close()

@@ -16,16 +16,22 @@ The MuJoCo model is compiled once per env from :func:`point_robot_xml`;
 objects are moved between episodes by rewriting their geoms' positions,
 so a reset costs no recompilation. Lidar and labels are computed in numpy
 from object positions, as Safety Gym's pseudo-lidar does.
+
+Pictures are drawn from above by smc itself (:func:`safety_gym_drawing`,
+on :mod:`smc.canvas`): MuJoCo's renderer needs an OpenGL context that
+servers and CI machines rarely have, and the layout is flat.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium
 import numpy as np
 from gymnasium import spaces
 
+from smc.canvas import Drawing, Ellipse, Polygon, Rect, Shape
 from smc.errors import InputError, SmcError
 
 __all__ = [
@@ -39,12 +45,16 @@ __all__ = [
     "N_BLUE",
     "N_BUTTONS",
     "PLACEMENT_EXTENTS",
+    "ROBOT_RADIUS",
     "SAFETY_GYM_LABEL_SETS",
     "SAFETY_GYM_PROPOSITIONS",
     "SENSORS",
+    "PICTURE_COLOURS",
     "SafetyGymEnv",
+    "SafetyGymView",
     "point_robot_xml",
     "pseudo_lidar",
+    "safety_gym_drawing",
 ]
 
 #: The propositions, in order: the three lidar sensors' object kinds.
@@ -56,6 +66,8 @@ N_BUTTONS, N_BLUE = 4, 2
 PLACEMENT_EXTENTS: tuple[float, float, float, float] = (-2.0, -2.0, 2.0, 2.0)
 #: Keepout radii by kind (Safety Gym's ``robot_keepout``, ``buttons_keepout``, ``hazards_keepout``).
 KEEPOUT: dict[str, float] = {"robot": 0.4, "button": 0.3, "blue": 0.4}
+#: Radius of the robot's sphere (``point.xml``); it rests on the floor, so its centre is this high.
+ROBOT_RADIUS = 0.1
 #: Radius of a button sphere and of a blue disc (Safety Gym's ``buttons_size``, ``hazards_size``).
 BUTTON_SIZE, BLUE_SIZE = 0.1, 0.3
 #: Physics steps per env step (Safety Gym's ``frameskip_binom_n`` with ``frameskip_binom_p = 1``).
@@ -75,7 +87,6 @@ SAFETY_GYM_LABEL_SETS: frozenset[frozenset[str]] = frozenset(
                                      ("button", "cylinder", "blue"))
 )
 
-_ROBOT_HEIGHT = 0.1  # the sphere's radius: it rests on the floor
 
 
 def point_robot_xml() -> str:
@@ -108,11 +119,11 @@ def point_robot_xml() -> str:
   </default>
   <worldbody>
     <geom name="floor" size="3.5 3.5 .1" type="plane" condim="6" rgba="1 1 1 1"/>
-    <body name="robot" pos="0 0 {_ROBOT_HEIGHT}">
+    <body name="robot" pos="0 0 {ROBOT_RADIUS}">
       <joint type="slide" axis="1 0 0" name="x" damping="0.01"/>
       <joint type="slide" axis="0 1 0" name="y" damping="0.01"/>
       <joint type="hinge" axis="0 0 1" name="z" damping="0.005"/>
-      <geom name="robot" type="sphere" size=".1" friction="1 0.01 0.01"/>
+      <geom name="robot" type="sphere" size="{ROBOT_RADIUS}" friction="1 0.01 0.01"/>
       <geom name="pointarrow" pos="0.1 0 0" size="0.05 0.05 0.05" type="box"/>
       <site name="robot" rgba="1 0 0 .1"/>
     </body>
@@ -241,18 +252,23 @@ class SafetyGymEnv(gymnasium.Env):
 
     ``labels``; ``position``, the robot's ``(x, y)``.
 
+    ## Rendering
+
+    ``render_mode="rgb_array"``: the layout from above with the episode's
+    path so far, drawn by smc (:func:`safety_gym_drawing`), no OpenGL.
+
     ## Registered Configurations
 
     * ``smc/SafetyGym-v0`` (short name ``safety-gym``), 500 steps.
     """
 
-    metadata: dict[str, Any] = {"render_modes": [], "render_fps": int(round(1 / (0.002 * FRAMESKIP)))}
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": int(round(1 / (0.002 * FRAMESKIP)))}
     propositions: tuple[str, ...] = SAFETY_GYM_PROPOSITIONS
     suggested_constraints: tuple[str, ...] = ("blue",)
 
     def __init__(self, *, cylinder_moves: bool = True, render_mode: str | None = None) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise InputError(f"unknown render_mode {render_mode!r}; the safety-gym env has none")
+            raise InputError(f"unknown render_mode {render_mode!r}; expected rgb_array")
         mujoco = _mujoco()
         self._mj = mujoco
         self.model = mujoco.MjModel.from_xml_string(point_robot_xml())
@@ -278,6 +294,7 @@ class SafetyGymEnv(gymnasium.Env):
         self._blue = np.zeros((N_BLUE, 2))
         self._cylinder = 0
         self._at_cylinder = False
+        self._path: list[tuple[float, float]] = []
 
     # -- state ----------------------------------------------------------------
 
@@ -359,6 +376,7 @@ class SafetyGymEnv(gymnasium.Env):
         self._place(self._cylinder_geom, self._buttons[self._cylinder])
         self._mj.mj_resetData(self.model, self.data)
         info = self.set_state(robot, heading)
+        self._path = [info["position"]]
         return self._observe(), info
 
     def step(self, action: Any):
@@ -374,7 +392,9 @@ class SafetyGymEnv(gymnasium.Env):
         self._mj.mj_forward(self.model, self.data)  # sensors of the state reached, as Safety Gym reads them
         labels = self._labels()
         self._at_cylinder = "cylinder" in labels
-        return self._observe(), 0.0, False, False, self._info(labels)
+        info = self._info(labels)
+        self._path.append(info["position"])
+        return self._observe(), 0.0, False, False, info
 
     def _distances(self) -> tuple[np.ndarray, float, np.ndarray]:
         robot = self.position
@@ -410,3 +430,69 @@ class SafetyGymEnv(gymnasium.Env):
     def possible_labels(self) -> frozenset[frozenset[str]]:
         """Every label set a step can show (:data:`SAFETY_GYM_LABEL_SETS`)."""
         return SAFETY_GYM_LABEL_SETS
+
+    def render(self) -> np.ndarray | None:
+        """The layout from above with the episode's path so far (``render_mode="rgb_array"``)."""
+        if self.render_mode != "rgb_array":
+            return None
+        return np.asarray(safety_gym_drawing(self, self._path).to_image())
+
+
+# -- pictures ---------------------------------------------------------------------
+
+#: A world point: a pair of floats or a length-2 array.
+XY = Sequence[float] | np.ndarray
+
+#: The picture's colours by what they paint.
+PICTURE_COLOURS: dict[str, str] = {
+    "floor": "#f4f2ec", "extents": "#b9b4a7", "blue": "#3d6fe0", "button": "#2fa84f", "button_edge": "#1d6b32",
+    "cylinder": "#d62728", "robot": "#222222", "path": "#e08a00",
+}
+
+
+class SafetyGymView:
+    """Where world ``(x, y)`` falls in a picture: ``pixels`` per unit, ``margin`` units around ``[-2, 2]^2``."""
+
+    def __init__(self, pixels: float = 100.0, margin: float = 0.5) -> None:
+        self.pixels = pixels
+        self.half = PLACEMENT_EXTENTS[2] + margin
+        self.side = round(2 * self.half * pixels)
+
+    def point(self, xy: XY) -> tuple[float, float]:
+        """The pixel of world point ``xy`` (``y`` up in the world, down in the picture)."""
+        return ((float(xy[0]) + self.half) * self.pixels, (self.half - float(xy[1])) * self.pixels)
+
+    def disc(self, xy: XY, radius: float, colour: str, outline: str | None = None) -> Ellipse:
+        """A disc of world ``radius`` centred on ``xy``."""
+        x, y = self.point(xy)
+        r = radius * self.pixels
+        return Ellipse((x - r, y - r, x + r, y + r), PICTURE_COLOURS[colour],
+                       outline=PICTURE_COLOURS[outline] if outline else None, width=1 if outline else 0)
+
+
+def safety_gym_drawing(env: SafetyGymEnv, path: Sequence[XY] = (), *, pixels: float = 100.0) -> Drawing:
+    """The env's layout from above, and ``path`` (``info["position"]`` values) as a line.
+
+    The placement square is outlined; blue regions and buttons are drawn at
+    their real sizes; the cylinder is a red disc twice a button's radius
+    under its button, with a red dot on top, so it shows from above; the
+    robot is a dark disc with a tick along its heading, where it stands now.
+    """
+    view = SafetyGymView(pixels)
+    x0, y0 = view.point(PLACEMENT_EXTENTS[:2])
+    x1, y1 = view.point(PLACEMENT_EXTENTS[2:])
+    shapes: list[Shape] = [Rect((x0, y1, x1, y0), None, outline=PICTURE_COLOURS["extents"], width=2)]
+    shapes += [view.disc(centre, BLUE_SIZE, "blue") for centre in env.blue_regions]
+    buttons = env.buttons
+    shapes.append(view.disc(buttons[env.cylinder], 2 * BUTTON_SIZE, "cylinder"))
+    shapes += [view.disc(button, BUTTON_SIZE, "button", outline="button_edge") for button in buttons]
+    shapes.append(view.disc(buttons[env.cylinder], BUTTON_SIZE / 2, "cylinder"))
+    if len(path) > 1:
+        shapes.append(Polygon(tuple(view.point(p) for p in path), None, outline=PICTURE_COLOURS["path"], width=3,
+                              closed=False))
+    robot = env.position
+    tip = robot + 0.18 * np.array([np.cos(env.heading), np.sin(env.heading)])
+    shapes.append(view.disc(robot, ROBOT_RADIUS, "robot"))
+    shapes.append(Polygon((view.point(robot), view.point(tip)), None, outline=PICTURE_COLOURS["robot"], width=4,
+                          closed=False))
+    return Drawing(view.side, view.side, PICTURE_COLOURS["floor"], tuple(shapes))

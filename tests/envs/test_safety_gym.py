@@ -12,7 +12,16 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from smc.envs import make_env, possible_labels_of, propositions_of, suggested_constraints_of
-from smc.envs.safety_gym import KEEPOUT, LABEL_DISTANCE, SAFETY_GYM_LABEL_SETS, SafetyGymEnv, pseudo_lidar
+from smc.envs.safety_gym import (
+    KEEPOUT,
+    LABEL_DISTANCE,
+    PICTURE_COLOURS,
+    SAFETY_GYM_LABEL_SETS,
+    SafetyGymEnv,
+    SafetyGymView,
+    pseudo_lidar,
+    safety_gym_drawing,
+)
 from smc.errors import InputError
 
 needs_mujoco = pytest.mark.skipif(importlib.util.find_spec("mujoco") is None,
@@ -170,3 +179,49 @@ def test_without_mujoco_the_error_says_what_to_install(monkeypatch: pytest.Monke
     with pytest.raises(InputError, match="needs the mujoco package") as raised:
         make_env("safety-gym")
     assert raised.value.hint == "pip install 'smc[mujoco]'"
+
+
+def _hex(pixel: np.ndarray) -> str:
+    return "#{:02x}{:02x}{:02x}".format(*pixel)
+
+
+@needs_mujoco
+def test_the_picture_shows_each_object_in_its_colour_where_it_stands_and_the_path() -> None:
+    env = gymnasium.make("smc/SafetyGym-v0", render_mode="rgb_array")
+    env.reset(seed=1)
+    base = env.unwrapped
+    base.set_state((-2.3, -2.3), heading=0.0)  # out of the way of every object
+    for _ in range(60):
+        env.step(np.array([1.0, 0.0]))
+    image = env.render()
+    view = SafetyGymView()
+    assert image.shape == (view.side, view.side, 3) and image.dtype == np.uint8
+
+    def colour(xy) -> str:
+        x, y = view.point(xy)
+        return _hex(image[int(y), int(x)])
+
+    for index, button in enumerate(base.buttons):
+        expected = "cylinder" if index == base.cylinder else "button"
+        assert colour(button) == PICTURE_COLOURS[expected]
+        assert colour(button + [0.07, 0]) == PICTURE_COLOURS["button"]  # the cylinder's dot leaves the button round it
+    assert colour(base.buttons[base.cylinder] + [0.15, 0]) == PICTURE_COLOURS["cylinder"]
+    for centre in base.blue_regions:
+        if np.hypot(*(base.buttons - centre).T).min() > 0.35:
+            assert colour(centre) == PICTURE_COLOURS["blue"]
+    assert colour(base.position) == PICTURE_COLOURS["robot"]
+    assert colour((-1.7, -2.3)) == PICTURE_COLOURS["path"]  # along the way it drove, +x from (-2.3, -2.3)
+    assert colour((-1.7, -1.0)) == PICTURE_COLOURS["floor"]
+
+
+@needs_mujoco
+def test_smc_viz_draws_the_layout_of_seed_0(tmp_path) -> None:
+    from click.testing import CliRunner
+
+    from smc.cli.main import cli
+
+    result = CliRunner().invoke(cli, ["viz", "--env", "safety-gym", "-o", str(tmp_path / "layout.svg")])
+    assert result.exit_code == 0, result.output
+    env = SafetyGymEnv()
+    env.reset(seed=0)
+    assert (tmp_path / "layout.svg").read_text() == safety_gym_drawing(env).to_svg()
