@@ -261,7 +261,7 @@ def fit(updates: int, states: int, episodes: int, observation: str, view: str, h
         for _ in range(int(rng.integers(21))):
             observation_now, _, _, _, info = board.step(int(rng.integers(4)))
             labels = info["labels"]
-        c = int(learner._sample_violated(1, np.array([learner.space.bits(labels)]))[0])
+        c = int(learner.table.sample_violated(learner.rng, 1, np.array([learner.space.bits(labels)]))[0])
         observations.append(observation_now)
         violated.append(c)
         targets.append(reference_q_max(env, learner.goals, learner.constraints, c, learner.config.gamma))

@@ -68,7 +68,18 @@ from smc.skills.protocol import EnvFingerprint, fingerprint_of
 from smc.skills.task_primitive import TaskPrimitive
 from smc.skills.torch_support import require_torch, resolve_device
 
-__all__ = ["LEARNING_RATES", "UNREACHABLE", "DQNConfig", "DeepGoalLearner", "NetworkPrimitives", "discover_label_sets", "reachable_goals"]
+__all__ = [
+    "LEARNING_RATES",
+    "UNREACHABLE",
+    "DQNConfig",
+    "DeepGoalLearner",
+    "GoalTable",
+    "NetworkPrimitives",
+    "Replay",
+    "anneal",
+    "discover_label_sets",
+    "reachable_goals",
+]
 
 
 #: Adam's default step size by network kind (:attr:`DQNConfig.learning_rate`).
@@ -313,14 +324,110 @@ def reachable_goals(space: ConstraintSpace, goals: Sequence[Goal]) -> np.ndarray
     return (np.arange(space.size)[:, None] & ~needed[None, :]) == 0
 
 
-class _Replay:
-    """A ring buffer of primitive transitions, observations stored raw (uint8 images stay uint8)."""
+def anneal(optimizer: Any, rate: float, final_share: float, steps: int, total: int) -> None:
+    """Set ``optimizer``'s step size to ``rate`` decayed linearly to ``final_share`` of it over a ``total``-step run."""
+    share = min(1.0, steps / max(1, total))
+    for group in optimizer.param_groups:
+        group["lr"] = rate * (1.0 + share * (final_share - 1.0))
 
-    def __init__(self, capacity: int, observation: np.ndarray) -> None:
+
+class GoalTable:
+    """The goals a deep learner fits and the exact value of terminating: what DQN and TD3 share.
+
+    Points 2, 4 and 5 of the module docstring, in one place: the goals (every
+    achievable label set times every violated set, less those never reached
+    where ``c`` must contain the constraints true in ``s``), which goals are
+    still reachable from each ``c``, the goal each (label set, ``c``) ends at,
+    the counterfactual violated sets replay draws, and the one-step targets.
+
+    Args:
+        space: the constraints' violated sets.
+        label_sets: the label sets a step can show.
+        any_violated_set: labels are a function of the observation (the env
+            has a tabular model), so any ``c`` may be paired with any state.
+    """
+
+    def __init__(self, space: ConstraintSpace, label_sets: Sequence[frozenset[str]], any_violated_set: bool) -> None:
+        self.space = space
+        self.label_sets = tuple(label_sets)
+        self.any_violated_set = any_violated_set
+        self._label_index = {labels: i for i, labels in enumerate(self.label_sets)}
+        #: The label-set id of ``{}`` (-1 when a step can never show no labels).
+        self.empty_label = self._label_index.get(frozenset(), -1)
+        constraints = space.constraints
+        goals = space.goals_of(list(self.label_sets))
+        if not any_violated_set:
+            # c always holds the constraints true where the primitive stands,
+            # so a goal whose labels make a constraint true that its violated
+            # set lacks is never reached: its values are those of never
+            # terminating, the same for every such goal. Leave them out.
+            goals = tuple(g for g in goals if space.index(g.labels & set(constraints)) & ~space.index(g.violated) == 0)
+        self.goals: tuple[Goal, ...] = goals
+        goal_index = {goal: i for i, goal in enumerate(self.goals)}
+        #: ``(K, G)`` bool: goal ``g`` is still reachable from violated set ``c``.
+        self.reachable = reachable_goals(space, self.goals)
+        #: ``own[label id, c]``: the goal reached by terminating with those labels and violated set (-1: left out).
+        self.own = np.array(
+            [[goal_index.get(space.goal(labels, c), -1) for c in range(space.size)] for labels in self.label_sets],
+            dtype=np.int64,
+        )
+        #: ``(K, |C|)`` float32: the constraint bits of each violated set, as networks read them.
+        self.bits = np.array([[(c >> i) & 1 for i in range(len(constraints))] for c in range(space.size)],
+                             dtype=np.float32)
+
+    def label_id(self, labels: frozenset[str]) -> int:
+        """The index of ``labels`` among the label sets, or an InputError for a set the learner was not built for."""
+        index = self._label_index.get(labels)
+        if index is None:
+            raise InputError(
+                f"the env showed the labels {sorted(labels)}, which are not among the {len(self.label_sets)} "
+                "label sets the learner was built for",
+                hint="give the env a possible_labels() method listing every label set a step can show",
+            )
+        return index
+
+    def sample_violated(self, rng: np.random.Generator, size: int, bits: np.ndarray) -> np.ndarray:
+        """Counterfactual violated sets for ``size`` replayed states whose constraint bits are ``bits`` (point 4)."""
+        width = len(self.space.constraints)
+        if width == 0:
+            return np.zeros(size, dtype=np.int64)
+        density = rng.random((size, 1))
+        drawn = (rng.random((size, width)) < density).astype(np.int64) @ (1 << np.arange(width))
+        return drawn if self.any_violated_set else drawn | bits
+
+    def targets(self, torch: Any, own: Any, terminal: Any, best_next: Any, live_next: Any, reward: float,
+                gamma: float) -> Any:
+        """``(B, G)`` one-step targets of every goal for a batch of transitions into ``(s', c')``.
+
+        ``own`` (``(B,)``) is the goal terminating in ``(s', c')`` reaches (-1:
+        none), ``terminal`` (``(B, 1)``) whether the env ended the episode there,
+        ``best_next`` the bootstrapped value of going on from ``s'`` and
+        ``live_next`` which goals ``c'`` can still reach. Terminating pays
+        ``reward`` at the goal's own ``(s', c')`` and the penalty anywhere else
+        (the extended reward); where the env ended the episode that is the
+        target, elsewhere ``gamma`` times the better of terminating and going
+        on (a goal out of reach goes on at :data:`UNREACHABLE`).
+        """
+        device = best_next.device
+        hit = own[:, None] == torch.arange(len(self.goals), device=device)[None, :]
+        ends = torch.where(hit, torch.tensor(reward, device=device), torch.tensor(PENALTY, device=device))
+        going_on = torch.where(live_next, best_next, torch.tensor(UNREACHABLE, device=device))
+        return torch.where(terminal, ends, gamma * torch.maximum(going_on, ends))
+
+
+class Replay:
+    """A ring buffer of primitive transitions, observations stored raw (uint8 images stay uint8).
+
+    ``action`` is an example action: an int for DQN's discrete actions, a
+    float vector for TD3's continuous ones; every stored action has its shape.
+    """
+
+    def __init__(self, capacity: int, observation: np.ndarray, action: Any = 0) -> None:
+        example = np.asarray(action)
         self.capacity = capacity
         self.observations = np.zeros((capacity, *observation.shape), dtype=observation.dtype)
         self.next_observations = np.zeros_like(self.observations)
-        self.actions = np.zeros(capacity, dtype=np.int64)
+        self.actions = np.zeros((capacity, *example.shape), dtype=np.int64 if example.dtype.kind in "iub" else np.float32)
         self.bits = np.zeros(capacity, dtype=np.int64)  # constraint bits true in s
         self.next_bits = np.zeros(capacity, dtype=np.int64)  # ... and in s'
         self.next_labels = np.zeros(capacity, dtype=np.int64)  # label-set id of s'
@@ -329,7 +436,7 @@ class _Replay:
         self.size = 0
         self.position = 0
 
-    def add(self, obs: Any, action: int, bits: int, next_obs: Any, next_bits: int, next_label: int, terminal: bool,
+    def add(self, obs: Any, action: Any, bits: int, next_obs: Any, next_bits: int, next_label: int, terminal: bool,
             episode: int) -> None:
         i = self.position
         self.episode[i] = episode
@@ -372,7 +479,11 @@ class DeepGoalLearner:
         self.device_name = device
         self.device = resolve_device(device)
         if not isinstance(env.action_space, gymnasium.spaces.Discrete):
-            raise InputError(f"deep q-learning needs a Discrete action space, got {env.action_space}")
+            raise InputError(
+                f"deep q-learning needs a Discrete action space, got {env.action_space}",
+                hint="continuous actions are learned by TD3 world value functions (smc.skills.td3.TD3GoalLearner), "
+                "which smc train does not write as bundles yet",
+            )
         self.fingerprint = fingerprint or fingerprint_of(env)
         self.constraints = tuple(constraints)
         unknown = [c for c in self.constraints if c not in self.fingerprint.propositions]
@@ -389,26 +500,12 @@ class DeepGoalLearner:
         if self.device.type == "cpu":
             torch.set_num_threads(self.config.threads)
         self.label_sets = tuple(label_sets) if label_sets is not None else discover_label_sets(env, seed=self.seed)
-        self._label_index = {labels: i for i, labels in enumerate(self.label_sets)}
-        self._empty_label = self._label_index.get(frozenset(), -1)
         # Labels are a function of the observation where the env has a model
         # (see the module docstring, point 4).
-        self.any_violated_set = model_of(env) is not None
-        k = self.space.size
-        goals = self.space.goals_of(list(self.label_sets))
-        if not self.any_violated_set:
-            # c always holds the constraints true where the primitive stands,
-            # so a goal whose labels make a constraint true that its violated
-            # set lacks is never reached: its values are those of never
-            # terminating, the same for every such goal. Leave them out.
-            goals = tuple(g for g in goals if self.space.index(g.labels & set(self.constraints)) & ~self.space.index(g.violated) == 0)
-        self.goals = goals
-        goal_index = {goal: i for i, goal in enumerate(self.goals)}
-        # own[label id, c]: the goal reached by terminating with those labels and violated set (-1: left out).
-        self._reachable = reachable_goals(self.space, self.goals)
-        self._own = np.array(
-            [[goal_index.get(self.space.goal(labels, c), -1) for c in range(k)] for labels in self.label_sets], dtype=np.int64
-        )
+        self.table = GoalTable(self.space, self.label_sets, any_violated_set=model_of(env) is not None)
+        self.goals = self.table.goals
+        self._reachable = self.table.reachable
+        self._own = self.table.own
         self.n_actions = int(env.action_space.n)
         self.spec = network or choose_network(
             env.observation_space, constraints=len(self.constraints), goals=len(self.goals),
@@ -422,11 +519,8 @@ class DeepGoalLearner:
         # fused: one kernel for the whole parameter set, measured 1.5x faster per update on a CPU
         self.learning_rate = self.config.learning_rate or LEARNING_RATES[self.spec.kind]
         self.optimizer = torch.optim.Adam(self.online.parameters(), lr=self.learning_rate, fused=True)
-        self._bit_table = torch.as_tensor(
-            np.array([[(c >> i) & 1 for i in range(len(self.constraints))] for c in range(k)], dtype=np.float32),
-            device=self.device,
-        )
-        self.replay: _Replay | None = None
+        self._bit_table = torch.as_tensor(self.table.bits, device=self.device)
+        self.replay: Replay | None = None
         self.steps = 0
         self.episodes = 0
         self.updates = 0
@@ -448,10 +542,7 @@ class DeepGoalLearner:
 
     def _anneal(self, total: int) -> None:
         """Set Adam's step size for ``self.steps`` of a ``total``-step run (linear decay)."""
-        share = min(1.0, self.steps / max(1, total))
-        rate = self.learning_rate * (1.0 + share * (self.config.learning_rate_final - 1.0))
-        for group in self.optimizer.param_groups:
-            group["lr"] = rate
+        anneal(self.optimizer, self.learning_rate, self.config.learning_rate_final, self.steps, total)
 
     def _greedy(self, observation: Any, violated: int, goal: int) -> int:
         torch = self.torch
@@ -460,25 +551,7 @@ class DeepGoalLearner:
             values = self.online.q_max(inputs, self._bit_table[[violated]])[0, goal]
         return int(values.argmax())
 
-    def _label_id(self, labels: frozenset[str]) -> int:
-        index = self._label_index.get(labels)
-        if index is None:
-            raise InputError(
-                f"the env showed the labels {sorted(labels)}, which are not among the {len(self.label_sets)} "
-                "label sets the learner was built for",
-                hint="give the env a possible_labels() method listing every label set a step can show",
-            )
-        return index
-
     # -- learning -------------------------------------------------------------
-
-    def _sample_violated(self, size: int, bits: np.ndarray) -> np.ndarray:
-        width = len(self.constraints)
-        if width == 0:
-            return np.zeros(size, dtype=np.int64)
-        density = self.rng.random((size, 1))
-        drawn = (self.rng.random((size, width)) < density).astype(np.int64) @ (1 << np.arange(width))
-        return drawn if self.any_violated_set else drawn | bits
 
     def _hindsight(self, index: np.ndarray, violated: np.ndarray) -> np.ndarray:
         """``(B, G)`` lower bounds on ``Q_MAX`` from what the stored episodes went on to reach.
@@ -515,12 +588,12 @@ class DeepGoalLearner:
         assert replay is not None
         config = self.config
         index = self.rng.integers(replay.size, size=config.batch_size)
-        labelled = np.flatnonzero(replay.next_labels[: replay.size] != self._empty_label) if config.labelled_share else ()
+        labelled = np.flatnonzero(replay.next_labels[: replay.size] != self.table.empty_label) if config.labelled_share else ()
         if len(labelled):
             count = int(round(config.labelled_share * config.batch_size))
             index[:count] = labelled[self.rng.integers(len(labelled), size=count)]
         bits, next_bits = replay.bits[index], replay.next_bits[index]
-        violated = self._sample_violated(config.batch_size, bits)
+        violated = self.table.sample_violated(self.rng, config.batch_size, bits)
         next_violated = violated | (bits ^ next_bits)
         own = self._own[replay.next_labels[index], next_violated]  # (B,)
         device = self.device
@@ -531,20 +604,18 @@ class DeepGoalLearner:
         live_next = torch.as_tensor(self._reachable[next_violated], device=device)
         actions = torch.as_tensor(replay.actions[index], device=device)
         terminal = torch.as_tensor(replay.terminal[index], device=device)[:, None]
-        hit = torch.as_tensor(own, device=device)[:, None] == torch.arange(self.n_goals, device=device)[None, :]
+        own_goal = torch.as_tensor(own, device=device)
         hindsight = torch.as_tensor(self._hindsight(index, violated), device=device)
         loss: Any = 0.0
         for name, reward in (("q_max", R_MAX), ("q_min", R_MIN)):
             if name in self.online.derived:  # computed from the other network (a VIN's Q_MIN), nothing to fit
                 continue
-            ends = torch.where(hit, torch.tensor(reward, device=device), torch.tensor(PENALTY, device=device))
             with torch.no_grad():
                 # Double DQN: the online network picks the action, the target network values it,
                 # which keeps the max over noisy estimates from inflating every bootstrapped value.
                 greedy = getattr(self.online, name)(next_obs, c_next).argmax(dim=2, keepdim=True)
                 best_next = getattr(self.target, name)(next_obs, c_next).gather(2, greedy).squeeze(2)
-                best_next = torch.where(live_next, best_next, torch.tensor(UNREACHABLE, device=device))
-                target = torch.where(terminal, ends, config.gamma * torch.maximum(best_next, ends))
+                target = self.table.targets(torch, own_goal, terminal, best_next, live_next, reward, config.gamma)
                 if name == "q_max":
                     target = torch.maximum(target, hindsight)
             values = getattr(self.online, name)(obs, c_in)  # (B, G, A)
@@ -574,10 +645,10 @@ class DeepGoalLearner:
         try:
             while self.steps < steps:
                 (obs, violated), info = primitive.reset(seed=int(self.rng.integers(2**31)))
-                label = self._label_id(frozenset(info["labels"]))
+                label = self.table.label_id(frozenset(info["labels"]))
                 bits = self.space.bits(self.label_sets[label])
                 if self.replay is None:
-                    self.replay = _Replay(config.buffer_capacity, np.asarray(obs))
+                    self.replay = Replay(config.buffer_capacity, np.asarray(obs))
                 goal = int(self.rng.integers(self.n_goals))
                 self.episodes += 1
                 for _ in range(config.episode_length):
@@ -588,7 +659,7 @@ class DeepGoalLearner:
                     else:
                         action = self._greedy(obs, violated, goal)
                     (next_obs, next_violated), _, terminated, truncated, info = primitive.step(action)
-                    next_label = self._label_id(frozenset(info["labels"]))
+                    next_label = self.table.label_id(frozenset(info["labels"]))
                     next_bits = self.space.bits(self.label_sets[next_label])
                     self.replay.add(obs, action, bits, next_obs, next_bits, next_label, bool(terminated), self.episodes)
                     self.steps += 1

@@ -1,0 +1,163 @@
+"""Goal-oriented TD3 world value functions: the closed form of a one-dimensional reach task, and the shared targets."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium import spaces
+
+from smc.errors import InputError
+
+torch = pytest.importorskip("torch", reason="TD3 needs pip install 'smc[deep]'")
+
+from smc.skills.deep import UNREACHABLE, GoalTable  # noqa: E402
+from smc.skills.goals import PENALTY, ConstraintSpace  # noqa: E402
+from smc.skills.td3 import TD3Config, TD3GoalLearner  # noqa: E402
+
+GAMMA = 0.9
+#: How far one full action moves the point, and where the labelled region (which ends the episode) starts.
+STEP, EDGE = 0.5, 0.8
+
+
+class Reach(gymnasium.Env):
+    """A point on ``[-1, 1]`` moved by ``STEP * a`` per step; entering ``x >= EDGE`` shows ``right`` and ends the episode."""
+
+    propositions = ("right",)
+
+    def __init__(self) -> None:
+        self.observation_space = spaces.Box(-1, 1, (1,), np.float32)
+        self.action_space = spaces.Box(-1, 1, (1,), np.float32)
+        self.x = 0.0
+
+    def possible_labels(self) -> frozenset[frozenset[str]]:
+        return frozenset({frozenset(), frozenset({"right"})})
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        self.x = float(self.np_random.uniform(-1, EDGE - 0.1))
+        return np.array([self.x], np.float32), {"labels": frozenset()}
+
+    def step(self, action):
+        self.x = float(np.clip(self.x + STEP * float(np.clip(action[0], -1, 1)), -1, 1))
+        right = self.x >= EDGE
+        return np.array([self.x], np.float32), 0.0, right, False, {"labels": frozenset({"right"} if right else ())}
+
+
+def closed_form(x: float, a: float) -> tuple[dict[tuple[str, bool], float], float]:
+    """The optimal values of both world value functions for goals ``{}`` (False) and ``{right}`` (True), and ``x'``.
+
+    ``Q_MAX(right)``: 1 on entering the region, else ``gamma**k`` with ``k`` the steps from ``x'`` to it.
+    ``Q_MAX({})``: terminating at once in ``x'`` pays ``gamma``; entering the region ends the episode at the
+    wrong goal (the penalty). ``Q_MIN``: reaching the intended goal pays ``R_MIN = 0``, as does never
+    terminating, so 0, except entering the region when ``{}`` is intended.
+    """
+    after = min(1.0, max(-1.0, x + STEP * a))
+    inside = after >= EDGE
+    steps = math.ceil((EDGE - after) / STEP - 1e-9)
+    return {
+        ("q_max", True): 1.0 if inside else GAMMA**steps,
+        ("q_max", False): PENALTY if inside else GAMMA,
+        ("q_min", True): 0.0,
+        ("q_min", False): PENALTY if inside else 0.0,
+    }, after
+
+
+@pytest.fixture(scope="module")
+def learner() -> TD3GoalLearner:
+    config = TD3Config(gamma=GAMMA, batch_size=64, learning_starts=300, episode_length=30, hidden=(64, 64),
+                       actor_learning_rate=3e-3, critic_learning_rate=3e-3, learning_rate_final=0.1, tau=0.05,
+                       buffer_capacity=5_000)
+    learned = TD3GoalLearner(Reach(), (), config, seed=0)
+    learned.run(1_200)
+    return learned
+
+
+def test_both_world_value_functions_approach_their_closed_form(learner: TD3GoalLearner) -> None:
+    assert [sorted(goal.labels) for goal in learner.goals] == [[], ["right"]]
+    xs = np.linspace(-1, EDGE - 0.05, 36)
+    errors: dict[tuple[str, bool], list[float]] = {}
+    for a in (-1.0, -0.5, 0.0, 0.5, 1.0):
+        for name in ("q_max", "q_min"):
+            values = learner.critic_values(xs[:, None], np.zeros(len(xs), dtype=np.int64), np.full((len(xs), 1), a), name)
+            for x, row in zip(xs, values):
+                expected, after = closed_form(float(x), a)
+                if min(abs(after - (EDGE - STEP * k)) for k in range(5)) < 0.08:
+                    continue  # the values jump here: a network fits a step only up to a smooth ramp
+                for goal, value in zip(learner.goals, row):
+                    key = (name, bool(goal.labels))
+                    errors.setdefault(key, []).append(abs(float(value) - expected[key]))
+    assert set(errors) == {("q_max", True), ("q_max", False), ("q_min", True), ("q_min", False)}
+    for key, found in errors.items():  # untrained, every error would be about 0.9
+        assert np.mean(found) < 0.06 and np.quantile(found, 0.9) < 0.12, (key, np.mean(found), np.quantile(found, 0.9))
+
+
+def test_the_q_max_actor_of_the_region_drives_towards_it(learner: TD3GoalLearner) -> None:
+    xs = np.linspace(-1, 0.2, 13)[:, None]
+    actions = learner.policy(xs, np.zeros(len(xs), dtype=np.int64), "q_max")  # (N, G, A)
+    right = [i for i, goal in enumerate(learner.goals) if goal.labels][0]
+    assert actions.shape == (13, 2, 1) and np.all(actions[:, right, 0] > 0.5)
+    assert np.all(np.abs(actions) <= 1.0)
+
+
+def test_the_targets_pay_the_intended_goal_and_penalise_the_others() -> None:
+    table = GoalTable(ConstraintSpace(("hazard",)), [frozenset(), frozenset({"hazard"})], any_violated_set=True)
+    assert [(sorted(g.labels), sorted(g.violated)) for g in table.goals] == [
+        ([], []), ([], ["hazard"]), (["hazard"], []), (["hazard"], ["hazard"])]
+    own = torch.tensor([2, 0, -1])  # terminating there reaches goal 2, goal 0, no goal the learner fits
+    terminal = torch.tensor([[True], [False], [False]])
+    best_next = torch.full((3, 4), 0.5)
+    live_next = torch.tensor([[True] * 4, [True, False, True, False], [True] * 4])
+    y = table.targets(torch, own, terminal, best_next, live_next, 1.0, 0.9)
+    assert y[0].tolist() == [PENALTY, PENALTY, 1.0, PENALTY]  # the env ended it: no bootstrapping
+    assert y[1].tolist() == pytest.approx([0.9, 0.9 * UNREACHABLE, 0.45, 0.9 * UNREACHABLE])
+    assert y[2].tolist() == pytest.approx([0.45] * 4)
+
+
+def test_td3_refuses_action_spaces_it_cannot_act_in() -> None:
+    class Discrete(Reach):
+        def __init__(self) -> None:
+            super().__init__()
+            self.action_space = spaces.Discrete(2)
+
+    with pytest.raises(InputError, match="TD3 needs a Box action space") as raised:
+        TD3GoalLearner(Discrete())
+    assert raised.value.hint == "use --learner dqn for a Discrete action space"
+    unbounded = Reach()
+    unbounded.action_space = spaces.Box(-np.inf, np.inf, (1,), np.float32)
+    with pytest.raises(InputError, match="bounded action space"):
+        TD3GoalLearner(unbounded)
+    with pytest.raises(InputError, match="tau"):
+        TD3Config(tau=0.0)
+
+
+@pytest.mark.skipif(importlib.util.find_spec("mujoco") is None, reason="the safety-gym env needs pip install 'smc[mujoco]'")
+def test_td3_learns_on_the_safety_gym_env_with_blue_as_the_constraint() -> None:
+    from smc.envs import make_env
+
+    env = make_env("safety-gym")
+    config = TD3Config(batch_size=16, learning_starts=60, episode_length=40, hidden=(32,))
+    learner = TD3GoalLearner(env, ("blue",), config, seed=0)
+    learner.run(100)
+    # 6 label sets x 2 violated sets, less the 3 with blue true but not violated (c holds what is true in s)
+    assert learner.n_goals == 9 and learner.updates == 41
+    obs, _ = env.reset(seed=0)
+    actions = learner.policy(obs[None], [0])
+    assert actions.shape == (1, 9, 2) and np.all(np.abs(actions) <= 1)
+    assert np.isfinite(learner.critic_values(obs[None], [0], actions[:, 0], "q_min")).all()
+
+
+@pytest.mark.skipif(importlib.util.find_spec("mujoco") is None, reason="the safety-gym env needs pip install 'smc[mujoco]'")
+def test_smc_train_on_continuous_actions_is_refused_in_one_line_naming_td3(tmp_path) -> None:
+    from click.testing import CliRunner
+
+    from smc.cli.main import cli
+
+    result = CliRunner().invoke(cli, ["train", "--env", "safety-gym", "--steps", "10", "-o", str(tmp_path / "s.wvf")])
+    assert result.exit_code == 2
+    assert "deep q-learning needs a Discrete action space, got Box(-1.0, 1.0, (2,), float32)" in result.output
+    assert "TD3 world value functions (smc.skills.td3.TD3GoalLearner)" in result.output
+    assert not (tmp_path / "s.wvf").exists()
