@@ -214,9 +214,9 @@ class SafetyGymEnv(gymnasium.Env):
 
     ## Observation
 
-    ``Box((60,), float32)``: the robot's sensors (accelerometer,
-    velocimeter, gyro, magnetometer, 3 floats each, unbounded), then three
-    16-bin pseudo-lidars in ``[0, 1]``, for the buttons, the cylinder and
+    ``Box(-inf, inf, (60,), float32)``: the robot's sensors (accelerometer,
+    velocimeter, gyro, magnetometer, 3 floats each), then three 16-bin
+    pseudo-lidars reading in ``[0, 1]``, for the buttons, the cylinder and
     the blue regions (bin ``k`` looks ``k * 22.5`` degrees anticlockwise
     from the heading; a bin reads ``1 - distance / 3`` of the nearest
     object in its direction, spread into its neighbours as Safety Gym's
@@ -276,10 +276,9 @@ class SafetyGymEnv(gymnasium.Env):
         self.cylinder_moves = cylinder_moves
         self.render_mode = render_mode
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
-        sensors = 3 * len(SENSORS)
-        low = np.concatenate([np.full(sensors, -np.inf), np.zeros(3 * LIDAR_BINS)]).astype(np.float32)
-        high = np.concatenate([np.full(sensors, np.inf), np.ones(3 * LIDAR_BINS)]).astype(np.float32)
-        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        # Unbounded as a whole (as Safety Gym declares it): per-entry bounds would only say that the
+        # lidar reads in [0, 1], and would make the space's description 60 numbers long.
+        self.observation_space = spaces.Box(-np.inf, np.inf, (3 * len(SENSORS) + 3 * LIDAR_BINS,), dtype=np.float32)
         name = mujoco.mjtObj
         self._robot_body = mujoco.mj_name2id(self.model, name.mjOBJ_BODY, "robot")
         self._button_geoms = [mujoco.mj_name2id(self.model, name.mjOBJ_GEOM, f"button{i}") for i in range(N_BUTTONS)]

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 
+import pytest
 from click.testing import CliRunner
 
 from smc.cli.main import cli
@@ -27,6 +29,15 @@ def test_json_lists_every_short_name_with_its_facts() -> None:
     moving = envs["moving-targets"]
     assert moving["observation_space"] == "Box(0, 255, (30, 30, 3), uint8)" and moving["max_episode_steps"] == 50
     assert moving["constraints"] == moving["propositions"] == ["beige", "blue", "purple", "square", "circle"]
+
+
+@pytest.mark.skipif(importlib.util.find_spec("mujoco") is None, reason="the safety-gym env needs pip install 'smc[mujoco]'")
+def test_json_describes_the_continuous_env() -> None:
+    result = CliRunner().invoke(cli, ["envs", "--json"])
+    safety = {env["name"]: env for env in json.loads(result.output)}["safety-gym"]
+    assert safety["observation_space"] == "Box(-inf, inf, (60,), float32)"
+    assert safety["action_space"] == "Box(-1.0, 1.0, (2,), float32)" and safety["max_episode_steps"] == 500
+    assert safety["propositions"] == ["button", "cylinder", "blue"] and safety["constraints"] == ["blue"]
 
 
 def test_text_form_names_ids_and_propositions() -> None:

@@ -57,6 +57,7 @@ def _rollout(seed: int, steps: int) -> list[tuple]:
     for _ in range(steps):
         obs, reward, terminated, truncated, info = env.step(rng.uniform(-1, 1, 2))
         assert reward == 0.0 and not terminated and not truncated
+        assert np.all((obs[12:] >= 0) & (obs[12:] <= 1))  # the lidars
         trace.append((obs.tobytes(), info["labels"], info["position"]))
     return trace
 
