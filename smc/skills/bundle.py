@@ -54,7 +54,9 @@ first block is what every kind shares, :func:`read_common`):
 hashes, shapes, dtype, goal names, and the env fingerprint when given an env)
 before returning anything: what the manifest says is as covered by a hash as
 the arrays are, so no edit changes a bundle's meaning unnoticed. Version 1
-bundles (label goals, no ``goal_kind``) still load; this smc writes version 2.
+bundles (label goals, no ``goal_kind``) still load when sealed; a manifest
+without ``sha256``, of any version, is refused (:func:`read_manifest`). This
+smc writes version 2.
 """
 
 from __future__ import annotations
@@ -421,7 +423,8 @@ def read_tabular(root: Path, fields: Fields, fingerprint: EnvFingerprint) -> Pri
 def read_manifest(root: Path) -> Fields:
     """A bundle directory's manifest, checked against its own ``sha256`` before any field is trusted.
 
-    Version 1 tabular manifests, which predate the seal, are read without one.
+    Every manifest must carry its seal, version 1 tabular ones included: a
+    manifest without one could have any field edited unnoticed.
 
     Raises:
         FormatError: the manifest is missing, malformed, or was edited.
@@ -430,8 +433,14 @@ def read_manifest(root: Path) -> Fields:
     if not (root / MANIFEST).is_file():
         raise FormatError(f"{MANIFEST} is missing", file=where)
     fields = Fields(read_document(root / MANIFEST), where)
-    if fields.data.get("schema") == "smc.wvf-bundle/1" and "sha256" not in fields.data:
-        return fields  # version 1 manifests were written before manifests carried their own hash
+    if "sha256" not in fields.data:
+        # Without its seal nothing shows whether method, steps, partial or gamma were edited,
+        # so an unsealed manifest (version 1 as smc wrote it before the seal) is never read.
+        raise FormatError(
+            f"{MANIFEST} has no sha256: an unsealed manifest's fields cannot be checked for edits",
+            file=where,
+            hint="regenerate the bundle with smc train (this smc writes sealed manifests)",
+        )
     recorded = fields.get("sha256", str)
     try:
         digest = manifest_digest(fields.data)

@@ -15,6 +15,7 @@ from click.testing import CliRunner
 from smc.cli.main import cli
 from smc.envs import make_env
 from smc.skills import save_bundle, value_iteration
+from smc.skills.bundle import manifest_digest
 
 ROOT = Path(__file__).resolve().parents[2]
 TASKS = ROOT / "tasks"
@@ -275,8 +276,9 @@ def test_a_label_goal_bundle_cannot_plan_globally(tmp_path):
     old = tmp_path / "old.wvf"
     save_bundle(value_iteration(make_env("office"), ("decoration",)), old)
     manifest = json.loads((old / "manifest.json").read_text())
-    manifest["schema"] = "smc.wvf-bundle/1"  # as smc wrote it before state goals (and manifest hashes)
-    del manifest["goal_kind"], manifest["sha256"]
+    manifest["schema"] = "smc.wvf-bundle/1"  # as smc wrote it before state goals
+    del manifest["goal_kind"]
+    manifest["sha256"] = manifest_digest(manifest)
     (old / "manifest.json").write_text(json.dumps(manifest))
     default = run(COFFEE, "--bundle", str(old), "--episodes", "3", "--json")
     assert default.exit_code == 0 and json.loads(default.stdout)["planner"] == "greedy"

@@ -243,17 +243,32 @@ def test_state_goal_manifest_damage_refused(tmp_path, office_state_goals, edit, 
 
 
 def test_version_1_bundles_still_load_with_label_goals(bundle, office_primitives):
-    """As smc wrote them before state goals: no goal kind, and no hash of the manifest itself."""
+    """As smc wrote them before state goals: no goal kind; sealed, as every manifest must be."""
     manifest = _manifest(bundle)
     manifest["schema"] = "smc.wvf-bundle/1"
-    del manifest["goal_kind"], manifest["sha256"]
+    del manifest["goal_kind"]
+    manifest["sha256"] = manifest_digest(manifest)
     (bundle / "manifest.json").write_text(json.dumps(manifest))
     loaded = load_bundle(bundle, make_env("office"))
     assert loaded.goal_kind == "labels" and loaded.goals == office_primitives.goals
     assert np.array_equal(loaded.q_max, office_primitives.q_max)
-    manifest["sha256"] = "sha256:0"  # a version 1 manifest that carries a hash is held to it
+    manifest["sha256"] = "sha256:0"  # a version 1 manifest is held to its hash
     (bundle / "manifest.json").write_text(json.dumps(manifest))
     with pytest.raises(FormatError, match="does not match its sha256"):
+        load_bundle(bundle)
+
+
+@pytest.mark.parametrize("schema", ["smc.wvf-bundle/1", "smc.wvf-bundle/2"])
+def test_unsealed_manifests_are_refused_whatever_their_version(bundle, schema):
+    """Without the seal an edit to method, steps, partial or gamma would load unchecked."""
+    manifest = _manifest(bundle)
+    manifest["schema"] = schema
+    if schema.endswith("/1"):
+        del manifest["goal_kind"]
+    del manifest["sha256"]
+    manifest.update(method="value-iteration", steps=10, partial=False, gamma=0.5)
+    (bundle / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(FormatError, match="has no sha256: an unsealed manifest"):
         load_bundle(bundle)
 
 
