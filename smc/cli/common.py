@@ -194,7 +194,10 @@ def interruptible() -> Iterator[list[bool]]:
     """Turn the first Ctrl-C into a flag long work polls (to keep what it did); a second one interrupts at once.
 
     ``smc train`` writes a partial bundle and ``smc run`` reports the
-    episodes that finished; both then exit 130.
+    episodes that finished; both then exit 130. A flag rather than an
+    exception because that partial result is worth keeping; it is answered
+    soon because the work polls it before every step and every step is
+    bounded (a network bundle's architecture, :mod:`smc.limits`).
     """
     flag = [interrupt_requested()]  # a Ctrl-C whose exception something swallowed still counts
 

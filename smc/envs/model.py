@@ -22,6 +22,7 @@ import gymnasium
 import numpy as np
 
 from smc.errors import InputError
+from smc.limits import MAX_IMAGE_SIDE, MAX_VIEW_SIDE, check_range
 
 __all__ = [
     "START_OPTION",
@@ -342,8 +343,9 @@ class ViewGeometry:
 
     def __post_init__(self) -> None:
         rows, columns = self.cells
-        if rows < 1 or columns < 1 or self.pixels < 1:
-            raise InputError(f"a view needs at least one cell of at least one pixel, got {self.cells} cells of {self.pixels}")
+        for side in self.cells:
+            check_range("a view's cells", side, 1, MAX_VIEW_SIDE)
+        check_range("a view's pixels per cell", self.pixels, 1, MAX_IMAGE_SIDE)
         if not (0 <= self.centre[0] < rows and 0 <= self.centre[1] < columns):
             raise InputError(f"the agent's view cell {self.centre} is outside a {rows} x {columns} view")
         if not self.moves or any(abs(dr) + abs(dc) != 1 for dr, dc in self.moves):

@@ -80,7 +80,7 @@ from smc.documents import Fields, check_schema, kind_of, read_document
 from smc.envs.registry import SHORT_NAMES, short_name_of
 from smc.errors import FormatError, InputError
 from smc.fileio import atomic_directory, check_directory_target
-from smc.limits import MAX_TABLE_BYTES
+from smc.limits import MAX_CONSTRAINTS, MAX_TABLE_BYTES
 from smc.skills.goals import PENALTY, R_MAX, R_MIN, ConstraintSpace, Goal
 from smc.skills.primitives import ARRAY_NAMES, METHODS, Primitives
 from smc.skills.protocol import EnvFingerprint, SkillPrimitives, fingerprint_of
@@ -314,14 +314,14 @@ def read_common(fields: Fields, fingerprint: EnvFingerprint) -> dict[str, Any]:
     if fields.names("propositions") != fingerprint.propositions:
         raise fields.fail("propositions", "differ from env.propositions")
     constraints = fields.names("constraints")
-    if len(constraints) > 8:
-        raise fields.fail("constraints", f"at most 8 constraints are supported, got {len(constraints)}")
+    if len(constraints) > MAX_CONSTRAINTS:
+        raise fields.fail("constraints", f"at most {MAX_CONSTRAINTS} constraints are supported, got {len(constraints)}")
     goals = _read_goals(fields, constraints)
     rewards = fields.get("rewards", dict)
     if rewards != {"r_max": R_MAX, "r_min": R_MIN, "penalty": PENALTY}:
         raise fields.fail("rewards", f"{rewards} differ from this smc's r_max={R_MAX}, r_min={R_MIN}, penalty={PENALTY}")
     fields.get("smc_version", str)
-    return {
+    common: dict[str, Any] = {
         "goals": goals,
         "constraints": constraints,
         "gamma": fields.get("gamma", float),
@@ -334,6 +334,10 @@ def read_common(fields: Fields, fingerprint: EnvFingerprint) -> dict[str, Any]:
         "partial": fields.get("partial", bool),
         "hyperparameters": fields.get("hyperparameters", dict),
     }
+    for name in ("steps", "steps_requested", "iterations"):  # counts: what --resume continues from
+        if (common[name] or 0) < 0:
+            raise fields.fail(name, "must be non-negative")
+    return common
 
 
 # -- the tabular kind -----------------------------------------------------------

@@ -52,6 +52,7 @@ the initial weights); on a CPU the same seed gives the same weights.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
@@ -62,6 +63,15 @@ import numpy as np
 
 from smc.envs.model import model_of, possible_labels_of, view_geometry_of
 from smc.errors import InputError
+from smc.limits import (
+    MAX_BATCH,
+    MAX_BUFFER_CAPACITY,
+    MAX_COUNT,
+    MAX_EPISODE_STEPS,
+    MAX_THREADS,
+    check_range,
+    check_replay_size,
+)
 from smc.skills.goals import PENALTY, R_MAX, R_MIN, ConstraintSpace, Goal, order_goals
 from smc.skills.networks import NetworkSpec, build_pair, choose_network, encode_observations
 from smc.skills.protocol import EnvFingerprint, fingerprint_of
@@ -135,23 +145,30 @@ class DQNConfig:
     make updates 10x slower, not faster)."""
 
     def __post_init__(self) -> None:
+        # Bounded as a file's sizes are (smc.limits): a resumed learner's settings come from its learner.json.
+        for name, low, high in (
+            ("batch_size", 1, MAX_BATCH), ("buffer_capacity", 1, MAX_BUFFER_CAPACITY),
+            ("learning_starts", 0, MAX_COUNT), ("train_every", 1, MAX_COUNT), ("target_update_every", 1, MAX_COUNT),
+            ("hindsight_steps", 0, MAX_EPISODE_STEPS), ("episode_length", 1, MAX_EPISODE_STEPS),
+            ("threads", 1, MAX_THREADS),
+        ):
+            check_range(name.replace("_", " "), getattr(self, name), low, high)
+        reals = (self.gamma, self.learning_rate_final, self.epsilon_start, self.epsilon_end, self.epsilon_fraction,
+                 self.labelled_share, self.max_grad_norm, 1.0 if self.learning_rate is None else self.learning_rate)
+        if not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in reals):
+            raise InputError("gamma, epsilon, learning rates, shares and the gradient clip must be finite numbers")
         if not 0.0 < self.gamma < 1.0:
             raise InputError(f"gamma must be strictly between 0 and 1, got {self.gamma}")
         if not 0.0 <= self.epsilon_end <= self.epsilon_start <= 1.0 or not 0.0 < self.epsilon_fraction <= 1.0:
             raise InputError("epsilon must decay within [0, 1] over a fraction in (0, 1] of the run")
-        if self.hindsight_steps < 0:
-            raise InputError(f"hindsight steps must be non-negative, got {self.hindsight_steps}")
-        for name in ("batch_size", "buffer_capacity", "train_every", "target_update_every", "episode_length", "threads"):
-            if getattr(self, name) < 1:
-                raise InputError(f"{name.replace('_', ' ')} must be positive, got {getattr(self, name)}")
         if self.network not in (None, "cnn", "vin"):
             raise InputError(f"network must be cnn or vin, got {self.network!r}")
         if not 0.0 < self.learning_rate_final <= 1.0:
             raise InputError(f"final learning rate share must be in (0, 1], got {self.learning_rate_final}")
         if not 0.0 <= self.labelled_share <= 1.0:
             raise InputError(f"labelled share must be between 0 and 1, got {self.labelled_share}")
-        if (self.learning_rate is not None and self.learning_rate <= 0) or self.learning_starts < 0 or self.max_grad_norm <= 0:
-            raise InputError("learning rate and gradient clip must be positive, learning starts non-negative")
+        if (self.learning_rate is not None and self.learning_rate <= 0) or self.max_grad_norm <= 0:
+            raise InputError("learning rate and gradient clip must be positive")
 
     def to_json(self) -> dict[str, Any]:
         data = dataclasses.asdict(self)
@@ -410,6 +427,8 @@ class DeepGoalLearner:
             [[goal_index.get(self.space.goal(labels, c), -1) for c in range(k)] for labels in self.label_sets], dtype=np.int64
         )
         self.n_actions = int(env.action_space.n)
+        space = env.observation_space
+        check_replay_size(self.config.buffer_capacity, int(np.prod(space.shape or (1,))) * np.dtype(space.dtype or np.int64).itemsize)
         self.spec = network or choose_network(
             env.observation_space, constraints=len(self.constraints), goals=len(self.goals),
             actions=self.n_actions, hidden=self.config.hidden, geometry=view_geometry_of(env),
@@ -674,6 +693,8 @@ class DeepGoalLearner:
                         key: torch.from_numpy(tensors[f"adam.{index}.{key}"].copy()) for key in ("exp_avg", "exp_avg_sq", "step")
                     }
             learner.optimizer.load_state_dict(optimizer)
+        except InputError as error:  # a setting out of its bounds (DQNConfig, NetworkSpec)
+            raise FormatError(f"learner state cannot be resumed: {error.message}", file=where) from None
         except (KeyError, TypeError, ValueError, AttributeError, RuntimeError) as error:
             raise FormatError(f"learner state cannot be resumed: {error}", file=where) from None
         return learner

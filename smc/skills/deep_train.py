@@ -73,7 +73,7 @@ def start_learner(
     previous = load_bundle(path, env)
     if not isinstance(previous, NetworkPrimitives):
         raise InputError(f"--resume: {path} is a tabular bundle; resume it with --learner table")
-    tensors, scalars = read_network_learner_state(path)
+    tensors, scalars = read_network_learner_state(path, previous)
     learner = DeepGoalLearner.restore(env, previous.weights, tensors, scalars, device=device, where=str(path))
     if tuple(constraints) != learner.constraints:
         raise InputError(

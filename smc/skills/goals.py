@@ -42,6 +42,7 @@ from typing import Any, TypeVar, overload
 import numpy as np
 
 from smc.errors import FormatError, InputError
+from smc.limits import MAX_CONSTRAINTS
 from smc.logic.boolexpr import BoolExpr, evaluate
 
 __all__ = [
@@ -146,9 +147,8 @@ class ConstraintSpace:
     def __post_init__(self) -> None:
         if len(set(self.constraints)) != len(self.constraints):
             raise InputError(f"constraints must be distinct, got {', '.join(self.constraints)}")
-        if len(self.constraints) > 8:
-            # The tables grow as 2**|C|; eight already means 256 copies of the env.
-            raise InputError(f"at most 8 constraints are supported, got {len(self.constraints)}")
+        if len(self.constraints) > MAX_CONSTRAINTS:
+            raise InputError(f"at most {MAX_CONSTRAINTS} constraints are supported, got {len(self.constraints)}")
 
     @property
     def size(self) -> int:

@@ -30,9 +30,12 @@ q-learning bundles may also carry ``learner.safetensors`` (the target
 networks and Adam's moments) and ``learner.json`` (counters and generator
 states) for ``smc train --resume``.
 
-:func:`load_network_bundle` checks the schema, every field, every file hash,
-every tensor's name, shape, dtype, hash and finiteness, and that the shapes
-are exactly those of the architecture, before anything is built.
+:func:`read_network` checks the schema, every field (the architecture's
+within :mod:`smc.limits`), every file hash, every tensor's name, shape,
+dtype, hash and finiteness, and that the shapes are exactly those of the
+architecture, before anything is built. :func:`read_network_learner_state`
+holds the learner state to the same tensor checks and to the run the
+sealed manifest records.
 """
 
 from __future__ import annotations
@@ -44,15 +47,16 @@ from typing import Any
 
 import numpy as np
 
-from smc.documents import Fields, check_schema, read_document
+from smc.documents import Fields, check_schema
 from smc.errors import FormatError, InputError
+from smc.limits import MAX_COUNT, check_range
 from smc.skills.bundle import (
-    MANIFEST,
     array_digest,
     check_bundle_target,
     common_manifest,
     read_common,
     read_file,
+    read_manifest,
     write_bundle,
 )
 from smc.skills.networks import NetworkSpec
@@ -144,24 +148,16 @@ def read_network(root: Path, fields: Fields, fingerprint: EnvFingerprint) -> Any
     tensors_json = fields.sub("tensors")
     weights = _safetensors(read_file(root, fields, WEIGHTS), WEIGHTS, where)
     expected = spec.parameter_shapes()
-    if set(weights) != set(tensors_json.data) or set(weights) != set(expected):
-        unexpected = sorted(set(weights) ^ set(expected)) or sorted(set(weights) ^ set(tensors_json.data))
-        raise FormatError(
-            f"{WEIGHTS} tensors do not match the network {spec.describe()} (first difference: {unexpected[0]})", file=where
-        )
+    if set(weights) != set(tensors_json.data):
+        unexpected = sorted(set(weights) ^ set(tensors_json.data))
+        raise FormatError(f"{WEIGHTS} tensors differ from the manifest's (first difference: {unexpected[0]})", file=where)
+    _check_tensors(weights, expected, WEIGHTS, spec, where)
     for name in sorted(weights):
         array, entry = weights[name], tensors_json.sub(name).data
-        if array.dtype != np.float32 or entry.get("dtype") != "float32":
-            raise FormatError(f"tensor {name} has dtype {array.dtype}, expected float32", file=where)
-        if tuple(array.shape) != expected[name] or entry.get("shape") != list(expected[name]):
-            raise FormatError(
-                f"tensor {name} has shape {tuple(array.shape)}, the network {spec.describe()} needs {expected[name]}",
-                file=where,
-            )
+        if entry.get("dtype") != "float32" or entry.get("shape") != list(expected[name]):
+            raise tensors_json.fail(name, f"must say dtype float32 and shape {list(expected[name])}")
         if array_digest(array) != entry.get("sha256"):
             raise FormatError(f"tensor {name} does not match its sha256 in the manifest (modified)", file=where)
-        if not np.all(np.isfinite(array)):
-            raise FormatError(f"tensor {name} has non-finite values", file=where)
     common.pop("iterations")
     try:
         return NetworkPrimitives(spec, weights, training=training, **common)
@@ -169,19 +165,97 @@ def read_network(root: Path, fields: Fields, fingerprint: EnvFingerprint) -> Any
         raise FormatError(error.message, file=where) from None
 
 
-def read_network_learner_state(path: str | Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-    """The learner tensors and scalars of a deep q-learning bundle, hash-checked (for ``--resume``)."""
+def _check_tensors(
+    tensors: Mapping[str, np.ndarray], expected: Mapping[str, tuple[int, ...]], file: str, spec: NetworkSpec, where: str
+) -> None:
+    """Each of ``tensors`` is one of ``expected``, with its shape, float32 and finite; every expected one is there.
+
+    One check for the weights and for a resumed learner's state, so that
+    state is held to what a bundle's weights are: a non-finite moment or
+    target network trains the whole run into non-finite weights.
+    """
+    if set(tensors) != set(expected):
+        first = sorted(set(tensors) ^ set(expected))[0]
+        raise FormatError(f"{file} tensors do not match the network {spec.describe()} (first difference: {first})",
+                          file=where)
+    for name in sorted(tensors):
+        array = tensors[name]
+        if array.dtype != np.float32:
+            raise FormatError(f"{file}: tensor {name} has dtype {array.dtype}, expected float32", file=where)
+        if tuple(array.shape) != expected[name]:
+            raise FormatError(
+                f"{file}: tensor {name} has shape {tuple(array.shape)}, the network {spec.describe()} needs "
+                f"{expected[name]}", file=where,
+            )
+        if not np.all(np.isfinite(array)):
+            raise FormatError(f"{file}: tensor {name} has non-finite values", file=where)
+
+
+def _learner_shapes(spec: NetworkSpec, tensors: Mapping[str, np.ndarray]) -> dict[str, tuple[int, ...]]:
+    """The learner tensors a resumable state holds: target networks, and Adam's moments of the parameters it moved.
+
+    Adam's state is by parameter position (its ``N`` in ``adam.N.*``), in
+    :meth:`NetworkSpec.parameter_shapes` order; a parameter has all three
+    entries or none (none before the first update). A step count is written
+    with shape ``(1,)`` (:func:`numpy.ascontiguousarray` makes a scalar one-dimensional).
+    """
+    parameters = spec.parameter_shapes()
+    shapes = {f"target.{name}": shape for name, shape in parameters.items()}
+    for index, shape in enumerate(parameters.values()):
+        if f"adam.{index}.step" in tensors:
+            shapes |= {f"adam.{index}.exp_avg": shape, f"adam.{index}.exp_avg_sq": shape, f"adam.{index}.step": (1,)}
+    return shapes
+
+
+def _check_counters(scalars: Fields, primitives: Any) -> None:
+    """The learner's counters are non-negative integers, and those of the run its bundle's manifest records.
+
+    Its network and settings are the manifest's too: a VIN's sweeps, say,
+    change no tensor's shape, so only this shows a state for another network.
+    """
+    for name, recorded in (("network", primitives.spec.to_json()), ("config", primitives.hyperparameters),
+                           ("constraints", list(primitives.constraints))):
+        if scalars.data.get(name) != recorded:
+            raise scalars.fail(name, "differs from the bundle's manifest")
+    for name, recorded in (("steps", primitives.steps), ("episodes", primitives.training.get("episodes")),
+                           ("updates", primitives.training.get("updates")), ("seed", primitives.seed)):
+        value = scalars.convert(name, lambda v: check_range("a count", v, 0, MAX_COUNT))
+        if value != recorded:
+            raise scalars.fail(name, f"is {value!r}, the bundle's manifest records {recorded!r}")
+    seconds = scalars.get("wall_seconds", float)
+    if not 0.0 <= seconds < float("inf"):
+        raise scalars.fail("wall_seconds", f"must be a non-negative number, got {seconds!r}")
+
+
+def read_network_learner_state(path: str | Path, primitives: Any) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """The learner tensors and scalars of a deep q-learning bundle, checked as strictly as its weights (for ``--resume``).
+
+    ``primitives`` is the bundle as :func:`~smc.skills.bundle.load_bundle`
+    read it: the state must fit its network (every tensor there, shaped,
+    float32, finite, Adam's second moments and step counts non-negative)
+    and continue its run (counters non-negative and the ones its sealed
+    manifest records). Its settings are checked when the learner is built
+    from them (:class:`~smc.skills.deep.DQNConfig`, within
+    :mod:`smc.limits`). All of it before any step is taken.
+    """
     root = Path(path)
     where = str(root)
-    fields = Fields(read_document(root / MANIFEST), where)
+    fields = read_manifest(root)
     files = fields.sub("files").data
     if LEARNER_TENSORS not in files or LEARNER_SCALARS not in files:
         raise FormatError(f"{root} has no learner state to resume from", file=where)
     tensors = _safetensors(read_file(root, fields, LEARNER_TENSORS), LEARNER_TENSORS, where)
+    spec = primitives.spec
+    _check_tensors(tensors, _learner_shapes(spec, tensors), LEARNER_TENSORS, spec, where)
+    for name, array in tensors.items():
+        if name.endswith((".exp_avg_sq", ".step")) and np.any(array < 0):
+            raise FormatError(f"{LEARNER_TENSORS}: tensor {name} must be non-negative", file=where)
+        if name.endswith(".step") and np.any(array != np.round(array)):
+            raise FormatError(f"{LEARNER_TENSORS}: tensor {name} must be a whole number of steps", file=where)
     try:
-        scalars = json.loads(read_file(root, fields, LEARNER_SCALARS))
+        data = json.loads(read_file(root, fields, LEARNER_SCALARS))
     except (UnicodeDecodeError, json.JSONDecodeError) as error:
         raise FormatError(f"{LEARNER_SCALARS} is not valid JSON: {error}", file=where) from None
-    if not isinstance(scalars, dict):
-        raise FormatError(f"{LEARNER_SCALARS} must be a JSON object", file=where)
-    return tensors, scalars
+    scalars = Fields(data, f"{where}/{LEARNER_SCALARS}")
+    _check_counters(scalars, primitives)
+    return tensors, scalars.data

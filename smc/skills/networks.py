@@ -63,6 +63,7 @@ never terminating is worth 0 and only terminating at the goal pays, so
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -71,7 +72,18 @@ import numpy as np
 from gymnasium import spaces
 
 from smc.envs.model import ViewGeometry
-from smc.errors import FormatError, InputError
+from smc.errors import FormatError, InputError, LimitError
+from smc.limits import (
+    MAX_ACTIONS,
+    MAX_CONSTRAINTS,
+    MAX_GOALS,
+    MAX_IMAGE_SIDE,
+    MAX_LAYERS,
+    MAX_OBSERVATIONS,
+    MAX_VIN_ITERATIONS,
+    MAX_WIDTH,
+    check_range,
+)
 from smc.skills.goals import R_MAX, R_MIN
 
 __all__ = [
@@ -140,6 +152,7 @@ class NetworkSpec:
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
             raise InputError(f"network kind must be one of {', '.join(KINDS)}, got {self.kind!r}")
+        self._check_bounds()
         if self.goals < 1 or self.actions < 1 or self.constraints < 0 or any(h < 1 for h in self.hidden):
             raise InputError("a network needs at least one goal and action, and positive hidden widths")
         if self.kind in ("cnn", "vin") and (len(self.observation_shape) != 3 or not self.conv):
@@ -149,6 +162,27 @@ class NetworkSpec:
             raise InputError("a view geometry, value-iteration sweeps and a discount in (0, 1) go with a VIN, and only with one")
         if self.geometry is not None:
             _check_vin(self.geometry, self.observation_shape, self.conv, self.actions)
+
+    def _check_bounds(self) -> None:
+        """Every field within :mod:`smc.limits`: a manifest is a file anyone can write, and a network of it is
+        allocated and run (a VIN's sweeps are one uninterruptible loop per forward pass)."""
+        if len(self.observation_shape) > 3 or len(self.conv) > MAX_LAYERS or len(self.hidden) > MAX_LAYERS:
+            raise LimitError(f"a network reads observations of rank at most 3 and has at most {MAX_LAYERS} layers")
+        for side in self.observation_shape:
+            check_range("observation_shape entries", side, 1, MAX_IMAGE_SIDE)
+        check_range("observation_size", self.observation_size, 0, MAX_OBSERVATIONS)
+        for channels, kernel, stride in self.conv:
+            check_range("conv channels", channels, 1, MAX_WIDTH)
+            check_range("conv kernel", kernel, 1, MAX_IMAGE_SIDE)
+            check_range("conv stride", stride, 1, MAX_IMAGE_SIDE)
+        for width in self.hidden:
+            check_range("hidden widths", width, 1, MAX_WIDTH)
+        check_range("constraints", self.constraints, 0, MAX_CONSTRAINTS)
+        check_range("goals", self.goals, 1, MAX_GOALS)
+        check_range("actions", self.actions, 1, MAX_ACTIONS)
+        check_range("iterations", self.iterations, 0, MAX_VIN_ITERATIONS)
+        if not math.isfinite(self.scale) or self.scale <= 0:
+            raise LimitError(f"scale must be a positive number, got {self.scale!r}")
 
     def to_json(self) -> dict[str, Any]:
         geometry = self.geometry

@@ -14,6 +14,7 @@ from smc.errors import InputError
 from smc.logic.boolexpr import BoolExpr
 from smc.logic.parser import parse_label
 from smc.runtime import START_OPTION, Episode, ZeroShotPolicy, execute
+from smc.runtime.execute import episodes_of
 from smc.skills import default_bundle, load_bundle
 
 
@@ -266,3 +267,27 @@ def test_what_needs_tables_says_so_for_other_kinds(office):
 
     with pytest.raises(InputError, match="few-shot learning with the skill machine needs tabular primitives"):
         learn_few_shot(COFFEE, _OnlyTheProtocol(office), model_of(make_env("office")))
+
+
+class _CountingSteps(gymnasium.Wrapper):
+    def __init__(self, env: gymnasium.Env) -> None:
+        super().__init__(env)
+        self.steps = 0
+
+    def step(self, action: Any) -> Any:
+        self.steps += 1
+        return self.env.step(action)
+
+
+def test_ctrl_c_is_answered_within_one_step(office):
+    """The executor polls ``should_stop`` (Ctrl-C's flag, smc.cli.common.interruptible) before every step.
+
+    So the first Ctrl-C is answered after at most one step, however long
+    the episode may run; and a step is bounded, since every architecture
+    field a network bundle carries is (smc.limits).
+    """
+    env = _CountingSteps(make_env("office", start="classic"))
+    polls: list[int] = []
+    stopped = episodes_of(COFFEE, office, env, max_steps=10**6, should_stop=lambda: polls.append(env.steps) or len(polls) > 7)
+    assert list(stopped) == []  # the episode under way is dropped
+    assert env.steps == 7 and polls == list(range(8))  # one poll before each step, and one that stopped it

@@ -99,6 +99,32 @@ def test_a_final_step_size_share_outside_0_1_is_refused(share) -> None:
         DQNConfig(learning_rate_final=share)
 
 
+@pytest.mark.parametrize(
+    ("settings", "message"),
+    [
+        ({"buffer_capacity": 10**13}, "buffer capacity must be an integer from 1 to 10,000,000"),
+        ({"buffer_capacity": 1e13}, "buffer capacity must be an integer"),  # as JSON writes 10**13
+        ({"batch_size": 10**9}, "batch size must be an integer from 1 to"),
+        ({"hindsight_steps": 10**9}, "hindsight steps must be an integer from 0 to"),
+        ({"episode_length": 0}, "episode length must be an integer from 1 to"),
+        ({"threads": 10**6}, "threads must be an integer from 1 to"),
+        ({"train_every": 4.0}, "train every must be an integer"),
+        ({"learning_rate": float("nan")}, "must be finite numbers"),
+        ({"max_grad_norm": float("inf")}, "must be finite numbers"),
+    ],
+)
+def test_every_setting_a_resumed_learner_carries_is_bounded(settings, message) -> None:
+    """A resumed learner's settings come from its learner.json: refused before a buffer is allocated."""
+    with pytest.raises(InputError, match=message):
+        DQNConfig(**settings)
+
+
+def test_a_replay_buffer_larger_than_its_bound_is_refused_before_any_step() -> None:
+    """Capacity times two observations: Moving Targets' 2,700-byte pictures, ten million of them, are 50 GiB."""
+    with pytest.raises(InputError, match="replay buffer of 10,000,000 transitions of 2,700-byte observations"):
+        DeepGoalLearner(make_env("moving-targets"), (), DQNConfig(buffer_capacity=10_000_000))
+
+
 @pytest.fixture(scope="module")
 def office_learner() -> DeepGoalLearner:
     env = make_env("office")

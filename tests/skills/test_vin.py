@@ -18,11 +18,12 @@ torch = pytest.importorskip("torch")
 from smc.envs import ViewGeometry, make_env, view_geometry_of  # noqa: E402
 from smc.envs.moving_targets import _WALL, OBJECTS, goal_values  # noqa: E402
 from smc.errors import FormatError, InputError  # noqa: E402
+from smc.limits import MAX_VIEW_SIDE, MAX_VIN_ITERATIONS  # noqa: E402
 from smc.skills.bundle import load_bundle  # noqa: E402
 from smc.skills.deep import DeepGoalLearner, DQNConfig  # noqa: E402
 from smc.skills.goals import ConstraintSpace  # noqa: E402
 from smc.skills.netbundle import save_network_bundle  # noqa: E402
-from smc.skills.networks import _distinct_rows, build_network, build_pair, choose_network  # noqa: E402
+from smc.skills.networks import NetworkSpec, _distinct_rows, build_network, build_pair, choose_network  # noqa: E402
 
 CONSTRAINTS = ("beige", "blue", "purple", "square", "circle")
 SPACE = ConstraintSpace(CONSTRAINTS)
@@ -176,6 +177,53 @@ def test_a_vin_spec_round_trips_and_its_shapes_are_its_parameters() -> None:
     cnn = choose_network(env.observation_space, constraints=5, goals=80, actions=4)
     old_cnn = {k: v for k, v in cnn.to_json().items() if k not in ("geometry", "iterations", "gamma")}
     assert type(spec).from_json(old_cnn, "manifest.json", version=1) == cnn  # version-1 manifests still load
+
+
+def _moving_targets_vin_json() -> dict:
+    env = make_env("moving-targets")
+    return choose_network(env.observation_space, constraints=5, goals=80, actions=4,
+                          geometry=view_geometry_of(env)).to_json()
+
+
+def _edit(data: dict, path: str, value: object) -> dict:
+    *parents, key = path.split(".")
+    node = data
+    for parent in parents:
+        node = node[parent]
+    node[key] = value
+    return data
+
+
+@pytest.mark.parametrize(
+    ("path", "value", "message"),
+    [
+        ("iterations", 10**9, f"iterations must be an integer from 0 to {MAX_VIN_ITERATIONS:,}"),
+        ("iterations", MAX_VIN_ITERATIONS + 1, "iterations must be an integer from 0"),
+        ("hidden", [10**9], "hidden widths must be an integer from 1 to"),
+        ("hidden", [8] * 1000, "a network reads observations of rank at most 3 and has at most 64 layers"),
+        ("conv", [[10**9, 3, 3], [32, 1, 1]], "conv channels must be an integer from 1 to"),
+        ("observation_shape", [30, 10**9, 3], "observation_shape entries must be an integer from 1 to"),
+        ("goals", 10**9, "goals must be an integer from 1 to"),
+        ("actions", 10**9, "actions must be an integer from 1 to"),
+        ("constraints", 9, "constraints must be an integer from 0 to 8"),
+        ("observation_size", -1, "observation_size must be an integer from 0"),
+        ("geometry.cells", [10**6, 10**6], "a view's cells must be an integer from 1 to"),
+        ("geometry.pixels", 10**9, "a view's pixels per cell must be an integer from 1 to"),
+    ],
+)
+def test_every_architecture_field_a_manifest_carries_is_bounded(path, value, message) -> None:
+    """Before anything is built: a crafted VIN of 10**9 sweeps would run one forward pass for days."""
+    with pytest.raises(FormatError, match="manifest field 'network': " + message):
+        NetworkSpec.from_json(_edit(_moving_targets_vin_json(), path, value), "manifest.json")
+
+
+def test_the_bounds_admit_the_largest_vin_they_allow() -> None:
+    """A VIN at every bound at once builds: the limits refuse crafted manifests, not any network smc could make."""
+    side = MAX_VIEW_SIDE
+    geometry = ViewGeometry((side, side), 1, (side // 2, side // 2), ((-1, 0), (0, 1), (1, 0), (0, -1)), True)
+    spec = NetworkSpec("vin", (side, side, 3), 0, ((32, 1, 1),), (16,), 8, 4, 4, 1 / 255, geometry=geometry,
+                       iterations=MAX_VIN_ITERATIONS, gamma=0.9)
+    assert NetworkSpec_from(spec) == spec
 
 
 def NetworkSpec_from(spec):  # noqa: N802 - reads as the round trip it is
