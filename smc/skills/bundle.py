@@ -67,7 +67,7 @@ import io
 import json
 import lzma
 import zipfile
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -77,6 +77,7 @@ import numpy as np
 
 from smc._version import __version__
 from smc.documents import Fields, check_schema, kind_of, read_document
+from smc.envs.model import model_of
 from smc.envs.registry import SHORT_NAMES, short_name_of
 from smc.errors import FormatError, InputError
 from smc.fileio import atomic_directory, check_directory_target
@@ -489,7 +490,8 @@ def load_bundle(path: str | Path, env: gymnasium.Env | None = None) -> SkillPrim
     Raises:
         FormatError: unknown schema, a missing or mistyped field, a file or
             array whose sha256 does not match (truncation, tampering), an
-            array of the wrong shape or dtype, or a bundle for another env.
+            array of the wrong shape or dtype, a bundle for another env, or
+            state goals labelled otherwise than the env's model labels them.
         InputError: ``path`` does not exist.
     """
     root = Path(path)
@@ -514,7 +516,37 @@ def load_bundle(path: str | Path, env: gymnasium.Env | None = None) -> SkillPrim
                 file=where,
                 hint=f"train one for this env: smc train --env {actual.env_id} -o NAME.wvf",
             )
-    return _reader(family)(root, fields, fingerprint)
+    primitives = _reader(family)(root, fields, fingerprint)
+    if env is not None:
+        _check_goal_labels(primitives.goals, env, where)
+    return primitives
+
+
+def _check_goal_labels(goals: Sequence[Goal], env: gymnasium.Env, where: str) -> None:
+    """Refuse state goals whose labels are not what the env's model shows in those states.
+
+    A skill machine picks a state goal by its labels, so a goal labelled
+    otherwise than its state is never the one chosen (or is chosen where it
+    does not help): the bundle would run at 0% success with nothing said.
+    The fingerprint cannot show this (a labeller over the same propositions
+    has the same one). Envs without a tabular model say nothing per state,
+    and their bundles are not checked.
+    """
+    model = model_of(env) if goals and goals[0].state is not None else None
+    if model is None:
+        return
+    for goal in goals:
+        assert goal.state is not None  # state goals throughout (read_common's goal list)
+        if not goal.state < model.n_states:
+            raise FormatError(f"goal state {goal.state} is not a state of the env (it has {model.n_states})", file=where)
+        shown = model.labels[goal.state]
+        if goal.labels != shown:
+            raise FormatError(
+                f"goal state {goal.state} is labelled {sorted(goal.labels)} in the bundle, but the env labels it "
+                f"{sorted(shown)}",
+                file=where,
+                hint="the bundle was made with another labelling: regenerate it with smc train --goals states",
+            )
 
 
 # -- the bundles smc ships ------------------------------------------------------
