@@ -16,11 +16,14 @@ folder and ``{ro}`` a folder nothing can be written in.
 
 from __future__ import annotations
 
+import atexit
 import json
 import os
 import shutil
 import subprocess
 import sys
+import tempfile
+import threading
 from collections.abc import Callable, Mapping
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -98,10 +101,106 @@ def bundle_copy(edit: Callable[[dict], None] | None = None, *, reseal: bool = Fa
     return make
 
 
+def shipped_copy(name: str, edit: Callable[[dict], None]) -> FileMaker:
+    """A copy of the shipped bundle ``name`` as ``NAME.wvf``, its manifest edited and resealed (a crafted file)."""
+
+    def make(folder: Path) -> str:
+        from smc.skills.bundle import manifest_digest
+
+        target = folder / f"{name}.wvf"
+        _shipped(name, target)
+        manifest = json.loads((target / "manifest.json").read_text())
+        edit(manifest)
+        manifest["sha256"] = manifest_digest(manifest)
+        (target / "manifest.json").write_text(json.dumps(manifest))
+        return ""
+
+    return make
+
+
+_DQN_LOCK = threading.Lock()
+
+
+@cache
+def _dqn_bundle() -> Path:
+    """A small resumable deep q-learning bundle of the office (past ``learning_starts``, so Adam has moments)."""
+    folder = Path(tempfile.mkdtemp(prefix="smc-dqn-"))
+    atexit.register(shutil.rmtree, folder, True)
+    out = folder / "o.wvf"
+    subprocess.run([*SMC, "train", "--env", "office", "--learner", "dqn", "--steps", "1100", "-o", str(out)],
+                   capture_output=True, check=True, cwd=folder)
+    return out
+
+
+def dqn_copy(
+    *,
+    scalars: Callable[[dict], None] | None = None,
+    tensors: Callable[[dict], None] | None = None,
+    manifest: Callable[[dict], None] | None = None,
+) -> FileMaker:
+    """That bundle as ``o.wvf``, its learner state (and manifest) edited with every hash remade: crafted, not damaged."""
+
+    def make(folder: Path) -> str:
+        from safetensors.numpy import load, save
+
+        from smc.skills.bundle import file_entry, manifest_digest
+
+        with _DQN_LOCK:
+            source = _dqn_bundle()
+        target = folder / "o.wvf"
+        shutil.copytree(source, target)
+        if scalars is not None:
+            state = json.loads((target / "learner.json").read_text())
+            scalars(state)
+            (target / "learner.json").write_text(json.dumps(state, sort_keys=True) + "\n")
+        if tensors is not None:
+            arrays = dict(load((target / "learner.safetensors").read_bytes()))
+            tensors(arrays)
+            (target / "learner.safetensors").write_bytes(save(arrays))
+        document = json.loads((target / "manifest.json").read_text())
+        if manifest is not None:
+            manifest(document)
+        document["files"] = {name: file_entry((target / name).read_bytes()) for name in document["files"]}
+        document["sha256"] = manifest_digest(document)
+        (target / "manifest.json").write_text(json.dumps(document))
+        return ""
+
+    return make
+
+
+def _poison(arrays: dict) -> None:
+    arrays["target.q_max.head.0.weight"] = arrays["target.q_max.head.0.weight"].copy()
+    arrays["target.q_max.head.0.weight"][0, 0] = float("nan")
+
+
+def _huge_buffer(document: dict) -> None:
+    for config in (document.get("config"), document.get("hyperparameters")):
+        if config is not None:
+            config["buffer_capacity"] = 10**13
+
+
+def _vast_view(manifest: dict) -> None:
+    """Cells of the same pixels: no parameter's shape changes, only how much there is to plan over."""
+    manifest["network"]["geometry"].update(cells=[1000, 1000], centre=[500, 500])
+    manifest["network"]["observation_shape"] = [3000, 3000, 3]
+
+
+def _unsealed(name: str, folder: Path) -> str:
+    """The shipped label-goal bundle ``name`` as smc wrote version 1 before the seal, then edited where it meant most."""
+    target = folder / f"{name}.wvf"
+    _shipped(name, target)
+    manifest = json.loads((target / "manifest.json").read_text())
+    manifest.update(schema="smc.wvf-bundle/1", gamma=0.5, method="q-learning", steps=10, partial=False)
+    del manifest["goal_kind"], manifest["sha256"]
+    (target / "manifest.json").write_text(json.dumps(manifest))
+    return ""
+
+
 RM_TXT = "0 # initial state\n[1] # terminal states\n(0,1,'coffee',ConstantRewardFunction(1))\n(0,0,'!coffee',ConstantRewardFunction(0))\n"
 EXITING_LABELLER = "import sys\nsys.exit(0)\ndef cliff(obs, info):\n    return ()\ncliff.propositions = ('cliff',)\n"
 LABELLER = "def cliff(obs, info):\n    return {'cliff'} if 37 <= obs <= 46 else ()\ncliff.propositions = ('cliff',)\n"
 COFFEE = "{tasks}/office/coffee.ltl"
+DQN_RESUME = "train --env office --learner dqn --steps 1200 --resume -o o.wvf"
 
 
 def _deep(depth: int) -> str:
@@ -258,6 +357,36 @@ CASES: list[Case] = [
     case("a UTF-8 byte-order mark (accepted)", "check bom.ltl", 0, "", files={"bom.ltl": b"\xef\xbb\xbfF coffee\n"}),
     case("a UTF-8 byte-order mark, then an error", "check bom.ltl", 2, "bom.ltl:1:3: ",
          files={"bom.ltl": b"\xef\xbb\xbfF & coffee\n"}),
+    # -- bundles and learner state: resumed DQN state, manifest bounds, goal labels, sealing
+    case("resumed DQN state with a replay buffer of 10**13", DQN_RESUME, 2,
+         "buffer capacity must be an integer from 1 to 10,000,000",
+         files={"o.wvf": dqn_copy(scalars=_huge_buffer, manifest=_huge_buffer)}),
+    case("resumed DQN state with a NaN target weight", DQN_RESUME, 2,
+         "tensor target.q_max.head.0.weight has non-finite values", files={"o.wvf": dqn_copy(tensors=_poison)}),
+    case("resumed DQN state with a negative Adam moment", DQN_RESUME, 2, "tensor adam.0.exp_avg_sq must be non-negative",
+         files={"o.wvf": dqn_copy(tensors=lambda t: t.update({"adam.0.exp_avg_sq": -t["adam.0.exp_avg_sq"] - 1}))}),
+    case("resumed DQN state at steps -5", DQN_RESUME, 2, "steps: a count must be an integer from 0",
+         files={"o.wvf": dqn_copy(scalars=lambda s: s.update(steps=-5))}),
+    case("resumed DQN state whose steps are not its bundle's", DQN_RESUME, 2,
+         "steps: is 600, the bundle's manifest records 1100",
+         files={"o.wvf": dqn_copy(scalars=lambda s: s.update(steps=600))}),
+    case("bundle manifest at steps -5, resealed", DQN_RESUME, 2, "steps: must be non-negative",
+         files={"o.wvf": dqn_copy(scalars=lambda s: s.update(steps=-5), manifest=lambda m: m.update(steps=-5))}),
+    case("network manifest with 10**9 VIN sweeps", "run {tasks}/moving-targets/any.ltl --bundle moving-targets.wvf", 2,
+         "iterations must be an integer from 0 to 256",
+         files={"moving-targets.wvf": shipped_copy("moving-targets", lambda m: m["network"].update(iterations=10**9))}),
+    case("network manifest with a view of 1,000 x 1,000 cells (the weights still fit)", "run "
+         "{tasks}/moving-targets/any.ltl --bundle moving-targets.wvf", 2, "a view's cells must be an integer from 1 to 64",
+         files={"moving-targets.wvf": shipped_copy("moving-targets", _vast_view)}),
+    case("network manifest with a hidden layer 10**9 wide", "run {tasks}/moving-targets/any.ltl "
+         "--bundle moving-targets.wvf", 2, "hidden widths must be an integer from 1 to 65,536",
+         files={"moving-targets.wvf": shipped_copy("moving-targets", lambda m: m["network"].update(hidden=[10**9]))}),
+    case("state goal labelled otherwise than the env labels it", f"run {COFFEE} --bundle office.wvf", 2,
+         "goal state 13 is labelled ['coffee'] in the bundle, but the env labels it ['a']",
+         files={"office.wvf": bundle_copy(lambda m: m["goal_states"][13].update(labels=["coffee"]), reseal=True)}),
+    case("unsealed version 1 manifest with gamma, method, steps and partial edited",
+         "run {tasks}/office-long/long.ltl --bundle office-long.wvf", 2, "has no sha256: an unsealed manifest",
+         files={"office-long.wvf": lambda folder: _unsealed("office-long", folder)}),
 ]
 
 
