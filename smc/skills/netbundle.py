@@ -41,6 +41,7 @@ sealed manifest records.
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -97,6 +98,21 @@ def _safetensors(data: bytes, name: str, where: str) -> dict[str, np.ndarray]:
         raise FormatError(f"{name} is not a readable safetensors file: {error}", file=where) from None
 
 
+def _observation_shape(space: str) -> tuple[int, ...] | None:
+    """What a network reads of the space a fingerprint names: ``(n,)`` of ``Discrete(n)``, a ``Box``'s shape, else None.
+
+    The fingerprint holds the space as Gymnasium prints it; checking the
+    architecture against it keeps a network for another view (a few more
+    cells of the same pixels, which changes no weight) from being built
+    and failing on the env's first observation.
+    """
+    discrete = re.match(r"Discrete\((\d+)", space)
+    if discrete:
+        return (int(discrete.group(1)),)
+    box = re.fullmatch(r"Box\(.*, \(([0-9, ]*)\), \w+\)", space)
+    return None if box is None else tuple(int(n) for n in box.group(1).split(",") if n.strip())
+
+
 def save_network_bundle(
     primitives: Any,
     path: str | Path,
@@ -138,6 +154,11 @@ def read_network(root: Path, fields: Fields, fingerprint: EnvFingerprint) -> Any
     spec = NetworkSpec.from_json(fields.get("network", dict), where, version)
     if fields.get("actions", dict) != {"env": spec.actions, "terminate": None}:
         raise fields.fail("actions", f"must be {{'env': {spec.actions}, 'terminate': null}}")
+    observed = _observation_shape(fingerprint.observation_space)
+    reads = (spec.observation_size,) if spec.kind == "onehot" else spec.observation_shape
+    if observed != reads:
+        raise fields.fail("network", f"reads observations of shape {reads}, not those of the env's "
+                                     f"{fingerprint.observation_space}")
     if spec.goals != len(common["goals"]) or spec.constraints != len(common["constraints"]):
         raise FormatError(
             f"the network has {spec.goals} goal heads and {spec.constraints} constraint inputs, the manifest lists "

@@ -185,6 +185,11 @@ def _vast_view(manifest: dict) -> None:
     manifest["network"]["observation_shape"] = [3000, 3000, 3]
 
 
+def _larger_view(manifest: dict) -> None:
+    manifest["network"]["geometry"].update(cells=[20, 20], centre=[10, 10])
+    manifest["network"]["observation_shape"] = [60, 60, 3]
+
+
 def _unsealed(name: str, folder: Path) -> str:
     """The shipped label-goal bundle ``name`` as smc wrote version 1 before the seal, then edited where it meant most."""
     target = folder / f"{name}.wvf"
@@ -378,6 +383,10 @@ CASES: list[Case] = [
     case("network manifest with a view of 1,000 x 1,000 cells (the weights still fit)", "run "
          "{tasks}/moving-targets/any.ltl --bundle moving-targets.wvf", 2, "a view's cells must be an integer from 1 to 64",
          files={"moving-targets.wvf": shipped_copy("moving-targets", _vast_view)}),
+    case("network manifest for a larger view of the same cells (the weights still fit)", "run "
+         "{tasks}/moving-targets/any.ltl --bundle moving-targets.wvf", 2,
+         "network: reads observations of shape (60, 60, 3), not those of the env's Box(0, 255, (30, 30, 3), uint8)",
+         files={"moving-targets.wvf": shipped_copy("moving-targets", _larger_view)}),
     case("network manifest with a hidden layer 10**9 wide", "run {tasks}/moving-targets/any.ltl "
          "--bundle moving-targets.wvf", 2, "hidden widths must be an integer from 1 to 65,536",
          files={"moving-targets.wvf": shipped_copy("moving-targets", lambda m: m["network"].update(hidden=[10**9]))}),
