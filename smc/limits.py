@@ -95,7 +95,7 @@ MAX_GOALS = 1_000_000
 #: Env actions per head.
 MAX_ACTIONS = 4096
 
-#: Observations a one-hot network reads (``Discrete(n)``).
+#: Observations a one-hot network reads (``Discrete(n)``), and entries of one vector observation.
 MAX_OBSERVATIONS = 10_000_000
 
 #: Pixels of an image side, and of a convolution's kernel or stride.

@@ -228,7 +228,7 @@ def _learner_shapes(spec: NetworkSpec, tensors: Mapping[str, np.ndarray]) -> dic
     return shapes
 
 
-def _check_counters(scalars: Fields, primitives: Any) -> None:
+def _check_same_run(scalars: Fields, primitives: Any) -> None:
     """The learner's counters are non-negative integers, and those of the run its bundle's manifest records.
 
     Its network and settings are the manifest's too: a VIN's sweeps, say,
@@ -278,5 +278,5 @@ def read_network_learner_state(path: str | Path, primitives: Any) -> tuple[dict[
     except (UnicodeDecodeError, json.JSONDecodeError) as error:
         raise FormatError(f"{LEARNER_SCALARS} is not valid JSON: {error}", file=where) from None
     scalars = Fields(data, f"{where}/{LEARNER_SCALARS}")
-    _check_counters(scalars, primitives)
+    _check_same_run(scalars, primitives)
     return tensors, scalars.data

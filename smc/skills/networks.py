@@ -153,8 +153,6 @@ class NetworkSpec:
         if self.kind not in KINDS:
             raise InputError(f"network kind must be one of {', '.join(KINDS)}, got {self.kind!r}")
         self._check_bounds()
-        if self.goals < 1 or self.actions < 1 or self.constraints < 0 or any(h < 1 for h in self.hidden):
-            raise InputError("a network needs at least one goal and action, and positive hidden widths")
         if self.kind in ("cnn", "vin") and (len(self.observation_shape) != 3 or not self.conv):
             raise InputError(f"a {self.kind.upper()} needs an H x W x C observation and at least one convolution")
         vin = self.kind == "vin"
@@ -168,8 +166,11 @@ class NetworkSpec:
         allocated and run (a VIN's sweeps are one uninterruptible loop per forward pass)."""
         if len(self.observation_shape) > 3 or len(self.conv) > MAX_LAYERS or len(self.hidden) > MAX_LAYERS:
             raise LimitError(f"a network reads observations of rank at most 3 and has at most {MAX_LAYERS} layers")
-        for side in self.observation_shape:
-            check_range("observation_shape entries", side, 1, MAX_IMAGE_SIDE)
+        for size in self.observation_shape:
+            check_range("observation_shape entries", size, 1, MAX_OBSERVATIONS)
+        if self.kind in ("cnn", "vin"):
+            for side in self.observation_shape[:2]:
+                check_range("image sides", side, 1, MAX_IMAGE_SIDE)
         check_range("observation_size", self.observation_size, 0, MAX_OBSERVATIONS)
         for channels, kernel, stride in self.conv:
             check_range("conv channels", channels, 1, MAX_WIDTH)

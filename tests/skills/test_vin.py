@@ -203,6 +203,7 @@ def _edit(data: dict, path: str, value: object) -> dict:
         ("hidden", [8] * 1000, "a network reads observations of rank at most 3 and has at most 64 layers"),
         ("conv", [[10**9, 3, 3], [32, 1, 1]], "conv channels must be an integer from 1 to"),
         ("observation_shape", [30, 10**9, 3], "observation_shape entries must be an integer from 1 to"),
+        ("observation_shape", [30, 5000, 3], "image sides must be an integer from 1 to 4,096"),
         ("goals", 10**9, "goals must be an integer from 1 to"),
         ("actions", 10**9, "actions must be an integer from 1 to"),
         ("constraints", 9, "constraints must be an integer from 0 to 8"),
