@@ -54,7 +54,9 @@ first block is what every kind shares, :func:`read_common`):
 hashes, shapes, dtype, goal names, and the env fingerprint when given an env)
 before returning anything: what the manifest says is as covered by a hash as
 the arrays are, so no edit changes a bundle's meaning unnoticed. Version 1
-bundles (label goals, no ``goal_kind``) still load; this smc writes version 2.
+bundles (label goals, no ``goal_kind``) still load when sealed; a manifest
+without ``sha256``, of any version, is refused (:func:`read_manifest`). This
+smc writes version 2.
 """
 
 from __future__ import annotations
@@ -65,7 +67,7 @@ import io
 import json
 import lzma
 import zipfile
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -75,10 +77,11 @@ import numpy as np
 
 from smc._version import __version__
 from smc.documents import Fields, check_schema, kind_of, read_document
+from smc.envs.model import model_of
 from smc.envs.registry import SHORT_NAMES, short_name_of
 from smc.errors import FormatError, InputError
 from smc.fileio import atomic_directory, check_directory_target
-from smc.limits import MAX_TABLE_BYTES
+from smc.limits import MAX_CONSTRAINTS, MAX_TABLE_BYTES
 from smc.skills.goals import PENALTY, R_MAX, R_MIN, ConstraintSpace, Goal
 from smc.skills.primitives import ARRAY_NAMES, METHODS, Primitives
 from smc.skills.protocol import EnvFingerprint, SkillPrimitives, fingerprint_of
@@ -312,14 +315,14 @@ def read_common(fields: Fields, fingerprint: EnvFingerprint) -> dict[str, Any]:
     if fields.names("propositions") != fingerprint.propositions:
         raise fields.fail("propositions", "differ from env.propositions")
     constraints = fields.names("constraints")
-    if len(constraints) > 8:
-        raise fields.fail("constraints", f"at most 8 constraints are supported, got {len(constraints)}")
+    if len(constraints) > MAX_CONSTRAINTS:
+        raise fields.fail("constraints", f"at most {MAX_CONSTRAINTS} constraints are supported, got {len(constraints)}")
     goals = _read_goals(fields, constraints)
     rewards = fields.get("rewards", dict)
     if rewards != {"r_max": R_MAX, "r_min": R_MIN, "penalty": PENALTY}:
         raise fields.fail("rewards", f"{rewards} differ from this smc's r_max={R_MAX}, r_min={R_MIN}, penalty={PENALTY}")
     fields.get("smc_version", str)
-    return {
+    common: dict[str, Any] = {
         "goals": goals,
         "constraints": constraints,
         "gamma": fields.get("gamma", float),
@@ -332,6 +335,10 @@ def read_common(fields: Fields, fingerprint: EnvFingerprint) -> dict[str, Any]:
         "partial": fields.get("partial", bool),
         "hyperparameters": fields.get("hyperparameters", dict),
     }
+    for name in ("steps", "steps_requested", "iterations"):  # counts: what --resume continues from
+        if (common[name] or 0) < 0:
+            raise fields.fail(name, "must be non-negative")
+    return common
 
 
 # -- the tabular kind -----------------------------------------------------------
@@ -421,7 +428,8 @@ def read_tabular(root: Path, fields: Fields, fingerprint: EnvFingerprint) -> Pri
 def read_manifest(root: Path) -> Fields:
     """A bundle directory's manifest, checked against its own ``sha256`` before any field is trusted.
 
-    Version 1 tabular manifests, which predate the seal, are read without one.
+    Every manifest must carry its seal, version 1 tabular ones included: a
+    manifest without one could have any field edited unnoticed.
 
     Raises:
         FormatError: the manifest is missing, malformed, or was edited.
@@ -430,8 +438,14 @@ def read_manifest(root: Path) -> Fields:
     if not (root / MANIFEST).is_file():
         raise FormatError(f"{MANIFEST} is missing", file=where)
     fields = Fields(read_document(root / MANIFEST), where)
-    if fields.data.get("schema") == "smc.wvf-bundle/1" and "sha256" not in fields.data:
-        return fields  # version 1 manifests were written before manifests carried their own hash
+    if "sha256" not in fields.data:
+        # Without its seal nothing shows whether method, steps, partial or gamma were edited,
+        # so an unsealed manifest (version 1 as smc wrote it before the seal) is never read.
+        raise FormatError(
+            f"{MANIFEST} has no sha256: an unsealed manifest's fields cannot be checked for edits",
+            file=where,
+            hint="regenerate the bundle with smc train (this smc writes sealed manifests)",
+        )
     recorded = fields.get("sha256", str)
     try:
         digest = manifest_digest(fields.data)
@@ -476,7 +490,8 @@ def load_bundle(path: str | Path, env: gymnasium.Env | None = None) -> SkillPrim
     Raises:
         FormatError: unknown schema, a missing or mistyped field, a file or
             array whose sha256 does not match (truncation, tampering), an
-            array of the wrong shape or dtype, or a bundle for another env.
+            array of the wrong shape or dtype, a bundle for another env, or
+            state goals labelled otherwise than the env's model labels them.
         InputError: ``path`` does not exist.
     """
     root = Path(path)
@@ -501,7 +516,37 @@ def load_bundle(path: str | Path, env: gymnasium.Env | None = None) -> SkillPrim
                 file=where,
                 hint=f"train one for this env: smc train --env {actual.env_id} -o NAME.wvf",
             )
-    return _reader(family)(root, fields, fingerprint)
+    primitives = _reader(family)(root, fields, fingerprint)
+    if env is not None:
+        _check_goal_labels(primitives.goals, env, where)
+    return primitives
+
+
+def _check_goal_labels(goals: Sequence[Goal], env: gymnasium.Env, where: str) -> None:
+    """Refuse state goals whose labels are not what the env's model shows in those states.
+
+    A skill machine picks a state goal by its labels, so a goal labelled
+    otherwise than its state is never the one chosen (or is chosen where it
+    does not help): the bundle would run at 0% success with nothing said.
+    The fingerprint cannot show this (a labeller over the same propositions
+    has the same one). Envs without a tabular model say nothing per state,
+    and their bundles are not checked.
+    """
+    model = model_of(env) if goals and goals[0].state is not None else None
+    if model is None:
+        return
+    for goal in goals:
+        assert goal.state is not None  # state goals throughout (read_common's goal list)
+        if not goal.state < model.n_states:
+            raise FormatError(f"goal state {goal.state} is not a state of the env (it has {model.n_states})", file=where)
+        shown = model.labels[goal.state]
+        if goal.labels != shown:
+            raise FormatError(
+                f"goal state {goal.state} is labelled {sorted(goal.labels)} in the bundle, but the env labels it "
+                f"{sorted(shown)}",
+                file=where,
+                hint="the bundle was made with another labelling: regenerate it with smc train --goals states",
+            )
 
 
 # -- the bundles smc ships ------------------------------------------------------
