@@ -3,8 +3,9 @@
 Value iteration on the (tiny) reward machine gives ``Q(u, sigma)`` for every
 non-terminal state ``u`` and outgoing edge label ``sigma``. From those values
 each state gets its skill: ``sigma_P`` (the label of the best edge: what to
-achieve), ``sigma_C`` (the labels of worthless edges: what to avoid), and the
-skill expression ``sigma_P & !hat(sigma_C)`` in negation normal form.
+achieve), ``sigma_C`` (the labels of edges that lead to no reward: what to
+avoid), and the skill expression ``sigma_P & !hat(sigma_C)`` in negation
+normal form.
 
 ``hat(sigma_C)`` (:func:`constraint_avoidance`) says, with constraint
 primitives ``@p`` ("``p`` changed during this stage"), which stages may have
@@ -21,15 +22,27 @@ Alphabet-aware planning (beyond the paper): when the label sets that can
 actually occur are known, edges no occurring set satisfies are dropped before
 value iteration, so ``sigma_P`` is never an impossible combination such as
 ``coffee & office`` in the office world.
+
+What can be reached is decided on the machine's graph, never by a value:
+a state is *achievable* when some path of possible edges leads to an edge
+that pays, and ``sigma_C`` holds the possible edges from which nothing
+paying can be reached. A value compared with a threshold would call a
+300-stage task (``0.9 ** 300`` is about ``1e-14``) hopeless. Values only
+choose among the edges that lead somewhere, so they must stay positive
+floats: a ``gamma`` whose power over the machine's depth underflows is
+refused (:func:`check_depth`), and value iteration stops on a change
+relative to each value, not an absolute one.
 """
 
 from __future__ import annotations
 
+import math
+import sys
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
-from smc.automata.bdd import Alphabet, Function
+from smc.automata.bdd import Alphabet, Function, releases_bdds
 from smc.discount import DEFAULT_GAMMA, check_gamma
 from smc.errors import InputError, UnachievableTaskError
 from smc.logic import boolexpr as bx
@@ -43,11 +56,17 @@ __all__ = [
     "plan_machine",
     "constraint_avoidance",
     "unavoidable",
+    "check_depth",
     "DEFAULT_TOLERANCE",
+    "SMALLEST_VALUE",
 ]
 
-#: Value iteration stops when no value moves by more than this.
+#: Value iteration stops when no value moves by more than this fraction of itself.
 DEFAULT_TOLERANCE = 1e-12
+
+#: The smallest value planning trusts: the least positive normal float (about 2.2e-308).
+#: Below it floats lose precision, and further down round to 0.
+SMALLEST_VALUE = sys.float_info.min
 
 
 class EdgeLike(Protocol):
@@ -85,12 +104,15 @@ class StatePlan:
     Attributes:
         state: the reward-machine state.
         sigma_p: label of the highest-valued edge: what to achieve.
-        sigma_c: disjunction of the labels of zero-valued edges: what to avoid.
+        sigma_c: disjunction of the labels of the possible edges from which
+            no reward can be reached: what to avoid.
         skill: ``sigma_P & !hat(sigma_C)`` as a compact DNF (so in negation
             normal form).
-        value: the state's value ``max_sigma Q(u, sigma)``.
+        value: the state's value: ``Q`` of its best edge.
         best_edge: index (into the machine's edges) of the edge ``sigma_p``
             labels, or -1 when no edge is possible.
+        achievable: whether a path of possible edges leads from this state
+            to an edge that pays (decided on the graph, whatever the values).
     """
 
     state: int
@@ -99,11 +121,7 @@ class StatePlan:
     skill: BoolExpr
     value: float
     best_edge: int
-
-    @property
-    def achievable(self) -> bool:
-        """Whether anything rewarding can still be reached from this state."""
-        return self.value > 0.0
+    achievable: bool
 
 
 @dataclass(frozen=True)
@@ -112,7 +130,8 @@ class Plan:
 
     Attributes:
         gamma: discount factor used.
-        tolerance: value-iteration stopping threshold.
+        tolerance: value iteration stopped once no value moved by more than
+            this fraction of itself.
         constraints: propositions whose constraint primitives skills use.
         alphabet: the label sets assumed possible, or ``None`` for all of them.
         edge_values: ``Q(u, sigma)`` per edge, in the machine's edge order;
@@ -134,8 +153,11 @@ class Plan:
         return tuple(p.state for p in self.state_plans if p is not None and not p.achievable)
 
 
-def _possible(label: BoolExpr, alphabet: Sequence[frozenset[str]] | None) -> bool:
-    return alphabet is None or any(evaluate(label, letter) for letter in alphabet)
+def _possible(label: BoolExpr, letters: Sequence[frozenset[str]] | None, alphabet: Alphabet) -> bool:
+    """Whether some letter that can occur satisfies ``label`` (any letter at all without ``letters``)."""
+    if letters is None:
+        return label.op != "false" and alphabet.from_expr(label) != alphabet.false
+    return any(evaluate(label, letter) for letter in letters)
 
 
 _PRIMITIVE_PREFIX = "\x00@"  # cannot occur in a proposition name read from a task
@@ -234,6 +256,62 @@ def _cubes(expr: BoolExpr) -> list[tuple[BoolExpr, ...]]:
     return [term.args if term.op == "&" else (term,) for term in terms]
 
 
+def _rewarding(machine: PlannableMachine, outgoing: dict[int, list[int]]) -> dict[int, int]:
+    """Per state from which a paying edge can be reached, the fewest edges to one (1: it has one).
+
+    A breadth-first search backwards from the possible edges that pay, over
+    possible edges only (``outgoing``): no value is involved, so the answer
+    is the same for every ``gamma``.
+    """
+    edges = machine.edges
+    into: dict[int, list[int]] = {}
+    depth: dict[int, int] = {}
+    for u, indices in outgoing.items():
+        for i in indices:
+            into.setdefault(edges[i].target, []).append(u)
+            if edges[i].reward > 0:
+                depth[u] = 1
+    frontier = list(depth)
+    while frontier:
+        reached = []
+        for v in frontier:
+            for u in into.get(v, ()):
+                if u not in depth:
+                    depth[u] = depth[v] + 1
+                    reached.append(u)
+        frontier = reached
+    return depth
+
+
+def check_depth(gamma: float, depth: int, reward: float = 1.0) -> None:
+    """Refuse a ``gamma`` whose values over ``depth`` stages underflow.
+
+    A reward ``depth`` stages away is worth ``reward * gamma ** (depth - 1)``
+    from the state that must head for it, and ``gamma`` times that from the
+    same state staying put; below :data:`SMALLEST_VALUE` the two can no
+    longer be told apart (the coffee task's first skill would stop wanting
+    the coffee it needs), so the plan would be arbitrary.
+
+    Raises:
+        InputError: naming the depth and the smallest ``gamma`` that works.
+    """
+    if depth <= 0 or reward <= 0:
+        return
+    floor = math.exp((math.log(SMALLEST_VALUE) - math.log(reward)) / depth)
+    if gamma < floor:
+        raise InputError(
+            f"gamma {gamma:g} is too small for this machine: a reward is {depth} stages away and "
+            f"gamma**{depth} underflows below {SMALLEST_VALUE:.3g}, so the plan could not tell edges apart; "
+            f"use a gamma of at least {floor * 1.001:.3g}"
+        )
+
+
+def _moved(old: float, new: float, tolerance: float) -> bool:
+    """Whether value iteration moved a value by more than ``tolerance`` of itself (a value 0 stays settled)."""
+    return abs(new - old) > tolerance * abs(new)
+
+
+@releases_bdds
 def plan_machine(
     machine: PlannableMachine,
     *,
@@ -244,14 +322,17 @@ def plan_machine(
 ) -> Plan:
     """Value-iterate over ``machine`` and choose a skill per non-terminal state.
 
-    Ties between equally valued edges are broken by the machine's edge order
-    (the first edge wins; the compiler numbers edges deterministically), so the
-    same machine always gets the same plan. Values within ``tolerance`` of zero
-    count as zero.
+    Which states are achievable, and which edges ``sigma_C`` avoids, is
+    graph reachability over the possible edges (module docstring); values
+    choose the best of the edges that still lead to a reward. Ties between
+    equally valued edges (within ``tolerance`` of their value) are broken
+    by the machine's edge order (the first edge wins; the compiler numbers
+    edges deterministically), so the same machine always gets the same plan.
 
     Raises:
-        InputError: ``gamma`` outside (0, 1), or a constraint that is not a
-            proposition of the machine.
+        InputError: ``gamma`` outside (0, 1), or so small that the values of
+            the machine's farthest reward underflow (:func:`check_depth`); a
+            constraint that is not a proposition of the machine.
         UnachievableTaskError: with an alphabet, when the initial state can no
             longer reach a reward; the message names the blocked state.
     """
@@ -267,25 +348,31 @@ def plan_machine(
     known = frozenset(machine.propositions)
     letters = None if alphabet is None else tuple(sorted({frozenset(s) & known for s in alphabet}, key=sorted))
     edges = machine.edges
+    names = Alphabet(machine.propositions)
     live = [
         i for i, e in enumerate(edges)
-        if e.source not in machine.terminal_states and _possible(e.label, letters)
+        if e.source not in machine.terminal_states and _possible(e.label, letters, names)
     ]
     outgoing: dict[int, list[int]] = {}
     for i in live:
         outgoing.setdefault(edges[i].source, []).append(i)
+    rewarding = _rewarding(machine, outgoing)
+    if rewarding:
+        check_depth(gamma, max(rewarding.values()), min(edges[i].reward for i in live if edges[i].reward > 0))
 
     values = [0.0] * machine.states
+    # Nearest the rewards first: a state's successors toward them are then already
+    # updated, and a chain of stages settles in two sweeps instead of one per stage.
+    order = sorted(outgoing.items(), key=lambda item: rewarding.get(item[0], len(rewarding) + 1))
     iterations = 0
-    while True:
+    moving = True
+    while moving:
         iterations += 1
-        delta = 0.0
-        for u, indices in outgoing.items():
+        moving = False
+        for u, indices in order:
             best = max(edges[i].reward + gamma * values[edges[i].target] for i in indices)
-            delta = max(delta, abs(best - values[u]))
+            moving = moving or _moved(values[u], best, tolerance)
             values[u] = best
-        if delta <= tolerance:
-            break
 
     edge_values: list[float | None] = [None] * len(edges)
     for i in live:
@@ -298,20 +385,23 @@ def plan_machine(
         indices = outgoing.get(u, [])
         if not indices:
             # Every edge was impossible under the alphabet: nothing to aim for.
-            state_plans[u] = StatePlan(u, B_FALSE, B_FALSE, B_FALSE, 0.0, -1)
+            state_plans[u] = StatePlan(u, B_FALSE, B_FALSE, B_FALSE, 0.0, -1, False)
             continue
-        best_index = indices[0]
-        for i in indices[1:]:
-            if edge_values[i] > edge_values[best_index] + tolerance:  # type: ignore[operator]
+        # An edge leads somewhere when it pays or enters a state a reward can be reached from.
+        leading = {i for i in indices if edges[i].reward > 0 or edges[i].target in rewarding}
+        candidates = [i for i in indices if i in leading] or indices
+        best_index = candidates[0]
+        for i in candidates[1:]:
+            q, top = edge_values[i] or 0.0, edge_values[best_index] or 0.0  # live edges all have values
+            if q > top + tolerance * abs(top):
                 best_index = i
-        best_value = edge_values[best_index] or 0.0
-        if best_value <= tolerance:
-            best_value = 0.0
         sigma_p = edges[best_index].label
-        sigma_c = disj(*(edges[i].label for i in indices if (edge_values[i] or 0.0) <= tolerance))
+        sigma_c = disj(*(edges[i].label for i in indices if i not in leading))
         avoided = constraint_avoidance(sigma_c, machine.propositions, chosen, letters)
         skill = _compact_skill(conj(sigma_p, neg(avoided)), machine.propositions, chosen)
-        state_plans[u] = StatePlan(u, sigma_p, sigma_c, skill, best_value, best_index)
+        state_plans[u] = StatePlan(
+            u, sigma_p, sigma_c, skill, edge_values[best_index] or 0.0, best_index, u in rewarding
+        )
 
     initial_plan = state_plans[machine.initial]
     if letters is not None and initial_plan is not None and not initial_plan.achievable:

@@ -245,6 +245,7 @@ def parse_skill_machine(data: Any, file: str = "<string>") -> SkillMachine:
             skill=skill,
             value=entry.get("value", float),
             best_edge=best_edge,
+            achievable=entry.get("achievable", bool),
         )
     missing = [u for u in range(states) if u not in terminal and state_plans[u] is None]
     if missing:

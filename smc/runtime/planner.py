@@ -84,7 +84,8 @@ PLANNERS = ("global", "greedy")
 
 #: Relative slack when telling a one-step value (``gamma``) or a zero-step one (1) apart.
 _ONE_STEP_SLACK = 1e-6
-#: Value iteration over the plan's nodes stops when no value moves by more.
+#: Value iteration over the plan's nodes stops when no value moves by more than this fraction of
+#: itself: a reward hundreds of legs away is worth less than any absolute threshold.
 _TOLERANCE = 1e-12
 
 
@@ -522,12 +523,12 @@ def _machine_values(
     values = np.zeros(machine.states)
     live = [u for u in range(machine.states) if u not in machine.terminal_states]
     for _ in range(10 * machine.states + 10):
-        change = 0.0
+        moving = False
         for u in live:
             best = max((r + gamma * values[v] for v, r in (step(u, letter) for letter in letters)), default=0.0)
-            change = max(change, abs(best - values[u]))
+            moving = moving or abs(best - values[u]) > _TOLERANCE * abs(best)
             values[u] = best
-        if change <= _TOLERANCE:
+        if not moving:
             break
     return values
 
@@ -723,12 +724,12 @@ def plan_globally(
     values, sweeps = plan.values, 0
     while True:
         sweeps += 1
-        change = 0.0
+        moving = False
         for u in live:
             best = np.maximum(plan._scores(options[u], u).max(axis=1, initial=-np.inf), 0.0)
-            change = max(change, float(np.abs(best - values[:, u]).max(initial=0.0)))
+            moving = moving or bool((np.abs(best - values[:, u]) > _TOLERANCE * best).any())
             values[:, u] = best
-        if change <= _TOLERANCE or sweeps >= 100_000:
+        if not moving or sweeps >= 100_000:
             break
     values.setflags(write=False)
     assumed = routes.reachable & ~routes.followed

@@ -3,13 +3,17 @@
 from __future__ import annotations
 
 import itertools
+from dataclasses import dataclass
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from smc.automata import translate
 from smc.errors import InputError, UnachievableTaskError
+from smc.logic import boolexpr as bx
 from smc.logic import parse_formula
-from smc.logic.boolexpr import evaluate, to_string
+from smc.logic.boolexpr import BoolExpr, evaluate, to_string
 from smc.machines.plan import plan_machine, unavoidable
 from smc.machines.reward import reward_machine
 
@@ -190,3 +194,105 @@ def test_alphabet_that_blocks_the_task():
     rm = machine(COFFEE)
     with pytest.raises(UnachievableTaskError, match="cannot be achieved with the given alphabet: state 0"):
         plan_machine(rm, alphabet=[[], ["coffee"], ["decoration"]])
+
+
+# -- reachability is decided on the graph, whatever gamma ---------------------------------
+
+
+@dataclass(frozen=True)
+class Edge:
+    source: int
+    target: int
+    label: BoolExpr
+    reward: float
+
+
+@dataclass(frozen=True)
+class Graph:
+    """A reward machine as planning sees it, built edge by edge (labels need not partition)."""
+
+    propositions: tuple[str, ...]
+    initial: int
+    states: int
+    terminal_states: frozenset[int]
+    edges: tuple[Edge, ...]
+
+
+A, B = bx.var("a"), bx.var("b")
+LABELS = [bx.B_TRUE, bx.B_FALSE, A, bx.neg(A), B, bx.conj(A, B), bx.conj(A, bx.neg(B)), bx.conj(A, bx.neg(A))]
+LETTERS = [frozenset(), frozenset("a"), frozenset("b"), frozenset("ab")]
+
+
+@st.composite
+def graphs(draw) -> tuple[Graph, list[frozenset[str]] | None]:
+    states = draw(st.integers(1, 7))
+    state = st.integers(0, states - 1)
+    edges = draw(st.lists(st.builds(Edge, state, state, st.sampled_from(LABELS), st.sampled_from([0.0, 0.0, 1.0, -1.0])),
+                          max_size=14))
+    terminal = frozenset(draw(st.sets(state, max_size=states)))
+    letters = draw(st.none() | st.lists(st.sampled_from(LETTERS), min_size=1, unique=True))
+    return Graph(("a", "b"), draw(state), states, terminal, tuple(edges)), letters
+
+
+def reaches_reward(graph: Graph, letters: list[frozenset[str]] | None, start: int) -> bool:
+    """Brute force: a search from ``start`` over edges some possible letter takes, for one that pays."""
+    possible = [e for e in graph.edges if e.source not in graph.terminal_states
+                and any(evaluate(e.label, letter) for letter in (LETTERS if letters is None else letters))]
+    seen, todo = {start}, [start]
+    while todo:
+        u = todo.pop()
+        for e in (e for e in possible if e.source == u):
+            if e.reward > 0:
+                return True
+            if e.target not in seen:
+                seen.add(e.target)
+                todo.append(e.target)
+    return False
+
+
+@settings(max_examples=300, deadline=None)
+@given(graphs(), st.sampled_from([1e-3, 0.5, 0.9, 0.99]))
+def test_achievable_is_graph_reachability_whatever_gamma(drawn, gamma):
+    graph, letters = drawn
+    expected = {u: reaches_reward(graph, letters, u) for u in range(graph.states) if u not in graph.terminal_states}
+    if letters is not None and graph.initial in expected and not expected[graph.initial]:
+        with pytest.raises(UnachievableTaskError):
+            plan_machine(graph, gamma=gamma, alphabet=letters)
+        return
+    plan = plan_machine(graph, gamma=gamma, alphabet=letters)
+    assert {p.state: p.achievable for p in plan.state_plans if p is not None} == expected
+    for p in plan.state_plans:
+        if p is not None and p.achievable:  # the skill heads along an edge that still leads to a reward
+            edge = graph.edges[p.best_edge]
+            assert edge.reward > 0 or (edge.target not in graph.terminal_states and expected[edge.target])
+
+
+def chain(stages: int) -> Graph:
+    """``stages`` stages, each done on ``coffee`` (else the state loops), the last one paying 1."""
+    coffee = bx.var("coffee")
+    edges = []
+    for u in range(stages):
+        edges += [Edge(u, u + 1, coffee, 1.0 if u == stages - 1 else 0.0), Edge(u, u, bx.neg(coffee), 0.0)]
+    return Graph(("coffee",), 0, stages + 1, frozenset({stages}), tuple(edges))
+
+
+def test_a_300_stage_task_is_achievable():
+    # 0.9 ** 300 is about 1e-14, which an absolute threshold of 1e-12 once called zero.
+    plan = plan_machine(chain(300), alphabet=OFFICE_ALPHABET)
+    assert plan.unachievable_states() == ()
+    assert all(to_string(p.skill) == "coffee" for p in plan.state_plans if p is not None)
+
+
+def test_a_999_deep_next_warns_of_nothing():
+    rm = machine("X " * 999 + "a")
+    assert plan_machine(rm).unachievable_states() == ()
+
+
+def test_a_discount_that_underflows_over_the_machine_is_refused():
+    with pytest.raises(InputError, match=r"a reward is 2 stages away .* at least 1\.49e-154"):
+        plan_machine(machine(COFFEE), gamma=1e-300)
+    plan = plan_machine(machine(COFFEE), gamma=1.5e-154, constraints=["decoration"])
+    assert to_string(plan.state_plans[0].skill) == "coffee & !decoration & !@decoration"
+    with pytest.raises(InputError, match="a reward is 1001 stages away"):
+        plan_machine(chain(1001), gamma=0.49)
+    assert plan_machine(chain(1001), gamma=0.5).unachievable_states() == ()
