@@ -5,7 +5,10 @@ Comment lines *before* the formula of the form ``# key: value`` are metadata;
 the keys smc understands are ``name``, ``env``, ``constraints`` (a comma-
 separated list of propositions) and ``syntax`` (``smc``, ``spot`` or
 ``ltlf2dfa``: how the formula is written, see :mod:`smc.logic.syntaxes`).
-Other keys are kept in :attr:`Task.metadata` for tools of their own.
+Other keys are kept in :attr:`Task.metadata` for tools of their own. Each key
+smc understands may be given once: a second ``# syntax:`` would otherwise
+silently win (and ``X a`` flip between strong and weak next), so a repeat is
+refused, naming both lines.
 """
 
 from __future__ import annotations
@@ -22,6 +25,8 @@ from smc.logic.syntaxes import SYNTAXES, SyntaxName
 
 __all__ = ["Task", "read_task", "decode_task", "parse_task", "parse_name_list"]
 
+#: The header keys smc reads; each may appear once (other keys are kept as written, the last winning).
+_KNOWN_KEYS = frozenset({"name", "env", "constraints", "syntax"})
 _HEADER = re.compile(r"#\s*([A-Za-z][\w-]*)\s*:\s*(.*?)\s*\Z")
 _NAME = re.compile(r'[a-z_][a-zA-Z0-9_]*\Z|"([^"\\]|\\["\\])+"\Z')
 
@@ -98,6 +103,14 @@ def parse_task(text: str, path: str = "<string>", *, syntax: SyntaxName | None =
         match = _HEADER.match(stripped)
         if match:
             key = match.group(1).lower()
+            if key in _KNOWN_KEYS and key in headers:
+                raise InputError(
+                    f"a second '# {key}:' header (the first is on line {header_lines[key]}); give each header once",
+                    file=path,
+                    line=number,
+                    column=len(line) - len(line.lstrip()) + match.start(1) + 1,
+                    source_line=displayable(line.removesuffix("\r")),
+                )
             headers[key] = match.group(2)
             header_lines[key] = number
     if not any(line.split("#", 1)[0].strip() for line in text.splitlines()):

@@ -191,3 +191,17 @@ def test_shipped_tasks(path: Path) -> None:
 def test_every_paper_task_is_shipped() -> None:
     assert len(TASK_FILES) >= 15  # office 4 + office-long + office-sink 2 + moving targets 4 + safety gym 6
     assert {p.parent.name for p in TASK_FILES} >= {"office", "office-long", "office-sink", "moving-targets", "safety-gym"}
+
+
+@pytest.mark.parametrize("key", ["syntax", "constraints", "env", "name", "Syntax"])
+def test_a_repeated_header_is_refused_where_it_repeats(key: str) -> None:
+    value = {"syntax": "spot", "constraints": "a", "env": "office"}.get(key.lower(), "x")
+    text = f"# {key.lower()}: {value}\n# note: kept\n  #  {key}: {value}\nX a\n"
+    with pytest.raises(InputError, match=f"a second '# {key.lower()}:' header \\(the first is on line 1\\)") as caught:
+        parse_task(text, "t.ltl")
+    assert (caught.value.file, caught.value.line, caught.value.column) == ("t.ltl", 3, 6)
+    assert caught.value.context().splitlines()[-1] == "       ^"
+
+
+def test_other_headers_may_repeat() -> None:
+    assert parse_task("# note: one\n# note: two\nF a").metadata["note"] == "two"
