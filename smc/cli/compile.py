@@ -97,8 +97,19 @@ def format_for(emit: str, requested: str | None, output: str | None) -> str:
     """The format to write: as requested, else from the output's suffix, else JSON.
 
     The ``-o`` option has already refused a suffix no emit kind is written in.
+    A ``--format`` the suffix contradicts is refused: smc reads files by
+    their suffix, so YAML in ``out.json`` could never be read back. A name
+    without a suffix (``/dev/null``) takes any format.
+
+    Raises:
+        InputError: a contradicting format, or one ``emit`` has no writer for.
     """
     suffix = syntax_of(output) if output not in (None, "-") else None
+    if requested is not None and suffix is not None and requested != suffix:
+        raise InputError(
+            f"--format {requested} disagrees with the output name {output}, which smc would read as {suffix}",
+            hint="drop --format (the suffix picks the format) or give the file a matching suffix",
+        )
     chosen = requested or suffix or "json"
     writers = EMITS[emit].writers
     if chosen not in writers:
@@ -144,7 +155,7 @@ def print_explanation(sm: SkillMachine) -> None:
     "--format",
     "format_name",
     type=click.Choice(_ALL_FORMATS),
-    help="Output format (default: from the -o suffix, else json).",
+    help="Output format (default: from the -o suffix, else json); it must agree with the -o suffix.",
 )
 @click.option("--gamma", type=DISCOUNT, default=DEFAULT_GAMMA, show_default=True,
               help="Discount factor of value iteration over the reward machine.")
