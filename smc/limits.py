@@ -18,6 +18,7 @@ from smc.errors import LimitError
 __all__ = [
     "MAX_CURVE_POINTS",
     "MAX_EPISODE_STEPS",
+    "MAX_NUMBER_LENGTH",
     "MAX_RENDER_ELEMENTS",
     "MAX_REPLAY",
     "MAX_SEED",
@@ -49,6 +50,10 @@ MAX_STATES_LIMIT = 1_000_000
 #: The most nodes and edges ``smc viz`` hands Graphviz's ``dot`` without ``--force``: about 1,000
 #: take a few seconds, 2,300 (a 128-state DFA) 20 s, 6,800 more than two minutes.
 MAX_RENDER_ELEMENTS = 1000
+
+#: The most characters one number in a reward-machine text file may have (a state, a reward):
+#: Python refuses to convert integers over 4,300 digits, and no machine needs more than a few.
+MAX_NUMBER_LENGTH = 100
 
 #: The most memory one table of world values may take (``Q_MAX`` or ``Q_MIN``).
 MAX_TABLE_BYTES = 2 * 1024**3

@@ -27,7 +27,9 @@ __all__ = ["Task", "read_task", "decode_task", "parse_task", "parse_name_list"]
 
 #: The header keys smc reads; each may appear once (other keys are kept as written, the last winning).
 _KNOWN_KEYS = frozenset({"name", "env", "constraints", "syntax"})
-_HEADER = re.compile(r"#\s*([A-Za-z][\w-]*)\s*:\s*(.*?)\s*\Z")
+# The value is stripped afterwards: a lazy ``(.*?)\s*\Z`` retries the rest of every run of
+# spaces inside it, quadratic in a long line.
+_HEADER = re.compile(r"#\s*([A-Za-z][\w-]*)\s*:(.*)\Z")
 _NAME = re.compile(r'[a-z_][a-zA-Z0-9_]*\Z|"([^"\\]|\\["\\])+"\Z')
 
 
@@ -111,7 +113,7 @@ def parse_task(text: str, path: str = "<string>", *, syntax: SyntaxName | None =
                     column=len(line) - len(line.lstrip()) + match.start(1) + 1,
                     source_line=displayable(line.removesuffix("\r")),
                 )
-            headers[key] = match.group(2)
+            headers[key] = match.group(2).strip()
             header_lines[key] = number
     if not any(line.split("#", 1)[0].strip() for line in text.splitlines()):
         what = "comment-only" if text.strip() else "empty"

@@ -44,6 +44,7 @@ from dataclasses import dataclass
 
 from smc.automata.bdd import Alphabet, Function, releases_bdds
 from smc.errors import FormatError
+from smc.limits import MAX_NUMBER_LENGTH
 from smc.logic import boolexpr as bx
 from smc.logic.boolexpr import BoolExpr
 from smc.logic.recursion import deep_recursion
@@ -60,14 +61,17 @@ MAX_OVERLAP_WARNINGS = 10
 #: Letter descriptions in messages are cut to this many characters.
 _MAX_LETTERS_TEXT = 120
 
+# Every pattern reads each character one way (no two quantifiers can share a
+# run of digits or spaces), so matching and failing are linear in the line:
+# ``\d+\.?\d*`` once split a run of digits every way, 25 s for 20,000 digits.
 _INTEGER = r"[+-]?\d+"
-_NUMBER = r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
+_NUMBER = r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?"
 _EDGE = re.compile(
     rf"\(\s*(?P<source>{_INTEGER})\s*,\s*(?P<target>{_INTEGER})\s*,\s*"
     rf"(?P<quote>['\"])(?P<label>[^'\"]*)(?P=quote)\s*,\s*"
     rf"ConstantRewardFunction\s*\(\s*(?P<reward>{_NUMBER})\s*\)\s*\)\s*\Z"
 )
-_TERMINALS = re.compile(rf"\[\s*(?:{_INTEGER}\s*(?:,\s*{_INTEGER}\s*)*,?\s*)?\]\s*\Z")
+_TERMINALS = re.compile(rf"\[\s*(?:{_INTEGER}\s*(?:,\s*{_INTEGER}\s*)*(?:,\s*)?)?\]\s*\Z")
 _NAME = re.compile(r"[A-Za-z0-9_]+\Z")
 
 
@@ -116,6 +120,16 @@ class _Reader:
             source_line=self.lines[number - 1] if column is not None else None,
             hint=hint,
         )
+
+    def number(self, text: str, number: int, column: int, what: str) -> str:
+        """``text``, a number the patterns matched, if it is at most :data:`MAX_NUMBER_LENGTH` characters long."""
+        if len(text) > MAX_NUMBER_LENGTH:
+            raise self.error(
+                number,
+                f"{what} is a number of {len(text):,} characters; smc reads numbers of at most {MAX_NUMBER_LENGTH}",
+                column=column,
+            )
+        return text
 
     def content(self) -> list[tuple[int, str, int]]:
         """``(line number, text without comment, column of that text)`` for non-blank lines."""
@@ -172,11 +186,15 @@ class _Reader:
                     column=column,
                     hint="only constant rewards are supported",
                 )
-            reward = float(match.group("reward"))
+            source, target, reward_text = (
+                self.number(match.group(key), number, column + match.start(key), what)
+                for key, what in (("source", "the source state"), ("target", "the target state"), ("reward", "the reward"))
+            )
+            reward = float(reward_text)
             if not math.isfinite(reward):
                 raise self.error(number, "the reward is not a finite number", column=column + match.start("reward"))
             label = self.label(match.group("label"), number, column + match.start("label"))
-            parsed.append(_Line(number, int(match.group("source")), int(match.group("target")), label, reward))
+            parsed.append(_Line(number, int(source), int(target), label, reward))
         return parsed
 
 
@@ -331,8 +349,11 @@ def read_rm_txt(text: str, file: str = "<string>") -> tuple[RewardMachine, tuple
         raise reader.error(
             terminal_line, "expected the terminal states as a list, such as [2] or [2, 3]", column=terminal_column
         )
-    initial = int(initial_text)
-    terminal = {int(x) for x in re.findall(_INTEGER, terminal_text)}
+    initial = int(reader.number(initial_text, initial_line, initial_column, "the initial state"))
+    terminal = {
+        int(reader.number(found.group(), terminal_line, terminal_column + found.start(), "a terminal state"))
+        for found in re.finditer(_INTEGER, terminal_text)
+    }
     parsed = reader.edges(content[2:])
 
     names: dict[str, None] = {}

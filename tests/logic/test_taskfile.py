@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import random
 import re
+import time
 from pathlib import Path
 
 import pytest
@@ -205,3 +206,10 @@ def test_a_repeated_header_is_refused_where_it_repeats(key: str) -> None:
 
 def test_other_headers_may_repeat() -> None:
     assert parse_task("# note: one\n# note: two\nF a").metadata["note"] == "two"
+
+
+def test_a_header_with_a_long_run_of_spaces_is_read_in_linear_time() -> None:
+    # A lazy value followed by optional spaces retried every run inside it: 5 s for 20,000 spaces.
+    started = time.perf_counter()
+    assert parse_task("# name: a" + " " * 100_000 + "b  \nF a").name == "a" + " " * 100_000 + "b"
+    assert time.perf_counter() - started < 2.0

@@ -10,6 +10,7 @@ sanely (uncovered letters, replaced lines), which it then says.
 from __future__ import annotations
 
 import itertools
+import time
 from collections import deque
 from pathlib import Path
 
@@ -20,6 +21,7 @@ from hypothesis import strategies as st
 
 from smc.automata import translate
 from smc.errors import FormatError
+from smc.limits import MAX_NUMBER_LENGTH
 from smc.logic import boolexpr as bx
 from smc.logic.parser import parse_formula
 from smc.logic.taskfile import read_task
@@ -431,3 +433,50 @@ def test_a_chain_of_thousands_of_states():
                   f"({i},{i},'!p{i}',ConstantRewardFunction(0))"]
     machine, warnings = read_rm_txt("\n".join(lines))
     assert warnings == () and machine.states == N + 1
+
+
+# -- numbers are bounded, and every pattern is linear in the line -------------------------
+
+TOO_LONG = "1" * (MAX_NUMBER_LENGTH + 1)
+
+
+@pytest.mark.parametrize(
+    ("text", "what", "line", "column"),
+    [
+        (f"{TOO_LONG}\n[1]\n", "the initial state", 1, 1),
+        (f"0\n[1, {TOO_LONG}]\n", "a terminal state", 2, 5),
+        (f"0\n[1]\n({TOO_LONG},1,'a',ConstantRewardFunction(1))\n", "the source state", 3, 2),
+        (f"0\n[1]\n(0, {TOO_LONG},'a',ConstantRewardFunction(1))\n", "the target state", 3, 5),
+        (f"0\n[1]\n(0,1,'a',ConstantRewardFunction({TOO_LONG}))\n", "the reward", 3, 33),
+        # Past Python's 4,300-digit limit on converting integers, which once escaped as a traceback.
+        (f"0\n[1]\n({'7' * 5000},1,'a',ConstantRewardFunction(1))\n", "the source state", 3, 2),
+    ],
+)
+def test_numbers_longer_than_the_limit_are_refused_where_they_start(text, what, line, column):
+    with pytest.raises(FormatError, match=f"{what} is a number of .* at most {MAX_NUMBER_LENGTH}") as caught:
+        read_rm_txt(text, "t.txt")
+    assert (caught.value.line, caught.value.column) == (line, column)
+    read_rm_txt(text.replace(TOO_LONG, TOO_LONG[1:]).replace("7" * 5000, "7" * MAX_NUMBER_LENGTH), "t.txt")
+
+
+@pytest.mark.parametrize(
+    "line",
+    [
+        "(0,1,'a',ConstantRewardFunction(" + "1" * 100_000 + "x))",
+        "(0,1,'a',ConstantRewardFunction(" + "1" * 50_000 + "." + "1" * 50_000 + "e))",
+    ],
+)
+def test_a_100_kb_line_fails_in_linear_time(line):
+    # Quadratic patterns took 25 s for 20,000 digits and over 100 s for such lines; linear ones, milliseconds.
+    started = time.perf_counter()
+    with pytest.raises(FormatError, match="expected an edge"):
+        read_rm_txt(f"0\n[1]\n{line}\n", "t.txt")
+    assert time.perf_counter() - started < 2.0
+
+
+def test_a_100_kb_terminal_line_fails_in_linear_time():
+    # A run of spaces after the last state could be split between two patterns every way.
+    started = time.perf_counter()
+    with pytest.raises(FormatError, match="expected the terminal states"):
+        read_rm_txt("0\n[1" + " " * 100_000 + "x]\n", "t.txt")
+    assert time.perf_counter() - started < 2.0
