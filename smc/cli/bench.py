@@ -14,7 +14,7 @@ from smc.bench.methods import method
 from smc.bench.results import TARGET
 from smc.bench.run import check_results_directory
 from smc.bench.runner import BACKENDS, Unit
-from smc.cli.common import OutputDirectory, SmcCommand, stderr, warn
+from smc.cli.common import OutputDirectory, SmcCommand, stderr, warn_all
 from smc.errors import InputError
 from smc.limits import MAX_SEEDS
 
@@ -116,8 +116,7 @@ def command(
             "-" if s.steps_per_cpu_second is None else f"{s.steps_per_cpu_second:,.0f}",
         )
     stderr.print(table)
-    for message in report.warnings:
-        warn(message)
+    warn_all(report.warnings)
     stderr.print("wrote " + ", ".join(str(p) for p in report.files))
     if as_json:
         click.echo(json.dumps(report.to_json(), indent=2))

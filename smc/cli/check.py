@@ -8,7 +8,7 @@ import sys
 
 import click
 
-from smc.cli.common import SmcCommand, syntax_option, warn, write_output
+from smc.cli.common import SmcCommand, syntax_option, warn_all, write_output
 from smc.errors import InputError
 from smc.logic.report import check_report
 from smc.logic.syntaxes import SyntaxName
@@ -39,8 +39,7 @@ def command(task: str | None, formula_text: str | None, as_json: bool, syntax: S
     else:
         assert task is not None
         parsed = read_task(task, syntax=syntax)
-    for warning in parsed.warnings:
-        warn(str(warning))
+    warn_all(str(warning) for warning in parsed.warnings)
     # The formula lives as long as the command: no collection need walk its
     # nodes again while the report is made (a megabyte of formula is
     # hundreds of thousands of them).

@@ -17,6 +17,7 @@ using these types:
 
 from __future__ import annotations
 
+import re
 import signal
 import sys
 from collections.abc import Callable, Iterable, Iterator
@@ -59,6 +60,7 @@ __all__ = [
     "stderr",
     "syntax_option",
     "warn",
+    "warn_all",
     "write_output",
     "write_stdout",
 ]
@@ -80,6 +82,52 @@ STATE_LIMIT = click.IntRange(1, MAX_STATES_LIMIT)
 def warn(message: str) -> None:
     """Print ``smc: warning: MESSAGE`` on stderr."""
     click.echo(f"smc: warning: {message}", err=True)
+
+
+#: :func:`warn_all` shows at most this many warnings of one kind, and this many in all;
+#: the rest are counted (a 100,000-state chain would otherwise print 100,000 lines).
+MAX_WARNINGS_OF_A_KIND = 5
+MAX_WARNINGS_SHOWN = 20
+#: Hidden kinds named one by one in the count, and how much of a kind's first message is quoted.
+_KINDS_NAMED = 3
+_QUOTED = 80
+
+
+def _kind(message: str) -> str:
+    """What makes warnings alike: the message with its numbers (states, lines) left out."""
+    return re.sub(r"\d+", "#", message)
+
+
+def warn_all(messages: Iterable[str]) -> None:
+    """Print a command's warnings with :func:`warn`, the first few of each kind and a count of the rest.
+
+    Every command prints its warnings through here, so no input can flood
+    the terminal: past :data:`MAX_WARNINGS_OF_A_KIND` of one kind (messages
+    alike but for their numbers) or :data:`MAX_WARNINGS_SHOWN` in all, a
+    warning is counted, and the counts close the list ("... and 99,995 more
+    warnings like 'state 5: ...'").
+    """
+    shown: dict[str, int] = {}
+    hidden: dict[str, int] = {}  # per kind, in the order first hidden
+    example: dict[str, str] = {}  # per hidden kind, its first hidden message
+    for message in messages:
+        kind = _kind(message)
+        if sum(shown.values()) < MAX_WARNINGS_SHOWN and shown.get(kind, 0) < MAX_WARNINGS_OF_A_KIND:
+            warn(message)
+            shown[kind] = shown.get(kind, 0) + 1
+        else:
+            hidden[kind] = hidden.get(kind, 0) + 1
+            example.setdefault(kind, message)
+    for kind in list(hidden)[:_KINDS_NAMED]:
+        quoted = example[kind] if len(example[kind]) <= _QUOTED else example[kind][: _QUOTED - 3] + "..."
+        warn(f"... and {_count(hidden[kind], 'more warning')} like {quoted!r}")
+    others = list(hidden)[_KINDS_NAMED:]
+    if others:
+        warn(f"... and {_count(sum(hidden[k] for k in others), 'more warning')} of {_count(len(others), 'other kind')}")
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n:,} {noun}{'s' if n != 1 else ''}"
 
 
 def report_error(error: SmcError) -> None:

@@ -28,6 +28,7 @@ from smc.cli.common import (
     start_kwargs,
     syntax_option,
     warn,
+    warn_all,
     write_output,
 )
 from smc.discount import DEFAULT_GAMMA
@@ -232,8 +233,7 @@ def command(
         built, given = build(emit, given, options)
         warnings = given.warnings
     text = EMITS[emit].writers[chosen_format](built, given.source)
-    for message in warnings:
-        warn(message)
+    warn_all(warnings)
     if explain and isinstance(built, SkillMachine):
         print_explanation(built)
         if env_name is not None:

@@ -34,7 +34,7 @@ from smc.cli.common import (
     start_kwargs,
     stderr,
     syntax_option,
-    warn,
+    warn_all,
     write_output,
 )
 from smc.documents import syntax_of
@@ -234,8 +234,7 @@ def command(
             finally:
                 if bars:
                     progress.stop()
-        for message in report.warnings:
-            warn(message)
+        warn_all(report.warnings)
         if explain:
             if report.route is None:
                 raise InputError("--explain shows the global plan, and this run used the greedy planner")

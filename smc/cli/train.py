@@ -16,7 +16,7 @@ from rich.progress import (
     TimeElapsedColumn,
 )
 
-from smc.cli.common import DISCOUNT, SEED, OutputDirectory, SmcCommand, interruptible, stderr, warn
+from smc.cli.common import DISCOUNT, SEED, OutputDirectory, SmcCommand, interruptible, stderr, warn, warn_all
 from smc.errors import INTERRUPTED, InputError
 from smc.limits import MAX_REPLAY
 from smc.pipeline import parse_constraints, parse_names
@@ -219,5 +219,4 @@ def command(
         f"smc: learned {result.primitives.n_goals} goals{f' ({spec.describe()})' if spec else ''} "
         f"from {result.steps:,} steps{'; ' + result.report if result.report else ''}; wrote {target}"
     )
-    for message in result.warnings:
-        warn(message)
+    warn_all(result.warnings)

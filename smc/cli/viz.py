@@ -37,7 +37,7 @@ from smc.cli.common import (
     atomic_writer,
     read_input,
     syntax_option,
-    warn,
+    warn_all,
     write_output,
     write_stdout,
 )
@@ -175,8 +175,7 @@ def _draw_machine(path: str | None, options: VizOptions) -> Figure:
                 built, warnings = build_for_env(emit, given, env, compile_options)
         finally:
             env.close()
-    for message in warnings:
-        warn(message)
+    warn_all(warnings)
     return _GRAPHS[emit](built)
 
 

@@ -213,3 +213,29 @@ def test_real_process_reports_cleanly(tmp_path: Path, content: bytes, message: s
     )
     assert result.returncode == 2 and result.stdout == ""
     assert message in assert_clean_error(result.stderr, str(path))
+
+
+def test_warnings_are_capped_per_kind_and_in_all(capsys: pytest.CaptureFixture[str]) -> None:
+    from smc.cli.common import MAX_WARNINGS_OF_A_KIND, MAX_WARNINGS_SHOWN, warn_all
+
+    # Kind k (alike but for the state number) has 2 ** k warnings: 1, 2, 4, ... 128.
+    messages = [f"kind {chr(97 + k)}: state {i}" for k in range(8) for i in range(2**k)]
+    warn_all(messages)
+    lines = capsys.readouterr().err.splitlines()
+    shown = [line.removeprefix("smc: warning: ") for line in lines if "..." not in line]
+    expected = [f"kind {chr(97 + k)}: state {i}" for k in range(8) for i in range(min(2**k, MAX_WARNINGS_OF_A_KIND))]
+    assert shown == expected[:MAX_WARNINGS_SHOWN]
+    counts = [line for line in lines if "..." in line]
+    assert len(counts) == 4 and len(lines) == MAX_WARNINGS_SHOWN + 4
+    # Every warning is either shown or counted.
+    counted = sum(int(re.search(r"and ([\d,]+) more", line)[1].replace(",", "")) for line in counts)  # type: ignore[index]
+    assert len(shown) + counted == len(messages)
+    assert counts[0] == "smc: warning: ... and 3 more warnings like 'kind d: state 5'"  # kind d has 8
+    assert counts[-1] == "smc: warning: ... and 192 more warnings of 2 other kinds"  # kinds g and h
+
+
+def test_a_few_warnings_are_all_shown(capsys: pytest.CaptureFixture[str]) -> None:
+    from smc.cli.common import warn_all
+
+    warn_all(["one 1", "one 2", "two"])
+    assert capsys.readouterr().err == "smc: warning: one 1\nsmc: warning: one 2\nsmc: warning: two\n"
