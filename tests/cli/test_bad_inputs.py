@@ -108,6 +108,20 @@ def _deep(depth: int) -> str:
     return "[" * depth + "]" * depth
 
 
+def _stages(count: int) -> str:
+    """An office task of ``count`` stages: coffee and mail by turns, then the office."""
+    formula = "F office"
+    for item in reversed((["coffee", "mail"] * count)[: count - 1]):
+        formula = f"F ({item} & X {formula})"
+    return formula + "\n"
+
+
+def _rm_chain(states: int) -> str:
+    """An rm-txt chain of ``states`` stages on ``a``; every state lacks an edge for ``!a``, a warning each."""
+    edges = "".join(f"({i},{i + 1},'a',ConstantRewardFunction({int(i == states - 1)}))\n" for i in range(states))
+    return f"0 # initial state\n[{states}] # terminal states\n{edges}"
+
+
 CASES: list[Case] = [
     # -- outputs: checked before any work, never harming anything -------------------
     case("compile -o into a missing folder", f"compile {COFFEE} -o missing/x.json", 2, "directory missing does not exist"),
@@ -258,6 +272,38 @@ CASES: list[Case] = [
     case("a UTF-8 byte-order mark (accepted)", "check bom.ltl", 0, "", files={"bom.ltl": b"\xef\xbb\xbfF coffee\n"}),
     case("a UTF-8 byte-order mark, then an error", "check bom.ltl", 2, "bom.ltl:1:3: ",
          files={"bom.ltl": b"\xef\xbb\xbfF & coffee\n"}),
+    # -- planning, headers, formats, rm-txt numbers, warning caps
+    case("a discount that underflows over the task (compile)", f"compile {COFFEE} --gamma 1e-300", 2,
+         "coffee.ltl: gamma 1e-300 is too small for this machine: a reward is 2 stages away"),
+    case("a discount that underflows over the task (run)", f"run {COFFEE} --gamma 1e-300 --episodes 1", 2,
+         "use a gamma of at least 1.49e-154"),
+    case("a 300-stage office task (achievable)", "compile t.ltl --env office -o /dev/null", 0, "",
+         files={"t.ltl": _stages(300)}),
+    case("two # syntax: headers", "check t.ltl", 2, "t.ltl:2:3: a second '# syntax:' header (the first is on line 1)",
+         files={"t.ltl": "# syntax: smc\n# syntax: spot\nX a\n"}),
+    case("two # constraints: headers", "compile t.ltl", 2, "t.ltl:3:4: a second '# constraints:' header",
+         files={"t.ltl": "# constraints: a\n# name: t\n#  CONSTRAINTS: b\nF a & G !b\n"}),
+    case("two # env: headers", "run t.ltl --episodes 1", 2, "t.ltl:2:3: a second '# env:' header",
+         files={"t.ltl": "# env: office\n# env: frozen-lake\nF coffee\n"}),
+    case("--format yaml into a .json name", f"compile {COFFEE} --format yaml -o out.json", 2,
+         "--format yaml disagrees with the output name out.json, which smc would read as json"),
+    case("--format json into a .yml name", f"compile {COFFEE} --format json -o out.yml", 2, "which smc would read as yaml"),
+    case("--format hoa into a .dot name", f"compile {COFFEE} --emit dfa --format hoa -o out.dot", 2, "--format hoa disagrees"),
+    case("--format yaml into /dev/null (accepted)", f"compile {COFFEE} --format yaml -o /dev/null", 0, ""),
+    case("an rm-txt initial state of 5,000 digits", "compile rm.txt --emit rm", 2,
+         "rm.txt:1:1: the initial state is a number of 5,000 characters; smc reads numbers of at most 100",
+         files={"rm.txt": "7" * 5000 + "\n[1]\n"}),
+    case("an rm-txt state number of 5,000 digits", "compile rm.txt --emit rm", 2,
+         "rm.txt:3:2: the source state is a number of 5,000 characters",
+         files={"rm.txt": "0\n[1]\n(" + "7" * 5000 + ",1,'a',ConstantRewardFunction(1))\n"}),
+    case("an rm-txt reward of 20,000 digits", "compile rm.txt --emit rm", 2,
+         "rm.txt:3:33: the reward is a number of 20,000 characters",
+         files={"rm.txt": "0\n[1]\n(0,1,'a',ConstantRewardFunction(" + "1" * 20_000 + "))\n"}),
+    case("an rm-txt 100 KB line of digits", "compile rm.txt --emit rm", 2, "rm.txt:3:1: expected an edge",
+         files={"rm.txt": "0\n[1]\n(0,1,'a',ConstantRewardFunction(" + "1" * 100_000 + "x))\n"}),
+    case("an rm-txt chain of 20,000 states (warnings counted)", "compile rm.txt --emit rm -o /dev/null", 0,
+         "smc: warning: ... and 19,994 more warnings like \"rm.txt: state 5 has no edge for '!a'",
+         files={"rm.txt": _rm_chain(20_000)}),
 ]
 
 
