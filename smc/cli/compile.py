@@ -159,7 +159,8 @@ def print_explanation(sm: SkillMachine) -> None:
     help="Output format (default: from the -o suffix, else json); it must agree with the -o suffix.",
 )
 @click.option("--gamma", type=DISCOUNT, default=DEFAULT_GAMMA, show_default=True,
-              help="Discount factor of value iteration over the reward machine.")
+              help="Discount factor of value iteration over the reward machine; one whose power over the "
+                   "task's depth underflows is refused.")
 @click.option("--constraints", "constraints_text", metavar="A,B",
               help="Constraint propositions (default: the task's '# constraints:' header).")
 @click.option("--alphabet", "alphabet_file", type=click.Path(dir_okay=False), metavar="FILE",

@@ -110,7 +110,8 @@ def _fmt(value: float | None, digits: int = 4) -> str:
               help="Step cap per episode.")
 @click.option("--start", metavar="uniform|classic|X,Y", help="Where grid episodes start (default: the env's own).")
 @click.option("--gamma", type=DISCOUNT, default=None,
-              help="Discount when compiling a task (default: the bundle's, the paper's 0.9 for shipped ones).")
+              help="Discount when compiling a task (default: the bundle's, the paper's 0.9 for shipped ones); "
+                   "one too small for the task's depth is refused.")
 @click.option("--constraints", "constraints_text", metavar="A,B",
               help="Constraints when compiling a task (default: its header, else the bundle's it mentions).")
 @click.option("--no-alphabet", is_flag=True, help="Plan without the env's possible labels (the paper's planner).")
