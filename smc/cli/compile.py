@@ -28,6 +28,7 @@ from smc.cli.common import (
     start_kwargs,
     syntax_option,
     warn,
+    warn_all,
     write_output,
 )
 from smc.discount import DEFAULT_GAMMA
@@ -97,8 +98,19 @@ def format_for(emit: str, requested: str | None, output: str | None) -> str:
     """The format to write: as requested, else from the output's suffix, else JSON.
 
     The ``-o`` option has already refused a suffix no emit kind is written in.
+    A ``--format`` the suffix contradicts is refused: smc reads files by
+    their suffix, so YAML in ``out.json`` could never be read back. A name
+    without a suffix (``/dev/null``) takes any format.
+
+    Raises:
+        InputError: a contradicting format, or one ``emit`` has no writer for.
     """
     suffix = syntax_of(output) if output not in (None, "-") else None
+    if requested is not None and suffix is not None and requested != suffix:
+        raise InputError(
+            f"--format {requested} disagrees with the output name {output}, which smc would read as {suffix}",
+            hint="drop --format (the suffix picks the format) or give the file a matching suffix",
+        )
     chosen = requested or suffix or "json"
     writers = EMITS[emit].writers
     if chosen not in writers:
@@ -144,10 +156,11 @@ def print_explanation(sm: SkillMachine) -> None:
     "--format",
     "format_name",
     type=click.Choice(_ALL_FORMATS),
-    help="Output format (default: from the -o suffix, else json).",
+    help="Output format (default: from the -o suffix, else json); it must agree with the -o suffix.",
 )
 @click.option("--gamma", type=DISCOUNT, default=DEFAULT_GAMMA, show_default=True,
-              help="Discount factor of value iteration over the reward machine.")
+              help="Discount factor of value iteration over the reward machine; one whose power over the "
+                   "task's depth underflows is refused.")
 @click.option("--constraints", "constraints_text", metavar="A,B",
               help="Constraint propositions (default: the task's '# constraints:' header).")
 @click.option("--alphabet", "alphabet_file", type=click.Path(dir_okay=False), metavar="FILE",
@@ -221,8 +234,7 @@ def command(
         built, given = build(emit, given, options)
         warnings = given.warnings
     text = EMITS[emit].writers[chosen_format](built, given.source)
-    for message in warnings:
-        warn(message)
+    warn_all(warnings)
     if explain and isinstance(built, SkillMachine):
         print_explanation(built)
         if env_name is not None:
