@@ -30,7 +30,7 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any, get_type_hints
+from typing import Any, TypeVar, get_type_hints
 
 import numpy as np
 
@@ -199,34 +199,33 @@ def _finite(value: Any, *, low: float | None = None, high: float | None = None) 
     return number
 
 
-def _row(value: Any, length: int, *, low: float | None = None, high: float | None = None) -> tuple[float, ...]:
-    """``length`` finite numbers (one per task), within ``low .. high``."""
+_Entry = TypeVar("_Entry")
+
+
+def _each(value: Any, length: int, what: str, item: str, read: Callable[[Any], _Entry]) -> tuple[_Entry, ...]:
+    """``length`` entries (``what``), each read by ``read``; an entry's error names it (``item`` and its index)."""
     if not isinstance(value, list) or len(value) != length:
         got = f"{len(value)}" if isinstance(value, list) else type(value).__name__
-        raise ValueError(f"expected one number per task ({length}), got {got}")
-    row = []
-    for index, number in enumerate(value):
+        raise ValueError(f"expected one {what} ({length}), got {got}")
+    entries = []
+    for index, entry in enumerate(value):
         try:
-            row.append(_finite(number, low=low, high=high))
+            entries.append(read(entry))
         except ValueError as error:
-            raise ValueError(f"task {index}: {error}") from None
-    return tuple(row)
+            raise ValueError(f"{item} {index}: {error}") from None
+    return tuple(entries)
+
+
+def _row(value: Any, length: int, *, low: float | None = None, high: float | None = None) -> tuple[float, ...]:
+    """``length`` finite numbers (one per task), within ``low .. high``."""
+    return _each(value, length, "number per task", "task", lambda number: _finite(number, low=low, high=high))
 
 
 def _table(
     value: Any, rows: int, columns: int, *, low: float | None = None, high: float | None = None
 ) -> tuple[tuple[float, ...], ...]:
     """``rows`` rows (one per evaluated step) of ``columns`` finite numbers (one per task)."""
-    if not isinstance(value, list) or len(value) != rows:
-        got = f"{len(value)}" if isinstance(value, list) else type(value).__name__
-        raise ValueError(f"expected one row per evaluated step ({rows}), got {got}")
-    table = []
-    for index, row in enumerate(value):
-        try:
-            table.append(_row(row, columns, low=low, high=high))
-        except ValueError as error:
-            raise ValueError(f"row {index}: {error}") from None
-    return tuple(table)
+    return _each(value, rows, "row per evaluated step", "row", lambda row: _row(row, columns, low=low, high=high))
 
 
 def _step_counts(value: Any) -> tuple[int, ...]:
