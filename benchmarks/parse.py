@@ -5,6 +5,11 @@ Run from the repository root (on a shared machine, under ``nice -n 10``)::
     .venv/bin/python benchmarks/parse.py            # 0.1, 1 and 5 MB formulas, rm-txt files of 3k-12k names
     .venv/bin/python benchmarks/parse.py --quick    # 0.1 and 1 MB only
 
+Against another checkout of smc (a parser being replaced, say, kept in a
+git worktree: ``git worktree add /tmp/parse-old COMMIT``), side by side::
+
+    .venv/bin/python benchmarks/parse.py --old /tmp/parse-old --quick --tools "smc parse"
+
 Formulas, in the syntax every tool reads (``G (p1 -> F q2) & ...``), of two
 kinds: *repeated*, a conjunction of safety/response/until clauses over 1,000
 propositions (so clauses recur, as in big generated formulas), and
@@ -26,6 +31,12 @@ time), the median of a few runs, so that a machine shared with other work
 disturbs them less; the ratio column is the peer's time over smc's parse
 time (above 1: smc is faster). Peak memory is the worker's resident set,
 interpreter included.
+
+Startup (always, first): each shipped task (``tasks/*/*.ltl``) parsed by
+``parse_task`` after import (the slowest task's median, in ms), and the CPU
+time of the ``smc check`` process on a shipped task (median of 15 runs).
+With ``--old``, every smc row is also measured with the other checkout's
+code, and a ratio (this checkout's time over the old one's) is printed.
 
 rm-txt: ``read_rm_txt`` on generated files of 3,000, 6,000 and 12,000
 propositions in three shapes (one label of all literals; one line per
@@ -88,7 +99,7 @@ def _parse_with(tool: str):
                 handle.write(text)
             try:
                 return subprocess.run([sys.executable, "-m", "smc", "check", handle.name], check=True,
-                                      stdout=subprocess.DEVNULL)
+                                      stdout=subprocess.DEVNULL, cwd=sys.path[0])
             finally:
                 os.unlink(handle.name)
 
@@ -112,9 +123,9 @@ def _cpu_seconds() -> float:
     return time.process_time() + children.ru_utime + children.ru_stime
 
 
-def worker(tool: str, megabytes: float, budget: float, kind: str) -> None:
-    """Time one parser on one formula size; print one JSON line."""
-    sys.path.insert(0, str(ROOT))
+def worker(tool: str, megabytes: float, budget: float, kind: str, source: str) -> None:
+    """Time one parser on one formula size with the smc of checkout ``source``; print one JSON line."""
+    sys.path.insert(0, source)
     sys.setrecursionlimit(100_000)  # ltlf2dfa's tree transformer recurses on the formula
     run = _parse_with(tool)
     text = formula_text(megabytes, kind)
@@ -129,11 +140,12 @@ def worker(tool: str, megabytes: float, budget: float, kind: str) -> None:
     print(json.dumps({"seconds": statistics.median(times), "bytes": len(text), "peak_kb": peak}))
 
 
-def measure(tool: str, megabytes: float, timeout: float, memory_mb: int, budget: float, kind: str) -> dict | str:
+def measure(tool: str, megabytes: float, timeout: float, memory_mb: int, budget: float, kind: str,
+            source: Path = ROOT) -> dict | str:
     def limit() -> None:
         resource.setrlimit(resource.RLIMIT_AS, (memory_mb * 2**20, memory_mb * 2**20))
 
-    command = [sys.executable, __file__, "--worker", tool, str(megabytes), str(budget), kind]
+    command = [sys.executable, __file__, "--worker", tool, str(megabytes), str(budget), kind, str(source)]
     try:
         done = subprocess.run(command, capture_output=True, text=True, timeout=timeout, preexec_fn=limit, cwd=ROOT)
     except subprocess.TimeoutExpired:
@@ -142,6 +154,55 @@ def measure(tool: str, megabytes: float, timeout: float, memory_mb: int, budget:
         tail = done.stderr.strip().splitlines()[-1:] or ["?"]
         return "memory" if "MemoryError" in tail[0] else f"failed ({tail[0][:40]})"
     return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def task_worker(source: str) -> None:
+    """The slowest shipped task's median ``parse_task`` time after import, with the smc of ``source``; one JSON line."""
+    sys.path.insert(0, source)
+    from smc.logic.taskfile import parse_task
+
+    medians = {}
+    for path in sorted((ROOT / "tasks").glob("*/*.ltl")):
+        text = path.read_text(encoding="utf-8")
+        parse_task(text, str(path))  # the first parse of a syntax loads its parser: part of import
+        times = []
+        for _ in range(50):
+            t0 = time.process_time()
+            parse_task(text, str(path))
+            times.append(time.process_time() - t0)
+        medians[path.relative_to(ROOT).as_posix()] = statistics.median(times)
+    slowest = max(medians, key=medians.__getitem__)
+    print(json.dumps({"tasks": len(medians), "slowest": slowest, "seconds": medians[slowest]}))
+
+
+def check_process(source: Path, runs: int = 15) -> float:
+    """Median CPU seconds (user + system) of the ``smc check`` process on a shipped task, imports included."""
+    task = ROOT / "tasks" / "office" / "coffee-mail.ltl"
+    env = {**os.environ, "PYTHONPATH": str(source)}
+    times = []
+    for _ in range(runs + 1):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        subprocess.run([sys.executable, "-m", "smc", "check", str(task)], check=True, stdout=subprocess.DEVNULL,
+                       cwd=source, env=env)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        times.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
+    return statistics.median(times[1:])  # the first run may write caches (bytecode, the parser's tables)
+
+
+def startup(sources: dict[str, Path]) -> None:
+    print("startup: slowest shipped task's parse_task after import (median); smc check process CPU time (median)")
+    rows: dict[str, tuple[float, float]] = {}
+    for label, source in sources.items():
+        done = subprocess.run([sys.executable, __file__, "--task-worker", str(source)], capture_output=True,
+                              text=True, check=True, cwd=ROOT)
+        task = json.loads(done.stdout.strip().splitlines()[-1])
+        rows[label] = (task["seconds"], check_process(source))
+        print(f"{label:>6}: {task['tasks']} tasks, slowest {task['slowest']} {task['seconds'] * 1e3:.3f} ms; "
+              f"smc check {rows[label][1] * 1e3:.0f} ms CPU")
+    if "old" in rows:
+        (new_task, new_check), (old_task, old_check) = rows["new"], rows["old"]
+        print(f" ratio: task x{new_task / old_task:.2f}; smc check x{new_check / old_check:.2f} "
+              f"({(new_check - old_check) * 1e3:+.0f} ms)")
 
 
 def rm_txt_scaling() -> None:
@@ -181,18 +242,29 @@ def main() -> None:
     parser.add_argument("--memory", type=int, default=8000, help="MB of address space per worker (default 8000)")
     parser.add_argument("--kinds", default=",".join(KINDS), help="formula kinds, comma-separated (default: both)")
     parser.add_argument("--tools", default=",".join(PARSERS), help="tools, comma-separated (default: all)")
-    parser.add_argument("--worker", nargs=4, help=argparse.SUPPRESS)
+    parser.add_argument("--old", type=Path, help="another checkout of smc to measure side by side (its smc rows)")
+    parser.add_argument("--worker", nargs=5, help=argparse.SUPPRESS)
+    parser.add_argument("--task-worker", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker:
-        tool, megabytes, budget, kind = args.worker
-        worker(tool, float(megabytes), float(budget), kind)
+        tool, megabytes, budget, kind, source = args.worker
+        worker(tool, float(megabytes), float(budget), kind, source)
         return
+    if args.task_worker:
+        task_worker(args.task_worker)
+        return
+    sources = {"new": ROOT, **({"old": args.old.resolve()} if args.old else {})}
+    startup(sources)
     sizes = (0.1, 1.0) if args.quick else (0.1, 1.0, 5.0)
     tools = [tool for tool in PARSERS if tool in args.tools.split(",")]
-    print("formula parsing, CPU seconds (MB/s, peak RSS); ratio = peer time / smc parse time")
+    if args.old:  # every smc row again, with the other checkout's code
+        tools = [variant for tool in tools for variant in ((tool, f"old {tool}") if tool.startswith("smc") else (tool,))]
+    print("formula parsing, CPU seconds (MB/s, peak RSS); ratio = peer time / smc parse time; on an smc row "
+          "with --old, this checkout's time / the old one's")
     print(f"{'size':>15}  " + "".join(f"{tool:>34}" for tool in tools))
     for kind, megabytes in ((kind, megabytes) for kind in args.kinds.split(",") for megabytes in sizes):
-        results = {tool: measure(tool, megabytes, args.timeout, args.memory, 5.0, kind) for tool in tools}
+        results = {tool: measure(tool.removeprefix("old "), megabytes, args.timeout, args.memory, 5.0, kind,
+                                 sources["old" if tool.startswith("old ") else "new"]) for tool in tools}
         base = results.get("smc parse")
         cells = []
         for tool in tools:
@@ -202,8 +274,11 @@ def main() -> None:
                 continue
             rate = result["bytes"] / result["seconds"] / 1e6
             cell = f"{result['seconds']:.2f}s {rate:.1f}MB/s {result['peak_kb'] / 1024:.0f}MB"
-            if not tool.startswith("smc") and isinstance(base, dict):
+            old = results.get(f"old {tool}")
+            if not tool.startswith(("smc", "old ")) and isinstance(base, dict):
                 cell += f" x{result['seconds'] / base['seconds']:.2f}"
+            elif isinstance(old, dict):  # this checkout over the old one
+                cell += f" x{result['seconds'] / old['seconds']:.2f}"
             cells.append(cell)
         print(f"{kind:>8} {megabytes:>5}M  " + "".join(f"{c:>34}" for c in cells))
     if not args.quick:

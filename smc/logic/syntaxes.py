@@ -1,10 +1,11 @@
 """The ways LTLf formulas are written: smc's own syntax, Spot's and ltlf2dfa's.
 
-Each :class:`Syntax` says how a tool reads formula text: which tokens may
-start an operand and which may follow one (the lexer works by position, as
-Spot's and Lark's contextual lexers do), how tightly each binary operator
-binds and how a chain of them groups, and what each operator and constant
-means. :mod:`smc.logic.parser` runs any of them.
+Each syntax is a Lark grammar file under ``grammars/`` (shipped inside the
+package): ``ltl.lark`` for ``smc``, ``spot.lark``, ``ltlf2dfa.lark``. The
+grammar says what parses and how tightly each operator binds; a
+:class:`Syntax` says what the parse *means*: which operator each token is,
+how each precedence level's chain groups, what each constant is.
+:mod:`smc.logic.parser` runs any of them.
 
 ``smc`` (the default) has Spot's precedence and spellings, glued operator
 letters as Spot's lexer reads them (``GFa`` is ``G F a``), strong ``X``
@@ -19,186 +20,88 @@ letters as Spot's lexer reads them (``GFa`` is ``G F a``), strong ``X``
 
 from __future__ import annotations
 
-import re
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Literal
 
 from smc.logic import formula as fm
 from smc.logic.formula import Formula
 
-__all__ = ["Syntax", "SyntaxName", "SYNTAXES", "syntax_named", "LEVEL_PREFIX"]
+__all__ = ["Grouping", "Syntax", "SyntaxName", "SYNTAXES", "syntax_named"]
 
 #: The syntax names ``--syntax`` and ``# syntax:`` accept.
 SyntaxName = Literal["smc", "spot", "ltlf2dfa"]
 
-#: Binding strength of prefix operators: tighter than every binary operator.
-LEVEL_PREFIX = 100
-
-Associativity = Literal["left", "right", "chain", "equal"]
-
-_SKIP = r"(?:[ \t\f\r\n]+|\#[^\n]*)*"
-_WORD_END = r"(?![A-Za-z0-9_])"
-# F, G and X glue to what follows, as in Spot's lexer, except to a digit
-# (Spot reads F1 as a proposition), to "[" that is not "[]" (Spot's bounded
-# operators), and F to "alse" (Spot reads False as the constant).
-_NO_BRACKET = r"(?![ \t\f\r\n]*\[(?!\]))"
-
-
-def _pattern(*alternatives: tuple[str, str], skip: str = _SKIP, flags: int = 0) -> re.Pattern[str]:
-    """``skip`` then the first alternative that matches, as named groups, or the end of the text."""
-    body = "|".join(f"(?P<{kind}>{regex})" for kind, regex in alternatives)
-    return re.compile(f"{skip}(?:{body}|(?P<EOF>\\Z))", flags)
+#: How the chain of one precedence level (``a OP b OP c ...``) groups:
+#: ``right``/``left`` fold pairs, ``chain`` builds one n-ary node (``&``,
+#: ``|``), ``equal`` one "all operands equal" node.
+Grouping = Literal["left", "right", "chain", "equal"]
 
 
 @dataclass(frozen=True)
 class Syntax:
-    """How one tool reads formula text.
+    """What one tool's formula text means, given its grammar's parse.
 
     Attributes:
         name: ``smc``, ``spot`` or ``ltlf2dfa``.
-        operand: tokens where an operand may start (after whitespace and
-            ``#`` comments); the group name is the token kind.
-        operator: tokens after a complete operand.
-        binary: binary token kind -> ``(level, associativity, operator)``:
-            ``right``/``left`` fold pairs, ``chain`` builds one n-ary node
-            (``&``, ``|``), ``equal`` one "all operands equal" node.
-        prefix: prefix token kind -> constructor.
-        constants: atom token kind -> the formula it stands for.
-        names: for Spot, the proposition names of its lexer, which compete
-            with the other tokens by length (the longer match wins, a tie
-            goes to the other token).
-        operator_words: words that are operators, never names, in operand
-            position (Spot's lexer prefers the operator on a tie).
+        grammar: the grammar file under ``grammars/``.
+        levels: grammar rule of a precedence level -> how its chain groups.
+        binary: binary operator terminal -> the :class:`Formula` operator.
+        prefix: prefix operator terminal -> the :class:`Formula` operator.
+        constants: constant terminal -> the formula it stands for.
+        operand_after_constant: whether the lexer still reads an operand
+            just after a constant, as Spot's does (``true Ub`` is the
+            constant and a name ``Ub``).
     """
 
     name: SyntaxName
-    operand: re.Pattern[str]
-    operator: re.Pattern[str]
-    binary: Mapping[str, tuple[int, Associativity, str]]
-    prefix: Mapping[str, Callable[[Formula], Formula]]
+    grammar: str
+    levels: Mapping[str, Grouping]
+    binary: Mapping[str, str]
+    prefix: Mapping[str, str]
     constants: Mapping[str, Formula]
-    names: re.Pattern[str] | None = None
-    operator_words: frozenset[str] = frozenset()
-    skip: re.Pattern[str] = re.compile(_SKIP)
+    operand_after_constant: bool = False
 
 
 _LAST = fm.WeakNext(fm.FALSE)  # the last step: no next one exists
 
+_SPOT_LEVELS: Mapping[str, Grouping] = {
+    "implication": "right", "disjunction": "chain", "exclusive": "left", "conjunction": "chain",
+    "binary_temporal": "right",
+}
+_BINARY = {
+    "IMPLIES": "->", "EQUIV": "<->", "OR": "|", "XOR": "xor", "AND": "&",
+    "UNTIL": "U", "RELEASE": "R", "WEAK_UNTIL": "W", "STRONG_RELEASE": "M",
+}
+
 _SMC = Syntax(
     name="smc",
-    operand=_pattern(
-        ("TRUE", rf"(?:true|1|T(?i:rue)){_WORD_END}|⊤"),
-        ("FALSE", rf"(?:false|0|F(?i:alse)){_WORD_END}|⊥"),
-        ("LAST", rf"(?:last|L(?i:ast)){_WORD_END}"),
-        ("END", rf"(?:end|E(?i:nd)){_WORD_END}"),
-        ("NAME", rf"(?!xor{_WORD_END})[a-z_][a-zA-Z0-9_]*"),
-        ("QUOTED", r'"(?:[^"\\\n]|\\["\\])+"'),
-        ("NOT", r"[!~¬]"),
-        ("NEXT", rf"X[ \t\f\r\n]*\[!\]|X(?![0-9]){_NO_BRACKET}|\(\)|○"),
-        # WX glues to an operator letter or a bracket (WXG a), not to a name
-        # (Spot reads WXa as one).
-        ("WEAK_NEXT", r"WX(?![a-z0-9_])"),
-        ("EVENTUALLY", rf"F(?![0-9])(?!(?i:alse)){_NO_BRACKET}|<>|◇"),
-        ("ALWAYS", rf"G(?![0-9]){_NO_BRACKET}|\[\]|□"),
-        ("LPAR", r"\("),
-    ),
-    operator=_pattern(
-        ("AND", r"&&|&|/\\|∧"),
-        ("OR", r"\|\||\||\\/|∨"),
-        ("XOR", rf"xor{_WORD_END}|\^"),
-        ("IMPLIES", r"->|=>|→"),
-        ("EQUIV", r"<->|<=>|↔"),
-        ("UNTIL", r"U(?![0-9])"),
-        ("RELEASE", r"[RV](?![0-9])"),
-        ("WEAK_UNTIL", r"W(?![0-9])"),
-        ("STRONG_RELEASE", r"M(?![0-9])"),
-        ("RPAR", r"\)"),
-    ),
-    binary={
-        "IMPLIES": (1, "right", "->"), "EQUIV": (1, "right", "<->"),
-        "OR": (2, "chain", "|"), "XOR": (3, "left", "xor"), "AND": (4, "chain", "&"),
-        "UNTIL": (5, "right", "U"), "RELEASE": (5, "right", "R"),
-        "WEAK_UNTIL": (5, "right", "W"), "STRONG_RELEASE": (5, "right", "M"),
-    },
-    prefix={"NOT": fm.Not, "NEXT": fm.Next, "WEAK_NEXT": fm.WeakNext, "EVENTUALLY": fm.Eventually, "ALWAYS": fm.Always},
+    grammar="ltl.lark",
+    levels=_SPOT_LEVELS,
+    binary=_BINARY,
+    prefix={"NOT": "!", "NEXT": "X", "WEAK_NEXT": "WX", "EVENTUALLY": "F", "ALWAYS": "G"},
     constants={"TRUE": fm.TRUE, "FALSE": fm.FALSE, "LAST": _LAST, "END": fm.FALSE},
 )
 
-_SPOT_WS = r"[ \t\n\r]"
 _SPOT = Syntax(
     name="spot",
-    operand=_pattern(
-        ("TRUE", r"1|[tT][rR][uU][eE]"),
-        ("FALSE", r"0|[fF][aA][lL][sS][eE]"),
-        ("NOT", r"[!~¬]"),
-        ("STRONG_NEXT", rf"X{_SPOT_WS}*\[{_SPOT_WS}*!\]|Ⓧ"),
-        ("BOUNDED", rf"[XFG]{_SPOT_WS}*\[(?!\])"),
-        ("NEXT", r"X|\(\)|○|◯"),
-        ("EVENTUALLY", r"F|<>|◇|⋄|♢"),
-        ("ALWAYS", r"G|\[\]|□|⬜|◻"),
-        ("LPAR", r"\("),
-        ("QUOTED", r'"(?:\\.|[^\\"])*"'),
-        skip=r"",
-        flags=re.DOTALL,
-    ),
-    operator=_pattern(
-        ("AND", r"&&|/\\|∧|∩|&|\*"),
-        ("OR", r"\|\||\|(?!-->|->|→|⟶|=>|⇒|⟹)|\+|\\/|∨|∪"),
-        ("XOR", r"\^|⊕|xor(?![a-zA-Z0-9_.])"),
-        ("IMPLIES", r"-->|->|→|⟶|=>|⇒|⟹"),
-        ("EQUIV", r"<-->|<->|↔|<=>|⇔"),
-        ("UNTIL", r"U"),
-        ("RELEASE", r"[RV]"),
-        ("WEAK_UNTIL", r"W"),
-        ("STRONG_RELEASE", r"M"),
-        ("RPAR", r"\)"),
-        skip=r"(?:[ \t\n\r]+|\#[^\n]*)*",
-    ),
-    binary=_SMC.binary,
+    grammar="spot.lark",
+    levels=_SPOT_LEVELS,
+    binary=_BINARY,
     # Spot's LTLf: X is the weak next, X[!] the strong one.
-    prefix={"NOT": fm.Not, "NEXT": fm.WeakNext, "STRONG_NEXT": fm.Next, "EVENTUALLY": fm.Eventually,
-            "ALWAYS": fm.Always},
+    prefix={"NOT": "!", "NEXT": "WX", "STRONG_NEXT": "X", "EVENTUALLY": "F", "ALWAYS": "G"},
     constants={"TRUE": fm.TRUE, "FALSE": fm.FALSE},
-    names=re.compile(r"[a-zA-EH-WYZ_.][a-zA-Z0-9_.]*|[FGX][0-9][a-zA-Z0-9_.]*"),
-    operator_words=frozenset({"xor", "U", "R", "V", "W", "M", "first_match"}),
-    skip=re.compile(r"(?:[ \t\n\r]+|\#[^\n]*)*"),
+    operand_after_constant=True,
 )
 
-_LTLF2DFA_OP = r"(?=[^a-z]|$)"
 _LTLF2DFA = Syntax(
     name="ltlf2dfa",
-    operand=_pattern(
-        ("FALSE", r"(?i:false)"),
-        ("TRUE", r"(?i:true)"),
-        ("LAST", r"(?i:last)"),
-        ("WEAK_NEXT", rf"WX{_LTLF2DFA_OP}"),
-        ("ALWAYS", rf"G{_LTLF2DFA_OP}"),
-        ("EVENTUALLY", rf"F{_LTLF2DFA_OP}"),
-        ("NEXT", rf"X{_LTLF2DFA_OP}"),
-        ("NOT", r"!|~"),
-        ("LPAR", r"\("),
-        ("NAME", r"[a-z][a-z0-9_]*"),
-        skip=r"(?:\s+|\#[^\n]*)*",
-    ),
-    operator=_pattern(
-        ("UNTIL", rf"U{_LTLF2DFA_OP}"),
-        ("RELEASE", rf"R{_LTLF2DFA_OP}"),
-        ("AND", r"&&|&"),
-        ("OR", r"\|\||\|"),
-        ("IMPLIES", r"->|=>"),
-        ("EQUIV", r"<->|<=>"),
-        ("RPAR", r"\)"),
-        skip=r"(?:\s+|\#[^\n]*)*",
-    ),
-    binary={
-        "EQUIV": (1, "equal", "<->"), "IMPLIES": (2, "left", "->"),
-        "OR": (3, "chain", "|"), "AND": (4, "chain", "&"),
-        "UNTIL": (5, "right", "U"), "RELEASE": (6, "right", "R"),
-    },
-    prefix={"NOT": fm.Not, "NEXT": fm.Next, "WEAK_NEXT": fm.WeakNext, "EVENTUALLY": fm.Eventually, "ALWAYS": fm.Always},
+    grammar="ltlf2dfa.lark",
+    levels={"equivalence": "equal", "implication": "left", "disjunction": "chain", "conjunction": "chain",
+            "until": "right", "release": "right"},
+    binary={"EQUIV": "<->", "IMPLIES": "->", "OR": "|", "AND": "&", "UNTIL": "U", "RELEASE": "R"},
+    prefix={"NOT": "!", "NEXT": "X", "WEAK_NEXT": "WX", "EVENTUALLY": "F", "ALWAYS": "G"},
     constants={"TRUE": fm.TRUE, "FALSE": fm.FALSE, "LAST": _LAST},
-    skip=re.compile(r"(?:\s+|\#[^\n]*)*"),
 )
 
 #: Every syntax by name.

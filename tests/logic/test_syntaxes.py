@@ -1,7 +1,7 @@
 """smc's parser reads each syntax exactly as its tool does, and warns where the tools disagree.
 
-* ``smc``: as the grammar file says (Lark reads ``grammars/ltl.lark`` as the
-  oracle), on strings the grammar derives and on random glued text;
+* ``smc``: every string its grammar (``grammars/ltl.lark``) derives, and
+  random glued text lexed exactly as Lark's own contextual lexer lexes it;
 * ``spot``: as Spot's own parser, compared through ``spot.from_ltlf`` (which
   is where Spot's ``X`` becomes the weak next);
 * ``ltlf2dfa``: as ltlf2dfa's own parser, its tree read by its documented
@@ -11,23 +11,25 @@
 
 from __future__ import annotations
 
+import functools
 import warnings
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from lark import Lark
 from lark.exceptions import LarkError
 
 from smc.automata import translate
 from smc.automata.peer_syntax import to_spot
 from smc.errors import InputError, ParseError
 from smc.logic import formula as fm
+from smc.logic import parser
 from smc.logic.formula import Formula
-from smc.logic.parser import parse, parse_formula
+from smc.logic.parser import grammar_text, parse, parse_formula
 
-from .lark_reference import reference_formula
 from .peer_readings import from_ltlf2dfa, same_meaning
-from .strategies import SETTINGS, formulas, grammar_strings
+from .strategies import SETTINGS, grammar_strings
 
 a, b, c, d = (fm.prop(x) for x in "abcd")
 
@@ -41,10 +43,29 @@ def _spot():
 # -- the default syntax against its grammar ---------------------------------------------------------------------
 
 
+def _tree(text: str, lexer: object, syntax: str = "smc") -> object:
+    """The parse tree Lark makes of ``text`` with the syntax's grammar and ``lexer``, or ``None`` where it refuses it."""
+    return _lark(lexer, syntax)(text)
+
+
+@functools.cache
+def _lark(lexer: object, syntax: str):
+    grammar = Lark(grammar_text(syntax), parser="lalr", lexer=lexer, start="formula")  # type: ignore[arg-type]
+
+    def tree(text: str) -> object:
+        try:
+            return grammar.parse(text)
+        except LarkError:
+            return None
+
+    return tree
+
+
 @SETTINGS
 @given(grammar_strings())
-def test_what_the_grammar_derives_reads_as_the_grammar_says(text: str) -> None:
-    assert parse_formula(text) is reference_formula(text)
+def test_what_the_grammar_derives_parses_and_prints_back(text: str) -> None:
+    f = parse_formula(text)
+    assert parse_formula(fm.to_string(f)) is f
 
 
 _SMC_ATOMS = ["a", "b", "p0", "true", "false", "True", "FALSE", "1", "0", "last", '"Q r"', "aUb", "Fa", "xor1"]
@@ -77,73 +98,25 @@ def _glued(draw, atoms: list[str], prefixes: list[str], binaries: list[str], dep
 
 @settings(max_examples=250, deadline=None)
 @given(_glued(_SMC_ATOMS, _SMC_PREFIX, _SMC_BINARY))
-def test_glued_text_reads_as_the_grammar_says(text: str) -> None:
-    try:
-        expected = reference_formula(text)
-    except LarkError:
+def test_glued_text_lexes_as_larks_contextual_lexer(text: str) -> None:
+    """smc's lexer reads the grammar's terminals exactly as Lark's own contextual lexer does, errors included."""
+    expected = _tree(text, "contextual")
+    assert _tree(text, parser._Lexer) == expected
+    if expected is None:
         with pytest.raises(ParseError):
             parse_formula(text)
-        return
-    assert parse_formula(text) is expected
+    else:
+        f = parse_formula(text)
+        assert parse_formula(fm.to_string(f)) is f
 
 
-@settings(max_examples=300, deadline=None)
-@given(_glued(_SMC_ATOMS, _SMC_PREFIX, _SMC_BINARY))
-def test_fast_path_and_positional_tokens_read_alike(text: str) -> None:
-    """The default syntax's fast path gives what the position-aware reader gives, or hands over to it.
-
-    It hands over wherever that reader errs or warns, so ``parse`` keeps every
-    message and warning (checked against the positional reading too).
-    """
-    from smc.logic import parser
-    from smc.logic.syntaxes import SYNTAXES
-
-    fast = parser._fast_formula(text)
-    try:
-        expected = parser._FormulaReader(text, SYNTAXES["smc"], "t").parse(
-            parser._position_tokens(text, SYNTAXES["smc"]))
-    except parser._Failure:
-        assert fast is None
-        with pytest.raises(ParseError):
-            parse(text)
-        return
-    if fast is not None:
-        assert fast is expected[0]
-        assert expected[1] == []
-    found = parse(text, "t")
-    assert found.formula is expected[0]
-    assert [(w.line, w.column, w.message) for w in found.warnings] == [
-        (*parser._position(text, offset), message) for offset, message in sorted(expected[1])
-    ]
-
-
-@SETTINGS
-@given(formulas(name_strategy=st.sampled_from(["a", "b", "p0", "q_1", "aUb", "Fa", '"room A"', "True"]),
-                binary=("&", "|", "xor", "U", "->")))
-def test_fast_path_reads_printed_formulas(f: Formula) -> None:
-    """Printed formulas over plain names are read by the fast path, not handed over.
-
-    (It hands over a chain of two right-folding operators, ``a -> b -> c``
-    or ``a U b R c``, which other tools may group differently: the operators
-    drawn here leave ``->`` chains to the printer's parentheses.)
-    """
-    from smc.logic import parser
-
-    text = fm.to_string(f)
-    if "->" in text and parse(text).warnings:
-        return
-    assert parser._fast_formula(text) is f
-
-
-def test_fast_path_hands_over_deep_nesting_and_keywords() -> None:
-    from smc.logic import parser
-
-    assert parser._fast_formula("(" * 100 + "a" + ")" * 100) is None
+def test_deep_parentheses_comments_and_strong_next() -> None:
     assert parse_formula("(" * 100 + "a" + ")" * 100) is a
-    for text in ("last & a", "a -> b -> c", "a U b R c", "tRUE", "a &", "(a", "a)", "a b", "a @ b", "F [2] a"):
-        assert parser._fast_formula(text) is None, text
-    assert parser._fast_formula("a U b U c & (a -> b) # note") is parse_formula("a U b U c & (a -> b)")
-    assert parser._fast_formula("X[!] a & X [!]b") is fm.And(fm.Next(a), fm.Next(b))
+    assert parse_formula("a U b U c & (a -> b) # note") is fm.And(fm.Until(a, fm.Until(b, c)), fm.Implies(a, b))
+    assert parse_formula("X[!] a & X [!]b") is fm.And(fm.Next(a), fm.Next(b))
+    names = [fm.prop(f"p{i}") for i in range(5001)]
+    deep = "".join(f"p{i} & (" for i in range(5000)) + "p5000" + ")" * 5000  # linked through parentheses, built once
+    assert parse_formula(deep) is fm.And(*names)
 
 
 # -- Spot -----------------------------------------------------------------------------------------------------------
@@ -212,9 +185,10 @@ def _ltlf2dfa_parser():
 @settings(max_examples=250, deadline=None)
 @given(_glued(_LTLF2DFA_ATOMS, _LTLF2DFA_PREFIX, _LTLF2DFA_BINARY))
 def test_ltlf2dfa_syntax_reads_as_ltlf2dfa(text: str) -> None:
-    parser = _ltlf2dfa_parser()
+    assert _tree(text, parser._Lexer, "ltlf2dfa") == _tree(text, "contextual", "ltlf2dfa")
+    tool = _ltlf2dfa_parser()
     try:
-        theirs = parser(text)
+        theirs = tool(text)
     except Exception:  # noqa: BLE001 - Lark's exceptions, as ltlf2dfa raises them
         with pytest.raises(ParseError):
             parse_formula(text, syntax="ltlf2dfa")
