@@ -150,6 +150,11 @@ def _end_offset(text: str) -> int:
     return end
 
 
+def _offset(token: Token) -> int:
+    """Where a token starts (smc's lexer gives every token its offset; Lark's type allows none)."""
+    return cast(int, token.start_pos)
+
+
 class _Failure(Exception):
     """A parse error at an offset, turned into a :class:`ParseError` with line and caret by the entry points."""
 
@@ -300,6 +305,21 @@ def _chain_operands(chain: _Chain) -> list[Formula]:
     return operands
 
 
+class _Folded:
+    """A chain folded into its node, whose grouping warning waits for the next looser level.
+
+    ltlf2dfa splits one chain of Spot's over two precedence levels (``->``
+    under ``<->``, ``R`` under ``U``); the warning is about the chain as a
+    whole, so the tighter level hands its operators up with its node.
+    """
+
+    __slots__ = ("node", "operators")
+
+    def __init__(self, node: Formula, operators: list[Token]) -> None:
+        self.node = node
+        self.operators = operators
+
+
 class _Builder(Transformer[Token, Any]):
     """The grammar rules' callbacks: :class:`Formula` and :class:`BoolExpr` nodes, and the warnings.
 
@@ -315,9 +335,18 @@ class _Builder(Transformer[Token, Any]):
         self.constants: Mapping[str, Formula] = syntax.constants
         folds = {"right": self.fold_right, "left": self.fold_left, "chain": self.chain, "equal": self.all_equal}
         for rule, grouping in syntax.levels.items():
-            setattr(self, rule, folds[grouping])
+            setattr(self, rule, self.deferred(folds[grouping]) if rule in syntax.part_levels else folds[grouping])
         self.notes: list[tuple[int, str]] = []
         self.names: dict[str, Formula] = {}
+
+    @staticmethod
+    def deferred(fold: Any) -> Any:
+        """``fold`` for a level whose chain goes on at the next looser level (see :class:`_Folded`)."""
+
+        def folded(children: list[Any]) -> _Folded:
+            return _Folded(fold(children, warn=False), children[1::2])
+
+        return folded
 
     def start(self) -> None:
         """Forget the previous parse's names and warnings."""
@@ -327,6 +356,9 @@ class _Builder(Transformer[Token, Any]):
     def built(self, value: Any) -> Formula:
         """The node for a value: itself, or a pending chain built now."""
         if value.__class__ is not _Chain:
+            if value.__class__ is _Folded:
+                self.warn(value.operators)
+                return value.node
             return value
         operands = _chain_operands(value) if value.nested else value.parts
         node = fm.And(*operands) if value.op == "&" else fm.Or(*operands)
@@ -335,7 +367,7 @@ class _Builder(Transformer[Token, Any]):
     @staticmethod
     def checked(node: Formula, token: Token) -> Formula:
         if node.depth > MAX_DEPTH + 1:  # depth counts the proposition too
-            raise _Failure(token.start_pos,  # type: ignore[arg-type]
+            raise _Failure(_offset(token),
                            f"formula nested more than {MAX_DEPTH} operators deep (the subformula marked is)")
         return node
 
@@ -344,7 +376,7 @@ class _Builder(Transformer[Token, Any]):
     def constant(self, children: list[Token]) -> Formula:
         (token,) = children
         if token.type == "LAST" or token.type == "END":
-            self.notes.append((token.start_pos, _keyword_message(token.type, token.value)))  # type: ignore[arg-type]
+            self.notes.append((_offset(token), _keyword_message(token.type, token.value)))
         return self.constants[token.type]
 
     def proposition(self, children: list[Token]) -> Formula:
@@ -355,7 +387,7 @@ class _Builder(Transformer[Token, Any]):
             node = self.names[name] = fm.prop(name)
             message = _name_message(name, self.syntax.name)
             if message is not None:
-                self.notes.append((token.start_pos, message))  # type: ignore[arg-type]
+                self.notes.append((_offset(token), message))
         return node
 
     def quoted(self, children: list[Token]) -> Formula:
@@ -366,7 +398,7 @@ class _Builder(Transformer[Token, Any]):
 
     def prefixed(self, children: list[Any]) -> Formula:
         token, operand = children
-        if operand.__class__ is _Chain:
+        if operand.__class__ is _Chain or operand.__class__ is _Folded:
             operand = self.built(operand)
         node = Formula(self.prefix[token.type], (operand,))
         return self.checked(node, token) if node.depth > MAX_DEPTH + 1 else node
@@ -383,11 +415,13 @@ class _Builder(Transformer[Token, Any]):
                     nested = True
                 else:
                     parts[i] = self.built(part)
+            elif part.__class__ is _Folded:
+                parts[i] = self.built(part)
         return _Chain(op, parts, token, nested)
 
-    def fold_right(self, children: list[Any]) -> Formula:
+    def fold_right(self, children: list[Any], warn: bool = True) -> Formula:
         """``a OP b OP c`` as ``a OP (b OP c)``: ``->``, ``<->`` and ``U R W M`` in Spot's precedence."""
-        operands, operators = self.level(children)
+        operands, operators = self.level(children, warn)
         binary, checked = self.binary, self.checked
         node = operands[-1]
         for left, token in zip(reversed(operands[:-1]), reversed(operators), strict=True):
@@ -396,34 +430,51 @@ class _Builder(Transformer[Token, Any]):
                 checked(node, token)
         return node
 
-    def fold_left(self, children: list[Any]) -> Formula:
+    def fold_left(self, children: list[Any], warn: bool = True) -> Formula:
         """``a OP b OP c`` as ``(a OP b) OP c``: ``xor``, and ltlf2dfa's ``->``."""
-        operands, operators = self.level(children)
+        operands, operators = self.level(children, warn)
         node = operands[0]
         for right, token in zip(operands[1:], operators, strict=True):
             node = self.checked(Formula(self.binary[token.type], (node, right)), token)
         return node
 
-    def all_equal(self, children: list[Any]) -> Formula:
+    def all_equal(self, children: list[Any], warn: bool = True) -> Formula:
         """ltlf2dfa's ``a <-> b <-> c``: all operands equal (plain equivalence for two)."""
-        operands, operators = self.level(children)
+        operands, operators = self.level(children, warn)
         if len(operands) == 2:
             node = fm.Equiv(*operands)
         else:
             node = fm.Or(fm.And(*operands), fm.And(*(fm.Not(x) for x in operands)))
         return self.checked(node, operators[0])
 
-    def level(self, children: list[Any]) -> tuple[list[Formula], list[Token]]:
-        """The operands (built) and operators of one level's chain, warned about if other tools group it differently."""
+    def level(self, children: list[Any], warn: bool) -> tuple[list[Formula], list[Token]]:
+        """The operands (built) and operators of one level's chain, warned about (if ``warn``) where other tools group it differently."""
         operators: list[Token] = children[1::2]
+        operands = children[::2]
+        chained = operators
+        for i, operand in enumerate(operands):
+            if operand.__class__ is _Folded and _family(operand.operators[0]) == _family(operators[0]):
+                chained = chained + operand.operators  # a tighter level's part of the same chain
+                operands[i] = operand.node
+            elif operand.__class__ is _Chain or operand.__class__ is _Folded:
+                operands[i] = self.built(operand)
+        if warn:
+            self.warn(operators if chained is operators else sorted(chained, key=_offset))
+        return operands, operators
+
+    def warn(self, operators: list[Token]) -> None:
+        """Warn about one unparenthesised chain (its operators in order) if other tools group it differently."""
         if len(operators) > 1:
             kinds = [token.type for token in operators]
             if all(kind in _SPELLING for kind in kinds):
                 message = _grouping_message(kinds)
                 if message is not None:
-                    self.notes.append((operators[1].start_pos, message))  # type: ignore[arg-type]
-        built = self.built
-        return [built(x) for x in children[::2]], operators
+                    self.notes.append((_offset(operators[1]), message))
+
+    def group(self, children: list[Any]) -> Any:
+        """A parenthesised formula: a chain's end for the warnings (``&``/``|`` chains link through it)."""
+        (value,) = children
+        return self.built(value) if value.__class__ is _Folded else value
 
     # labels: ! & | ( ) true false, names and @p
 
@@ -457,9 +508,9 @@ def _flat(op: str, operands: list[BoolExpr]) -> BoolExpr:
 def _quoted_name(token: Token) -> str:
     name = _unquote(token.value)
     if not name:
-        raise _Failure(token.start_pos, "empty quoted proposition")  # type: ignore[arg-type]
+        raise _Failure(_offset(token), "empty quoted proposition")
     if "\n" in name:
-        raise _Failure(token.start_pos, "a proposition name cannot contain a line break")  # type: ignore[arg-type]
+        raise _Failure(_offset(token), "a proposition name cannot contain a line break")
     return name
 
 
@@ -488,6 +539,11 @@ def _name_message(name: str, syntax: SyntaxName) -> str | None:
         return (f"'{name}' is a proposition here, but flloat reads it as the end of the trace: "
                 f"quote it (\"{name}\") to keep the proposition")
     return None
+
+
+def _family(token: Token) -> bool:
+    """Whether an operator is ``->``/``<->`` (the other chains that may be warned about are of ``U R W M``)."""
+    return token.type in ("IMPLIES", "EQUIV")
 
 
 _SPELLING = {"IMPLIES": "->", "EQUIV": "<->", "UNTIL": "U", "RELEASE": "R", "WEAK_UNTIL": "W", "STRONG_RELEASE": "M"}
@@ -667,8 +723,7 @@ class _Reader:
                 return _Failure(_end_offset(text), f"unexpected end of {noun}: expected an operand",
                                 hint="an operator is missing its right operand")
             return _Failure(_end_offset(text), "unbalanced parentheses: missing ')'")
-        offset = token.start_pos
-        assert offset is not None  # smc's lexer gives every token its offset
+        offset = _offset(token)
         if token.type == "RPAR" and not operand:
             return _Failure(offset, "unbalanced parentheses: unexpected ')'")
         return self.bad_operand(text, start, offset) if operand else self.bad_operator(text, start, offset)

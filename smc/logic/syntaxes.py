@@ -49,6 +49,9 @@ class Syntax:
         binary: binary operator terminal -> the :class:`Formula` operator.
         prefix: prefix operator terminal -> the :class:`Formula` operator.
         constants: constant terminal -> the formula it stands for.
+        part_levels: levels whose chain goes on at the next looser level
+            for the warnings (ltlf2dfa splits one chain of Spot's over two
+            levels, ``->`` under ``<->`` and ``R`` under ``U``).
         operand_after_constant: whether the lexer still reads an operand
             just after a constant, as Spot's does (``true Ub`` is the
             constant and a name ``Ub``).
@@ -60,6 +63,7 @@ class Syntax:
     binary: Mapping[str, str]
     prefix: Mapping[str, str]
     constants: Mapping[str, Formula]
+    part_levels: frozenset[str] = frozenset()
     operand_after_constant: bool = False
 
 
@@ -102,6 +106,7 @@ _LTLF2DFA = Syntax(
     binary={"EQUIV": "<->", "IMPLIES": "->", "OR": "|", "AND": "&", "UNTIL": "U", "RELEASE": "R"},
     prefix={"NOT": "!", "NEXT": "X", "WEAK_NEXT": "WX", "EVENTUALLY": "F", "ALWAYS": "G"},
     constants={"TRUE": fm.TRUE, "FALSE": fm.FALSE, "LAST": _LAST},
+    part_levels=frozenset({"implication", "release"}),
 )
 
 #: Every syntax by name.

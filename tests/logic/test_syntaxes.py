@@ -230,6 +230,8 @@ def test_chains_that_group_differently_are_warned(text: str, spot: str, theirs: 
     warning = parsed.warnings[0]
     assert f"Spot (and smc's default syntax) reads {spot}, ltlf2dfa and flloat read {theirs}" in warning.message
     assert str(warning).startswith("t.ltl:1:")
+    # The same chain in ltlf2dfa's syntax, where its operators sit at two precedence levels, is one warning too.
+    assert parse(text, "t.ltl", syntax="ltlf2dfa").warnings == parsed.warnings
     # and the readings do differ in meaning
     assert not same_meaning(parse_formula(text), parse_formula(text, syntax="ltlf2dfa"))
 
