@@ -40,7 +40,6 @@ import re
 import threading
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 from typing import Any, Literal, cast
 
@@ -105,13 +104,17 @@ class Parsed:
 
 
 def grammar_text(syntax: SyntaxName = "smc") -> str:
-    """The grammar of ``syntax`` (Lark EBNF), from the installed package or the source checkout."""
+    """The grammar of ``syntax`` (Lark EBNF), from the installed package or the source checkout.
+
+    Found next to the package's modules (``smc/grammars/`` in the wheel,
+    ``grammars/`` beside ``smc/`` in a checkout) rather than through
+    :mod:`importlib.resources`, whose import alone costs a command's start
+    more than reading the file.
+    """
     name = SYNTAXES[syntax].grammar
-    packaged = resources.files("smc").joinpath(f"grammars/{name}")
-    if packaged.is_file():
-        return packaged.read_text(encoding="utf-8")
-    checkout = Path(__file__).resolve().parents[2] / "grammars" / name
-    return checkout.read_text(encoding="utf-8")
+    package = Path(__file__).resolve().parents[1]
+    packaged = package / "grammars" / name
+    return (packaged if packaged.is_file() else package.parent / "grammars" / name).read_text(encoding="utf-8")
 
 
 # -- positions and messages ---------------------------------------------------------------------------------------
