@@ -45,7 +45,8 @@ from typing import Any, Literal, cast
 
 import lark
 from lark import Lark, Token, Transformer
-from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken
+from lark.common import LexerConf
+from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
 from lark.lexer import Lexer
 
 from smc.errors import InputError, ParseError
@@ -209,7 +210,7 @@ class _Lexer(Lexer):
     #: Terminals after which the lexer still reads an operand (Spot's lexer, after a constant).
     operand_after: frozenset[str] = frozenset()
 
-    def __init__(self, conf: Any) -> None:
+    def __init__(self, conf: LexerConf) -> None:
         self.terminals = {t.name: t for t in conf.terminals}
         self.skip = "(?:" + "|".join(self.terminals[name].pattern.to_regexp() for name in conf.ignore) + ")*"
         self._by_accepted: dict[frozenset[str], re.Pattern[str]] = {}
@@ -716,10 +717,10 @@ class _Reader:
             operand = "LPAR" in (error.allowed or ())
             offset = cast(int, error.pos_in_stream)  # Lark types it loosely; its lexer error sets it
             return self.bad_operand(text, start, offset) if operand else self.bad_operator(text, start, offset)
-        assert isinstance(error, UnexpectedToken)
-        token = error.token
+        assert isinstance(error, (UnexpectedToken, UnexpectedEOF))
         operand = "LPAR" in error.expected
-        if token.type == "$END":
+        token = error.token
+        if isinstance(error, UnexpectedEOF) or token.type == "$END":
             if not _COMMENT.sub("", text).strip():
                 return _Failure(0, f"empty {noun}: expected a formula")
             if operand:
