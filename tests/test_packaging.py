@@ -29,7 +29,8 @@ def wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_wheel_contents(wheel: Path) -> None:
     names = set(zipfile.ZipFile(wheel).namelist())
-    assert "smc/grammars/ltl.lark" in names
+    # The grammars are the parser: every syntax's must ship.
+    assert {"smc/grammars/ltl.lark", "smc/grammars/spot.lark", "smc/grammars/ltlf2dfa.lark"} <= names
     assert {"smc/__init__.py", "smc/logic/parser.py", "smc/cli/main.py"} <= names
     shipped = zipfile.ZipFile(wheel).read("smc/grammars/ltl.lark").decode("utf-8")
     assert shipped == (ROOT / "grammars" / "ltl.lark").read_text(encoding="utf-8")
@@ -80,17 +81,25 @@ def test_installed_package_finds_its_grammar(wheel: Path, tmp_path: Path) -> Non
         "print(r.files('smc').joinpath('grammars/ltl.lark').is_file())\n"
         "print(p.grammar_text() == r.files('smc').joinpath('grammars/ltl.lark').read_text('utf-8'))\n"
         "print(p.parse_formula('F (coffee & X F office) & G !decoration'))\n"
+        "print(p.parse_formula('X a', syntax='spot'), '|', p.parse_formula('a -> b -> c', syntax='ltlf2dfa'))\n"
     )
     env = {**os.environ, "PYTHONPATH": str(target)}
     result = subprocess.run(
         [sys.executable, "-c", code], cwd=elsewhere, env=env, capture_output=True, text=True, check=True
     )
-    location, packaged, same, formula = result.stdout.splitlines()
+    location, packaged, same, formula, peers = result.stdout.splitlines()
     assert Path(location).is_relative_to(target), "imported the checkout, not the installed wheel"
     assert packaged == "True" and same == "True"
     assert formula == "F (coffee & X F office) & G !decoration"
+    assert peers == "WX a | (a -> b) -> c"
     check = subprocess.run(
         [sys.executable, "-m", "smc", "check", "t.ltl"], cwd=elsewhere, env=env, capture_output=True, text=True
     )
     assert check.returncode == 0, check.stderr
     assert "class         neither" in check.stdout
+    # With no cache directory to write the parser's tables to (a read-only home), smc still parses.
+    blocked = {**env, "XDG_CACHE_HOME": str(elsewhere / "t.ltl" / "cache")}  # under a file: cannot be made
+    check = subprocess.run(
+        [sys.executable, "-m", "smc", "check", "t.ltl"], cwd=elsewhere, env=blocked, capture_output=True, text=True
+    )
+    assert check.returncode == 0 and check.stderr == "", check.stderr
