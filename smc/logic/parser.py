@@ -234,6 +234,7 @@ class _Lexer(Lexer):
         operand_after = self.operand_after
         position = 0
         state_stack = parser_state.state_stack
+        new = str.__new__
         while True:
             state = state_stack[-1]
             scanner = by_state.get(state)
@@ -242,11 +243,16 @@ class _Lexer(Lexer):
             match = scanner.match(text, position)
             if match is None:
                 raise self._unexpected(text, position, states[state], parser_state)
-            kind = match.lastgroup
+            kind: str = match.lastgroup  # type: ignore[assignment]  # every alternative is a named group
             if kind == "_END":
                 return
-            start, position = match.span(kind)  # type: ignore[arg-type]
-            yield _Token(kind, text[start:position], start)  # type: ignore[arg-type]
+            start, position = match.span(kind)
+            value = text[start:position]
+            token = new(_Token, value)  # _Token(kind, value, start), without the call
+            token.type = kind
+            token.value = value
+            token.start_pos = start
+            yield token
             if kind in operand_after:
                 glued = self._glued_name(text, position, parser_state)
                 if glued is not None:
@@ -388,10 +394,12 @@ class _Builder(Transformer[Token, Any]):
         name: str = token.value
         node = self.names.get(name)
         if node is None:
-            node = self.names[name] = fm.prop(name)
-            message = _name_message(name, self.syntax.name)
-            if message is not None:
-                self.notes.append((_offset(token), message))
+            # The grammar's names are never empty and hold no line break, which fm.prop checks.
+            node = self.names[name] = Formula("ap", (), name)
+            if name.lower() in _KEYWORDS:
+                message = _name_message(name, self.syntax.name)
+                if message is not None:
+                    self.notes.append((_offset(token), message))
         return node
 
     def quoted(self, children: list[Token]) -> Formula:
@@ -528,6 +536,10 @@ def _keyword_message(kind: str, word: str) -> str:
                 f"Spot reads a proposition called {word} (quote it, \"{word}\", for one)")
     return (f"'{word}' is flloat's keyword for the end of the trace, false at every step of a "
             f"non-empty trace; write 'last' for the last step, or quote it (\"{word}\") for a proposition")
+
+
+#: What a name spelt like a keyword of another tool is, in lower case.
+_KEYWORDS = frozenset({"true", "false", "last", "end"})
 
 
 def _name_message(name: str, syntax: SyntaxName) -> str | None:
