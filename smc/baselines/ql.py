@@ -9,10 +9,20 @@ transition it experiences per step. It converges to the product-MDP optimum,
 slowly: nothing tells it that ``(s, u)`` and ``(s, u')`` share dynamics.
 
 With a ``prior`` table this is also smc's QL-SM (thesis Algorithm 11,
-docs/THEORY.md section 8): the behaviour and greedy policies maximise
-``max(gamma * Q(s, u, a), prior[u, s, c, a])``, where the prior is the skill
-machine's composed skill values times ``1 - gamma``; learning starts from
-the zero-shot behaviour and still converges to the optimum.
+docs/THEORY.md section 8). Its *behaviour* policy is Algorithm 11's: it
+acts epsilon-greedily on ``max(gamma * Q(s, u, a), prior[u, s, c, a])``,
+where the prior is the skill machine's composed skill values times
+``1 - gamma``. Q-learning is off-policy, so ``Q`` still converges to the
+product optimum ``Q*``. The policy that is *evaluated* (and that ``smc run
+--learn`` reports) is not that max, whose fixed point falls short of the
+optimum wherever the prior beats ``gamma * max Q*``: it is the skill
+machine's own action, except where the learned values promise more than
+the skill machine achieves (``max_a Q(s, u, a) > V_SM(s, u, c)``, the
+zero-shot policy's exact value, :func:`policy_values`), where it is
+``Q``'s greedy action. It starts at the zero-shot return, never falls
+below it while ``Q`` under-estimates (zero initial values, non-negative
+rewards, a deterministic env and learning rate 1), and is optimal once
+``Q = Q*``.
 
 Hyper-parameters (:class:`~smc.baselines.learner.LearningConfig`, shared by
 every method as in the thesis, Table B.1): epsilon 0.5 during learning,
@@ -28,8 +38,50 @@ import numpy as np
 from smc.baselines.config import LearningConfig
 from smc.baselines.learner import NOISE, epsilon_greedy_actions
 from smc.baselines.product import TaskProduct
+from smc.errors import SmcError
+from smc.skills.goals import ConstraintSpace
 
-__all__ = ["QLearning"]
+__all__ = ["QLearning", "policy_values"]
+
+
+def policy_values(
+    product: TaskProduct, actions: np.ndarray, *, tolerance: float = 1e-12, max_iterations: int = 100_000
+) -> np.ndarray:
+    """The exact value of a fixed policy over ``(u, s, c)``, by policy evaluation: float ``(U, S, K)``.
+
+    ``actions`` is int ``(U, S, K)``, the action in machine state ``u``, env
+    state ``s`` with violated set ``c`` (a skill machine's zero-shot policy).
+    The violated set moves as every runner moves it
+    (:meth:`~smc.skills.goals.ConstraintSpace.advance`), with the standing
+    bits those of the state the agent is in; a stage that begins on a state
+    where a constraint holds is the one case where the runners count from
+    no bits instead, and there this value is approximate. Terminal machine
+    and env states are worth 0.
+
+    Raises:
+        SmcError: policy evaluation does not converge.
+    """
+    gamma, bits = product.gamma, product.constraint_bits
+    n_violated = product.space.size
+    s = np.arange(product.n_states)[None, :, None]
+    u = np.arange(product.n_machine)[:, None, None, None]
+    c = np.arange(n_violated)[None, None, :, None]
+    entered = product.successors[s, actions]  # (U, S, K, successors)
+    chance = product.probabilities[s, actions]
+    u2 = product.next_machine[entered, u]
+    reward = product.reward[entered, u]
+    same = ConstraintSpace.same_stage(u, u2, reward)
+    c2 = ConstraintSpace.stage_step(c, bits[s][..., None], bits[entered], same)
+    goes_on = ~product.ends[entered, u2]
+    acting = ~product.terminal[:, None, None] & ~product.env_terminal[None, :, None]
+    values = np.zeros(actions.shape)
+    for _ in range(max_iterations):
+        target = reward + gamma * np.where(goes_on, values[u2, entered, c2], 0.0)
+        updated = np.where(acting, (chance * target).sum(axis=-1), 0.0)
+        if np.abs(updated - values).max(initial=0.0) <= tolerance:
+            return updated
+        values = updated
+    raise SmcError(f"policy evaluation did not converge in {max_iterations} iterations")
 
 
 class QLearning:
@@ -39,7 +91,8 @@ class QLearning:
         product: the env and tasks.
         rows: how many seeds learn side by side.
         config: the shared hyper-parameters.
-        prior: for QL-SM, float ``(U, S, K, A)`` already scaled by ``1 - gamma``.
+        prior: for QL-SM, float ``(U, S, K, A)`` already scaled by ``1 - gamma``;
+            its argmax is the skill machine's zero-shot policy.
 
     Attributes:
         q: float ``(rows, S, U, A)``, the learned values.
@@ -54,6 +107,10 @@ class QLearning:
         self._flat = self.q.reshape(-1, product.n_actions)
         self._row_base = np.arange(rows) * product.n_states * product.n_machine
         self._prior = None if prior is None else prior.reshape(-1, product.n_actions)
+        if prior is not None:  # the zero-shot policy the evaluated one hands over from, and its value
+            zero_shot = prior.argmax(axis=-1)
+            self._zero_shot_action = zero_shot.ravel()
+            self._zero_shot_value = policy_values(product, zero_shot).ravel()
         self.tracks_constraints = prior is not None
         self._here = self._row_base  # the keys act() chose at
 
@@ -61,13 +118,15 @@ class QLearning:
         """Indices into the flattened table of ``(row, s, u)``."""
         return self._row_base[rows] + s * self.product.n_machine + u
 
+    def _prior_index(self, s: np.ndarray, u: np.ndarray, c: np.ndarray) -> np.ndarray:
+        return (u * self.product.n_states + s) * self.product.space.size + c
+
     def values(self, keys: np.ndarray, s: np.ndarray, u: np.ndarray, c: np.ndarray) -> np.ndarray:
-        """What the policy maximises: ``Q``, or with a prior ``max(gamma * Q, prior)``."""
+        """What the behaviour policy maximises: ``Q``, or with a prior ``max(gamma * Q, prior)`` (Algorithm 11)."""
         values = self._flat[keys]
         if self._prior is None:
             return values
-        prior = self._prior[(u * self.product.n_states + s) * self.product.space.size + c]
-        return np.maximum(self.gamma * values, prior)
+        return np.maximum(self.gamma * values, self._prior[self._prior_index(s, u, c)])
 
     def start_episodes(self, fresh: np.ndarray) -> None:
         pass
@@ -92,4 +151,10 @@ class QLearning:
     def greedy(
         self, rows: np.ndarray, s: np.ndarray, u: np.ndarray, c: np.ndarray, option: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
-        return self.values(self.keys(rows, s, u), s, u, c).argmax(axis=1), option
+        """``Q``'s greedy actions; with a prior, the skill machine's where ``Q`` promises no more than it achieves."""
+        values = self._flat[self.keys(rows, s, u)]
+        if self._prior is None:
+            return values.argmax(axis=1), option
+        index = self._prior_index(s, u, c)
+        learned = values.max(axis=1) > self._zero_shot_value[index]
+        return np.where(learned, values.argmax(axis=1), self._zero_shot_action[index]), option

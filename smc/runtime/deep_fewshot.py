@@ -5,11 +5,13 @@ task's ``Q_T(s, u, a)`` cannot be a table: here it is a DQN with one output
 head per machine state, on the torso the primitives' own networks would use
 for the observation space (:func:`~smc.skills.networks.choose_network`).
 
-The tabular QL-SM (:mod:`smc.runtime.fewshot`) acts on ``max(gamma * Q_T,
-(1 - gamma) * delta_Q(u))``, where ``delta_Q(u)`` is the composed skill of
-machine state ``u``. It keeps the skill machine's behaviour because a table
-is exactly 0 wherever it was never updated: there the skill decides, and
-``Q_T`` takes over only where it has learned the task's value. A network is
+The tabular QL-SM (:mod:`smc.runtime.fewshot`) explores on ``max(gamma *
+Q_T, (1 - gamma) * delta_Q(u))``, where ``delta_Q(u)`` is the composed skill
+of machine state ``u``, and is evaluated on the skill machine's own action
+except where ``max_a Q_T`` beats the skill machine's exact value. Both keep
+the skill machine's behaviour because a table is exactly 0 wherever it was
+never updated: there the skill decides, and ``Q_T`` takes over only where it
+has learned the task's value. A network is
 not 0 where it was not trained (it generalises from where it was), and its
 first rough estimates beat a skill scaled by ``1 - gamma`` almost
 everywhere: on Moving Targets that rule fell from the zero-shot return to a

@@ -1,13 +1,14 @@
 """Few-shot learning with a skill machine in the behaviour policy (Algorithm 11).
 
 A task-specific ``Q_T(s, u, a)`` is learned by Q-learning on the product of the
-environment and the skill machine. With the skill machine (QL-SM), greedy
-actions maximise ``max(gamma * Q_T, (1 - gamma) * delta_Q(u))``, where
-``delta_Q(u)`` is the composed skill of machine state ``u`` evaluated at
-``(s, c)``: learning starts from the zero-shot behaviour (``Q_T = 0``) and,
-as ``Q_T`` grows, hands over to it, so it still converges to the optimum.
-Without the machine's skills (plain QL, the baseline) greedy actions maximise
-``Q_T`` alone.
+environment and the skill machine. With the skill machine (QL-SM), the
+behaviour policy maximises ``max(gamma * Q_T, (1 - gamma) * delta_Q(u))``,
+where ``delta_Q(u)`` is the composed skill of machine state ``u`` evaluated
+at ``(s, c)``; the curve measures the skill machine's own policy, handing
+over to ``Q_T``'s greedy action wherever ``Q_T`` promises more than the skill
+machine achieves: it starts at the zero-shot return (``Q_T = 0``) and
+converges to the optimum (docs/THEORY.md section 8). Without the machine's
+skills (plain QL, the baseline) greedy actions maximise ``Q_T`` alone.
 
 The learning itself is :mod:`smc.baselines`' Q-learner
 (:class:`~smc.baselines.ql.QLearning`, with the skill values as its prior)
