@@ -28,9 +28,9 @@ from __future__ import annotations
 
 from smc.baselines.config import LearningConfig
 from smc.baselines.crm import CounterfactualQLearning
-from smc.baselines.evaluate import evaluate, normalised
+from smc.baselines.evaluate import Policy, evaluate, normalised
 from smc.baselines.hrm import HierarchicalRM, recursive_optimum
-from smc.baselines.learner import Curves, Learner, train
+from smc.baselines.learner import Curves, Learner, fixed_curves, train
 from smc.baselines.product import TaskProduct, task_product
 from smc.baselines.ql import QLearning
 from smc.baselines.rs import ShapedQLearning, machine_values
@@ -41,10 +41,12 @@ __all__ = [
     "HierarchicalRM",
     "Learner",
     "LearningConfig",
+    "Policy",
     "QLearning",
     "ShapedQLearning",
     "TaskProduct",
     "evaluate",
+    "fixed_curves",
     "machine_values",
     "normalised",
     "recursive_optimum",

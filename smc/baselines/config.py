@@ -25,6 +25,10 @@ class LearningConfig:
     learning_rate: float | None = None
     """Q-learning step size; ``None`` picks 1.0 for deterministic models (exact in
     one update) and 0.1 for stochastic ones (the thesis does not give one)."""
+    controller_learning_rate: float = 0.5
+    """HRM's controller step size (the reference code's ``hrm_lr``, 0.5). Its SMDP
+    targets follow options that explore, so they are random even on a
+    deterministic env: a rate of 1 would keep only the last sample."""
     eval_every: int = 1_000
     """Evaluate every this many steps (and before learning, and after the last step)."""
     max_episode_steps: int = 1_000
@@ -42,8 +46,10 @@ class LearningConfig:
         for name in ("epsilon", "eval_epsilon"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise InputError(f"{name.replace('_', ' ')} must be in [0, 1], got {getattr(self, name)}")
-        if self.learning_rate is not None and not 0.0 < self.learning_rate <= 1.0:
-            raise InputError(f"learning rate must be in (0, 1], got {self.learning_rate}")
+        for name in ("learning_rate", "controller_learning_rate"):
+            rate = getattr(self, name)
+            if rate is not None and not 0.0 < rate <= 1.0:
+                raise InputError(f"{name.replace('_', ' ')} must be in (0, 1], got {rate}")
         for name in ("eval_every", "max_episode_steps", "eval_max_steps", "eval_episodes_per_start"):
             if getattr(self, name) < 1:
                 raise InputError(f"{name.replace('_', ' ')} must be positive, got {getattr(self, name)}")

@@ -27,6 +27,7 @@ import numpy as np
 
 from smc.baselines.config import LearningConfig
 from smc.baselines.product import TaskProduct
+from smc.errors import SmcError
 
 __all__ = ["Policy", "evaluate", "normalised"]
 
@@ -73,6 +74,9 @@ def evaluate(
     succeeded = np.zeros(len(s), dtype=bool)
     index = np.arange(len(s))  # which agent each live entry is
     random = config.eval_epsilon > 0 or not product.deterministic
+    if random and len(streams) != rows:
+        raise SmcError(f"an evaluation that draws (exploration, or a stochastic env) needs one random stream per "
+                       f"seed row: {rows} rows, {len(streams)} streams")
     check_cycles = not random
     seen = np.full(len(s), -1, dtype=np.int64)
     paid = np.zeros(len(s))  # reward since ``seen`` was taken

@@ -22,8 +22,13 @@ Each option reaches its edge as fast as it can, whatever comes next, so HRM
 converges to the *recursively* optimal policy, not the product-MDP optimum;
 :func:`recursive_optimum` computes that policy's value exactly.
 
-Hyper-parameters: Q-learning's (:mod:`smc.baselines.ql`) for the options
-and the controller (JAIR's code uses 0.5 for both), ``R_MAX`` 1 and
+Hyper-parameters: Q-learning's (:mod:`smc.baselines.ql`) for the options;
+for the controller the reference code's own rate, ``hrm_lr`` 0.5
+(:attr:`~smc.baselines.config.LearningConfig.controller_learning_rate`):
+the controller's SMDP returns follow options that explore, so they are
+random even on a deterministic env, and a rate of 1 keeps only the last
+sample (on the office's task 3 HRM then ends at 0.655 of the optimum
+instead of 0.938; its recursive optimum is 0.993). ``R_MAX`` 1 and
 ``R_MIN`` 0 (JAIR's ``r_max``/``r_min`` defaults), no self-loop options.
 """
 
@@ -98,6 +103,7 @@ class HierarchicalRM:
         self.product = product
         self.config = config
         self.step_size = config.step_size(product)
+        self.controller_step_size = config.controller_learning_rate
         self.gamma = product.gamma
         self.options = options_of(product)
         n_options, n_states, n_actions = len(self.options), product.n_states, product.n_actions
@@ -160,7 +166,9 @@ class HierarchicalRM:
             target = self._reward[finished] + self._discount[finished] * following
             key = rows * self.product.n_states + self._began[finished]
             chosen = self.running[finished]
-            self._controller_flat[key, chosen] += rate * (target - self._controller_flat[key, chosen])
+            self._controller_flat[key, chosen] += self.controller_step_size * (
+                target - self._controller_flat[key, chosen]
+            )
             self.running = np.where(finished, -1, self.running)
 
     def greedy(

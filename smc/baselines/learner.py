@@ -36,7 +36,9 @@ __all__ = [
     "SeedStreams",
     "epsilon_greedy",
     "epsilon_greedy_actions",
+    "fixed_curves",
     "generators",
+    "measure_at",
     "train",
 ]
 
@@ -125,6 +127,37 @@ def epsilon_greedy_actions(values: np.ndarray, explore: np.ndarray, noise: np.nd
     return np.where(explore < epsilon, noise.argmax(axis=1), greedy)
 
 
+def measure_at(
+    policy: Policy, product: TaskProduct, seeds: Sequence[int], config: LearningConfig, index: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The ``index``-th evaluation of a learning curve, for every seed: the one rule every method is measured by.
+
+    Each evaluation has its own streams, so how long one row's evaluation
+    runs never shifts another row's draws, and a method that learns nothing
+    (the skill machine, the planner) meets the same exploration draws as a
+    learner of the same seed.
+    """
+    return evaluate(policy, product, len(seeds), config, generators(seeds, spawn_key=(1, index)))
+
+
+def fixed_curves(policy: Policy, product: TaskProduct, seeds: Sequence[int], config: LearningConfig) -> Curves:
+    """The learning curves of a policy that learns nothing, measured as :func:`train` measures a learner.
+
+    Where the evaluation draws nothing (greedy on a deterministic model) it
+    is the same at every step and for every seed, and runs once.
+    """
+    points = config.evaluation_steps()
+    shape = (len(seeds), len(points), product.n_tasks)
+    if config.eval_epsilon == 0 and product.deterministic:
+        returns, success = evaluate(policy, product, 1, config)
+        returns, success = np.broadcast_to(returns[:, None], shape), np.broadcast_to(success[:, None], shape)
+    else:
+        returns, success = np.zeros(shape), np.zeros(shape)
+        for index in range(len(points)):
+            returns[:, index], success[:, index] = measure_at(policy, product, seeds, config, index)
+    return Curves(tuple(int(x) for x in seeds), np.array(points), returns, success)
+
+
 class Learner(Policy, Protocol):
     """What a method does at each point of :func:`train` (every array has one entry per row).
 
@@ -175,10 +208,7 @@ def train(
     success = np.zeros_like(returns)
 
     def measure(index: int) -> None:
-        # Each evaluation has its own streams, so how long one row's evaluation
-        # runs never shifts another row's draws.
-        streams = generators(seeds, spawn_key=(1, index))
-        returns[:, index], success[:, index] = evaluate(learner, product, rows, config, streams)
+        returns[:, index], success[:, index] = measure_at(learner, product, seeds, config, index)
 
     measure(0)
     s = np.zeros(rows, dtype=np.int64)

@@ -5,11 +5,17 @@ shares (the env's model, the tasks' skill machines compiled for it by the
 pipeline, the shipped bundle, the product with its optimum); it is cached
 per process, so a worker builds it once however many runs it gets.
 
-* ``sm``: the skill machine zero-shot (no learning: its curve is flat);
+* ``sm``: the skill machine zero-shot (no learning: its curve is flat, up
+  to the evaluation's exploration draws);
 * ``planner``: the global planner over state goals (``smc run --planner
   global``), zero-shot, where the env's bundle has state goals;
 * ``ql-sm``: Q-learning with the skill machine in the behaviour policy
-  (Algorithm 11);
+  (Algorithm 11), measured on the skill machine's policy handing over to
+  the learned values (docs/THEORY.md section 8);
+
+The zero-shot methods are policies (:class:`ZeroShot`,
+:class:`GlobalPlanner`) measured by the learners' own evaluation, with
+the same per-seed draws, so every method meets one evaluation rule.
 * ``ql``, ``crm``, ``hrm``, ``rs``: the baselines of :mod:`smc.baselines`.
 """
 
@@ -27,10 +33,10 @@ from smc.baselines import (
     HierarchicalRM,
     Learner,
     LearningConfig,
+    Policy,
     QLearning,
     ShapedQLearning,
     TaskProduct,
-    evaluate,
     task_product,
 )
 from smc.bench.suites import look_up, suite
@@ -38,13 +44,12 @@ from smc.envs import make_env, model_of
 from smc.errors import InputError
 from smc.machines.skill import SkillMachine
 from smc.pipeline import skill_machine_for_env, text_compile_input
-from smc.runtime.execute import execute
 from smc.runtime.fewshot import skill_value_table
-from smc.runtime.planner import state_goal_problem
+from smc.runtime.planner import plan_globally, state_goal_problem
 from smc.skills import default_bundle, load_bundle
 from smc.skills.protocol import TabularSkillPrimitives, require_tabular
 
-__all__ = ["METHODS", "ExperimentContext", "Method", "ZeroShot", "experiment_context", "method"]
+__all__ = ["METHODS", "ExperimentContext", "GlobalPlanner", "Method", "ZeroShot", "experiment_context", "method"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -112,41 +117,51 @@ class ZeroShot:
         return self._actions[(u * n_states + s) * n_violated + c], option
 
 
-#: A zero-shot method's measurement: mean discounted return and success rate, each ``(1, T)``.
-Measurement = tuple[np.ndarray, np.ndarray]
+class GlobalPlanner(ZeroShot):
+    """The global planner (``planner``) as a policy of ``(u, s)``, the skill machine's action where no leg pays.
+
+    Each task's plan (:func:`~smc.runtime.planner.plan_globally`) as its
+    action table (:meth:`~smc.runtime.planner.GlobalPlan.action_table`):
+    re-planning at every step, where ``smc run --planner global`` re-plans
+    when the labels change; with exact values in a deterministic env both
+    reach the same return, and as a table it is measured by the one
+    evaluation every method is, exploration included.
+    """
+
+    def __init__(self, context: ExperimentContext) -> None:
+        super().__init__(context)
+        product, primitives = context.product, context.primitives
+        table = np.full((product.n_machine, product.n_states), -1, dtype=np.int64)
+        offset = 0
+        for sm in context.machines:
+            table[offset:offset + sm.states] = plan_globally(sm, primitives).action_table(primitives.q_max)
+            offset += sm.states
+        self._planned = table.ravel()
+
+    def greedy(
+        self, rows: np.ndarray, s: np.ndarray, u: np.ndarray, c: np.ndarray, option: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        planned = self._planned[u * self._shape[0] + s]
+        fallback, option = super().greedy(rows, s, u, c, option)
+        return np.where(planned >= 0, planned, fallback), option
 
 
 @dataclass(frozen=True)
 class Method:
     """A method ``smc bench`` runs: its name, what it is, and how it runs.
 
-    Exactly one of ``build`` (a learner for some rows) and ``measure`` (a
-    zero-shot method, measured once: it is the same for every seed and step)
-    is set; ``unavailable`` says why a method cannot run on an experiment.
+    Exactly one of ``build`` (a learner for some rows) and ``policy`` (a
+    zero-shot method's policy, which learns nothing but is measured like a
+    learner) is set; ``unavailable`` says why a method cannot run on an
+    experiment.
     """
 
     name: str
     label: str
     description: str
     build: Callable[[ExperimentContext, int, LearningConfig], Learner] | None = None
-    measure: Callable[[ExperimentContext, LearningConfig], Measurement] | None = None
+    policy: Callable[[ExperimentContext], Policy] | None = None
     unavailable: Callable[[ExperimentContext], str | None] = lambda context: None
-
-
-def _zero_shot(context: ExperimentContext, config: LearningConfig) -> Measurement:
-    return evaluate(ZeroShot(context), context.product, 1, config)
-
-
-def _planned(context: ExperimentContext, config: LearningConfig) -> Measurement:
-    """The global planner's episodes from every start, one task at a time, as the executor runs them."""
-    starts = list(context.product.starts)
-    returns, success = [], []
-    for sm in context.machines:
-        episodes = execute(sm, context.primitives, context.env, episodes=len(starts), start_states=starts,
-                           max_steps=config.eval_max_steps, planner="global")
-        returns.append(float(np.mean([e.discounted_return for e in episodes])))
-        success.append(float(np.mean([e.success for e in episodes])))
-    return np.array([returns]), np.array([success])
 
 
 def _ql_sm(context: ExperimentContext, rows: int, config: LearningConfig) -> Learner:
@@ -157,8 +172,8 @@ def _ql_sm(context: ExperimentContext, rows: int, config: LearningConfig) -> Lea
 METHODS: dict[str, Method] = {
     m.name: m
     for m in (
-        Method("sm", "SM", "skill machine, zero-shot (no learning)", measure=_zero_shot),
-        Method("planner", "Planner", "global planner over state goals, zero-shot", measure=_planned,
+        Method("sm", "SM", "skill machine, zero-shot (no learning)", policy=ZeroShot),
+        Method("planner", "Planner", "global planner over state goals, zero-shot", policy=GlobalPlanner,
                unavailable=lambda c: state_goal_problem(c.primitives, "the planner")),
         Method("ql-sm", "QL-SM", "Q-learning with the skill machine in the behaviour policy (Algorithm 11)", _ql_sm),
         Method("ql", "QL", "Q-learning on the product MDP", lambda c, rows, cfg: QLearning(c.product, rows, cfg)),

@@ -34,7 +34,7 @@ from typing import Any, get_type_hints
 
 import numpy as np
 
-from smc.baselines import LearningConfig, train
+from smc.baselines import LearningConfig, fixed_curves, train
 from smc.bench.folder import check_results_directory, check_run_files, run_path
 from smc.bench.methods import experiment_context, method
 from smc.bench.suites import suite
@@ -262,19 +262,12 @@ def run_unit(unit: Unit) -> list[Run]:
     product = context.product
     chosen = method(unit.method)
     began, began_cpu = time.perf_counter(), time.process_time()
-    if chosen.measure is not None:
-        # A zero-shot method learns nothing and is the same for every seed:
-        # measure it once and repeat it along the evaluation schedule.
-        points = unit.learning.evaluation_steps()
-        returns, success = chosen.measure(context, unit.learning)
-        steps = np.array(points)
-        returns = np.broadcast_to(returns[:, None], (len(unit.seeds), len(points), product.n_tasks))
-        success = np.broadcast_to(success[:, None], returns.shape)
+    if chosen.policy is not None:
+        curves = fixed_curves(chosen.policy(context), product, unit.seeds, unit.learning)
     else:
         assert chosen.build is not None
-        learner = chosen.build(context, len(unit.seeds), unit.learning)
-        curves = train(learner, product, unit.seeds, unit.learning)
-        steps, returns, success = curves.steps, curves.returns, curves.success
+        curves = train(chosen.build(context, len(unit.seeds), unit.learning), product, unit.seeds, unit.learning)
+    steps, returns, success = curves.steps, curves.returns, curves.success
     seconds = (time.perf_counter() - began) / len(unit.seeds)
     cpu_seconds = (time.process_time() - began_cpu) / len(unit.seeds)
     return [
@@ -288,12 +281,19 @@ def run_unit(unit: Unit) -> list[Run]:
     ]
 
 
+def _older_settings(document: Any) -> bool:
+    """Whether a run file predates a learning setting (it lacks one): stale, whatever the setting's default now."""
+    learning = document.get("learning") if isinstance(document, dict) else None
+    return isinstance(learning, dict) and not set(get_type_hints(LearningConfig)) <= set(learning)
+
+
 def _stored(config: BenchConfig, out: Path, experiment: str, method_name: str, seed: int) -> Run | None:
     """The stored run of one (experiment, method, seed) of ``config``: None when there is none, or it has other settings.
 
-    A run made with other settings is stale and runs again; a run file that
-    is not one (not a regular file, too large, malformed, or whose tasks or
-    steps are not its experiment's and settings') is refused, never summarised.
+    A run made with other settings, or before one of today's settings
+    existed, is stale and runs again; a run file that is not one (not a
+    regular file, too large, malformed, or whose tasks or steps are not its
+    experiment's and settings') is refused, never summarised.
 
     Raises:
         InputError: the run file is refused, naming it and the field.
@@ -302,7 +302,10 @@ def _stored(config: BenchConfig, out: Path, experiment: str, method_name: str, s
     if not os.path.lexists(path):
         return None
     try:
-        stored = Run.from_json(read_document(path, regular=True), str(path))
+        document = read_document(path, regular=True)
+        if _older_settings(document):
+            return None
+        stored = Run.from_json(document, str(path))
         wanted = {"suite": config.suite, "experiment": experiment, "method": method_name, "seed": seed,
                   "learning": asdict(config.learning)}
         if stored.settings() != wanted:

@@ -51,6 +51,9 @@ def _names(text: str | None, known: tuple[str, ...], default: tuple[str, ...], o
 @click.option("--eval-epsilon", type=click.FloatRange(0, 1), default=_DEFAULTS.eval_epsilon, show_default=True,
               help="Evaluation exploration (0: greedy; the thesis' Table B.1 says 0.1).")
 @click.option("--learning-rate", type=click.FloatRange(0, 1, min_open=True), default=None, help="Step size (default 1.0 on deterministic envs).")
+@click.option("--controller-learning-rate", type=click.FloatRange(0, 1, min_open=True),
+              default=_DEFAULTS.controller_learning_rate, show_default=True,
+              help="HRM's controller step size (the reference code's hrm_lr).")
 @click.option("--jobs", "-j", type=click.IntRange(1, MAX_JOBS), default=1, show_default=True,
               help="Worker processes on this machine (never more than the units of work).")
 @click.option("--backend", type=click.Choice(BACKENDS), default="local", show_default=True,
@@ -68,8 +71,9 @@ def _names(text: str | None, known: tuple[str, ...], default: tuple[str, ...], o
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON on stdout.")
 def command(
     suite_name: str, methods_text: str | None, tasks_text: str | None, seeds: int, steps: int, eval_every: int,
-    epsilon: float, eval_epsilon: float, learning_rate: float | None, jobs: int, backend: str, address: str | None,
-    seeds_per_job: int | None, out: str | None, force: bool, no_plot: bool, as_json: bool,
+    epsilon: float, eval_epsilon: float, learning_rate: float | None, controller_learning_rate: float, jobs: int,
+    backend: str, address: str | None, seeds_per_job: int | None, out: str | None, force: bool, no_plot: bool,
+    as_json: bool,
 ) -> None:
     """Reproduce the thesis' office experiments: SM, its global planner, QL-SM and the baselines QL, CRM, HRM, RS.
 
@@ -79,8 +83,9 @@ def command(
 
     Every method learns with the same hyper-parameters (thesis Table B.1:
     epsilon 0.5, gamma 0.9) and is measured the same way: every K steps,
-    the greedy policy's discounted return from every start state, divided by
-    the optimum. Runs already stored in DIR are skipped (resume); the rows
+    the greedy (or --eval-epsilon) policy's discounted return from every
+    start state, divided by the optimum, for zero-shot methods and learners
+    alike. Runs already stored in DIR are skipped (resume); the rows
     (results.jsonl, results.csv), summary.json, table.md and the figure
     (SUITE.png, SUITE.svg; needs smc[plot]) are written to DIR. See
     `man smc-bench`.
@@ -88,7 +93,8 @@ def command(
     chosen = SUITES[suite_name]
     experiments = _names(tasks_text, tuple(e.name for e in chosen.experiments), chosen.default, "--tasks")
     methods = _names(methods_text, tuple(METHODS), tuple(METHODS), "--methods")
-    learning = LearningConfig(steps=steps, epsilon=epsilon, learning_rate=learning_rate, eval_every=eval_every,
+    learning = LearningConfig(steps=steps, epsilon=epsilon, learning_rate=learning_rate,
+                              controller_learning_rate=controller_learning_rate, eval_every=eval_every,
                               eval_epsilon=eval_epsilon)
     config = BenchConfig(suite_name, experiments, methods, tuple(range(seeds)), learning)
     progress = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),

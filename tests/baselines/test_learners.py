@@ -94,3 +94,22 @@ def test_a_skill_prior_starts_learning_at_its_own_return() -> None:
     curves = train(QLearning(solved, 2, CONFIG, prior=prior), solved, [0, 1], CONFIG)
     assert curves.returns[:, 0, 0] == pytest.approx([OPTIMUM] * 2)
     assert curves.returns[:, -1, 0] == pytest.approx([OPTIMUM] * 2)
+
+
+@pytest.mark.parametrize("rate", [None, 0.1])
+def test_the_hrm_controller_moves_by_its_own_rate_not_the_options(rate) -> None:
+    # The reference code's hrm_lr (0.5) by default: the options' step size
+    # is 1.0 on this deterministic corridor, the controller's is not.
+    config = CONFIG if rate is None else LearningConfig(**{**vars(CONFIG), "controller_learning_rate": rate})
+    solved = product()
+    hrm = HierarchicalRM(solved, 1, config)
+    assert hrm.step_size == 1.0
+    one = np.array([1])
+    draws = np.array([[0.99, 0.0, 0.0, 0.0, 0.0, 0.99, 0.0, 0.0, 1.0]])  # greedy; the tie goes right
+    hrm.start_episodes(np.array([True]))
+    action = hrm.act(np.array([3]), one, np.array([0]), draws)  # wanting b, next to it
+    assert action.tolist() == [1]
+    hrm.update(np.array([3]), one, action, np.array([4]), np.array([2]), np.array([1.0]), np.array([True]))
+    took_b = int(np.flatnonzero(hrm.options.source == 1)[0])
+    assert hrm.q_controller[0, 3, took_b] == pytest.approx(0.5 if rate is None else rate)
+    assert hrm.q_options[0, 3, took_b, 1] == pytest.approx(1.0 + 1.0)  # reward and R_MAX, in one update

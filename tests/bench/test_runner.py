@@ -207,3 +207,43 @@ def test_good_ray_addresses_and_the_environment(monkeypatch: pytest.MonkeyPatch)
     monkeypatch.setenv("RAY_ADDRESS", "head:abc")
     with pytest.raises(InputError, match="the port must be"):
         ray_address(None)
+
+
+def _unit_returns(method_name: str, learning: LearningConfig, experiment: str = "3") -> np.ndarray:
+    (unit,) = pending_units(BenchConfig("office", (experiment,), (method_name,), (0, 1), learning), Path("absent"))
+    return np.array([run.returns for run in run_unit(unit)])  # (seeds, E, T)
+
+
+def test_zero_shot_methods_and_learners_are_measured_by_one_rule() -> None:
+    exploring = LearningConfig(steps=0, eval_epsilon=0.3)
+    greedy = LearningConfig(steps=0)
+    sm, ql_sm = _unit_returns("sm", exploring), _unit_returns("ql-sm", exploring)
+    # QL-SM has learned nothing at step 0: it is the skill machine, and meets the same exploration draws.
+    assert np.array_equal(sm, ql_sm)
+    for name in ("sm", "planner"):
+        explored, exact = _unit_returns(name, exploring), _unit_returns(name, greedy)
+        assert explored[0, 0, 0] != explored[1, 0, 0]  # each seed its own draws
+        assert (explored < exact).all()  # exploring is worth less than the greedy policy, planner included
+
+
+@pytest.mark.parametrize("experiment", ["1", "3"])
+def test_the_planner_is_measured_as_the_executor_runs_it(experiment: str) -> None:
+    from smc.bench.methods import experiment_context
+    from smc.runtime.execute import execute
+
+    context = experiment_context("office", experiment)
+    starts = list(context.product.starts)
+    episodes = execute(context.machines[0], context.primitives, context.env, episodes=len(starts),
+                       start_states=starts, max_steps=1000, planner="global")
+    measured = _unit_returns("planner", LearningConfig(steps=0), experiment)
+    assert measured[:, 0, 0] == pytest.approx([np.mean([e.discounted_return for e in episodes])] * 2, abs=1e-12)
+
+
+def test_a_run_made_before_a_setting_existed_runs_again(tmp_path: Path) -> None:
+    config = BenchConfig("office", ("1",), ("hrm",), (0, 1), LearningConfig(steps=200, eval_every=100))
+    run_grid(config, tmp_path)
+    path = tmp_path / "runs" / "1" / "hrm" / "seed-1.json"
+    data = json.loads(path.read_text())
+    del data["learning"]["controller_learning_rate"]  # made when HRM's controller had the options' rate
+    path.write_text(json.dumps(data))
+    assert [u.seeds for u in pending_units(config, tmp_path)] == [(1,)]

@@ -83,3 +83,12 @@ def test_ray_auto_without_a_cluster_is_one_line_within_seconds(tmp_path: Path) -
     assert len(done.stderr.splitlines()) == 2 and "Traceback" not in done.stderr  # the error and its hint
     assert time.monotonic() - began < 60
     assert list(tmp_path.iterdir()) == [], "no results folder left behind"
+
+
+def test_the_thesis_evaluation_runs_every_method(tmp_path: Path) -> None:
+    result = bench("office", "--tasks", "1", "--seeds", "2", "--steps", "0", "--eval-epsilon", "0.1", "--no-plot",
+                   "-o", str(tmp_path), "--json")
+    assert result.exit_code == 0, result.stderr
+    final = {s["method"]: s["final"] for s in json.loads(result.stdout)["summaries"]}
+    assert set(final) == {"sm", "planner", "ql-sm", "ql", "crm", "hrm", "rs"}
+    assert final["planner"] < 0.95 and final["sm"] == pytest.approx(final["ql-sm"])
