@@ -153,7 +153,8 @@ class Method:
     Exactly one of ``build`` (a learner for some rows) and ``policy`` (a
     zero-shot method's policy, which learns nothing but is measured like a
     learner) is set; ``unavailable`` says why a method cannot run on an
-    experiment.
+    experiment; ``origin`` is ``"thesis"`` for the methods the thesis' figures
+    compare, ``"smc"`` for smc's own additions (the global planner).
     """
 
     name: str
@@ -162,6 +163,7 @@ class Method:
     build: Callable[[ExperimentContext, int, LearningConfig], Learner] | None = None
     policy: Callable[[ExperimentContext], Policy] | None = None
     unavailable: Callable[[ExperimentContext], str | None] = lambda context: None
+    origin: str = "thesis"
 
 
 def _ql_sm(context: ExperimentContext, rows: int, config: LearningConfig) -> Learner:
@@ -174,7 +176,7 @@ METHODS: dict[str, Method] = {
     for m in (
         Method("sm", "SM", "skill machine, zero-shot (no learning)", policy=ZeroShot),
         Method("planner", "Planner", "global planner over state goals, zero-shot", policy=GlobalPlanner,
-               unavailable=lambda c: state_goal_problem(c.primitives, "the planner")),
+               unavailable=lambda c: state_goal_problem(c.primitives, "the planner"), origin="smc"),
         Method("ql-sm", "QL-SM", "Q-learning with the skill machine in the behaviour policy (Algorithm 11)", _ql_sm),
         Method("ql", "QL", "Q-learning on the product MDP", lambda c, rows, cfg: QLearning(c.product, rows, cfg)),
         Method("crm", "CRM", "counterfactual experiences for reward machines",

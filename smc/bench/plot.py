@@ -1,8 +1,10 @@
 """Learning curves in the thesis' layout: one panel per experiment, one line per method.
 
 Each line is the mean normalised return over seeds (return / optimum, the
-mean over the experiment's tasks) with its 95% interval shaded, as Figure
-9.8 draws them (it shades one standard deviation). matplotlib is an
+mean over the experiment's tasks) with its band shaded: a 95% interval of
+the mean by default, or one standard deviation as Figure 9.8 shades it
+(``--band std``). smc's own methods (the global planner) are marked so in
+the legend, apart from the thesis' methods. matplotlib is an
 optional extra (``pip install 'smc[plot]'``): the benchmark's data and table
 do not need it, and the core install stays small.
 """
@@ -52,7 +54,7 @@ def plot_summaries(summaries: Sequence[Summary], suite_name: str, paths: Sequenc
     for axis, experiment in zip(axes[0], experiments):
         for summary in (s for s in summaries if s.experiment == experiment.name):
             colour = COLOURS.get(summary.method)
-            label = method(summary.method).label
+            label = method(summary.method).label + (" (smc)" if method(summary.method).origin == "smc" else "")
             zero_shot = method(summary.method).build is None  # flat: dashed, on top of what starts from it
             axis.plot(summary.steps, summary.mean, color=colour, label=label, linewidth=1.4,
                       linestyle="--" if zero_shot else "-", zorder=3 if zero_shot else 2)
@@ -64,7 +66,9 @@ def plot_summaries(summaries: Sequence[Summary], suite_name: str, paths: Sequenc
         axis.ticklabel_format(axis="x", style="sci", scilimits=(0, 0))
         axis.set_ylim(-0.05, 1.08)
         axis.grid(alpha=0.3)
-    axes[0][0].set_ylabel("return / optimal")
+    bands = {s.band for s in summaries}
+    shaded = "1 std" if bands == {"std"} else "95% CI"
+    axes[0][0].set_ylabel(f"return / optimal (band: {shaded})")
     legend: dict[str, Any] = {}  # every method once, whichever panel drew it (the planner skips some)
     for axis in axes[0]:
         for handle, label in zip(*axis.get_legend_handles_labels()):

@@ -6,8 +6,10 @@
 * ``OUT/results.jsonl`` and ``OUT/results.csv``: one row per (method,
   experiment, task, seed, step) (:data:`~smc.bench.results.ROW_SCHEMA`);
 * ``OUT/summary.json``: per (experiment, method) the first and final mean
-  normalised return, the steps to 95% of the optimum, the seeds that get
-  there, the learning steps per second;
+  normalised return, the steps to 95% of the optimum, the area under the
+  curve over the first 50,000 steps, the seeds that get there, the
+  learning steps per second, the band shaded and whose method it is
+  (the thesis' or smc's own);
 * ``OUT/table.md``: the same as a Markdown table;
 * ``OUT/SUITE.png`` and ``OUT/SUITE.svg``: the learning curves (needs the
   ``plot`` extra; without it a warning says what to install).
@@ -22,7 +24,7 @@ from pathlib import Path
 
 from smc.bench.folder import SUMMARY_SCHEMA, check_results_directory
 from smc.bench.methods import method
-from smc.bench.results import TARGET, Summary, csv_text, jsonl_text, rows, summarise
+from smc.bench.results import AREA_STEPS, TARGET, Summary, check_band, csv_text, jsonl_text, rows, summarise
 from smc.bench.runner import BenchConfig, Run, Unit, run_grid, skipped
 from smc.errors import InputError
 from smc.fileio import atomic_writer
@@ -51,18 +53,18 @@ def _shown(value: float | None, spec: str) -> str:
 
 
 def markdown_table(summaries: Sequence[Summary]) -> str:
-    """The summary table in Markdown (what the README shows)."""
+    """The summary table in Markdown (what the README shows); ``from`` says whose method it is (thesis or smc)."""
     lines = [
-        f"| experiment | method | seeds | first evaluation | final | steps to {TARGET:.0%} | seeds reaching "
-        f"{TARGET:.0%} | steps/s | steps/CPU-s |",
-        "|---|---|---|---|---|---|---|---|---|",
+        f"| experiment | method | from | seeds | first evaluation | final | steps to {TARGET:.0%} | "
+        f"area, first {AREA_STEPS // 1000}k steps | seeds reaching {TARGET:.0%} | steps/s | steps/CPU-s |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for s in summaries:
         reached = "never" if s.steps_to_target is None else f"{s.steps_to_target:,}"
         lines.append(
-            f"| {s.experiment} | {method(s.method).label} | {s.seeds} | {s.initial:.3f} | {s.final:.3f} | {reached} | "
-            f"{s.seeds_reaching}/{s.seeds} | {_shown(s.steps_per_second, ',.0f')} | "
-            f"{_shown(s.steps_per_cpu_second, ',.0f')} |"
+            f"| {s.experiment} | {method(s.method).label} | {method(s.method).origin} | {s.seeds} | {s.initial:.3f} | "
+            f"{s.final:.3f} | {reached} | {s.area:.3f} | {s.seeds_reaching}/{s.seeds} | "
+            f"{_shown(s.steps_per_second, ',.0f')} | {_shown(s.steps_per_cpu_second, ',.0f')} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -77,19 +79,22 @@ def run_bench(
     force: bool = False,
     seeds_per_unit: int | None = None,
     plot: bool = True,
+    band: str = "ci95",
     on_unit: Callable[[Unit, int], None] | None = None,
 ) -> BenchReport:
     """Run ``config`` into ``out`` and write its data, summary, table and figure (see the module docstring).
 
     ``out`` is checked (:func:`~smc.bench.folder.check_results_directory`)
     and made only once every check of :func:`~smc.bench.runner.run_grid`
-    has passed, so a refused benchmark leaves no folder behind.
+    has passed, so a refused benchmark leaves no folder behind. ``band`` is
+    what the summary and figure shade (:data:`~smc.bench.results.BANDS`).
     """
     out = check_results_directory(out)
+    check_band(band)  # refused before any run
     runs = run_grid(config, out, jobs=jobs, backend=backend, address=address, force=force,
                     seeds_per_unit=seeds_per_unit, on_unit=on_unit)
     out.mkdir(exist_ok=True)
-    summaries = summarise(runs)
+    summaries = summarise(runs, band)
     table = rows(runs)
     report = BenchReport(config, tuple(runs), tuple(summaries), ())
     texts = {

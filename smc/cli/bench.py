@@ -12,7 +12,7 @@ from smc.baselines import LearningConfig
 from smc.bench import METHODS, SUITES, BenchConfig, run_bench
 from smc.bench.folder import check_results_directory
 from smc.bench.methods import method
-from smc.bench.results import TARGET
+from smc.bench.results import AREA_STEPS, BANDS, TARGET
 from smc.bench.runner import BACKENDS, Unit
 from smc.cli.common import OutputDirectory, SmcCommand, stderr, warn
 from smc.errors import InputError
@@ -67,13 +67,16 @@ def _names(text: str | None, known: tuple[str, ...], default: tuple[str, ...], o
               help="Results directory [default: bench-SUITE]: new, empty or an earlier benchmark's (its runs are "
                    "kept and skipped); a folder holding other files is refused.")
 @click.option("--force", is_flag=True, help="Run everything again, even runs already stored in DIR.")
+@click.option("--band", type=click.Choice(BANDS), default="ci95", show_default=True,
+              help="What the summary and figure shade: a 95% t interval of the mean, or one standard deviation "
+                   "of the seeds (Fig. 9.8).")
 @click.option("--no-plot", is_flag=True, help="Do not draw the figure.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON on stdout.")
 def command(
     suite_name: str, methods_text: str | None, tasks_text: str | None, seeds: int, steps: int, eval_every: int,
     epsilon: float, eval_epsilon: float, learning_rate: float | None, controller_learning_rate: float, jobs: int,
-    backend: str, address: str | None, seeds_per_job: int | None, out: str | None, force: bool, no_plot: bool,
-    as_json: bool,
+    backend: str, address: str | None, seeds_per_job: int | None, out: str | None, force: bool, band: str,
+    no_plot: bool, as_json: bool,
 ) -> None:
     """Reproduce the thesis' office experiments: SM, its global planner, QL-SM and the baselines QL, CRM, HRM, RS.
 
@@ -109,18 +112,20 @@ def command(
 
     try:
         report = run_bench(config, out or f"bench-{suite_name}", jobs=jobs, backend=backend, address=address,
-                           force=force, seeds_per_unit=seeds_per_job, plot=not no_plot, on_unit=on_unit)
+                           force=force, seeds_per_unit=seeds_per_job, plot=not no_plot, band=band,
+                           on_unit=on_unit)
     finally:
         if bar:
             progress.stop()
     table = Table(title=f"smc bench {suite_name}: return / optimal over {seeds} seeds", title_justify="left")
-    for heading in ("experiment", "method", "first eval", "final", f"steps to {TARGET:.0%}", "seeds reaching",
-                    "steps/s", "steps/CPU-s"):
-        table.add_column(heading, justify="left" if heading in ("experiment", "method") else "right")
+    for heading in ("experiment", "method", "from", "first eval", "final", f"steps to {TARGET:.0%}",
+                    f"area {AREA_STEPS // 1000}k", "seeds reaching", "steps/s", "steps/CPU-s"):
+        table.add_column(heading, justify="left" if heading in ("experiment", "method", "from") else "right")
     for s in report.summaries:
         table.add_row(
-            s.experiment, method(s.method).label, f"{s.initial:.3f}", f"{s.final:.3f}",
-            "never" if s.steps_to_target is None else f"{s.steps_to_target:,}", f"{s.seeds_reaching}/{s.seeds}",
+            s.experiment, method(s.method).label, method(s.method).origin, f"{s.initial:.3f}", f"{s.final:.3f}",
+            "never" if s.steps_to_target is None else f"{s.steps_to_target:,}", f"{s.area:.3f}",
+            f"{s.seeds_reaching}/{s.seeds}",
             "-" if s.steps_per_second is None else f"{s.steps_per_second:,.0f}",
             "-" if s.steps_per_cpu_second is None else f"{s.steps_per_cpu_second:,.0f}",
         )

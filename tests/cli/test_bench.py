@@ -55,6 +55,7 @@ def test_bad_input_is_one_line_and_status_2(tmp_path: Path) -> None:
         (["office", "--methods", "ql,ql"], "repeated"),
         (["office", *TINY, "-o", str(file)], "not a directory"),
         (["office", "--eval-epsilon", "2"], "--eval-epsilon': 2.0 is not in the range 0<=x<=1"),
+        (["office", "--band", "sem"], "'sem' is not one of 'ci95', 'std'"),
         (["kitchen"], "Invalid value"),
     ):
         result = bench(*args)

@@ -1,0 +1,55 @@
+"""The summary as the thesis' figures read: the band they shade, the area under the early curve, whose method."""
+
+from __future__ import annotations
+
+import statistics
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from smc.baselines import LearningConfig
+from smc.bench import BenchConfig, run_bench
+from smc.bench.results import area_under, summarise
+from smc.bench.runner import pending_units, run_unit
+from smc.errors import InputError
+
+
+def _runs(values: list[list[float]], steps: tuple[int, ...]) -> list:
+    config = BenchConfig("office", ("1",), ("sm",), (0,), LearningConfig(steps=0))
+    (template,) = run_unit(pending_units(config, Path("absent"))[0])
+    return [replace(template, seed=seed, steps=steps, returns=tuple((v,) for v in curve),
+                    success=tuple((0.0,) for _ in curve), optimum=(1.0,))
+            for seed, curve in enumerate(values)]
+
+
+def test_the_band_is_one_standard_deviation_or_a_95_percent_interval() -> None:
+    runs = _runs([[0.5], [0.7], [0.9]], (0,))
+    spread = statistics.stdev([0.5, 0.7, 0.9])
+    (std,) = summarise(runs, "std")
+    (interval,) = summarise(runs, "ci95")
+    assert std.half_width == pytest.approx([spread])
+    assert interval.half_width == pytest.approx([4.303 * spread / np.sqrt(3)])  # Student's t, 2 degrees of freedom
+    assert std.to_json()["band"] == "std"
+    with pytest.raises(InputError, match="band must be one of ci95, std"):
+        summarise(runs, "sem")
+
+
+def test_the_area_covers_the_first_50k_steps_divided_by_their_span() -> None:
+    steps = np.arange(0, 100_001, 10_000)
+    ramp = steps / 100_000  # 0 to 1 over 100k steps
+    assert area_under(steps, ramp) == pytest.approx(0.25)  # mean of 0 .. 0.5
+    assert area_under(steps[:3], ramp[:3]) == pytest.approx(0.1)  # a 20k budget: mean of 0 .. 0.2
+    assert area_under(np.array([0, 40_000, 80_000]), np.array([0.0, 0.4, 0.8])) == pytest.approx(0.25)  # interpolated
+    assert area_under(np.array([0]), np.array([0.7])) == pytest.approx(0.7)
+    (summary,) = summarise(_runs([list(ramp)], tuple(int(s) for s in steps)))
+    assert summary.area == pytest.approx(0.25) and summary.to_json()["area_first_50k_steps"] == pytest.approx(0.25)
+
+
+def test_the_table_says_whose_method_each_is(tmp_path: Path) -> None:
+    config = BenchConfig("office", ("1",), ("sm", "planner"), (0,), LearningConfig(steps=0))
+    report = run_bench(config, tmp_path, plot=False, band="std")
+    table = (tmp_path / "table.md").read_text()
+    assert "| 1 | SM | thesis |" in table and "| 1 | Planner | smc |" in table
+    assert [s.to_json()["origin"] for s in report.summaries] == ["thesis", "smc"]
