@@ -27,8 +27,9 @@ for the controller the reference code's own rate, ``hrm_lr`` 0.5
 (:attr:`~smc.baselines.config.LearningConfig.controller_learning_rate`):
 the controller's SMDP returns follow options that explore, so they are
 random even on a deterministic env, and a rate of 1 keeps only the last
-sample (on the office's task 3 HRM then ends at 0.655 of the optimum
-instead of 0.938; its recursive optimum is 0.993). ``R_MAX`` 1 and
+sample (on the office's task 3, 5 seeds of 400,000 steps, HRM ends at
+0.644 of the optimum with 1.0 and 0.938 with 0.5; its recursive optimum is
+0.993). ``R_MAX`` 1 and
 ``R_MIN`` 0 (JAIR's ``r_max``/``r_min`` defaults), no self-loop options.
 """
 

@@ -6,7 +6,10 @@ pipeline, the shipped bundle, the product with its optimum); it is cached
 per process, so a worker builds it once however many runs it gets.
 
 * ``sm``: the skill machine zero-shot (no learning: its curve is flat, up
-  to the evaluation's exploration draws);
+  to the evaluation's exploration draws), planned over the env's possible
+  labels;
+* ``sm-paper``: the thesis' skill machine, planned over every label set,
+  possible or not (it fails Figure 9.11's task, as published);
 * ``planner``: the global planner over state goals (``smc run --planner
   global``), zero-shot, where the env's bundle has state goals;
 * ``ql-sm``: Q-learning with the skill machine in the behaviour policy
@@ -21,7 +24,7 @@ the same per-seed draws, so every method meets one evaluation rule.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
@@ -41,7 +44,7 @@ from smc.baselines import (
 )
 from smc.bench.suites import look_up, suite
 from smc.envs import make_env, model_of
-from smc.errors import InputError
+from smc.errors import InputError, SmcError
 from smc.machines.skill import SkillMachine
 from smc.pipeline import skill_machine_for_env, text_compile_input
 from smc.runtime.fewshot import skill_value_table
@@ -49,7 +52,10 @@ from smc.runtime.planner import plan_globally, state_goal_problem
 from smc.skills import default_bundle, load_bundle
 from smc.skills.protocol import TabularSkillPrimitives, require_tabular
 
-__all__ = ["METHODS", "ExperimentContext", "GlobalPlanner", "Method", "ZeroShot", "experiment_context", "method"]
+__all__ = [
+    "METHODS", "ExperimentContext", "GlobalPlanner", "Method", "ZeroShot", "experiment_context",
+    "label_blind_skill_values", "method",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -64,6 +70,7 @@ class ExperimentContext:
         env: the env.
         primitives: the bundle's primitives.
         machines: the tasks' skill machines, in task order.
+        suite, experiment: what this is the context of.
     """
 
     product: TaskProduct
@@ -72,6 +79,24 @@ class ExperimentContext:
     env: Any
     primitives: TabularSkillPrimitives
     machines: tuple[SkillMachine, ...]
+    suite: str = ""
+    experiment: str = ""
+
+
+def _skill_machines(suite_name: str, experiment_name: str, env: Any, primitives: TabularSkillPrimitives,
+                    use_alphabet: bool) -> list[SkillMachine]:
+    """The experiment's tasks compiled for ``env`` as :func:`~smc.pipeline.skill_machine_for_env` compiles them."""
+    return [
+        skill_machine_for_env(text_compile_input(task.text, task.file), env, bundle_constraints=primitives.constraints,
+                              gamma=primitives.gamma, use_alphabet=use_alphabet)[0]
+        for task in suite(suite_name).experiment(experiment_name).tasks
+    ]
+
+
+def _skill_values(machines: Sequence[SkillMachine], primitives: TabularSkillPrimitives) -> np.ndarray:
+    values = np.concatenate([skill_value_table(sm, primitives) for sm in machines])
+    values.setflags(write=False)
+    return values
 
 
 @lru_cache(maxsize=8)
@@ -84,30 +109,51 @@ def experiment_context(suite_name: str, experiment_name: str) -> ExperimentConte
         raise InputError(f"{experiment.env} has no tabular model to benchmark on")
     bundle = default_bundle(experiment.env)
     primitives = require_tabular(load_bundle(bundle, env), "smc bench")
-    machines = []
-    for task in experiment.tasks:
-        sm, _ = skill_machine_for_env(
-            text_compile_input(task.text, task.file), env,
-            bundle_constraints=primitives.constraints, gamma=primitives.gamma,
-        )
-        machines.append(sm)
+    machines = _skill_machines(suite_name, experiment_name, env, primitives, use_alphabet=True)
     product = task_product(
         model, machines, primitives.gamma, names=[t.name for t in experiment.tasks], constraints=primitives.constraints
     )
-    skill_values = np.concatenate([skill_value_table(sm, primitives) for sm in machines])
-    skill_values.setflags(write=False)
-    return ExperimentContext(product=product, skill_values=skill_values, bundle=bundle.name, env=env,
-                             primitives=primitives, machines=tuple(machines))
+    return ExperimentContext(product=product, skill_values=_skill_values(machines, primitives), bundle=bundle.name,
+                             env=env, primitives=primitives, machines=tuple(machines), suite=suite_name,
+                             experiment=experiment_name)
+
+
+@lru_cache(maxsize=8)
+def label_blind_skill_values(suite_name: str, experiment_name: str) -> np.ndarray:
+    """The skill values of the thesis' own skill machines (``sm-paper``): planned over every label set.
+
+    smc plans a skill machine over the labels the env can show, so it never
+    asks for a label set no state has (``coffee & office`` in the office
+    with a sink). The thesis plans over every set of propositions, possible
+    or not, and so fails where the best edge needs an impossible one (its
+    Figure 9.11). Both machines share their reward machine (only the skill
+    chosen in each state differs), so these values index the context's
+    product as :attr:`ExperimentContext.skill_values` do.
+
+    Raises:
+        SmcError: the two machines' states differ (they never should).
+    """
+    context = experiment_context(suite_name, experiment_name)
+    machines = _skill_machines(suite_name, experiment_name, context.env, context.primitives, use_alphabet=False)
+    if [m.states for m in machines] != [m.states for m in context.machines]:
+        raise SmcError(f"experiment {experiment_name}: the label-blind skill machines do not share the reward "
+                       "machines' states")
+    return _skill_values(machines, context.primitives)
 
 
 class ZeroShot:
-    """The skill machine's own greedy policy (``sm``): acts on its composed skills, learns nothing."""
+    """A skill machine's own greedy policy (``sm``): acts on its composed skills, learns nothing.
+
+    ``skill_values`` defaults to the context's (smc's machines); ``sm-paper``
+    gives the label-blind ones (:func:`label_blind_skill_values`).
+    """
 
     tracks_constraints = True
 
-    def __init__(self, context: ExperimentContext) -> None:
+    def __init__(self, context: ExperimentContext, skill_values: np.ndarray | None = None) -> None:
         product = context.product
-        self._actions = context.skill_values.argmax(axis=-1).ravel()  # (U * S * K,)
+        values = context.skill_values if skill_values is None else skill_values
+        self._actions = values.argmax(axis=-1).ravel()  # (U * S * K,)
         self._shape = (product.n_states, product.space.size)
 
     def greedy(
@@ -174,7 +220,10 @@ def _ql_sm(context: ExperimentContext, rows: int, config: LearningConfig) -> Lea
 METHODS: dict[str, Method] = {
     m.name: m
     for m in (
-        Method("sm", "SM", "skill machine, zero-shot (no learning)", policy=ZeroShot),
+        Method("sm", "SM", "skill machine, zero-shot (no learning), planned over the env's possible labels",
+               policy=ZeroShot),
+        Method("sm-paper", "SM (paper)", "the thesis' skill machine, zero-shot, planned over every label set",
+               policy=lambda c: ZeroShot(c, label_blind_skill_values(c.suite, c.experiment))),
         Method("planner", "Planner", "global planner over state goals, zero-shot", policy=GlobalPlanner,
                unavailable=lambda c: state_goal_problem(c.primitives, "the planner"), origin="smc"),
         Method("ql-sm", "QL-SM", "Q-learning with the skill machine in the behaviour policy (Algorithm 11)", _ql_sm),

@@ -24,7 +24,7 @@ from smc.fileio import atomic_writer
 __all__ = ["COLOURS", "plot_summaries"]
 
 #: One colour per method, the same in every figure.
-COLOURS = {"sm": "#1f77b4", "ql-sm": "#d62728", "ql": "#7f7f7f", "crm": "#2ca02c", "hrm": "#9467bd",
+COLOURS = {"sm": "#1f77b4", "sm-paper": "#17becf", "ql-sm": "#d62728", "ql": "#7f7f7f", "crm": "#2ca02c", "hrm": "#9467bd",
            "rs": "#ff7f0e", "planner": "#8c564b"}
 
 

@@ -324,7 +324,7 @@ def _stored(config: BenchConfig, out: Path, experiment: str, method_name: str, s
 
 
 #: Rough cost of one seed-step by method, to start the slow units first.
-_COST = {"hrm": 4.0, "crm": 2.5, "rs": 1.2, "ql-sm": 1.3, "ql": 1.0, "sm": 0.01, "planner": 0.05}
+_COST = {"hrm": 4.0, "crm": 2.5, "rs": 1.2, "ql-sm": 1.3, "ql": 1.0, "sm": 0.01, "sm-paper": 0.01, "planner": 0.05}
 
 
 def skipped(config: BenchConfig) -> list[tuple[str, str, str]]:

@@ -53,3 +53,11 @@ def test_the_table_says_whose_method_each_is(tmp_path: Path) -> None:
     table = (tmp_path / "table.md").read_text()
     assert "| 1 | SM | thesis |" in table and "| 1 | Planner | smc |" in table
     assert [s.to_json()["origin"] for s in report.summaries] == ["thesis", "smc"]
+
+
+def test_the_papers_label_blind_skill_machine_fails_figure_9_11_as_published(tmp_path: Path) -> None:
+    config = BenchConfig("office-sink", ("1", "2"), ("sm", "sm-paper"), (0,), LearningConfig(steps=0))
+    final = {(s.experiment, s.method): s.final for s in run_bench(config, tmp_path, plot=False).summaries}
+    assert final["2", "sm-paper"] == 0.0  # it asks for coffee & office, which no cell shows
+    assert final["2", "sm"] > 0.7  # smc plans with the labels the env can show
+    assert final["1", "sm-paper"] == pytest.approx(final["1", "sm"])  # Fig. 9.10's task needs no impossible label

@@ -91,5 +91,5 @@ def test_the_thesis_evaluation_runs_every_method(tmp_path: Path) -> None:
                    "-o", str(tmp_path), "--json")
     assert result.exit_code == 0, result.stderr
     final = {s["method"]: s["final"] for s in json.loads(result.stdout)["summaries"]}
-    assert set(final) == {"sm", "planner", "ql-sm", "ql", "crm", "hrm", "rs"}
+    assert set(final) == {"sm", "sm-paper", "planner", "ql-sm", "ql", "crm", "hrm", "rs"}
     assert final["planner"] < 0.95 and final["sm"] == pytest.approx(final["ql-sm"])
