@@ -10,7 +10,8 @@
   curve over the first 50,000 steps, the seeds that get there, the
   learning steps per second, the band shaded and whose method it is
   (the thesis' or smc's own);
-* ``OUT/table.md``: the same as a Markdown table;
+* ``OUT/table.md``: the same as a Markdown table, with the experiments'
+  notes under it (``all``: task 4 caps every baseline at 0.75);
 * ``OUT/SUITE.png`` and ``OUT/SUITE.svg``: the learning curves (needs the
   ``plot`` extra; without it a warning says what to install).
 """
@@ -26,15 +27,20 @@ from smc.bench.folder import SUMMARY_SCHEMA, check_results_directory
 from smc.bench.methods import method
 from smc.bench.results import AREA_STEPS, TARGET, Summary, check_band, csv_text, jsonl_text, rows, summarise
 from smc.bench.runner import BenchConfig, Run, Unit, run_grid, skipped
+from smc.bench.suites import suite
 from smc.errors import InputError
 from smc.fileio import atomic_writer
 
-__all__ = ["BenchReport", "markdown_table", "run_bench"]
+__all__ = ["BenchReport", "experiment_notes", "markdown_table", "run_bench"]
 
 
 @dataclass(frozen=True)
 class BenchReport:
-    """What a benchmark produced: its runs, their summaries, the files written, and warnings."""
+    """What a benchmark produced: its runs, their summaries, the files written, and warnings.
+
+    ``notes`` are its experiments' notes (:attr:`~smc.bench.suites.Experiment.note`): what a
+    reader of the numbers must know, printed under the table.
+    """
 
     config: BenchConfig
     runs: tuple[Run, ...]
@@ -42,18 +48,27 @@ class BenchReport:
     files: tuple[Path, ...]
     warnings: tuple[str, ...] = field(default=())
 
+    @property
+    def notes(self) -> tuple[str, ...]:
+        return experiment_notes(self.config)
+
     def to_json(self) -> dict:
         return {"schema": SUMMARY_SCHEMA, "suite": self.config.suite, "seeds": len(self.config.seeds),
                 "steps": self.config.learning.steps, "eval_every": self.config.learning.eval_every,
-                "summaries": [s.to_json() for s in self.summaries]}
+                "summaries": [s.to_json() for s in self.summaries], "notes": list(self.notes)}
+
+
+def experiment_notes(config: BenchConfig) -> tuple[str, ...]:
+    """The notes of the grid's experiments, in the suite's order."""
+    return tuple(e.note for e in suite(config.suite).experiments if e.name in config.experiments and e.note)
 
 
 def _shown(value: float | None, spec: str) -> str:
     return "-" if value is None else format(value, spec)
 
 
-def markdown_table(summaries: Sequence[Summary]) -> str:
-    """The summary table in Markdown (what the README shows); ``from`` says whose method it is (thesis or smc)."""
+def markdown_table(summaries: Sequence[Summary], notes: Sequence[str] = ()) -> str:
+    """The summary table in Markdown (what the README shows), then ``notes``; ``from`` says whose method it is."""
     lines = [
         f"| experiment | method | from | seeds | first evaluation | final | steps to {TARGET:.0%} | "
         f"area, first {AREA_STEPS // 1000}k steps | seeds reaching {TARGET:.0%} | steps/s | steps/CPU-s |",
@@ -66,6 +81,7 @@ def markdown_table(summaries: Sequence[Summary]) -> str:
             f"{s.final:.3f} | {reached} | {s.area:.3f} | {s.seeds_reaching}/{s.seeds} | "
             f"{_shown(s.steps_per_second, ',.0f')} | {_shown(s.steps_per_cpu_second, ',.0f')} |"
         )
+    lines.extend(["", *(f"Note: {note}." for note in notes)] if notes else [])
     return "\n".join(lines) + "\n"
 
 
@@ -101,7 +117,7 @@ def run_bench(
         "results.jsonl": jsonl_text(table),
         "results.csv": csv_text(table),
         "summary.json": json.dumps(report.to_json(), indent=2, allow_nan=False) + "\n",
-        "table.md": markdown_table(summaries),
+        "table.md": markdown_table(summaries, experiment_notes(config)),
     }
     files = []
     for name, text in texts.items():

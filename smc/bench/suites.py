@@ -4,7 +4,9 @@
 episode drawing its task uniformly (``all``), and tasks 1, 3 and 4 learned
 alone. The multi-task experiment runs in ``office-long``, the only office
 with the letters and coffee drinkers task 4 needs; tasks 1 and 3 alone run
-in the plain office. ``office-sink`` is Figures 9.10 (task 1, ``1``) and
+in the plain office. No baseline solves task 4 within the thesis' budget,
+which caps their ``all`` curve at 0.75 (the experiment's note says so), so
+``all3`` learns tasks 1-3 together in the plain office beside it. ``office-sink`` is Figures 9.10 (task 1, ``1``) and
 9.11 (``F office & (!office U coffee)``, ``2``) in the office whose coffee
 at (8, 2) ends the episode.
 
@@ -41,6 +43,8 @@ class Experiment:
     title: str
     env: str
     tasks: tuple[TaskSpec, ...]
+    note: str = ""
+    """What a reader of the experiment's numbers must know (printed under the table)."""
 
 
 @dataclass(frozen=True)
@@ -92,13 +96,18 @@ SUITES = {
         "office",
         "Figure 9.8",
         (
-            Experiment("all", "Tasks 1-4, one drawn per episode", "office-long", (COFFEE, PATROL, COFFEE_MAIL, LONG)),
+            Experiment("all", "Tasks 1-4, one drawn per episode", "office-long", (COFFEE, PATROL, COFFEE_MAIL, LONG),
+                       note="all: the curve is the mean over tasks 1-4, and no baseline (QL, CRM, HRM, RS) solves "
+                            "task 4 within 400,000 steps, which caps each of them at 0.75 here; all3 is the same "
+                            "without task 4"),
+            Experiment("all3", "Tasks 1-3, one drawn per episode (plain office)", "office",
+                       (COFFEE, PATROL, COFFEE_MAIL)),
             Experiment("1", "Task 1 (coffee)", "office", (COFFEE,)),
             Experiment("2", "Task 2 (patrol)", "office", (PATROL,)),
             Experiment("3", "Task 3 (coffee and mail)", "office", (COFFEE_MAIL,)),
             Experiment("4", "Task 4 (long)", "office-long", (LONG,)),
         ),
-        default=("all", "1", "3", "4"),
+        default=("all", "all3", "1", "3", "4"),
     ),
     "office-sink": Suite(
         "office-sink",

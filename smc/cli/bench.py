@@ -40,7 +40,7 @@ def _names(text: str | None, known: tuple[str, ...], default: tuple[str, ...], o
 @click.option("--methods", "methods_text", metavar="LIST",
               help=f"Comma-separated methods (default all: {','.join(METHODS)}).")
 @click.option("--tasks", "tasks_text", metavar="LIST",
-              help="Comma-separated experiments (office: all,1,2,3,4, default all,1,3,4; office-sink: 1,2).")
+              help="Comma-separated experiments (office: all,all3,1,2,3,4, default all,all3,1,3,4; office-sink: 1,2).")
 @click.option("--seeds", type=click.IntRange(1, MAX_SEEDS), default=25, show_default=True,
               help="Seeds 0..N-1 per run (learned together, vectorised).")
 @click.option("--steps", type=click.IntRange(min=0), default=_DEFAULTS.steps, show_default=True,
@@ -130,6 +130,8 @@ def command(
             "-" if s.steps_per_cpu_second is None else f"{s.steps_per_cpu_second:,.0f}",
         )
     stderr.print(table)
+    for note in report.notes:
+        stderr.print(f"note: {note}.")
     for message in report.warnings:
         warn(message)
     stderr.print("wrote " + ", ".join(str(p) for p in report.files))

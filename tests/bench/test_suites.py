@@ -42,3 +42,20 @@ def test_the_zero_shot_evaluation_is_what_the_executor_measures(suite, experimen
     assert success[0, 0] == pytest.approx(report.summary.success_rate)
     assert context.product.optimum[0] == pytest.approx(report.summary.optimal_return)
     assert np.all(context.skill_values.shape[1:] == (context.product.n_states, primitives.n_violated, context.product.n_actions))
+
+
+def test_the_three_task_variant_learns_tasks_1_to_3_in_the_plain_office() -> None:
+    three = experiment_context("office", "all3").product
+    assert three.names == ("task1", "task2", "task3") and three.n_states == experiment_context("office", "1").product.n_states
+    alone = [experiment_context("office", name).product.optimum[0] for name in ("1", "2", "3")]
+    assert three.optimum == pytest.approx(alone)
+
+
+def test_the_four_task_table_says_task_4_caps_the_baselines(tmp_path: Path) -> None:
+    from smc.bench import BenchConfig, run_bench
+
+    config = BenchConfig("office", ("all", "1"), ("sm",), (0,), LearningConfig(steps=0))
+    report = run_bench(config, tmp_path, plot=False)
+    assert report.notes and "caps each of them at 0.75" in report.notes[0]
+    assert (tmp_path / "table.md").read_text().endswith(f"Note: {report.notes[0]}.\n")
+    assert report.to_json()["notes"] == list(report.notes)
