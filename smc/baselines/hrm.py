@@ -110,8 +110,8 @@ class HierarchicalRM:
         n_options, n_states, n_actions = len(self.options), product.n_states, product.n_actions
         if n_options == 0:
             raise SmcError("HRM needs at least one machine edge the env can trigger; the tasks have none")
-        self.q_options = np.zeros((rows, n_states, n_options, n_actions))
-        self.q_controller = np.zeros((rows, n_states, n_options))
+        self.q_options = np.full((rows, n_states, n_options, n_actions), config.initial_q)
+        self.q_controller = np.full((rows, n_states, n_options), config.initial_q)
         self._options_flat = self.q_options.reshape(-1, n_actions)
         self._controller_flat = self.q_controller.reshape(-1, n_options)
         self._rows = np.arange(rows)

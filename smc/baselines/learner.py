@@ -9,7 +9,7 @@ alone, in a batch of 25, on another process or on another machine: what lets
 ``smc bench`` split a grid over jobs and still be reproducible bit for bit.
 
 Per step, for every row: start an episode where the last one ended (a start
-state and, with several tasks, a task drawn uniformly), let the method act,
+state and, with several tasks, a task drawn uniformly or taken in turn), let the method act,
 step the env's model and the machine, let the method learn from the
 transition, and every ``eval_every`` steps measure the greedy policy with
 :func:`smc.baselines.evaluate.evaluate`. A method is a :class:`Learner`:
@@ -217,6 +217,8 @@ def train(
     standing = np.zeros(rows, dtype=np.int64)  # the constraints counted as true where each row stands
     t = np.zeros(rows, dtype=np.int64)
     fresh = np.ones(rows, dtype=bool)
+    episodes = np.zeros(rows, dtype=np.int64)  # episodes begun, for tasks taken in turn
+    in_turn = config.task_order == "cycle"
     n_starts, n_tasks, n_machine = len(product.starts), product.n_tasks, product.n_machine
     # Flat views: one gather per table and step instead of a two-index one.
     next_machine, reward, ends = product.next_machine.ravel(), product.reward.ravel(), product.ends.ravel()
@@ -236,7 +238,11 @@ def train(
         draws = streams.next()
         if fresh.any():
             start = product.starts[np.minimum((draws[:, 3] * n_starts).astype(np.int64), n_starts - 1)]
-            task = np.minimum((draws[:, 4] * n_tasks).astype(np.int64), n_tasks - 1)
+            if in_turn:
+                task = episodes % n_tasks
+                episodes = episodes + fresh
+            else:
+                task = np.minimum((draws[:, 4] * n_tasks).astype(np.int64), n_tasks - 1)
             s = np.where(fresh, start, s)
             u = np.where(fresh, product.initials[task], u)
             c = np.where(fresh, 0, c)

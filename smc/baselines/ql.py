@@ -103,7 +103,8 @@ class QLearning:
         self.config = config
         self.step_size = config.step_size(product)
         self.gamma = product.gamma
-        self.q = np.zeros((rows, product.n_states, product.n_machine, product.n_actions))
+        start = 0.0 if prior is not None else config.initial_q  # QL-SM hands over from values that under-estimate
+        self.q = np.full((rows, product.n_states, product.n_machine, product.n_actions), start)
         self._flat = self.q.reshape(-1, product.n_actions)
         self._row_base = np.arange(rows) * product.n_states * product.n_machine
         self._prior = None if prior is None else prior.reshape(-1, product.n_actions)

@@ -71,6 +71,7 @@ class ExperimentContext:
         primitives: the bundle's primitives.
         machines: the tasks' skill machines, in task order.
         suite, experiment: what this is the context of.
+        start: where episodes start (:data:`~smc.baselines.config.STARTS`).
     """
 
     product: TaskProduct
@@ -81,6 +82,7 @@ class ExperimentContext:
     machines: tuple[SkillMachine, ...]
     suite: str = ""
     experiment: str = ""
+    start: str = "uniform"
 
 
 def _skill_machines(suite_name: str, experiment_name: str, env: Any, primitives: TabularSkillPrimitives,
@@ -100,10 +102,15 @@ def _skill_values(machines: Sequence[SkillMachine], primitives: TabularSkillPrim
 
 
 @lru_cache(maxsize=8)
-def experiment_context(suite_name: str, experiment_name: str) -> ExperimentContext:
-    """Build (once per process) the product of an experiment's env and tasks, and its skill values."""
+def experiment_context(suite_name: str, experiment_name: str, start: str = "uniform") -> ExperimentContext:
+    """Build (once per process) the product of an experiment's env and tasks, and its skill values.
+
+    ``start`` is where episodes start (:data:`~smc.baselines.config.STARTS`):
+    the product's start states, and so the optimum, are those of the env
+    made with it.
+    """
     experiment = suite(suite_name).experiment(experiment_name)
-    env = make_env(experiment.env)
+    env = make_env(experiment.env, start=start)
     model = model_of(env)
     if model is None:
         raise InputError(f"{experiment.env} has no tabular model to benchmark on")
@@ -115,11 +122,11 @@ def experiment_context(suite_name: str, experiment_name: str) -> ExperimentConte
     )
     return ExperimentContext(product=product, skill_values=_skill_values(machines, primitives), bundle=bundle.name,
                              env=env, primitives=primitives, machines=tuple(machines), suite=suite_name,
-                             experiment=experiment_name)
+                             experiment=experiment_name, start=start)
 
 
 @lru_cache(maxsize=8)
-def label_blind_skill_values(suite_name: str, experiment_name: str) -> np.ndarray:
+def label_blind_skill_values(suite_name: str, experiment_name: str, start: str = "uniform") -> np.ndarray:
     """The skill values of the thesis' own skill machines (``sm-paper``): planned over every label set.
 
     smc plans a skill machine over the labels the env can show, so it never
@@ -133,7 +140,7 @@ def label_blind_skill_values(suite_name: str, experiment_name: str) -> np.ndarra
     Raises:
         SmcError: the two machines' states differ (they never should).
     """
-    context = experiment_context(suite_name, experiment_name)
+    context = experiment_context(suite_name, experiment_name, start)
     machines = _skill_machines(suite_name, experiment_name, context.env, context.primitives, use_alphabet=False)
     if [m.states for m in machines] != [m.states for m in context.machines]:
         raise SmcError(f"experiment {experiment_name}: the label-blind skill machines do not share the reward "
@@ -223,7 +230,7 @@ METHODS: dict[str, Method] = {
         Method("sm", "SM", "skill machine, zero-shot (no learning), planned over the env's possible labels",
                policy=ZeroShot),
         Method("sm-paper", "SM (paper)", "the thesis' skill machine, zero-shot, planned over every label set",
-               policy=lambda c: ZeroShot(c, label_blind_skill_values(c.suite, c.experiment))),
+               policy=lambda c: ZeroShot(c, label_blind_skill_values(c.suite, c.experiment, c.start))),
         Method("planner", "Planner", "global planner over state goals, zero-shot", policy=GlobalPlanner,
                unavailable=lambda c: state_goal_problem(c.primitives, "the planner"), origin="smc"),
         Method("ql-sm", "QL-SM", "Q-learning with the skill machine in the behaviour policy (Algorithm 11)", _ql_sm),

@@ -247,7 +247,7 @@ def _learning(fields: Fields) -> LearningConfig:
     if unknown:
         raise fields.fail(unknown[0], "not a learning setting")
     values: dict[str, Any] = {
-        name: fields.get(name, hint) if hint in (int, float) else fields.get(name, float, optional=True)
+        name: fields.get(name, hint) if hint in (int, float, str) else fields.get(name, float, optional=True)
         for name, hint in hints.items()
     }
     try:
@@ -258,7 +258,7 @@ def _learning(fields: Fields) -> LearningConfig:
 
 def run_unit(unit: Unit) -> list[Run]:
     """Run one unit and return one :class:`Run` per seed (what workers execute)."""
-    context = experiment_context(unit.suite, unit.experiment)
+    context = experiment_context(unit.suite, unit.experiment, unit.learning.start)
     product = context.product
     chosen = method(unit.method)
     began, began_cpu = time.perf_counter(), time.process_time()
@@ -332,7 +332,8 @@ def skipped(config: BenchConfig) -> list[tuple[str, str, str]]:
     found = []
     for experiment in config.experiments:
         for method_name in config.methods:
-            reason = method(method_name).unavailable(experiment_context(config.suite, experiment))
+            reason = method(method_name).unavailable(experiment_context(config.suite, experiment,
+                                                                        config.learning.start))
             if reason is not None:
                 found.append((experiment, method_name, reason))
     return found

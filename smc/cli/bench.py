@@ -9,6 +9,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from smc.baselines import LearningConfig
+from smc.baselines.config import PRESETS
 from smc.bench import METHODS, SUITES, BenchConfig, run_bench
 from smc.bench.folder import check_results_directory
 from smc.bench.methods import method
@@ -43,17 +44,23 @@ def _names(text: str | None, known: tuple[str, ...], default: tuple[str, ...], o
               help="Comma-separated experiments (office: all,all3,1,2,3,4, default all,all3,1,3,4; office-sink: 1,2).")
 @click.option("--seeds", type=click.IntRange(1, MAX_SEEDS), default=25, show_default=True,
               help="Seeds 0..N-1 per run (learned together, vectorised).")
-@click.option("--steps", type=click.IntRange(min=0), default=_DEFAULTS.steps, show_default=True,
-              help="Learning steps per run (the thesis' budget).")
+@click.option("--preset", type=click.Choice(tuple(PRESETS)), default="smc", show_default=True,
+              help="Hyper-parameters: smc's defaults, the thesis' Table B.1 (evaluation exploration 0.1), or "
+                   "Toro Icarte et al.'s code (initial Q 2.0, rate 0.5, epsilon 0.1, start (2, 1), tasks in "
+                   "turn); the options below override it.")
+@click.option("--steps", type=click.IntRange(min=0), default=None,
+              help=f"Learning steps per run (default {_DEFAULTS.steps}, the thesis' budget).")
 @click.option("--eval-every", type=click.IntRange(min=1), default=_DEFAULTS.eval_every, show_default=True,
               help="Evaluate every K steps.")
-@click.option("--epsilon", type=click.FloatRange(0, 1), default=_DEFAULTS.epsilon, show_default=True, help="Training exploration.")
-@click.option("--eval-epsilon", type=click.FloatRange(0, 1), default=_DEFAULTS.eval_epsilon, show_default=True,
-              help="Evaluation exploration (0: greedy; the thesis' Table B.1 says 0.1).")
-@click.option("--learning-rate", type=click.FloatRange(0, 1, min_open=True), default=None, help="Step size (default 1.0 on deterministic envs).")
-@click.option("--controller-learning-rate", type=click.FloatRange(0, 1, min_open=True),
-              default=_DEFAULTS.controller_learning_rate, show_default=True,
-              help="HRM's controller step size (the reference code's hrm_lr).")
+@click.option("--epsilon", type=click.FloatRange(0, 1), default=None,
+              help=f"Training exploration (default {_DEFAULTS.epsilon}, Table B.1).")
+@click.option("--eval-epsilon", type=click.FloatRange(0, 1), default=None,
+              help="Evaluation exploration (default 0: greedy; the thesis' Table B.1 says 0.1: --preset thesis).")
+@click.option("--learning-rate", type=click.FloatRange(0, 1, min_open=True), default=None,
+              help="Step size (default 1.0 on deterministic envs).")
+@click.option("--controller-learning-rate", type=click.FloatRange(0, 1, min_open=True), default=None,
+              help=f"HRM's controller step size (default {_DEFAULTS.controller_learning_rate}, the reference code's "
+                   "hrm_lr).")
 @click.option("--jobs", "-j", type=click.IntRange(1, MAX_JOBS), default=1, show_default=True,
               help="Worker processes on this machine (never more than the units of work).")
 @click.option("--backend", type=click.Choice(BACKENDS), default="local", show_default=True,
@@ -73,8 +80,9 @@ def _names(text: str | None, known: tuple[str, ...], default: tuple[str, ...], o
 @click.option("--no-plot", is_flag=True, help="Do not draw the figure.")
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON on stdout.")
 def command(
-    suite_name: str, methods_text: str | None, tasks_text: str | None, seeds: int, steps: int, eval_every: int,
-    epsilon: float, eval_epsilon: float, learning_rate: float | None, controller_learning_rate: float, jobs: int,
+    suite_name: str, methods_text: str | None, tasks_text: str | None, seeds: int, preset: str, steps: int | None,
+    eval_every: int, epsilon: float | None, eval_epsilon: float | None, learning_rate: float | None,
+    controller_learning_rate: float | None, jobs: int,
     backend: str, address: str | None, seeds_per_job: int | None, out: str | None, force: bool, band: str,
     no_plot: bool, as_json: bool,
 ) -> None:
@@ -84,8 +92,10 @@ def command(
     smc bench office        Figure 9.8: tasks 1-4 together (one drawn per episode), tasks 1, 3, 4 alone
     smc bench office-sink   Figures 9.10 and 9.11: one coffee cell absorbing
 
-    Every method learns with the same hyper-parameters (thesis Table B.1:
-    epsilon 0.5, gamma 0.9) and is measured the same way: every K steps,
+    Every method learns with the same hyper-parameters (--preset smc, the
+    default: thesis Table B.1's epsilon 0.5 and gamma 0.9; --preset thesis:
+    Table B.1 with its evaluation exploration 0.1; --preset jair: Toro
+    Icarte et al.'s code) and is measured the same way: every K steps,
     the greedy (or --eval-epsilon) policy's discounted return from every
     start state, divided by the optimum, for zero-shot methods and learners
     alike. Runs already stored in DIR are skipped (resume); the rows
@@ -96,9 +106,10 @@ def command(
     chosen = SUITES[suite_name]
     experiments = _names(tasks_text, tuple(e.name for e in chosen.experiments), chosen.default, "--tasks")
     methods = _names(methods_text, tuple(METHODS), tuple(METHODS), "--methods")
-    learning = LearningConfig(steps=steps, epsilon=epsilon, learning_rate=learning_rate,
-                              controller_learning_rate=controller_learning_rate, eval_every=eval_every,
-                              eval_epsilon=eval_epsilon)
+    given = {"steps": steps, "epsilon": epsilon, "eval_epsilon": eval_epsilon, "learning_rate": learning_rate,
+             "controller_learning_rate": controller_learning_rate}
+    learning = LearningConfig.preset(preset, eval_every=eval_every,
+                                     **{name: value for name, value in given.items() if value is not None})
     config = BenchConfig(suite_name, experiments, methods, tuple(range(seeds)), learning)
     progress = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                         TextColumn("{task.fields[last]}"), console=stderr, transient=False)

@@ -93,3 +93,13 @@ def test_the_thesis_evaluation_runs_every_method(tmp_path: Path) -> None:
     final = {s["method"]: s["final"] for s in json.loads(result.stdout)["summaries"]}
     assert set(final) == {"sm", "sm-paper", "planner", "ql-sm", "ql", "crm", "hrm", "rs"}
     assert final["planner"] < 0.95 and final["sm"] == pytest.approx(final["ql-sm"])
+
+
+def test_a_preset_sets_the_runs_settings_and_options_override_it(tmp_path: Path) -> None:
+    result = bench("office", "--tasks", "1", "--methods", "ql", "--seeds", "1", "--steps", "200", "--eval-every", "100",
+                   "--preset", "jair", "--epsilon", "0.2", "--no-plot", "-o", str(tmp_path))
+    assert result.exit_code == 0, result.stderr
+    learning = json.loads((tmp_path / "runs" / "1" / "ql" / "seed-0.json").read_text())["learning"]
+    assert (learning["initial_q"], learning["learning_rate"], learning["start"], learning["task_order"]) == \
+        (2.0, 0.5, "classic", "cycle")
+    assert learning["epsilon"] == 0.2
