@@ -9,10 +9,12 @@ alone, in a batch of 25, on another process or on another machine: what lets
 ``smc bench`` split a grid over jobs and still be reproducible bit for bit.
 
 Per step, for every row: start an episode where the last one ended (a start
-state and, with several tasks, a task drawn uniformly or taken in turn), let the method act,
-step the env's model and the machine, let the method learn from the
-transition, and every ``eval_every`` steps measure the greedy policy with
-:func:`smc.baselines.evaluate.evaluate`. A method is a :class:`Learner`:
+state and, with several tasks, a task drawn uniformly or taken in turn),
+let the method act, step the env's model and the machine, let the method
+learn from the transition, and every ``eval_every`` steps measure the
+greedy policy with :func:`measure_at` (the one evaluation,
+:func:`smc.baselines.evaluate.evaluate`, that zero-shot methods get too,
+:func:`fixed_curves`). A method is a :class:`Learner`:
 what it does at each of those points is the only thing that differs.
 """
 

@@ -24,11 +24,13 @@ below it while ``Q`` under-estimates (zero initial values, non-negative
 rewards, a deterministic env and learning rate 1), and is optimal once
 ``Q = Q*``.
 
-Hyper-parameters (:class:`~smc.baselines.learner.LearningConfig`, shared by
+Hyper-parameters (:class:`~smc.baselines.config.LearningConfig`, shared by
 every method as in the thesis, Table B.1): epsilon 0.5 during learning,
 gamma 0.9 (the tasks'), learning rate 1.0 on deterministic models (0.1 on
-stochastic ones; JAIR's code uses 0.5 with optimistic initial values 2.0,
-smc starts from 0 as Algorithm 11 does), 1000-step episodes.
+stochastic ones), initial values 0, 1000-step episodes. JAIR's code uses
+0.5 with optimistic initial values 2.0 (the ``jair`` preset,
+:data:`~smc.baselines.config.PRESETS`); QL-SM starts from 0 under every
+preset, as its hand-over needs.
 """
 
 from __future__ import annotations
