@@ -9,10 +9,12 @@ alone, in a batch of 25, on another process or on another machine: what lets
 ``smc bench`` split a grid over jobs and still be reproducible bit for bit.
 
 Per step, for every row: start an episode where the last one ended (a start
-state and, with several tasks, a task drawn uniformly), let the method act,
-step the env's model and the machine, let the method learn from the
-transition, and every ``eval_every`` steps measure the greedy policy with
-:func:`smc.baselines.evaluate.evaluate`. A method is a :class:`Learner`:
+state and, with several tasks, a task drawn uniformly or taken in turn),
+let the method act, step the env's model and the machine, let the method
+learn from the transition, and every ``eval_every`` steps measure the
+greedy policy with :func:`measure_at` (the one evaluation,
+:func:`smc.baselines.evaluate.evaluate`, that zero-shot methods get too,
+:func:`fixed_curves`). A method is a :class:`Learner`:
 what it does at each of those points is the only thing that differs.
 """
 
@@ -36,7 +38,9 @@ __all__ = [
     "SeedStreams",
     "epsilon_greedy",
     "epsilon_greedy_actions",
+    "fixed_curves",
     "generators",
+    "measure_at",
     "train",
 ]
 
@@ -125,6 +129,37 @@ def epsilon_greedy_actions(values: np.ndarray, explore: np.ndarray, noise: np.nd
     return np.where(explore < epsilon, noise.argmax(axis=1), greedy)
 
 
+def measure_at(
+    policy: Policy, product: TaskProduct, seeds: Sequence[int], config: LearningConfig, index: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The ``index``-th evaluation of a learning curve, for every seed: the one rule every method is measured by.
+
+    Each evaluation has its own streams, so how long one row's evaluation
+    runs never shifts another row's draws, and a method that learns nothing
+    (the skill machine, the planner) meets the same exploration draws as a
+    learner of the same seed.
+    """
+    return evaluate(policy, product, len(seeds), config, generators(seeds, spawn_key=(1, index)))
+
+
+def fixed_curves(policy: Policy, product: TaskProduct, seeds: Sequence[int], config: LearningConfig) -> Curves:
+    """The learning curves of a policy that learns nothing, measured as :func:`train` measures a learner.
+
+    Where the evaluation draws nothing (greedy on a deterministic model) it
+    is the same at every step and for every seed, and runs once.
+    """
+    points = config.evaluation_steps()
+    shape = (len(seeds), len(points), product.n_tasks)
+    if config.eval_epsilon == 0 and product.deterministic:
+        returns, success = evaluate(policy, product, 1, config)
+        returns, success = np.broadcast_to(returns[:, None], shape), np.broadcast_to(success[:, None], shape)
+    else:
+        returns, success = np.zeros(shape), np.zeros(shape)
+        for index in range(len(points)):
+            returns[:, index], success[:, index] = measure_at(policy, product, seeds, config, index)
+    return Curves(tuple(int(x) for x in seeds), np.array(points), returns, success)
+
+
 class Learner(Policy, Protocol):
     """What a method does at each point of :func:`train` (every array has one entry per row).
 
@@ -175,10 +210,7 @@ def train(
     success = np.zeros_like(returns)
 
     def measure(index: int) -> None:
-        # Each evaluation has its own streams, so how long one row's evaluation
-        # runs never shifts another row's draws.
-        streams = generators(seeds, spawn_key=(1, index))
-        returns[:, index], success[:, index] = evaluate(learner, product, rows, config, streams)
+        returns[:, index], success[:, index] = measure_at(learner, product, seeds, config, index)
 
     measure(0)
     s = np.zeros(rows, dtype=np.int64)
@@ -187,6 +219,8 @@ def train(
     standing = np.zeros(rows, dtype=np.int64)  # the constraints counted as true where each row stands
     t = np.zeros(rows, dtype=np.int64)
     fresh = np.ones(rows, dtype=bool)
+    episodes = np.zeros(rows, dtype=np.int64)  # episodes begun, for tasks taken in turn
+    in_turn = config.task_order == "cycle"
     n_starts, n_tasks, n_machine = len(product.starts), product.n_tasks, product.n_machine
     # Flat views: one gather per table and step instead of a two-index one.
     next_machine, reward, ends = product.next_machine.ravel(), product.reward.ravel(), product.ends.ravel()
@@ -206,7 +240,11 @@ def train(
         draws = streams.next()
         if fresh.any():
             start = product.starts[np.minimum((draws[:, 3] * n_starts).astype(np.int64), n_starts - 1)]
-            task = np.minimum((draws[:, 4] * n_tasks).astype(np.int64), n_tasks - 1)
+            if in_turn:
+                task = episodes % n_tasks
+                episodes = episodes + fresh
+            else:
+                task = np.minimum((draws[:, 4] * n_tasks).astype(np.int64), n_tasks - 1)
             s = np.where(fresh, start, s)
             u = np.where(fresh, product.initials[task], u)
             c = np.where(fresh, 0, c)

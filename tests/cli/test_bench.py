@@ -55,6 +55,7 @@ def test_bad_input_is_one_line_and_status_2(tmp_path: Path) -> None:
         (["office", "--methods", "ql,ql"], "repeated"),
         (["office", *TINY, "-o", str(file)], "not a directory"),
         (["office", "--eval-epsilon", "2"], "--eval-epsilon': 2.0 is not in the range 0<=x<=1"),
+        (["office", "--band", "sem"], "'sem' is not one of 'ci95', 'std'"),
         (["kitchen"], "Invalid value"),
     ):
         result = bench(*args)
@@ -83,3 +84,22 @@ def test_ray_auto_without_a_cluster_is_one_line_within_seconds(tmp_path: Path) -
     assert len(done.stderr.splitlines()) == 2 and "Traceback" not in done.stderr  # the error and its hint
     assert time.monotonic() - began < 60
     assert list(tmp_path.iterdir()) == [], "no results folder left behind"
+
+
+def test_the_thesis_evaluation_runs_every_method(tmp_path: Path) -> None:
+    result = bench("office", "--tasks", "1", "--seeds", "2", "--steps", "0", "--eval-epsilon", "0.1", "--no-plot",
+                   "-o", str(tmp_path), "--json")
+    assert result.exit_code == 0, result.stderr
+    final = {s["method"]: s["final"] for s in json.loads(result.stdout)["summaries"]}
+    assert set(final) == {"sm", "sm-paper", "planner", "ql-sm", "ql", "crm", "hrm", "rs"}
+    assert final["planner"] < 0.95 and final["sm"] == pytest.approx(final["ql-sm"])
+
+
+def test_a_preset_sets_the_runs_settings_and_options_override_it(tmp_path: Path) -> None:
+    result = bench("office", "--tasks", "1", "--methods", "ql", "--seeds", "1", "--steps", "200", "--eval-every", "100",
+                   "--preset", "jair", "--epsilon", "0.2", "--no-plot", "-o", str(tmp_path))
+    assert result.exit_code == 0, result.stderr
+    learning = json.loads((tmp_path / "runs" / "1" / "ql" / "seed-0.json").read_text())["learning"]
+    assert (learning["initial_q"], learning["learning_rate"], learning["start"], learning["task_order"]) == \
+        (2.0, 0.5, "classic", "cycle")
+    assert learning["epsilon"] == 0.2
