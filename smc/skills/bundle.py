@@ -118,6 +118,7 @@ LEARNER = "learner.npz"
 BUNDLE_KINDS: dict[str, str] = {
     SCHEMA.split("/")[0]: "smc.skills.bundle:read_tabular",
     "smc.wvf-network": "smc.skills.netbundle:read_network",
+    "smc.wvf-actor-critic": "smc.skills.td3_bundle:read_actor_critic",
 }
 
 

@@ -66,7 +66,10 @@ __all__ = [
     "WEIGHTS",
     "read_network",
     "read_network_learner_state",
+    "read_weights",
     "save_network_bundle",
+    "save_weights_bundle",
+    "tensor_entries",
 ]
 
 #: The schema name and version of network bundles.
@@ -101,20 +104,43 @@ def save_network_bundle(
     learner_scalars: Mapping[str, Any] | None = None,
 ) -> Path:
     """Write network primitives as the bundle directory ``path``, atomically (see the module docstring)."""
+    fields = {"actions": {"env": primitives.n_actions, "terminate": None}, "network": primitives.spec.to_json()}
+    return save_weights_bundle(primitives, path, NETWORK_SCHEMA, fields,
+                               learner_tensors=learner_tensors, learner_scalars=learner_scalars)
+
+
+def save_weights_bundle(
+    primitives: Any,
+    path: str | Path,
+    schema: str,
+    fields: Mapping[str, Any],
+    *,
+    learner_tensors: Mapping[str, np.ndarray] | None = None,
+    learner_scalars: Mapping[str, Any] | None = None,
+) -> Path:
+    """Write any kind whose weights are safetensors: the common manifest, ``fields``, ``training`` and ``tensors``.
+
+    ``primitives.weights`` go to ``weights.safetensors``; the learner state,
+    when given, to ``learner.safetensors`` and ``learner.json``.
+    """
     check_bundle_target(path)
     files = {WEIGHTS: _safetensors_bytes(primitives.weights)}
     if learner_tensors is not None:
         files[LEARNER_TENSORS] = _safetensors_bytes(learner_tensors)
         files[LEARNER_SCALARS] = (json.dumps(dict(learner_scalars or {}), sort_keys=True) + "\n").encode()
-    manifest = common_manifest(primitives, NETWORK_SCHEMA)
-    manifest["actions"] = {"env": primitives.n_actions, "terminate": None}
-    manifest["network"] = primitives.spec.to_json()
+    manifest = common_manifest(primitives, schema)
+    manifest.update(fields)
     manifest["training"] = dict(primitives.training)
-    manifest["tensors"] = {
-        name: {"shape": list(array.shape), "dtype": "float32", "sha256": array_digest(array)}
-        for name, array in sorted(primitives.weights.items())
-    }
+    manifest["tensors"] = tensor_entries(primitives.weights)
     return write_bundle(path, manifest, files)
+
+
+def tensor_entries(weights: Mapping[str, np.ndarray]) -> dict[str, dict[str, Any]]:
+    """The manifest's ``tensors`` field: per tensor its shape, dtype and sha256 (what :func:`read_weights` checks)."""
+    return {
+        name: {"shape": list(array.shape), "dtype": "float32", "sha256": array_digest(array)}
+        for name, array in sorted(weights.items())
+    }
 
 
 def read_network(root: Path, fields: Fields, fingerprint: EnvFingerprint) -> Any:
@@ -141,13 +167,28 @@ def read_network(root: Path, fields: Fields, fingerprint: EnvFingerprint) -> Any
             file=where,
         )
     training = fields.get("training", dict)
+    weights = read_weights(root, fields, spec.parameter_shapes(), spec.describe())
+    common.pop("iterations")
+    try:
+        return NetworkPrimitives(spec, weights, training=training, **common)
+    except InputError as error:  # the constructor's consistency checks
+        raise FormatError(error.message, file=where) from None
+
+
+def read_weights(root: Path, fields: Fields, expected: Mapping[str, tuple[int, ...]], network: str) -> dict[str, np.ndarray]:
+    """``weights.safetensors``, every tensor checked against the manifest's ``tensors`` and the ``expected`` shapes.
+
+    Name, shape, dtype (float32), sha256 and finiteness; ``network``
+    describes the architecture in the refusals. Shared by every kind whose
+    weights are safetensors.
+    """
+    where = str(root)
     tensors_json = fields.sub("tensors")
     weights = _safetensors(read_file(root, fields, WEIGHTS), WEIGHTS, where)
-    expected = spec.parameter_shapes()
     if set(weights) != set(tensors_json.data) or set(weights) != set(expected):
         unexpected = sorted(set(weights) ^ set(expected)) or sorted(set(weights) ^ set(tensors_json.data))
         raise FormatError(
-            f"{WEIGHTS} tensors do not match the network {spec.describe()} (first difference: {unexpected[0]})", file=where
+            f"{WEIGHTS} tensors do not match the network {network} (first difference: {unexpected[0]})", file=where
         )
     for name in sorted(weights):
         array, entry = weights[name], tensors_json.sub(name).data
@@ -155,18 +196,14 @@ def read_network(root: Path, fields: Fields, fingerprint: EnvFingerprint) -> Any
             raise FormatError(f"tensor {name} has dtype {array.dtype}, expected float32", file=where)
         if tuple(array.shape) != expected[name] or entry.get("shape") != list(expected[name]):
             raise FormatError(
-                f"tensor {name} has shape {tuple(array.shape)}, the network {spec.describe()} needs {expected[name]}",
+                f"tensor {name} has shape {tuple(array.shape)}, the network {network} needs {expected[name]}",
                 file=where,
             )
         if array_digest(array) != entry.get("sha256"):
             raise FormatError(f"tensor {name} does not match its sha256 in the manifest (modified)", file=where)
         if not np.all(np.isfinite(array)):
             raise FormatError(f"tensor {name} has non-finite values", file=where)
-    common.pop("iterations")
-    try:
-        return NetworkPrimitives(spec, weights, training=training, **common)
-    except InputError as error:  # the constructor's consistency checks
-        raise FormatError(error.message, file=where) from None
+    return weights
 
 
 def read_network_learner_state(path: str | Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:

@@ -9,6 +9,12 @@ and adding a bundle kind (:mod:`smc.skills.bundle`), without touching them.
   value functions over every goal and action (``values``), plus what makes a
   skill machine and an env checkable against them. This is all the general
   composition path and the executor's checks use.
+* :class:`ContinuousSkillPrimitives`: primitives for a ``Box`` of actions
+  (TD3's actors and critics). With no finite action set there is no table
+  of action values to compose: they give, per goal and world value
+  function, an actor action and its value (``act``), and the executor
+  composes per goal (every Boolean composition of ``Q_MAX`` and ``Q_MIN``
+  equals one of them at each goal).
 * :class:`TabularSkillPrimitives`: primitives that are whole tables indexed
   by a ``Discrete`` observation. The executor's fast path precomputes an
   action table per machine state from them, and few-shot learning and the
@@ -33,6 +39,7 @@ from smc.errors import InputError
 from smc.skills.goals import ConstraintSpace, Goal
 
 __all__ = [
+    "ContinuousSkillPrimitives",
     "EnvFingerprint",
     "SkillPrimitives",
     "TabularSkillPrimitives",
@@ -165,6 +172,40 @@ class BatchedSkillPrimitives(SkillPrimitives, Protocol):
 
     def batch_values(self, observations: Any, violated: Any) -> tuple[np.ndarray, np.ndarray]:
         """``(q_max, q_min)`` for ``N`` observations and violated indices, each ``(N, G, A)``."""
+        ...
+
+
+@runtime_checkable
+class ContinuousSkillPrimitives(Protocol):
+    """World value functions over a ``Box`` of actions, each an actor and a critic per goal."""
+
+    @property
+    def propositions(self) -> tuple[str, ...]: ...
+    @property
+    def constraints(self) -> tuple[str, ...]: ...
+    @property
+    def goals(self) -> tuple[Goal, ...]: ...
+    @property
+    def gamma(self) -> float: ...
+    @property
+    def env(self) -> EnvFingerprint: ...
+    @property
+    def method(self) -> str: ...
+    @property
+    def space(self) -> ConstraintSpace: ...
+
+    @property
+    def action_low(self) -> np.ndarray:
+        """The action box's lower bounds, ``(A,)``."""
+        ...
+
+    @property
+    def action_high(self) -> np.ndarray:
+        """... and its upper bounds."""
+        ...
+
+    def act(self, observations: Any, violated: Any) -> tuple[np.ndarray, np.ndarray]:
+        """``(actions (N, 2, G, A), values (N, 2, G))``: each function's (``Q_MAX`` first) actor action per goal, and its value there."""
         ...
 
 

@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -50,14 +50,22 @@ import gymnasium
 import numpy as np
 
 from smc.envs.model import model_of
-from smc.errors import InputError
-from smc.skills.deep import GoalTable, Replay, anneal, discover_label_sets
-from smc.skills.goals import R_MAX, R_MIN, ConstraintSpace
+from smc.errors import FormatError, InputError
+from smc.skills.deep import UNREACHABLE, GoalTable, Replay, anneal, discover_label_sets, reachable_goals
+from smc.skills.goals import R_MAX, R_MIN, ConstraintSpace, Goal, order_goals
 from smc.skills.protocol import EnvFingerprint, fingerprint_of
 from smc.skills.task_primitive import labels_of_info
 from smc.skills.torch_support import require_torch, resolve_device
 
-__all__ = ["WVF_NAMES", "TD3Config", "TD3GoalLearner", "build_actor_critics"]
+__all__ = [
+    "WVF_NAMES",
+    "ActorCriticPrimitives",
+    "ActorCriticSpec",
+    "TD3Config",
+    "TD3GoalLearner",
+    "build_actor_critics",
+    "goal_rows",
+]
 
 #: The two world value functions, each with its terminal reward at the intended goal.
 WVF_NAMES: dict[str, float] = {"q_max": R_MAX, "q_min": R_MIN}
@@ -147,8 +155,9 @@ def build_actor_critics(torch: Any, features: int, low: np.ndarray, high: np.nda
         def __init__(self) -> None:
             super().__init__()
             self.body = mlp(features, actions)
-            self.register_buffer("middle", torch.as_tensor((high + low) / 2, dtype=torch.float32))
-            self.register_buffer("spread", torch.as_tensor((high - low) / 2, dtype=torch.float32))
+            # Not in the state dict: the action box is the bundle's ``actions`` field, not a tensor to keep.
+            self.register_buffer("middle", torch.as_tensor((high + low) / 2, dtype=torch.float32), persistent=False)
+            self.register_buffer("spread", torch.as_tensor((high - low) / 2, dtype=torch.float32), persistent=False)
 
         def forward(self, rows: Any) -> Any:
             return self.middle + self.spread * torch.tanh(self.body(rows))
@@ -170,6 +179,230 @@ def build_actor_critics(torch: Any, features: int, low: np.ndarray, high: np.nda
             self.critic = Critic()
 
     return nn.ModuleDict({name: WorldValueFunction() for name in WVF_NAMES})
+
+
+@dataclass(frozen=True)
+class ActorCriticSpec:
+    """The actors and critics of :func:`build_actor_critics` as plain data (it goes into the bundle manifest).
+
+    Attributes:
+        observation_size: the width of the (rank-1 ``Box``) observation.
+        constraints: how many violated-constraint bits are inputs.
+        goals: ``G``, whose one-hots are inputs.
+        hidden: the hidden widths of every actor and critic (none: linear).
+        low, high: the action box, one bound per action dimension.
+    """
+
+    observation_size: int
+    constraints: int
+    goals: int
+    hidden: tuple[int, ...]
+    low: tuple[float, ...]
+    high: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        if self.observation_size < 1 or self.goals < 1 or self.constraints < 0 or any(h < 1 for h in self.hidden):
+            raise InputError("actors and critics need an observation, at least one goal and positive hidden widths")
+        if not self.low or len(self.low) != len(self.high):
+            raise InputError(f"the action box needs as many lower as upper bounds, got {len(self.low)} and {len(self.high)}")
+        if not all(np.isfinite(lo) and np.isfinite(hi) and lo < hi for lo, hi in zip(self.low, self.high)):
+            raise InputError(f"the action box must be bounded with low < high, got {list(self.low)} .. {list(self.high)}")
+
+    @property
+    def actions(self) -> int:
+        """The action's dimension."""
+        return len(self.low)
+
+    @property
+    def features(self) -> int:
+        """The width of a row: observation, violated bits, goal one-hot."""
+        return self.observation_size + self.constraints + self.goals
+
+    def network_json(self) -> dict[str, Any]:
+        """The manifest's ``network`` field."""
+        return {"kind": "td3", "observation_size": self.observation_size, "constraints": self.constraints,
+                "goals": self.goals, "hidden": list(self.hidden)}
+
+    def actions_json(self) -> dict[str, Any]:
+        """The manifest's ``actions`` field: the ``Box`` the actors act in."""
+        return {"shape": [self.actions], "low": list(self.low), "high": list(self.high)}
+
+    @classmethod
+    def from_json(cls, network: Any, actions: Any, where: str) -> ActorCriticSpec:
+        """Read :meth:`network_json` and :meth:`actions_json` output; anything else is a FormatError naming ``where``."""
+        keys = {"kind", "observation_size", "constraints", "goals", "hidden"}
+        if not isinstance(network, dict) or set(network) != keys or network["kind"] != "td3":
+            raise FormatError(f"manifest field 'network' must have exactly {', '.join(sorted(keys))}, kind td3",
+                              file=where)
+        sizes = [network[name] for name in ("observation_size", "constraints", "goals")]
+        hidden = network["hidden"]
+        if not all(_is_int(v) for v in sizes) or not isinstance(hidden, list) or not all(_is_int(h) for h in hidden):
+            raise FormatError("manifest field 'network' needs integer sizes and a list of integer hidden widths",
+                              file=where)
+        if not isinstance(actions, dict) or set(actions) != {"shape", "low", "high"}:
+            raise FormatError("manifest field 'actions' must have exactly high, low, shape", file=where)
+        shape, low, high = actions["shape"], actions["low"], actions["high"]
+        numbers = (low, high)
+        if (not isinstance(shape, list) or len(shape) != 1 or not _is_int(shape[0])
+                or not all(isinstance(b, list) and len(b) == shape[0] for b in numbers)
+                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for b in numbers for v in b)):
+            raise FormatError("manifest field 'actions' must give a shape [A] and A lower and A upper bounds",
+                              file=where)
+        try:
+            return cls(sizes[0], sizes[1], sizes[2], tuple(hidden), tuple(map(float, low)), tuple(map(float, high)))
+        except InputError as error:
+            raise FormatError(f"manifest fields 'network' and 'actions': {error.message}", file=where) from None
+
+    def parameter_shapes(self) -> dict[str, tuple[int, ...]]:
+        """The shape of every tensor of :func:`build_actor_critics`' state dict, by name."""
+        shapes: dict[str, tuple[int, ...]] = {}
+
+        def mlp(prefix: str, inputs: int, outputs: int) -> None:
+            for i, width in enumerate((*self.hidden, outputs)):
+                shapes[f"{prefix}.{2 * i}.weight"] = (width, inputs)
+                shapes[f"{prefix}.{2 * i}.bias"] = (width,)
+                inputs = width
+
+        for name in WVF_NAMES:
+            mlp(f"{name}.actor.body", self.features, self.actions)
+            mlp(f"{name}.critic.q1", self.features + self.actions, 1)
+            mlp(f"{name}.critic.q2", self.features + self.actions, 1)
+        return shapes
+
+    def describe(self) -> str:
+        """One line, e.g. ``td3 mlp 256-256 -> 9 goals x Box(2)``."""
+        widths = "-".join(map(str, self.hidden)) or "linear"
+        return f"td3 mlp {widths} -> {self.goals} goals x Box({self.actions})"
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def goal_rows(torch: Any, observations: Any, bits: Any, goals: int) -> Any:
+    """``(N * G, F)``: each observation with its violated bits (``(N, |C|)``) and each goal's one-hot, goal-major.
+
+    What every actor and critic reads: ``N`` observations become ``N x G``
+    rows of one forward pass.
+    """
+    n = observations.shape[0]
+    state = torch.cat([observations, bits], dim=1)
+    eye = torch.eye(goals, device=observations.device)
+    return torch.cat([state[:, None, :].expand(n, goals, -1), eye[None].expand(n, goals, goals)], dim=2).reshape(n * goals, -1)
+
+
+class ActorCriticPrimitives:
+    """TD3 skill primitives: per world value function an actor and twin critics, for continuous actions.
+
+    Not :class:`~smc.skills.protocol.SkillPrimitives`: there is no table of
+    action values to compose, only an actor action and its value per goal
+    (:meth:`act`); they are :class:`~smc.skills.protocol.ContinuousSkillPrimitives`,
+    which the executor composes per goal (:mod:`smc.runtime.execute`).
+
+    Args:
+        spec: the architecture and the action box.
+        weights: float32 arrays by tensor name, the state dict of
+            :func:`build_actor_critics`.
+        goals, constraints, gamma, env: as for the other kinds.
+        method, steps, steps_requested, seed, partial, hyperparameters,
+        training: provenance, written into the bundle manifest.
+        device: where the networks run.
+    """
+
+    iterations = None
+    """Value-iteration sweeps: none, these were learned (the manifest field every kind shares)."""
+
+    def __init__(
+        self,
+        spec: ActorCriticSpec,
+        weights: dict[str, np.ndarray],
+        *,
+        goals: Sequence[Goal],
+        constraints: Sequence[str],
+        gamma: float,
+        env: EnvFingerprint,
+        method: str = "td3",
+        steps: int = 0,
+        steps_requested: int = 0,
+        seed: int | None = None,
+        partial: bool = False,
+        hyperparameters: dict[str, Any] | None = None,
+        training: dict[str, Any] | None = None,
+        device: str = "cpu",
+    ) -> None:
+        self.spec = spec
+        self.weights = {name: np.ascontiguousarray(array, dtype=np.float32) for name, array in weights.items()}
+        self.goals = tuple(goals)
+        self.constraints = tuple(constraints)
+        self.space = ConstraintSpace(self.constraints)
+        self.gamma = float(gamma)
+        self.env = env
+        self.method = method
+        self.steps = int(steps)
+        self.steps_requested = int(steps_requested)
+        self.seed = seed
+        self.partial = bool(partial)
+        self.hyperparameters = dict(hyperparameters or {})
+        self.training = dict(training or {})
+        if len(self.goals) != spec.goals or order_goals(self.goals) != self.goals:
+            raise InputError(f"the networks read {spec.goals} goals, given {len(self.goals)} (which must be in bundle order)")
+        if spec.constraints != len(self.constraints):
+            raise InputError(f"the networks read {spec.constraints} constraint bits, the bundle has {len(self.constraints)} constraints")
+        expected = spec.parameter_shapes()
+        given = {name: array.shape for name, array in self.weights.items()}
+        if given != expected:
+            different = sorted(set(given) ^ set(expected)) or sorted(n for n in expected if given[n] != expected[n])
+            raise InputError(f"the weights do not fit the networks {spec.describe()} (first difference: {different[0]})")
+        self.action_low = np.asarray(spec.low, dtype=np.float32)
+        self.action_high = np.asarray(spec.high, dtype=np.float32)
+        self._device_name = device
+        self._module: Any = None
+        self._bits = np.array(
+            [[(c >> i) & 1 for i in range(len(self.constraints))] for c in range(self.space.size)], dtype=np.float32
+        )
+        self._reachable = reachable_goals(self.space, self.goals)
+
+    @property
+    def propositions(self) -> tuple[str, ...]:
+        return self.env.propositions
+
+    @property
+    def n_goals(self) -> int:
+        return len(self.goals)
+
+    def module(self) -> tuple[Any, Any, Any]:
+        """``(module, torch, device)``: the actors and critics, built on first use, in eval mode."""
+        if self._module is None:
+            torch = require_torch("TD3 primitives")
+            device = resolve_device(self._device_name)
+            module = build_actor_critics(torch, self.spec.features, self.action_low, self.action_high, self.spec.hidden)
+            module.load_state_dict({name: torch.from_numpy(array.copy()) for name, array in self.weights.items()})
+            self._module = (module.to(device).eval(), torch, device)
+        return self._module
+
+    def act(self, observations: Any, violated: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Every world value function's actor action for every goal, and its critic value there.
+
+        Returns ``(actions, values)`` of shapes ``(N, 2, G, A)`` and
+        ``(N, 2, G)``, ``Q_MAX`` first: ``min(Q1, Q2)`` at the function's own
+        actor's action, all goals of all ``N`` observations in one forward pass
+        per network. A goal whose violated set lacks a constraint already in
+        ``c`` can never be reached: its values are
+        :data:`~smc.skills.deep.UNREACHABLE`.
+        """
+        module, torch, device = self.module()
+        index = np.asarray(violated, dtype=np.int64).reshape(-1)
+        n, g = len(index), self.n_goals
+        with torch.inference_mode():
+            obs = torch.as_tensor(np.asarray(observations, dtype=np.float32).reshape(n, -1), device=device)
+            rows = goal_rows(torch, obs, torch.as_tensor(self._bits[index], device=device), g)
+            actions, values = [], []
+            for name in WVF_NAMES:
+                action = module[name].actor(rows)
+                actions.append(action.reshape(n, g, -1).cpu().numpy())
+                values.append(torch.minimum(*module[name].critic(rows, action)).reshape(n, g).cpu().numpy())
+        reachable = self._reachable[index]
+        return np.stack(actions, axis=1), np.where(reachable[:, None], np.stack(values, axis=1), UNREACHABLE)
 
 
 class TD3GoalLearner:
@@ -230,7 +463,9 @@ class TD3GoalLearner:
         self.low = np.asarray(space.low, dtype=np.float32)
         self.high = np.asarray(space.high, dtype=np.float32)
         self.half_range = (self.high - self.low) / 2
-        features = observation_space.shape[0] + len(self.constraints) + len(self.goals)
+        self.spec = ActorCriticSpec(observation_space.shape[0], len(self.constraints), len(self.goals),
+                                    self.config.hidden, tuple(map(float, self.low)), tuple(map(float, self.high)))
+        features = self.spec.features
         self.online = build_actor_critics(torch, features, self.low, self.high, self.config.hidden).to(self.device)
         self.target = build_actor_critics(torch, features, self.low, self.high, self.config.hidden).to(self.device)
         self.target.load_state_dict(self.online.state_dict())
@@ -241,7 +476,6 @@ class TD3GoalLearner:
         self.critic_optimizer = torch.optim.Adam([p for w in wvfs for p in w.critic.parameters()],
                                                  lr=self.config.critic_learning_rate, fused=True)
         self._bit_table = torch.as_tensor(self.table.bits, device=self.device)
-        self._goal_rows = torch.eye(len(self.goals), device=self.device)
         self._low = torch.as_tensor(self.low, device=self.device)
         self._high = torch.as_tensor(self.high, device=self.device)
         self.replay: Replay | None = None
@@ -261,9 +495,7 @@ class TD3GoalLearner:
         torch = self.torch
         obs = torch.as_tensor(np.asarray(observations, dtype=np.float32), device=self.device)
         bits = self._bit_table[torch.as_tensor(np.asarray(violated, dtype=np.int64), device=self.device)]
-        n, g = obs.shape[0], self.n_goals
-        state = torch.cat([obs, bits], dim=1)
-        return torch.cat([state[:, None, :].expand(n, g, -1), self._goal_rows[None].expand(n, g, g)], dim=2).reshape(n * g, -1)
+        return goal_rows(torch, obs, bits, self.n_goals)
 
     def policy(self, observations: Any, violated: Any, name: str = "q_max") -> np.ndarray:
         """``(N, G, A)``: world value function ``name``'s actor action for every goal, all in one pass."""
@@ -339,8 +571,18 @@ class TD3GoalLearner:
         noise = self.rng.standard_normal(len(self.low)) * self.config.exploration_noise * self.half_range
         return np.clip(action + noise, self.low, self.high).astype(np.float32)
 
-    def run(self, steps: int) -> None:
-        """Explore and learn until ``self.steps`` reaches ``steps`` (a total, not an increment)."""
+    def run(
+        self,
+        steps: int,
+        *,
+        on_episode: Callable[[TD3GoalLearner], bool | None] | None = None,
+        should_stop: Callable[[], bool] | None = None,
+    ) -> None:
+        """Explore and learn until ``self.steps`` reaches ``steps`` (a total, not an increment).
+
+        ``on_episode`` is called after every exploration episode (True stops);
+        ``should_stop`` is polled before every step (Ctrl-C).
+        """
         config = self.config
         started = time.perf_counter()
         try:
@@ -353,7 +595,7 @@ class TD3GoalLearner:
                 goal = int(self.rng.integers(self.n_goals))
                 self.episodes += 1
                 for _ in range(config.episode_length):
-                    if self.steps >= steps:
+                    if self.steps >= steps or (should_stop is not None and should_stop()):
                         return
                     action = self._explore(obs, violated, goal)
                     next_obs, _, terminated, truncated, info = self.env.step(action)
@@ -372,5 +614,107 @@ class TD3GoalLearner:
                     if terminated or truncated:
                         break
                     obs, violated, bits = next_obs, next_violated, next_bits
+                if on_episode is not None and on_episode(self):
+                    return
         finally:
             self.wall_seconds += time.perf_counter() - started
+
+    # -- saving and resuming --------------------------------------------------
+
+    def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """What ``--resume`` needs besides the weights: ``(tensors, scalars)``.
+
+        Tensors: the target networks (``target.*``) and both Adams' moments
+        (``actor_adam.N.*`` and ``critic_adam.N.*``: ``exp_avg``,
+        ``exp_avg_sq``, ``step``, by parameter order). Scalars: counters, the
+        label sets, the settings and the generator state. As for the deep
+        learner, the replay buffer is not kept: a resumed run refills it for
+        ``learning_starts`` steps before updating again.
+        """
+        tensors = {f"target.{name}": t.detach().cpu().numpy() for name, t in self.target.state_dict().items()}
+        for prefix, optimizer in (("actor_adam", self.actor_optimizer), ("critic_adam", self.critic_optimizer)):
+            for index, entry in optimizer.state_dict()["state"].items():
+                for key in ("exp_avg", "exp_avg_sq", "step"):
+                    tensors[f"{prefix}.{index}.{key}"] = entry[key].detach().cpu().numpy().astype(np.float32).reshape(
+                        entry[key].shape)
+        scalars = {
+            "version": 1,
+            "learner": "td3",
+            "config": self.config.to_json(),
+            "constraints": list(self.constraints),
+            "fingerprint": self.fingerprint.digest,
+            "label_sets": [sorted(labels) for labels in self.label_sets],
+            "seed": self.seed,
+            "steps": self.steps,
+            "episodes": self.episodes,
+            "updates": self.updates,
+            "wall_seconds": self.wall_seconds,
+            "rng": self.rng.bit_generator.state,
+        }
+        return tensors, scalars
+
+    @classmethod
+    def restore(
+        cls, env: gymnasium.Env, weights: dict[str, np.ndarray], tensors: dict[str, np.ndarray], scalars: dict[str, Any],
+        *, device: str = "cpu", where: str = "learner.json",
+    ) -> TD3GoalLearner:
+        """A learner continuing from :meth:`state` and the bundle's weights (checked against ``env``)."""
+        torch = require_torch("--resume")
+        try:
+            if scalars.get("version") != 1 or scalars.get("learner") != "td3":
+                raise ValueError("it is not a TD3 learner's state of this version of smc")
+            config = TD3Config(**{**scalars["config"], "hidden": tuple(scalars["config"]["hidden"])})
+            label_sets = [frozenset(names) for names in scalars["label_sets"]]
+            learner = cls(env, scalars["constraints"], config, seed=int(scalars["seed"]), device=device,
+                          label_sets=label_sets)
+            if scalars["fingerprint"] != learner.fingerprint.digest:
+                raise ValueError("it belongs to another env")
+            learner.rng.bit_generator.state = scalars["rng"]
+            learner.steps, learner.episodes = int(scalars["steps"]), int(scalars["episodes"])
+            learner.updates, learner.wall_seconds = int(scalars["updates"]), float(scalars["wall_seconds"])
+            learner.online.load_state_dict({n: torch.from_numpy(a.copy()) for n, a in weights.items()})
+            learner.target.load_state_dict(
+                {n.removeprefix("target."): torch.from_numpy(a.copy()) for n, a in tensors.items() if n.startswith("target.")}
+            )
+            for prefix, optimizer in (("actor_adam", learner.actor_optimizer), ("critic_adam", learner.critic_optimizer)):
+                state = optimizer.state_dict()
+                for index in range(len(state["param_groups"][0]["params"])):
+                    if f"{prefix}.{index}.step" in tensors:
+                        state["state"][index] = {key: torch.from_numpy(tensors[f"{prefix}.{index}.{key}"].copy())
+                                                 for key in ("exp_avg", "exp_avg_sq", "step")}
+                optimizer.load_state_dict(state)
+        except (KeyError, TypeError, ValueError, AttributeError, RuntimeError, InputError) as error:
+            message = error.message if isinstance(error, InputError) else str(error)
+            raise FormatError(f"learner state cannot be resumed: {message}", file=where) from None
+        return learner
+
+    # -- results --------------------------------------------------------------
+
+    def weights(self) -> dict[str, np.ndarray]:
+        """The online actors' and critics' parameters as float32 arrays."""
+        return {name: t.detach().cpu().numpy().astype(np.float32) for name, t in self.online.state_dict().items()}
+
+    def primitives(self, *, steps_requested: int | None = None, partial: bool = False) -> ActorCriticPrimitives:
+        """What has been learned so far, ready to run or to save."""
+        rate = self.steps / self.wall_seconds if self.wall_seconds > 0 else None
+        return ActorCriticPrimitives(
+            self.spec,
+            self.weights(),
+            goals=self.goals,
+            constraints=self.constraints,
+            gamma=self.config.gamma,
+            env=self.fingerprint,
+            steps=self.steps,
+            steps_requested=steps_requested if steps_requested is not None else self.steps,
+            seed=self.seed,
+            partial=partial,
+            hyperparameters=self.config.to_json(),
+            training={
+                "updates": self.updates,
+                "episodes": self.episodes,
+                "wall_seconds": round(self.wall_seconds, 3),
+                "steps_per_second": None if rate is None else round(rate, 1),
+                "device": str(self.device),
+                "torch": self.torch.__version__,
+            },
+        )
