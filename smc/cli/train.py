@@ -7,7 +7,6 @@ from pathlib import Path
 from typing import Any
 
 import click
-import gymnasium
 from rich.progress import (
     BarColumn,
     Progress,
@@ -23,7 +22,8 @@ from smc.pipeline import parse_constraints, parse_names
 from smc.skills.bundle import check_bundle_target
 from smc.skills.deep import DQNConfig
 from smc.skills.learn import QLearningConfig
-from smc.skills.train import DEFAULT_STEPS, TrainOptions, TrainProgress, train_bundle
+from smc.skills.td3 import TD3Config
+from smc.skills.train import DEFAULT_STEPS, TrainOptions, TrainProgress, default_learner, train_bundle
 
 __all__ = ["command"]
 
@@ -70,11 +70,12 @@ def _default_output(env: str) -> str:
               help="Goal per label set (skill machines), or per state (also the global planner of smc run).")
 @click.option("--checkpoint-every", type=click.IntRange(min=1), default=None, metavar="N",
               help="Write a partial bundle every N steps (default: a tenth of --steps, at least 10000).")
-@click.option("--learner", type=click.Choice(["table", "dqn"]), default=None,
-              help="q-learning with tables (Discrete observations) or deep q-learning (images, vectors; "
-                   "needs smc[deep]). Default: table for Discrete observations, else dqn.")
+@click.option("--learner", type=click.Choice(["table", "dqn", "td3"]), default=None,
+              help="q-learning with tables (Discrete observations), deep q-learning (images, vectors; needs "
+                   "smc[deep]) or TD3 actors and critics (a Box of actions; needs smc[deep]). Default: td3 for "
+                   "a Box of actions, else table for Discrete observations, else dqn.")
 @click.option("--device", type=click.Choice(["cpu", "cuda", "auto"]), default="cpu", show_default=True,
-              help="Where deep q-learning runs.")
+              help="Where deep q-learning and TD3 run.")
 @click.option("--network", type=click.Choice(["cnn", "vin"]), default=None,
               help="Deep q-learning's network for images: a CNN, or a value-iteration network (envs that declare "
                    "their view geometry, e.g. moving-targets). Default: vin where the env declares one, else cnn.")
@@ -140,18 +141,23 @@ def command(
             warn(f"--resume keeps the bundle's hyper-parameters; ignoring --{', --'.join(n.replace('_', '-') for n in given)}")
     on_line = {name for name in ("epsilon", "learning_rate", "replay", "gamma", "episode_length")
                if ctx.get_parameter_source(name) == click.core.ParameterSource.COMMANDLINE}
-    deep = learner == "dqn" or (learner is None and not isinstance(env.observation_space, gymnasium.spaces.Discrete))
+    chosen = learner or default_learner(env)
+    deep = chosen in ("dqn", "td3")
     tables_only = sorted(on_line & {"epsilon", "learning_rate", "replay"})
-    if network is not None and not deep:
+    if network is not None and chosen != "dqn":
         raise InputError("--network applies to deep q-learning only (--learner dqn)")
     if deep and tables_only:
         raise InputError(f"--{tables_only[0].replace('_', '-')} applies to --learner table only "
-                         "(deep q-learning's settings are in man smc-train)")
-    defaults = DQNConfig()
+                         f"({'TD3' if chosen == 'td3' else 'deep q-learning'}'s settings are in man smc-train)")
+    defaults, td3_defaults = DQNConfig(), TD3Config()
     deep_config = DQNConfig(
         gamma=gamma if "gamma" in on_line else defaults.gamma,
         episode_length=episode_length if "episode_length" in on_line else defaults.episode_length,
         network=network,
+    )
+    td3_config = TD3Config(
+        gamma=gamma if "gamma" in on_line else td3_defaults.gamma,
+        episode_length=episode_length if "episode_length" in on_line else td3_defaults.episode_length,
     )
     options = TrainOptions(
         method=method,
@@ -167,6 +173,7 @@ def command(
         device=device,
         deep_config=deep_config,
         goals=goals,
+        td3_config=td3_config,
     )
     if method == "value-iteration":
         result = train_bundle(env, target, options)

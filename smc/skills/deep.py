@@ -481,8 +481,8 @@ class DeepGoalLearner:
         if not isinstance(env.action_space, gymnasium.spaces.Discrete):
             raise InputError(
                 f"deep q-learning needs a Discrete action space, got {env.action_space}",
-                hint="continuous actions are learned by TD3 world value functions (smc.skills.td3.TD3GoalLearner), "
-                "which smc train does not write as bundles yet",
+                hint="continuous actions are learned by TD3 world value functions (smc.skills.td3.TD3GoalLearner; "
+                "smc train --learner td3)",
             )
         self.fingerprint = fingerprint or fingerprint_of(env)
         self.constraints = tuple(constraints)

@@ -1,8 +1,10 @@
-"""Training a network bundle: the schedule around :class:`~smc.skills.deep.DeepGoalLearner`.
+"""Training a network bundle: the schedule around :class:`~smc.skills.deep.DeepGoalLearner` and
+:class:`~smc.skills.td3.TD3GoalLearner`.
 
-What ``smc train --learner dqn`` does, as two calls: start (or resume) a
-learner with every input checked (:func:`start_learner`), then learn to a
-total step budget (:func:`train_network_bundle`), write a partial bundle every
+What ``smc train --learner dqn`` (and ``--learner td3``, into an actor-critic
+bundle) does, as two calls: start (or resume) a learner with every input
+checked (:func:`start_learner`), then learn to a total step budget
+(:func:`train_network_bundle`), write a partial bundle every
 ``checkpoint_every`` steps and on interruption, and the final bundle at the
 end. Progress goes to a callback; nothing here prints.
 """
@@ -12,6 +14,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import gymnasium
 
@@ -19,8 +22,16 @@ from smc.errors import InputError
 from smc.skills.bundle import MANIFEST, check_bundle_target, load_bundle
 from smc.skills.deep import DeepGoalLearner, DQNConfig, NetworkPrimitives
 from smc.skills.netbundle import read_network_learner_state, save_network_bundle
+from smc.skills.td3 import ActorCriticPrimitives, TD3Config, TD3GoalLearner
+from smc.skills.td3_bundle import save_actor_critic_bundle
 
 __all__ = ["DEFAULT_DQN_STEPS", "NetworkTraining", "start_learner", "train_network_bundle"]
+
+#: The learners this schedule drives, by ``--learner`` name: the learner and the primitives it writes.
+_LEARNERS: dict[str, tuple[type[DeepGoalLearner] | type[TD3GoalLearner], type[NetworkPrimitives] | type[ActorCriticPrimitives]]] = {
+    "dqn": (DeepGoalLearner, NetworkPrimitives),
+    "td3": (TD3GoalLearner, ActorCriticPrimitives),
+}
 
 #: The deep learner's budget when none is given: the acceptance budget of Moving Targets (the paper uses 1e6).
 DEFAULT_DQN_STEPS = 200_000
@@ -30,16 +41,20 @@ DEFAULT_DQN_STEPS = 200_000
 class NetworkTraining:
     """How a training call ended."""
 
-    primitives: NetworkPrimitives
+    primitives: NetworkPrimitives | ActorCriticPrimitives
     path: Path
     interrupted: bool
     resumed_from: int
 
 
-def _save(learner: DeepGoalLearner, target: Path, total: int, partial: bool) -> None:
+def _save(learner: DeepGoalLearner | TD3GoalLearner, target: Path, total: int, partial: bool) -> None:
     tensors, scalars = learner.state()
-    save_network_bundle(learner.primitives(steps_requested=total, partial=partial), target,
-                        learner_tensors=tensors, learner_scalars=scalars)
+    if isinstance(learner, TD3GoalLearner):
+        save_actor_critic_bundle(learner.primitives(steps_requested=total, partial=partial), target,
+                                 learner_tensors=tensors, learner_scalars=scalars)
+    else:
+        save_network_bundle(learner.primitives(steps_requested=total, partial=partial), target,
+                            learner_tensors=tensors, learner_scalars=scalars)
 
 
 def start_learner(
@@ -48,51 +63,57 @@ def start_learner(
     *,
     steps: int | None,
     constraints: Iterable[str],
-    config: DQNConfig | None = None,
+    config: DQNConfig | TD3Config | None = None,
     seed: int = 0,
     device: str = "cpu",
     resume: bool = False,
     default_steps: int = DEFAULT_DQN_STEPS,
-) -> tuple[DeepGoalLearner, int]:
+    learner: str = "dqn",
+) -> tuple[DeepGoalLearner | TD3GoalLearner, int]:
     """A learner to train into ``target`` and the total step budget, everything checked before any work.
 
     Args:
         steps: the total env-step budget (``None``: ``default_steps``, or on
             ``resume`` the bundle's own budget).
         resume: continue the partial network bundle at ``target``.
+        config: the learner's settings, :class:`~smc.skills.deep.DQNConfig`
+            for ``dqn``, :class:`~smc.skills.td3.TD3Config` for ``td3``.
+        learner: ``"dqn"`` (a network bundle) or ``"td3"`` (an actor-critic one).
 
     Raises:
         InputError: a bad target, a bundle that cannot be resumed, or a
             budget already reached.
     """
     path = check_bundle_target(target)
+    learner_type, primitives_type = _LEARNERS[learner]
     if not resume:
-        return DeepGoalLearner(env, constraints, config, seed=seed, device=device), steps or default_steps
+        return learner_type(env, constraints, config, seed=seed, device=device), steps or default_steps  # type: ignore[arg-type]
     if not (path / MANIFEST).is_file():
         raise InputError(f"--resume: {path} is not a bundle to resume (give it with -o PATH)")
     previous = load_bundle(path, env)
-    if not isinstance(previous, NetworkPrimitives):
-        raise InputError(f"--resume: {path} is a tabular bundle; resume it with --learner table")
+    if not isinstance(previous, primitives_type):
+        kind = {NetworkPrimitives: "dqn", ActorCriticPrimitives: "td3"}.get(type(previous), "table")
+        raise InputError(f"--resume: {path} is a {kind} bundle; resume it with --learner {kind}")
     tensors, scalars = read_network_learner_state(path)
-    learner = DeepGoalLearner.restore(env, previous.weights, tensors, scalars, device=device, where=str(path))
-    if tuple(constraints) != learner.constraints:
+    resumed = learner_type.restore(env, previous.weights, tensors, scalars, device=device, where=str(path))
+    if tuple(constraints) != resumed.constraints:
         raise InputError(
-            f"--resume: {path} was trained with constraints {','.join(learner.constraints) or 'none'}, "
+            f"--resume: {path} was trained with constraints {','.join(resumed.constraints) or 'none'}, "
             f"not {','.join(constraints) or 'none'}"
         )
     total = steps if steps is not None else (previous.steps_requested or default_steps)
-    if learner.steps >= total:
-        raise InputError(f"--resume: {path} already has {learner.steps} steps; ask for more with --steps N (N > {learner.steps})")
-    return learner, total
+    if resumed.steps >= total:
+        raise InputError(f"--resume: {path} already has {resumed.steps} steps; ask for more with --steps N (N > {resumed.steps})")
+    return resumed, total
 
 
 def train_network_bundle(
-    learner: DeepGoalLearner,
+    learner: DeepGoalLearner | TD3GoalLearner,
     target: str | Path,
     total: int,
     *,
     checkpoint_every: int | None = None,
-    on_progress: Callable[[DeepGoalLearner], None] | None = None,
+    on_progress: Callable[[Any], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
 ) -> NetworkTraining:
     """Train ``learner`` (from :func:`start_learner`) to ``total`` steps, writing the bundle ``target``.
@@ -108,7 +129,7 @@ def train_network_bundle(
     every = checkpoint_every or max(10_000, total // 10)
     next_checkpoint = (learner.steps // every + 1) * every
 
-    def on_episode(current: DeepGoalLearner) -> bool:
+    def on_episode(current: Any) -> bool:
         nonlocal next_checkpoint
         if current.steps >= next_checkpoint:
             _save(current, path, total, partial=True)

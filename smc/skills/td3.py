@@ -584,6 +584,7 @@ class TD3GoalLearner:
         ``should_stop`` is polled before every step (Ctrl-C).
         """
         config = self.config
+        warm = min(config.learning_starts, config.buffer_capacity)
         started = time.perf_counter()
         try:
             while self.steps < steps:
@@ -604,7 +605,8 @@ class TD3GoalLearner:
                     next_violated = self.space.step(violated, bits, next_bits)
                     self.replay.add(obs, action, bits, next_obs, next_bits, next_label, bool(terminated), self.episodes)
                     self.steps += 1
-                    if self.steps >= config.learning_starts and self.steps % config.train_every == 0:
+                    # The buffer's fill, not the step count: a resumed run starts with an empty buffer.
+                    if self.replay.size >= warm and self.steps % config.train_every == 0:
                         anneal(self.actor_optimizer, config.actor_learning_rate, config.learning_rate_final, self.steps, steps)
                         anneal(self.critic_optimizer, config.critic_learning_rate, config.learning_rate_final, self.steps,
                                steps)

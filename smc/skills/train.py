@@ -12,6 +12,7 @@ nothing is printed.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -28,6 +29,7 @@ from smc.skills.evaluate import primitive_success
 from smc.skills.exact import value_iteration
 from smc.skills.learn import GoalQLearner, QLearningConfig
 from smc.skills.primitives import Primitives
+from smc.skills.td3 import ActorCriticPrimitives, TD3Config
 
 __all__ = [
     "DEFAULT_STEPS",
@@ -39,6 +41,7 @@ __all__ = [
     "CONVERGED_WITHIN",
     "PrimitiveCheck",
     "check_primitives",
+    "default_learner",
     "train_bundle",
 ]
 
@@ -46,8 +49,8 @@ __all__ = [
 DEFAULT_STEPS = 100_000
 #: The ways to make primitives.
 METHODS = ("q-learning", "value-iteration")
-#: What q-learning learns: tables, or networks.
-LEARNERS = ("table", "dqn")
+#: What q-learning learns: tables, networks over discrete actions, or actors and critics over a Box of actions.
+LEARNERS = ("table", "dqn", "td3")
 
 
 @dataclass(frozen=True)
@@ -65,10 +68,13 @@ class TrainOptions:
             ``gamma`` is also value iteration's discount.
         checkpoint_every: steps between partial bundles (None: see the module docstring).
         learner: ``"table"`` (Discrete observations), ``"dqn"`` (deep
-            q-learning, :mod:`smc.skills.deep`, the ``smc[deep]`` extra) or
-            None: tables for Discrete observations, else dqn.
+            q-learning, :mod:`smc.skills.deep`, the ``smc[deep]`` extra),
+            ``"td3"`` (actors and critics for a ``Box`` of actions,
+            :mod:`smc.skills.td3`) or None: td3 where the actions are a
+            ``Box``, else tables for Discrete observations, else dqn.
         device: where deep q-learning runs (``cpu``, ``cuda``, ``auto``).
         deep_config: deep q-learning's hyper-parameters (ignored when resuming).
+        td3_config: TD3's hyper-parameters (ignored when resuming).
         goals: ``"labels"`` or ``"states"`` (what the global planner needs;
             ignored when resuming: the saved learner's kind continues).
     """
@@ -84,6 +90,7 @@ class TrainOptions:
     device: str = "cpu"
     deep_config: DQNConfig = DQNConfig()
     goals: str = "labels"
+    td3_config: TD3Config = TD3Config()
 
 
 @dataclass(frozen=True)
@@ -114,7 +121,7 @@ class TrainResult:
             from converged; a learning rate that cannot average a stochastic env).
     """
 
-    primitives: Primitives | NetworkPrimitives
+    primitives: Primitives | NetworkPrimitives | ActorCriticPrimitives
     path: Path
     steps: int
     total: int
@@ -227,17 +234,19 @@ def _train_networks(
     on_progress: Callable[[TrainProgress], None] | None,
     should_stop: Callable[[], bool] | None,
 ) -> TrainResult:
-    """Deep q-learning into a network bundle (:mod:`smc.skills.deep_train`), reported like the table learner."""
+    """Deep q-learning or TD3 into a network bundle (:mod:`smc.skills.deep_train`), reported like the table learner."""
     from smc.skills.deep_train import start_learner, train_network_bundle
     from smc.skills.torch_support import require_torch, resolve_device
 
-    require_torch("deep q-learning (--learner dqn)")
+    kind = options.learner or "dqn"
+    require_torch(f"{'TD3' if kind == 'td3' else 'deep q-learning'} (--learner {kind})")
     resolve_device(options.device)  # --device cuda without CUDA: refused before anything is written
     if options.resume and options.constraints is None and (target / MANIFEST).is_file():
         constraints = load_bundle(target).constraints
     learner, total = start_learner(
-        env, target, steps=options.steps, constraints=constraints, config=options.deep_config,
-        seed=options.seed, device=options.device, resume=options.resume,
+        env, target, steps=options.steps, constraints=constraints,
+        config=options.td3_config if kind == "td3" else options.deep_config,
+        seed=options.seed, device=options.device, resume=options.resume, learner=kind,
     )
     started, start_steps = time.perf_counter(), learner.steps
 
@@ -254,6 +263,13 @@ def _train_networks(
         primitives=trained.primitives, path=target, steps=learner.steps, total=total,
         seconds=time.perf_counter() - started, interrupted=trained.interrupted,
     )
+
+
+def default_learner(env: gymnasium.Env) -> str:
+    """The learner ``smc train`` uses unless told: td3 for a ``Box`` of actions, tables for Discrete observations, else dqn."""
+    if isinstance(env.action_space, gymnasium.spaces.Box):
+        return "td3"
+    return "table" if isinstance(env.observation_space, gymnasium.spaces.Discrete) else "dqn"
 
 
 def train_bundle(
@@ -278,16 +294,24 @@ def train_bundle(
     if options.method == "value-iteration":
         return _value_iteration(env, target, options, tuple(constraints))
 
-    learner_kind = options.learner or ("table" if isinstance(env.observation_space, gymnasium.spaces.Discrete) else "dqn")
+    learner_kind = options.learner or default_learner(env)
     if learner_kind not in LEARNERS:
         raise InputError(f"learner must be one of {', '.join(LEARNERS)}, got {learner_kind!r}")
-    if learner_kind == "dqn":
+    continuous = isinstance(env.action_space, gymnasium.spaces.Box)
+    if continuous != (learner_kind == "td3"):
+        raise InputError(
+            f"--learner {learner_kind} needs a Discrete action space, and this env's is {env.action_space}; "
+            "use --learner td3" if continuous else
+            f"--learner td3 needs a Box action space, and this env's is {env.action_space}; use --learner dqn or table"
+        )
+    if learner_kind in ("dqn", "td3"):
         if options.goals != "labels":
             raise InputError(
-                "deep q-learning learns label goals (a network per state goal would not generalise); "
-                "state goals need --learner table"
+                f"{'TD3' if continuous else 'deep q-learning'} learns label goals (a network per state goal would "
+                "not generalise); state goals need --learner table"
             )
-        return _train_networks(env, target, options, tuple(constraints), on_progress, should_stop)
+        return _train_networks(env, target, dataclasses.replace(options, learner=learner_kind), tuple(constraints),
+                               on_progress, should_stop)
     model = model_of(env)
     if options.resume:
         learner, total = _resumed(env, target, options)

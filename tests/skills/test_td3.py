@@ -151,13 +151,14 @@ def test_td3_learns_on_the_safety_gym_env_with_blue_as_the_constraint() -> None:
 
 
 @pytest.mark.skipif(importlib.util.find_spec("mujoco") is None, reason="the safety-gym env needs pip install 'smc[mujoco]'")
-def test_smc_train_on_continuous_actions_is_refused_in_one_line_naming_td3(tmp_path) -> None:
+def test_smc_train_with_dqn_on_continuous_actions_is_refused_in_one_line_naming_td3(tmp_path) -> None:
     from click.testing import CliRunner
 
     from smc.cli.main import cli
 
-    result = CliRunner().invoke(cli, ["train", "--env", "safety-gym", "--steps", "10", "-o", str(tmp_path / "s.wvf")])
+    args = ["train", "--env", "safety-gym", "--learner", "dqn", "--steps", "10", "-o", str(tmp_path / "s.wvf")]
+    result = CliRunner().invoke(cli, args)
     assert result.exit_code == 2
-    assert "deep q-learning needs a Discrete action space, got Box(-1.0, 1.0, (2,), float32)" in result.output
-    assert "TD3 world value functions (smc.skills.td3.TD3GoalLearner)" in result.output
+    assert result.output == ("smc: error: --learner dqn needs a Discrete action space, and this env's is "
+                             "Box(-1.0, 1.0, (2,), float32); use --learner td3\n")
     assert not (tmp_path / "s.wvf").exists()

@@ -1,0 +1,66 @@
+"""``smc train --learner td3``: TD3 on the schedule of the deep learner (checkpoints, interruption, resume)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from click.testing import CliRunner
+
+pytest.importorskip("torch", reason="TD3 needs pip install 'smc[deep]'")
+
+from smc.cli.main import cli  # noqa: E402
+from smc.errors import InputError  # noqa: E402
+from smc.skills.bundle import load_bundle  # noqa: E402
+from smc.skills.td3 import ActorCriticPrimitives, TD3Config  # noqa: E402
+from smc.skills.train import TrainOptions, train_bundle  # noqa: E402
+from tests.skills.test_td3 import Reach  # noqa: E402
+
+SMALL = TD3Config(hidden=(16,), batch_size=16, learning_starts=40, episode_length=30, buffer_capacity=1_000)
+
+
+def test_a_box_of_actions_trains_td3_by_default_and_checkpoints_on_the_way(tmp_path) -> None:
+    target = tmp_path / "reach.wvf"
+    written: list[int] = []
+    result = train_bundle(
+        Reach(), target, TrainOptions(steps=150, checkpoint_every=60, td3_config=SMALL),
+        on_progress=lambda status: written.append(json.loads((target / "manifest.json").read_text())["steps"])
+        if (target / "manifest.json").exists() else None,
+    )
+    assert not result.interrupted and result.steps == 150
+    assert written and min(written) >= 60 and all(w < 150 for w in written)  # a partial checkpoint came before the end
+    loaded = load_bundle(target, Reach())
+    assert isinstance(loaded, ActorCriticPrimitives)
+    assert (loaded.method, loaded.steps, loaded.partial) == ("td3", 150, False)
+    assert loaded.training["updates"] == 150 - 40 + 1 and loaded.hyperparameters["hidden"] == [16]
+
+
+def test_an_interrupted_run_leaves_a_partial_bundle_that_resumes_to_its_budget(tmp_path) -> None:
+    target = tmp_path / "reach.wvf"
+    polls = iter(range(10_000))
+    stopped = train_bundle(Reach(), target, TrainOptions(steps=200, td3_config=SMALL),
+                           should_stop=lambda: next(polls) >= 90)
+    assert stopped.interrupted and stopped.steps == 90
+    partial = load_bundle(target, Reach())
+    assert partial.partial and partial.steps == 90 and partial.steps_requested == 200
+    resumed = train_bundle(Reach(), target, TrainOptions(resume=True))
+    assert not resumed.interrupted and resumed.steps == 200 and resumed.total == 200
+    final = load_bundle(target, Reach())
+    assert not final.partial and final.steps == 200
+    # The buffer is not saved: the resumed run refills it for learning_starts steps before updating again.
+    assert final.training["updates"] == (90 - 40 + 1) + (110 - 40 + 1)
+    with pytest.raises(InputError, match=r"--learner dqn needs a Discrete action space, and this env's is Box"):
+        train_bundle(Reach(), target, TrainOptions(resume=True, steps=300, learner="dqn"))
+
+
+def test_smc_train_writes_an_actor_critic_bundle_for_a_labelled_pendulum(tmp_path) -> None:
+    target = tmp_path / "pendulum.wvf"
+    result = CliRunner().invoke(cli, ["train", "--env", "Pendulum-v1", "--labeller", "smc.envs.pendulum:pendulum_labeller",
+                                      "--steps", "250", "--gamma", "0.95", "--episode-length", "100", "-o", str(target)])
+    assert result.exit_code == 0, result.output
+    assert "learned 2 goals (td3 mlp 256-256 -> 2 goals x Box(1)) from 250 steps" in result.output
+    manifest = json.loads((target / "manifest.json").read_text())
+    assert manifest["schema"] == "smc.wvf-actor-critic/1"
+    assert manifest["actions"] == {"shape": [1], "low": [-2.0], "high": [2.0]}
+    assert manifest["hyperparameters"]["gamma"] == 0.95 and manifest["hyperparameters"]["episode_length"] == 100
+    assert [g["labels"] for g in manifest["goals"]] == [[], ["up"]]
