@@ -26,6 +26,15 @@ composition path instead (``composition="table"``, the default where it
 applies), so a step costs one look-up; the tests check both choose the same
 actions.
 
+Over a ``Box`` of actions (:class:`~smc.skills.protocol.ContinuousSkillPrimitives`,
+TD3's actors and critics) step 1 cannot take a ``max`` over actions. It need
+not: at one goal every Boolean composition of ``Q_MAX`` and ``Q_MIN`` equals
+one of the two (the fast path's goal mask says which), so the composed
+skill's action for that goal is that function's actor's action, worth its
+critic's value there; the executor acts for the goal of highest composed
+value (:class:`ContinuousPolicy`), every goal's actors and critics evaluated
+in one batched pass.
+
 With ``planner="global"`` the executor runs the global plan of
 :mod:`smc.runtime.planner` instead of the skill machine's per-state skills:
 step 1 becomes "act greedily toward the planned target state", and after
@@ -49,15 +58,22 @@ from smc.errors import InputError
 from smc.limits import MAX_SEED, check_range
 from smc.logic.boolexpr import BoolExpr, variables
 from smc.runtime.planner import GlobalPlan, PlannedEpisode, plan_globally, planner_for
-from smc.skills.compose import NEGATIONS, compose, compose_fast, skill_values
+from smc.skills.compose import NEGATIONS, compose, compose_fast, goal_mask, skill_values
 from smc.skills.goals import ConstraintSpace
-from smc.skills.protocol import BatchedSkillPrimitives, SkillPrimitives, TabularSkillPrimitives, tabular
+from smc.skills.protocol import (
+    BatchedSkillPrimitives,
+    ContinuousSkillPrimitives,
+    SkillPrimitives,
+    TabularSkillPrimitives,
+    tabular,
+)
 from smc.skills.task_primitive import labels_of_info
 
 __all__ = [
     "DEFAULT_MAX_STEPS",
     "OUTCOMES",
     "START_OPTION",
+    "ContinuousPolicy",
     "Episode",
     "SkillMachineLike",
     "ZeroShotPolicy",
@@ -108,7 +124,8 @@ class Episode:
             repeating task was achieved).
         observations: ``s_0 .. s_T`` (only with ``record=True``, else empty).
         cells: ``info["cell"]`` at each of those, where the env reports cells.
-        actions: ``a_0 .. a_(T-1)`` (recorded).
+        actions: ``a_0 .. a_(T-1)`` (recorded; over a ``Box`` of actions each
+            a tuple of floats).
         labels: the labels read after each step (recorded).
         machine_states: ``u_0 .. u_T`` (recorded).
         rewards: reward-machine rewards after each step (recorded).
@@ -127,7 +144,7 @@ class Episode:
     total_reward: float = 0.0
     observations: tuple[Any, ...] = ()
     cells: tuple[Any, ...] = ()
-    actions: tuple[int, ...] = ()
+    actions: tuple[Any, ...] = ()
     labels: tuple[frozenset[str], ...] = ()
     machine_states: tuple[int, ...] = ()
     rewards: tuple[float, ...] = ()
@@ -214,7 +231,13 @@ def check_compatible(skill_machine: SkillMachineLike, primitives: SkillPrimitive
                 f"the task reads proposition {missing[0]!r}, which the env lacks (propositions: {', '.join(env_props)})"
             )
     space = env.action_space
-    if not isinstance(space, gymnasium.spaces.Discrete) or int(space.n) != primitives.n_actions:
+    if isinstance(primitives, ContinuousSkillPrimitives):
+        low, high = primitives.action_low, primitives.action_high
+        if (not isinstance(space, gymnasium.spaces.Box) or space.shape != low.shape
+                or not (np.array_equal(space.low, low) and np.array_equal(space.high, high))):
+            raise InputError(f"the env's action space {space} does not match the bundle's actions, a Box from "
+                             f"{low.tolist()} to {high.tolist()}")
+    elif not isinstance(space, gymnasium.spaces.Discrete) or int(space.n) != primitives.n_actions:
         raise InputError(f"the env's action space {space} does not match the bundle's {primitives.n_actions} actions")
     obs_space = env.observation_space
     if isinstance(primitives, TabularSkillPrimitives):
@@ -325,6 +348,37 @@ class ZeroShotPolicy:
         if self.composition == "table":
             return self.action_tables[state][observation][violated]
         return int(self.values(state, observation, violated).argmax())
+
+
+class ContinuousPolicy:
+    """The skill machine's behaviour over a ``Box`` of actions (the module docstring): an action for each ``(u, s, c)``.
+
+    Args:
+        skill_machine: the machine whose states' skills are composed.
+        primitives: actors and critics (:class:`~smc.skills.protocol.ContinuousSkillPrimitives`).
+    """
+
+    def __init__(self, skill_machine: SkillMachineLike, primitives: ContinuousSkillPrimitives) -> None:
+        self.skill_machine = skill_machine
+        self.primitives = primitives
+        #: Per non-terminal state, which goals its skill equals ``Q_MAX`` at (the others: ``Q_MIN``).
+        self.masks: dict[int, np.ndarray] = {
+            u: goal_mask(skill_machine.skill(u), primitives.goals)
+            for u in range(skill_machine.states) if u not in skill_machine.terminal_states
+        }
+
+    def choose(self, state: int, observation: Any, violated: int) -> tuple[int, bool, np.ndarray]:
+        """``(goal, uses Q_MAX, action)``: the goal of highest composed value and the actor action for it."""
+        actions, values = self.primitives.act(np.asarray(observation)[None], (violated,))
+        mask = self.masks[state]
+        composed = np.where(mask, values[0, 0], values[0, 1])
+        goal = int(composed.argmax())
+        uses_max = bool(mask[goal])
+        return goal, uses_max, actions[0, 0 if uses_max else 1, goal]
+
+    def action(self, state: int, observation: Any, violated: int) -> np.ndarray:
+        """The composed skill's action: the chosen goal's actor action, ``(A,)``."""
+        return self.choose(state, observation, violated)[2]
 
 
 def execute(
@@ -438,10 +492,16 @@ def episodes_of(
         raise InputError("start_states must not be empty")
     check_compatible(skill_machine, primitives, env)
     chosen = planner_for(primitives, planner)
-    policy = ZeroShotPolicy(skill_machine, primitives, composition=composition)
+    policy: ZeroShotPolicy | ContinuousPolicy
+    if isinstance(primitives, ContinuousSkillPrimitives):
+        if composition not in (None, "general"):
+            raise InputError("action tables need tabular primitives; these are actors and critics over a Box of actions")
+        policy = ContinuousPolicy(skill_machine, primitives)
+    else:
+        policy = ZeroShotPolicy(skill_machine, primitives, composition=composition)
     planned = None
     if chosen == "global":
-        assert isinstance(primitives, TabularSkillPrimitives)
+        assert isinstance(primitives, TabularSkillPrimitives) and isinstance(policy, ZeroShotPolicy)
         made = plan if plan is not None else plan_globally(skill_machine, primitives)
         planned = PlannedEpisode(made, primitives, policy.action)
     elif plan is not None:
@@ -452,7 +512,7 @@ def episodes_of(
 
 def _run_episodes(
     skill_machine: SkillMachineLike,
-    policy: ZeroShotPolicy,
+    policy: ZeroShotPolicy | ContinuousPolicy,
     planned: PlannedEpisode | None,
     chosen: str,
     env: gymnasium.Env,
@@ -471,6 +531,7 @@ def _run_episodes(
     act = policy.action if planned is None else planned.action
     step_machine, advance = skill_machine.step, space.advance
     stop = should_stop or (lambda: False)
+    recorded: Callable[[Any], Any] = (lambda a: tuple(map(float, a))) if isinstance(policy, ContinuousPolicy) else int
 
     for index in range(episodes):
         options = None
@@ -521,7 +582,7 @@ def _run_episodes(
             if record:
                 trace_obs.append(observation)
                 trace_cells.append(info.get("cell"))
-                trace_actions.append(int(action))
+                trace_actions.append(recorded(action))
                 trace_labels.append(labels)
                 trace_states.append(u)
                 trace_rewards.append(float(reward))

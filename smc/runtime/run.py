@@ -35,7 +35,7 @@ from smc.runtime.execute import DEFAULT_MAX_STEPS, Episode, check_compatible, co
 from smc.runtime.fewshot import FewShotConfig, FewShotResult, learn_few_shot
 from smc.runtime.planner import GlobalPlan, Route, blind_spot_warnings, plan_globally, planner_for
 from smc.runtime.report import EpisodeTally, RunSummary, learning_optimum, summarize
-from smc.skills.protocol import SkillPrimitives, tabular
+from smc.skills.protocol import ContinuousSkillPrimitives, SkillPrimitives, tabular
 from smc.skills.torch_support import require_torch
 
 __all__ = ["RUN_SCHEMA", "RunOptions", "RunReport", "curve_facts", "run_task"]
@@ -190,7 +190,7 @@ def run_task(
         InputError: compile options for a compiled skill machine, a machine the
             primitives or env cannot run, ``all_starts`` or learning without a
             tabular model where the primitives are tables, learning over
-            network primitives without PyTorch, or
+            network primitives without PyTorch or over continuous actions, or
             the global planner over primitives without state goals.
         KeyboardInterrupt: ``should_stop`` ended the run before one episode finished.
     """
@@ -217,6 +217,9 @@ def run_task(
             raise InputError(f"--all-starts needs an env with a tabular model; {name} has none")
         starts = list(model.start_states)
         episodes = len(starts) * (1 if model.successors.deterministic else options.episodes)
+    if options.learn_steps is not None and isinstance(primitives, ContinuousSkillPrimitives):
+        raise InputError("--learn is not supported for continuous actions: few-shot learning's Q_T is a table or a "
+                         "DQN over a finite set of actions")
     # Tables learn a tabular Q_T on the model; any other primitives a DQN in the env.
     deep = options.learn_steps is not None and not tabular(primitives)
     if options.learn_steps is not None and model is None and not deep:
