@@ -17,6 +17,7 @@ folder and ``{ro}`` a folder nothing can be written in.
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import shutil
@@ -95,6 +96,36 @@ def bundle_copy(edit: Callable[[dict], None] | None = None, *, reseal: bool = Fa
             manifest["sha256"] = manifest_digest(manifest)
         (target / "manifest.json").write_text(json.dumps(manifest))
         return ""  # nothing more to write: the directory is made
+
+    return make
+
+
+PENDULUM = "--env Pendulum-v1 --labeller smc.envs.pendulum:pendulum_labeller"
+HAS_DEEP = importlib.util.find_spec("torch") is not None and importlib.util.find_spec("safetensors") is not None
+
+
+def actor_critic_bundle(actions: int = 1) -> FileMaker:
+    """A TD3 bundle (zero weights) for the labelled Pendulum as ``p.wvf``, its action Box ``actions`` wide."""
+
+    def make(folder: Path) -> str:
+        import numpy as np
+
+        from smc.envs import make_env
+        from smc.envs.pendulum import pendulum_labeller
+        from smc.skills.goals import ConstraintSpace
+        from smc.skills.protocol import EnvFingerprint, fingerprint_of
+        from smc.skills.td3 import ActorCriticPrimitives, ActorCriticSpec
+        from smc.skills.td3_bundle import save_actor_critic_bundle
+
+        real = fingerprint_of(make_env("Pendulum-v1", labeller=pendulum_labeller))
+        box = real.action_space.replace("(1,)", f"({actions},)")
+        spec = ActorCriticSpec(3, 0, 2, (4,), (-2.0,) * actions, (2.0,) * actions)
+        weights = {name: np.zeros(shape, np.float32) for name, shape in spec.parameter_shapes().items()}
+        primitives = ActorCriticPrimitives(
+            spec, weights, goals=ConstraintSpace(()).goals_of([frozenset(), frozenset({"up"})]), constraints=(),
+            gamma=0.99, env=EnvFingerprint(real.env_id, real.observation_space, box, real.propositions))
+        save_actor_critic_bundle(primitives, folder / "p.wvf")
+        return ""
 
     return make
 
@@ -330,6 +361,30 @@ CASES: list[Case] = [
          "cannot reach the Ray cluster at 127.0.0.1:1"),
     case("bench --address ray:// where nothing listens", f"{BENCH} --steps 0 --backend ray --address ray://127.0.0.1:1",
          2, "cannot reach the Ray cluster at ray://127.0.0.1:1"),
+    # -- continuous actions: bundles, learners, shapes
+    case("train --learner dqn on a Box of actions", f"train {PENDULUM} --learner dqn --steps 10", 2,
+         "--learner dqn needs a Discrete action space, and this env's is Box(-2.0, 2.0, (1,), float32); use --learner td3"),
+    case("train --learner table on a Box of actions", f"train {PENDULUM} --learner table --steps 10", 2,
+         "--learner table needs a Discrete action space"),
+    case("train --learner td3 on Discrete actions", "train --env office --learner td3 --steps 10", 2,
+         "--learner td3 needs a Box action space, and this env's is Discrete(4); use --learner dqn or table"),
+    case("train --network for TD3", f"train {PENDULUM} --network cnn --steps 10", 2,
+         "--network applies to deep q-learning only (--learner dqn)"),
+    case("run: a discrete bundle on a Box of actions", f"run up.ltl {PENDULUM} --bundle office.wvf", 2,
+         "action space Discrete(4) (bundle) != Box(-2.0, 2.0, (1,), float32) (env)",
+         files={"up.ltl": "F up\n", "office.wvf": bundle_copy()}),
+    *([
+        case("run: a continuous bundle on a discrete env", "run {tasks}/office/coffee.ltl --env office --bundle p.wvf", 2,
+             "action space Box(-2.0, 2.0, (1,), float32) (bundle) != Discrete(4) (env)",
+             files={"p.wvf": actor_critic_bundle()}),
+        case("run: a bundle whose action Box has another shape", f"run up.ltl {PENDULUM} --bundle p.wvf", 2,
+             "action space Box(-2.0, 2.0, (2,), float32) (bundle) != Box(-2.0, 2.0, (1,), float32) (env)",
+             files={"up.ltl": "F up\n", "p.wvf": actor_critic_bundle(actions=2)}),
+        case("run: a task naming a proposition the continuous env lacks", f"run down.ltl {PENDULUM} --bundle p.wvf", 2,
+             "proposition 'down' does not exist in env Pendulum-v1", files={"down.ltl": "F down\n", "p.wvf": actor_critic_bundle()}),
+        case("run --learn over continuous actions", f"run up.ltl {PENDULUM} --bundle p.wvf --learn 100", 2,
+             "--learn is not supported for continuous actions", files={"up.ltl": "F up\n", "p.wvf": actor_critic_bundle()}),
+    ] if HAS_DEEP else []),
 ]
 
 
