@@ -92,7 +92,7 @@ def start_learner(
         raise InputError(f"--resume: {path} is not a bundle to resume (give it with -o PATH)")
     previous = load_bundle(path, env)
     if not isinstance(previous, primitives_type):
-        kind = {NetworkPrimitives: "dqn", ActorCriticPrimitives: "td3"}.get(type(previous), "table")
+        kind = next((name for name, (_, written) in _LEARNERS.items() if isinstance(previous, written)), "table")
         raise InputError(f"--resume: {path} is a {kind} bundle; resume it with --learner {kind}")
     tensors, scalars = read_network_learner_state(path)
     resumed = learner_type.restore(env, previous.weights, tensors, scalars, device=device, where=str(path))
