@@ -71,7 +71,10 @@ __all__ = [
     "WEIGHTS",
     "read_network",
     "read_network_learner_state",
+    "read_weights",
     "save_network_bundle",
+    "save_weights_bundle",
+    "tensor_entries",
 ]
 
 #: The schema name and version of network bundles.
@@ -121,20 +124,43 @@ def save_network_bundle(
     learner_scalars: Mapping[str, Any] | None = None,
 ) -> Path:
     """Write network primitives as the bundle directory ``path``, atomically (see the module docstring)."""
+    fields = {"actions": {"env": primitives.n_actions, "terminate": None}, "network": primitives.spec.to_json()}
+    return save_weights_bundle(primitives, path, NETWORK_SCHEMA, fields,
+                               learner_tensors=learner_tensors, learner_scalars=learner_scalars)
+
+
+def save_weights_bundle(
+    primitives: Any,
+    path: str | Path,
+    schema: str,
+    fields: Mapping[str, Any],
+    *,
+    learner_tensors: Mapping[str, np.ndarray] | None = None,
+    learner_scalars: Mapping[str, Any] | None = None,
+) -> Path:
+    """Write any kind whose weights are safetensors: the common manifest, ``fields``, ``training`` and ``tensors``.
+
+    ``primitives.weights`` go to ``weights.safetensors``; the learner state,
+    when given, to ``learner.safetensors`` and ``learner.json``.
+    """
     check_bundle_target(path)
     files = {WEIGHTS: _safetensors_bytes(primitives.weights)}
     if learner_tensors is not None:
         files[LEARNER_TENSORS] = _safetensors_bytes(learner_tensors)
         files[LEARNER_SCALARS] = (json.dumps(dict(learner_scalars or {}), sort_keys=True) + "\n").encode()
-    manifest = common_manifest(primitives, NETWORK_SCHEMA)
-    manifest["actions"] = {"env": primitives.n_actions, "terminate": None}
-    manifest["network"] = primitives.spec.to_json()
+    manifest = common_manifest(primitives, schema)
+    manifest.update(fields)
     manifest["training"] = dict(primitives.training)
-    manifest["tensors"] = {
-        name: {"shape": list(array.shape), "dtype": "float32", "sha256": array_digest(array)}
-        for name, array in sorted(primitives.weights.items())
-    }
+    manifest["tensors"] = tensor_entries(primitives.weights)
     return write_bundle(path, manifest, files)
+
+
+def tensor_entries(weights: Mapping[str, np.ndarray]) -> dict[str, dict[str, Any]]:
+    """The manifest's ``tensors`` field: per tensor its shape, dtype and sha256 (what :func:`read_weights` checks)."""
+    return {
+        name: {"shape": list(array.shape), "dtype": "float32", "sha256": array_digest(array)}
+        for name, array in sorted(weights.items())
+    }
 
 
 def read_network(root: Path, fields: Fields, fingerprint: EnvFingerprint) -> Any:
@@ -166,19 +192,7 @@ def read_network(root: Path, fields: Fields, fingerprint: EnvFingerprint) -> Any
             file=where,
         )
     training = fields.get("training", dict)
-    tensors_json = fields.sub("tensors")
-    weights = _safetensors(read_file(root, fields, WEIGHTS), WEIGHTS, where)
-    expected = spec.parameter_shapes()
-    if set(weights) != set(tensors_json.data):
-        unexpected = sorted(set(weights) ^ set(tensors_json.data))
-        raise FormatError(f"{WEIGHTS} tensors differ from the manifest's (first difference: {unexpected[0]})", file=where)
-    _check_tensors(weights, expected, WEIGHTS, spec, where)
-    for name in sorted(weights):
-        array, entry = weights[name], tensors_json.sub(name).data
-        if entry.get("dtype") != "float32" or entry.get("shape") != list(expected[name]):
-            raise tensors_json.fail(name, f"must say dtype float32 and shape {list(expected[name])}")
-        if array_digest(array) != entry.get("sha256"):
-            raise FormatError(f"tensor {name} does not match its sha256 in the manifest (modified)", file=where)
+    weights = read_weights(root, fields, spec.parameter_shapes(), spec.describe())
     common.pop("iterations")
     try:
         return NetworkPrimitives(spec, weights, training=training, **common)
@@ -186,8 +200,31 @@ def read_network(root: Path, fields: Fields, fingerprint: EnvFingerprint) -> Any
         raise FormatError(error.message, file=where) from None
 
 
+def read_weights(root: Path, fields: Fields, expected: Mapping[str, tuple[int, ...]], network: str) -> dict[str, np.ndarray]:
+    """``weights.safetensors``, every tensor checked against the manifest's ``tensors`` and the ``expected`` shapes.
+
+    Name, shape, dtype (float32), sha256 and finiteness; ``network``
+    describes the architecture in the refusals. Shared by every kind whose
+    weights are safetensors.
+    """
+    where = str(root)
+    tensors_json = fields.sub("tensors")
+    weights = _safetensors(read_file(root, fields, WEIGHTS), WEIGHTS, where)
+    if set(weights) != set(tensors_json.data):
+        unexpected = sorted(set(weights) ^ set(tensors_json.data))
+        raise FormatError(f"{WEIGHTS} tensors differ from the manifest's (first difference: {unexpected[0]})", file=where)
+    _check_tensors(weights, expected, WEIGHTS, network, where)
+    for name in sorted(weights):
+        array, entry = weights[name], tensors_json.sub(name).data
+        if entry.get("dtype") != "float32" or entry.get("shape") != list(expected[name]):
+            raise tensors_json.fail(name, f"must say dtype float32 and shape {list(expected[name])}")
+        if array_digest(array) != entry.get("sha256"):
+            raise FormatError(f"tensor {name} does not match its sha256 in the manifest (modified)", file=where)
+    return weights
+
+
 def _check_tensors(
-    tensors: Mapping[str, np.ndarray], expected: Mapping[str, tuple[int, ...]], file: str, spec: NetworkSpec, where: str
+    tensors: Mapping[str, np.ndarray], expected: Mapping[str, tuple[int, ...]], file: str, network: str, where: str
 ) -> None:
     """Each of ``tensors`` is one of ``expected``, with its shape, float32 and finite; every expected one is there.
 
@@ -197,7 +234,7 @@ def _check_tensors(
     """
     if set(tensors) != set(expected):
         first = sorted(set(tensors) ^ set(expected))[0]
-        raise FormatError(f"{file} tensors do not match the network {spec.describe()} (first difference: {first})",
+        raise FormatError(f"{file} tensors do not match the network {network} (first difference: {first})",
                           file=where)
     for name in sorted(tensors):
         array = tensors[name]
@@ -205,26 +242,43 @@ def _check_tensors(
             raise FormatError(f"{file}: tensor {name} has dtype {array.dtype}, expected float32", file=where)
         if tuple(array.shape) != expected[name]:
             raise FormatError(
-                f"{file}: tensor {name} has shape {tuple(array.shape)}, the network {spec.describe()} needs "
+                f"{file}: tensor {name} has shape {tuple(array.shape)}, the network {network} needs "
                 f"{expected[name]}", file=where,
             )
         if not np.all(np.isfinite(array)):
             raise FormatError(f"{file}: tensor {name} has non-finite values", file=where)
 
 
-def _learner_shapes(spec: NetworkSpec, tensors: Mapping[str, np.ndarray]) -> dict[str, tuple[int, ...]]:
+def _adam_layout(primitives: Any, parameters: Mapping[str, tuple[int, ...]]) -> tuple[tuple[str, list[tuple[int, ...]]], ...]:
+    """Each Adam a learner keeps, as its tensors' prefix and the shapes of the parameters it moves, in its order.
+
+    Deep q-learning has one (``adam``) over every parameter; TD3 one over
+    the actors (``actor_adam``) and one over the critics (``critic_adam``),
+    each in :meth:`~smc.skills.td3.ActorCriticSpec.parameter_shapes` order.
+    """
+    if isinstance(primitives.spec, NetworkSpec):
+        return (("adam", list(parameters.values())),)
+    return tuple(
+        (f"{part}_adam", [shape for name, shape in parameters.items() if f".{part}." in name])
+        for part in ("actor", "critic")
+    )
+
+
+def _learner_shapes(primitives: Any, tensors: Mapping[str, np.ndarray]) -> dict[str, tuple[int, ...]]:
     """The learner tensors a resumable state holds: target networks, and Adam's moments of the parameters it moved.
 
     Adam's state is by parameter position (its ``N`` in ``adam.N.*``), in
-    :meth:`NetworkSpec.parameter_shapes` order; a parameter has all three
-    entries or none (none before the first update). A step count is written
-    with shape ``(1,)`` (:func:`numpy.ascontiguousarray` makes a scalar one-dimensional).
+    :func:`_adam_layout` order; a parameter has all three entries or none
+    (none before the first update). A step count is written with shape
+    ``(1,)`` (:func:`numpy.ascontiguousarray` makes a scalar one-dimensional).
     """
-    parameters = spec.parameter_shapes()
+    parameters = primitives.spec.parameter_shapes()
     shapes = {f"target.{name}": shape for name, shape in parameters.items()}
-    for index, shape in enumerate(parameters.values()):
-        if f"adam.{index}.step" in tensors:
-            shapes |= {f"adam.{index}.exp_avg": shape, f"adam.{index}.exp_avg_sq": shape, f"adam.{index}.step": (1,)}
+    for prefix, moved in _adam_layout(primitives, parameters):
+        for index, shape in enumerate(moved):
+            if f"{prefix}.{index}.step" in tensors:
+                shapes |= {f"{prefix}.{index}.exp_avg": shape, f"{prefix}.{index}.exp_avg_sq": shape,
+                           f"{prefix}.{index}.step": (1,)}
     return shapes
 
 
@@ -234,8 +288,10 @@ def _check_same_run(scalars: Fields, primitives: Any) -> None:
     Its network and settings are the manifest's too: a VIN's sweeps, say,
     change no tensor's shape, so only this shows a state for another network.
     """
-    for name, recorded in (("network", primitives.spec.to_json()), ("config", primitives.hyperparameters),
-                           ("constraints", list(primitives.constraints))):
+    same: list[tuple[str, Any]] = [("config", primitives.hyperparameters), ("constraints", list(primitives.constraints))]
+    if isinstance(primitives.spec, NetworkSpec):  # an actor-critic state's architecture is its config's
+        same.append(("network", primitives.spec.to_json()))
+    for name, recorded in same:
         if scalars.data.get(name) != recorded:
             raise scalars.fail(name, "differs from the bundle's manifest")
     for name, recorded in (("steps", primitives.steps), ("episodes", primitives.training.get("episodes")),
@@ -249,7 +305,7 @@ def _check_same_run(scalars: Fields, primitives: Any) -> None:
 
 
 def read_network_learner_state(path: str | Path, primitives: Any) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-    """The learner tensors and scalars of a deep q-learning bundle, checked as strictly as its weights (for ``--resume``).
+    """The learner tensors and scalars of a deep q-learning or TD3 bundle, checked as strictly as its weights (``--resume``).
 
     ``primitives`` is the bundle as :func:`~smc.skills.bundle.load_bundle`
     read it: the state must fit its network (every tensor there, shaped,
@@ -266,8 +322,7 @@ def read_network_learner_state(path: str | Path, primitives: Any) -> tuple[dict[
     if LEARNER_TENSORS not in files or LEARNER_SCALARS not in files:
         raise FormatError(f"{root} has no learner state to resume from", file=where)
     tensors = _safetensors(read_file(root, fields, LEARNER_TENSORS), LEARNER_TENSORS, where)
-    spec = primitives.spec
-    _check_tensors(tensors, _learner_shapes(spec, tensors), LEARNER_TENSORS, spec, where)
+    _check_tensors(tensors, _learner_shapes(primitives, tensors), LEARNER_TENSORS, primitives.spec.describe(), where)
     for name, array in tensors.items():
         if name.endswith((".exp_avg_sq", ".step")) and np.any(array < 0):
             raise FormatError(f"{LEARNER_TENSORS}: tensor {name} must be non-negative", file=where)
