@@ -33,8 +33,9 @@ time (above 1: smc is faster). Peak memory is the worker's resident set,
 interpreter included.
 
 Startup (always, first): each shipped task (``tasks/*/*.ltl``) parsed by
-``parse_task`` after import (the slowest task's median, in ms), and the CPU
-time of the ``smc check`` process on a shipped task (median of 15 runs).
+``parse_task`` after import (the slowest task's median, in ms, the least of
+three fresh workers'), and the CPU time of the ``smc check`` process on a
+shipped task (median of 15 runs).
 With ``--old``, every smc row is also measured with the other checkout's
 code, and a ratio (this checkout's time over the old one's) is printed.
 
@@ -189,13 +190,21 @@ def check_process(source: Path, runs: int = 15) -> float:
     return statistics.median(times[1:])  # the first run may write caches (bytecode, the parser's tables)
 
 
+#: Fresh workers per checkout for the shipped tasks; the least of their medians is kept, since a burst of
+#: other work on a shared machine inflates a sub-millisecond CPU time and nothing deflates it.
+TASK_WORKERS = 3
+
+
 def startup(sources: dict[str, Path]) -> None:
     print("startup: slowest shipped task's parse_task after import (median); smc check process CPU time (median)")
     rows: dict[str, tuple[float, float]] = {}
     for label, source in sources.items():
-        done = subprocess.run([sys.executable, __file__, "--task-worker", str(source)], capture_output=True,
-                              text=True, check=True, cwd=ROOT)
-        task = json.loads(done.stdout.strip().splitlines()[-1])
+        workers = [
+            json.loads(subprocess.run([sys.executable, __file__, "--task-worker", str(source)], capture_output=True,
+                                      text=True, check=True, cwd=ROOT).stdout.strip().splitlines()[-1])
+            for _ in range(TASK_WORKERS)
+        ]
+        task = min(workers, key=lambda worker: worker["seconds"])
         rows[label] = (task["seconds"], check_process(source))
         print(f"{label:>6}: {task['tasks']} tasks, slowest {task['slowest']} {task['seconds'] * 1e3:.3f} ms; "
               f"smc check {rows[label][1] * 1e3:.0f} ms CPU")
