@@ -1,0 +1,96 @@
+"""The baselines on office task 1 against its product optimum and HRM's recursive optimum, and HRM's SMDP discount."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from smc.baselines import (
+    CounterfactualQLearning,
+    HierarchicalRM,
+    LearningConfig,
+    QLearning,
+    recursive_optimum,
+    task_product,
+    train,
+)
+from smc.bench.methods import experiment_context
+from tests.baselines.corridor import GAMMA, AThenB, corridor
+
+SEEDS = [0, 1, 2]
+# Evaluated only before learning and at the end of the budget (the evaluation costs as much as the learning).
+BUDGET = LearningConfig(steps=20_000, eval_every=20_000)
+
+
+@pytest.fixture(scope="module")
+def office():
+    return experiment_context("office", "1").product
+
+
+@pytest.fixture(scope="module")
+def final(office) -> dict:
+    returns = {}
+    for learner in (QLearning, CounterfactualQLearning):
+        curves = train(learner(office, len(SEEDS), BUDGET), office, SEEDS, BUDGET)
+        assert curves.returns[:, 0, 0] == pytest.approx(0.0)  # nothing learned before the first step
+        returns[learner] = curves.returns[:, -1, 0]
+    return returns
+
+
+def test_crm_finds_the_product_optimum_in_a_budget_where_q_learning_does_not(office, final) -> None:
+    optimum = office.optimum[0]
+    crm, ql = final[CounterfactualQLearning], final[QLearning]
+    # The optimum is the product MDP's, by value iteration: a seed whose greedy policy is optimal meets it exactly.
+    assert np.isclose(crm, optimum).sum() >= 2
+    assert not np.isclose(ql, optimum).any()
+    assert (crm <= optimum + 1e-9).all() and (ql <= optimum + 1e-9).all()  # no policy beats the optimum
+    assert crm.mean() > ql.mean()
+
+
+def test_hrm_converges_to_its_recursive_optimum_below_the_product_one(office) -> None:
+    recursive, optimum = recursive_optimum(office)[0], office.optimum[0]
+    assert recursive < optimum - 0.01  # office task 1 tells the two apart: the nearest coffee is not the best one
+    # 30,000 steps: mid-learning (20,000) a seed's half-learned options can even beat the recursive optimum;
+    # by 30,000 each option is greedy on its own reward and the controller has settled.
+    budget = LearningConfig(steps=30_000, eval_every=30_000)
+    curves = train(HierarchicalRM(office, 2, budget), office, SEEDS[:2], budget)
+    assert curves.returns[:, -1, 0] == pytest.approx([recursive] * 2)
+
+
+def test_the_hrm_controller_discounts_the_reward_within_an_option_by_when_it_came() -> None:
+    # The semi-MDP target of an option that ran k steps from s: sum_i gamma^i r_i + gamma^k max_o' Q(s', o').
+    # From cell 2 wanting b (machine state 1), going right twice reaches b in cell 4 (reward 1 on the 2nd step):
+    # target gamma * 1, the episode over; the controller moves half-way there (its rate 0.5, from 0).
+    solved = task_product(corridor(), [AThenB()], GAMMA)
+    config = LearningConfig(steps=10, max_episode_steps=50, eval_max_steps=50)
+    hrm = HierarchicalRM(solved, 1, config)
+    one, right = np.array([1]), np.array([1])
+    greedy = np.array([[0.99, 0.0, 0.0, 0.0, 0.0, 0.99, 0.0, 0.0, 1.0]])  # no exploration; the tie goes right
+    hrm.start_episodes(np.array([True]))
+    assert hrm.act(np.array([2]), one, np.array([0]), greedy).tolist() == [1]
+    hrm.update(np.array([2]), one, right, np.array([3]), one, np.array([0.0]), np.array([False]))
+    took_b = int(np.flatnonzero(hrm.options.source == 1)[0])
+    assert hrm.q_controller[0, 2, took_b] == 0.0  # the option is still running: no controller update yet
+    assert hrm.act(np.array([3]), one, np.array([0]), greedy).tolist() == [1]
+    hrm.update(np.array([3]), one, right, np.array([4]), np.array([2]), np.array([1.0]), np.array([True]))
+    assert hrm.q_controller[0, 2, took_b] == pytest.approx(0.5 * GAMMA)
+    assert hrm.q_controller[0, 3, took_b] == 0.0  # keyed by where the option began, not where it was
+
+
+def test_the_value_after_an_option_is_discounted_by_the_options_length() -> None:
+    # From cell 1 wanting a (machine state 0), right twice reaches a in cell 3 (no reward), where option "b"
+    # is worth V: the target is gamma^2 * V, and the controller moves half-way there.
+    solved = task_product(corridor(), [AThenB()], GAMMA)
+    hrm = HierarchicalRM(solved, 1, LearningConfig(steps=10, max_episode_steps=50, eval_max_steps=50))
+    took_a = int(np.flatnonzero(hrm.options.source == 0)[0])
+    took_b = int(np.flatnonzero(hrm.options.source == 1)[0])
+    worth = 0.8
+    hrm.q_controller[0, 3, took_b] = worth
+    zero, one, right = np.array([0]), np.array([1]), np.array([1])
+    greedy = np.array([[0.99, 0.0, 0.0, 0.0, 0.0, 0.99, 0.0, 0.0, 1.0]])
+    hrm.start_episodes(np.array([True]))
+    for cell in (1, 2):
+        assert hrm.act(np.array([cell]), zero, zero, greedy).tolist() == [1]
+        ahead = zero if cell == 1 else one
+        hrm.update(np.array([cell]), zero, right, np.array([cell + 1]), ahead, np.array([0.0]), np.array([False]))
+    assert hrm.q_controller[0, 1, took_a] == pytest.approx(0.5 * GAMMA**2 * worth)
