@@ -7,7 +7,7 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from smc.envs import make_env, model_of
+from smc.envs import make_env, model_of, solve
 from smc.errors import InputError, UnachievableTaskError
 from smc.pipeline import read_compile_input, skill_machine_for_env, text_compile_input
 from smc.runtime import execute
@@ -189,3 +189,51 @@ def test_the_action_table_replans_every_step_to_the_same_returns(office_states):
             returns.append(total)
         episodes = execute(sm, primitives, env, episodes=len(starts), start_states=list(starts), planner="global")
         np.testing.assert_allclose(returns, [e.discounted_return for e in episodes], atol=1e-12)
+
+
+_LAKE = ("SFFF", "FHFH", "FFFH", "HFFG")
+
+
+def _muddy_lake(mud: int):
+    """The slippery 4 x 4 FrozenLake with ``mud`` on one frozen cell, and a bundle with mud as its constraint."""
+    from smc.envs.frozenlake import labeller_for_map
+
+    base = labeller_for_map(_LAKE)
+
+    def label(obs, info):
+        return base(obs, info) | ({"mud"} if int(obs) == mud else frozenset())
+
+    lake = make_env("frozen-lake", labeller=label, propositions=("goal", "hole", "mud"))
+    return lake, value_iteration(lake, ("mud",), goals="states")
+
+
+@pytest.mark.parametrize("mud", [4, 9, 13, 14])
+def test_a_stochastic_plan_never_claims_more_than_the_product_optimum(mud):
+    """Slips make every route assumed: a leg through mud may be taken only if the violated set says it avoids it.
+
+    The claim is checked against the product MDP's optimum by value iteration on the lake's own model; with
+    mud on cell 14 no route to the goal avoids both it and the holes, so the optimum, and the claim, are 0."""
+    lake, primitives = _muddy_lake(mud)
+    sm = _machine("F goal & G !hole & G !mud", lake, primitives)
+    plan = plan_globally(sm, primitives)
+    assert plan.followed == 0.0  # nothing is followed on a slippery lake: the check under test is in play
+    model = model_of(lake)
+    start = model.start_states[0]
+    optimum = solve(model, sm, sm.gamma).q[start, sm.initial].max()
+    assert plan.value(start, sm.initial) <= optimum + 1e-9
+
+
+def test_a_plan_through_a_stochastic_world_delivers_what_it_claims():
+    lake, primitives = _muddy_lake(13)
+    sm = _machine("F goal & G !hole & G !mud", lake, primitives)
+    plan = plan_globally(sm, primitives)
+    model = model_of(lake)
+    start = model.start_states[0]
+    claimed = plan.value(start, sm.initial)
+    assert claimed > 0.0  # a route exists (via cell 14, round the mud)
+    episodes = execute(sm, primitives, lake, episodes=300, seed=0, planner="global")
+    returns = np.array([e.discounted_return for e in episodes])
+    margin = 3 * returns.std(ddof=1) / np.sqrt(len(returns))  # three standard errors of the sampled mean
+    optimum = solve(model, sm, sm.gamma).q[start, sm.initial].max()
+    assert claimed - margin <= returns.mean() <= optimum + margin
+    assert any(e.success for e in episodes)  # at the claimed ~1/5 success, 300 episodes all failing is ~1e-26
