@@ -377,3 +377,17 @@ def test_frozen_lake_8x8_runs_labelled_from_its_own_map(tmp_path: Path) -> None:
         report = _smc_json("run", str(ROOT / "tasks" / "frozen-lake" / "goal.ltl"), "--env", "FrozenLake8x8-v1",
                            *labeller, "--bundle", "l.wvf", "--episodes", "30", cwd=tmp_path)
         assert report["summary"]["success_rate"] > 0.3  # the optimum on slippery 8 x 8 ice is well above this
+
+
+def test_the_seed_reaches_few_shot_learning_through_a_real_process(tmp_path):
+    """Two seeds explore differently, so their learning curves differ; one seed is the same in-process."""
+    args = [COFFEE, "--episodes", "1", "--learn", "3000", "--eval-every", "1000", "--json"]
+    curves = {}
+    for seed in ("0", "1"):
+        done = subprocess.run([sys.executable, "-m", "smc", "run", *args, "--seed", seed],
+                              capture_output=True, text=True, cwd=tmp_path, timeout=120)
+        assert done.returncode == 0, done.stderr
+        curves[seed] = json.loads(done.stdout)["learning"]["ql-sm"]["mean_return"]
+    assert curves["0"] != curves["1"]
+    again = json.loads(run(*args, "--seed", "1").stdout)["learning"]["ql-sm"]["mean_return"]
+    assert again == curves["1"]  # the difference is the seed's, not noise

@@ -184,3 +184,20 @@ def test_constraints_are_read_as_every_command_reads_them(tmp_path):
     assert load_bundle(out).constraints == ("decoration",)
     result = CliRunner().invoke(cli, ["train", "--env", "office", "--constraints", "decoration, decoration", "-o", str(out)])
     assert result.exit_code == 2 and "repeats a name" in result.stderr
+
+
+def test_replay_reaches_the_learner_through_a_real_process(tmp_path):
+    """``--replay`` is recorded in the bundle and changes what is learned, the same seed otherwise."""
+    bundles = {}
+    for replay in ("0", "3"):  # neither is the default (16), so a dropped flag shows in both
+        out = tmp_path / f"replay-{replay}.wvf"
+        done = subprocess.run(
+            [sys.executable, "-m", "smc", "train", "--env", "office", "--steps", "2000", "--seed", "0",
+             "--replay", replay, "-o", str(out)],
+            capture_output=True, text=True, cwd=tmp_path, timeout=120,
+        )
+        assert done.returncode == 0, done.stderr
+        manifest = json.loads((out / "manifest.json").read_text())
+        assert manifest["hyperparameters"]["replay"] == int(replay)
+        bundles[replay] = load_bundle(out, make_env("office")).q_max
+    assert not np.array_equal(bundles["0"], bundles["3"])
