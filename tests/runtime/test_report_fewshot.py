@@ -84,6 +84,18 @@ def test_skill_values_agree_with_the_executor(office):
     table = skill_value_table(sm, primitives)
     assert table.shape == (sm.states, model.n_states, 2, model.n_actions)
     assert np.all(table[list(sm.terminal_states)] == 0)
+    # The greedy executor acts on these very values: from every start, each recorded action is the table's
+    # argmax in the machine state and cell it was taken in. Its episodes never touch a decoration, so the
+    # violated set stays empty (index 0) throughout.
+    starts = list(model.start_states)
+    episodes = execute(sm, primitives, env, episodes=len(starts), start_states=starts, planner="greedy", record=True)
+    taken = 0
+    for episode in episodes:
+        assert episode.success and not any("decoration" in labels for labels in episode.labels)
+        for u, s, a in zip(episode.machine_states, episode.observations, episode.actions):
+            assert a == int(table[u, s, 0].argmax())
+            taken += 1
+    assert taken == sum(e.steps for e in episodes) > len(starts)
 
 
 def test_ql_sm_starts_at_the_zero_shot_return_and_above_plain_ql(office):
