@@ -13,8 +13,10 @@ import pytest
 from click.testing import CliRunner
 
 from smc.cli.main import cli
-from smc.envs import make_env
-from smc.skills import save_bundle, value_iteration
+from smc.envs import make_env, model_of, solve
+from smc.pipeline import read_compile_input, skill_machine_for_env
+from smc.runtime import execute
+from smc.skills import default_bundle, load_bundle, save_bundle, value_iteration
 from smc.skills.bundle import manifest_digest
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -73,8 +75,18 @@ def test_robustness_task_needs_the_alphabet():
     blind = summary_of(run(task, "--all-starts", "--planner", "greedy", "--no-alphabet", "--max-steps", "100", "--json"))
     assert blind["success_rate"] == 0.0
     assert aware["success_rate"] > 0.5
-    # What still fails is the absorbing coffee: those episodes time out, stuck.
-    assert aware["success_rate"] + aware["timeout_rate"] + aware["failure_rate"] == pytest.approx(1.0)
+    # What still fails is the sink: the starts whose nearest coffee is the one at (8, 2), which ends the episode;
+    # besides, a start that can only meet the office before any coffee fails the task's "!office U coffee".
+    env = make_env("office-sink")
+    primitives = load_bundle(default_bundle("office-sink"), env)
+    sm, _ = skill_machine_for_env(read_compile_input(task), env, bundle_constraints=primitives.constraints)
+    starts = list(model_of(env).start_states)
+    episodes = execute(sm, primitives, env, episodes=len(starts), start_states=starts, planner="greedy", record=True)
+    failed = [e for e in episodes if not e.success]
+    assert all(e.outcome == "failure" for e in failed)
+    at_sink = [e for e in failed if e.cells[-1] == env.unwrapped.sink]
+    assert len(at_sink) > len(failed) / 2 and all("office" in e.labels[-1] for e in failed if e not in at_sink)
+    assert aware["failure_rate"] == pytest.approx(len(failed) / len(starts)) and aware["timeout_rate"] == 0.0
 
 
 def test_record_draws_the_path(tmp_path):
@@ -117,7 +129,15 @@ def test_bring_your_own_env_end_to_end(tmp_path):
     summary = summary_of(run(str(machine), "--env", "FrozenLake-v1", "--labeller", LABELLER,
                              "--bundle", str(bundle), "--episodes", "100", "--json"))
     assert summary["success_rate"] > 0.5 and summary["optimal_return"] is not None
-    assert summary["success_rate"] + summary["failure_rate"] + summary["timeout_rate"] == pytest.approx(1.0)
+    # No policy reaches the goal more often than the product optimum's success probability (by value
+    # iteration on the lake's own model), allowing three binomial standard errors for 100 sampled episodes;
+    # and below 1 every policy falls in now and then (all 100 succeeding: about 0.82 ** 100 ~ 2e-9).
+    lake = make_env("FrozenLake-v1", labeller=LABELLER)
+    sm, _ = skill_machine_for_env(read_compile_input(LAKE), lake)
+    best = float(solve(model_of(lake), sm, sm.gamma).success[0])
+    assert best < 1.0
+    assert summary["success_rate"] <= best + 3 * np.sqrt(best * (1 - best) / 100)
+    assert summary["failure_rate"] > 0.0
 
 
 def one_line_error(result, status: int = 2) -> str:
