@@ -83,6 +83,14 @@ def test_a_doorkey_task_compiles_trains_and_runs_end_to_end() -> None:
     primitives = learner.primitives()
     assert frozenset({"carrying"}) in {g.labels for g in primitives.goals}
     sm, _ = skill_machine_for_env(ROOT / "tasks" / "minigrid" / "doorkey-goal.ltl", env, bundle_constraints=())
-    episodes = execute(sm, primitives, env, episodes=3, seed=0, max_steps=40)
-    assert len(episodes) == 3 and all(e.outcome in ("success", "failure", "timeout") for e in episodes)
-    assert all(0 < e.steps <= 40 for e in episodes)
+    episodes = execute(sm, primitives, env, episodes=3, seed=0, max_steps=40, record=True)
+    assert len(episodes) == 3
+    for episode in episodes:
+        # What each outcome means, read from the recorded labels: success is entering the goal ("F goal"),
+        # a timeout is the 40-step cap reached short of it (DoorKey ends an episode only at the goal).
+        reached = any("goal" in labels for labels in episode.labels)
+        assert len(episode.actions) == len(episode.labels) == episode.steps
+        assert episode.success == reached == ("goal" in episode.labels[-1])
+        assert (episode.outcome == "timeout") == (not reached) == (episode.steps == 40)
+    again = execute(sm, primitives, env, episodes=3, seed=0, max_steps=40, record=True)
+    assert [e.actions for e in again] == [e.actions for e in episodes]  # seeded: the same episodes again
