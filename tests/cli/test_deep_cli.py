@@ -72,6 +72,8 @@ def test_train_writes_a_network_bundle_and_run_reports_against_the_yardstick(tin
     summary = json.loads(result.stdout)["summary"]
     assert summary["yardstick"] == "shortest-path oracle" and summary["yardstick_total_reward"] > 5
     assert summary["episodes"] == 3 and summary["timeout_rate"] == 1.0  # a repeating task runs to the time limit
+    # 600 steps teach the network next to nothing: far below the shipped network's 0.9 of the oracle (below).
+    assert summary["mean_total_reward"] < 0.5 * summary["yardstick_total_reward"]
 
 
 def test_resume_continues_to_a_larger_budget(tiny_bundle, tmp_path) -> None:
@@ -161,8 +163,13 @@ def test_moving_targets_runs_on_its_shipped_network_bundle() -> None:
     pytest.importorskip("torch")
     from smc.skills import default_bundle
 
-    result = smc("run", "--env", "moving-targets", ANY, "--repeat", "--episodes", "1", "--json")
+    result = smc("run", "--env", "moving-targets", ANY, "--repeat", "--episodes", "3", "--json")
     assert result.exit_code == 0, result.output
     report = json.loads(result.stdout)
     assert report["bundle"] == str(default_bundle("moving-targets"))
-    assert report["summary"]["yardstick"] == "shortest-path oracle" and report["summary"]["failure_rate"] == 0.0
+    summary = report["summary"]
+    assert summary["yardstick"] == "shortest-path oracle"
+    # The README measures the shipped network at 0.984 of the oracle's reward on this task over 100 episodes;
+    # 3 seeded episodes reach about 0.95, so 0.9 leaves room for their noise while an untrained network
+    # (the 600-step bundle above collects under half of it) falls far short.
+    assert summary["mean_total_reward"] >= 0.9 * summary["yardstick_total_reward"]
