@@ -55,6 +55,13 @@ def test_stochastic_frozen_lake_approaches_exact_values():
     error = learned.q_max[:, 0, goal].max(axis=-1) - exact.q_max[:, 0, goal].max(axis=-1)
     assert np.abs(error).mean() < 0.06
     assert np.abs(error).max() < 0.25
+    # Over the whole table (every goal, action and state): at a constant learning rate alpha each estimate
+    # keeps fluctuating about its fixed point with a standard deviation of at most
+    # sigma * sqrt(alpha / (2 - alpha)), sigma <= 1 for targets in [-1, 1]: 0.16 at alpha 0.05; three of
+    # those, 0.48, bounds the largest of these few hundred entries once learning has converged. After 2,000
+    # of the 20,000 steps the largest error is still 0.6 to 1.1 (seeds 0 to 3): not converged.
+    alpha = config.learning_rate
+    assert np.abs(learned.q_max - exact.q_max).max() < 3 * np.sqrt(alpha / (2 - alpha))
 
 
 def test_same_seed_same_bytes_other_seed_other_bytes():
