@@ -298,8 +298,8 @@ def build_for_env(
 
     ``smc compile --env`` and ``smc viz --env`` build through here, so every
     command that takes ``--env`` writes, draws and runs the same machine.
-    ``options.alphabet`` is ignored (the env's is used); a compiled skill
-    machine is re-planned from its reward machine (with its own constraints
+    ``options.alphabet`` (an ``--alphabet`` file) replaces the env's own
+    list of label sets; a compiled skill machine is re-planned from its reward machine (with its own constraints
     unless ``options.constraints`` says otherwise). Returns the result and
     the warnings about it.
     """
@@ -309,8 +309,8 @@ def build_for_env(
         given = replace(given, value=given.value.reward_machine)
     if kind == "sm":
         return skill_machine_for_env(
-            given, env, gamma=options.gamma, constraints=options.constraints, repeat=options.repeat,
-            max_states=options.max_states,
+            given, env, gamma=options.gamma, constraints=options.constraints, alphabet=options.alphabet,
+            repeat=options.repeat, max_states=options.max_states,
         )
     env_alphabet(env, given.propositions)  # the task's propositions must exist there
     built, given = build(kind, given, replace(options, alphabet=None))
@@ -337,29 +337,47 @@ def compile_task(
     return sm
 
 
-def env_alphabet(env: Any, task_propositions: Sequence[str], *, name: str | None = None) -> tuple[frozenset[str], ...]:
+def env_alphabet(
+    env: Any, task_propositions: Sequence[str], *, name: str | None = None
+) -> tuple[frozenset[str], ...] | None:
     """The label sets ``env`` can produce, after checking it knows every task proposition.
+
+    ``None`` when the env cannot list them (no tabular model, no
+    ``possible_labels``): such an env is planned for over every letter, as
+    ``smc train`` trains for it, rather than refused.
 
     Raises:
         InputError: a proposition the env lacks (naming it and listing the
-            env's), or an env that cannot list its possible labels.
+            env's).
     """
     from smc.envs import possible_labels_of, propositions_of
-    from smc.envs.registry import short_name_of
 
-    env_id = getattr(getattr(env, "spec", None), "id", None)
-    called = name or (env_id and (short_name_of(env_id) or env_id)) or type(env.unwrapped).__name__
     known = propositions_of(env) or ()
     unknown = [p for p in task_propositions if p not in known]
     if unknown:
         raise InputError(
-            f"proposition {unknown[0]!r} does not exist in env {called} "
+            f"proposition {unknown[0]!r} does not exist in env {_env_called(env, name)} "
             f"(its propositions: {', '.join(known) or 'none'})"
         )
     letters = possible_labels_of(env)
-    if letters is None:
-        raise InputError(f"env {called} cannot list its possible labels; give --alphabet FILE instead")
-    return tuple(sorted(letters, key=sorted))
+    return None if letters is None else tuple(sorted(letters, key=sorted))
+
+
+def _env_called(env: Any, name: str | None = None) -> str:
+    """An env's name for messages: as given, else its short name or Gymnasium id, else its class."""
+    from smc.envs.registry import short_name_of
+
+    env_id = getattr(getattr(env, "spec", None), "id", None)
+    return name or (env_id and (short_name_of(env_id) or env_id)) or type(env.unwrapped).__name__
+
+
+def _unlisted_alphabet_warning(env: Any) -> str:
+    """The warning for planning without an alphabet because ``env`` cannot list its label sets."""
+    return (
+        f"env {_env_called(env)} cannot list its possible labels, so the task is planned over every label set; "
+        "to plan with the ones that occur, give its labeller a possible_labels attribute (man 7 smc-envs) "
+        "or give --alphabet FILE"
+    )
 
 
 def read_alphabet(path: str | Path) -> tuple[frozenset[str], ...]:
@@ -389,6 +407,7 @@ def skill_machine_for_env(
     gamma: float = DEFAULT_GAMMA,
     constraints: Sequence[str] | None = None,
     use_alphabet: bool = True,
+    alphabet: Iterable[Iterable[str]] | None = None,
     repeat: bool = False,
     max_states: int = DEFAULT_MAX_STATES,
 ) -> tuple[SkillMachine, tuple[str, ...]]:
@@ -397,15 +416,21 @@ def skill_machine_for_env(
     Every command that takes ``--env`` plans through here (``smc compile``,
     ``smc viz --emit sm``, ``smc run``), so they all draw, write and run the
     same machine. A task is compiled with the env's possible labels as the
-    alphabet (unless ``use_alphabet`` is false) and with the constraints of
-    its ``# constraints:`` header, or, without one, the bundle's constraints
+    alphabet (``alphabet``, e.g. an ``--alphabet`` file, in their place;
+    none with ``use_alphabet`` false) and with the constraints of its
+    ``# constraints:`` header, or, without one, the bundle's constraints
     that the task mentions (``bundle_constraints`` ``None``: the env's
-    suggested ones, which the shipped bundles are trained with). Returns the
-    machine and the warnings about it (:func:`machine_warnings`).
+    suggested ones, which the shipped bundles are trained with). An env that
+    cannot list its labels is planned for over every letter, with a warning:
+    whatever ``smc train`` trains for can be run. Returns the machine and
+    the warnings about it (:func:`machine_warnings`).
 
     Raises:
-        InputError: the task reads a proposition the env lacks.
+        InputError: the task reads a proposition the env lacks, or
+            ``alphabet`` is given with ``use_alphabet`` false.
     """
+    if alphabet is not None and not use_alphabet:
+        raise InputError("give --alphabet or --no-alphabet, not both")
     given = path if isinstance(path, CompileInput) else read_compile_input(path)
     if isinstance(given.value, SkillMachine):
         env_alphabet(env, given.value.propositions)  # the same proposition check as for tasks
@@ -416,13 +441,18 @@ def skill_machine_for_env(
         bundle_constraints = suggested_constraints_of(env)
     task_props = given.propositions
     letters = env_alphabet(env, task_props)
+    unlisted: tuple[str, ...] = ()
+    if alphabet is not None:
+        letters = tuple(frozenset(letter) for letter in alphabet)
+    elif letters is None and use_alphabet:
+        unlisted = (_unlisted_alphabet_warning(env),)
     if constraints is None:
         constraints = given.declared_constraints or tuple(c for c in bundle_constraints if c in task_props)
     sm, given = build_skill_machine(
         given, gamma=gamma, constraints=constraints, alphabet=letters if use_alphabet else None, repeat=repeat,
         max_states=max_states,
     )
-    return sm, given.warnings + machine_warnings(sm)
+    return sm, unlisted + given.warnings + machine_warnings(sm)
 
 
 def machine_warnings(sm: SkillMachine, file: str | None = None) -> tuple[str, ...]:

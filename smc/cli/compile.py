@@ -39,7 +39,7 @@ from smc.machines.explain import explain
 from smc.machines.formats import dump_dfa, dump_reward_machine
 from smc.machines.rmtxt import write_rm_txt
 from smc.machines.skill import SkillMachine, dump_skill_machine
-from smc.pipeline import CompileOptions, build, build_for_env, parse_constraints, read_alphabet
+from smc.pipeline import CompileOptions, build, build_for_env, parse_constraints, parse_names, read_alphabet
 from smc.viz.dot import dfa_graph, reward_machine_graph, skill_machine_graph
 
 __all__ = [
@@ -164,9 +164,13 @@ def print_explanation(sm: SkillMachine) -> None:
 @click.option("--constraints", "constraints_text", metavar="A,B",
               help="Constraint propositions (default: the task's '# constraints:' header).")
 @click.option("--alphabet", "alphabet_file", type=click.Path(dir_okay=False), metavar="FILE",
-              help="JSON list of the label sets that can occur; planning ignores edges none satisfies.")
+              help="JSON list of the label sets that can occur; planning ignores edges none satisfies "
+                   "(with --env, in place of the env's own list).")
 @click.option("--env", "env_name", metavar="NAME",
               help="Plan with this env's possible labels as the alphabet, and check the task's propositions exist in it.")
+@click.option("--labeller", metavar="MODULE:FUNCTION", help="With --env: label a third-party env with this function.")
+@click.option("--propositions", "propositions_text", metavar="A,B",
+              help="With --env: the labeller's propositions (default: its attribute).")
 @click.option("--explain", is_flag=True,
               help="Print a table of what the agent achieves and avoids in each state (stderr); with --env, "
               "also the global plan's legs from --start.")
@@ -193,6 +197,8 @@ def command(
     constraints_text: str | None,
     alphabet_file: str | None,
     env_name: str | None,
+    labeller: str | None,
+    propositions_text: str | None,
     explain: bool,
     start: str | None,
     bundle_path: str | None,
@@ -208,8 +214,9 @@ def command(
     `man smc-compile` and `man 5 smc-formats` for the formats.
     """
     chosen_format = format_for(emit, format_name, output)
-    if alphabet_file is not None and env_name is not None:
-        raise InputError("give --alphabet or --env, not both")
+    for flag, value in (("--labeller", labeller), ("--propositions", propositions_text)):
+        if value is not None and env_name is None:
+            raise InputError(f"{flag} goes with --env (it labels the env the task is planned for)")
     if explain and emit != "sm":
         raise InputError("--explain describes skill machines; drop --emit or use --emit sm")
     for flag, value in (("--start", start), ("--bundle", bundle_path)):
@@ -217,20 +224,18 @@ def command(
             raise InputError(f"{flag} goes with --explain and --env (it says where the global plan starts and over what)")
     given = read_input(task, formula_text, syntax)
     constraints = parse_constraints(constraints_text) if constraints_text is not None else None
+    alphabet = read_alphabet(alphabet_file) if alphabet_file is not None else None
+    propositions = parse_names(propositions_text, what="proposition", option="--propositions") if propositions_text else None
+    options = CompileOptions(max_states=max_states, repeat=repeat, gamma=gamma, constraints=constraints, alphabet=alphabet)
     if env_name is not None:
         from smc.envs import make_env
 
-        env = make_env(env_name)
+        env = make_env(env_name, labeller=labeller, propositions=propositions)
         try:
-            options = CompileOptions(max_states=max_states, repeat=repeat, gamma=gamma, constraints=constraints)
             built, warnings = build_for_env(emit, given, env, options)
         finally:
             env.close()
     else:
-        alphabet = read_alphabet(alphabet_file) if alphabet_file is not None else None
-        options = CompileOptions(
-            max_states=max_states, repeat=repeat, gamma=gamma, constraints=constraints, alphabet=alphabet
-        )
         built, given = build(emit, given, options)
         warnings = given.warnings
     text = EMITS[emit].writers[chosen_format](built, given.source)
@@ -238,11 +243,14 @@ def command(
     if explain and isinstance(built, SkillMachine):
         print_explanation(built)
         if env_name is not None:
-            _explain_global_plan(built, env_name, start, bundle_path)
+            _explain_global_plan(built, env_name, start, bundle_path, labeller, propositions)
     write_output(text, output)
 
 
-def _explain_global_plan(sm: SkillMachine, env_name: str, start: str | None, bundle_path: str | None) -> None:
+def _explain_global_plan(
+    sm: SkillMachine, env_name: str, start: str | None, bundle_path: str | None, labeller: str | None,
+    propositions: tuple[str, ...] | None,
+) -> None:
     """The global plan's route from the start, where the bundle has state goals (else a note saying why not)."""
     from smc.envs import make_env, model_of
     from smc.envs.registry import short_name_of
@@ -252,7 +260,7 @@ def _explain_global_plan(sm: SkillMachine, env_name: str, start: str | None, bun
     if bundle_path is None and short_name_of(env_name) not in shipped_bundles():
         warn(f"no global plan: {env_name} ships no bundle; give --bundle PATH")
         return
-    env = make_env(env_name, **start_kwargs(start))
+    env = make_env(env_name, labeller=labeller, propositions=propositions, **start_kwargs(start))
     try:
         primitives = load_bundle(bundle_path or default_bundle(env_name), env)
         problem = state_goal_problem(primitives)

@@ -42,7 +42,7 @@ from smc.errors import INTERRUPTED, InputError
 from smc.limits import MAX_EPISODE_STEPS
 from smc.logic.syntaxes import SyntaxName
 from smc.logic.taskfile import Task
-from smc.pipeline import parse_constraints, parse_names, read_compile_input
+from smc.pipeline import parse_constraints, parse_names, read_alphabet, read_compile_input
 from smc.runtime.run import RunReport, curve_facts
 
 __all__ = ["command", "AnsiAnimation"]
@@ -115,6 +115,9 @@ def _fmt(value: float | None, digits: int = 4) -> str:
 @click.option("--constraints", "constraints_text", metavar="A,B",
               help="Constraints when compiling a task (default: its header, else the bundle's it mentions).")
 @click.option("--no-alphabet", is_flag=True, help="Plan without the env's possible labels (the paper's planner).")
+@click.option("--alphabet", "alphabet_file", type=click.Path(dir_okay=False), metavar="FILE",
+              help="Plan with the label sets this JSON file lists instead of the env's own (for an env that cannot "
+                   "list them).")
 @click.option("--repeat", is_flag=True, help="Compile the task to start over each time it is achieved.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object (schema smc.run/1) on stdout.")
 @click.option("--render", "render_mode", type=click.Choice(["ansi"]), help="Animate the episodes in the terminal (stderr).")
@@ -150,6 +153,7 @@ def command(
     gamma: float | None,
     constraints_text: str | None,
     no_alphabet: bool,
+    alphabet_file: str | None,
     repeat: bool,
     as_json: bool,
     render_mode: str | None,
@@ -197,7 +201,8 @@ def command(
     options = RunOptions(
         episodes=episodes, all_starts=all_starts, seed=seed, max_steps=max_steps, gamma=gamma,
         constraints=parse_constraints(constraints_text) if constraints_text is not None else None,
-        use_alphabet=not no_alphabet, repeat=repeat, record=record_path is not None,
+        use_alphabet=not no_alphabet, alphabet=read_alphabet(alphabet_file) if alphabet_file is not None else None,
+        repeat=repeat, record=record_path is not None,
         learn_steps=learn_steps, compare_ql=compare_ql, eval_every=eval_every, planner=planner,
     )
     env = make_env(env_name, labeller=labeller, propositions=propositions, **kwargs)

@@ -49,7 +49,7 @@ class RunOptions:
     """How to run a task (``smc run``'s options, less the ones about output).
 
     The compile options (``gamma``, ``constraints``, ``use_alphabet``,
-    ``repeat``) apply when a task is compiled; for a compiled skill machine
+    ``alphabet``, ``repeat``) apply when a task is compiled; for a compiled skill machine
     any of them set is an error. ``gamma`` ``None`` plans with the bundle's
     discount, so machine and primitives agree. ``planner`` is ``"greedy"``
     (the paper's skill machine), ``"global"`` (:mod:`smc.runtime.planner`,
@@ -66,6 +66,8 @@ class RunOptions:
     gamma: float | None = None
     constraints: tuple[str, ...] | None = None
     use_alphabet: bool = True
+    alphabet: tuple[frozenset[str], ...] | None = None
+    """The label sets to plan with in place of the env's own (``--alphabet FILE``)."""
     repeat: bool = False
     record: bool = False
     learn_steps: int | None = None
@@ -79,6 +81,7 @@ class RunOptions:
             "--gamma": self.gamma is not None,
             "--constraints": self.constraints is not None,
             "--no-alphabet": not self.use_alphabet,
+            "--alphabet": self.alphabet is not None,
             "--repeat": self.repeat,
         }
         return tuple(flag for flag, set_ in given.items() if set_)
@@ -207,7 +210,8 @@ def run_task(
     gamma = options.gamma if options.gamma is not None else primitives.gamma
     sm, warnings = skill_machine_for_env(
         given, env, bundle_constraints=primitives.constraints, gamma=gamma,
-        constraints=options.constraints, use_alphabet=options.use_alphabet, repeat=options.repeat,
+        constraints=options.constraints, use_alphabet=options.use_alphabet, alphabet=options.alphabet,
+        repeat=options.repeat,
     )
     model = model_of(env)
     starts = None

@@ -403,8 +403,6 @@ CASES: list[Case] = [
     case("--compare-ql without --learn", f"run {COFFEE} --compare-ql", 2, "--compare-ql needs --learn"),
     case("no --env and no header", "run t.ltl", 2, "give --env NAME", files={"t.ltl": "F coffee\n"}),
     case("--explain with --emit dfa", f"compile {COFFEE} --emit dfa --explain", 2, "--explain describes skill machines"),
-    case("--alphabet with --env", f"compile {COFFEE} --alphabet a.json --env office", 2, "give --alphabet or --env",
-         files={"a.json": "[[]]"}),
     case("value iteration with --steps", "train --env office --method value-iteration --steps 10 -o v.wvf", 2,
          "apply to q-learning only"),
     case("--resume without a bundle", "train --env office --resume -o fresh.wvf", 2, "is not a bundle to resume"),
@@ -569,6 +567,17 @@ CASES: list[Case] = [
         case("run --learn over continuous actions", f"run up.ltl {PENDULUM} --bundle p.wvf --learn 100", 2,
              "--learn is not supported for continuous actions", files={"up.ltl": "F up\n", "p.wvf": actor_critic_bundle()}),
     ] if HAS_DEEP else []),
+    # -- bring your own env: alphabets, starts, labellers
+    case("compile --labeller without --env", f"compile {COFFEE} --labeller smc.envs.frozenlake:frozenlake_labeller", 2,
+         "--labeller goes with --env (it labels the env the task is planned for)"),
+    case("compile --propositions without --env", f"compile {COFFEE} --propositions coffee", 2,
+         "--propositions goes with --env"),
+    case("run --alphabet with --no-alphabet", f"run {COFFEE} --alphabet a.json --no-alphabet", 2,
+         "give --alphabet or --no-alphabet, not both", files={"a.json": '[["coffee"]]'}),
+    case("run --alphabet that is not a list", f"run {COFFEE} --alphabet a.json", 2,
+         "an alphabet is a non-empty JSON list of label sets", files={"a.json": "{}"}),
+    case("run --alphabet for a compiled skill machine", "run c.sm.json --env office --alphabet a.json", 2,
+         "--alphabet applies when a task is compiled", files={"a.json": '[["coffee"]]', "c.sm.json": sm_with()}),
 ]
 
 

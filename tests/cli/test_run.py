@@ -377,3 +377,61 @@ def test_frozen_lake_8x8_runs_labelled_from_its_own_map(tmp_path: Path) -> None:
         report = _smc_json("run", str(ROOT / "tasks" / "frozen-lake" / "goal.ltl"), "--env", "FrozenLake8x8-v1",
                            *labeller, "--bundle", "l.wvf", "--episodes", "30", cwd=tmp_path)
         assert report["summary"]["success_rate"] > 0.3  # the optimum on slippery 8 x 8 ice is well above this
+
+
+WALK = '''
+import gymnasium
+
+
+class Walk(gymnasium.Env):
+    """A corridor of five cells, walked left (0) or right (1): no model, no list of labels."""
+
+    observation_space = gymnasium.spaces.Discrete(5)
+    action_space = gymnasium.spaces.Discrete(2)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.cell = 0
+        return self.cell, {}
+
+    def step(self, action):
+        self.cell = max(0, min(4, self.cell + (1 if action == 1 else -1)))
+        return self.cell, 0.0, self.cell == 4, False, {}
+
+
+gymnasium.register("Walk-v0", entry_point=Walk, max_episode_steps=50)
+
+
+def far(obs, info):
+    return {"far"} if obs == 4 else ()
+
+
+far.propositions = ("far",)
+'''
+
+
+def test_an_env_that_cannot_list_its_labels_is_run_and_compiled_as_it_is_trained(tmp_path: Path) -> None:
+    # Regression: smc run and smc compile --env refused an env smc train accepted, because it could not
+    # list its possible labels; and smc compile had no --labeller.
+    (tmp_path / "walk.py").write_text(WALK)
+    (tmp_path / "far.ltl").write_text("F far\n")
+    smc = str(Path(sys.executable).with_name("smc"))
+    env = ["--env", "walk:Walk-v0", "--labeller", "walk:far"]
+    trained = subprocess.run([smc, "train", *env, "--steps", "1000", "-o", "walk.wvf"], cwd=tmp_path,
+                             capture_output=True, text=True, check=False)
+    assert trained.returncode == 0, trained.stderr
+    done = subprocess.run([smc, "run", "far.ltl", *env, "--bundle", "walk.wvf", "--episodes", "3", "--json"],
+                          cwd=tmp_path, capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.count("cannot list its possible labels, so the task is planned over every label set") == 1
+    report = json.loads(done.stdout)
+    assert report["alphabet"] is False and report["summary"]["success_rate"] == 1.0
+    (tmp_path / "letters.json").write_text('[[], ["far"]]')
+    listed = subprocess.run([smc, "run", "far.ltl", *env, "--bundle", "walk.wvf", "--episodes", "3", "--json",
+                             "--alphabet", "letters.json"], cwd=tmp_path, capture_output=True, text=True, check=False)
+    assert listed.returncode == 0 and "cannot list" not in listed.stderr, listed.stderr
+    assert json.loads(listed.stdout)["alphabet"] is True
+    compiled = subprocess.run([smc, "compile", "far.ltl", *env, "--alphabet", "letters.json"], cwd=tmp_path,
+                              capture_output=True, text=True, check=False)
+    assert compiled.returncode == 0, compiled.stderr
+    assert json.loads(compiled.stdout)["alphabet"] == [[], ["far"]]
