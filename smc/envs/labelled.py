@@ -29,6 +29,7 @@ from typing import Any, SupportsFloat
 import gymnasium
 
 from smc.envs.model import (
+    START_OPTION,
     LabellingWrapper,
     TabularModel,
     model_of,
@@ -160,11 +161,43 @@ class Labelled(LabellingWrapper):
         return labels
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
-        """Reset the env; ``info["labels"]`` are the start state's (not read by reward machines)."""
+        """Reset the env; ``info["labels"]`` are the start state's (not read by reward machines).
+
+        ``options={"start_state": s}`` starts a toy-text env in ``s`` even
+        though its own ``reset`` ignores the option (:meth:`_start_in`).
+        """
         obs, info = self.env.reset(seed=seed, options=options)
+        start = None if options is None else options.get(START_OPTION)
+        if start is not None and obs != start:
+            obs, info = self._start_in(start, obs, info)
         info = dict(info)
         info["labels"] = self.label(obs, info)
         return obs, info
+
+    def _start_in(self, start: Any, obs: Any, info: dict[str, Any]) -> tuple[Any, dict[str, Any]]:
+        """Move a just-reset toy-text env to state ``start``, as its ``P`` table (the model smc derives) knows it.
+
+        FrozenLake, CliffWalking and Taxi ignore ``reset``'s options, yet smc
+        offers their start states as a model's (``--all-starts``). Their
+        whole state is ``unwrapped.s`` (what ``step`` reads) and their
+        observation is ``int(s)``, so setting it is a true start there; the
+        observation is read back from the env, so a start it did not take is
+        still seen (and refused) by the caller. Other envs are left as they
+        started.
+        """
+        unwrapped = self.env.unwrapped
+        if model_of(self.env) is not None or toy_text_model(unwrapped) is None or not hasattr(unwrapped, "s"):
+            return obs, info
+        model = self.model()
+        assert model is not None  # a toy-text env has one
+        if start not in model.start_states:
+            return obs, info
+        unwrapped.s = int(start)
+        info = dict(info)
+        mask = getattr(unwrapped, "action_mask", None)
+        if callable(mask) and "action_mask" in info:  # Taxi's info describes the state it started in
+            info["action_mask"] = mask(unwrapped.s)
+        return int(unwrapped.s), info
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         """Step the env and label the state it entered."""

@@ -435,3 +435,24 @@ def test_an_env_that_cannot_list_its_labels_is_run_and_compiled_as_it_is_trained
                               capture_output=True, text=True, check=False)
     assert compiled.returncode == 0, compiled.stderr
     assert json.loads(compiled.stdout)["alphabet"] == [[], ["far"]]
+
+
+def test_all_starts_starts_taxi_in_each_of_its_start_states(tmp_path: Path) -> None:
+    # Regression: --all-starts asked reset(options={"start_state": s}), which Gymnasium's toy-text envs
+    # ignore, so Taxi (whose model smc derives) was refused: "the env did not start in state ...".
+    (tmp_path / "taxi.py").write_text(
+        "def aboard(obs, info):\n    return {'aboard'} if (obs // 4) % 5 == 4 else ()\n"
+        "aboard.propositions = ('aboard',)\n"
+    )
+    (tmp_path / "aboard.ltl").write_text("F aboard\n")
+    smc = str(Path(sys.executable).with_name("smc"))
+    env = ["--env", "Taxi-v4", "--labeller", "taxi:aboard"]
+    trained = subprocess.run([smc, "train", *env, "--method", "value-iteration", "-o", "taxi.wvf"], cwd=tmp_path,
+                             capture_output=True, text=True, check=False)
+    assert trained.returncode == 0, trained.stderr
+    report = _smc_json("run", "aboard.ltl", *env, "--bundle", "taxi.wvf", "--all-starts", cwd=tmp_path)
+    summary = report["summary"]
+    assert summary["episodes"] == 300  # 25 cells x 4 passenger places x 3 other destinations
+    assert summary["success_rate"] == 1.0 and summary["return_ratio"] == pytest.approx(1.0)
+    # The starts really differ: the mean number of steps to the passenger is neither 1 nor a single start's.
+    assert 3 < summary["mean_steps"] < 10

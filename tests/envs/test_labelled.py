@@ -230,3 +230,16 @@ def test_a_labeller_file_that_fails_to_load_is_an_input_error(tmp_path: Path) ->
     source.write_text("raise RuntimeError('boom')\n")
     with pytest.raises(InputError, match=r"cannot load labeller file .*RuntimeError: boom"):
         load_labeller(f"{source}:label")
+
+
+def test_a_toy_text_env_starts_where_asked_and_steps_on_from_there() -> None:
+    # Taxi ignores reset's options; Labelled starts it in the asked start state, as its model says it can.
+    env = Labelled(gymnasium.make("Taxi-v4"), lambda obs, info: (), ["aboard"])
+    starts = model_of(env).start_states
+    for start in (starts[0], starts[len(starts) // 2], starts[-1]):
+        obs, info = env.reset(seed=0, options={"start_state": start})
+        assert obs == start == env.unwrapped.s
+        assert list(info["action_mask"]) == list(env.unwrapped.action_mask(start))
+        (_, following, _, _), = env.unwrapped.P[start][0]
+        assert env.step(0)[0] == following
+    assert env.reset(seed=0, options={"start_state": 499})[0] != 499  # not a start state: left where reset put it
