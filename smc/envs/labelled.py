@@ -7,7 +7,10 @@ state, which reward machines do not read (docs/THEORY.md section 1); they are
 there so that a runtime can show them and track constraints from the start.
 
 :class:`Labelled` adds the protocol to an env that lacks it, given a
-*labeller* ``labeller(obs, info) -> Iterable[str]``. A labeller may carry a
+*labeller* ``labeller(obs, info) -> Iterable[str]``; after a step, ``info``
+also holds the step's ``"reward"``, for envs whose events only the reward or
+info show (on an env with a tabular model the labels must follow from the
+observation alone, as the model labels states). A labeller may carry a
 ``propositions`` attribute so that callers need not repeat them, and a
 ``for_env(env) -> labeller`` attribute when it must read the env it labels
 (FrozenLake's labeller reads the env's own map, so it labels FrozenLake8x8
@@ -27,6 +30,7 @@ from pathlib import Path
 from typing import Any, SupportsFloat
 
 import gymnasium
+import numpy as np
 
 from smc.envs.model import (
     START_OPTION,
@@ -84,26 +88,28 @@ class Labelled(LabellingWrapper):
         env: the env to label.
         labeller: ``labeller(obs, info) -> Iterable[str]``, called after
             ``reset`` and after every ``step`` with that call's observation
-            and info.
+            and info (after a step, with the step's ``"reward"`` added).
         propositions: the ordered propositions; defaults to
             ``labeller.propositions``.
 
     Raises:
         InputError: when no propositions are known, when they are malformed,
-            and (from ``reset``/``step``) when the labeller raises or returns
-            a name that is not one of the propositions.
+            and (from ``reset``/``step``) when the labeller raises, returns
+            a name that is not one of the propositions, or labels a state
+            otherwise than the model does.
 
     If the wrapped env has a tabular model (an smc env, or a toy-text env
     such as FrozenLake with its ``P`` table), :meth:`model` relabels it by
-    calling the labeller once per state with ``info={}``: a labeller meant
-    for solvers must depend on the observation alone.
+    calling the labeller once per state with ``info={}``: the labeller of
+    such an env must depend on the observation alone, and a step it labels
+    otherwise is refused.
 
     Example:
         >>> import gymnasium
         >>> from smc.envs import Labelled
-        >>> def cliff(obs, info):
-        ...     return {"cliff"} if 37 <= obs <= 46 else ()
-        >>> env = Labelled(gymnasium.make("CliffWalking-v1"), cliff, ["cliff"])
+        >>> def goal(obs, info):
+        ...     return {"goal"} if obs == 47 else ()
+        >>> env = Labelled(gymnasium.make("CliffWalking-v1"), goal, ["goal"])
         >>> env.reset(seed=0)[1]["labels"]
         frozenset()
     """
@@ -131,6 +137,7 @@ class Labelled(LabellingWrapper):
         self.propositions: tuple[str, ...] = check_propositions(propositions, source=f"labeller {self.labeller_name}")
         self._known = frozenset(self.propositions)
         self._model: TabularModel | None = None
+        self._model_known = False  # whether _model is derived (None there: the env has no model)
 
     def label(self, obs: Any, info: dict[str, Any]) -> frozenset[str]:
         """Run the labeller and check what it returns."""
@@ -171,7 +178,7 @@ class Labelled(LabellingWrapper):
         if start is not None and obs != start:
             obs, info = self._start_in(start, obs, info)
         info = dict(info)
-        info["labels"] = self.label(obs, info)
+        info["labels"] = self._state_labels(obs, self.label(obs, info))
         return obs, info
 
     def _start_in(self, start: Any, obs: Any, info: dict[str, Any]) -> tuple[Any, dict[str, Any]]:
@@ -203,17 +210,39 @@ class Labelled(LabellingWrapper):
         """Step the env and label the state it entered."""
         obs, reward, terminated, truncated, info = self.env.step(action)
         info = dict(info)
-        info["labels"] = self.label(obs, info)
+        info["labels"] = self._state_labels(obs, self.label(obs, {**info, "reward": reward}))
         return obs, reward, terminated, truncated, info
+
+    def _state_labels(self, obs: Any, labels: frozenset[str]) -> frozenset[str]:
+        """``labels``, after checking they are the ones the derived model gives the state ``obs``.
+
+        The model labels each state by calling the labeller with ``info={}``;
+        a labeller that reads the step's reward or info labels an event
+        instead (CliffWalking's fall returns the agent to the start, seen only
+        in the reward), which no per-state model can carry: solvers, value
+        iteration and the optimal yardstick would all be wrong, so it is
+        refused at the first step that shows the difference.
+        """
+        model = self.model()
+        if model is None or not isinstance(obs, (int, np.integer)) or labels == model.labels[obs]:
+            return labels
+        shown = "{" + ", ".join(sorted(labels)) + "}"
+        derived = "{" + ", ".join(sorted(model.labels[obs])) + "}"
+        raise InputError(
+            f"labeller {self.labeller_name} labelled a step into state {obs!r} with {shown}, but the state "
+            f"itself with {derived}: this env has a tabular model, whose states are labelled from the "
+            "observation alone, so the labeller must not read the step's reward or info",
+            hint="label what the observation shows (man 7 smc-envs)",
+        )
 
     def model(self) -> TabularModel | None:
         """The wrapped env's tabular model with this labeller's labels, or None."""
-        if self._model is None:
+        if not self._model_known:
             base = model_of(self.env) or toy_text_model(self.env.unwrapped)
-            if base is None:
-                return None
-            labels = tuple(self.label(state, {}) for state in range(base.n_states))
-            self._model = base.relabelled(labels, self.propositions)
+            if base is not None:
+                labels = tuple(self.label(state, {}) for state in range(base.n_states))
+                self._model = base.relabelled(labels, self.propositions)
+            self._model_known = True
         return self._model
 
     def possible_labels(self) -> frozenset[frozenset[str]] | None:
@@ -262,7 +291,7 @@ def load_labeller(spec: str) -> Labeller:
     """Import a labeller from ``"module:function"`` or ``"path/to/file.py:function"``.
 
     A module is looked for among the installed ones, then in the current
-    folder (``--labeller mylabels:cliff`` finds ``./mylabels.py``).
+    folder (``--labeller mylabels:goal`` finds ``./mylabels.py``).
 
     The function part may be dotted (``module:Class.method``). Every failure
     is an :class:`InputError` naming the spec, because the spec comes from

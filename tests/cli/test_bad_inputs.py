@@ -578,6 +578,11 @@ CASES: list[Case] = [
          "an alphabet is a non-empty JSON list of label sets", files={"a.json": "{}"}),
     case("run --alphabet for a compiled skill machine", "run c.sm.json --env office --alphabet a.json", 2,
          "--alphabet applies when a task is compiled", files={"a.json": '[["coffee"]]', "c.sm.json": sm_with()}),
+    case("a labeller reading the reward of an env with a tabular model",
+         "train --env CliffWalking-v1 --labeller fell:fell --steps 200 -o c.wvf", 2,
+         "labeller fell:fell labelled a step into state 36 with {fell}, but the state itself with {}",
+         files={"fell.py": "def fell(obs, info):\n    return {'fell'} if info.get('reward') == -100 else ()\n"
+                           "fell.propositions = ('fell',)\n"}),
 ]
 
 

@@ -395,8 +395,9 @@ class Walk(gymnasium.Env):
         return self.cell, {}
 
     def step(self, action):
+        bumped = self.cell == 0 and action == 0  # into the left wall: only the reward shows it
         self.cell = max(0, min(4, self.cell + (1 if action == 1 else -1)))
-        return self.cell, 0.0, self.cell == 4, False, {}
+        return self.cell, -1.0 if bumped else 0.0, self.cell == 4, False, {}
 
 
 gymnasium.register("Walk-v0", entry_point=Walk, max_episode_steps=50)
@@ -407,6 +408,13 @@ def far(obs, info):
 
 
 far.propositions = ("far",)
+
+
+def bump(obs, info):
+    return {"bump"} if info.get("reward", 0) < 0 else ()
+
+
+bump.propositions = ("bump",)
 '''
 
 
@@ -456,3 +464,18 @@ def test_all_starts_starts_taxi_in_each_of_its_start_states(tmp_path: Path) -> N
     assert summary["success_rate"] == 1.0 and summary["return_ratio"] == pytest.approx(1.0)
     # The starts really differ: the mean number of steps to the passenger is neither 1 nor a single start's.
     assert 3 < summary["mean_steps"] < 10
+
+
+def test_a_labeller_reads_the_step_reward_where_only_the_reward_shows_the_event(tmp_path: Path) -> None:
+    # Bumping into the corridor's left wall leaves the agent where it was: only the reward says it happened.
+    pytest.importorskip("torch")
+    (tmp_path / "walk.py").write_text(WALK)
+    (tmp_path / "bump.ltl").write_text("F bump\n")
+    smc = str(Path(sys.executable).with_name("smc"))
+    env = ["--env", "walk:Walk-v0", "--labeller", "walk:bump"]
+    # Tables need labels that follow from the observation; a network learns from the labels each step shows.
+    trained = subprocess.run([smc, "train", *env, "--learner", "dqn", "--steps", "500", "-o", "walk.wvf"],
+                             cwd=tmp_path, capture_output=True, text=True, check=False)
+    assert trained.returncode == 0, trained.stderr
+    report = _smc_json("run", "bump.ltl", *env, "--bundle", "walk.wvf", "--episodes", "3", cwd=tmp_path)
+    assert report["summary"]["success_rate"] == 1.0 and report["summary"]["mean_steps"] == 1.0

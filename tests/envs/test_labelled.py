@@ -243,3 +243,16 @@ def test_a_toy_text_env_starts_where_asked_and_steps_on_from_there() -> None:
         (_, following, _, _), = env.unwrapped.P[start][0]
         assert env.step(0)[0] == following
     assert env.reset(seed=0, options={"start_state": 499})[0] != 499  # not a start state: left where reset put it
+
+
+def test_the_labeller_sees_the_step_reward_but_must_agree_with_the_model() -> None:
+    def fell(obs: int, info: dict) -> set[str]:
+        return {"fell"} if info.get("reward") == -100 else set()
+
+    env = Labelled(gymnasium.make("CliffWalking-v1"), fell, ["fell"])
+    assert env.reset(seed=0)[1]["labels"] == frozenset()
+    with pytest.raises(InputError, match=r"labelled a step into state 36 with \{fell\}, but the state itself with \{\}"):
+        env.step(1)  # right from the start: into the cliff, and back to the start
+    plain = Labelled(gymnasium.make("CliffWalking-v1"), cliff)
+    plain.reset(seed=0)
+    assert "reward" not in plain.step(0)[4]  # the env's info is its own
