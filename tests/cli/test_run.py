@@ -411,3 +411,105 @@ def test_the_seed_reaches_few_shot_learning_through_a_real_process(tmp_path):
     assert curves["0"] != curves["1"]
     again = json.loads(run(*args, "--seed", "1").stdout)["learning"]["ql-sm"]["mean_return"]
     assert again == curves["1"]  # the difference is the seed's, not noise
+
+
+WALK = '''
+import gymnasium
+
+
+class Walk(gymnasium.Env):
+    """A corridor of five cells, walked left (0) or right (1): no model, no list of labels."""
+
+    observation_space = gymnasium.spaces.Discrete(5)
+    action_space = gymnasium.spaces.Discrete(2)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.cell = 0
+        return self.cell, {}
+
+    def step(self, action):
+        bumped = self.cell == 0 and action == 0  # into the left wall: only the reward shows it
+        self.cell = max(0, min(4, self.cell + (1 if action == 1 else -1)))
+        return self.cell, -1.0 if bumped else 0.0, self.cell == 4, False, {}
+
+
+gymnasium.register("Walk-v0", entry_point=Walk, max_episode_steps=50)
+
+
+def far(obs, info):
+    return {"far"} if obs == 4 else ()
+
+
+far.propositions = ("far",)
+
+
+def bump(obs, info):
+    return {"bump"} if info.get("reward", 0) < 0 else ()
+
+
+bump.propositions = ("bump",)
+'''
+
+
+def test_an_env_that_cannot_list_its_labels_is_run_and_compiled_as_it_is_trained(tmp_path: Path) -> None:
+    # Regression: smc run and smc compile --env refused an env smc train accepted, because it could not
+    # list its possible labels; and smc compile had no --labeller.
+    (tmp_path / "walk.py").write_text(WALK)
+    (tmp_path / "far.ltl").write_text("F far\n")
+    smc = str(Path(sys.executable).with_name("smc"))
+    env = ["--env", "walk:Walk-v0", "--labeller", "walk:far"]
+    trained = subprocess.run([smc, "train", *env, "--steps", "1000", "-o", "walk.wvf"], cwd=tmp_path,
+                             capture_output=True, text=True, check=False)
+    assert trained.returncode == 0, trained.stderr
+    done = subprocess.run([smc, "run", "far.ltl", *env, "--bundle", "walk.wvf", "--episodes", "3", "--json"],
+                          cwd=tmp_path, capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.count("cannot list its possible labels, so the task is planned over every label set") == 1
+    report = json.loads(done.stdout)
+    assert report["alphabet"] is False and report["summary"]["success_rate"] == 1.0
+    (tmp_path / "letters.json").write_text('[[], ["far"]]')
+    listed = subprocess.run([smc, "run", "far.ltl", *env, "--bundle", "walk.wvf", "--episodes", "3", "--json",
+                             "--alphabet", "letters.json"], cwd=tmp_path, capture_output=True, text=True, check=False)
+    assert listed.returncode == 0 and "cannot list" not in listed.stderr, listed.stderr
+    assert json.loads(listed.stdout)["alphabet"] is True
+    compiled = subprocess.run([smc, "compile", "far.ltl", *env, "--alphabet", "letters.json"], cwd=tmp_path,
+                              capture_output=True, text=True, check=False)
+    assert compiled.returncode == 0, compiled.stderr
+    assert json.loads(compiled.stdout)["alphabet"] == [[], ["far"]]
+
+
+def test_all_starts_starts_taxi_in_each_of_its_start_states(tmp_path: Path) -> None:
+    # Regression: --all-starts asked reset(options={"start_state": s}), which Gymnasium's toy-text envs
+    # ignore, so Taxi (whose model smc derives) was refused: "the env did not start in state ...".
+    (tmp_path / "taxi.py").write_text(
+        "def aboard(obs, info):\n    return {'aboard'} if (obs // 4) % 5 == 4 else ()\n"
+        "aboard.propositions = ('aboard',)\n"
+    )
+    (tmp_path / "aboard.ltl").write_text("F aboard\n")
+    smc = str(Path(sys.executable).with_name("smc"))
+    env = ["--env", "Taxi-v4", "--labeller", "taxi:aboard"]
+    trained = subprocess.run([smc, "train", *env, "--method", "value-iteration", "-o", "taxi.wvf"], cwd=tmp_path,
+                             capture_output=True, text=True, check=False)
+    assert trained.returncode == 0, trained.stderr
+    report = _smc_json("run", "aboard.ltl", *env, "--bundle", "taxi.wvf", "--all-starts", cwd=tmp_path)
+    summary = report["summary"]
+    assert summary["episodes"] == 300  # 25 cells x 4 passenger places x 3 other destinations
+    assert summary["success_rate"] == 1.0 and summary["return_ratio"] == pytest.approx(1.0)
+    # The starts really differ: the mean number of steps to the passenger is neither 1 nor a single start's.
+    assert 3 < summary["mean_steps"] < 10
+
+
+def test_a_labeller_reads_the_step_reward_where_only_the_reward_shows_the_event(tmp_path: Path) -> None:
+    # Bumping into the corridor's left wall leaves the agent where it was: only the reward says it happened.
+    pytest.importorskip("torch")
+    (tmp_path / "walk.py").write_text(WALK)
+    (tmp_path / "bump.ltl").write_text("F bump\n")
+    smc = str(Path(sys.executable).with_name("smc"))
+    env = ["--env", "walk:Walk-v0", "--labeller", "walk:bump"]
+    # Tables need labels that follow from the observation; a network learns from the labels each step shows.
+    trained = subprocess.run([smc, "train", *env, "--learner", "dqn", "--steps", "500", "-o", "walk.wvf"],
+                             cwd=tmp_path, capture_output=True, text=True, check=False)
+    assert trained.returncode == 0, trained.stderr
+    report = _smc_json("run", "bump.ltl", *env, "--bundle", "walk.wvf", "--episodes", "3", cwd=tmp_path)
+    assert report["summary"]["success_rate"] == 1.0 and report["summary"]["mean_steps"] == 1.0
