@@ -179,7 +179,8 @@ def task_worker(source: str) -> None:
 def check_process(source: Path, runs: int = 15) -> float:
     """Median CPU seconds (user + system) of the ``smc check`` process on a shipped task, imports included."""
     task = ROOT / "tasks" / "office" / "coffee-mail.ltl"
-    env = {**os.environ, "PYTHONPATH": str(source)}
+    # An installed smc has its bytecode compiled (pip does it), so the discarded first run may write it here too.
+    env = {**{k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}, "PYTHONPATH": str(source)}
     times = []
     for _ in range(runs + 1):
         before = resource.getrusage(resource.RUSAGE_CHILDREN)

@@ -27,8 +27,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal, TypeVar, overload
 
-import yaml
-
 from smc.errors import FormatError, SmcError
 from smc.fileio import read_bytes
 
@@ -122,6 +120,8 @@ def parse_document(text: str, syntax: TextFormat, file: str = "<string>") -> Any
 
 def _parse(text: str, syntax: TextFormat, file: str) -> Any:
     if syntax == "yaml":
+        import yaml  # here, not at the top: 20 ms of every command's start that reads no YAML
+
         try:
             return yaml.safe_load(text)
         except yaml.YAMLError as error:
@@ -159,6 +159,8 @@ def render_document(document: Mapping[str, Any], format: TextFormat) -> str:
     """A document as JSON (indent 2) or YAML (block style), keys in their given order, ending with a newline."""
     if format == "json":
         return json.dumps(document, indent=2, sort_keys=False, ensure_ascii=False) + "\n"
+    import yaml  # as in _parse
+
     return yaml.safe_dump(dict(document), sort_keys=False, allow_unicode=True, default_flow_style=False, width=1000)
 
 
