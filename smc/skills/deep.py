@@ -84,6 +84,7 @@ __all__ = [
     "DQNConfig",
     "DeepGoalLearner",
     "GoalTable",
+    "LearnedPrimitives",
     "NetworkPrimitives",
     "Replay",
     "anneal",
@@ -208,7 +209,59 @@ def discover_label_sets(env: gymnasium.Env, steps: int = 2_000, seed: int = 0) -
     return tuple(sorted(seen, key=sorted))
 
 
-class NetworkPrimitives:
+class LearnedPrimitives:
+    """What every kind of learned primitives holds: weights, goals, constraints and the bundle's provenance.
+
+    :class:`NetworkPrimitives` and :class:`~smc.skills.td3.ActorCriticPrimitives`
+    add their architecture's checks and their forward passes.
+
+    Args:
+        spec: the architecture, as plain data.
+        weights: float32 arrays by tensor name.
+        goals, constraints, gamma, env: as for tabular primitives.
+        method, steps, steps_requested, seed, partial, hyperparameters,
+        training: provenance, written into the bundle manifest.
+    """
+
+    iterations = None
+    """Value-iteration sweeps: none, these were learned (the manifest field every kind shares)."""
+
+    def __init__(
+        self,
+        spec: Any,
+        weights: dict[str, np.ndarray],
+        *,
+        goals: Sequence[Goal],
+        constraints: Sequence[str],
+        gamma: float,
+        env: EnvFingerprint,
+        method: str,
+        steps: int = 0,
+        steps_requested: int = 0,
+        seed: int | None = None,
+        partial: bool = False,
+        hyperparameters: dict[str, Any] | None = None,
+        training: dict[str, Any] | None = None,
+    ) -> None:
+        self.spec = spec
+        self.weights = {name: np.ascontiguousarray(array, dtype=np.float32) for name, array in weights.items()}
+        self.goals = tuple(goals)
+        self.constraints = tuple(constraints)
+        self.space = ConstraintSpace(self.constraints)
+        self.gamma = float(gamma)
+        self.env = env
+        self.method = method
+        self.steps = int(steps)
+        self.steps_requested = int(steps_requested)
+        self.seed = seed
+        self.partial = bool(partial)
+        self.hyperparameters = dict(hyperparameters or {})
+        self.training = dict(training or {})
+        if len(self.goals) != spec.goals or order_goals(self.goals) != self.goals:
+            raise InputError(f"the networks read {spec.goals} goals, given {len(self.goals)} (which must be in bundle order)")
+
+
+class NetworkPrimitives(LearnedPrimitives):
     """Deep skill primitives: the two networks and what their outputs mean.
 
     They satisfy :class:`~smc.skills.protocol.SkillPrimitives`: the runtime
@@ -226,43 +279,12 @@ class NetworkPrimitives:
         device: where the networks run (``cpu`` by default).
     """
 
-    iterations = None
-    """Value-iteration sweeps: none, these were learned (the manifest field every kind shares)."""
-
     def __init__(
-        self,
-        spec: NetworkSpec,
-        weights: dict[str, np.ndarray],
-        *,
-        goals: Sequence[Goal],
-        constraints: Sequence[str],
-        gamma: float,
-        env: EnvFingerprint,
-        method: str = "dqn",
-        steps: int = 0,
-        steps_requested: int = 0,
-        seed: int | None = None,
-        partial: bool = False,
-        hyperparameters: dict[str, Any] | None = None,
-        training: dict[str, Any] | None = None,
-        device: str = "cpu",
+        self, spec: NetworkSpec, weights: dict[str, np.ndarray], *, method: str = "dqn", device: str = "cpu",
+        **provenance: Any,
     ) -> None:
-        self.spec = spec
-        self.weights = {name: np.ascontiguousarray(array, dtype=np.float32) for name, array in weights.items()}
-        self.goals = tuple(goals)
-        self.constraints = tuple(constraints)
-        self.space = ConstraintSpace(self.constraints)
-        self.gamma = float(gamma)
-        self.env = env
-        self.method = method
-        self.steps = int(steps)
-        self.steps_requested = int(steps_requested)
-        self.seed = seed
-        self.partial = bool(partial)
-        self.hyperparameters = dict(hyperparameters or {})
-        self.training = dict(training or {})
-        if len(self.goals) != spec.goals or order_goals(self.goals) != self.goals:
-            raise InputError(f"the network has {spec.goals} heads for {len(self.goals)} goals (which must be in bundle order)")
+        super().__init__(spec, weights, method=method, **provenance)
+        self.spec: NetworkSpec = spec
         if spec.kind == "vin" and spec.gamma != self.gamma:
             raise InputError(f"the network plans with gamma {spec.gamma}, the bundle's gamma is {self.gamma}")
         if spec.constraints != len(self.constraints):

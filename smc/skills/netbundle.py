@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import json
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -71,6 +71,7 @@ __all__ = [
     "WEIGHTS",
     "read_network",
     "read_network_learner_state",
+    "build_learned",
     "read_weights",
     "save_network_bundle",
     "save_weights_bundle",
@@ -185,9 +186,19 @@ def read_network(root: Path, fields: Fields, fingerprint: EnvFingerprint) -> Any
     if observed != reads:
         raise fields.fail("network", f"reads observations of shape {reads}, not those of the env's "
                                      f"{fingerprint.observation_space}")
+    return build_learned(NetworkPrimitives, root, fields, spec, common)
+
+
+def build_learned(kind: Callable[..., Any], root: Path, fields: Fields, spec: Any, common: dict[str, Any]) -> Any:
+    """A learned kind's primitives from its read manifest: goal and constraint counts, checked weights, then ``kind``.
+
+    The tail every reader of safetensors weights shares (networks, actors
+    and critics); ``spec`` is the architecture the manifest described.
+    """
+    where = str(root)
     if spec.goals != len(common["goals"]) or spec.constraints != len(common["constraints"]):
         raise FormatError(
-            f"the network has {spec.goals} goal heads and {spec.constraints} constraint inputs, the manifest lists "
+            f"the networks read {spec.goals} goals and {spec.constraints} constraint bits, the manifest lists "
             f"{len(common['goals'])} goals and {len(common['constraints'])} constraints",
             file=where,
         )
@@ -195,7 +206,7 @@ def read_network(root: Path, fields: Fields, fingerprint: EnvFingerprint) -> Any
     weights = read_weights(root, fields, spec.parameter_shapes(), spec.describe())
     common.pop("iterations")
     try:
-        return NetworkPrimitives(spec, weights, training=training, **common)
+        return kind(spec, weights, training=training, **common)
     except InputError as error:  # the constructor's consistency checks
         raise FormatError(error.message, file=where) from None
 

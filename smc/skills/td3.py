@@ -51,8 +51,16 @@ import numpy as np
 
 from smc.envs.model import model_of
 from smc.errors import FormatError, InputError
-from smc.skills.deep import UNREACHABLE, GoalTable, Replay, anneal, discover_label_sets, reachable_goals
-from smc.skills.goals import R_MAX, R_MIN, ConstraintSpace, Goal, order_goals
+from smc.skills.deep import (
+    UNREACHABLE,
+    GoalTable,
+    LearnedPrimitives,
+    Replay,
+    anneal,
+    discover_label_sets,
+    reachable_goals,
+)
+from smc.skills.goals import R_MAX, R_MIN, ConstraintSpace
 from smc.skills.protocol import EnvFingerprint, fingerprint_of
 from smc.skills.task_primitive import labels_of_info
 from smc.skills.torch_support import require_torch, resolve_device
@@ -291,7 +299,7 @@ def goal_rows(torch: Any, observations: Any, bits: Any, goals: int) -> Any:
     return torch.cat([state[:, None, :].expand(n, goals, -1), eye[None].expand(n, goals, goals)], dim=2).reshape(n * goals, -1)
 
 
-class ActorCriticPrimitives:
+class ActorCriticPrimitives(LearnedPrimitives):
     """TD3 skill primitives: per world value function an actor and twin critics, for continuous actions.
 
     Not :class:`~smc.skills.protocol.SkillPrimitives`: there is no table of
@@ -309,43 +317,12 @@ class ActorCriticPrimitives:
         device: where the networks run.
     """
 
-    iterations = None
-    """Value-iteration sweeps: none, these were learned (the manifest field every kind shares)."""
-
     def __init__(
-        self,
-        spec: ActorCriticSpec,
-        weights: dict[str, np.ndarray],
-        *,
-        goals: Sequence[Goal],
-        constraints: Sequence[str],
-        gamma: float,
-        env: EnvFingerprint,
-        method: str = "td3",
-        steps: int = 0,
-        steps_requested: int = 0,
-        seed: int | None = None,
-        partial: bool = False,
-        hyperparameters: dict[str, Any] | None = None,
-        training: dict[str, Any] | None = None,
-        device: str = "cpu",
+        self, spec: ActorCriticSpec, weights: dict[str, np.ndarray], *, method: str = "td3", device: str = "cpu",
+        **provenance: Any,
     ) -> None:
-        self.spec = spec
-        self.weights = {name: np.ascontiguousarray(array, dtype=np.float32) for name, array in weights.items()}
-        self.goals = tuple(goals)
-        self.constraints = tuple(constraints)
-        self.space = ConstraintSpace(self.constraints)
-        self.gamma = float(gamma)
-        self.env = env
-        self.method = method
-        self.steps = int(steps)
-        self.steps_requested = int(steps_requested)
-        self.seed = seed
-        self.partial = bool(partial)
-        self.hyperparameters = dict(hyperparameters or {})
-        self.training = dict(training or {})
-        if len(self.goals) != spec.goals or order_goals(self.goals) != self.goals:
-            raise InputError(f"the networks read {spec.goals} goals, given {len(self.goals)} (which must be in bundle order)")
+        super().__init__(spec, weights, method=method, **provenance)
+        self.spec: ActorCriticSpec = spec
         if spec.constraints != len(self.constraints):
             raise InputError(f"the networks read {spec.constraints} constraint bits, the bundle has {len(self.constraints)} constraints")
         expected = spec.parameter_shapes()

@@ -39,9 +39,8 @@ from typing import Any
 import numpy as np
 
 from smc.documents import Fields, check_schema
-from smc.errors import FormatError, InputError
 from smc.skills.bundle import read_common
-from smc.skills.netbundle import read_weights, save_weights_bundle
+from smc.skills.netbundle import build_learned, save_weights_bundle
 from smc.skills.protocol import EnvFingerprint
 from smc.skills.td3 import ActorCriticPrimitives, ActorCriticSpec
 from smc.skills.torch_support import require_torch
@@ -79,16 +78,4 @@ def read_actor_critic(root: Path, fields: Fields, fingerprint: EnvFingerprint) -
     where = str(root)
     common = read_common(fields, fingerprint)
     spec = ActorCriticSpec.from_json(fields.get("network", dict), fields.get("actions", dict), where)
-    if spec.goals != len(common["goals"]) or spec.constraints != len(common["constraints"]):
-        raise FormatError(
-            f"the networks read {spec.goals} goals and {spec.constraints} constraint bits, the manifest lists "
-            f"{len(common['goals'])} goals and {len(common['constraints'])} constraints",
-            file=where,
-        )
-    training = fields.get("training", dict)
-    weights = read_weights(root, fields, spec.parameter_shapes(), spec.describe())
-    common.pop("iterations")
-    try:
-        return ActorCriticPrimitives(spec, weights, training=training, **common)
-    except InputError as error:  # the constructor's consistency checks
-        raise FormatError(error.message, file=where) from None
+    return build_learned(ActorCriticPrimitives, root, fields, spec, common)
