@@ -89,6 +89,7 @@ __all__ = [
     "Replay",
     "anneal",
     "discover_label_sets",
+    "learned_provenance",
     "reachable_goals",
 ]
 
@@ -487,6 +488,35 @@ class Replay:
         self.size = min(self.size + 1, self.capacity)
 
 
+def learned_provenance(learner: Any, steps_requested: int | None, partial: bool) -> dict[str, Any]:
+    """What a learner's primitives record of it besides the weights: goals, settings, counters, where it ran.
+
+    Shared by deep q-learning and TD3 (:meth:`DeepGoalLearner.primitives`,
+    :meth:`~smc.skills.td3.TD3GoalLearner.primitives`); each adds its own
+    entries to ``training``.
+    """
+    rate = learner.steps / learner.wall_seconds if learner.wall_seconds > 0 else None
+    return {
+        "goals": learner.goals,
+        "constraints": learner.constraints,
+        "gamma": learner.config.gamma,
+        "env": learner.fingerprint,
+        "steps": learner.steps,
+        "steps_requested": steps_requested if steps_requested is not None else learner.steps,
+        "seed": learner.seed,
+        "partial": partial,
+        "hyperparameters": learner.config.to_json(),
+        "training": {
+            "updates": learner.updates,
+            "episodes": learner.episodes,
+            "wall_seconds": round(learner.wall_seconds, 3),
+            "steps_per_second": None if rate is None else round(rate, 1),
+            "device": str(learner.device),
+            "torch": learner.torch.__version__,
+        },
+    }
+
+
 class DeepGoalLearner:
     """Learns deep ``Q_MAX`` and ``Q_MIN`` for every goal from one stream of experience.
 
@@ -800,28 +830,9 @@ class DeepGoalLearner:
 
     def primitives(self, *, steps_requested: int | None = None, partial: bool = False) -> NetworkPrimitives:
         """What has been learned so far, ready to run or to save."""
-        rate = self.steps / self.wall_seconds if self.wall_seconds > 0 else None
-        return NetworkPrimitives(
-            self.spec,
-            self.weights(),
-            goals=self.goals,
-            constraints=self.constraints,
-            gamma=self.config.gamma,
-            env=self.fingerprint,
-            method="dqn",
-            steps=self.steps,
-            steps_requested=steps_requested if steps_requested is not None else self.steps,
-            seed=self.seed,
-            partial=partial,
-            hyperparameters=self.config.to_json(),
-            training={
-                "updates": self.updates,
-                "episodes": self.episodes,
-                "wall_seconds": round(self.wall_seconds, 3),
-                "steps_per_second": None if rate is None else round(rate, 1),
-                "device": str(self.device),
-                "torch": self.torch.__version__,
-                "learning_rate": self.learning_rate,
-                "final_loss": None if not self.losses else self.losses[-1],
-            },
-        )
+        provenance = learned_provenance(self, steps_requested, partial)
+        provenance["training"] |= {
+            "learning_rate": self.learning_rate,
+            "final_loss": None if not self.losses else self.losses[-1],
+        }
+        return NetworkPrimitives(self.spec, self.weights(), method="dqn", **provenance)

@@ -58,6 +58,7 @@ from smc.skills.deep import (
     Replay,
     anneal,
     discover_label_sets,
+    learned_provenance,
     reachable_goals,
 )
 from smc.skills.goals import R_MAX, R_MIN, ConstraintSpace
@@ -675,25 +676,4 @@ class TD3GoalLearner:
 
     def primitives(self, *, steps_requested: int | None = None, partial: bool = False) -> ActorCriticPrimitives:
         """What has been learned so far, ready to run or to save."""
-        rate = self.steps / self.wall_seconds if self.wall_seconds > 0 else None
-        return ActorCriticPrimitives(
-            self.spec,
-            self.weights(),
-            goals=self.goals,
-            constraints=self.constraints,
-            gamma=self.config.gamma,
-            env=self.fingerprint,
-            steps=self.steps,
-            steps_requested=steps_requested if steps_requested is not None else self.steps,
-            seed=self.seed,
-            partial=partial,
-            hyperparameters=self.config.to_json(),
-            training={
-                "updates": self.updates,
-                "episodes": self.episodes,
-                "wall_seconds": round(self.wall_seconds, 3),
-                "steps_per_second": None if rate is None else round(rate, 1),
-                "device": str(self.device),
-                "torch": self.torch.__version__,
-            },
-        )
+        return ActorCriticPrimitives(self.spec, self.weights(), **learned_provenance(self, steps_requested, partial))
