@@ -23,13 +23,13 @@ converges to the *recursively* optimal policy, not the product-MDP optimum;
 :func:`recursive_optimum` computes that policy's value exactly.
 
 Hyper-parameters: Q-learning's (:mod:`smc.baselines.ql`) for the options;
-for the controller the reference code's own rate, ``hrm_lr`` 0.5
-(:attr:`~smc.baselines.config.LearningConfig.controller_learning_rate`):
-the controller's SMDP returns follow options that explore, so they are
-random even on a deterministic env, and a rate of 1 keeps only the last
-sample (on the office's task 3, 5 seeds of 400,000 steps, HRM ends at
-0.644 of the optimum with 1.0 and 0.938 with 0.5; its recursive optimum is
-0.993). ``R_MAX`` 1 and
+for the controller a rate of its own, 0.1 by default (the default of
+``hrm_lr`` in the reference code; its office runs set 0.5, ``--preset
+jair``;
+:attr:`~smc.baselines.config.LearningConfig.controller_learning_rate`
+says what each rate measures): the controller's SMDP returns follow
+options that explore, so they are random even on a deterministic env, and
+the greedy controller is only as steady as its average of them. ``R_MAX`` 1 and
 ``R_MIN`` 0 (JAIR's ``r_max``/``r_min`` defaults), no self-loop options.
 """
 

@@ -60,7 +60,7 @@ def _names(text: str | None, known: tuple[str, ...], default: tuple[str, ...], o
               help="Step size (default 1.0 on deterministic envs).")
 @click.option("--controller-learning-rate", type=click.FloatRange(0, 1, min_open=True), default=None,
               help=f"HRM's controller step size (default {_DEFAULTS.controller_learning_rate}, the reference code's "
-                   "hrm_lr).")
+                   "hrm_lr default; --preset jair: 0.5, its office runs').")
 @click.option("--jobs", "-j", type=click.IntRange(1, MAX_JOBS), default=1, show_default=True,
               help="Worker processes on this machine (never more than the units of work).")
 @click.option("--backend", type=click.Choice(BACKENDS), default="local", show_default=True,

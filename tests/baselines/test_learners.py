@@ -96,9 +96,9 @@ def test_a_skill_prior_starts_learning_at_its_own_return() -> None:
     assert curves.returns[:, -1, 0] == pytest.approx([OPTIMUM] * 2)
 
 
-@pytest.mark.parametrize("rate", [None, 0.1])
+@pytest.mark.parametrize("rate", [None, 0.5])
 def test_the_hrm_controller_moves_by_its_own_rate_not_the_options(rate) -> None:
-    # The reference code's hrm_lr (0.5) by default: the options' step size
+    # The reference code's default hrm_lr (0.1) by default: the options' step size
     # is 1.0 on this deterministic corridor, the controller's is not.
     config = CONFIG if rate is None else LearningConfig(**{**vars(CONFIG), "controller_learning_rate": rate})
     solved = product()
@@ -111,5 +111,5 @@ def test_the_hrm_controller_moves_by_its_own_rate_not_the_options(rate) -> None:
     assert action.tolist() == [1]
     hrm.update(np.array([3]), one, action, np.array([4]), np.array([2]), np.array([1.0]), np.array([True]))
     took_b = int(np.flatnonzero(hrm.options.source == 1)[0])
-    assert hrm.q_controller[0, 3, took_b] == pytest.approx(0.5 if rate is None else rate)
+    assert hrm.q_controller[0, 3, took_b] == pytest.approx(0.1 if rate is None else rate)
     assert hrm.q_options[0, 3, took_b, 1] == pytest.approx(1.0 + 1.0)  # reward and R_MAX, in one update
