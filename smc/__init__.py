@@ -7,6 +7,12 @@ The pipeline, one call per stage (heavier modules load on first use)::
     env = smc.make_env("office")
     primitives = smc.load_bundle(smc.default_bundle("office"), env)
     episodes = smc.execute(sm, primitives, env, episodes=10, seed=0)
+
+A task as a Gymnasium env for any RL library, and smc's zero-shot policy
+over it in stable-baselines3's convention::
+
+    env = smc.task_env("office", "F coffee & G !decoration")
+    policy = smc.skill_machine_policy(env)
 """
 
 from __future__ import annotations
@@ -39,6 +45,10 @@ __all__ = [
     "learn_few_shot",
     "run_task",
     "train_bundle",
+    "TaskEnv",
+    "task_env",
+    "SkillMachinePolicy",
+    "skill_machine_policy",
 ]
 
 # Lazy re-exports: `import smc` loads nothing heavy (so the console script can
@@ -61,6 +71,10 @@ _LAZY = {
     "learn_few_shot": "smc.runtime.fewshot",
     "run_task": "smc.runtime.run",
     "train_bundle": "smc.skills.train",
+    "TaskEnv": "smc.runtime.taskenv",
+    "task_env": "smc.runtime.taskenv",
+    "SkillMachinePolicy": "smc.runtime.policy",
+    "skill_machine_policy": "smc.runtime.policy",
 }
 
 

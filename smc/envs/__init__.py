@@ -1,7 +1,9 @@
 """Built-in environments, the labelling protocol and the optimal solver.
 
 Importing this package registers ``smc/Office-v0``, ``smc/OfficeLong-v0``,
-``smc/OfficeSink-v0`` and ``smc/FourRooms-v0`` with Gymnasium.
+``smc/OfficeSink-v0`` and ``smc/FourRooms-v0`` with Gymnasium, the other
+built-in envs of :data:`smc.envs.registry.BUILT_IN`, and ``smc/Task-v0``: a
+task as an env (:func:`smc.runtime.taskenv.task_env`).
 
 The labelling protocol: an env usable by smc has an ordered ``propositions``
 tuple and reports the true ones as ``info["labels"]`` (a ``frozenset[str]``)

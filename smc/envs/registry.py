@@ -26,6 +26,7 @@ from smc.errors import InputError
 __all__ = [
     "BUILT_IN",
     "SHORT_NAMES",
+    "TASK_ENV_ID",
     "BuiltInEnv",
     "describe_envs",
     "make_env",
@@ -71,6 +72,10 @@ BUILT_IN: tuple[BuiltInEnv, ...] = (
 #: Short name -> Gymnasium id, for ``--env``.
 SHORT_NAMES: dict[str, str] = {env.name: env.env_id for env in BUILT_IN}
 
+#: The id of a task as an env, ``gymnasium.make(TASK_ENV_ID, env="office", task="F coffee")``
+#: (:func:`smc.runtime.taskenv.task_env`'s arguments; no short name, no bundle of its own).
+TASK_ENV_ID = "smc/Task-v0"
+
 
 
 def _is_frozen_lake(env: gymnasium.Env) -> bool:
@@ -89,10 +94,12 @@ def short_name_of(name: str) -> str | None:
 
 
 def register_envs() -> None:
-    """Register the built-in envs with Gymnasium (idempotent: safe on re-import)."""
+    """Register the built-in envs and :data:`TASK_ENV_ID` with Gymnasium (idempotent: safe on re-import)."""
     for env in BUILT_IN:
         if env.entry_point is not None and env.env_id not in gymnasium.registry:
             gymnasium.register(id=env.env_id, entry_point=env.entry_point, max_episode_steps=env.max_episode_steps)
+    if TASK_ENV_ID not in gymnasium.registry:  # the labelled env inside keeps its own time limit
+        gymnasium.register(id=TASK_ENV_ID, entry_point="smc.runtime.taskenv:task_env")
 
 
 def resolve_env_id(name: str) -> str:

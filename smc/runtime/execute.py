@@ -81,6 +81,7 @@ __all__ = [
     "compatibility_warnings",
     "episodes_of",
     "execute",
+    "greedy_policy",
 ]
 
 #: The possible :attr:`Episode.outcome` values.
@@ -381,6 +382,22 @@ class ContinuousPolicy:
         return self.choose(state, observation, violated)[2]
 
 
+def greedy_policy(
+    skill_machine: SkillMachineLike, primitives: SkillPrimitives, *, composition: str | None = None
+) -> ZeroShotPolicy | ContinuousPolicy:
+    """The skill machine's greedy behaviour over ``primitives``: :class:`ContinuousPolicy` over a ``Box`` of
+    actions, else :class:`ZeroShotPolicy` (``composition`` as for it).
+
+    Raises:
+        InputError: action tables asked of primitives that are not tables.
+    """
+    if isinstance(primitives, ContinuousSkillPrimitives):
+        if composition not in (None, "general"):
+            raise InputError("action tables need tabular primitives; these are actors and critics over a Box of actions")
+        return ContinuousPolicy(skill_machine, primitives)
+    return ZeroShotPolicy(skill_machine, primitives, composition=composition)
+
+
 def execute(
     skill_machine: SkillMachineLike,
     primitives: SkillPrimitives | str | Path,
@@ -492,13 +509,7 @@ def episodes_of(
         raise InputError("start_states must not be empty")
     check_compatible(skill_machine, primitives, env)
     chosen = planner_for(primitives, planner)
-    policy: ZeroShotPolicy | ContinuousPolicy
-    if isinstance(primitives, ContinuousSkillPrimitives):
-        if composition not in (None, "general"):
-            raise InputError("action tables need tabular primitives; these are actors and critics over a Box of actions")
-        policy = ContinuousPolicy(skill_machine, primitives)
-    else:
-        policy = ZeroShotPolicy(skill_machine, primitives, composition=composition)
+    policy = greedy_policy(skill_machine, primitives, composition=composition)
     planned = None
     if chosen == "global":
         assert isinstance(primitives, TabularSkillPrimitives) and isinstance(policy, ZeroShotPolicy)

@@ -11,8 +11,10 @@ from gymnasium.utils.env_checker import check_env
 
 import smc.envs
 from smc.envs import model_of, possible_labels_of, propositions_of
+from smc.envs.registry import TASK_ENV_ID
 
-ALL_IDS = sorted(env_id for env_id in gymnasium.registry if env_id.startswith("smc/"))
+#: Every env smc registers but the task env, which needs a task to be made (tests/runtime/test_taskenv.py).
+ALL_IDS = sorted(env_id for env_id in gymnasium.registry if env_id.startswith("smc/") and env_id != TASK_ENV_ID)
 #: The envs without a tabular model (images, continuous control) have their own test modules
 #: (tests/envs/test_moving_targets.py, tests/envs/test_minigrid.py, tests/envs/test_safety_gym.py).
 UNMODELLED_IDS = ("smc/DoorKey-5x5-v0", "smc/MovingTargets-v0", "smc/SafetyGym-v0")
@@ -28,7 +30,7 @@ def test_every_built_in_env_is_registered() -> None:
 
 def test_registration_is_idempotent() -> None:
     smc.envs.register_envs()
-    assert sorted(i for i in gymnasium.registry if i.startswith("smc/")) == ALL_IDS
+    assert sorted(i for i in gymnasium.registry if i.startswith("smc/")) == sorted([*ALL_IDS, TASK_ENV_ID])
 
 
 @pytest.fixture(scope="module", params=SMC_IDS)
