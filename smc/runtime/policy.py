@@ -23,6 +23,7 @@ take the same actions.
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 from typing import Any
 
@@ -34,15 +35,17 @@ from smc.logic.taskfile import Task
 from smc.machines.skill import SkillMachine
 from smc.pipeline import CompileInput, skill_machine_for_env
 from smc.runtime.execute import check_compatible, compatibility_warnings, greedy_policy
+from smc.runtime.planner import GlobalPlan, PlannedEpisode, plan_globally, planner_for
 from smc.runtime.taskenv import TaskEnv, TaskObservation, task_env
 from smc.skills.bundle import default_bundle, load_bundle
 from smc.skills.goals import ConstraintSpace
-from smc.skills.protocol import ContinuousSkillPrimitives, SkillPrimitives
+from smc.skills.protocol import ContinuousSkillPrimitives, SkillPrimitives, TabularSkillPrimitives
 
 __all__ = ["PolicyState", "SkillMachinePolicy", "skill_machine_policy"]
 
-#: The recurrent state, one entry per env: violated constraints, standing constraint bits, machine state.
-PolicyState = tuple[np.ndarray, np.ndarray, np.ndarray]
+#: The recurrent state, one entry per env: violated constraints, standing constraint bits, machine state, and
+#: with the global planner each episode's plan follower (``None`` entries with the greedy one).
+PolicyState = tuple[np.ndarray, np.ndarray, np.ndarray, tuple[PlannedEpisode | None, ...]]
 
 
 class SkillMachinePolicy:
@@ -53,7 +56,15 @@ class SkillMachinePolicy:
         primitives: the skill primitives it composes.
         layout: the task env's observation layout (its ``layout``).
         composition: as for :class:`~smc.runtime.execute.ZeroShotPolicy`.
+        planner: ``"greedy"`` (the skill machine, :func:`smc.execute`'s
+            default), ``"global"`` (:mod:`smc.runtime.planner`, needs state
+            goals) or ``None``: global where the primitives allow it, as
+            ``smc run`` chooses.
         warnings: what was said while planning and checking, kept for the caller.
+
+    Raises:
+        InputError: observations for another number of machine states, an
+            unknown planner, or the global one over primitives without state goals.
     """
 
     def __init__(
@@ -63,6 +74,7 @@ class SkillMachinePolicy:
         layout: TaskObservation,
         *,
         composition: str | None = None,
+        planner: str | None = "greedy",
         warnings: tuple[str, ...] = (),
     ) -> None:
         if layout.machine_states != skill_machine.states:
@@ -74,7 +86,12 @@ class SkillMachinePolicy:
         self.primitives = primitives
         self.layout = layout
         self.warnings = warnings
+        self.planner = planner_for(primitives, planner)
         self.behaviour = greedy_policy(skill_machine, primitives, composition=composition)
+        self.plan: GlobalPlan | None = None
+        if self.planner == "global":
+            assert isinstance(primitives, TabularSkillPrimitives)
+            self.plan = plan_globally(skill_machine, primitives)
         self.constraints = ConstraintSpace(tuple(primitives.constraints))
         self._idle: Any = 0  # an episode in a terminal state is over: any action will do
         if isinstance(primitives, ContinuousSkillPrimitives):
@@ -91,8 +108,10 @@ class SkillMachinePolicy:
 
         ``state`` is what the previous call returned (``None``: every env
         starts an episode); ``episode_start[i]`` says env ``i``'s
-        observation is the first of an episode. The behaviour is greedy
-        whatever ``deterministic`` says: a skill machine has no other.
+        observation is the first of an episode. The state given is not
+        changed, so an old one can be given again. The behaviour is
+        deterministic whatever ``deterministic`` says: a skill machine has
+        no other.
 
         Raises:
             InputError: observations of the wrong width, or a state for
@@ -106,20 +125,39 @@ class SkillMachinePolicy:
         starts = np.ones(count, bool) if state is None else np.zeros(count, bool)
         if episode_start is not None:
             starts |= np.asarray(episode_start, bool).reshape(count)
-        violated, standing, previous = (np.zeros(count, np.int64), bits, machine_states) if state is None else state
+        if state is None:
+            state = (np.zeros(count, np.int64), bits, machine_states, (None,) * count)
+        violated, standing, previous, followers = state
         if len(violated) != count:
             raise InputError(f"the policy state is for {len(violated)} envs, the observations for {count}")
         rewards = np.array([0.0 if start else self.skill_machine.step(int(u), shown)[1]
                             for start, u, shown in zip(starts, previous, labels)])
         violated, standing = self.constraints.advance(violated, standing, bits, previous, machine_states, rewards)
         violated, standing = np.where(starts, 0, violated), np.where(starts, bits, standing)
+        followers = tuple(self._follow(*step) for step in zip(
+            followers, starts, observations, labels, previous.tolist(), machine_states.tolist(), rewards))
         terminal = self.skill_machine.terminal_states
         actions = np.array([
-            self._idle if int(u) in terminal else self.behaviour.action(int(u), obs, int(c))
-            for u, obs, c in zip(machine_states, observations, violated)
+            self._idle if u in terminal else (self.behaviour if follower is None else follower).action(u, obs, int(c))
+            for u, obs, c, follower in zip(machine_states.tolist(), observations, violated, followers)
         ])
-        new_state = (violated, standing, machine_states.astype(np.int64))
+        new_state = (violated, standing, machine_states.astype(np.int64), followers)
         return (actions[0] if single else actions), new_state
+
+    def _follow(
+        self, follower: PlannedEpisode | None, start: bool, observation: Any, labels: frozenset[str], before: int,
+        after: int, reward: float,
+    ) -> PlannedEpisode | None:
+        """The global plan's follower after this observation, as the executor moves it (a copy: states stay as given)."""
+        if self.plan is None:
+            return None
+        if start or follower is None:
+            follower = PlannedEpisode(self.plan, self.primitives, self.behaviour.action)  # type: ignore[arg-type]
+            follower.begin(observation, after, labels)
+        else:
+            follower = copy.copy(follower)
+            follower.moved(observation, labels, before, after, reward)
+        return follower
 
 
 def skill_machine_policy(
@@ -128,6 +166,7 @@ def skill_machine_policy(
     *,
     bundle: SkillPrimitives | str | Path | None = None,
     composition: str | None = None,
+    planner: str | None = "greedy",
 ) -> SkillMachinePolicy:
     """smc's zero-shot policy for a task env: its task planned for ``bundle``, as ``smc run`` plans it.
 
@@ -139,6 +178,8 @@ def skill_machine_policy(
         bundle: primitives or a bundle directory; default the shipped bundle
             of a built-in env.
         composition: as for :class:`~smc.runtime.execute.ZeroShotPolicy`.
+        planner: as for :class:`SkillMachinePolicy`: the skill machine by
+            default, ``None`` for what ``smc run`` runs.
 
     Raises:
         InputError: no task with an env name, a task with a task env, an
@@ -174,5 +215,5 @@ def skill_machine_policy(
     if sm.reward_machine != made.reward_machine:
         raise InputError("the skill machine's reward machine is not the task env's; compile both from one task")
     check_compatible(sm, primitives, labelled)
-    return SkillMachinePolicy(sm, primitives, made.layout, composition=composition,
+    return SkillMachinePolicy(sm, primitives, made.layout, composition=composition, planner=planner,
                               warnings=(*warnings, *compatibility_warnings(sm, primitives)))

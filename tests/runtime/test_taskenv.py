@@ -145,6 +145,42 @@ def _violated_decoration(episode: smc.runtime.Episode) -> list[int]:
     return out
 
 
+@pytest.mark.parametrize("task", ["F office", "F (mail & X F coffee) & F office"])
+def test_the_global_planner_takes_the_executors_actions(task: str) -> None:
+    """``planner=None`` is what ``smc run`` runs by default: the global plan over the office's state goals."""
+    policy = skill_machine_policy("office", task, planner=None)
+    assert policy.planner == "global"
+    episodes = smc.execute(policy.skill_machine, policy.primitives, make_env("office"), episodes=15, seed=3,
+                           record=True, planner="global")
+    env = task_env("office", task)
+    obs, _ = env.reset(seed=3)
+    for episode in episodes:
+        taken, state, done = [], None, False  # a fresh state starts an episode, as episode_start does
+        while not done:
+            action, state = policy.predict(obs, state)
+            taken.append(int(action))
+            obs, _, terminated, truncated, _ = env.step(action)
+            done = terminated or truncated
+        assert tuple(taken) == episode.actions
+        obs, _ = env.reset()
+    greedy = smc.execute(policy.skill_machine, policy.primitives, make_env("office"), episodes=15, seed=3,
+                         record=True, planner="greedy")
+    assert [e.actions for e in greedy] != [e.actions for e in episodes]  # the two planners are told apart
+
+
+def test_a_state_given_is_left_as_it_was() -> None:
+    policy = skill_machine_policy("office", "F office", planner="global")
+    env = task_env("office", "F office")
+    action, state = policy.predict(env.reset(seed=0)[0])
+    follower = state[3][0]
+    leg = follower.leg
+    obs = env.step(int(action))[0]
+    first, after = policy.predict(obs, state)
+    assert state[3][0] is follower and follower.leg == leg and after[3][0] is not follower
+    again, _ = policy.predict(obs, state)
+    assert int(again) == int(first)
+
+
 def test_the_policy_predicts_a_batch_as_each_env_alone() -> None:
     envs = [task_env("office", "F office") for _ in range(3)]
     policy = skill_machine_policy(envs[0])
