@@ -54,7 +54,14 @@ from smc.envs.registry import TASK_ENV_ID, make_env, short_name_of
 from smc.errors import InputError
 from smc.logic.taskfile import Task
 from smc.machines.reward import RewardMachine
-from smc.pipeline import CompileInput, CompileOptions, build_for_env, read_compile_input, task_input, text_compile_input
+from smc.pipeline import (
+    CompileInput,
+    build_reward_machine,
+    env_alphabet,
+    read_compile_input,
+    task_input,
+    text_compile_input,
+)
 from smc.skills.task_primitive import labels_of_info
 
 __all__ = ["TASK_ENV_ID", "Counterfactual", "TaskEnv", "TaskObservation", "task_env", "task_input_of"]
@@ -268,9 +275,13 @@ def task_env(
         repeat: the task starts over each time it is achieved (repeat mode).
         **env_kwargs: passed to :func:`smc.envs.make_env` with a name.
 
+    The warnings of compiling the task (one achieved by any first step,
+    say) are the env's ``task.warnings``.
+
     Raises:
-        InputError: an unknown env, a task that does not parse or names a
-            proposition the env lacks, ``env_kwargs`` with an env object.
+        InputError: an unknown env, a task that does not parse, names a
+            proposition the env lacks or can never be achieved, or
+            ``env_kwargs`` with an env object.
 
     Example:
         >>> env = task_env("office", "F coffee & G !decoration")
@@ -286,8 +297,8 @@ def task_env(
     else:
         name, labelled = None, env
     given = task_input_of(task)
-    machine, _ = build_for_env("rm", given, labelled, CompileOptions(repeat=repeat))
-    assert isinstance(machine, RewardMachine)
+    env_alphabet(labelled, given.propositions, name=name)  # every proposition the task reads is the env's
+    machine, given = build_reward_machine(given, repeat=repeat)  # a task never achieved has nothing to learn
     made = TaskEnv(labelled, machine, task=given, env_name=name, counterfactual=counterfactual)
     if isinstance(env, str) and isinstance(task, (str, Path)):  # named all the way: remade by gymnasium.make
         made.spec = replace(gymnasium.spec(TASK_ENV_ID), kwargs={

@@ -20,7 +20,7 @@ from hypothesis import strategies as st
 import smc
 from smc.envs import make_env
 from smc.envs.registry import TASK_ENV_ID
-from smc.errors import InputError, ParseError
+from smc.errors import InputError, ParseError, UnachievableTaskError
 from smc.runtime.policy import SkillMachinePolicy, skill_machine_policy
 from smc.runtime.taskenv import TaskEnv, task_env
 
@@ -221,6 +221,11 @@ def test_a_proposition_the_env_lacks_is_an_input_error() -> None:
         task_env("office", "F tea")
 
 
+def test_a_task_never_achieved_is_refused() -> None:
+    with pytest.raises(UnachievableTaskError, match="can never be achieved"):
+        task_env("office", "F coffee & G !coffee")
+
+
 def test_bad_task_text_is_a_parse_error() -> None:
     with pytest.raises(ParseError):
         task_env("office", "F (coffee")
@@ -247,6 +252,14 @@ def test_policy_refusals() -> None:
 def test_env_options_need_an_env_name() -> None:
     with pytest.raises(InputError, match="env options"):
         task_env(make_env("office"), TASK, start="classic")
+
+
+def test_a_policy_for_the_registered_id() -> None:
+    env = gymnasium.make(TASK_ENV_ID, env="office", task="F office")
+    policy = skill_machine_policy(env)
+    obs, _ = env.reset(seed=0)
+    action, _ = policy.predict(obs)
+    assert env.action_space.contains(int(action))
 
 
 def test_the_library_exports() -> None:
@@ -278,3 +291,24 @@ def test_sb3_dqn_trains_and_evaluate_policy_scores_the_skill_machine_as_the_exec
         episodes = smc.execute(policy.skill_machine, policy.primitives, make_env("office"), episodes=20, seed=seed)
         assert rewards == [e.total_reward for e in episodes]
         assert lengths == [e.steps for e in episodes]
+
+
+@pytest.mark.skipif(importlib.util.find_spec("stable_baselines3") is None,
+                    reason="stable-baselines3 is in the test extra: pip install 'smc[test]'")
+def test_counterfactual_experiences_go_into_an_sb3_replay_buffer_as_they_are() -> None:
+    from stable_baselines3.common.buffers import ReplayBuffer
+
+    env = task_env("office", "F (coffee & X F office) & G !decoration", counterfactual=True)
+    buffer = ReplayBuffer(64, env.observation_space, env.action_space, device="cpu")
+    env.reset(seed=0)
+    added = 0
+    for action in [0, 1, 2, 3, 3, 2]:
+        *_, info = env.step(action)
+        for obs, taken, reward, next_obs, terminated in info["counterfactual"]:
+            buffer.add(obs, next_obs, np.array(taken), np.array(reward), np.array(terminated), [{}])
+            added += 1
+    assert buffer.size() == added == 12
+    states = env.reward_machine.states
+    one_hots = buffer.observations[:added, 0, : CELLS + states]
+    assert np.array_equal(one_hots.sum(axis=1), np.full(added, 2.0))  # one cell, one machine state
+    assert sorted(one_hots[:, CELLS:].argmax(axis=1).tolist()) == sorted([0, 1] * 6)  # both live states, every step
