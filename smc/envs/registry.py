@@ -148,8 +148,9 @@ def make_env(
     ``desc``) is labelled from its own map when no labeller is given.
 
     Raises:
-        InputError: unknown name, bad arguments, a labeller that cannot be
-            loaded, or an env that reports no labels and was given no labeller.
+        InputError: unknown name, :data:`TASK_ENV_ID` (a task, not an env),
+            bad arguments, a labeller that cannot be loaded, or an env that
+            reports no labels and was given no labeller.
 
     Example:
         >>> env = make_env("office", start="classic")
@@ -158,6 +159,11 @@ def make_env(
         (2, 1)
     """
     env_id = resolve_env_id(name)
+    if env_id == TASK_ENV_ID:
+        raise InputError(
+            f"{TASK_ENV_ID} is a task made an env, not an env to give a task: name the env itself",
+            hint="in Python, smc.task_env(env, task) or gymnasium.make('smc/Task-v0', env=..., task=...)",
+        )
     if propositions is not None and labeller is None:
         raise InputError("propositions were given without a labeller; give --labeller too")
     if isinstance(labeller, str):

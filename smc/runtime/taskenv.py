@@ -19,10 +19,11 @@ takes; a ``Dict`` would need ``MultiInputPolicy``), in three blocks
 2. a one-hot of the reward-machine state;
 3. the labels of the state just entered, one 0/1 per env proposition.
 
-The labels make the observation carry what the labelling function shows:
-nothing a learner could not learn from block 1, but what a skill machine
-needs to track its constraints (:class:`smc.runtime.policy.SkillMachinePolicy`
-reads them back).
+The labels are what a skill machine needs to track its constraints
+(:class:`smc.runtime.policy.SkillMachinePolicy` reads them back). Where the
+labels follow from the env's observation they tell a learner nothing block 1
+does not; where a labeller reads the step's reward or info, they carry the
+event that moved the machine.
 
 Per step the machine reads ``info["labels"]`` exactly as the executor does
 (:mod:`smc.runtime.execute`): ``u', r = step(u, l')``; the reward is ``r``
@@ -177,12 +178,8 @@ class TaskEnv(gymnasium.Env):
         env_name: str | None = None,
         counterfactual: bool = False,
     ) -> None:
+        env_alphabet(env, reward_machine.propositions, name=env_name)  # every proposition it reads is the env's
         known = propositions_of(env) or ()
-        missing = [p for p in reward_machine.propositions if p not in known]
-        if missing:
-            raise InputError(
-                f"the task reads proposition {missing[0]!r}, which the env lacks (propositions: {', '.join(known) or 'none'})"
-            )
         self.env = env
         self.reward_machine = reward_machine
         self.task = task if task is not None else CompileInput(reward_machine)
@@ -297,7 +294,6 @@ def task_env(
     else:
         name, labelled = None, env
     given = task_input_of(task)
-    env_alphabet(labelled, given.propositions, name=name)  # every proposition the task reads is the env's
     machine, given = build_reward_machine(given, repeat=repeat)  # a task never achieved has nothing to learn
     made = TaskEnv(labelled, machine, task=given, env_name=name, counterfactual=counterfactual)
     if isinstance(env, str) and isinstance(task, (str, Path)):  # named all the way: remade by gymnasium.make

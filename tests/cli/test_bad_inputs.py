@@ -383,6 +383,7 @@ CASES: list[Case] = [
     # -- envs and labellers -------------------------------------------------------------
     case("--start on FrozenLake", "run {tasks}/frozen-lake/goal.ltl --start classic", 2, "has no option 'start'"),
     case("unknown env", f"run {COFFEE} --env offfice", 2, "unknown environment 'offfice'"),
+    case("the task env as an env", f"run {COFFEE} --env smc/Task-v0", 2, "smc/Task-v0 is a task made an env"),
     case("an env with no shipped bundle", "run {tasks}/safety-gym/task1.ltl", 2,
          "no shipped bundle for env 'safety-gym'"),
     case("moving-targets task (an env that may be missing)", "run t.ltl", 2,
