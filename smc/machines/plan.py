@@ -8,7 +8,7 @@ avoid), and the skill expression ``sigma_P & !hat(sigma_C)`` in negation
 normal form.
 
 ``hat(sigma_C)`` (:func:`constraint_avoidance`) says, with constraint
-primitives ``@p`` ("``p`` changed during this stage"), which stages may have
+primitives ``@p`` ("``p`` held at some step of this stage"), which stages may have
 crossed a ``sigma_C`` state on the way. It reads the path, not the state the
 stage ends in, so it keeps only what constraint primitives can see: for every
 letter satisfying ``sigma_C``, the conjunction of ``@p`` over the constraints
@@ -224,8 +224,8 @@ def constraint_avoidance(
     patterns = alphabet.manager.exist(hidden, failing) if hidden else failing  # over the constraints only
     seen = patterns & alphabet.disjunction(alphabet.proposition(c) for c in constraints)
     cubes = _cubes(alphabet.to_expr(seen))
-    # A cube's negative literals only narrow which constraints stayed unchanged;
-    # any stage that changed the cube's positive ones may have crossed it.
+    # A cube's negative literals only narrow which constraints never held;
+    # any stage in which the cube's positive ones all held may have crossed it.
     return disj(*(conj(*(constraint(lit.name) for lit in cube if lit.op == "var")) for cube in cubes))  # type: ignore[arg-type]
 
 

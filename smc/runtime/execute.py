@@ -7,7 +7,8 @@ skill-machine state ``u``:
    over the env actions only (the primitives' terminate action is disabled;
    ties go to the lowest action index);
 2. step the env and read ``l' = info["labels"]``;
-3. update ``c' = c | ((l xor l') & C)`` over the bundle's constraints ``C``;
+3. update ``c' = c | (l' & C)`` over the bundle's constraints ``C`` (the
+   start's labels, which no step entered, violate nothing);
 4. move ``u' , r = step(u, l')``; when ``u' != u`` or ``r > 0`` (a
    repeating task that pays and starts over) the stage starts afresh: ``c``
    is reset to the empty set and no constraint counts as true in the state

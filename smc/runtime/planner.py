@@ -24,9 +24,11 @@ in one of two ways.
 each action leads: terminating right after action ``a`` in ``s`` is worth
 ``gamma`` (or 1, entering a state that ends the episode) exactly at the goal
 of the state it enters (thesis section 5.1.4). The planner follows the
-goal-conditioned greedy action ``argmax_a Q_MAX(., {}, h, a)`` from every
-state toward every goal through those successors, as the executor will,
-until the labels first change or the target is reached: that state is
+goal-conditioned greedy action toward ``h`` from every state toward every
+goal through those successors, as the executor will: ``Q_MAX(s, {}, h, a)``
+at the leg's start, then ``Q_MAX(s, c, h, a)`` with ``c`` the leg's violated
+set so far (:class:`PlannedEpisode` keeps it), until the labels first change
+or the target is reached: that state is
 ``e``, and every state before it shows ``L(s)``, so the machine's moves on
 the way are known exactly (a leg whose first steps would already move the
 machine is cut to its first step). Nothing is assumed: in a deterministic
@@ -35,13 +37,14 @@ against :func:`smc.envs.solve`).
 
 *Assumed routes.* Where a successor is not known that way (a stochastic env;
 a table learned only part way) a leg ends at ``x'``, and what lies between
-is read from the violated set: a constraint not in ``c'`` kept its truth
-value the whole way; one in ``c'`` but true at neither end was crossed. Such
-a leg of two or more steps is allowed only if every middle label set
-consistent with that (and shown by some goal state) has a completion that
-keeps the machine in ``u``. Propositions the bundle has no constraint for,
-label sets with the same constraint bits, and a constraint re-entered after
-being toggled at a leg's end are *blind*: :attr:`GlobalPlan.blind_spots`
+is read from the violated set, the constraints that held in some state the
+leg entered: a constraint not in ``c'`` held nowhere after the start; one in
+``c'`` but false at the end was crossed. Such a leg of two or more steps is
+allowed only if every middle label set consistent with that (and shown by
+some goal state) has a completion that keeps the machine in ``u``; the
+start's labels do not matter. Propositions the bundle has no constraint for,
+label sets with the same constraint bits, and a constraint crossed on the way
+to a state that shows it too are *blind*: :attr:`GlobalPlan.blind_spots`
 names those whose crossing would set the task back, so callers can warn.
 
 Executing a plan (:class:`PlannedEpisode`, used by
@@ -100,7 +103,7 @@ class Leg:
         state: where the leg ends: the target, or the first state on the
             way whose labels differ (then the plan re-plans there).
         labels: the labels there, what the machine reads on arrival.
-        violated: the constraints the route toggles.
+        violated: the constraints that hold in some state the route enters.
         next_machine_state: the machine state after reading ``labels``.
         reward: the machine's reward on arrival.
         steps: the leg's length (for an assumed route, ``log D / log gamma``
@@ -203,8 +206,8 @@ class BlindSpot:
         moves_to: the machine state a crossing would move to.
         fails: whether that state is a rejecting terminal (the task fails).
         constraint: whether the proposition is one of the bundle's
-            constraints (then only re-entering it on a leg that starts or
-            ends on it is invisible, which matters where several states show it).
+            constraints (then only crossing it on a leg that ends on it is
+            invisible, which matters where several states show it).
     """
 
     proposition: str
@@ -219,7 +222,7 @@ class BlindSpot:
         effect = "fails the task" if self.fails else f"sets the task back to machine state {self.moves_to}"
         what = f"a state {'showing' if self.shown else 'without'} {self.proposition}"
         why = (
-            "the violated set cannot see it re-entered on a leg that starts or ends on it"
+            "the violated set cannot see it crossed on a leg that ends on it"
             if self.constraint
             else f"{self.proposition} is not one of the bundle's constraints"
         )
@@ -248,7 +251,7 @@ class _Machine:
     terminal: np.ndarray  # (U,) bool
     letter_of: np.ndarray  # (S,) int: each state's label set (-1: unknown to the bundle)
     keeps: np.ndarray  # (U, S) bool: reading the state's labels again keeps the machine in u, unpaid
-    middle_ok: np.ndarray  # (U, K, K, K) bool: an assumed middle [u, start bits, c', end bits] keeps u
+    middle_ok: np.ndarray  # (U, K, K) bool: an assumed middle [u, c', end bits] keeps u
 
 
 @dataclass(frozen=True, eq=False)
@@ -326,10 +329,7 @@ class GlobalPlan:
         end = np.where(cut, routes.first[rows], routes.end[rows])
         discount = np.where(cut, self.gamma, routes.discount[rows])
         steps = np.where(cut, 1, routes.steps[rows])
-        bits = np.maximum(goals.state_bits[rows], 0)
-        assumed_ok = routes.one_step[rows] | machine.middle_ok[machine_state][
-            bits[:, None], goals.violated[None, :], goals.bits[None, :]
-        ]
+        assumed_ok = routes.one_step[rows] | machine.middle_ok[machine_state][goals.violated, goals.bits][None, :]
         allowed = routes.reachable[rows] & (followed | assumed_ok) & (discount > 0.0)
         allowed &= (machine.letter_of[rows] >= 0)[:, None]
         letter = machine.letter_of[end]
@@ -381,17 +381,23 @@ class GlobalPlan:
         goals = self._goals
         end = int(options.end[0, best])
         followed = bool(options.followed[0, best])
-        toggled = goals.state_bits[here] ^ goals.state_bits[end] if followed else goals.violated[best]
+        steps = int(options.steps[0, best])
+        if followed:  # the states before the end show the start's labels
+            space = ConstraintSpace(self.constraints)
+            start, last = int(goals.state_bits[here]), int(goals.state_bits[end])
+            violated = space.step(space.step(0, start, start) if steps > 1 else 0, start, last)
+        else:
+            violated = int(goals.violated[best])
         return Leg(
             machine_state=machine_state,
             goal=best,
             target=int(goals.state[best]),
             state=end,
             labels=goals.state_labels[end] or frozenset(),
-            violated=ConstraintSpace(self.constraints).subset(int(toggled)),
+            violated=ConstraintSpace(self.constraints).subset(violated),
             next_machine_state=int(options.next_state[0, best]),
             reward=float(options.reward[0, best]),
-            steps=int(options.steps[0, best]),
+            steps=steps,
             value=score,
             followed=followed,
         )
@@ -545,9 +551,13 @@ def _assumed_lengths(raw: np.ndarray, bundle_gamma: float) -> tuple[np.ndarray, 
 
 def _follow_routes(
     q_max: np.ndarray, n_actions: int, bundle_gamma: float, task_gamma: float, goals: _Goals, letter_of: np.ndarray,
-    n_violated: int,
+    n_violated: int, continuing: np.ndarray,
 ) -> _Routes:
-    """Every leg's route, followed through the values where they say where each action leads (module docstring)."""
+    """Every leg's route, followed through the values where they say where each action leads (module docstring).
+
+    ``continuing[s]`` is the leg's violated set on reaching ``s`` with the
+    leg's start labels still showing (its first step reads violated set 0).
+    """
     n_states, n_goals = q_max.shape[0], q_max.shape[2]
     rows = q_max[:, 0]
     # A max over the env actions as a reduction over columns: a last-axis max
@@ -569,15 +579,22 @@ def _follow_routes(
     absorbing[seen] = rows[seen, own, :n_actions].max(axis=1) > bundle_gamma * (1.0 + _ONE_STEP_SLACK)
 
     # One step toward every goal from every state, then pointer doubling:
-    # a route from s toward h goes on as the route from its next state toward
-    # h does, so log2(S) rounds of "jump to where that route stops" suffice.
+    # a leg that goes on from its first state s goes on as the continuation
+    # from s toward h does (the executor reads violated set continuing[s]
+    # there), so log2(S) rounds of "jump to where that stops" suffice.
     columns = np.arange(n_goals)[None, :]
-    greedy = np.ascontiguousarray(rows[:, :, :n_actions]).argmax(axis=-1)  # (S, H): the executor's action
     here = np.arange(n_states)[:, None]
-    first = successor[here, greedy]
-    lost = ~known[here, greedy]  # the values do not say where this action leads
-    done = lost | (letter_of[first] != letter_of[here]) | (first == goals.state[None, :]) | absorbing[first]
-    to, length = first.copy(), np.ones((n_states, n_goals), dtype=np.int64)
+
+    def leads(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Where the executor's greedy action on ``values`` (S, H, A + 1) leads, whether that is unknown, and whether the leg ends."""
+        greedy = np.ascontiguousarray(values[:, :, :n_actions]).argmax(axis=-1)  # (S, H): the executor's action
+        to = successor[here, greedy]
+        lost = ~known[here, greedy]  # the values do not say where this action leads
+        return to, lost, lost | (letter_of[to] != letter_of[here]) | (to == goals.state[None, :]) | absorbing[to]
+
+    first, first_lost, first_done = leads(rows)
+    to, lost, done = leads(q_max[np.arange(n_states), continuing]) if continuing.any() else leads(rows)
+    length = np.ones((n_states, n_goals), dtype=np.int64)
     for _ in range(int(np.ceil(np.log2(max(n_states, 2)))) + 1):
         if done.all():
             break
@@ -589,6 +606,10 @@ def _follow_routes(
         done_next = done[jump, cols]
         to[later] = to[jump, cols]
         done[later] = done_next
+    to = np.where(first_done, first, to[first, columns])
+    length = np.where(first_done, 1, 1 + length[first, columns])
+    lost = np.where(first_done, first_lost, lost[first, columns])
+    done = first_done | done[first, columns]
     # A route that never changes its labels nor arrives goes round in circles: no leg.
     reachable = possible & done & (letter_of >= 0)[:, None]
     followed = done & ~lost
@@ -620,21 +641,20 @@ def _machine_tables(
             next_state[u, i], reward[u, i] = step(int(u), letter)
     keeps_letter = (next_state == np.arange(n_machine)[:, None]) & (reward == 0.0) & ~terminal[:, None]
     keeps = np.where(letter_of >= 0, keeps_letter[:, np.maximum(letter_of, 0)], False)
-    # middle_ok[u, a, c, b]: every middle label set an assumed leg from
-    # constraint bits a to bits b with violated set c may show (some goal
-    # state shows it) has a completion that keeps the machine in u.
+    # middle_ok[u, c, b]: every middle label set an assumed leg to constraint
+    # bits b with violated set c may show (some goal state shows it) has a
+    # completion that keeps the machine in u. A middle state shows no
+    # constraint outside c, and those of c that are false at the end each
+    # show in some middle state; which of them show together is unknown.
     by_bits: dict[int, list[int]] = {}
     for i, letter in enumerate(letters):
         by_bits.setdefault(space.bits(letter), []).append(i)
-    middle_ok = np.zeros((n_machine, k, k, k), dtype=bool)
-    full = k - 1
+    middle_ok = np.zeros((n_machine, k, k), dtype=bool)
     for u in np.flatnonzero(~terminal):
         kept = {bits: bool(keeps_letter[u, shown].any()) for bits, shown in by_bits.items()}
-        for a in range(k):
-            for c in range(k):
-                base, crossed = a & (full & ~c), c & ~a
-                for b in range(k):
-                    middle_ok[u, a, c, b] = all(kept.get(base | t, True) for t in _submasks(crossed & ~b))
+        for c in range(k):
+            for b in range(k):
+                middle_ok[u, c, b] = all(kept.get(t, True) for t in _submasks(c & ~b))
     tables = _Machine(next_state=next_state, reward=reward, terminal=terminal, letter_of=letter_of, keeps=keeps,
                       middle_ok=middle_ok)
     for array in vars(tables).values():
@@ -707,8 +727,11 @@ def plan_globally(
         return memo[(u, letter)]
 
     tables = _machine_tables(machine, letters, letter_of, space, step)
+    # A leg's violated set once it has stepped through states showing its start's labels.
+    shown = np.maximum(state_bits, 0)
+    continuing = space.step(np.zeros_like(shown), shown, shown)
     routes = _follow_routes(
-        primitives.q_max, primitives.n_actions, float(primitives.gamma), task_gamma, goals, letter_of, k
+        primitives.q_max, primitives.n_actions, float(primitives.gamma), task_gamma, goals, letter_of, k, continuing
     )
     plan = GlobalPlan(
         gamma=task_gamma, initial=int(machine.initial), accepting_states=frozenset(machine.accepting_states),
@@ -753,7 +776,7 @@ def _blind_spots(
     Two things are invisible (module docstring): label sets with the same
     constraint bits look alike, so a leg allowed because a middle state *may*
     keep the machine where it is may cross one that does not; and a constraint
-    already toggled at a leg's ends may be re-entered on the way. A crossing
+    true at a leg's end may also be crossed on the way. A crossing
     is a setback when the reward it pays plus the machine's best return from
     where it leads is below the best return from where it was (the machine's
     own values over the bundle's label sets, one label set per step).
@@ -785,14 +808,11 @@ def _blind_spots(
         return reward + worth[moved]
 
     live = sorted(u for u in reachable if not terminal[u])
-    # Constraints a leg in u may start on (u is entered, or kept, on reaching a
-    # state showing them) or end on (reaching such a state is worth something).
+    # Constraints a leg in u may end on (reaching such a state is worth something).
     ends: dict[int, set[str]] = {u: set() for u in live}
     for u in live:
         for letter in letters:
             moved, reward = step(u, letter)
-            if moved in ends:
-                ends[moved].update(letter & constraints)
             if reward + worth[moved] > 0.0:
                 ends[u].update(letter & constraints)
     for u in live:
@@ -819,8 +839,11 @@ def _blind_spots(
 class PlannedEpisode:
     """Executes a :class:`GlobalPlan` for one episode: follow the leg's target, re-plan on label changes.
 
-    Between re-plans the labels do not change, so the violated set of the
-    leg stays empty and the greedy action reads ``Q_MAX(s, {}, h, a)``.
+    Between re-plans the labels do not change; the greedy action reads
+    ``Q_MAX(s, c, h, a)`` with ``c`` the leg's own violated set, empty at
+    its start and updated by :meth:`ConstraintSpace.step` (it holds the
+    start's constraints once a step has entered a state showing them), as
+    the plan's followed routes assumed.
 
     Args:
         plan: the solved plan.
@@ -847,6 +870,8 @@ class PlannedEpisode:
         self.leg: Leg | None = None
         self.labels: frozenset[str] = frozenset()
         self.surprises = 0
+        self._space = ConstraintSpace(plan.constraints)
+        self._violated = 0  # the leg's violated set
 
     def begin(self, observation: int, machine_state: int, labels: frozenset[str]) -> None:
         """Plan the first leg of an episode."""
@@ -856,12 +881,13 @@ class PlannedEpisode:
     def _replan(self, observation: int, machine_state: int, labels: frozenset[str]) -> None:
         self.leg = self.plan.leg(int(observation), machine_state)
         self.labels = labels
+        self._violated = 0
 
     def action(self, machine_state: int, observation: int, violated: int) -> int:
         """The goal-conditioned greedy action toward the target (the fallback's where there is none)."""
         if self.leg is None:
             return self.fallback(machine_state, observation, violated)
-        return int(np.argmax(self.q_max[int(observation), 0, self.leg.goal, : self.n_actions]))
+        return int(np.argmax(self.q_max[int(observation), self._violated, self.leg.goal, : self.n_actions]))
 
     def moved(self, observation: int, labels: frozenset[str], before: int, after: int, reward: float) -> None:
         """Account for a step from machine state ``before`` to ``after``: count a surprise, re-plan where due."""
@@ -872,3 +898,5 @@ class PlannedEpisode:
             self.surprises += 1
         if labels != self.labels or after != before or arrived or leg is None:
             self._replan(observation, after, labels)
+        else:
+            self._violated = self._space.step(self._violated, self._space.bits(self.labels), self._space.bits(labels))

@@ -6,7 +6,7 @@ replaces tables by networks (:mod:`smc.skills.networks`):
 
 1. **The task primitive is unchanged.** Experience comes from
    :class:`~smc.skills.task_primitive.TaskPrimitive` over the env: the same
-   violated-set update ``c' = c | ((l xor l') & C)``, the same terminal
+   violated-set update ``c' = c | (l' & C)``, the same terminal
    outcomes (the extended reward: ``R`` at the intended goal, the penalty
    elsewhere; :func:`~smc.skills.task_primitive.extended_reward`).
 2. **Goals are fixed up front:** the env's achievable label sets (from
@@ -645,7 +645,7 @@ class DeepGoalLearner:
             alive &= (replay.episode[j] == episode) & (j < replay.size)
             if k and not alive.any():
                 break
-            c = c | (replay.bits[j] ^ replay.next_bits[j])
+            c = self.space.step(c, replay.bits[j], replay.next_bits[j])
             own = self._own[replay.next_labels[j], c]
             hit = alive & (own >= 0)
             value = np.float32(self.config.gamma ** (k + 1))
@@ -665,7 +665,7 @@ class DeepGoalLearner:
             index[:count] = labelled[self.rng.integers(len(labelled), size=count)]
         bits, next_bits = replay.bits[index], replay.next_bits[index]
         violated = self.table.sample_violated(self.rng, config.batch_size, bits)
-        next_violated = violated | (bits ^ next_bits)
+        next_violated = self.space.step(violated, bits, next_bits)
         own = self._own[replay.next_labels[index], next_violated]  # (B,)
         device = self.device
         obs = encode_observations(self.spec, replay.observations[index], torch, device)

@@ -7,7 +7,7 @@ every goal, so one sweep updates all goals at once (numpy over the goal axis):
 * terminate in ``(s, c)``: ``R`` if ``g`` is ``(L(s), c)``, else the penalty
   (``R`` = 1 for ``Q_MAX``, 0 for ``Q_MIN``);
 * env action ``a``: ``sum_s' P(s'|s,a) * [T(s', c', g) if s' is terminal
-  else gamma * max_a' Q(s', c', g, a')]`` with ``c' = c | ((L(s) xor L(s')) & C)``;
+  else gamma * max_a' Q(s', c', g, a')]`` with ``c' = c | (L(s') & C)``;
 * in a terminal state (the env has ended the episode) every action
   terminates.
 

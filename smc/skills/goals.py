@@ -1,8 +1,8 @@
 """Goals, violated-constraint sets and the rewards of task primitives (docs/THEORY.md section 6).
 
 A *goal* is where a task primitive ended: the propositions true in the state
-where it terminated plus the constraints whose truth value changed during the
-episode (``g = l | hat(c)``). It is a pair of sets, never a flat set, so a
+where it terminated plus the constraints that held at some step of the
+episode (``g = l | hat(c)``; the start's labels are not a step). It is a pair of sets, never a flat set, so a
 proposition ``p`` and its constraint primitive ``@p`` can both be part of one
 goal without ambiguity. A skill expression ``e`` is true of a goal exactly when
 ``evaluate(e, goal.labels, goal.violated)`` is.
@@ -19,7 +19,10 @@ The violated set ``c`` is carried as an integer bit mask over the ordered
 constraints (bit ``i`` set: ``constraints[i]`` was violated), so that a
 primitive state is the pair ``(s, c)`` with ``c`` in ``0 .. 2**len(C) - 1``
 and tables can be indexed by it. :class:`ConstraintSpace` does the
-conversions and the update ``c' = c | ((l xor l') & C)``.
+conversions and the update ``c' = c | (l' & C)``: a constraint is violated
+when a state the episode steps into satisfies it, as ``G !p`` fails on a trace
+exactly when some step's labels show ``p`` (docs/THEORY.md section 6 proves
+the two agree; leaving a constraint the episode started on is no violation).
 
 Rewards: terminating at a desirable goal pays :data:`R_MAX`, at an undesirable
 one :data:`R_MIN`; world value functions are learned with the *extended*
@@ -71,8 +74,8 @@ class Goal:
 
     Attributes:
         labels: the propositions true in the state where the primitive ended.
-        violated: the constraints whose truth value changed during the
-            episode (a subset of the bundle's constraints).
+        violated: the constraints that held at some step of the episode
+            (a subset of the bundle's constraints).
         state: for a state goal, the observation index of the state where
             the primitive ended; ``None`` for a label goal (any state
             showing ``labels``).
@@ -198,12 +201,15 @@ class ConstraintSpace:
 
     @staticmethod
     def step(index: Mask, before_bits: Mask, after_bits: Mask) -> Mask:
-        """``c' = c | ((l xor l') & C)`` on masks already restricted to the constraints.
+        """``c' = c | (l' & C)`` on masks already restricted to the constraints.
 
         The one implementation of the update: ints for a single step, numpy
         arrays (broadcast) for learners and evaluators that step many at once.
+        A step is given by both ends, but only the state entered counts:
+        ``before_bits`` are not read, so leaving a constraint (the start's,
+        or one entered earlier) violates nothing (docs/THEORY.md section 6).
         """
-        return index | (before_bits ^ after_bits)
+        return index | after_bits
 
     @overload
     @staticmethod

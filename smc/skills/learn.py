@@ -26,8 +26,8 @@ What the learner does beyond the letter of Algorithm 9, and why each is sound:
    ``c``, and ``c'`` follows from ``c`` and the labels, so one observed
    transition updates every ``c`` in ``0 .. 2**|C| - 1`` (like CRM's updates
    over reward-machine states). States such as "standing on a decoration
-   with nothing violated yet", which an episode only reaches after a stage
-   change, get learned too.
+   with nothing violated yet", which an episode only reaches from its start
+   or after a stage change, get learned too.
 5. **Experience replay.** Every step also replays ``replay`` past
    transitions from a ring buffer (uniformly, so stochastic envs keep their
    transition frequencies), in the same batched update.

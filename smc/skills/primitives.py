@@ -4,7 +4,7 @@
 
 * ``S``: the env's states (its ``Discrete`` observation is the index);
 * ``K = 2**len(constraints)``: the violated-constraint index ``c`` (bit ``i``
-  set: ``constraints[i]`` changed during the stage);
+  set: ``constraints[i]`` held at some step of the stage);
 * ``G``: the goals, in the order of :attr:`Primitives.goals`: either *label
   goals* (a label set and a violated set; sorted by (sorted labels, sorted
   violated), see :func:`~smc.skills.goals.order_goals`) or *state goals*

@@ -3,8 +3,8 @@
 ## Description
 
 A task primitive is the environment augmented with the set ``c`` of
-constraints whose truth value changed during the episode, plus an action that
-ends the episode. Where it ends is the *goal* ``g = (l, c)``: the labels of
+constraints that held at some step of the episode (the start's labels are
+not a step), plus an action that ends the episode. Where it ends is the *goal* ``g = (l, c)``: the labels of
 the state it ended in and the violated constraints (:class:`~smc.skills.goals.Goal`).
 The primitive for an expression ``p`` pays ``R_MAX`` for ending at a goal
 ``p`` is true of and ``R_MIN`` otherwise; every other step pays 0.
@@ -27,8 +27,9 @@ machines disables it and acts on columns ``0 .. A-1`` only.
 ## Observation
 
 ``(obs, c)``: the wrapped env's observation and the violated-constraint index
-``c`` in ``0 .. 2**|C| - 1`` (bit ``i``: ``constraints[i]`` changed). Starts
-at 0 on every ``reset``; each step does ``c' = c | ((l xor l') & C)``.
+``c`` in ``0 .. 2**|C| - 1`` (bit ``i``: ``constraints[i]`` held at some
+step). Starts at 0 on every ``reset``, whatever the start's labels; each step
+does ``c' = c | (l' & C)``, so leaving a constraint violates nothing.
 
 ## Rewards
 

@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from smc.envs import make_env
 from smc.errors import FormatError, InputError
-from smc.logic.parser import parse_label
+from smc.logic.parser import parse_formula, parse_label
+from smc.logic.semantics import holds
 from smc.skills import (
     PENALTY,
     R_MAX,
@@ -53,14 +57,40 @@ def test_constraint_space_masks_and_update():
     assert space.bits({"mail", "coffee"}) == 2
     assert space.subset(3) == frozenset({"decoration", "mail"})
     assert space.index({"decoration"}) == 1
-    # c' = c | ((l xor l') & C): entering and leaving a decoration both violate it.
+    # c' = c | (l' & C): entering a decoration violates it, leaving one does not.
     assert space.step(0, space.bits(set()), space.bits({"decoration"})) == 1
-    assert space.step(0, space.bits({"decoration"}), space.bits(set())) == 1
-    assert space.step(2, space.bits({"decoration"}), space.bits({"decoration"})) == 2
+    assert space.step(0, space.bits({"decoration"}), space.bits(set())) == 0
+    assert space.step(2, space.bits({"decoration"}), space.bits({"decoration"})) == 3
     with pytest.raises(InputError):
         space.index({"coffee"})
     with pytest.raises(InputError):
         ConstraintSpace(("a", "a"))
+
+
+_NAMES = ("p", "q", "r", "s")
+
+
+@given(
+    constraints=st.lists(st.sampled_from(_NAMES), unique=True, max_size=3),
+    trace=st.lists(st.frozensets(st.sampled_from(_NAMES)), min_size=1, max_size=8),
+)
+def test_the_violated_set_is_the_constraints_some_step_showed(constraints, trace):
+    # trace[0] is the start's labels, trace[1:] the labels each step entered:
+    # G !p holds of the trace exactly when no entered state shows p.
+    space = ConstraintSpace(tuple(constraints))
+    c = 0
+    for t in range(1, len(trace)):
+        c = space.step(c, space.bits(trace[t - 1]), space.bits(trace[t]))
+        shown = {p for p in constraints if any(p in labels for labels in trace[1 : t + 1])}
+        assert space.subset(c) == shown
+        # ... which is the task's reading: G !p fails on the steps so far.
+        assert space.subset(c) == {p for p in constraints if not holds(parse_formula(f"G !{p}"), trace[1 : t + 1])}
+    # The array form agrees with the int form, step by step.
+    bits = np.array([space.bits(labels) for labels in trace])
+    arrays = np.zeros(1, dtype=np.int64)
+    for t in range(1, len(trace)):
+        arrays = space.step(arrays, bits[t - 1 : t], bits[t : t + 1])
+    assert int(arrays[0]) == c
 
 
 def test_extended_reward():
@@ -94,6 +124,16 @@ def test_task_primitive_tracks_violations():
     assert violated == 1
     *_, info = primitive.step(primitive.terminate_action)
     assert info["goal"] == Goal(frozenset(), frozenset({"decoration"}))
+
+
+def test_leaving_the_constraint_an_episode_starts_on_violates_nothing():
+    primitive = TaskPrimitive(make_env("office", start=(4, 1)), ("decoration",))
+    (_, violated), info = primitive.reset(seed=0)
+    assert violated == 0 and "decoration" in info["labels"]
+    (_, violated), *_ = primitive.step(3)  # off the decoration at (4, 1)
+    assert violated == 0
+    (_, violated), *_ = primitive.step(1)  # back onto it: now it counts
+    assert violated == 1
 
 
 def test_env_termination_is_a_goal():
