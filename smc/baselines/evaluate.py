@@ -13,7 +13,7 @@ deterministic model a greedy policy that revisits a state it was in before
 loops for ever, so such agents are stopped as soon as Brent's cycle check
 sees the repeat (one comparison per step), instead of running to the cap.
 The state compared is everything the next step depends on (env and machine
-state, violated set, standing constraints, option); a cycle that paid a
+state, violated set, option); a cycle that paid a
 reward (a repeating task, ``--repeat``) is not stopped: it pays again every
 time round, as the executor's episode does until the cap.
 """
@@ -68,7 +68,6 @@ def evaluate(
     s = np.tile(starts, rows * n_tasks)
     u = product.initials[task]
     c = np.zeros_like(s)
-    standing = product.constraint_bits[s]  # the constraints counted as true where each agent stands
     option = np.full_like(s, -1)
     total = np.zeros(len(s))
     succeeded = np.zeros(len(s), dtype=bool)
@@ -99,19 +98,17 @@ def evaluate(
         total[index] += discount * reward
         discount *= gamma
         succeeded[index] |= product.accepting[u2]
-        c, standing = product.space.advance(c, standing, product.constraint_bits[s2], u, u2, reward)
+        c = product.space.advance(c, product.constraint_bits[s], product.constraint_bits[s2], u, u2, reward)
         option = np.where(u2 == u, option, -1)
         live = ~product.ends[s2, u2]
         if check_cycles:
-            # standing is the state's bits or none, so one bit says which.
-            key = (((s2 * n_machine + u2) * n_violated + c) * (1 << 16) + option + 1) * 2 + (standing != 0)
+            key = ((s2 * n_machine + u2) * n_violated + c) * (1 << 16) + option + 1
             paid += reward
             live &= (key != seen) | (paid > 0)
             if step & (step + 1) == 0:  # steps 0, 1, 3, 7, ...: Brent's powers of two
                 seen, paid = key, np.zeros(len(key))
             seen, paid = seen[live], paid[live]
         row, s, u, c, option, index = row[live], s2[live], u2[live], c[live], option[live], index[live]
-        standing = standing[live]
     returns = total.reshape(rows, n_tasks, n_starts).mean(axis=2)
     success = succeeded.reshape(rows, n_tasks, n_starts).mean(axis=2)
     return returns, success

@@ -216,7 +216,6 @@ def train(
     s = np.zeros(rows, dtype=np.int64)
     u = np.zeros(rows, dtype=np.int64)
     c = np.zeros(rows, dtype=np.int64)
-    standing = np.zeros(rows, dtype=np.int64)  # the constraints counted as true where each row stands
     t = np.zeros(rows, dtype=np.int64)
     fresh = np.ones(rows, dtype=bool)
     episodes = np.zeros(rows, dtype=np.int64)  # episodes begun, for tasks taken in turn
@@ -248,7 +247,6 @@ def train(
             s = np.where(fresh, start, s)
             u = np.where(fresh, product.initials[task], u)
             c = np.where(fresh, 0, c)
-            standing = np.where(fresh, bits[s], standing)
             t = np.where(fresh, 0, t)
             learner.start_episodes(fresh)
         a = learner.act(s, u, c, draws)
@@ -258,7 +256,7 @@ def train(
         ended = ends[s2 * n_machine + u2]
         learner.update(s, u, a, s2, u2, reward[move], ended)
         if tracks_constraints:
-            c, standing = product.space.advance(c, standing, bits[s2], u, u2, reward[move])
+            c = product.space.advance(c, bits[s], bits[s2], u, u2, reward[move])
         t += 1
         fresh = ended | (t >= config.max_episode_steps)
         s, u = s2, u2

@@ -54,11 +54,10 @@ def policy_values(
     ``actions`` is int ``(U, S, K)``, the action in machine state ``u``, env
     state ``s`` with violated set ``c`` (a skill machine's zero-shot policy).
     The violated set moves as every runner moves it
-    (:meth:`~smc.skills.goals.ConstraintSpace.advance`), with the standing
-    bits those of the state the agent is in; a stage that begins on a state
-    where a constraint holds is the one case where the runners count from
-    no bits instead, and there this value is approximate. Terminal machine
-    and env states are worth 0.
+    (:meth:`~smc.skills.goals.ConstraintSpace.advance`): it depends on the
+    state entered only, so ``(u, s, c)`` is all the future depends on and
+    the value is exact, a stage that begins on a constraint included.
+    Terminal machine and env states are worth 0.
 
     Raises:
         SmcError: policy evaluation does not converge.

@@ -319,7 +319,7 @@ def learn_few_shot_deep(
         returns, successes = [], 0
         for seed in eval_seeds:
             observation, info = env.reset(seed=seed)
-            u, violated, standing = sm.initial, 0, space.bits(labels_of_info(info, "reset()"))
+            u, violated, bits = sm.initial, 0, space.bits(labels_of_info(info, "reset()"))
             total, discount = 0.0, 1.0
             for _ in range(config.eval_max_steps):
                 if u in terminal:
@@ -327,7 +327,8 @@ def learn_few_shot_deep(
                 observation, _, terminated, truncated, info = env.step(greedy(observation, u, violated))
                 labels = labels_of_info(info, "step()")
                 u2, reward = sm.step(u, labels)
-                violated, standing = space.advance(violated, standing, space.bits(labels), u, u2, reward)
+                next_bits = space.bits(labels)
+                violated, bits = space.advance(violated, bits, next_bits, u, u2, reward), next_bits
                 total += discount * reward
                 discount *= sm.gamma
                 u = u2
@@ -340,7 +341,7 @@ def learn_few_shot_deep(
     mean, rate = evaluate()
     steps, means, rates = [0], [mean], [rate]
     replay: _Replay | None = None
-    fresh, t, observation, u, violated, standing = True, 0, None, sm.initial, 0, 0
+    fresh, t, observation, u, violated, bits = True, 0, None, sm.initial, 0, 0
     skill = task.no_skill
     done_steps = 0
     for step in range(1, config.steps + 1):
@@ -348,7 +349,7 @@ def learn_few_shot_deep(
             break
         if fresh:
             observation, info = env.reset(seed=int(rng.integers(2**31)))
-            u, violated, standing, t = sm.initial, 0, space.bits(labels_of_info(info, "reset()")), 0
+            u, violated, bits, t = sm.initial, 0, space.bits(labels_of_info(info, "reset()")), 0
             skill = task.skill(observation, u, violated)
             fresh = False
         if rng.random() < config.epsilon(step):
@@ -358,7 +359,8 @@ def learn_few_shot_deep(
         next_observation, _, terminated, truncated, info = env.step(action)
         labels = labels_of_info(info, "step()")
         u2, reward = sm.step(u, labels)
-        violated, standing = space.advance(violated, standing, space.bits(labels), u, u2, reward)
+        next_bits = space.bits(labels)
+        violated, bits = space.advance(violated, bits, next_bits, u, u2, reward), next_bits
         done = bool(terminated) or u2 in terminal
         next_skill = task.no_skill if done else task.skill(next_observation, u2, violated)
         if replay is None:

@@ -573,7 +573,7 @@ def _run_episodes(
             if new_bits is None:
                 new_bits = bits_of[labels] = space.bits(labels)
             next_u, reward = step_machine(u, labels)
-            violated, bits = advance(violated, bits, new_bits, u, next_u, reward)
+            violated, bits = advance(violated, bits, new_bits, u, next_u, reward), new_bits
             if planned is not None:
                 planned.moved(observation, labels, u, next_u, reward)
             total += discount * reward

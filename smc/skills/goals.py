@@ -226,7 +226,10 @@ class ConstraintSpace:
 
         A skill machine starts every stage with nothing violated
         (docs/THEORY.md §5), so ``c`` is reset whenever a new stage starts
-        (:meth:`same_stage`).
+        (:meth:`same_stage`). The state that step entered is the new stage's
+        start, whose labels no step of the stage entered: a pickup's labels
+        that go off on the next step (Moving Targets) or a constraint the
+        stage starts on and leaves violate nothing, as for a primitive episode.
         """
         return ConstraintSpace.step(index, before_bits, after_bits) * same_stage
 
@@ -249,43 +252,23 @@ class ConstraintSpace:
 
     @overload
     @staticmethod
-    def standing_bits(after_bits: int, same_stage: bool) -> int: ...
-    @overload
-    @staticmethod
-    def standing_bits(after_bits: np.ndarray, same_stage: np.ndarray) -> np.ndarray: ...
-
-    @staticmethod
-    def standing_bits(after_bits: Any, same_stage: Any) -> Any:
-        """The constraint bits counted as true after a step: the state's, or none when a new stage starts.
-
-        A new stage begins as a primitive episode does, with no change of a
-        constraint still to come: labels that hold only on the step that
-        ended the stage (Moving Targets' pickups) must not count as violated
-        when they go off. The ``before_bits`` of the next :meth:`stage_step`.
-        """
-        return after_bits * same_stage
-
+    def advance(index: int, before_bits: int, after_bits: int, state: int, next_state: int, reward: float) -> int: ...
     @overload
     @staticmethod
     def advance(
-        index: int, standing: int, after_bits: int, state: int, next_state: int, reward: float
-    ) -> tuple[int, int]: ...
-    @overload
-    @staticmethod
-    def advance(
-        index: np.ndarray, standing: np.ndarray, after_bits: np.ndarray, state: np.ndarray, next_state: np.ndarray,
+        index: np.ndarray, before_bits: np.ndarray, after_bits: np.ndarray, state: np.ndarray, next_state: np.ndarray,
         reward: np.ndarray,
-    ) -> tuple[np.ndarray, np.ndarray]: ...
+    ) -> np.ndarray: ...
 
     @staticmethod
-    def advance(index: Any, standing: Any, after_bits: Any, state: Any, next_state: Any, reward: Any) -> Any:
-        """A skill machine's ``(violated set, standing bits)`` after one step: the one rule every runner applies.
+    def advance(index: Any, before_bits: Any, after_bits: Any, state: Any, next_state: Any, reward: Any) -> Any:
+        """A skill machine's violated set after one step: the one rule every runner applies.
 
         The executor, the baselines' learner and their evaluation all call
         this, so a skill machine measured by ``smc bench`` behaves as
-        ``smc run`` runs it. ``standing`` is what the previous call (or, at
-        the start of an episode, the start state's bits) returned.
+        ``smc run`` runs it. ``before_bits`` and ``after_bits`` are the
+        constraint bits of the env states the step left and entered;
+        ``state``, ``next_state`` and ``reward`` the machine's step.
         """
         same = ConstraintSpace.same_stage(state, next_state, reward)
-        return (ConstraintSpace.stage_step(index, standing, after_bits, same),
-                ConstraintSpace.standing_bits(after_bits, same))
+        return ConstraintSpace.stage_step(index, before_bits, after_bits, same)

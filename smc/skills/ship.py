@@ -12,6 +12,15 @@ budget :data:`NETWORK_BUNDLES` gives (5e4 steps; the ``smc[deep]`` extra;
 9.8 minutes of CPU, 18 of wall time on the shared two cores, 83 KiB);
 ``--check`` compares its provenance (settings, budget, seed, architecture) with what
 would be made now instead of retraining. MiniGrid's DoorKey ships nothing.
+
+The network bundle predates the rule that a constraint is violated when a
+step enters it (not when its truth changes) and was not retrained: a Moving
+Targets episode never starts on an object (reset places the agent and the
+objects on distinct cells and shows no labels), and the learner replays only
+violated sets that hold the state's constraints, so every ``(s, c)`` it
+learned or an episode meets is *settled*, where both rules give the same
+violated sets and values (docs/THEORY.md section 6, Lemma 2); its training
+targets are the same numbers under either rule.
 Run from a source checkout::
 
     python -m smc.skills.ship            # rewrite every bundle

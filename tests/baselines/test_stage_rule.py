@@ -2,8 +2,9 @@
 
 A stage of a skill machine ends when its state moves or when it pays (a
 repeating task pays and stays); the next stage starts with nothing
-violated and no constraint standing (docs/THEORY.md section 5). The
-references here read that rule directly, on sets of names.
+violated, and within a stage a constraint is violated once a state a step
+entered shows it (docs/THEORY.md sections 5 and 6). The references here
+read that rule directly, on sets of names.
 """
 
 from __future__ import annotations
@@ -50,12 +51,12 @@ def _both(env, text: str, constraints):
     return np.array([e.discounted_return for e in episodes]), float(returns[0, 0])
 
 
-def _board() -> GridEnv:
+def _board(start: str | tuple[int, int] = "uniform") -> GridEnv:
     """A 3 x 3 board: ``{a, c}`` in the middle, ``{b, c}`` in a corner, the forbidden ``{a, b}`` in another."""
     objects = {(1, 1): frozenset({"a", "c"}), (2, 2): frozenset({"b", "c"}), (0, 2): frozenset({"a", "b"})}
     layout = GridLayout(width=3, height=3, propositions=("a", "b", "c"), objects=objects,
                         symbols={"a": "a", "b": "b", "c": "c"})
-    return GridEnv(layout)
+    return GridEnv(layout, start=start)
 
 
 REPEATED = "F (a | b) & G !(a & b)"
@@ -64,9 +65,9 @@ REPEATED = "F (a | b) & G !(a & b)"
 def test_a_repeating_task_that_pays_and_stays_starts_a_new_stage():
     # "a or b, never both" repeated. From (1, 0) the agent pays at the a in
     # the middle, walks on and sits on the b in the corner, paid every step.
-    # The a and c that go off as it leaves the middle are changes of the stage
-    # that ended with the payment: counted, they would forbid every b (its
-    # goals need "not both a and b violated") for the rest of the run.
+    # The a and c it leaves the middle with are the new stage's start, no
+    # step of it: counted, they would forbid every b (its goals need "not
+    # both a and b violated") for the rest of the run.
     env = _board()
     executor, evaluation = _both(env, REPEATED, ("a", "b", "c"))
     assert evaluation == pytest.approx(executor.mean())
@@ -113,25 +114,24 @@ class _Spy:
         return np.zeros_like(s), option
 
 
-def test_the_learner_tracks_the_violated_set_by_the_same_rule():
-    _, _, model, product = _setup(_board(), REPEATED, ("a", "b", "c"))
+@pytest.mark.parametrize("start", ["uniform", (1, 1)])  # the unlabelled cells; the {a, c} in the middle
+def test_the_learner_tracks_the_violated_set_by_the_same_rule(start):
+    _, _, model, product = _setup(_board(start), REPEATED, ("a", "b", "c"))
     rows = 3
     spy = _Spy(rows)
     train(spy, product, range(rows), LearningConfig(steps=400, eval_every=400, max_episode_steps=25, eval_max_steps=5))
     space = product.space
     constraints = frozenset(space.constraints)
     violated: list[frozenset[str]] = [frozenset()] * rows
-    standing: list[frozenset[str]] = [frozenset()] * rows
     paid_and_stayed = 0
-    for fresh, s, u, c, s2, u2, r in spy.steps:
+    for fresh, _, u, c, s2, u2, r in spy.steps:
         for row in range(rows):
             if fresh[row]:
-                violated[row], standing[row] = frozenset(), model.labels[s[row]] & constraints
+                violated[row] = frozenset()
             assert space.subset(int(c[row])) == violated[row]
-            after = model.labels[s2[row]] & constraints
             if u2[row] == u[row] and r[row] == 0:
-                violated[row], standing[row] = violated[row] | (standing[row] ^ after), after
+                violated[row] = violated[row] | (model.labels[s2[row]] & constraints)
             else:
                 paid_and_stayed += int(u2[row] == u[row])
-                violated[row], standing[row] = frozenset(), frozenset()
+                violated[row] = frozenset()
     assert paid_and_stayed > 0

@@ -500,6 +500,32 @@ def test_all_starts_starts_taxi_in_each_of_its_start_states(tmp_path: Path) -> N
     assert 3 < summary["mean_steps"] < 10
 
 
+TAXI_AT_B = """\
+def labels(obs, info):
+    row, col, passenger = obs // 100, obs // 20 % 5, obs // 4 % 5
+    return {name for name, shown in (("at_b", (row, col) == (4, 3)), ("aboard", passenger == 4)) if shown}
+labels.propositions = ("aboard", "at_b")
+"""
+
+
+def test_an_episode_that_starts_on_a_constraint_may_leave_it(tmp_path: Path) -> None:
+    # Regression: leaving a constraint counted as violating it, so from the 9 starts with the taxi at B
+    # and the passenger elsewhere (state 462 among them) every skill value was 0 and the tie bumped the
+    # wall, re-entered B and failed G !at_b. Only the 75 starts with the passenger at B (picked up there,
+    # so B is entered) must fail: 225 of 300 succeed, optimally (0.72 and a ratio of 0.967 before).
+    (tmp_path / "taxi.py").write_text(TAXI_AT_B)
+    (tmp_path / "safe.ltl").write_text("F aboard & G !at_b\n")
+    smc = str(Path(sys.executable).with_name("smc"))
+    env = ["--env", "Taxi-v4", "--labeller", "taxi:labels"]
+    trained = subprocess.run([smc, "train", *env, "--constraints", "at_b", "--method", "value-iteration",
+                              "-o", "taxi.wvf"], cwd=tmp_path, capture_output=True, text=True, check=False)
+    assert trained.returncode == 0, trained.stderr
+    report = _smc_json("run", "safe.ltl", *env, "--bundle", "taxi.wvf", "--all-starts", cwd=tmp_path)
+    summary = report["summary"]
+    assert summary["episodes"] == 300 and summary["success_rate"] == pytest.approx(0.75)
+    assert summary["return_ratio"] == pytest.approx(1.0)
+
+
 def test_a_labeller_reads_the_step_reward_where_only_the_reward_shows_the_event(tmp_path: Path) -> None:
     # Bumping into the corridor's left wall leaves the agent where it was: only the reward says it happened.
     pytest.importorskip("torch")

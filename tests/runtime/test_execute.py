@@ -166,6 +166,20 @@ def test_violations_reset_when_the_stage_changes(office):
     assert episode.success and (4, 1) not in episode.cells
 
 
+def test_an_episode_may_leave_the_constraint_it_starts_on(office):
+    # The start's labels are no step of the trace: leaving a decoration the
+    # episode starts on violates nothing (it used to count, every skill value
+    # was 0 and the agent went nowhere), and no later step enters one.
+    model = make_env("office").unwrapped.model()
+    decorations = [s for s in range(model.n_states) if "decoration" in model.labels[s]]
+    assert len(decorations) == 6
+    for start in decorations:
+        cell = make_env("office").unwrapped.cell_of(start)
+        (episode,) = execute(COFFEE, office, make_env("office", start=cell), seed=0, record=True)
+        assert episode.success, cell
+        assert "decoration" not in set().union(*episode.labels), cell
+
+
 class _IgnoresStartOption(gymnasium.Wrapper):
     """An env that drops reset options, as most third-party envs do."""
 

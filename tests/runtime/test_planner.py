@@ -24,8 +24,11 @@ def _machine(text: str, env, primitives):
     return sm
 
 
-def _run(world, text, constraints):
-    """Global and greedy returns and the optimum from every start, and the plan's blind spots (None: skip)."""
+def _run(world, text, constraints, every_state=False):
+    """Global and greedy returns and the optimum from every start, and the plan's blind spots (None: skip).
+
+    ``every_state`` starts in every state instead of the model's start cells, labelled ones included.
+    """
     env = world.env()
     primitives = value_iteration(env, constraints, goals="states")
     try:
@@ -33,7 +36,7 @@ def _run(world, text, constraints):
     except UnachievableTaskError:
         return None
     model = model_of(env)
-    starts = list(model.start_states)
+    starts = list(range(model.n_states)) if every_state else list(model.start_states)
     if not starts:
         return None
     runs = {
@@ -71,6 +74,20 @@ def test_any_constraints_give_the_optimum_because_routes_are_followed(data):
     returns = np.array([e.discounted_return for e in runs["global"]])
     np.testing.assert_allclose(returns, optimum, atol=1e-9, err_msg=f"{text} with constraints {constraints}")
     assert blind == ()
+
+
+@settings(max_examples=40, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_the_optimum_from_starts_on_a_constraint(data):
+    """A start's labels are no step: legs that leave the constraint an episode starts on are followed too."""
+    world = data.draw(worlds())
+    text = data.draw(tasks(world.propositions))
+    constraints = tuple(data.draw(st.lists(st.sampled_from(world.propositions), unique=True, min_size=1)))
+    found = _run(world, text, constraints, every_state=True)
+    assume(found is not None)
+    runs, optimum, _ = found
+    returns = np.array([e.discounted_return for e in runs["global"]])
+    np.testing.assert_allclose(returns, optimum, atol=1e-9, err_msg=f"{text} with constraints {constraints}")
 
 
 @settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
