@@ -303,7 +303,7 @@ def print_route(env: Any, route: Any) -> None:
         f"{route.steps} steps, return {route.value:.4g}, ends {route.outcome}"
     )
     table = Table(title=title, title_justify="left")
-    headers = ("stage", "machine state", "target", "labels there", "constraints toggled", "steps", "then", "return",
+    headers = ("stage", "machine state", "target", "labels there", "constraints entered", "steps", "then", "return",
                "on the way (re-plans)", "route")
     for header in headers:
         table.add_column(header, overflow="fold")
@@ -312,10 +312,10 @@ def print_route(env: Any, route: Any) -> None:
         passed = ", ".join(
             f"{state_name(env, leg.state)}" + (f" {'/'.join(sorted(leg.labels))}" if leg.labels else "") for leg in legs[:-1]
         )
-        toggled = sorted({name for leg in legs for name in leg.violated})
+        entered = sorted({name for leg in legs for name in leg.violated})
         table.add_row(
             str(number), str(legs[0].machine_state), state_name(env, last.state), ", ".join(sorted(last.labels)) or "-",
-            ", ".join(toggled) or "-", str(sum(leg.steps for leg in legs)), str(last.next_machine_state),
+            ", ".join(entered) or "-", str(sum(leg.steps for leg in legs)), str(last.next_machine_state),
             f"{legs[0].value:.4g}", passed or "-", "followed" if all(leg.followed for leg in legs) else "assumed",
         )
     console.print(table, markup=False)

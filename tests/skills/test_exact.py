@@ -6,10 +6,13 @@ import time
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from smc.envs import make_env, model_of
 from smc.errors import InputError
-from smc.skills import PENALTY, Goal, exact_values, value_iteration
+from smc.skills import PENALTY, ConstraintSpace, Goal, exact_values, value_iteration
+from tests.runtime.worlds import worlds
 
 
 @pytest.fixture(scope="module")
@@ -122,3 +125,24 @@ def test_state_goal_values_are_distances_to_one_cell():
     assert primitives.goals[far * k] == Goal(frozenset({"coffee"}), frozenset(), far)
     with pytest.raises(InputError, match="MiB"):
         value_iteration(make_env("office-long"), ("decoration",), goals="states")
+
+
+@settings(max_examples=30, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_values_where_the_violated_set_holds_the_states_constraints_are_those_of_the_xor_rule(data):
+    # docs/THEORY.md section 6, Lemma 2: from a settled (s, c), c holding the
+    # constraints true in s, counting a change of truth (the rule smc had)
+    # and counting a state entered give the same violated sets, so the same
+    # values; the rules differ only where s shows a constraint c lacks.
+    world = data.draw(worlds(max_side=4, max_propositions=3))
+    constraints = tuple(data.draw(st.lists(st.sampled_from(world.propositions), unique=True, min_size=1)))
+    env = world.env()
+    entered = value_iteration(env, constraints, goals="states")
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(ConstraintSpace, "step", staticmethod(lambda index, before, after: index | (before ^ after)))
+        changed = value_iteration(env, constraints, goals="states")
+    space = ConstraintSpace(constraints)
+    bits = space.bits_table(model_of(env).labels)
+    settled = (bits[:, None] & ~np.arange(space.size)[None, :]) == 0  # (S, K)
+    for table in ("q_max", "q_min"):
+        np.testing.assert_array_equal(getattr(entered, table)[settled], getattr(changed, table)[settled])
