@@ -14,13 +14,13 @@ budget :data:`NETWORK_BUNDLES` gives (5e4 steps; the ``smc[deep]`` extra;
 would be made now instead of retraining. MiniGrid's DoorKey ships nothing.
 
 The network bundle predates the rule that a constraint is violated when a
-step enters it (not when its truth changes) and was not retrained: a Moving
-Targets episode never starts on an object (reset places the agent and the
-objects on distinct cells and shows no labels), and the learner replays only
-violated sets that hold the state's constraints, so every ``(s, c)`` it
-learned or an episode meets is *settled*, where both rules give the same
-violated sets and values (docs/THEORY.md section 6, Lemma 2); its training
-targets are the same numbers under either rule.
+step enters it (not when its truth changes) and was not retrained: its
+learner replays only violated sets that hold the state's constraints, where
+both rules give the same violated sets and values, and a Moving Targets
+episode never starts on an object (docs/THEORY.md section 6, Lemma 2 and
+after). Its training is the same computation under either rule: 2,500 steps
+from the shipped settings give bit-identical weights with either. Its
+provenance records no rule, so ``--check`` accepts it unchanged.
 Run from a source checkout::
 
     python -m smc.skills.ship            # rewrite every bundle
