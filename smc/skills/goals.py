@@ -1,8 +1,8 @@
 """Goals, violated-constraint sets and the rewards of task primitives (docs/THEORY.md section 6).
 
 A *goal* is where a task primitive ended: the propositions true in the state
-where it terminated plus the constraints whose truth value changed during the
-episode (``g = l | hat(c)``). It is a pair of sets, never a flat set, so a
+where it terminated plus the constraints that held at some step of the
+episode (``g = l | hat(c)``; the start's labels are not a step). It is a pair of sets, never a flat set, so a
 proposition ``p`` and its constraint primitive ``@p`` can both be part of one
 goal without ambiguity. A skill expression ``e`` is true of a goal exactly when
 ``evaluate(e, goal.labels, goal.violated)`` is.
@@ -19,7 +19,10 @@ The violated set ``c`` is carried as an integer bit mask over the ordered
 constraints (bit ``i`` set: ``constraints[i]`` was violated), so that a
 primitive state is the pair ``(s, c)`` with ``c`` in ``0 .. 2**len(C) - 1``
 and tables can be indexed by it. :class:`ConstraintSpace` does the
-conversions and the update ``c' = c | ((l xor l') & C)``.
+conversions and the update ``c' = c | (l' & C)``: a constraint is violated
+when a state the episode steps into satisfies it, as ``G !p`` fails on a trace
+exactly when some step's labels show ``p`` (docs/THEORY.md section 6 proves
+the two agree; leaving a constraint the episode started on is no violation).
 
 Rewards: terminating at a desirable goal pays :data:`R_MAX`, at an undesirable
 one :data:`R_MIN`; world value functions are learned with the *extended*
@@ -71,8 +74,8 @@ class Goal:
 
     Attributes:
         labels: the propositions true in the state where the primitive ended.
-        violated: the constraints whose truth value changed during the
-            episode (a subset of the bundle's constraints).
+        violated: the constraints that held at some step of the episode
+            (a subset of the bundle's constraints).
         state: for a state goal, the observation index of the state where
             the primitive ended; ``None`` for a label goal (any state
             showing ``labels``).
@@ -198,12 +201,15 @@ class ConstraintSpace:
 
     @staticmethod
     def step(index: Mask, before_bits: Mask, after_bits: Mask) -> Mask:
-        """``c' = c | ((l xor l') & C)`` on masks already restricted to the constraints.
+        """``c' = c | (l' & C)`` on masks already restricted to the constraints.
 
         The one implementation of the update: ints for a single step, numpy
         arrays (broadcast) for learners and evaluators that step many at once.
+        A step is given by both ends, but only the state entered counts:
+        ``before_bits`` are not read, so leaving a constraint (the start's,
+        or one entered earlier) violates nothing (docs/THEORY.md section 6).
         """
-        return index | (before_bits ^ after_bits)
+        return index | after_bits
 
     @overload
     @staticmethod
@@ -220,7 +226,10 @@ class ConstraintSpace:
 
         A skill machine starts every stage with nothing violated
         (docs/THEORY.md §5), so ``c`` is reset whenever a new stage starts
-        (:meth:`same_stage`).
+        (:meth:`same_stage`). The state that step entered is the new stage's
+        start, whose labels no step of the stage entered: a pickup's labels
+        that go off on the next step (Moving Targets) or a constraint the
+        stage starts on and leaves violate nothing, as for a primitive episode.
         """
         return ConstraintSpace.step(index, before_bits, after_bits) * same_stage
 
@@ -243,43 +252,23 @@ class ConstraintSpace:
 
     @overload
     @staticmethod
-    def standing_bits(after_bits: int, same_stage: bool) -> int: ...
-    @overload
-    @staticmethod
-    def standing_bits(after_bits: np.ndarray, same_stage: np.ndarray) -> np.ndarray: ...
-
-    @staticmethod
-    def standing_bits(after_bits: Any, same_stage: Any) -> Any:
-        """The constraint bits counted as true after a step: the state's, or none when a new stage starts.
-
-        A new stage begins as a primitive episode does, with no change of a
-        constraint still to come: labels that hold only on the step that
-        ended the stage (Moving Targets' pickups) must not count as violated
-        when they go off. The ``before_bits`` of the next :meth:`stage_step`.
-        """
-        return after_bits * same_stage
-
+    def advance(index: int, before_bits: int, after_bits: int, state: int, next_state: int, reward: float) -> int: ...
     @overload
     @staticmethod
     def advance(
-        index: int, standing: int, after_bits: int, state: int, next_state: int, reward: float
-    ) -> tuple[int, int]: ...
-    @overload
-    @staticmethod
-    def advance(
-        index: np.ndarray, standing: np.ndarray, after_bits: np.ndarray, state: np.ndarray, next_state: np.ndarray,
+        index: np.ndarray, before_bits: np.ndarray, after_bits: np.ndarray, state: np.ndarray, next_state: np.ndarray,
         reward: np.ndarray,
-    ) -> tuple[np.ndarray, np.ndarray]: ...
+    ) -> np.ndarray: ...
 
     @staticmethod
-    def advance(index: Any, standing: Any, after_bits: Any, state: Any, next_state: Any, reward: Any) -> Any:
-        """A skill machine's ``(violated set, standing bits)`` after one step: the one rule every runner applies.
+    def advance(index: Any, before_bits: Any, after_bits: Any, state: Any, next_state: Any, reward: Any) -> Any:
+        """A skill machine's violated set after one step: the one rule every runner applies.
 
         The executor, the baselines' learner and their evaluation all call
         this, so a skill machine measured by ``smc bench`` behaves as
-        ``smc run`` runs it. ``standing`` is what the previous call (or, at
-        the start of an episode, the start state's bits) returned.
+        ``smc run`` runs it. ``before_bits`` and ``after_bits`` are the
+        constraint bits of the env states the step left and entered;
+        ``state``, ``next_state`` and ``reward`` the machine's step.
         """
         same = ConstraintSpace.same_stage(state, next_state, reward)
-        return (ConstraintSpace.stage_step(index, standing, after_bits, same),
-                ConstraintSpace.standing_bits(after_bits, same))
+        return ConstraintSpace.stage_step(index, before_bits, after_bits, same)
