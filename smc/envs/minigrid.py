@@ -1,38 +1,87 @@
-"""Bring your own image env: Farama's MiniGrid with a labeller (DoorKey).
+"""Farama's MiniGrid as smc envs: any registered ``MiniGrid-*`` id, and DoorKey's worked labeller.
 
-MiniGrid knows nothing of smc. Three standard pieces make it an smc env:
+MiniGrid knows nothing of smc. :func:`make_minigrid` (what ``--env
+MiniGrid-FourRooms-v0`` builds) makes any registered MiniGrid env an smc
+env in three steps:
 
-1. MiniGrid's own ``FullyObsWrapper`` and ``ImgObsWrapper``: the observation
-   becomes the whole grid as an ``H x W x 3`` uint8 image (object type,
-   colour, state per cell), which is Markov (the partial 7 x 7 view is
-   not: it hides whether the key was picked up). Its channels hold small
-   codes (object 0-10, colour 0-5, state or the agent's direction 0-3),
-   which a network reading 8-bit pixels scales into 0-0.04; so
-   :class:`SpreadCodes` spreads each channel's codes over 0-255 (same
-   shape, same information);
-2. a labeller, :func:`doorkey_labeller`, reading the env's state after each
-   step: ``key`` (the agent faces the key), ``door`` (it faces the door),
-   ``goal`` (it stands on the goal), ``carrying`` (it holds the key) and
-   ``open`` (the door is open);
-3. :class:`~smc.envs.labelled.Labelled`, which adds ``propositions`` and
-   ``info["labels"]``.
+1. **One layout.** Walls and objects are those ``reset(seed=0)`` draws,
+   at every reset, so that propositions can name the layout's objects
+   (an env that draws a new layout each episode, like FourRooms, is played
+   on that one). Where the env draws the agent's start anew each episode,
+   so does smc (uniformly over the layout's empty cells and the four
+   directions, on the pose-indexed envs below).
+2. **A labeller from the layout's objects**: ``goal`` and ``lava`` when
+   the agent stands on one; ``key``, ``ball``, ``box`` and ``door`` when it
+   faces one; ``carrying_key`` (``_ball``, ``_box``) while it holds one;
+   ``open_door`` while a door is open. Where the layout has objects of one
+   kind in several colours, each colour is its own proposition
+   (``key_red``, ``carrying_key_red``, ``open_door_blue``); objects of one
+   kind and one colour share the kind's name.
+3. **Observations.** A layout of walls, floor, goals and lava only (Empty,
+   FourRooms, LavaGap, the Crossings, DistShift) on MiniGrid's own
+   dynamics has the agent's pose as its whole state, so the observation is
+   that pose as one index, ``(y * width + x) * 4 + direction`` (a
+   ``Discrete`` space), with the exact tabular model: ``smc train`` then
+   learns tables by default, ``--method value-iteration`` and
+   ``--all-starts`` apply, and the learner checks itself against the
+   optimum. Any other layout (keys, doors, boxes, moving obstacles) keeps
+   the image: MiniGrid's own ``FullyObsWrapper`` and ``ImgObsWrapper``
+   make the observation the whole grid as an ``H x W x 3`` uint8 image
+   (object type, colour, state per cell), which is Markov (the partial
+   7 x 7 view is not: it hides whether the key was picked up). Its channels
+   hold small codes (object 0-10, colour 0-5, state or the agent's
+   direction 0-3), which a network reading 8-bit pixels scales into
+   0-0.04; so :class:`SpreadCodes` spreads each channel's codes over 0-255
+   (same shape, same information), and ``smc train`` learns networks.
 
-``make_env("doorkey")`` (``smc/DoorKey-5x5-v0``) does all three; any other
-MiniGrid env takes the same wrappers and its own labeller. It needs the
-``minigrid`` package (``pip install 'smc[minigrid]'``).
+``make_env("doorkey")`` (``smc/DoorKey-5x5-v0``) is the hand-written
+example: the image wrappers and its own labeller,
+:func:`doorkey_labeller` (``key``, ``door``, ``goal``, ``carrying``,
+``open``), on MiniGrid's DoorKey with its layouts drawn anew each episode.
+All of it needs the ``minigrid`` package (``pip install 'smc[minigrid]'``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
-from typing import Any
+import itertools
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, SupportsFloat
 
 import gymnasium
 import numpy as np
 
+from smc.envs.model import START_OPTION, LabellingWrapper, TabularModel
 from smc.errors import InputError
 
-__all__ = ["DOORKEY_LABEL_SETS", "DOORKEY_PROPOSITIONS", "SpreadCodes", "doorkey_labeller", "make_doorkey"]
+__all__ = [
+    "DOORKEY_LABEL_SETS",
+    "DOORKEY_PROPOSITIONS",
+    "LAYOUT_SEED",
+    "MINIGRID_PREFIX",
+    "ObjectNames",
+    "OneLayout",
+    "PoseIndex",
+    "SpreadCodes",
+    "doorkey_labeller",
+    "is_minigrid_id",
+    "make_doorkey",
+    "make_minigrid",
+    "require_minigrid",
+]
+
+#: What MiniGrid's registered ids start with.
+MINIGRID_PREFIX = "MiniGrid-"
+#: The seed whose layout :func:`make_minigrid` plays at every reset.
+LAYOUT_SEED = 0
+#: Object kinds named when the agent stands on one, faces one, holds one, or one is open.
+_UNDERFOOT = ("goal", "lava")
+_FACED = ("key", "ball", "box", "door")
+_HELD = ("key", "ball", "box")
+#: Cells a layout may hold for the agent's pose to be its whole state.
+_POSE_CELLS = frozenset({"wall", "floor", "goal", "lava"})
+#: How many resets :func:`make_minigrid` draws to see whether the env redraws its layout and start.
+_PROBES = 4
 
 #: The DoorKey labeller's propositions, in order.
 DOORKEY_PROPOSITIONS: tuple[str, ...] = ("key", "door", "goal", "carrying", "open")
@@ -109,17 +158,32 @@ def doorkey_labeller(obs: Any, info: dict[str, Any], *, env: gymnasium.Env | Non
     return labels
 
 
+def require_minigrid() -> None:
+    """Import ``minigrid``, which registers its ``MiniGrid-*`` ids with Gymnasium.
+
+    Raises:
+        InputError: the package is not installed.
+    """
+    try:
+        import minigrid  # noqa: F401 - registers the MiniGrid envs
+    except ImportError:
+        raise InputError("MiniGrid envs need the minigrid package", hint="pip install 'smc[minigrid]'") from None
+
+
+def is_minigrid_id(env_id: str) -> bool:
+    """Whether ``env_id`` names one of MiniGrid's envs (``MiniGrid-Empty-8x8-v0``)."""
+    return env_id.startswith(MINIGRID_PREFIX)
+
+
 def make_doorkey(size: int = 5, **kwargs: Any) -> gymnasium.Env:
     """MiniGrid's ``DoorKey-SIZExSIZE`` with full image observations and the DoorKey labeller.
 
     Raises:
         InputError: the ``minigrid`` package is not installed.
     """
-    try:
-        import minigrid  # noqa: F401 - registers the MiniGrid envs
-        from minigrid.wrappers import FullyObsWrapper, ImgObsWrapper
-    except ImportError:
-        raise InputError("MiniGrid envs need the minigrid package", hint="pip install 'smc[minigrid]'") from None
+    require_minigrid()
+    from minigrid.wrappers import FullyObsWrapper, ImgObsWrapper
+
     from smc.envs.labelled import Labelled
 
     base = gymnasium.make(f"MiniGrid-DoorKey-{size}x{size}-v0", **kwargs)
@@ -132,3 +196,247 @@ def make_doorkey(size: int = 5, **kwargs: Any) -> gymnasium.Env:
     label.__qualname__ = "doorkey_labeller"
     label.__module__ = __name__
     return Labelled(image, label, DOORKEY_PROPOSITIONS)
+
+
+#: A pose: column, row and direction (MiniGrid's 0 east, 1 south, 2 west, 3 north).
+Pose = tuple[int, int, int]
+
+
+@dataclass(frozen=True)
+class ObjectNames:
+    """What a layout's objects are called, as propositions (see the module docstring).
+
+    Attributes:
+        names: ``(kind, colour) -> name`` for every object kind the
+            labeller reads: the kind alone where the layout has it in one
+            colour, else ``kind_colour``.
+    """
+
+    names: Mapping[tuple[str, str], str]
+
+    @classmethod
+    def of_layout(cls, grid: Any) -> ObjectNames:
+        """The names of the objects on a MiniGrid ``Grid``."""
+        colours: dict[str, set[str]] = {}
+        for cell in grid.grid:
+            if cell is not None and cell.type in (*_UNDERFOOT, *_FACED):
+                colours.setdefault(cell.type, set()).add(cell.color)
+        return cls({
+            (kind, colour): kind if len(shades) == 1 else f"{kind}_{colour}"
+            for kind, shades in sorted(colours.items()) for colour in sorted(shades)
+        })
+
+    def _named(self, kinds: Sequence[str], prefix: str = "") -> tuple[str, ...]:
+        return tuple(prefix + name for (kind, _), name in self.names.items() if kind in kinds)
+
+    def name(self, cell: Any) -> str | None:
+        """The name of the object ``cell`` (None: empty, a wall, or an object the layout did not have)."""
+        return None if cell is None else self.names.get((cell.type, cell.color))
+
+    @property
+    def propositions(self) -> tuple[str, ...]:
+        """Underfoot and faced objects, then those held, then open doors."""
+        return (*self._named((*_UNDERFOOT, *_FACED)), *self._named(_HELD, "carrying_"), *self._named(("door",), "open_"))
+
+    def possible_labels(self) -> frozenset[frozenset[str]]:
+        """A superset of the label sets :meth:`labels` returns.
+
+        At most one object underfoot, one faced and one held, with any set
+        of doors open (planning over a few impossible letters only costs
+        caution).
+        """
+        underfoot, faced = self._named(_UNDERFOOT), self._named(_FACED)
+        held, doors = self._named(_HELD, "carrying_"), self._named(("door",), "open_")
+        open_sets = [frozenset(c) for n in range(len(doors) + 1) for c in itertools.combinations(doors, n)]
+        return frozenset(
+            frozenset(name for name in (here, front, holding) if name is not None) | opened
+            for here in (None, *underfoot) for front in (None, *faced) for holding in (None, *held) for opened in open_sets
+        )
+
+    def labels(self, grid_env: Any) -> frozenset[str]:
+        """The propositions true in a MiniGrid env's current state."""
+        here = grid_env.grid.get(*grid_env.agent_pos)
+        front = grid_env.grid.get(*grid_env.front_pos)
+        labels = {
+            self.name(here) if here is not None and here.type in _UNDERFOOT else None,
+            self.name(front) if front is not None and front.type in _FACED else None,
+        }
+        held = self.name(grid_env.carrying)
+        if held is not None:
+            labels.add("carrying_" + held)
+        for cell in grid_env.grid.grid:
+            if cell is not None and cell.type == "door" and cell.is_open and (door := self.name(cell)) is not None:
+                labels.add("open_" + door)
+        labels.discard(None)
+        return frozenset(labels)  # type: ignore[arg-type]
+
+
+def _pose_of(grid_env: Any) -> Pose:
+    x, y = grid_env.agent_pos
+    return int(x), int(y), int(grid_env.agent_dir)
+
+
+class OneLayout(gymnasium.Wrapper):
+    """A MiniGrid env reset to the layout of ``reset(seed=LAYOUT_SEED)`` every time.
+
+    Args:
+        env: the MiniGrid env.
+        starts: where each reset puts the agent, drawn uniformly with the
+            wrapper's own generator (seeded by ``reset(seed=...)``); None:
+            where the layout's own reset puts it.
+    """
+
+    def __init__(self, env: gymnasium.Env, starts: Sequence[Pose] | None = None) -> None:
+        super().__init__(env)
+        self.starts = None if starts is None else tuple(starts)
+        self._draws: np.random.Generator | None = None
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
+        if seed is not None or self._draws is None:
+            self._draws = np.random.default_rng(seed)
+        obs, info = self.env.reset(seed=LAYOUT_SEED)
+        if self.starts is not None:
+            grid_env = self.env.unwrapped
+            x, y, direction = self.starts[int(self._draws.integers(len(self.starts)))]
+            grid_env.agent_pos, grid_env.agent_dir = (x, y), direction  # type: ignore[attr-defined]
+            obs = grid_env.gen_obs()  # type: ignore[attr-defined]
+        return obs, info
+
+
+class PoseIndex(LabellingWrapper):
+    """A MiniGrid layout of walls, floor, goals and lava, observed as the agent's pose: one index.
+
+    The index of pose ``(x, y, d)`` is ``(y * width + x) * 4 + d``; walls'
+    indices are never entered. :meth:`model` is the layout's exact
+    deterministic model (MiniGrid's turn and forward rules; the other
+    actions change nothing here), with no labels: the labeller adds them.
+    ``reset(options={"start_state": s})`` starts in pose index ``s``.
+    """
+
+    def __init__(self, env: gymnasium.Env, starts: Sequence[Pose]) -> None:
+        super().__init__(env)
+        grid_env = env.unwrapped
+        self.width, self.height = int(grid_env.width), int(grid_env.height)  # type: ignore[attr-defined]
+        self.observation_space = gymnasium.spaces.Discrete(self.width * self.height * 4)
+        self._grid = grid_env.grid  # type: ignore[attr-defined]
+        self._starts = tuple(self.index(*pose) for pose in starts)
+        self._model: TabularModel | None = None
+
+    def index(self, x: int, y: int, direction: int) -> int:
+        """The observation of pose ``(x, y, direction)``."""
+        return (y * self.width + x) * 4 + direction
+
+    def pose(self, index: int) -> Pose:
+        """The pose an observation shows."""
+        cell, direction = divmod(int(index), 4)
+        y, x = divmod(cell, self.width)
+        return x, y, direction
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[int, dict[str, Any]]:
+        _, info = self.env.reset(seed=seed)
+        grid_env = self.env.unwrapped
+        start = None if options is None else options.get(START_OPTION)
+        if start is not None:
+            if start not in self._starts:
+                raise InputError(f"start state {start!r} is not one of this layout's start poses")
+            x, y, direction = self.pose(start)
+            grid_env.agent_pos, grid_env.agent_dir = (x, y), direction  # type: ignore[attr-defined]
+        return self.index(*_pose_of(grid_env)), info
+
+    def step(self, action: Any) -> tuple[int, SupportsFloat, bool, bool, dict[str, Any]]:
+        _, reward, terminated, truncated, info = self.env.step(action)
+        return self.index(*_pose_of(self.env.unwrapped)), reward, terminated, truncated, info
+
+    def model(self) -> TabularModel:
+        """The layout's exact model; entering a goal or lava ends the episode, as MiniGrid's step does."""
+        if self._model is None:
+            from minigrid.core.constants import DIR_TO_VEC
+
+            actions = self.env.unwrapped.actions  # type: ignore[attr-defined]
+            n_states, n_actions = self.observation_space.n, int(self.action_space.n)  # type: ignore[attr-defined]
+            next_state = np.repeat(np.arange(n_states)[:, None], n_actions, axis=1)
+            terminal = np.zeros(n_states, dtype=bool)
+            for y, x in itertools.product(range(self.height), range(self.width)):
+                cell = self._grid.get(x, y)
+                if cell is not None and not cell.can_overlap():
+                    continue
+                for direction in range(4):
+                    state = self.index(x, y, direction)
+                    if cell is not None and cell.type in _UNDERFOOT:
+                        terminal[state] = True
+                        continue
+                    next_state[state, actions.left] = self.index(x, y, (direction - 1) % 4)
+                    next_state[state, actions.right] = self.index(x, y, (direction + 1) % 4)
+                    dx, dy = DIR_TO_VEC[direction]
+                    front = self._grid.get(x + dx, y + dy)
+                    if front is None or front.can_overlap():
+                        next_state[state, actions.forward] = self.index(x + dx, y + dy, direction)
+            self._model = TabularModel.deterministic(next_state, (frozenset(),) * n_states, self._starts, (), terminal)
+        return self._model
+
+
+def _probe(base: gymnasium.Env) -> tuple[bool, bool]:
+    """Whether the env draws a new layout, and a new start, at each reset (seen over a few seeds)."""
+    layouts, poses = set(), set()
+    for seed in range(_PROBES):
+        base.reset(seed=seed)
+        layouts.add(base.unwrapped.grid.encode().tobytes())  # type: ignore[attr-defined]
+        poses.add(_pose_of(base.unwrapped))
+    return len(layouts) > 1, len(poses) > 1
+
+
+def make_minigrid(env_id: str, **kwargs: Any) -> gymnasium.Env:
+    """Any registered MiniGrid env as an smc env: one layout, labelled from its objects (see the module docstring).
+
+    Raises:
+        InputError: ``minigrid`` is not installed, or the env cannot be made.
+    """
+    require_minigrid()
+    from minigrid.minigrid_env import MiniGridEnv
+    from minigrid.wrappers import FullyObsWrapper, ImgObsWrapper
+
+    from smc.envs.labelled import Labelled
+
+    base = gymnasium.make(env_id, **kwargs)
+    grid_env = base.unwrapped
+    if not isinstance(grid_env, MiniGridEnv):
+        base.close()
+        raise InputError(f"env {env_id!r} is not a MiniGrid env")
+    _, draws_starts = _probe(base)
+    base.reset(seed=LAYOUT_SEED)
+    names = ObjectNames.of_layout(grid_env.grid)
+    pose_state = type(grid_env).step is MiniGridEnv.step and all(
+        cell is None or cell.type in _POSE_CELLS for cell in grid_env.grid.grid
+    )
+    if not names.names:
+        base.close()
+        raise InputError(
+            f"env {env_id!r} has no object smc can name ({', '.join((*_UNDERFOOT, *_FACED))}); "
+            "give a labeller (--labeller module:function)"
+        )
+    if pose_state:
+        starts = (
+            [(x, y, d) for y, x in itertools.product(range(grid_env.height), range(grid_env.width))
+             if grid_env.grid.get(x, y) is None for d in range(4)]
+            if draws_starts else [_pose_of(grid_env)]
+        )
+        poses = PoseIndex(OneLayout(base, starts if draws_starts else None), starts)
+        underfoot = tuple(
+            frozenset(filter(None, [names.name(poses._grid.get(x, y))])) for x, y, _ in map(poses.pose, range(poses.observation_space.n))
+        )
+
+        def pose_labels(obs: Any, info: dict[str, Any]) -> Iterable[str]:
+            return underfoot[int(obs)]
+
+        pose_labels.__qualname__ = "pose_labeller"
+        pose_labels.__module__ = __name__
+        return Labelled(poses, pose_labels, names.propositions)
+    image = SpreadCodes(ImgObsWrapper(FullyObsWrapper(OneLayout(base))))
+
+    def object_labels(obs: Any, info: dict[str, Any]) -> Iterable[str]:
+        return names.labels(grid_env)
+
+    object_labels.possible_labels = names.possible_labels()  # type: ignore[attr-defined]
+    object_labels.__qualname__ = "object_labeller"
+    object_labels.__module__ = __name__
+    return Labelled(image, object_labels, names.propositions)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import difflib
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -20,6 +20,7 @@ import gymnasium
 
 from smc.envs.frozenlake import frozenlake_labeller
 from smc.envs.labelled import Labelled, Labeller, import_user_module, labeller_name, load_labeller
+from smc.envs.minigrid import is_minigrid_id, make_minigrid, require_minigrid
 from smc.envs.model import propositions_of, suggested_constraints_of
 from smc.errors import InputError
 
@@ -108,6 +109,8 @@ def resolve_env_id(name: str) -> str:
         module, _, env_id = name.partition(":")
         import_user_module(module, f"env {name!r}")
         name = env_id
+    if name not in gymnasium.registry and name.lower().startswith("minigrid"):
+        require_minigrid()  # registers MiniGrid's ids, so that they resolve (or a misspelt one is suggested)
     if name in gymnasium.registry:
         return name
     close = difflib.get_close_matches(name, [*SHORT_NAMES, *gymnasium.registry], n=1)
@@ -115,6 +118,24 @@ def resolve_env_id(name: str) -> str:
         f"unknown environment {name!r}; known short names: {', '.join(SHORT_NAMES)}, or any registered Gymnasium id",
         hint=f"did you mean {close[0]!r}?" if close else None,
     )
+
+
+def _made(env_id: str, kwargs: dict[str, Any], make: Callable[..., gymnasium.Env]) -> gymnasium.Env:
+    """``make(env_id, **kwargs)``, with a bad keyword or a failing constructor as one-line bad input."""
+    try:
+        return make(env_id, **kwargs)
+    except TypeError as error:
+        unknown = re.search(r"unexpected keyword argument '(\w+)'", str(error))
+        if unknown is None:
+            raise InputError(f"cannot make env {env_id!r}: {error}") from error
+        option = unknown.group(1)
+        raise InputError(
+            f"env {env_id!r} has no option {option!r} (given {option}={kwargs.get(option)!r})",
+            hint=f"--start applies to smc's own envs: {', '.join(e.name for e in BUILT_IN if e.entry_point)}"
+            if option == "start" else None,
+        ) from None
+    except (ValueError, gymnasium.error.Error) as error:
+        raise InputError(f"cannot make env {env_id!r}: {error}") from error
 
 
 def make_env(
@@ -138,7 +159,9 @@ def make_env(
             ``start``, ``max_episode_steps``, env arguments).
 
     Every FrozenLake (``FrozenLake-v1``, ``FrozenLake8x8-v1``, a custom
-    ``desc``) is labelled from its own map when no labeller is given.
+    ``desc``) is labelled from its own map when no labeller is given, and
+    every MiniGrid env (``MiniGrid-FourRooms-v0``) from its layout's objects
+    (:func:`smc.envs.minigrid.make_minigrid`).
 
     Raises:
         InputError: unknown name, bad arguments, a labeller that cannot be
@@ -155,20 +178,9 @@ def make_env(
         raise InputError("propositions were given without a labeller; give --labeller too")
     if isinstance(labeller, str):
         labeller = load_labeller(labeller)
-    try:
-        env = gymnasium.make(env_id, **kwargs)
-    except TypeError as error:
-        unknown = re.search(r"unexpected keyword argument '(\w+)'", str(error))
-        if unknown is None:
-            raise InputError(f"cannot make env {env_id!r}: {error}") from error
-        option = unknown.group(1)
-        raise InputError(
-            f"env {env_id!r} has no option {option!r} (given {option}={kwargs.get(option)!r})",
-            hint=f"--start applies to smc's own envs: {', '.join(e.name for e in BUILT_IN if e.entry_point)}"
-            if option == "start" else None,
-        ) from None
-    except (ValueError, gymnasium.error.Error) as error:
-        raise InputError(f"cannot make env {env_id!r}: {error}") from error
+    if labeller is None and is_minigrid_id(env_id):
+        return _made(env_id, kwargs, make_minigrid)
+    env = _made(env_id, kwargs, gymnasium.make)
     if labeller is None and _is_frozen_lake(env):
         labeller = frozenlake_labeller  # bound to this env's own map by Labelled
     if labeller is not None:

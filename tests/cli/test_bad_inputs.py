@@ -121,6 +121,7 @@ def shipped_copy(name: str, edit: Callable[[dict], None]) -> FileMaker:
 
 
 PENDULUM = "--env Pendulum-v1 --labeller smc.envs.pendulum:pendulum_labeller"
+HAS_MINIGRID = importlib.util.find_spec("minigrid") is not None
 HAS_DEEP = importlib.util.find_spec("torch") is not None and importlib.util.find_spec("safetensors") is not None
 
 
@@ -568,6 +569,12 @@ CASES: list[Case] = [
              "--learn is not supported for continuous actions", files={"up.ltl": "F up\n", "p.wvf": actor_critic_bundle()}),
     ] if HAS_DEEP else []),
     # -- bring your own env: alphabets, starts, labellers
+    *([
+        case("a misspelt MiniGrid id", "train --env MiniGrid-Empty-8x8-v9 -o e.wvf", 2,
+             "unknown environment 'MiniGrid-Empty-8x8-v9'; known short names"),
+        case("a MiniGrid id in the wrong case", "train --env minigrid-empty-8x8-v0 -o e.wvf", 2,
+             "did you mean 'MiniGrid-Empty-8x8-v0'?"),
+    ] if HAS_MINIGRID else []),
     case("compile --labeller without --env", f"compile {COFFEE} --labeller smc.envs.frozenlake:frozenlake_labeller", 2,
          "--labeller goes with --env (it labels the env the task is planned for)"),
     case("compile --propositions without --env", f"compile {COFFEE} --propositions coffee", 2,

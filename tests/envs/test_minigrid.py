@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -94,3 +97,86 @@ def test_a_doorkey_task_compiles_trains_and_runs_end_to_end() -> None:
         assert (episode.outcome == "timeout") == (not reached) == (episode.steps == 40)
     again = execute(sm, primitives, env, episodes=3, seed=0, max_steps=40, record=True)
     assert [e.actions for e in again] == [e.actions for e in episodes]  # seeded: the same episodes again
+
+
+# -- any registered MiniGrid env: one layout, labelled from its objects -------------------------
+
+
+def test_a_pose_layout_is_an_index_whose_model_steps_as_minigrid_does() -> None:
+    """The derived model against MiniGrid's own step, from random poses (the env is the reference)."""
+    from smc.envs import model_of
+
+    for env_id in ("MiniGrid-FourRooms-v0", "MiniGrid-LavaGapS5-v0"):
+        env = make_env(env_id)
+        model = model_of(env)
+        assert model is not None and env.observation_space.n == model.n_states
+        poses, grid_env = env.env, env.unwrapped
+        rng = np.random.default_rng(0)
+        free = [s for s in range(model.n_states) if grid_env.grid.get(*poses.pose(s)[:2]) is None]
+        for state in rng.choice(free, 300):
+            action = int(rng.integers(env.action_space.n))
+            env.reset(seed=0)
+            x, y, direction = poses.pose(state)
+            grid_env.agent_pos, grid_env.agent_dir = (x, y), direction
+            obs, _, terminated, _, info = env.step(action)
+            assert obs == model.successors.states[state, action, 0]
+            assert terminated == model.terminal[obs]
+            assert info["labels"] == model.labels[obs]
+            here = grid_env.grid.get(*grid_env.agent_pos)
+            assert info["labels"] == ({here.type} if here is not None and here.type in ("goal", "lava") else set())
+
+
+def test_one_layout_at_every_reset_with_the_start_drawn_where_the_env_draws_it() -> None:
+    env = make_env("MiniGrid-FourRooms-v0")
+    layouts, starts = set(), []
+    for seed in range(6):
+        obs, _ = env.reset(seed=seed)
+        layouts.add(env.unwrapped.grid.encode().tobytes())
+        starts.append(obs)
+        assert env.reset(seed=seed)[0] == obs  # seeded: the same start again
+    assert len(layouts) == 1 and len(set(starts)) > 1
+    fixed = make_env("MiniGrid-Empty-8x8-v0")
+    assert {fixed.reset(seed=seed)[0] for seed in range(4)} == {fixed.env.index(1, 1, 0)}  # Empty's own start
+
+
+def test_objects_are_named_by_kind_and_by_colour_where_a_kind_has_several() -> None:
+    assert propositions_of(make_env("MiniGrid-Empty-5x5-v0")) == ("goal",)
+    assert propositions_of(make_env("MiniGrid-DoorKey-5x5-v0")) == ("door", "goal", "key", "carrying_key", "open_door")
+    assert propositions_of(make_env("MiniGrid-RedBlueDoors-6x6-v0")) == (
+        "door_blue", "door_red", "open_door_blue", "open_door_red")
+
+
+def test_an_image_layout_is_labelled_from_the_env_state_within_its_possible_labels() -> None:
+    from smc.envs import possible_labels_of
+
+    env = make_env("MiniGrid-DoorKey-5x5-v0")
+    assert env.observation_space.shape == (5, 5, 3)
+    possible = possible_labels_of(env)
+    env.reset(seed=0)
+    grid_env = env.unwrapped
+    right, left, forward, pickup, toggle = 1, 0, 2, 3, 5  # the DoorKey walk above: the same layout (seed 0)
+    plan = [right, pickup, forward, forward, right, toggle, forward, forward, right, right, toggle, left, forward, forward]
+    seen = []
+    for action in plan:
+        _, _, terminated, _, info = env.step(action)
+        front = grid_env.grid.get(*grid_env.front_pos)
+        assert ("key" in info["labels"]) == (front is not None and front.type == "key")
+        assert ("carrying_key" in info["labels"]) == (grid_env.carrying is not None)
+        assert info["labels"] in possible
+        seen.append(info["labels"])
+    assert terminated and seen[-1] == {"carrying_key", "goal"}
+    assert {"carrying_key", "door", "open_door"} in seen
+
+
+def test_a_minigrid_id_trains_and_runs_with_defaults_through_a_real_process(tmp_path) -> None:
+    smc = [sys.executable, "-m", "smc"]
+    train = subprocess.run([*smc, "train", "--env", "MiniGrid-Empty-5x5-v0", "--steps", "3000", "-o", "e.wvf"],
+                           capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert train.returncode == 0, train.stderr
+    assert "primitives 1/1 near optimal" in train.stderr  # tables, checked against the layout's exact model
+    (tmp_path / "goal.ltl").write_text("F goal\n")
+    run = subprocess.run([*smc, "run", "goal.ltl", "--env", "MiniGrid-Empty-5x5-v0", "--bundle", "e.wvf",
+                          "--episodes", "3", "--json"], capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert run.returncode == 0, run.stderr
+    report = json.loads(run.stdout)
+    assert report["summary"]["success_rate"] == 1.0, report
