@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from pathlib import Path
 from typing import Any
@@ -20,24 +21,50 @@ from smc.errors import INTERRUPTED, InputError
 from smc.limits import MAX_REPLAY
 from smc.pipeline import parse_constraints, parse_names
 from smc.skills.bundle import check_bundle_target
-from smc.skills.deep import DQNConfig
+from smc.skills.deep import LEARNING_RATES, DQNConfig
+from smc.skills.deep_train import DEFAULT_DQN_STEPS
 from smc.skills.learn import QLearningConfig
 from smc.skills.td3 import TD3Config
 from smc.skills.train import DEFAULT_STEPS, TrainOptions, TrainProgress, default_learner, train_bundle
 
 __all__ = ["command"]
 
-_DEFAULTS = QLearningConfig()
-_HYPERPARAMETERS = {
-    "gamma": "gamma",
-    "epsilon": "epsilon",
-    "learning_rate": "learning_rate",
-    "episode_length": "episode_length",
-    "replay": "replay",
-    "seed": "seed",  # the saved generator state continues; a new seed would be silently unused
-    "goals": "goals",  # the saved learner keeps its goal axis
-    "network": "network",  # ... and its architecture
+_DEFAULTS, _DQN, _TD3 = QLearningConfig(), DQNConfig(), TD3Config()
+#: What --resume ignores: the saved learner keeps its settings, its generator state (a new seed
+#: would be silently unused), its goal axis and its architecture.
+_HYPERPARAMETERS = (
+    "gamma", "epsilon", "learning_rate", "episode_length", "replay", "seed", "goals", "network",
+    "epsilon_start", "epsilon_end", "epsilon_decay", "batch_size", "buffer", "learning_starts", "train_every",
+    "target_update",
+)
+#: Each learner's settings on the command line: option name -> the config field it sets, per learner.
+_FIELDS: dict[str, dict[str, str]] = {
+    "table": {"gamma": "gamma", "epsilon": "epsilon", "learning_rate": "learning_rate",
+              "episode_length": "episode_length", "replay": "replay"},
+    "dqn": {"gamma": "gamma", "learning_rate": "learning_rate", "episode_length": "episode_length",
+            "epsilon_start": "epsilon_start", "epsilon_end": "epsilon_end", "epsilon_decay": "epsilon_fraction",
+            "batch_size": "batch_size", "buffer": "buffer_capacity", "learning_starts": "learning_starts",
+            "train_every": "train_every", "target_update": "target_update_every"},
+    "td3": {"gamma": "gamma", "episode_length": "episode_length", "batch_size": "batch_size",
+            "buffer": "buffer_capacity", "learning_starts": "learning_starts", "train_every": "train_every"},
 }
+_LEARNER_NAMES = {"table": "tables", "dqn": "deep q-learning", "td3": "TD3"}
+
+
+def _refuse_foreign(given: dict[str, Any], learner: str) -> None:
+    """Refuse a setting the chosen learner does not have, naming the learners that do."""
+    for name in given:
+        if name not in _FIELDS[learner]:
+            owners = [kind for kind, fields in _FIELDS.items() if name in fields]
+            raise InputError(
+                f"--{name.replace('_', '-')} applies to --learner {' and '.join(owners)} only, not "
+                f"{_LEARNER_NAMES[learner]} (--learner {learner}); each learner's settings are in man smc-train"
+            )
+
+
+def _config(base: Any, learner: str, given: dict[str, Any]) -> Any:
+    """``base`` with the settings given on the command line for ``learner``."""
+    return dataclasses.replace(base, **{_FIELDS[learner][name]: value for name, value in given.items()})
 
 
 def _default_output(env: str) -> str:
@@ -51,21 +78,44 @@ def _default_output(env: str) -> str:
 @click.option("--method", type=click.Choice(["q-learning", "value-iteration"]), default="q-learning", show_default=True,
               help="Learn from experience, or solve exactly (envs with a tabular model).")
 @click.option("--steps", type=click.IntRange(min=1), default=None, metavar="N",
-              help=f"Total env steps of q-learning (default {DEFAULT_STEPS}).")
+              help=f"Total env steps of q-learning (default {DEFAULT_STEPS} for tables, {DEFAULT_DQN_STEPS} for dqn "
+                   "and td3).")
 @click.option("--constraints", metavar="A,B", default=None,
               help="Constraint propositions (default: the env's suggestion; '' for none).")
 @click.option("--seed", type=SEED, default=0, show_default=True, help="Seed of the learner (same seed, same bundle bytes).")
 @click.option("--resume", is_flag=True, help="Continue the q-learning bundle at -o PATH up to --steps (default: its own budget).")
-@click.option("--gamma", type=DISCOUNT, default=_DEFAULTS.gamma, show_default=True,
-              help="Discount factor.")
-@click.option("--epsilon", type=click.FloatRange(0, 1), default=_DEFAULTS.epsilon, show_default=True,
-              help="Exploration: probability of a random action.")
-@click.option("--learning-rate", type=click.FloatRange(0, 1, min_open=True), default=_DEFAULTS.learning_rate,
-              show_default=True, help="Step size (1 for deterministic envs; 0.1-0.3 for stochastic ones).")
-@click.option("--episode-length", type=click.IntRange(min=1), default=_DEFAULTS.episode_length, show_default=True,
-              help="Exploration steps between resets.")
-@click.option("--replay", type=click.IntRange(0, MAX_REPLAY), default=_DEFAULTS.replay, show_default=True,
-              help="Past transitions replayed per step.")
+@click.option("--gamma", type=DISCOUNT, default=None,
+              help=f"Discount factor (default {_DEFAULTS.gamma} for tables and dqn, {_TD3.gamma} for td3).")
+@click.option("--epsilon", type=click.FloatRange(0, 1), default=None,
+              help=f"Tables: probability of a random action (default {_DEFAULTS.epsilon}); dqn decays it instead "
+                   "(--epsilon-start, --epsilon-end).")
+@click.option("--learning-rate", type=click.FloatRange(0, 1, min_open=True), default=None,
+              help=f"Tables: step size (default {_DEFAULTS.learning_rate:g}; 0.1-0.3 for stochastic envs). dqn: "
+                   f"Adam's step size (default {LEARNING_RATES['cnn']:g}, {LEARNING_RATES['vin']:g} for a VIN), decayed "
+                   f"to a tenth over the run.")
+@click.option("--episode-length", type=click.IntRange(min=1), default=None,
+              help=f"Exploration steps between resets (default {_DEFAULTS.episode_length} for tables, "
+                   f"{_DQN.episode_length} for dqn, {_TD3.episode_length} for td3).")
+@click.option("--replay", type=click.IntRange(0, MAX_REPLAY), default=None,
+              help=f"Tables: past transitions replayed per step (default {_DEFAULTS.replay}).")
+@click.option("--epsilon-start", type=click.FloatRange(0, 1), default=None,
+              help=f"dqn: probability of a random action at the start (default {_DQN.epsilon_start:g}).")
+@click.option("--epsilon-end", type=click.FloatRange(0, 1), default=None,
+              help=f"dqn: ... at the end of the decay (default {_DQN.epsilon_end:g}).")
+@click.option("--epsilon-decay", type=click.FloatRange(0, 1, min_open=True), default=None, metavar="SHARE",
+              help=f"dqn: share of the run over which it decays linearly (default {_DQN.epsilon_fraction:g}).")
+@click.option("--batch-size", type=click.IntRange(min=1), default=None, metavar="N",
+              help=f"dqn, td3: transitions per update (default {_DQN.batch_size}; td3 {_TD3.batch_size}).")
+@click.option("--buffer", type=click.IntRange(min=1), default=None, metavar="N",
+              help=f"dqn, td3: transitions the replay buffer keeps (default {_DQN.buffer_capacity}; td3 "
+                   f"{_TD3.buffer_capacity}).")
+@click.option("--learning-starts", type=click.IntRange(min=0), default=None, metavar="N",
+              help=f"dqn, td3: steps of experience before the first update (default {_DQN.learning_starts}; td3 "
+                   f"{_TD3.learning_starts}).")
+@click.option("--train-every", type=click.IntRange(min=1), default=None, metavar="N",
+              help=f"dqn, td3: env steps between updates (default {_DQN.train_every}; td3 {_TD3.train_every}).")
+@click.option("--target-update", type=click.IntRange(min=1), default=None, metavar="N",
+              help=f"dqn: updates between copies into the target networks (default {_DQN.target_update_every}).")
 @click.option("--goals", type=click.Choice(["labels", "states"]), default="labels", show_default=True,
               help="Goal per label set (skill machines), or per state (also the global planner of smc run).")
 @click.option("--checkpoint-every", type=click.IntRange(min=1), default=None, metavar="N",
@@ -91,11 +141,19 @@ def command(
     constraints: str | None,
     seed: int,
     resume: bool,
-    gamma: float,
-    epsilon: float,
-    learning_rate: float,
-    episode_length: int,
-    replay: int,
+    gamma: float | None,
+    epsilon: float | None,
+    learning_rate: float | None,
+    episode_length: int | None,
+    replay: int | None,
+    epsilon_start: float | None,
+    epsilon_end: float | None,
+    epsilon_decay: float | None,
+    batch_size: int | None,
+    buffer: int | None,
+    learning_starts: int | None,
+    train_every: int | None,
+    target_update: int | None,
     goals: str,
     checkpoint_every: int | None,
     learner: str | None,
@@ -122,6 +180,13 @@ def command(
     with primitives far from that gets a warning.
 
     \b
+    The deep learners (dqn, td3) show "goals reached N/M" instead: N of
+    their M goals were entered at least once while exploring. At the end
+    they print, per goal, how often it was reached and (dqn) its greedy
+    value at the run's first episode starts and how much that moved over
+    the last tenth of the run; a goal never reached gets a warning.
+
+    \b
     Examples:
       smc train --env office -o office.wvf
       smc train --env office --method value-iteration -o office.wvf
@@ -136,44 +201,35 @@ def command(
     env = make_env(env_name, labeller=labeller, propositions=prop_names)
     target = Path(output or _default_output(env_name))
     if resume:
-        given = [name for name in _HYPERPARAMETERS if ctx.get_parameter_source(name) == click.core.ParameterSource.COMMANDLINE]
-        if given:
-            warn(f"--resume keeps the bundle's hyper-parameters; ignoring --{', --'.join(n.replace('_', '-') for n in given)}")
-    on_line = {name for name in ("epsilon", "learning_rate", "replay", "gamma", "episode_length")
-               if ctx.get_parameter_source(name) == click.core.ParameterSource.COMMANDLINE}
+        ignored = [name for name in _HYPERPARAMETERS
+                   if ctx.get_parameter_source(name) == click.core.ParameterSource.COMMANDLINE]
+        if ignored:
+            warn(f"--resume keeps the bundle's hyper-parameters; ignoring --{', --'.join(n.replace('_', '-') for n in ignored)}")
     chosen = learner or default_learner(env)
-    deep = chosen in ("dqn", "td3")
-    tables_only = sorted(on_line & {"epsilon", "learning_rate", "replay"})
     if network is not None and chosen != "dqn":
         raise InputError("--network applies to deep q-learning only (--learner dqn)")
-    if deep and tables_only:
-        raise InputError(f"--{tables_only[0].replace('_', '-')} applies to --learner table only "
-                         f"({'TD3' if chosen == 'td3' else 'deep q-learning'}'s settings are in man smc-train)")
-    defaults, td3_defaults = DQNConfig(), TD3Config()
-    deep_config = DQNConfig(
-        gamma=gamma if "gamma" in on_line else defaults.gamma,
-        episode_length=episode_length if "episode_length" in on_line else defaults.episode_length,
-        network=network,
-    )
-    td3_config = TD3Config(
-        gamma=gamma if "gamma" in on_line else td3_defaults.gamma,
-        episode_length=episode_length if "episode_length" in on_line else td3_defaults.episode_length,
-    )
+    settings = {"gamma": gamma, "epsilon": epsilon, "learning_rate": learning_rate, "episode_length": episode_length,
+                "replay": replay, "epsilon_start": epsilon_start, "epsilon_end": epsilon_end,
+                "epsilon_decay": epsilon_decay, "batch_size": batch_size, "buffer": buffer,
+                "learning_starts": learning_starts, "train_every": train_every, "target_update": target_update}
+    given = {name: value for name, value in settings.items() if value is not None}
+    _refuse_foreign(given, chosen)
+    # The other learners' configs stay at their defaults: only the chosen one reads its own.
+    mine = {kind: given if kind == chosen else {} for kind in _FIELDS}
+    deep_config = dataclasses.replace(_config(_DQN, "dqn", mine["dqn"]), network=network)
     options = TrainOptions(
         method=method,
         steps=steps,
         constraints=None if constraints is None else parse_constraints(constraints),
         seed=seed,
         resume=resume,
-        config=QLearningConfig(
-            gamma=gamma, epsilon=epsilon, learning_rate=learning_rate, episode_length=episode_length, replay=replay
-        ),
+        config=_config(_DEFAULTS, "table", mine["table"]),
         checkpoint_every=checkpoint_every,
         learner=learner,
         device=device,
         deep_config=deep_config,
         goals=goals,
-        td3_config=td3_config,
+        td3_config=_config(_TD3, "td3", mine["td3"]),
     )
     if method == "value-iteration":
         result = train_bundle(env, target, options)
@@ -226,4 +282,7 @@ def command(
         f"smc: learned {result.primitives.n_goals} goals{f' ({spec.describe()})' if spec else ''} "
         f"from {result.steps:,} steps{'; ' + result.report if result.report else ''}; wrote {target}"
     )
+    if result.reach is not None:
+        for line in result.reach.lines():
+            stderr.print(f"smc:   {line}", highlight=False, markup=False)
     warn_all(result.warnings)

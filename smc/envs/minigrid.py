@@ -317,7 +317,7 @@ class PoseIndex(LabellingWrapper):
         super().__init__(env)
         grid_env = env.unwrapped
         self.width, self.height = int(grid_env.width), int(grid_env.height)  # type: ignore[attr-defined]
-        self.observation_space = gymnasium.spaces.Discrete(self.width * self.height * 4)
+        self.observation_space = gymnasium.spaces.Discrete(self.n_states)
         self._grid = grid_env.grid  # type: ignore[attr-defined]
         self._starts = tuple(self.index(*pose) for pose in starts)
         self._model: TabularModel | None = None
@@ -325,6 +325,16 @@ class PoseIndex(LabellingWrapper):
     def index(self, x: int, y: int, direction: int) -> int:
         """The observation of pose ``(x, y, direction)``."""
         return (y * self.width + x) * 4 + direction
+
+    @property
+    def n_states(self) -> int:
+        """How many indices there are, walls' included."""
+        return self.width * self.height * 4
+
+    def cell(self, index: int) -> Any:
+        """What the layout holds where pose ``index`` stands (None: an empty cell)."""
+        x, y, _ = self.pose(index)
+        return self._grid.get(x, y)
 
     def pose(self, index: int) -> Pose:
         """The pose an observation shows."""
@@ -353,7 +363,7 @@ class PoseIndex(LabellingWrapper):
             from minigrid.core.constants import DIR_TO_VEC
 
             actions = self.env.unwrapped.actions  # type: ignore[attr-defined]
-            n_states, n_actions = self.observation_space.n, int(self.action_space.n)  # type: ignore[attr-defined]
+            n_states, n_actions = self.n_states, int(self.action_space.n)  # type: ignore[attr-defined]
             next_state = np.repeat(np.arange(n_states)[:, None], n_actions, axis=1)
             terminal = np.zeros(n_states, dtype=bool)
             for y, x in itertools.product(range(self.height), range(self.width)):
@@ -421,9 +431,7 @@ def make_minigrid(env_id: str, **kwargs: Any) -> gymnasium.Env:
             if draws_starts else [_pose_of(grid_env)]
         )
         poses = PoseIndex(OneLayout(base, starts if draws_starts else None), starts)
-        underfoot = tuple(
-            frozenset(filter(None, [names.name(poses._grid.get(x, y))])) for x, y, _ in map(poses.pose, range(poses.observation_space.n))
-        )
+        underfoot = tuple(frozenset(filter(None, [names.name(poses.cell(s))])) for s in range(poses.n_states))
 
         def pose_labels(obs: Any, info: dict[str, Any]) -> Iterable[str]:
             return underfoot[int(obs)]

@@ -54,7 +54,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -80,6 +80,7 @@ from smc.skills.torch_support import require_torch, resolve_device
 
 __all__ = [
     "LEARNING_RATES",
+    "START_PROBES",
     "UNREACHABLE",
     "DQNConfig",
     "DeepGoalLearner",
@@ -91,6 +92,7 @@ __all__ = [
     "discover_label_sets",
     "learned_provenance",
     "reachable_goals",
+    "reached_goals",
 ]
 
 
@@ -488,6 +490,26 @@ class Replay:
         self.size = min(self.size + 1, self.capacity)
 
 
+#: How many episode starts :meth:`DeepGoalLearner.start_values` averages over (the first ones of a run).
+START_PROBES = 16
+
+
+def reached_goals(scalars: Mapping[str, Any], n_goals: int) -> np.ndarray:
+    """The per-goal reach counts a learner state records (zeros for a state written before they were counted).
+
+    Raises:
+        ValueError: a count list of another length, or a count that is not a non-negative integer.
+    """
+    counts = scalars.get("reached")
+    if counts is None:
+        return np.zeros(n_goals, dtype=np.int64)
+    if not isinstance(counts, list) or len(counts) != n_goals or not all(
+        isinstance(n, int) and not isinstance(n, bool) and 0 <= n <= MAX_COUNT for n in counts
+    ):
+        raise ValueError(f"'reached' must list {n_goals} non-negative counts")
+    return np.asarray(counts, dtype=np.int64)
+
+
 def learned_provenance(learner: Any, steps_requested: int | None, partial: bool) -> dict[str, Any]:
     """What a learner's primitives record of it besides the weights: goals, settings, counters, where it ran.
 
@@ -511,6 +533,7 @@ def learned_provenance(learner: Any, steps_requested: int | None, partial: bool)
             "episodes": learner.episodes,
             "wall_seconds": round(learner.wall_seconds, 3),
             "steps_per_second": None if rate is None else round(rate, 1),
+            "reached": [int(n) for n in learner.reached],
             "device": str(learner.device),
             "torch": learner.torch.__version__,
         },
@@ -597,10 +620,28 @@ class DeepGoalLearner:
         self.updates = 0
         self.losses: list[float] = []
         self.wall_seconds = 0.0
+        #: ``reached[g]``: exploration steps that entered a state where terminating reaches goal ``g``.
+        self.reached = np.zeros(len(self.goals), dtype=np.int64)
+        self._starts: list[tuple[Any, int]] = []  # the first START_PROBES episode starts, for start_values
 
     @property
     def n_goals(self) -> int:
         return len(self.goals)
+
+    def start_values(self) -> np.ndarray | None:
+        """Per goal, the greedy ``Q_MAX`` averaged over the run's first episode starts (None before any episode).
+
+        The value a skill machine acts on where it begins: sampled along
+        training, how much it still moves says whether the networks have
+        settled (a goal never reached keeps whatever its targets bootstrap).
+        """
+        if not self._starts:
+            return None
+        torch = self.torch
+        with torch.inference_mode():
+            inputs = encode_observations(self.spec, np.stack([np.asarray(o) for o, _ in self._starts]), torch, self.device)
+            values = self.online.q_max(inputs, self._bit_table[[c for _, c in self._starts]])  # (N, G, A)
+        return values.max(dim=2).values.mean(dim=0).cpu().numpy().astype(np.float64)
 
     # -- acting ---------------------------------------------------------------
 
@@ -720,6 +761,8 @@ class DeepGoalLearner:
                 bits = self.space.bits(self.label_sets[label])
                 if self.replay is None:
                     self.replay = Replay(config.buffer_capacity, np.asarray(obs))
+                if len(self._starts) < START_PROBES:
+                    self._starts.append((np.asarray(obs).copy(), int(violated)))
                 goal = int(self.rng.integers(self.n_goals))
                 self.episodes += 1
                 for _ in range(config.episode_length):
@@ -739,7 +782,10 @@ class DeepGoalLearner:
                         loss = self._update()
                         if self.updates % 100 == 0:
                             self.losses.append(loss)
-                    if self._own[next_label, next_violated] == goal:
+                    own = self._own[next_label, next_violated]
+                    if own >= 0:
+                        self.reached[own] += 1
+                    if own == goal:
                         goal = int(self.rng.integers(self.n_goals))
                     if terminated or truncated:
                         break
@@ -779,6 +825,7 @@ class DeepGoalLearner:
             "episodes": self.episodes,
             "updates": self.updates,
             "wall_seconds": self.wall_seconds,
+            "reached": [int(n) for n in self.reached],
             "rng": self.rng.bit_generator.state,
         }
         return tensors, scalars
@@ -805,6 +852,7 @@ class DeepGoalLearner:
             learner.rng.bit_generator.state = scalars["rng"]
             learner.steps, learner.episodes = int(scalars["steps"]), int(scalars["episodes"])
             learner.updates, learner.wall_seconds = int(scalars["updates"]), float(scalars["wall_seconds"])
+            learner.reached = reached_goals(scalars, learner.n_goals)
             learner.online.load_state_dict({n: torch.from_numpy(a.copy()) for n, a in weights.items()})
             learner.target.load_state_dict(
                 {n.removeprefix("target."): torch.from_numpy(a.copy()) for n, a in tensors.items() if n.startswith("target.")}

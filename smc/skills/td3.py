@@ -60,6 +60,7 @@ from smc.skills.deep import (
     discover_label_sets,
     learned_provenance,
     reachable_goals,
+    reached_goals,
 )
 from smc.skills.goals import R_MAX, R_MIN, ConstraintSpace
 from smc.skills.protocol import EnvFingerprint, fingerprint_of
@@ -461,6 +462,8 @@ class TD3GoalLearner:
         self.episodes = 0
         self.updates = 0
         self.wall_seconds = 0.0
+        #: ``reached[g]``: exploration steps that entered a state where terminating reaches goal ``g``.
+        self.reached = np.zeros(len(self.goals), dtype=np.int64)
 
     @property
     def n_goals(self) -> int:
@@ -589,7 +592,10 @@ class TD3GoalLearner:
                         anneal(self.critic_optimizer, config.critic_learning_rate, config.learning_rate_final, self.steps,
                                steps)
                         self._update()
-                    if self.table.own[next_label, next_violated] == goal:
+                    own = self.table.own[next_label, next_violated]
+                    if own >= 0:
+                        self.reached[own] += 1
+                    if own == goal:
                         goal = int(self.rng.integers(self.n_goals))
                     if terminated or truncated:
                         break
@@ -629,6 +635,7 @@ class TD3GoalLearner:
             "episodes": self.episodes,
             "updates": self.updates,
             "wall_seconds": self.wall_seconds,
+            "reached": [int(n) for n in self.reached],
             "rng": self.rng.bit_generator.state,
         }
         return tensors, scalars
@@ -652,6 +659,7 @@ class TD3GoalLearner:
             learner.rng.bit_generator.state = scalars["rng"]
             learner.steps, learner.episodes = int(scalars["steps"]), int(scalars["episodes"])
             learner.updates, learner.wall_seconds = int(scalars["updates"]), float(scalars["wall_seconds"])
+            learner.reached = reached_goals(scalars, learner.n_goals)
             learner.online.load_state_dict({n: torch.from_numpy(a.copy()) for n, a in weights.items()})
             learner.target.load_state_dict(
                 {n.removeprefix("target."): torch.from_numpy(a.copy()) for n, a in tensors.items() if n.startswith("target.")}

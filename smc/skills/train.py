@@ -27,6 +27,7 @@ from smc.skills.bundle import MANIFEST, check_bundle_target, load_bundle, read_l
 from smc.skills.deep import DQNConfig, NetworkPrimitives
 from smc.skills.evaluate import primitive_success
 from smc.skills.exact import value_iteration
+from smc.skills.goals import Goal
 from smc.skills.learn import GoalQLearner, QLearningConfig
 from smc.skills.primitives import Primitives
 from smc.skills.td3 import ActorCriticPrimitives, TD3Config
@@ -39,13 +40,15 @@ __all__ = [
     "TrainProgress",
     "TrainResult",
     "CONVERGED_WITHIN",
+    "GoalReach",
     "PrimitiveCheck",
     "check_primitives",
     "default_learner",
     "train_bundle",
 ]
 
-#: Q-learning budget when no step count is given (the paper pretrains for 1e6).
+#: The table learner's budget when no step count is given (the paper pretrains for 1e6; the
+#: deep learners' is :data:`smc.skills.deep_train.DEFAULT_DQN_STEPS`).
 DEFAULT_STEPS = 100_000
 #: The ways to make primitives.
 METHODS = ("q-learning", "value-iteration")
@@ -117,6 +120,7 @@ class TrainResult:
         interrupted: ``should_stop`` ended it early (the bundle is partial).
         check: the learner's own evaluation of its primitives where the env
             has a model (None for value iteration, or without a model).
+        reach: the deep learners' account of their goals (None for tables).
         warnings: what the user should know about the bundle (primitives far
             from converged; a learning rate that cannot average a stochastic env).
     """
@@ -129,11 +133,14 @@ class TrainResult:
     interrupted: bool
     check: PrimitiveCheck | None = None
     warnings: tuple[str, ...] = ()
+    reach: GoalReach | None = None
 
     @property
     def report(self) -> str:
-        """``primitives 7/8 near optimal`` where the env has a model, else ""."""
-        return "" if self.check is None else self.check.text()
+        """``primitives 7/8 near optimal`` where the env has a model, ``goals reached 7/8`` for networks, else ""."""
+        if self.check is not None:
+            return self.check.text()
+        return "" if self.reach is None else self.reach.text()
 
 
 #: A learned primitive counts as converged when it reaches its proposition at most this much less
@@ -176,6 +183,70 @@ class PrimitiveCheck:
             f"(how often each reaches its proposition: {shown}): skill machines run on this bundle will do "
             "poorly; train longer (--steps)"
         )
+
+
+@dataclass(frozen=True)
+class GoalReach:
+    """A deep learner's own account of its goals, where no model can hold it to the optimum.
+
+    Attributes:
+        goals: the learner's goals.
+        reached: per goal, the exploration steps that entered a state where
+            terminating reaches it (over the whole run, resumed parts included).
+        values: per goal, the greedy ``Q_MAX`` averaged over the run's first
+            episode starts, at the end (None where the learner has no such
+            measure: TD3).
+        moved: per goal, how much ``values`` changed over the last tenth of
+            the run (None: not sampled twice).
+        steps: the steps learned from.
+        constraints: the learner's constraints.
+    """
+
+    goals: tuple[Goal, ...]
+    reached: tuple[int, ...]
+    values: tuple[float, ...] | None
+    moved: tuple[float, ...] | None
+    steps: int
+    constraints: tuple[str, ...] = ()
+
+    def _from_a_start_only(self, goal: Goal) -> bool:
+        """Whether only an episode that starts on a constraint can reach ``goal``.
+
+        Its labels hold a constraint its violated set lacks: entering a
+        constraint's state changes its truth and so violates it, unless the
+        agent was there from the start.
+        """
+        return not (goal.labels & frozenset(self.constraints)) <= goal.violated
+
+    def text(self) -> str:
+        """``goals reached 7/8``, as the progress line shows it."""
+        return f"goals reached {sum(1 for n in self.reached if n)}/{len(self.reached)}"
+
+    def lines(self) -> list[str]:
+        """One line per goal: how often it was reached and where its start value ended and how it moved."""
+        rows = []
+        for index, goal in enumerate(self.goals):
+            row = f"goal {goal}: reached {self.reached[index]:,} times"
+            if self._from_a_start_only(goal):
+                row += " (only from a start on the constraint)"
+            if self.values is not None:
+                row += f", start value {self.values[index]:.3f}"
+                if self.moved is not None:
+                    row += f" (moved {self.moved[index]:.3f} over the last tenth)"
+            rows.append(row)
+        return rows
+
+    def warnings(self) -> list[str]:
+        """One line per goal never reached: nothing taught its values, and a task that needs it will fail.
+
+        Goals only a start on a constraint can reach are left out (most envs never start there).
+        """
+        return [
+            f"goal {goal} was never reached in {self.steps:,} steps of exploration: its values are guesses and a "
+            "task needing it will fail; train longer (--steps), explore longer (--episode-length, --epsilon-end) "
+            "or check that the env can reach it"
+            for goal, count in zip(self.goals, self.reached, strict=True) if count == 0 and not self._from_a_start_only(goal)
+        ]
 
 
 def check_primitives(
@@ -249,19 +320,43 @@ def _train_networks(
         seed=options.seed, device=options.device, resume=options.resume, learner=kind,
     )
     started, start_steps = time.perf_counter(), learner.steps
+    sample_every = max(1, total // 10)
+    next_sample = learner.steps + sample_every
+    sampled: list[tuple[int, Any]] = []  # (steps, start values), a tenth of the run apart
+
+    def start_values() -> Any:
+        measure = getattr(learner, "start_values", None)  # TD3 has no such measure
+        return None if measure is None else measure()
 
     def progress(current: Any) -> None:
+        nonlocal next_sample
+        if current.steps >= next_sample:
+            sampled.append((current.steps, start_values()))
+            next_sample = current.steps + sample_every
         if on_progress is not None:
             elapsed = time.perf_counter() - started
             rate = (current.steps - start_steps) / elapsed if elapsed > 0 else 0.0
-            on_progress(TrainProgress(current.steps, total, current.n_goals, rate, ""))
+            on_progress(TrainProgress(current.steps, total, current.n_goals, rate,
+                                      f"goals reached {int((current.reached > 0).sum())}/{current.n_goals}"))
 
     trained = train_network_bundle(
         learner, target, total, checkpoint_every=options.checkpoint_every, on_progress=progress, should_stop=should_stop
     )
+    final = start_values()
+    # the latest sample about a tenth back (one taken just before the end would hide any movement)
+    before = next((values for steps, values in reversed(sampled) if steps <= learner.steps - sample_every // 2), None)
+    reach = GoalReach(
+        goals=tuple(learner.goals),
+        reached=tuple(int(n) for n in learner.reached),
+        values=None if final is None else tuple(float(v) for v in final),
+        moved=None if final is None or before is None else tuple(float(abs(a - b)) for a, b in zip(final, before, strict=True)),
+        steps=learner.steps,
+        constraints=tuple(learner.constraints),
+    )
     return TrainResult(
         primitives=trained.primitives, path=target, steps=learner.steps, total=total,
-        seconds=time.perf_counter() - started, interrupted=trained.interrupted,
+        seconds=time.perf_counter() - started, interrupted=trained.interrupted, reach=reach,
+        warnings=() if trained.interrupted else tuple(reach.warnings()),
     )
 
 

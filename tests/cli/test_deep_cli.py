@@ -6,6 +6,7 @@ Each bad input is one line on stderr, exit status 2, and nothing written.
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -14,6 +15,7 @@ import pytest
 from click.testing import CliRunner
 
 from smc.cli.main import cli
+from smc.skills.deep_train import DEFAULT_DQN_STEPS
 
 ROOT = Path(__file__).resolve().parents[2]
 ANY = str(ROOT / "tasks" / "moving-targets" / "any.ltl")
@@ -173,3 +175,58 @@ def test_moving_targets_runs_on_its_shipped_network_bundle() -> None:
     # 3 seeded episodes reach about 0.95, so 0.9 leaves room for their noise while an untrained network
     # (the 600-step bundle above collects under half of it) falls far short.
     assert summary["mean_total_reward"] >= 0.9 * summary["yardstick_total_reward"]
+
+
+def _train_office_dqn(tmp_path: Path, name: str, *flags: str) -> tuple[subprocess.CompletedProcess, dict]:
+    out = tmp_path / f"{name}.wvf"
+    done = subprocess.run([sys.executable, "-m", "smc", "train", "--env", "office", "--learner", "dqn", "--steps", "300",
+                           *flags, "-o", str(out)], capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert done.returncode == 0, done.stderr
+    return done, json.loads((out / "manifest.json").read_text())
+
+
+def test_the_deep_learners_settings_reach_it_and_the_help_states_its_defaults(tmp_path) -> None:
+    """Every dqn flag lands in the bundle's recorded settings; without flags, the bundle has the defaults --help states."""
+    flags = {"--learning-rate": ("learning_rate", 0.002), "--batch-size": ("batch_size", 8),
+             "--buffer": ("buffer_capacity", 500), "--learning-starts": ("learning_starts", 50),
+             "--train-every": ("train_every", 2), "--target-update": ("target_update_every", 7),
+             "--epsilon-start": ("epsilon_start", 0.9), "--epsilon-end": ("epsilon_end", 0.2),
+             "--epsilon-decay": ("epsilon_fraction", 0.3), "--episode-length": ("episode_length", 20),
+             "--gamma": ("gamma", 0.8)}
+    _, given = _train_office_dqn(tmp_path, "given", *(str(x) for flag, (_, v) in flags.items() for x in (flag, v)))
+    for flag, (field, value) in flags.items():
+        assert given["hyperparameters"][field] == value, flag
+    assert given["training"]["learning_rate"] == 0.002  # what Adam started from
+
+    _, default = _train_office_dqn(tmp_path, "default")
+    help_text = " ".join(smc("train", "--help").output.split())
+    stated = {"episode_length": r"--episode-length INTEGER RANGE Exploration steps between resets \(default \d+ for tables, (\d+) for dqn",
+              "batch_size": r"--batch-size N dqn, td3: transitions per update \(default (\d+);",
+              "buffer_capacity": r"--buffer N dqn, td3: transitions the replay buffer keeps \(default (\d+);",
+              "target_update_every": r"--target-update N dqn: updates between copies into the target networks \(default (\d+)\)",
+              "learning_starts": r"--learning-starts N dqn, td3: steps of experience before the first update \(default (\d+);"}
+    for field, pattern in stated.items():
+        match = re.search(pattern, help_text)
+        assert match is not None, pattern
+        assert default["hyperparameters"][field] == int(match.group(1)), field
+    steps = re.search(r"--steps N Total env steps of q-learning \(default \d+ for tables, (\d+) for dqn", help_text)
+    assert steps is not None and int(steps.group(1)) == DEFAULT_DQN_STEPS  # what start_learner falls back to
+    assert default["training"]["learning_rate"] == 5e-4 and "default 0.0005, 0.003 for a VIN" in help_text
+
+
+def test_a_goal_never_reached_is_warned_about_one_line_each(tmp_path) -> None:
+    done, manifest = _train_office_dqn(tmp_path, "short")
+    reached = manifest["training"]["reached"]
+    lines = done.stderr.splitlines()
+    rows = [line for line in lines if line.startswith("smc:   goal ")]
+    warnings = [line for line in lines if line.startswith("smc: warning: goal ")]
+    assert len(rows) == len(reached) and "Traceback" not in done.stderr
+    never = []
+    for row, count in zip(rows, reached, strict=True):
+        assert f": reached {count:,} times" in row  # the report is the learner's own count
+        goal = row.removeprefix("smc:   goal ").split(": reached")[0]
+        if count == 0 and "only from a start on the constraint" not in row:
+            never.append(goal)
+    assert never, "300 steps of the office reach every goal? pick a shorter run"
+    assert [w.removeprefix("smc: warning: goal ").split(" was never reached")[0] for w in warnings] == never
+    assert re.search(rf"goals reached \d+/{len(reached)}", done.stderr)
