@@ -13,7 +13,8 @@ env in three steps:
 2. **A labeller from the layout's objects**: ``goal`` and ``lava`` when
    the agent stands on one; ``key``, ``ball``, ``box`` and ``door`` when it
    faces one; ``carrying_key`` (``_ball``, ``_box``) while it holds one;
-   ``open_door`` while a door is open. Where the layout has objects of one
+   ``open_door`` while a door is open; lava is the suggested constraint
+   (entering it ends the episode). Where the layout has objects of one
    kind in several colours, each colour is its own proposition
    (``key_red``, ``carrying_key_red``, ``open_door_blue``); objects of one
    kind and one colour share the kind's name.
@@ -438,7 +439,7 @@ def make_minigrid(env_id: str, **kwargs: Any) -> gymnasium.Env:
 
         pose_labels.__qualname__ = "pose_labeller"
         pose_labels.__module__ = __name__
-        return Labelled(poses, pose_labels, names.propositions)
+        return _suggesting(Labelled(poses, pose_labels, names.propositions), names)
     image = SpreadCodes(ImgObsWrapper(FullyObsWrapper(OneLayout(base))))
 
     def object_labels(obs: Any, info: dict[str, Any]) -> Iterable[str]:
@@ -447,4 +448,10 @@ def make_minigrid(env_id: str, **kwargs: Any) -> gymnasium.Env:
     object_labels.possible_labels = names.possible_labels()  # type: ignore[attr-defined]
     object_labels.__qualname__ = "object_labeller"
     object_labels.__module__ = __name__
-    return Labelled(image, object_labels, names.propositions)
+    return _suggesting(Labelled(image, object_labels, names.propositions), names)
+
+
+def _suggesting(env: Any, names: ObjectNames) -> Any:
+    """``env`` suggesting its lava as constraints: entering lava ends the episode, so tasks avoid it (``G !lava``)."""
+    env.suggested_constraints = tuple(name for (kind, _), name in names.names.items() if kind == "lava")
+    return env

@@ -380,5 +380,13 @@ def propositions_of(env: gymnasium.Env) -> tuple[str, ...] | None:
 
 
 def suggested_constraints_of(env: gymnasium.Env) -> tuple[str, ...]:
-    """The propositions the env suggests as constraints (office: ``decoration``)."""
-    return tuple(getattr(env.unwrapped, "suggested_constraints", ()))
+    """The propositions the env suggests as constraints (office: ``decoration``; MiniGrid: ``lava``).
+
+    Asked of the labelling wrappers, then the env itself, as :func:`propositions_of` is.
+    """
+    for layer in _layers(env):
+        if isinstance(layer, LabellingWrapper) or layer is env.unwrapped:
+            suggested = getattr(layer, "suggested_constraints", None)
+            if suggested is not None:
+                return tuple(suggested)
+    return ()

@@ -140,7 +140,12 @@ def test_one_layout_at_every_reset_with_the_start_drawn_where_the_env_draws_it()
 
 
 def test_objects_are_named_by_kind_and_by_colour_where_a_kind_has_several() -> None:
+    from smc.envs import suggested_constraints_of
+
     assert propositions_of(make_env("MiniGrid-Empty-5x5-v0")) == ("goal",)
+    lava = make_env("MiniGrid-LavaGapS5-v0")
+    assert propositions_of(lava) == ("goal", "lava") and suggested_constraints_of(lava) == ("lava",)
+    assert suggested_constraints_of(make_env("MiniGrid-Empty-5x5-v0")) == ()
     assert propositions_of(make_env("MiniGrid-DoorKey-5x5-v0")) == ("door", "goal", "key", "carrying_key", "open_door")
     assert propositions_of(make_env("MiniGrid-RedBlueDoors-6x6-v0")) == (
         "door_blue", "door_red", "open_door_blue", "open_door_red")
