@@ -184,7 +184,9 @@ def command(
     their M goals were entered at least once while exploring. At the end
     they print, per goal, how often it was reached and (dqn) its greedy
     value at the run's first episode starts and how much that moved over
-    the last tenth of the run; a goal never reached gets a warning.
+    the last tenth of the run; a goal never reached gets a warning. On an
+    env with a tabular model, dqn is also checked against the optimum as
+    tables are ("primitives N/M near optimal").
 
     \b
     Examples:

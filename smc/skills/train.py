@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium
+import numpy as np
 
 from smc.envs.model import TabularModel, model_of, suggested_constraints_of
 from smc.errors import InputError, LimitError
@@ -27,7 +28,7 @@ from smc.skills.bundle import MANIFEST, check_bundle_target, load_bundle, read_l
 from smc.skills.deep import DQNConfig, NetworkPrimitives
 from smc.skills.evaluate import primitive_success
 from smc.skills.exact import value_iteration
-from smc.skills.goals import Goal
+from smc.skills.goals import PENALTY, Goal
 from smc.skills.learn import GoalQLearner, QLearningConfig
 from smc.skills.primitives import Primitives
 from smc.skills.td3 import ActorCriticPrimitives, TD3Config
@@ -137,10 +138,8 @@ class TrainResult:
 
     @property
     def report(self) -> str:
-        """``primitives 7/8 near optimal`` where the env has a model, ``goals reached 7/8`` for networks, else ""."""
-        if self.check is not None:
-            return self.check.text()
-        return "" if self.reach is None else self.reach.text()
+        """``primitives 7/8 near optimal`` where the env has a model, then ``goals reached 7/8`` for networks."""
+        return "; ".join(part.text() for part in (self.check, self.reach) if part is not None)
 
 
 #: A learned primitive counts as converged when it reaches its proposition at most this much less
@@ -258,6 +257,32 @@ def check_primitives(
     return PrimitiveCheck(primitive_success(primitives, model), optimum)
 
 
+#: The most entries (states x violated sets x goals x actions) a network is tabulated into for the exact check.
+MAX_TABULATED = 20_000_000
+
+
+def _tabulated(primitives: NetworkPrimitives, n_states: int) -> Primitives | None:
+    """A network's values at every state of a model, as tables, for :func:`check_primitives`; None if too large.
+
+    On an env with a model the observation is the state index, so the
+    network can be read everywhere; the terminate column is the penalty,
+    as :meth:`~smc.skills.deep.NetworkPrimitives.values` gives it (the check
+    acts with termination disabled).
+    """
+    size, goals, actions = primitives.space.size, primitives.n_goals, primitives.n_actions
+    if n_states * size * goals * (actions + 1) > MAX_TABULATED:
+        return None
+    q_max = np.full((n_states, size, goals, actions + 1), PENALTY, dtype=np.float32)
+    q_min = q_max.copy()
+    states = np.arange(n_states)
+    for violated in range(size):
+        for start in range(0, n_states, 4096):
+            chunk = states[start:start + 4096]
+            high, low = primitives.batch_values(chunk, np.full(len(chunk), violated))
+            q_max[chunk, violated, :, :actions], q_min[chunk, violated, :, :actions] = high, low
+    return Primitives(q_max, q_min, primitives.goals, primitives.constraints, primitives.gamma, primitives.env, "q-learning")
+
+
 def _optimum(env: gymnasium.Env, model: TabularModel | None, constraints: tuple[str, ...], gamma: float) -> dict[str, float] | None:
     """How often the exact primitives reach each proposition: what the learner's are held to."""
     if model is None:
@@ -353,10 +378,16 @@ def _train_networks(
         steps=learner.steps,
         constraints=tuple(learner.constraints),
     )
+    check = None
+    model = model_of(env) if kind == "dqn" and not trained.interrupted else None
+    table = None if model is None else _tabulated(trained.primitives, model.n_states)  # type: ignore[arg-type]
+    if table is not None:
+        check = check_primitives(table, model, _optimum(env, model, tuple(learner.constraints), learner.config.gamma))
+    far = None if check is None else check.warning()
     return TrainResult(
         primitives=trained.primitives, path=target, steps=learner.steps, total=total,
-        seconds=time.perf_counter() - started, interrupted=trained.interrupted, reach=reach,
-        warnings=() if trained.interrupted else tuple(reach.warnings()),
+        seconds=time.perf_counter() - started, interrupted=trained.interrupted, check=check, reach=reach,
+        warnings=() if trained.interrupted else (*reach.warnings(), *([far] if far else [])),
     )
 
 

@@ -569,6 +569,10 @@ CASES: list[Case] = [
              "--learn is not supported for continuous actions", files={"up.ltl": "F up\n", "p.wvf": actor_critic_bundle()}),
     ] if HAS_DEEP else []),
     # -- bring your own env: alphabets, starts, labellers
+    case("a deep learner's setting with tables", "train --env office --batch-size 8 -o o.wvf", 2,
+         "--batch-size applies to --learner dqn and td3 only, not tables (--learner table)"),
+    case("the tables' epsilon with deep q-learning", "train --env moving-targets --epsilon 0.3 -o m.wvf", 2,
+         "--epsilon applies to --learner table only, not deep q-learning (--learner dqn)"),
     *([
         case("a misspelt MiniGrid id", "train --env MiniGrid-Empty-8x8-v9 -o e.wvf", 2,
              "unknown environment 'MiniGrid-Empty-8x8-v9'; known short names"),

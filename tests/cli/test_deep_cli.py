@@ -230,3 +230,6 @@ def test_a_goal_never_reached_is_warned_about_one_line_each(tmp_path) -> None:
     assert never, "300 steps of the office reach every goal? pick a shorter run"
     assert [w.removeprefix("smc: warning: goal ").split(" was never reached")[0] for w in warnings] == never
     assert re.search(rf"goals reached \d+/{len(reached)}", done.stderr)
+    # the office has a model, so the networks are also held to the exact primitives, as tables are
+    assert re.search(r"primitives \d+/8 near optimal", done.stderr)
+    assert "smc: warning: the learner's own evaluation shows" in done.stderr
