@@ -185,3 +185,13 @@ def test_a_minigrid_id_trains_and_runs_with_defaults_through_a_real_process(tmp_
     assert run.returncode == 0, run.stderr
     report = json.loads(run.stdout)
     assert report["summary"]["success_rate"] == 1.0, report
+
+
+def test_a_minigrid_id_without_the_package_names_the_extra_in_one_line(tmp_path) -> None:
+    script = ("import sys; sys.modules['minigrid'] = None\nfrom smc.cli.entry import main\n"
+              "main(['train', '--env', 'MiniGrid-Empty-5x5-v0', '-o', 'e.wvf'])\n")
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=tmp_path, timeout=60)
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert done.stderr.splitlines() == ["smc: error: MiniGrid envs need the minigrid package",
+                                        "  hint: pip install 'smc[minigrid]'"]
+    assert not list(tmp_path.iterdir())
