@@ -21,7 +21,9 @@ def command(as_json: bool) -> None:
     For each: the short name (what --env accepts), the Gymnasium id, the
     observation and action spaces, the propositions in order and the
     suggested constraints. Any other registered Gymnasium id works with
-    --env too, given a labeller (--labeller module:function).
+    --env too, given a labeller (--labeller module:function); MiniGrid's
+    ids (MiniGrid-FourRooms-v0) and FrozenLake's label themselves (man 7
+    smc-envs).
     """
     descriptions = describe_envs()
     if as_json:

@@ -81,7 +81,7 @@ _FACED = ("key", "ball", "box", "door")
 _HELD = ("key", "ball", "box")
 #: Cells a layout may hold for the agent's pose to be its whole state.
 _POSE_CELLS = frozenset({"wall", "floor", "goal", "lava"})
-#: How many resets :func:`make_minigrid` draws to see whether the env redraws its layout and start.
+#: How many resets :func:`make_minigrid` draws to see whether the env draws the agent's start.
 _PROBES = 4
 
 #: The DoorKey labeller's propositions, in order.
@@ -386,14 +386,13 @@ class PoseIndex(LabellingWrapper):
         return self._model
 
 
-def _probe(base: gymnasium.Env) -> tuple[bool, bool]:
-    """Whether the env draws a new layout, and a new start, at each reset (seen over a few seeds)."""
-    layouts, poses = set(), set()
+def _draws_starts(base: gymnasium.Env) -> bool:
+    """Whether the env puts the agent somewhere new at each reset (seen over a few seeds)."""
+    poses = set()
     for seed in range(_PROBES):
         base.reset(seed=seed)
-        layouts.add(base.unwrapped.grid.encode().tobytes())  # type: ignore[attr-defined]
         poses.add(_pose_of(base.unwrapped))
-    return len(layouts) > 1, len(poses) > 1
+    return len(poses) > 1
 
 
 def make_minigrid(env_id: str, **kwargs: Any) -> gymnasium.Env:
@@ -413,7 +412,7 @@ def make_minigrid(env_id: str, **kwargs: Any) -> gymnasium.Env:
     if not isinstance(grid_env, MiniGridEnv):
         base.close()
         raise InputError(f"env {env_id!r} is not a MiniGrid env")
-    _, draws_starts = _probe(base)
+    draws_starts = _draws_starts(base)
     base.reset(seed=LAYOUT_SEED)
     names = ObjectNames.of_layout(grid_env.grid)
     pose_state = type(grid_env).step is MiniGridEnv.step and all(
