@@ -47,6 +47,10 @@ def test_an_interrupted_run_leaves_a_partial_bundle_that_resumes_to_its_budget(t
     assert not resumed.interrupted and resumed.steps == 200 and resumed.total == 200
     final = load_bundle(target, Reach())
     assert not final.partial and final.steps == 200
+    # the goals' reach counts carry over the interruption: the final report counts the whole run
+    assert resumed.reach is not None and list(resumed.reach.reached) == final.training["reached"]
+    assert all(after >= before for after, before in zip(final.training["reached"], partial.training["reached"],
+                                                         strict=True))
     # The buffer is not saved: the resumed run refills it for learning_starts steps before updating again.
     assert final.training["updates"] == (90 - 40 + 1) + (110 - 40 + 1)
     with pytest.raises(InputError, match=r"--learner dqn needs a Discrete action space, and this env's is Box"):
@@ -56,11 +60,16 @@ def test_an_interrupted_run_leaves_a_partial_bundle_that_resumes_to_its_budget(t
 def test_smc_train_writes_an_actor_critic_bundle_for_a_labelled_pendulum(tmp_path) -> None:
     target = tmp_path / "pendulum.wvf"
     result = CliRunner().invoke(cli, ["train", "--env", "Pendulum-v1", "--labeller", "smc.envs.pendulum:pendulum_labeller",
-                                      "--steps", "250", "--gamma", "0.95", "--episode-length", "100", "-o", str(target)])
+                                      "--steps", "250", "--gamma", "0.95", "--episode-length", "100", "--batch-size", "8",
+                                      "--buffer", "300", "--learning-starts", "20", "--train-every", "2",
+                                      "-o", str(target)])
     assert result.exit_code == 0, result.output
     assert "learned 2 goals (td3 mlp 256-256 -> 2 goals x Box(1)) from 250 steps" in result.output
     manifest = json.loads((target / "manifest.json").read_text())
     assert manifest["schema"] == "smc.wvf-actor-critic/1"
     assert manifest["actions"] == {"shape": [1], "low": [-2.0], "high": [2.0]}
     assert manifest["hyperparameters"]["gamma"] == 0.95 and manifest["hyperparameters"]["episode_length"] == 100
+    assert {k: manifest["hyperparameters"][k] for k in ("batch_size", "buffer_capacity", "learning_starts", "train_every")} \
+        == {"batch_size": 8, "buffer_capacity": 300, "learning_starts": 20, "train_every": 2}
+    assert len(manifest["training"]["reached"]) == 2 and "goals reached" in result.output
     assert [g["labels"] for g in manifest["goals"]] == [[], ["up"]]
