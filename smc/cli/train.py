@@ -207,7 +207,7 @@ def command(
                    if ctx.get_parameter_source(name) == click.core.ParameterSource.COMMANDLINE]
         if ignored:
             warn(f"--resume keeps the bundle's hyper-parameters; ignoring --{', --'.join(n.replace('_', '-') for n in ignored)}")
-    chosen = learner or default_learner(env)
+    chosen = "table" if method == "value-iteration" else learner or default_learner(env)  # value iteration: tables
     if network is not None and chosen != "dqn":
         raise InputError("--network applies to deep q-learning only (--learner dqn)")
     settings = {"gamma": gamma, "epsilon": epsilon, "learning_rate": learning_rate, "episode_length": episode_length,
