@@ -72,7 +72,8 @@ def _default_output(env: str) -> str:
 
 
 @click.command("train", cls=SmcCommand)
-@click.option("--env", "env_name", required=True, metavar="ENV", help="Short name (office) or Gymnasium id.")
+@click.option("--env", "env_name", required=True, metavar="ENV",
+              help="Short name (office) or Gymnasium id (MiniGrid-* ids are labelled from their objects).")
 @click.option("-o", "--output", metavar="PATH", type=OutputDirectory(check_bundle_target),
               help="Bundle directory to write (default: ENV.wvf); an existing bundle there is replaced.")
 @click.option("--method", type=click.Choice(["q-learning", "value-iteration"]), default="q-learning", show_default=True,
