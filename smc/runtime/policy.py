@@ -43,7 +43,7 @@ from smc.skills.protocol import ContinuousSkillPrimitives, SkillPrimitives, Tabu
 
 __all__ = ["PolicyState", "SkillMachinePolicy", "skill_machine_policy"]
 
-#: The recurrent state, one entry per env: violated constraints, standing constraint bits, machine state, and
+#: The recurrent state, one entry per env: violated constraints, the constraint bits last shown, machine state, and
 #: with the global planner each episode's plan follower (``None`` entries with the greedy one).
 PolicyState = tuple[np.ndarray, np.ndarray, np.ndarray, tuple[PlannedEpisode | None, ...]]
 
@@ -127,13 +127,12 @@ class SkillMachinePolicy:
             starts |= np.asarray(episode_start, bool).reshape(count)
         if state is None:
             state = (np.zeros(count, np.int64), bits, machine_states, (None,) * count)
-        violated, standing, previous, followers = state
+        violated, before, previous, followers = state
         if len(violated) != count:
             raise InputError(f"the policy state is for {len(violated)} envs, the observations for {count}")
         rewards = np.array([0.0 if start else self.skill_machine.step(int(u), shown)[1]
                             for start, u, shown in zip(starts, previous, labels)])
-        violated, standing = self.constraints.advance(violated, standing, bits, previous, machine_states, rewards)
-        violated, standing = np.where(starts, 0, violated), np.where(starts, bits, standing)
+        violated = np.where(starts, 0, self.constraints.advance(violated, before, bits, previous, machine_states, rewards))
         followers = tuple(self._follow(*step) for step in zip(
             followers, starts, observations, labels, previous.tolist(), machine_states.tolist(), rewards))
         terminal = self.skill_machine.terminal_states
@@ -141,7 +140,7 @@ class SkillMachinePolicy:
             self._idle if u in terminal else (self.behaviour if follower is None else follower).action(u, obs, int(c))
             for u, obs, c, follower in zip(machine_states.tolist(), observations, violated, followers)
         ])
-        new_state = (violated, standing, machine_states.astype(np.int64), followers)
+        new_state = (violated, bits, machine_states.astype(np.int64), followers)
         return (actions[0] if single else actions), new_state
 
     def _follow(

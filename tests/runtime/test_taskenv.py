@@ -131,17 +131,14 @@ def test_the_policy_takes_the_executors_actions_and_tracks_its_constraints(task:
 
 
 def _violated_decoration(episode: smc.runtime.Episode) -> list[int]:
-    """The violated set before each step, by the rule written out: ``c' = c | (l xor l')`` over {decoration},
-    restarted (nothing violated, nothing standing) whenever the machine moves or pays."""
-    violated, before, out = 0, False, []  # office starts carry no labels
+    """The violated set before each step, by the rule written out: ``c' = c | l'`` over {decoration} (a state a
+    step entered showed it), restarted to nothing violated whenever the machine moves or pays (the state that
+    step entered starts the next stage's trace, which does not read its labels)."""
+    violated, out = 0, []  # office starts carry no labels
     for u, next_u, reward, labels in zip(episode.machine_states, episode.machine_states[1:], episode.rewards,
                                           episode.labels):
         out.append(violated)
-        after = "decoration" in labels
-        if next_u == u and reward == 0:
-            violated, before = violated | (before != after), after
-        else:
-            violated, before = 0, False
+        violated = violated | ("decoration" in labels) if next_u == u and reward == 0 else 0
     return out
 
 
