@@ -17,6 +17,7 @@ from rich.progress import (
 )
 
 from smc.cli.common import DISCOUNT, SEED, OutputDirectory, SmcCommand, interruptible, stderr, warn, warn_all
+from smc.envs.model import model_of
 from smc.errors import INTERRUPTED, InputError
 from smc.limits import MAX_REPLAY
 from smc.pipeline import parse_constraints, parse_names
@@ -30,6 +31,20 @@ from smc.skills.train import DEFAULT_STEPS, TrainOptions, TrainProgress, default
 __all__ = ["command"]
 
 _DEFAULTS, _DQN, _TD3 = QLearningConfig(), DQNConfig(), TD3Config()
+
+
+#: The tables' step size where the env's model is stochastic: a rate of 1 keeps only each value's last outcome
+#: (slippery FrozenLake 8x8 at 1.0 reaches its goal 0% of the time where 78% is possible), a smaller one averages
+#: them (the rate ``smc bench`` uses on stochastic envs).
+STOCHASTIC_LEARNING_RATE = 0.1
+
+
+def _stochastic(env: Any) -> bool:
+    """Whether the env has a tabular model whose steps are random."""
+    model = model_of(env)
+    return model is not None and not model.successors.deterministic
+
+
 #: What --resume ignores: the saved learner keeps its settings, its generator state (a new seed
 #: would be silently unused), its goal axis and its architecture.
 _HYPERPARAMETERS = (
@@ -91,7 +106,8 @@ def _default_output(env: str) -> str:
               help=f"Tables: probability of a random action (default {_DEFAULTS.epsilon}); dqn decays it instead "
                    "(--epsilon-start, --epsilon-end).")
 @click.option("--learning-rate", type=click.FloatRange(0, 1, min_open=True), default=None,
-              help=f"Tables: step size (default {_DEFAULTS.learning_rate:g}; 0.1-0.3 for stochastic envs). dqn: "
+              help=f"Tables: step size (default {_DEFAULTS.learning_rate:g}, {STOCHASTIC_LEARNING_RATE:g} on an env whose "
+                   "model is stochastic). dqn: "
                    f"Adam's step size (default {LEARNING_RATES['cnn']:g}, {LEARNING_RATES['vin']:g} for a VIN), decayed "
                    f"to a tenth over the run.")
 @click.option("--episode-length", type=click.IntRange(min=1), default=None,
@@ -219,6 +235,8 @@ def command(
     _refuse_foreign(given, chosen)
     # The other learners' configs stay at their defaults: only the chosen one reads its own.
     mine = {kind: given if kind == chosen else {} for kind in _FIELDS}
+    if chosen == "table" and learning_rate is None and _stochastic(env):
+        mine["table"] = {**mine["table"], "learning_rate": STOCHASTIC_LEARNING_RATE}
     deep_config = dataclasses.replace(_config(_DQN, "dqn", mine["dqn"]), network=network)
     options = TrainOptions(
         method=method,

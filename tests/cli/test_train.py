@@ -100,6 +100,15 @@ def test_frozen_lake_with_a_labeller(tmp_path):
     assert success["hole"] == pytest.approx(1.0) and success["goal"] > 0.6
 
 
+@pytest.mark.parametrize(("env", "rate"), [("frozen-lake", 0.1), ("office", 1.0)])
+def test_the_tables_default_step_size_averages_a_stochastic_env(tmp_path, env, rate):
+    # A rate of 1 keeps only each value's last outcome, so where the model is random the default is 0.1; a
+    # deterministic env keeps 1 (exact in one update). Given, a rate is used as it is (the test above: 0.05).
+    out = tmp_path / "b.wvf"
+    assert _run("train", "--env", env, "--steps", "200", "-o", str(out)).exit_code == 0
+    assert json.loads((out / "manifest.json").read_text())["hyperparameters"]["learning_rate"] == rate
+
+
 @pytest.mark.parametrize(
     ("args", "message"),
     [
