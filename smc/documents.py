@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal, TypeVar, overload
@@ -43,6 +43,7 @@ __all__ = [
     "parse_document",
     "read_document",
     "render_document",
+    "render_table_document",
     "syntax_of",
 ]
 
@@ -162,6 +163,41 @@ def render_document(document: Mapping[str, Any], format: TextFormat) -> str:
     import yaml  # as in _parse
 
     return yaml.safe_dump(dict(document), sort_keys=False, allow_unicode=True, default_flow_style=False, width=1000)
+
+
+def render_table_document(
+    head: Mapping[str, Any], key: str, columns: Sequence[str], rows: Iterable[Sequence[Any]], format: TextFormat
+) -> str:
+    """What :func:`render_document` writes for ``head`` followed by ``key``: a list of one object per row.
+
+    Each row gives the values (strings, numbers, ``None``) of ``columns``,
+    in order. A machine's edges are most of its file, and JSON writes them
+    as it reads the rows, with neither a dictionary per edge nor the
+    encoder's walk over them (59,049 edges: 60 ms instead of 400);
+    YAML is written from the whole document.
+    """
+    if format != "json":
+        return render_document({**head, key: [dict(zip(columns, row, strict=True)) for row in rows]}, format)
+    opening = render_document(head, "json")[:-3] + "," if head else "{"  # the head without its closing "\n}\n"
+    items = ",\n".join(f"      {_json_text(column).replace('%', '%%')}: %s" for column in columns)
+    template = f"    {{\n{items}\n    }}"
+    body = ",\n".join([template % tuple(map(_json_scalar, row)) for row in rows])
+    table = f"[\n{body}\n  ]" if body else "[]"
+    return f"{opening}\n  {_json_text(key)}: {table}\n}}\n"
+
+
+#: A string as JSON text, as ``json.dumps(..., ensure_ascii=False)`` writes it.
+_json_text: Callable[[str], str] = json.encoder.encode_basestring
+
+
+def _json_scalar(value: Any) -> str:
+    """A string, number or ``None`` as :func:`render_document`'s JSON writes it."""
+    kind = type(value)
+    if kind is str:
+        return _json_text(value)
+    if kind is int:
+        return int.__repr__(value)
+    return json.dumps(value)
 
 
 def kind_of(data: Any) -> str | None:

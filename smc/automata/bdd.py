@@ -17,23 +17,44 @@ from __future__ import annotations
 
 import functools
 import sys
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 from smc.errors import FormatError
 from smc.logic import boolexpr as bx
 from smc.logic.boolexpr import BoolExpr
 
-try:  # CUDD is an order of magnitude faster; the wheel does not always have it.
-    from dd import cudd as _backend
 
-    BACKEND = "cudd"
-except ImportError:  # pragma: no cover - depends on the installed dd wheel
-    from dd import autoref as _backend
+def _import_backend() -> tuple[Any, str]:
+    """``dd``'s CUDD bindings (an order of magnitude faster) where the wheel has them, else its pure-Python package.
 
-    BACKEND = "autoref"
+    ``dd`` imports networkx, if installed, only to offer graph exports smc
+    never calls; that import was 150 ms of the 500 a small ``smc
+    compile`` takes. It is hidden from ``dd`` while ``dd`` loads (a
+    ``None`` entry in ``sys.modules`` reads as not installed), and
+    whoever imports networkx afterwards gets it as usual.
+    """
+    hidden = "networkx" not in sys.modules
+    if hidden:
+        sys.modules["networkx"] = None  # type: ignore[assignment]
+    try:
+        try:
+            from dd import cudd
 
-__all__ = ["BACKEND", "Function", "new_manager", "cofactors", "Alphabet"]
+            return cudd, "cudd"
+        except ImportError:  # pragma: no cover - depends on the installed dd wheel
+            from dd import autoref
+
+            return autoref, "autoref"
+    finally:
+        if hidden:
+            del sys.modules["networkx"]
+
+
+_backend, BACKEND = _import_backend()
+
+__all__ = ["BACKEND", "Function", "new_manager", "cofactors", "Alphabet", "Spelling"]
 
 #: A BDD node of the active backend (``dd.cudd.Function`` or ``dd.autoref.Function``).
 Function = Any
@@ -123,6 +144,36 @@ def _junction(op: str, parts: list[BoolExpr]) -> BoolExpr:
     if not parts:
         return bx.B_TRUE if op == "&" else bx.B_FALSE
     return parts[0] if len(parts) == 1 else BoolExpr(op, tuple(parts))
+
+
+@dataclass(frozen=True, eq=False)
+class Spelling:
+    """How one file format writes edge labels, for :meth:`Alphabet.label_text`.
+
+    ``write`` spells any label; ``conjunction`` is what it puts between the
+    operands of a ``&`` of literals (which it writes without parentheses),
+    so that a single cube, most of the labels of a large automaton, can be
+    written from its literals without building its label.
+
+    Attributes:
+        write: the format's text of a label.
+        conjunction: the text between the literals of a cube, as ``write`` puts it.
+        words: each literal's text, as met (filled by :meth:`word`).
+        cubes: per BDD node met, its text if it is a cube, else ``None``
+            (filled by :meth:`Alphabet.label_text`, for one manager's nodes).
+    """
+
+    write: Callable[[BoolExpr], str]
+    conjunction: str
+    words: dict[BoolExpr, str] = field(default_factory=dict)
+    cubes: dict[Function, str | None] = field(default_factory=dict)
+
+    def word(self, literal: BoolExpr) -> str:
+        """The text of ``literal``, remembered."""
+        text = self.words.get(literal)
+        if text is None:
+            text = self.words[literal] = self.write(literal)
+        return text
 
 
 class Alphabet:
@@ -324,6 +375,54 @@ class Alphabet:
             result = self.to_expr(f)
         self._label_memo[f] = result
         return result
+
+    def label_text(self, f: Function, spelling: Spelling) -> str:
+        """``spelling.write(self.to_label(f))``: a cube's text joined from its literals', with no label built.
+
+        A cube's label is the ``&`` of its literals in variable order
+        (:meth:`to_expr`), which every spelling writes as those literals
+        joined: writing the 59,049 labels of ``F p1 & ... & F p10`` that
+        way takes a tenth of building each label and printing it.
+        """
+        memo = spelling.cubes
+        text = memo.get(f)
+        if text is not None:
+            return text
+        if f.var is None or f in memo:  # a constant, or known not to be a cube
+            return spelling.write(self.to_label(f))
+        # Walk down to a node whose text is known (or to true), then write
+        # the walked nodes' texts bottom up: the cubes of one automaton
+        # share their lower parts, as in _cube.
+        true, false = self.manager.true, self.manager.false
+        path: list[tuple[Function, bool]] = []
+        node = f
+        while node not in memo and node != true:
+            low, high = cofactors(node)
+            if low == false:
+                path.append((node, True))
+                node = high
+            elif high == false:
+                path.append((node, False))
+                node = low
+            else:
+                memo[node] = None
+                break
+        rest = "" if node == true else memo[node]
+        if rest is None:
+            for visited, _ in path:
+                memo[visited] = None
+            return spelling.write(self.to_label(f))
+        literals, word, conjunction = self._literals, spelling.word, spelling.conjunction
+        if len(path) > _SHARED_TAILS:  # remembering every tail would copy quadratically many characters
+            words = [word(literals[visited.var, positive]) for visited, positive in path]
+            text = conjunction.join(words + [rest] if rest else words)
+            memo[f] = text
+            return text
+        for visited, positive in reversed(path):
+            literal = word(literals[visited.var, positive])
+            rest = literal + conjunction + rest if rest else literal
+            memo[visited] = rest
+        return rest
 
     def _implied(self, f: Function) -> tuple[tuple[tuple[str, bool], ...], Function]:
         """The literals ``f`` implies, top variable first, and their cube (the smallest containing ``f``)."""

@@ -23,11 +23,14 @@ from __future__ import annotations
 import functools
 import gc
 from collections.abc import Callable, Iterable
-from typing import NamedTuple, ParamSpec, Protocol, TypeVar, cast
+from typing import TYPE_CHECKING, NamedTuple, ParamSpec, Protocol, TypeVar, cast
 
 from smc.errors import SmcError
 from smc.logic.boolexpr import B_TRUE, BoolExpr, evaluate
 from smc.logic.formula import Formula
+
+if TYPE_CHECKING:  # a DFA read from a file needs no BDDs until it is checked
+    from smc.automata.bdd import Alphabet, Function, Spelling
 
 __all__ = ["Edge", "EdgeSource", "DFA", "collector_paused"]
 
@@ -81,7 +84,9 @@ class EdgeSource(Protocol):
     59,049 edges, it was more than half of the translation. The translator
     keeps each edge's letters as a BDD and only the states something reads
     (a file, a picture, a run) get labels; what they get is exactly what
-    an eager translation would have written.
+    an eager translation would have written. Every state of an automaton
+    with deferred edges is reachable from its initial state (it is a
+    translator's, minimal), which :attr:`DFA.is_empty` relies on.
     """
 
     @property
@@ -89,8 +94,17 @@ class EdgeSource(Protocol):
         """The first non-accepting state whose one edge loops on every letter, if any (known without labels)."""
         ...
 
+    @property
+    def alphabet(self) -> Alphabet:
+        """The propositions and the BDD manager of the guards."""
+        ...
+
+    def guards_from(self, state: int) -> tuple[tuple[int, Function], ...]:
+        """The targets of the edges leaving ``state``, sorted, each with its letters as a BDD of :attr:`alphabet`."""
+        ...
+
     def edges_from(self, state: int) -> tuple[Edge, ...]:
-        """The edges leaving ``state``, sorted by target."""
+        """The edges leaving ``state``, sorted by target, labelled as :meth:`Alphabet.to_label` writes their guards."""
         ...
 
     def targets_from(self, state: int) -> tuple[int, ...]:
@@ -264,7 +278,25 @@ class DFA:
             edges = self._outgoing[state] = collector_paused(self.deferred.edges_from)(state)
         return edges
 
-    def _targets(self, state: int) -> tuple[int, ...]:
+    def label_texts(self, state: int, spelling: Spelling) -> list[tuple[int, str]]:
+        """The targets of the edges leaving ``state``, in order, each with its label as ``spelling`` writes it.
+
+        The text of each label of :meth:`successors`, but a deferred state
+        not labelled yet has its text written from its guards
+        (:meth:`~smc.automata.bdd.Alphabet.label_text`) and keeps no labels:
+        a writer reads every state once.
+        """
+        if self._pending is not None:
+            self._settle()
+        edges = self._outgoing[state]
+        if edges is None:
+            assert self._deferred is not None
+            label_text = self._deferred.alphabet.label_text
+            return [(target, label_text(guard, spelling)) for target, guard in self._deferred.guards_from(state)]
+        return [(edge.target, spelling.write(edge.label)) for edge in edges]
+
+    def targets(self, state: int) -> tuple[int, ...]:
+        """The targets of the edges leaving ``state``, in order, without making their labels."""
         if self._pending is not None:
             self._settle()
         edges = self._outgoing[state]
@@ -332,13 +364,17 @@ class DFA:
     @property
     def is_empty(self) -> bool:
         """Whether no trace is accepted (no accepting state is reachable)."""
+        if not self.accepting:
+            return True
+        if self.deferred is not None:  # a translator's: every state is reachable (EdgeSource)
+            return False
         seen = {self.initial}
         stack = [self.initial]
         while stack:
             state = stack.pop()
             if state in self.accepting:
                 return False
-            for target in self._targets(state):
+            for target in self.targets(state):
                 if target not in seen:
                     seen.add(target)
                     stack.append(target)

@@ -54,8 +54,9 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from operator import itemgetter
 
-from smc.automata.bdd import Function
+from smc.automata.bdd import Alphabet, Function
 from smc.automata.dfa import Edge
 from smc.automata.minimize import Move, SymbolicMachine, partition
 from smc.automata.progression import check_size
@@ -311,28 +312,29 @@ class FactoredProduct:
         for group in self._groups:
             free &= ~group.support
         level: _Targets = {(self._full, ()): (free, true, ())}
+        stand_ins = self._stand_ins
         for depth, (group, state) in enumerate(zip(self._groups, members, strict=True)):
             after: _Targets = {}
+            group_lengths = group.lengths
             for (lengths, stand), (letter, guard, rest) in level.items():
                 if not lengths:  # the sink's already: so on every letter of this group
                     arcs: list[tuple[int, Function | None, int]] = [(-1, true, group.support)]
                 else:
                     arcs = group.arcs[state]
-                    same = self._representatives(lengths)[depth]
+                    known_ins = stand_ins.get(lengths)
+                    same = (known_ins if known_ins is not None else self._representatives(lengths))[depth]
                 for target, group_guard, group_letter in arcs:
-                    now = lengths & group.lengths[target] if lengths else 0
+                    now = lengths & group_lengths[target] if lengths else 0
                     if now == lengths and now:  # stand-ins under S are their own stand-ins: only the new one to find
                         key: _Key = (now, (*stand, same[target]))
-                        so_far = (*rest, target)
                     elif now:
                         key = self._extended(now, stand, depth, target)
-                        so_far = (*rest, target)
                     else:
-                        key, so_far = _EMPTY, ()
+                        key = _EMPTY
                     conjoined = None if guard is None else guard & group_guard
                     known = after.get(key)
                     if known is None:
-                        after[key] = (letter | group_letter, conjoined, so_far)
+                        after[key] = (letter | group_letter, conjoined, (*rest, target) if now else ())
                     else:  # letters of one target: keep the greatest, join the guards, keep the first tuple
                         joined = None if conjoined is None else known[1] | conjoined
                         after[key] = (max(known[0], letter | group_letter), joined, known[2])
@@ -375,6 +377,8 @@ class FactoredProduct:
         self.classes = [(key, members) for key, (_, members) in level.items()]
         check_size(self.states, 0, max_states)
 
+
+_first = itemgetter(0)
 
 #: The class of the tuples whose length set ``S`` is empty: the rejecting sink
 #: of a conjunction, the accepting one of a disjunction (of its complement).
@@ -475,16 +479,24 @@ class FactoredEdges:
         targets = self._targets[state] = tuple(sorted(self._number[target] for target in successors))
         return targets
 
-    def edges_from(self, state: int) -> tuple[Edge, ...]:
+    @property
+    def alphabet(self) -> Alphabet:
+        return self.product.alphabet
+
+    def guards_from(self, state: int) -> tuple[tuple[int, Function], ...]:
         if state == self.sink:
-            return (Edge(state, state, B_TRUE),)
+            return ((state, self.product.alphabet.true),)
         successors = self.product._successors(self._representatives[state], guards=True)
         if state not in self._targets:
             self._made(state, successors)
+        number = self._number
+        return tuple(sorted(((number[target], guard) for target, (_, guard, _) in successors.items()), key=_first))
+
+    def edges_from(self, state: int) -> tuple[Edge, ...]:
+        if state == self.sink:
+            return (Edge(state, state, B_TRUE),)
         to_label = self.product.alphabet.to_label
-        return tuple(sorted(
-            Edge(state, self._number[target], to_label(guard)) for target, (_, guard, _) in successors.items()
-        ))
+        return tuple(Edge(state, target, to_label(guard)) for target, guard in self.guards_from(state))
 
     def targets_from(self, state: int) -> tuple[int, ...]:
         if state == self.sink:

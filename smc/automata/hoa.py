@@ -12,7 +12,8 @@ produced (our automaton is also complete, and says so).
 
 from __future__ import annotations
 
-from smc.automata.dfa import DFA
+from smc.automata.bdd import Spelling
+from smc.automata.dfa import DFA, collector_paused
 from smc.logic.boolexpr import BoolExpr
 from smc.logic.formula import to_string as formula_text
 
@@ -37,6 +38,7 @@ def _label(e: BoolExpr, index: dict[str, int], parent: str | None = None) -> str
     return f"({text})" if parent is not None and parent != op else text
 
 
+@collector_paused
 def to_hoa(dfa: DFA) -> str:
     """The HOA v1 text of ``dfa`` (finite-word acceptance, Spot's encoding)."""
     index = {name: i for i, name in enumerate(dfa.propositions)}
@@ -52,8 +54,9 @@ def to_hoa(dfa: DFA) -> str:
         "properties: trans-labels explicit-labels state-acc deterministic complete",
         "--BODY--",
     ]
+    spelling = Spelling(lambda label: _label(label, index), "&")
     for state in range(dfa.states):
         lines.append(f"State: {state}" + (" {0}" if state in dfa.accepting else ""))
-        lines.extend(f"[{_label(e.label, index)}] {e.target}" for e in dfa.successors(state))
+        lines.extend(f"[{text}] {target}" for target, text in dfa.label_texts(state, spelling))
     lines.append("--END--")
     return "\n".join(lines) + "\n"

@@ -272,10 +272,16 @@ class MachineEdges:
         self.machine = machine
         self.sink = next((s for s in range(machine.states) if machine.is_sink(s)), None)
 
+    @property
+    def alphabet(self) -> Alphabet:
+        return self.machine.alphabet
+
+    def guards_from(self, state: int) -> tuple[tuple[int, Function], ...]:
+        return tuple((target, guard) for (target, _), guard in sorted(self.machine.moves[state].items()))
+
     def edges_from(self, state: int) -> tuple[Edge, ...]:
         to_label = self.machine.alphabet.to_label
-        moves = self.machine.moves[state]
-        return tuple(Edge(state, target, to_label(guard)) for (target, _), guard in sorted(moves.items()))
+        return tuple(Edge(state, target, to_label(guard)) for target, guard in self.guards_from(state))
 
     def targets_from(self, state: int) -> tuple[int, ...]:
         return tuple(sorted(target for target, _ in self.machine.moves[state]))
@@ -292,16 +298,24 @@ def to_dfa(machine: SymbolicMachine, formula: Formula | None) -> DFA:
 
 
 def from_dfa(dfa: DFA) -> SymbolicMachine:
-    """The symbolic form of ``dfa``: its own machine if it has one, else its labels as BDDs in a fresh manager."""
-    if isinstance(dfa.deferred, MachineEdges):
-        return dfa.deferred.machine
+    """The symbolic form of ``dfa``: its own machine or guards if it has them, else its labels as BDDs in a fresh manager.
+
+    A translated automaton kept factored has no machine, but its guards
+    are BDDs already: a reward machine built from it makes no label.
+    """
+    source = dfa.deferred
+    if isinstance(source, MachineEdges):
+        return source.machine
+    accepting = [s in dfa.accepting for s in range(dfa.states)]
+    if source is not None:
+        guarded = [{(target, 0.0): guard for target, guard in source.guards_from(s)} for s in range(dfa.states)]
+        return SymbolicMachine(source.alphabet, dfa.initial, accepting, guarded)
     alphabet = Alphabet(dfa.propositions)
     moves: list[dict[Move, Function]] = [{} for _ in range(dfa.states)]
     for edge in dfa.edges:
         key = (edge.target, 0.0)
         guard = alphabet.from_expr(edge.label)
         moves[edge.source][key] = moves[edge.source][key] | guard if key in moves[edge.source] else guard
-    accepting = [s in dfa.accepting for s in range(dfa.states)]
     return SymbolicMachine(alphabet, dfa.initial, accepting, moves)
 def minimize(dfa: DFA) -> DFA:
     """The minimal, canonically numbered DFA with the same language as ``dfa``.

@@ -413,7 +413,7 @@ def check_task(dfa: DFA, *, file: str | None = None) -> tuple[str, ...]:
             file=file,
             hint="check for contradictory conjuncts, such as F p & G !p",
         )
-    ends = [(edge.target in dfa.accepting, edge.target == dfa.rejecting_sink) for edge in dfa.successors(dfa.initial)]
+    ends = [(target in dfa.accepting, target == dfa.rejecting_sink) for target in dfa.targets(dfa.initial)]
     warning = first_step_warning(ends)
     return () if warning is None else (warning,)
 

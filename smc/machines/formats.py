@@ -12,13 +12,14 @@ state (pairwise disjoint, covering every letter); a problem is a
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 from smc._version import __version__
-from smc.automata.bdd import Alphabet
-from smc.automata.dfa import DFA, Edge
-from smc.documents import Fields, Source, TextFormat, check_schema, read_document, render_document
+from smc.automata.bdd import Alphabet, Spelling
+from smc.automata.dfa import DFA, Edge, collector_paused
+from smc.documents import Fields, Source, TextFormat, check_schema, read_document, render_table_document
 from smc.errors import FormatError
 from smc.logic.boolexpr import BoolExpr, to_string
 from smc.logic.formula import Formula
@@ -56,8 +57,13 @@ def document_header(schema: str, formula: Formula | None, source: Source | None)
     return document
 
 
-def dfa_document(dfa: DFA, source: Source | None = None) -> dict[str, Any]:
-    """The ``smc.dfa/1`` document of ``dfa``, keys in their documented order."""
+#: The keys of an edge in a DFA file and in a reward-machine file, in order.
+_DFA_EDGE = ("from", "to", "label")
+_RM_EDGE = ("from", "to", "label", "reward")
+
+
+def _dfa_head(dfa: DFA, source: Source | None) -> dict[str, Any]:
+    """The ``smc.dfa/1`` document of ``dfa`` up to its edges, which come last."""
     document = document_header(DFA_SCHEMA, dfa.formula, source)
     document.update(
         propositions=list(dfa.propositions),
@@ -65,13 +71,20 @@ def dfa_document(dfa: DFA, source: Source | None = None) -> dict[str, Any]:
         accepting=sorted(dfa.accepting),
         rejecting_sink=dfa.rejecting_sink,
         states=dfa.states,
-        edges=[{"from": e.source, "to": e.target, "label": to_string(e.label)} for e in dfa.edges],
     )
     return document
 
 
-def reward_machine_document(machine: RewardMachine, source: Source | None = None) -> dict[str, Any]:
-    """The ``smc.reward-machine/1`` document of ``machine``, keys in their documented order."""
+def _dfa_rows(dfa: DFA) -> Iterator[tuple[int, int, str]]:
+    """Each edge of ``dfa`` as its values under :data:`_DFA_EDGE`, labels written from guards where deferred."""
+    spelling = Spelling(to_string, " & ")
+    for state in range(dfa.states):
+        for target, text in dfa.label_texts(state, spelling):
+            yield state, target, text
+
+
+def _reward_machine_head(machine: RewardMachine, source: Source | None) -> dict[str, Any]:
+    """The ``smc.reward-machine/1`` document of ``machine`` up to its edges, which come last."""
     document = document_header(RM_SCHEMA, machine.formula, source)
     document.update(
         repeat=machine.repeat,
@@ -80,21 +93,36 @@ def reward_machine_document(machine: RewardMachine, source: Source | None = None
         states=machine.states,
         terminal=sorted(machine.terminal_states),
         accepting=sorted(machine.accepting_states),
-        edges=[
-            {"from": e.source, "to": e.target, "label": to_string(e.label), "reward": e.reward} for e in machine.edges
-        ],
     )
     return document
 
 
+def _reward_machine_rows(machine: RewardMachine) -> Iterator[tuple[int, int, str, float]]:
+    return ((e.source, e.target, to_string(e.label), e.reward) for e in machine.edges)
+
+
+def dfa_document(dfa: DFA, source: Source | None = None) -> dict[str, Any]:
+    """The ``smc.dfa/1`` document of ``dfa``, keys in their documented order."""
+    return {**_dfa_head(dfa, source), "edges": [dict(zip(_DFA_EDGE, row, strict=True)) for row in _dfa_rows(dfa)]}
+
+
+def reward_machine_document(machine: RewardMachine, source: Source | None = None) -> dict[str, Any]:
+    """The ``smc.reward-machine/1`` document of ``machine``, keys in their documented order."""
+    rows = _reward_machine_rows(machine)
+    return {**_reward_machine_head(machine, source), "edges": [dict(zip(_RM_EDGE, row, strict=True)) for row in rows]}
+
+
+@collector_paused
 def dump_dfa(dfa: DFA, format: TextFormat = "json", source: Source | None = None) -> str:
-    """``dfa`` as an ``smc.dfa/1`` JSON or YAML file."""
-    return render_document(dfa_document(dfa, source), format)
+    """``dfa`` as an ``smc.dfa/1`` JSON or YAML file: :func:`dfa_document`, its edges written as they are read."""
+    return render_table_document(_dfa_head(dfa, source), "edges", _DFA_EDGE, _dfa_rows(dfa), format)
 
 
+@collector_paused
 def dump_reward_machine(machine: RewardMachine, format: TextFormat = "json", source: Source | None = None) -> str:
-    """``machine`` as an ``smc.reward-machine/1`` JSON or YAML file."""
-    return render_document(reward_machine_document(machine, source), format)
+    """``machine`` as an ``smc.reward-machine/1`` JSON or YAML file (:func:`reward_machine_document`)."""
+    head = _reward_machine_head(machine, source)
+    return render_table_document(head, "edges", _RM_EDGE, _reward_machine_rows(machine), format)
 
 
 # ---------------------------------------------------------------- loading
