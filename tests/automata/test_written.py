@@ -1,0 +1,102 @@
+"""Written automata: labels written from guards are the labels' own text, and files keep their bytes.
+
+The writers spell cubes straight from the BDD guards and stream JSON edges
+(:meth:`smc.automata.bdd.Alphabet.label_text`,
+:func:`smc.documents.render_table_document`); these tests hold them to the
+slow, obvious path (every label built, then printed; ``json.dumps`` of the
+whole document) and pin the bytes of a few files as they were written before.
+"""
+
+from __future__ import annotations
+
+import hashlib
+
+from click.testing import CliRunner
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from smc import __version__
+from smc.automata import translate
+from smc.automata.bdd import Spelling
+from smc.automata.hoa import _label
+from smc.cli.main import cli
+from smc.documents import render_document, render_table_document
+from smc.logic.boolexpr import to_string
+from smc.logic.formula import Formula
+from smc.logic.parser import parse_formula
+
+from .strategies import formulas
+
+OFFICE = "(F (coffee & X F (mail & X F office)) | F (mail & X F (coffee & X F office))) & G !decoration"
+QUOTED = 'F "a b" & G !"x\\"y" & F (c | "é")'
+F10 = " & ".join(f"F p{i}" for i in range(1, 11))  # kept factored: 1,024 states, 59,049 edges
+
+#: ``smc compile -e TEXT --emit E --format F``: the first 16 hex digits of the output's sha256 (with
+#: the smc version written as VERSION), as smc wrote them before labels were written from guards.
+PINNED = {
+    (OFFICE, "dfa", "json"): "1b47d777c6d7a2e9",
+    (OFFICE, "dfa", "yaml"): "339406c7d5b37b09",
+    (OFFICE, "dfa", "hoa"): "ede39054d6f472ff",
+    (OFFICE, "rm", "json"): "f6797c6d9e4ad71c",
+    (OFFICE, "rm", "rm-txt"): "b35766b697363776",
+    (QUOTED, "dfa", "json"): "1c15d907337acfb5",
+    (QUOTED, "dfa", "hoa"): "ffb5dd21bf3d6438",
+    ("G (p1 -> F p2) & G (p2 -> F p3) & G (p3 -> F p4) & G (p4 -> F p5)", "dfa", "json"): "2cf6c6e47d0fdcc3",
+    ("G p1 | G p2 | G p3 | G p4 | G p5 | G p6", "rm", "yaml"): "13c64c97e9d72a8d",
+    (F10, "dfa", "json"): "d40ac51512442f19",
+}
+
+
+def test_files_keep_their_bytes():
+    runner = CliRunner()
+    for (text, emit, format_name), digest in PINNED.items():
+        result = runner.invoke(cli, ["compile", "-e", text, "--emit", emit, "--format", format_name])
+        assert result.exit_code == 0, result.output
+        written = result.stdout.replace(__version__, "VERSION", 1).encode()
+        assert hashlib.sha256(written).hexdigest()[:16] == digest, (text, emit, format_name)
+
+
+def _both_ways(formula: Formula) -> None:
+    """Label texts written from guards equal the labels built and printed, in smc's syntax and HOA's."""
+    labelled = translate(formula)  # labels built: every state's edges
+    written = translate(formula)  # labels written from guards (none built before)
+    index = {name: i for i, name in enumerate(labelled.propositions)}
+    for spelling, write in ((Spelling(to_string, " & "), to_string), (Spelling(lambda e: _label(e, index), "&"), None)):
+        for state in range(labelled.states):
+            expected = [(e.target, write(e.label) if write else _label(e.label, index)) for e in labelled.successors(state)]
+            assert written.label_texts(state, spelling) == expected, (formula, state)
+    assert written.edges == labelled.edges  # and writing them left nothing behind that reads differently
+
+
+@settings(max_examples=60, deadline=None)
+@given(formulas(max_leaves=8))
+def test_label_texts_are_the_labels_text(formula):
+    _both_ways(formula)
+
+
+def test_label_texts_of_factored_products_and_of_long_cubes():
+    # kept factored: merged guards (clauses), cubes, and cubes under common literals
+    _both_ways(parse_formula(" & ".join(f"G F p{i}" for i in range(1, 9))))
+    _both_ways(parse_formula(" & ".join(f"G F p{i}" for i in range(1, 8)) + " & F q1 & F q2 & F q3"))
+    _both_ways(parse_formula(" | ".join(f"F G p{i}" for i in range(1, 8)) + " | G q1 | G q2"))
+    _both_ways(parse_formula(" & ".join(f"G p{i}" for i in range(1, 90)) + " & F q"))  # a cube of 90 literals
+    _both_ways(parse_formula(QUOTED))
+
+
+_VALUES = st.one_of(
+    st.integers(-(10**12), 10**12), st.floats(allow_nan=False, allow_infinity=False), st.text(max_size=8),
+    st.none(), st.booleans(),
+)
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    st.dictionaries(st.text(max_size=4), st.one_of(_VALUES, st.lists(_VALUES, max_size=3)), max_size=3),
+    st.lists(st.text(max_size=4), min_size=1, max_size=3, unique=True),
+    st.data(),
+)
+def test_streamed_json_is_the_documents_json(head, columns, data):
+    key = data.draw(st.text(max_size=5).filter(lambda k: k not in head))
+    rows = data.draw(st.lists(st.tuples(*[_VALUES] * len(columns)), max_size=4))
+    expected = render_document({**head, key: [dict(zip(columns, row, strict=True)) for row in rows]}, "json")
+    assert render_table_document(head, key, columns, rows, "json") == expected
