@@ -179,8 +179,8 @@ def _runner(tool: str, args: argparse.Namespace) -> str:
     return "smc-labels" if tool == "smc" and args.labels else tool
 
 
-def serve(tool: str) -> None:
-    """Worker loop: one JSON job per stdin line, one JSON result per stdout line.
+def serve(tool: str, runners: dict | None = None) -> None:
+    """Worker loop: one JSON job per stdin line, one JSON result per stdout line (``runners``: default :data:`RUNNERS`).
 
     The results go to a copy of the original stdout and file descriptor 1
     becomes stderr: a peer that prints (in Python or in C) must not put a
@@ -190,7 +190,7 @@ def serve(tool: str) -> None:
     os.dup2(2, 1)
     sys.stdout = sys.stderr
     sys.path.insert(0, str(ROOT))
-    run = RUNNERS[tool]
+    run = (runners or RUNNERS)[tool]
     run("F a")  # warm up: imports, parsers, sympy for ltlf2dfa
     for line in sys.stdin:
         job = json.loads(line)
@@ -235,11 +235,12 @@ class Result:
 
 
 class Worker:
-    """One tool's worker process, replaced after a timeout or a crash."""
+    """One tool's worker process, replaced after a timeout or a crash (``script --serve TOOL``: this file's by default)."""
 
-    def __init__(self, tool: str, memory_mb: int) -> None:
+    def __init__(self, tool: str, memory_mb: int, script: str = __file__) -> None:
         self.tool = tool
         self.memory_mb = memory_mb
+        self.script = script
         self.process: subprocess.Popen | None = None
         self.warming = False
 
@@ -250,7 +251,7 @@ class Worker:
             resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
 
         return subprocess.Popen(
-            [sys.executable, __file__, "--serve", self.tool],
+            [sys.executable, self.script, "--serve", self.tool],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
             preexec_fn=restrict, start_new_session=True, cwd=ROOT,
         )

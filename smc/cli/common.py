@@ -26,7 +26,6 @@ from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
 import click
-from rich.console import Console
 
 from smc.cli.interrupts import interrupt_requested
 from smc.documents import SUFFIXES, syntax_of
@@ -37,6 +36,8 @@ from smc.logic.syntaxes import SYNTAXES, SyntaxName
 from smc.logic.taskfile import decode_task
 
 if TYPE_CHECKING:  # the compiler (BDDs, networkx) loads only for the commands that compile: not for smc check
+    from rich.console import Console
+
     from smc.pipeline import CompileInput
 
 __all__ = [
@@ -67,7 +68,17 @@ __all__ = [
 
 #: Everything human-facing (progress bars, warnings, tables for people) goes to
 #: stderr, so stdout stays clean for DOT, JSON and other machine output.
-stderr = Console(stderr=True, highlight=False, soft_wrap=True)
+stderr: Console  # made on first use (__getattr__)
+
+
+def __getattr__(name: str) -> Any:
+    """:data:`stderr`, made when first asked for: rich's console was a fifth of ``smc compile``'s start, which prints no table."""
+    if name == "stderr":
+        from rich.console import Console
+
+        console = globals()["stderr"] = Console(stderr=True, highlight=False, soft_wrap=True)
+        return console
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 #: Every ``--seed``: what numpy and Gymnasium accept.
 SEED = click.IntRange(0, MAX_SEED)
@@ -293,6 +304,7 @@ def route_cells(env: Any, route: Any) -> list[tuple[int, int]]:
 
 def print_route(env: Any, route: Any) -> None:
     """The ``--explain`` table of a global plan's route (:class:`smc.runtime.planner.Route`), on stderr."""
+    from rich.console import Console
     from rich.table import Table
 
     console = Console(stderr=True, highlight=False)

@@ -13,8 +13,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import click
-from rich.console import Console
-from rich.table import Table
 
 from smc.automata import DEFAULT_MAX_STATES
 from smc.automata.hoa import to_hoa
@@ -35,12 +33,10 @@ from smc.discount import DEFAULT_GAMMA
 from smc.documents import Source, syntax_of
 from smc.errors import InputError
 from smc.logic.syntaxes import SyntaxName
-from smc.machines.explain import explain
 from smc.machines.formats import dump_dfa, dump_reward_machine
 from smc.machines.rmtxt import write_rm_txt
 from smc.machines.skill import SkillMachine, dump_skill_machine
 from smc.pipeline import CompileOptions, build, build_for_env, parse_constraints, parse_names, read_alphabet
-from smc.viz.dot import dfa_graph, reward_machine_graph, skill_machine_graph
 
 __all__ = [
     "command",
@@ -49,6 +45,21 @@ __all__ = [
     "DEFAULT_EMIT",
     "format_for",
 ]
+
+
+def _dot(graph: str) -> Callable[[Any, Source | None], str]:
+    """The writer of a DOT picture made by ``smc.viz.dot``'s ``graph``, imported when one is written.
+
+    graphviz and the drawing code were a tenth of the start of every
+    ``smc compile``, which mostly writes JSON.
+    """
+
+    def write(built: Any, source: Source | None) -> str:
+        from smc.viz import dot
+
+        return str(getattr(dot, graph)(built).source)
+
+    return write
 
 
 @dataclass(frozen=True)
@@ -64,7 +75,7 @@ EMITS: dict[str, Emit] = {
         writers={
             "json": lambda sm, source: dump_skill_machine(sm, "json"),
             "yaml": lambda sm, source: dump_skill_machine(sm, "yaml"),
-            "dot": lambda sm, source: skill_machine_graph(sm).source,
+            "dot": _dot("skill_machine_graph"),
         },
         help="the skill machine (default)",
     ),
@@ -73,7 +84,7 @@ EMITS: dict[str, Emit] = {
             "json": lambda rm, source: dump_reward_machine(rm, "json", source),
             "yaml": lambda rm, source: dump_reward_machine(rm, "yaml", source),
             "rm-txt": lambda rm, source: write_rm_txt(rm),
-            "dot": lambda rm, source: reward_machine_graph(rm).source,
+            "dot": _dot("reward_machine_graph"),
         },
         help="the reward machine",
     ),
@@ -82,7 +93,7 @@ EMITS: dict[str, Emit] = {
             "json": lambda dfa, source: dump_dfa(dfa, "json", source),
             "yaml": lambda dfa, source: dump_dfa(dfa, "yaml", source),
             "hoa": lambda dfa, source: to_hoa(dfa),
-            "dot": lambda dfa, source: dfa_graph(dfa).source,
+            "dot": _dot("dfa_graph"),
         },
         help="the minimal DFA",
     ),
@@ -122,6 +133,11 @@ def format_for(emit: str, requested: str | None, output: str | None) -> str:
 
 def print_explanation(sm: SkillMachine) -> None:
     """The ``--explain`` table, on stderr (stdout stays the machine file)."""
+    from rich.console import Console  # here, not at the top: only --explain draws a table
+    from rich.table import Table
+
+    from smc.machines.explain import explain
+
     console = Console(stderr=True, highlight=False)
     if not console.is_terminal:  # a log file or pipe: do not squeeze rows into 80 columns
         console.width = 160
