@@ -53,7 +53,7 @@ before the first step.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Container, Sequence
 from operator import itemgetter
 
 from smc.automata.bdd import Alphabet, Function
@@ -293,7 +293,9 @@ class FactoredProduct:
             return key == _EMPTY
         return bool(members) and all(group.machine.is_sink(q) for group, q in zip(self._groups, members, strict=True))
 
-    def _successors(self, members: tuple[int, ...], *, guards: bool) -> _Targets:
+    def _successors(
+        self, members: tuple[int, ...], *, guards: bool, numbered: Container[_Key] = ()
+    ) -> tuple[_Targets, int]:
         """The classes a tuple's letters lead to, each with its greatest letter, its letters if ``guards``, and a tuple in it.
 
         Built group by group, as :meth:`_enumerate` builds tuples: partial
@@ -303,43 +305,61 @@ class FactoredProduct:
         partial targets, not every combination of every group's edges.
         A partial target whose ``S`` is empty is the sink's whatever
         follows; the rest of its tuple is left out (``()``).
+
+        Classes in ``numbered`` are counted but left out: numbering needs
+        only the classes not numbered yet, and late in a breadth-first
+        numbering that is few of a state's tens of thousands. Returns the
+        classes and how many there are, those left out included.
         """
         everything = (1 << len(self.alphabet.variables)) - 1
         true = self.alphabet.true if guards else None
         if not members:  # the sink's class
-            return {_EMPTY: (everything, true, ())}
+            return {_EMPTY: (everything, true, ())}, 1
         free = everything
         for group in self._groups:
             free &= ~group.support
         level: _Targets = {(self._full, ()): (free, true, ())}
+        last = len(members) - 1
+        left_out: set[_Key] = set()
+        for depth, state in enumerate(members):
+            level = self._step(level, depth, state, true, numbered if depth == last else (), left_out)
+        return level, len(level) + len(left_out)
+
+    def _step(
+        self, level: _Targets, depth: int, state: int, true: Function | None, numbered: Container[_Key],
+        left_out: set[_Key],
+    ) -> _Targets:
+        """The partial targets of :meth:`_successors` extended by group ``depth`` in ``state`` (those in ``numbered`` into ``left_out``)."""
+        group = self._groups[depth]
         stand_ins = self._stand_ins
-        for depth, (group, state) in enumerate(zip(self._groups, members, strict=True)):
-            after: _Targets = {}
-            group_lengths = group.lengths
-            for (lengths, stand), (letter, guard, rest) in level.items():
-                if not lengths:  # the sink's already: so on every letter of this group
-                    arcs: list[tuple[int, Function | None, int]] = [(-1, true, group.support)]
+        after: _Targets = {}
+        group_lengths = group.lengths
+        for (lengths, stand), (letter, guard, rest) in level.items():
+            if not lengths:  # the sink's already: so on every letter of this group
+                arcs: list[tuple[int, Function | None, int]] = [(-1, true, group.support)]
+            else:
+                arcs = group.arcs[state]
+                known_ins = stand_ins.get(lengths)
+                same = (known_ins if known_ins is not None else self._representatives(lengths))[depth]
+            for target, group_guard, group_letter in arcs:
+                now = lengths & group_lengths[target] if lengths else 0
+                if now == lengths and now:  # stand-ins under S are their own stand-ins: only the new one to find
+                    key: _Key = (now, (*stand, same[target]))
+                elif now:
+                    key = self._extended(now, stand, depth, target)
                 else:
-                    arcs = group.arcs[state]
-                    known_ins = stand_ins.get(lengths)
-                    same = (known_ins if known_ins is not None else self._representatives(lengths))[depth]
-                for target, group_guard, group_letter in arcs:
-                    now = lengths & group_lengths[target] if lengths else 0
-                    if now == lengths and now:  # stand-ins under S are their own stand-ins: only the new one to find
-                        key: _Key = (now, (*stand, same[target]))
-                    elif now:
-                        key = self._extended(now, stand, depth, target)
-                    else:
-                        key = _EMPTY
-                    conjoined = None if guard is None else guard & group_guard
-                    known = after.get(key)
-                    if known is None:
-                        after[key] = (letter | group_letter, conjoined, (*rest, target) if now else ())
-                    else:  # letters of one target: keep the greatest, join the guards, keep the first tuple
-                        joined = None if conjoined is None else known[1] | conjoined
-                        after[key] = (max(known[0], letter | group_letter), joined, known[2])
-            level = after
-        return level
+                    key = _EMPTY
+                if key in numbered:
+                    left_out.add(key)
+                    continue
+                conjoined = None if guard is None else guard & group_guard
+                known = after.get(key)
+                if known is None:
+                    after[key] = (letter | group_letter, conjoined, (*rest, target) if now else ())
+                else:  # letters of one target: keep the greatest, join the guards, keep the first tuple
+                    joined = None if conjoined is None else known[1] | conjoined
+                    after[key] = (max(known[0], letter | group_letter), joined, known[2])
+        return after
 
     def _enumerate(self, max_states: int) -> None:
         """Count the states of the reachable tuples (:attr:`states`), group by group.
@@ -413,7 +433,7 @@ class FactoredEdges:
         LimitError: more than :data:`EDGES_PER_STATE` edges per allowed state were made.
     """
 
-    __slots__ = ("product", "accepting", "sink", "_representatives", "_number", "_targets", "_max_states", "_edges")
+    __slots__ = ("product", "accepting", "sink", "_representatives", "_number", "_counted", "_max_states", "_edges")
 
     def __init__(self, product: FactoredProduct, max_states: int, *, canonical: bool = True) -> None:
         self.product = product
@@ -422,7 +442,7 @@ class FactoredEdges:
         first = product._key(initial)
         self._number: dict[_Key, int] = {first: 0}
         self._representatives: list[tuple[int, ...]] = [initial]
-        self._targets: dict[int, tuple[int, ...]] = {}
+        self._counted: set[int] = set()  # the states whose edges count against the limit already
         #: The rejecting sink's number: the last, as the explicit product's (``None``: it has none).
         self.sink: int | None = None
         if canonical:
@@ -440,15 +460,15 @@ class FactoredEdges:
         states = product.states
         expanded = 0
         while len(self._number) < states:  # breadth first; the last states expanded may give nothing new
-            successors = product._successors(self._representatives[expanded], guards=False)
-            fresh = [(letter, target, rest) for target, (letter, _, rest) in successors.items() if target not in self._number]
-            for _, target, rest in sorted(fresh, reverse=True):  # the greatest letters differ: targets never compared
+            fresh, count = product._successors(self._representatives[expanded], guards=False, numbered=self._number)
+            self._made(expanded, count)
+            ordered = sorted(((letter, target, rest) for target, (letter, _, rest) in fresh.items()), reverse=True)
+            for _, target, rest in ordered:  # the greatest letters differ: targets never compared
                 if product._rejects_everything(target, rest):
                     self.sink = self._number[target] = states - 1
                 else:
                     self._number[target] = len(self._representatives)
                     self._representatives.append(rest)
-            self._made(expanded, successors)
             expanded += 1
 
     def _number_as_counted(self, first: _Key) -> None:
@@ -472,12 +492,12 @@ class FactoredEdges:
         if rejecting is not None and rejecting != first:
             self.sink = self._number[rejecting] = product.states - 1
 
-    def _made(self, state: int, successors: _Targets) -> tuple[int, ...]:
-        """Remember the targets of ``state`` (its ``successors``), counting its edges against the limit."""
-        self._edges += len(successors)
-        check_size(0, self._edges, self._max_states)
-        targets = self._targets[state] = tuple(sorted(self._number[target] for target in successors))
-        return targets
+    def _made(self, state: int, count: int) -> None:
+        """Count the ``count`` edges of ``state`` against the limit, the first time they are made."""
+        if state not in self._counted:
+            self._counted.add(state)
+            self._edges += count
+            check_size(0, self._edges, self._max_states)
 
     @property
     def alphabet(self) -> Alphabet:
@@ -486,9 +506,8 @@ class FactoredEdges:
     def guards_from(self, state: int) -> tuple[tuple[int, Function], ...]:
         if state == self.sink:
             return ((state, self.product.alphabet.true),)
-        successors = self.product._successors(self._representatives[state], guards=True)
-        if state not in self._targets:
-            self._made(state, successors)
+        successors, count = self.product._successors(self._representatives[state], guards=True)
+        self._made(state, count)
         number = self._number
         return tuple(sorted(((number[target], guard) for target, (_, guard, _) in successors.items()), key=_first))
 
@@ -501,10 +520,9 @@ class FactoredEdges:
     def targets_from(self, state: int) -> tuple[int, ...]:
         if state == self.sink:
             return (state,)
-        targets = self._targets.get(state)
-        if targets is None:
-            targets = self._made(state, self.product._successors(self._representatives[state], guards=False))
-        return targets
+        successors, count = self.product._successors(self._representatives[state], guards=False)
+        self._made(state, count)
+        return tuple(sorted(self._number[target] for target in successors))
 
     def target_on(self, state: int, letter: frozenset[str]) -> int:
         members = self._representatives[state] if state != self.sink else ()
