@@ -35,7 +35,7 @@ ltlf2dfa wrote (so without ltlf2dfa's Python start).
 
 Ratios are peer time over smc time (above 1: smc is faster): ``spot/dfa``
 and ``spot/hoa`` must be at least 1 wherever Spot finishes and
-``mona/dfa`` at least 0.5 wherever MONA does (the targets of issue 28); a
+``mona/dfa`` at least 0.5 wherever MONA does (the targets the written path is held to); a
 row missing one says so.
 """
 
@@ -61,7 +61,7 @@ from benchmarks.compile import Result, Worker, _run_mona, families, serve  # noq
 IN_PROCESS = ("dfa", "hoa", "rm", "sm", "spot", "mona")
 AS_PROCESS = ("dfa cmd", "spot cmd", "mona cmd")
 
-#: The formulas issue 28 names, and a few more kept factored or with many edges.
+#: Automata with tens of thousands of edges (F p1 & ... & F p10 first), and a few more kept factored.
 CASES = {
     "F p1 & ... & F p10": " & ".join(f"F p{i}" for i in range(1, 11)),
     "G p1 & F p2 & ... & F p10": "G p1 & " + " & ".join(f"F p{i}" for i in range(2, 11)),
@@ -226,7 +226,7 @@ def _sizes(text: str) -> list[int]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--cases", action="store_true", help="the headline formulas of issue 28")
+    parser.add_argument("--cases", action="store_true", help="the headline formulas (large automata, kept factored)")
     parser.add_argument("--families", metavar="NAMES", help="comma-separated family names, or 'all'")
     parser.add_argument("--sizes", default="2-16", help="family sizes: 2-16, or a list such as 2,4,6 (default 2-16)")
     parser.add_argument("--quick", action="store_true", help="the cases, then every family at sizes 2, 4 and 6")

@@ -421,7 +421,9 @@ class FactoredEdges:
     letters, as letter codes) of only the states expanded before every
     state has its number, often the initial state alone (``F p1 & ... & F
     pn`` reaches all ``2**n`` in one step), but sometimes most of them,
-    with tens of thousands of edges each (SYNTCOMP's case_08_50/05: 17 s).
+    with tens of thousands of edges each (SYNTCOMP's case_08_50/05,
+    49,152 states: 30 s of CPU on a loaded 2-core machine, 42 s before the
+    successors already numbered were only counted, :meth:`FactoredProduct._successors`).
     Otherwise they are numbered in the order the count met them (the
     initial state first, the rejecting sink last), with no edge made.
     Every other state's successors, and the labels of any state, are made
