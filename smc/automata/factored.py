@@ -152,6 +152,9 @@ _Key = tuple[int, tuple[int, ...]]
 #: Per class reached: its greatest letter (as a letter code), its letters (when asked for) and a tuple in it.
 _Targets = dict[_Key, tuple[int, Function | None, tuple[int, ...]]]
 
+#: Per partial target (its ``S``, its stand-ins) and state of the last group: the classes it ends in (all numbered).
+_Ends = dict[tuple[int, tuple[int, ...], int], tuple[_Key, ...]]
+
 #: A group's two eventually periodic sequences of state sets (see :meth:`_Group.sequences`).
 _Sequences = tuple[tuple[list[int], int], tuple[list[int], int]]
 
@@ -294,7 +297,7 @@ class FactoredProduct:
         return bool(members) and all(group.machine.is_sink(q) for group, q in zip(self._groups, members, strict=True))
 
     def _successors(
-        self, members: tuple[int, ...], *, guards: bool, numbered: Container[_Key] = ()
+        self, members: tuple[int, ...], *, guards: bool, numbered: Container[_Key] = (), ends: _Ends | None = None
     ) -> tuple[_Targets, int]:
         """The classes a tuple's letters lead to, each with its greatest letter, its letters if ``guards``, and a tuple in it.
 
@@ -309,12 +312,14 @@ class FactoredProduct:
         Classes in ``numbered`` are counted but left out: numbering needs
         only the classes not numbered yet, and late in a breadth-first
         numbering that is few of a state's tens of thousands. Returns the
-        classes and how many there are, those left out included.
+        classes and how many there are, those left out included. ``ends``
+        remembers, for that numbering, the partial targets whose classes
+        are all numbered (:meth:`_step`).
         """
         everything = (1 << len(self.alphabet.variables)) - 1
         true = self.alphabet.true if guards else None
         if not members:  # the sink's class
-            return {_EMPTY: (everything, true, ())}, 1
+            return ({} if _EMPTY in numbered else {_EMPTY: (everything, true, ())}), 1
         free = everything
         for group in self._groups:
             free &= ~group.support
@@ -322,19 +327,37 @@ class FactoredProduct:
         last = len(members) - 1
         left_out: set[_Key] = set()
         for depth, state in enumerate(members):
-            level = self._step(level, depth, state, true, numbered if depth == last else (), left_out)
+            if depth == last:
+                level = self._step(level, depth, state, true, numbered, left_out, ends)
+            else:
+                level = self._step(level, depth, state, true, (), left_out, None)
         return level, len(level) + len(left_out)
 
     def _step(
         self, level: _Targets, depth: int, state: int, true: Function | None, numbered: Container[_Key],
-        left_out: set[_Key],
+        left_out: set[_Key], ends: _Ends | None,
     ) -> _Targets:
-        """The partial targets of :meth:`_successors` extended by group ``depth`` in ``state`` (those in ``numbered`` into ``left_out``)."""
+        """The partial targets of :meth:`_successors` extended by group ``depth`` in ``state`` (those in ``numbered`` into ``left_out``).
+
+        With ``ends`` (the last group's step of a numbering), each partial
+        target is remembered with the classes it ends in: the numbering
+        numbers every class a state's successors reach before it expands
+        the next state, so from then on they are only counted, and the same
+        partial targets recur in state after state (case_08_50/05: 3.5
+        million partial targets, of some 49,000 kinds), each then looked up
+        instead of extended.
+        """
         group = self._groups[depth]
         stand_ins = self._stand_ins
         after: _Targets = {}
         group_lengths = group.lengths
         for (lengths, stand), (letter, guard, rest) in level.items():
+            if ends is not None:
+                done = ends.get((lengths, stand, state))
+                if done is not None:
+                    left_out.update(done)
+                    continue
+                reached: list[_Key] = []
             if not lengths:  # the sink's already: so on every letter of this group
                 arcs: list[tuple[int, Function | None, int]] = [(-1, true, group.support)]
             else:
@@ -349,6 +372,8 @@ class FactoredProduct:
                     key = self._extended(now, stand, depth, target)
                 else:
                     key = _EMPTY
+                if ends is not None:
+                    reached.append(key)
                 if key in numbered:
                     left_out.add(key)
                     continue
@@ -359,6 +384,8 @@ class FactoredProduct:
                 else:  # letters of one target: keep the greatest, join the guards, keep the first tuple
                     joined = None if conjoined is None else known[1] | conjoined
                     after[key] = (max(known[0], letter | group_letter), joined, known[2])
+            if ends is not None:  # numbered by the end of this expansion, if not already
+                ends[lengths, stand, state] = tuple(reached)
         return after
 
     def _enumerate(self, max_states: int) -> None:
@@ -422,8 +449,9 @@ class FactoredEdges:
     state has its number, often the initial state alone (``F p1 & ... & F
     pn`` reaches all ``2**n`` in one step), but sometimes most of them,
     with tens of thousands of edges each (SYNTCOMP's case_08_50/05,
-    49,152 states: 30 s of CPU on a loaded 2-core machine, 42 s before the
-    successors already numbered were only counted, :meth:`FactoredProduct._successors`).
+    49,152 states: 10 s of CPU on a loaded 2-core machine, 42 s while every
+    successor was built; those already numbered are now only counted, and
+    partial targets met again are looked up, :meth:`FactoredProduct._step`).
     Otherwise they are numbered in the order the count met them (the
     initial state first, the rejecting sink last), with no edge made.
     Every other state's successors, and the labels of any state, are made
@@ -461,8 +489,11 @@ class FactoredEdges:
         product = self.product
         states = product.states
         expanded = 0
+        ends: _Ends = {}
         while len(self._number) < states:  # breadth first; the last states expanded may give nothing new
-            fresh, count = product._successors(self._representatives[expanded], guards=False, numbered=self._number)
+            fresh, count = product._successors(
+                self._representatives[expanded], guards=False, numbered=self._number, ends=ends
+            )
             self._made(expanded, count)
             ordered = sorted(((letter, target, rest) for target, (letter, _, rest) in fresh.items()), reverse=True)
             for _, target, rest in ordered:  # the greatest letters differ: targets never compared

@@ -93,3 +93,19 @@ def test_large_factored_products_run_without_their_edges():
             _ = dfa.edges
     with pytest.raises(LimitError, match="more than 4096 states"):
         translate(formula, max_states=4_096)
+
+
+@pytest.mark.parametrize("text", [
+    # chains over disjoint propositions: the breadth-first numbering expands most states, and
+    # meets the same partial targets again and again once their classes are numbered
+    "F (a1 & X F (a2 & X F a3)) & F (b1 & X F (b2 & X F b3)) & F (c1 & X F (c2 & X F c3))",
+    "(a1 U (a2 U a3)) | X X (b1 & X b2) | F (c1 & X X c2)",
+])
+def test_factored_numbering_is_the_explicit_products(text):
+    formula = parse_formula(text)
+    explicit = translate(formula)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(translation, "FACTORED_EDGES", 0)
+        kept = translate(formula)
+    assert kept.states == explicit.states > 20
+    assert kept == explicit  # numbering, sink and labels
