@@ -53,9 +53,10 @@ before the first step.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Container, Sequence
+from operator import itemgetter
 
-from smc.automata.bdd import Function
+from smc.automata.bdd import Alphabet, Function
 from smc.automata.dfa import Edge
 from smc.automata.minimize import Move, SymbolicMachine, partition
 from smc.automata.progression import check_size
@@ -150,6 +151,9 @@ _Key = tuple[int, tuple[int, ...]]
 
 #: Per class reached: its greatest letter (as a letter code), its letters (when asked for) and a tuple in it.
 _Targets = dict[_Key, tuple[int, Function | None, tuple[int, ...]]]
+
+#: Per partial target (its ``S``, its stand-ins) and state of the last group: the classes it ends in (all numbered).
+_Ends = dict[tuple[int, tuple[int, ...], int], tuple[_Key, ...]]
 
 #: A group's two eventually periodic sequences of state sets (see :meth:`_Group.sequences`).
 _Sequences = tuple[tuple[list[int], int], tuple[list[int], int]]
@@ -292,7 +296,9 @@ class FactoredProduct:
             return key == _EMPTY
         return bool(members) and all(group.machine.is_sink(q) for group, q in zip(self._groups, members, strict=True))
 
-    def _successors(self, members: tuple[int, ...], *, guards: bool) -> _Targets:
+    def _successors(
+        self, members: tuple[int, ...], *, guards: bool, numbered: Container[_Key] = (), ends: _Ends | None = None
+    ) -> tuple[_Targets, int]:
         """The classes a tuple's letters lead to, each with its greatest letter, its letters if ``guards``, and a tuple in it.
 
         Built group by group, as :meth:`_enumerate` builds tuples: partial
@@ -302,42 +308,85 @@ class FactoredProduct:
         partial targets, not every combination of every group's edges.
         A partial target whose ``S`` is empty is the sink's whatever
         follows; the rest of its tuple is left out (``()``).
+
+        Classes in ``numbered`` are counted but left out: numbering needs
+        only the classes not numbered yet, and late in a breadth-first
+        numbering that is few of a state's tens of thousands. Returns the
+        classes and how many there are, those left out included. ``ends``
+        remembers, for that numbering, the partial targets whose classes
+        are all numbered (:meth:`_step`).
         """
         everything = (1 << len(self.alphabet.variables)) - 1
         true = self.alphabet.true if guards else None
         if not members:  # the sink's class
-            return {_EMPTY: (everything, true, ())}
+            return ({} if _EMPTY in numbered else {_EMPTY: (everything, true, ())}), 1
         free = everything
         for group in self._groups:
             free &= ~group.support
         level: _Targets = {(self._full, ()): (free, true, ())}
-        for depth, (group, state) in enumerate(zip(self._groups, members, strict=True)):
-            after: _Targets = {}
-            for (lengths, stand), (letter, guard, rest) in level.items():
-                if not lengths:  # the sink's already: so on every letter of this group
-                    arcs: list[tuple[int, Function | None, int]] = [(-1, true, group.support)]
+        last = len(members) - 1
+        left_out: set[_Key] = set()
+        for depth, state in enumerate(members):
+            if depth == last:
+                level = self._step(level, depth, state, true, numbered, left_out, ends)
+            else:
+                level = self._step(level, depth, state, true, (), left_out, None)
+        return level, len(level) + len(left_out)
+
+    def _step(
+        self, level: _Targets, depth: int, state: int, true: Function | None, numbered: Container[_Key],
+        left_out: set[_Key], ends: _Ends | None,
+    ) -> _Targets:
+        """The partial targets of :meth:`_successors` extended by group ``depth`` in ``state`` (those in ``numbered`` into ``left_out``).
+
+        With ``ends`` (the last group's step of a numbering), each partial
+        target is remembered with the classes it ends in: the numbering
+        numbers every class a state's successors reach before it expands
+        the next state, so from then on they are only counted, and the same
+        partial targets recur in state after state (case_08_50/05: 3.5
+        million partial targets, of some 49,000 kinds), each then looked up
+        instead of extended.
+        """
+        group = self._groups[depth]
+        stand_ins = self._stand_ins
+        after: _Targets = {}
+        group_lengths = group.lengths
+        for (lengths, stand), (letter, guard, rest) in level.items():
+            if ends is not None:
+                done = ends.get((lengths, stand, state))
+                if done is not None:
+                    left_out.update(done)
+                    continue
+                reached: list[_Key] = []
+            if not lengths:  # the sink's already: so on every letter of this group
+                arcs: list[tuple[int, Function | None, int]] = [(-1, true, group.support)]
+            else:
+                arcs = group.arcs[state]
+                known_ins = stand_ins.get(lengths)
+                same = (known_ins if known_ins is not None else self._representatives(lengths))[depth]
+            for target, group_guard, group_letter in arcs:
+                now = lengths & group_lengths[target] if lengths else 0
+                if now == lengths and now:  # stand-ins under S are their own stand-ins: only the new one to find
+                    key: _Key = (now, (*stand, same[target]))
+                elif now:
+                    key = self._extended(now, stand, depth, target)
                 else:
-                    arcs = group.arcs[state]
-                    same = self._representatives(lengths)[depth]
-                for target, group_guard, group_letter in arcs:
-                    now = lengths & group.lengths[target] if lengths else 0
-                    if now == lengths and now:  # stand-ins under S are their own stand-ins: only the new one to find
-                        key: _Key = (now, (*stand, same[target]))
-                        so_far = (*rest, target)
-                    elif now:
-                        key = self._extended(now, stand, depth, target)
-                        so_far = (*rest, target)
-                    else:
-                        key, so_far = _EMPTY, ()
-                    conjoined = None if guard is None else guard & group_guard
-                    known = after.get(key)
-                    if known is None:
-                        after[key] = (letter | group_letter, conjoined, so_far)
-                    else:  # letters of one target: keep the greatest, join the guards, keep the first tuple
-                        joined = None if conjoined is None else known[1] | conjoined
-                        after[key] = (max(known[0], letter | group_letter), joined, known[2])
-            level = after
-        return level
+                    key = _EMPTY
+                if ends is not None:
+                    reached.append(key)
+                if key in numbered:
+                    left_out.add(key)
+                    continue
+                conjoined = None if guard is None else guard & group_guard
+                known = after.get(key)
+                if known is None:
+                    after[key] = (letter | group_letter, conjoined, (*rest, target) if now else ())
+                else:  # letters of one target: keep the greatest, join the guards, keep the first tuple
+                    joined = None if conjoined is None else known[1] | conjoined
+                    after[key] = (max(known[0], letter | group_letter), joined, known[2])
+            if ends is not None:  # numbered by the end of this expansion, if not already
+                ends[lengths, stand, state] = tuple(reached)
+        return after
 
     def _enumerate(self, max_states: int) -> None:
         """Count the states of the reachable tuples (:attr:`states`), group by group.
@@ -376,6 +425,8 @@ class FactoredProduct:
         check_size(self.states, 0, max_states)
 
 
+_first = itemgetter(0)
+
 #: The class of the tuples whose length set ``S`` is empty: the rejecting sink
 #: of a conjunction, the accepting one of a disjunction (of its complement).
 _EMPTY: _Key = (0, ())
@@ -397,7 +448,10 @@ class FactoredEdges:
     letters, as letter codes) of only the states expanded before every
     state has its number, often the initial state alone (``F p1 & ... & F
     pn`` reaches all ``2**n`` in one step), but sometimes most of them,
-    with tens of thousands of edges each (SYNTCOMP's case_08_50/05: 17 s).
+    with tens of thousands of edges each (SYNTCOMP's case_08_50/05,
+    49,152 states: 10 s of CPU on a loaded 2-core machine, 42 s while every
+    successor was built; those already numbered are now only counted, and
+    partial targets met again are looked up, :meth:`FactoredProduct._step`).
     Otherwise they are numbered in the order the count met them (the
     initial state first, the rejecting sink last), with no edge made.
     Every other state's successors, and the labels of any state, are made
@@ -409,7 +463,7 @@ class FactoredEdges:
         LimitError: more than :data:`EDGES_PER_STATE` edges per allowed state were made.
     """
 
-    __slots__ = ("product", "accepting", "sink", "_representatives", "_number", "_targets", "_max_states", "_edges")
+    __slots__ = ("product", "accepting", "sink", "_representatives", "_number", "_counted", "_max_states", "_edges")
 
     def __init__(self, product: FactoredProduct, max_states: int, *, canonical: bool = True) -> None:
         self.product = product
@@ -418,7 +472,7 @@ class FactoredEdges:
         first = product._key(initial)
         self._number: dict[_Key, int] = {first: 0}
         self._representatives: list[tuple[int, ...]] = [initial]
-        self._targets: dict[int, tuple[int, ...]] = {}
+        self._counted: set[int] = set()  # the states whose edges count against the limit already
         #: The rejecting sink's number: the last, as the explicit product's (``None``: it has none).
         self.sink: int | None = None
         if canonical:
@@ -435,16 +489,19 @@ class FactoredEdges:
         product = self.product
         states = product.states
         expanded = 0
+        ends: _Ends = {}
         while len(self._number) < states:  # breadth first; the last states expanded may give nothing new
-            successors = product._successors(self._representatives[expanded], guards=False)
-            fresh = [(letter, target, rest) for target, (letter, _, rest) in successors.items() if target not in self._number]
-            for _, target, rest in sorted(fresh, reverse=True):  # the greatest letters differ: targets never compared
+            fresh, count = product._successors(
+                self._representatives[expanded], guards=False, numbered=self._number, ends=ends
+            )
+            self._made(expanded, count)
+            ordered = sorted(((letter, target, rest) for target, (letter, _, rest) in fresh.items()), reverse=True)
+            for _, target, rest in ordered:  # the greatest letters differ: targets never compared
                 if product._rejects_everything(target, rest):
                     self.sink = self._number[target] = states - 1
                 else:
                     self._number[target] = len(self._representatives)
                     self._representatives.append(rest)
-            self._made(expanded, successors)
             expanded += 1
 
     def _number_as_counted(self, first: _Key) -> None:
@@ -468,31 +525,37 @@ class FactoredEdges:
         if rejecting is not None and rejecting != first:
             self.sink = self._number[rejecting] = product.states - 1
 
-    def _made(self, state: int, successors: _Targets) -> tuple[int, ...]:
-        """Remember the targets of ``state`` (its ``successors``), counting its edges against the limit."""
-        self._edges += len(successors)
-        check_size(0, self._edges, self._max_states)
-        targets = self._targets[state] = tuple(sorted(self._number[target] for target in successors))
-        return targets
+    def _made(self, state: int, count: int) -> None:
+        """Count the ``count`` edges of ``state`` against the limit, the first time they are made."""
+        if state not in self._counted:
+            self._counted.add(state)
+            self._edges += count
+            check_size(0, self._edges, self._max_states)
+
+    @property
+    def alphabet(self) -> Alphabet:
+        return self.product.alphabet
+
+    def guards_from(self, state: int) -> tuple[tuple[int, Function], ...]:
+        if state == self.sink:
+            return ((state, self.product.alphabet.true),)
+        successors, count = self.product._successors(self._representatives[state], guards=True)
+        self._made(state, count)
+        number = self._number
+        return tuple(sorted(((number[target], guard) for target, (_, guard, _) in successors.items()), key=_first))
 
     def edges_from(self, state: int) -> tuple[Edge, ...]:
         if state == self.sink:
             return (Edge(state, state, B_TRUE),)
-        successors = self.product._successors(self._representatives[state], guards=True)
-        if state not in self._targets:
-            self._made(state, successors)
         to_label = self.product.alphabet.to_label
-        return tuple(sorted(
-            Edge(state, self._number[target], to_label(guard)) for target, (_, guard, _) in successors.items()
-        ))
+        return tuple(Edge(state, target, to_label(guard)) for target, guard in self.guards_from(state))
 
     def targets_from(self, state: int) -> tuple[int, ...]:
         if state == self.sink:
             return (state,)
-        targets = self._targets.get(state)
-        if targets is None:
-            targets = self._made(state, self.product._successors(self._representatives[state], guards=False))
-        return targets
+        successors, count = self.product._successors(self._representatives[state], guards=False)
+        self._made(state, count)
+        return tuple(sorted(self._number[target] for target in successors))
 
     def target_on(self, state: int, letter: frozenset[str]) -> int:
         members = self._representatives[state] if state != self.sink else ()
