@@ -142,14 +142,23 @@ def office(steps: int) -> None:
 # -- a DQN trained directly on one task (the paper's comparator) ----------------------------
 
 
-def task_dqn(env, machine, primitives, steps: int, seed: int = 0, episode_length: int = 50):
+def task_dqn(env, machine, primitives, steps: int, seed: int = 0, episode_length: int = 50, torso: str | None = None):
     """A plain DQN on the product of the env and the reward machine (few-shot learning without the skill machine).
 
-    One head per machine state on the torso the WVFs use; ``primitives``
-    only lend their constraints. Returns its greedy policy ``act(obs, u)``.
+    One head per machine state; ``primitives`` only lend their constraints.
+    ``torso`` is ``vin`` or ``cnn`` (None: the few-shot learner's own choice,
+    a CNN for images). With the WVFs' torso it also takes the WVFs' training
+    aids (:meth:`DeepFewShotConfig.like`: replay, learning starts, target
+    updates, exploration, the decaying step size), so that what differs from
+    the skill machine is composition alone. Returns its greedy policy
+    ``act(obs, u)``.
     """
-    config = DeepFewShotConfig(steps=steps, eval_every=steps, eval_episodes=1, max_episode_steps=episode_length,
-                               use_skill_machine=False, seed=seed)
+    shared = dict(steps=steps, eval_every=steps, eval_episodes=1, max_episode_steps=episode_length,
+                  use_skill_machine=False, seed=seed)
+    if torso is None:
+        config = DeepFewShotConfig(**shared)
+    else:
+        config = DeepFewShotConfig.like(DQNConfig(episode_length=episode_length, network=torso), **shared)
     policy = learn_few_shot_deep(machine, primitives, env, config).policy
     # A plain DQN reads no violated set.
     return lambda observation, state: policy(observation, state, 0)
@@ -157,16 +166,18 @@ def task_dqn(env, machine, primitives, steps: int, seed: int = 0, episode_length
 
 def run_policy(env, machine, act, episodes: int, seed: int, max_steps: int):
     """Mean total reward, failures, successes, the successes' mean steps of ``act(obs, u)`` over ``episodes`` episodes,
-    and each episode's steps if it succeeded (else None)."""
-    totals, failures, successes, lengths, taken_each = [], 0, 0, [], []
+    each episode's steps if it succeeded (else None), and the mean discounted return."""
+    totals, failures, successes, lengths, taken_each, discounted = [], 0, 0, [], [], []
     for index in range(episodes):
         obs, _ = env.reset(seed=seed if index == 0 else None)
-        u, total, taken = machine.initial, 0.0, 0
+        u, total, taken, ret, discount = machine.initial, 0.0, 0, 0.0, 1.0
         for _ in range(max_steps):
             obs, _, terminated, truncated, info = env.step(act(obs, u))
             taken += 1
             u, reward = machine.step(u, info["labels"])
             total += reward
+            ret += discount * reward
+            discount *= machine.gamma
             if u in machine.terminal_states or terminated or truncated:
                 break
         failures += u in machine.terminal_states and u not in machine.accepting_states
@@ -175,13 +186,35 @@ def run_policy(env, machine, act, episodes: int, seed: int, max_steps: int):
             lengths.append(taken)
         taken_each.append(taken if u in machine.accepting_states else None)
         totals.append(total)
-    return float(np.mean(totals)), failures, successes, float(np.mean(lengths)) if lengths else float("nan"), taken_each
+        discounted.append(ret)
+    return (float(np.mean(totals)), failures, successes, float(np.mean(lengths)) if lengths else float("nan"), taken_each,
+            float(np.mean(discounted)))
 
 
 # -- moving targets ---------------------------------------------------------------
 
 
-def moving_targets(bundle: str | None, dqn_steps: int | None, episodes: int, reference: bool) -> None:
+def dqn_torso(asked: str | None, primitives) -> str | None:
+    """The per-task DQN's torso: the one asked for, the WVFs' own by default, None for ``own`` (the old comparator)."""
+    if asked == "own":
+        return None
+    return asked or getattr(getattr(primitives, "spec", None), "kind", None)
+
+
+def spread(values: list[float]) -> str:
+    """``mean ± std`` over seeds (population std; one seed shows no spread)."""
+    return f"{np.mean(values):.3f} ± {np.std(values):.3f}"
+
+
+def moving_targets(bundle: str | None, dqn_steps: int | None, episodes: int, reference: bool, seeds: tuple[int, ...],
+                   torso: str | None = None) -> None:
+    """Each task's ratios to the oracle, total reward and discounted return apart, as mean ± std over ``seeds``.
+
+    Every seed is ``episodes`` episodes of 50 steps that the skill machine,
+    the oracle and the DQN all meet alike (the env's respawns have their own
+    stream: common random numbers). The DQN is trained once per task (seed
+    0) and evaluated on every seed's episodes.
+    """
     env = make_env("moving-targets")
     learned = load_bundle(bundle, env) if bundle else None
     if reference:
@@ -192,25 +225,44 @@ def moving_targets(bundle: str | None, dqn_steps: int | None, episodes: int, ref
         primitives = learned
         print(f"moving targets, bundle {bundle}: {primitives.spec.describe()}, {primitives.steps} steps; "
               f"training {primitives.training}")
-    print(f"{'task':18} {'SM reward':>9} {'oracle':>7} {'ratio':>6} {'SM fail':>7} {'SM disc':>8} {'oracle disc':>11}"
-          f"{'  DQN reward  DQN fail' if dqn_steps else ''}")
+    torso = dqn_torso(torso, primitives)
+    print(f"seeds {','.join(map(str, seeds))}, {episodes} episodes of 50 steps each; ratios to the shortest-path oracle "
+          f"as mean ± std over the seeds; 'reward' is the undiscounted total, 'disc' the discounted return"
+          + (f"; DQN: {dqn_steps} steps on the {torso or 'few-shot default (cnn)'} torso" if dqn_steps else ""))
+    print(f"{'task':18} {'SM reward':>9} {'oracle':>7} {'reward ratio':>13} {'disc ratio':>13} {'SM fail':>7}"
+          f"{'  DQN reward ratio  DQN disc ratio  DQN fail' if dqn_steps else ''}")
     for task in MT_TASKS:
         sm, _ = skill_machine_for_env(ROOT / "tasks" / "moving-targets" / f"{task}.ltl", env,
                                       bundle_constraints=primitives.constraints, repeat=True)
-        started = time.perf_counter()
-        runs = execute(sm, primitives, env, episodes=episodes, seed=0, max_steps=50)
-        per_step = (time.perf_counter() - started) / sum(e.steps for e in runs)
-        _, oracle_disc, oracle_totals = env.unwrapped.yardstick(sm, episodes=episodes, seed=0, max_steps=50, gamma=sm.gamma)
-        reward = float(np.mean([e.total_reward for e in runs]))
-        ratio = reward / float(np.mean(oracle_totals))
-        line = (f"{task:18} {reward:9.2f} {np.mean(oracle_totals):7.2f} {ratio:6.3f} "
-                f"{sum(e.outcome == 'failure' for e in runs):7d} {np.mean([e.discounted_return for e in runs]):8.3f} "
-                f"{np.mean(oracle_disc):11.3f}")
+        act = None
         if dqn_steps:
-            act = task_dqn(make_env("moving-targets"), sm, primitives, dqn_steps)
-            dqn_reward, dqn_fail, _, _, _ = run_policy(make_env("moving-targets"), sm, act, episodes, 0, 50)
-            line += f"  {dqn_reward:10.2f} {dqn_fail:9d}"
-        print(line + f"   ({per_step * 1000:.2f} ms/step)", flush=True)
+            act = task_dqn(make_env("moving-targets"), sm, primitives, dqn_steps, torso=torso)
+        rewards, oracle_rewards, reward_ratios, disc_ratios, fails, steps, seconds = [], [], [], [], 0, 0, 0.0
+        dqn_reward_ratios, dqn_disc_ratios, dqn_fails = [], [], 0
+        for seed in seeds:
+            started = time.perf_counter()
+            runs = execute(sm, primitives, env, episodes=episodes, seed=seed, max_steps=50)
+            seconds += time.perf_counter() - started
+            steps += sum(e.steps for e in runs)
+            _, oracle_disc, oracle_totals = env.unwrapped.yardstick(sm, episodes=episodes, seed=seed, max_steps=50,
+                                                                     gamma=sm.gamma)
+            reward, oracle_reward, oracle_return = (float(np.mean([e.total_reward for e in runs])),
+                                                    float(np.mean(oracle_totals)), float(np.mean(oracle_disc)))
+            rewards.append(reward)
+            oracle_rewards.append(oracle_reward)
+            reward_ratios.append(reward / oracle_reward)
+            disc_ratios.append(float(np.mean([e.discounted_return for e in runs])) / oracle_return)
+            fails += sum(e.outcome == "failure" for e in runs)
+            if act is not None:
+                dqn_reward, dqn_fail, _, _, _, dqn_return = run_policy(make_env("moving-targets"), sm, act, episodes, seed, 50)
+                dqn_reward_ratios.append(dqn_reward / oracle_reward)
+                dqn_disc_ratios.append(dqn_return / oracle_return)
+                dqn_fails += dqn_fail
+        line = (f"{task:18} {np.mean(rewards):9.2f} {np.mean(oracle_rewards):7.2f} {spread(reward_ratios):>13} "
+                f"{spread(disc_ratios):>13} {fails:7d}")
+        if act is not None:
+            line += f"  {spread(dqn_reward_ratios):>16} {spread(dqn_disc_ratios):>15} {dqn_fails:9d}"
+        print(line + f"   ({seconds / steps * 1000:.2f} ms/step)", flush=True)
 
 
 def learner_for(env, config: DQNConfig, iterations: int | None) -> DeepGoalLearner:
@@ -296,10 +348,11 @@ def report_values(primitives, env, episodes: int) -> None:
         print("  " + line)
     for task, sm in machines.items():
         runs = execute(sm, primitives, env, episodes=episodes, seed=0, max_steps=50)
-        _, _, oracle = env.unwrapped.yardstick(sm, episodes=episodes, seed=0, max_steps=50, gamma=sm.gamma)
+        _, disc, oracle = env.unwrapped.yardstick(sm, episodes=episodes, seed=0, max_steps=50, gamma=sm.gamma)
         reward = float(np.mean([e.total_reward for e in runs]))
-        print(f"  {task:18} reward {reward:6.2f}  oracle {np.mean(oracle):6.2f}  ratio {reward / np.mean(oracle):.3f}",
-              flush=True)
+        ret = float(np.mean([e.discounted_return for e in runs]))
+        print(f"  {task:18} reward {reward:6.2f}  oracle {np.mean(oracle):6.2f}  reward ratio {reward / np.mean(oracle):.3f}"
+              f"  disc ratio {ret / np.mean(disc):.3f} (seed 0)", flush=True)
 
 
 # -- minigrid ---------------------------------------------------------------------
@@ -337,7 +390,7 @@ def doorkey_shortest(episodes: int, seed: int) -> list[int]:
 
 
 def doorkey(steps: int, episodes: int, bundle: str | None, save: str | None, episode_length: int,
-            dqn_steps: int | None) -> None:
+            dqn_steps: int | None, torso: str | None = None) -> None:
     env = make_env("doorkey")
     if bundle:
         primitives = load_bundle(bundle, env)
@@ -373,8 +426,9 @@ def doorkey(steps: int, episodes: int, bundle: str | None, save: str | None, epi
     dqn_steps = steps if dqn_steps is None else dqn_steps
     if not dqn_steps:
         return
+    torso = dqn_torso(torso, primitives)
     started = time.perf_counter()
-    act = task_dqn(make_env("doorkey"), sm, primitives, dqn_steps, episode_length=episode_length)
+    act = task_dqn(make_env("doorkey"), sm, primitives, dqn_steps, episode_length=episode_length, torso=torso)
     wall = time.perf_counter() - started
     taken = run_policy(make_env("doorkey"), sm, act, episodes, 0, 100)[4]
     print(f"  F goal, DQN trained on the task for {dqn_steps} steps ({episode_length}-step episodes, {wall:.0f} s): "
@@ -390,6 +444,12 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=None, help="office/doorkey: learning steps")
     parser.add_argument("--dqn-steps", type=int, default=None,
                         help="moving-targets/doorkey: steps of the per-task DQN (0: skip; default the WVFs' steps)")
+    parser.add_argument("--dqn-torso", choices=["cnn", "vin", "own"], default=None,
+                        help="moving-targets/doorkey: the per-task DQN's torso, with the WVFs' training aids (default: "
+                        "the WVFs' own, a VIN for the shipped Moving Targets bundle); 'own': the few-shot learner's "
+                        "choice and settings (a CNN, constant step size: the comparator the README quoted first)")
+    parser.add_argument("--seeds", default="0,1,2",
+                        help="moving-targets: comma-separated seeds, each --episodes episodes (default 0,1,2)")
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--episode-length", type=int, default=100,
                         help="doorkey: exploration episode length of both learners (MiniGrid's own limit is 250)")
@@ -406,6 +466,7 @@ def main() -> None:
     parser.add_argument("--reference", action="store_true",
                         help="moving-targets: run the skill machines on the env's searched values, not a bundle's")
     args = parser.parse_args()
+    seeds = tuple(int(seed) for seed in args.seeds.split(","))
     print("(timings on a machine shared with other engineers: wall-clock noisy)")
     if args.what == "office":
         office(args.steps or 20_000)
@@ -413,11 +474,11 @@ def main() -> None:
         from smc.skills import default_bundle
 
         if args.reference:
-            moving_targets(args.bundle, None, args.episodes, reference=True)
+            moving_targets(args.bundle, None, args.episodes, reference=True, seeds=seeds)
         else:
             bundle = args.bundle or str(default_bundle("moving-targets"))
             steps = args.dqn_steps if args.dqn_steps is not None else load_bundle(bundle).steps
-            moving_targets(bundle, steps, args.episodes, reference=False)
+            moving_targets(bundle, steps, args.episodes, reference=False, seeds=seeds, torso=args.dqn_torso)
     elif args.what == "values" and args.bundle:
         env = make_env("moving-targets", observation=args.observation, view=args.view)
         report_values(load_bundle(args.bundle, env), env, args.episodes)
@@ -430,7 +491,8 @@ def main() -> None:
         fit(args.updates, args.states, args.episodes, args.observation, args.view, hidden, args.network, args.learning_rate,
             args.iterations)
     else:
-        doorkey(args.steps or 20_000, args.episodes, args.bundle, args.save_bundle, args.episode_length, args.dqn_steps)
+        doorkey(args.steps or 20_000, args.episodes, args.bundle, args.save_bundle, args.episode_length, args.dqn_steps,
+                args.dqn_torso)
 
 
 if __name__ == "__main__":

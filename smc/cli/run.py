@@ -343,6 +343,7 @@ def _print_report(report: RunReport) -> None:
             ("return / yardstick", _fmt(summary.return_ratio, 3)),
             ("mean total reward", _fmt(summary.mean_total_reward)),
             (f"{summary.yardstick} total reward", _fmt(summary.yardstick_total_reward)),
+            ("total reward / yardstick", _fmt(summary.total_reward_ratio, 3)),
         ]
     elif sm.reward_machine.repeat:
         rows.append(("mean total reward", _fmt(summary.mean_total_reward)))

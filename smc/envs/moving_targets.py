@@ -152,7 +152,10 @@ class MovingTargetsEnv(gymnasium.Env):
     Six objects lie on free cells, one of each colour (``beige``, ``blue``,
     ``purple``) and shape (``square``, ``circle``). The agent picks one up by
     entering its cell; the object then respawns on a uniformly random free
-    cell that holds neither the agent nor another object. Tasks (what to
+    cell that holds neither the agent nor another object, drawn from a
+    stream of the episode's own (seeded at each reset from the env's
+    ``np_random``), so two runs reset alike see the same respawns whenever
+    they pick the same objects in the same order. Tasks (what to
     collect, in what order, what never to touch) come from reward machines;
     the paper's are in ``tasks/moving-targets/``.
 
@@ -235,6 +238,7 @@ class MovingTargetsEnv(gymnasium.Env):
         self._sprites = {shape: _cell_sprite(shape, self._pixels) for shape in SHAPES}
         self._agent = FREE_CELLS[0]
         self._objects: list[tuple[int, int]] = list(FREE_CELLS[1 : 1 + len(OBJECTS)])
+        self._respawns = np.random.default_rng(0)  # replaced at every reset
 
     # -- state ----------------------------------------------------------------
 
@@ -259,7 +263,7 @@ class MovingTargetsEnv(gymnasium.Env):
     def _respawn(self, index: int) -> None:
         taken = {self._agent, *self._objects}
         free = [cell for cell in FREE_CELLS if cell not in taken]
-        self._objects[index] = free[int(self.np_random.integers(len(free)))]
+        self._objects[index] = free[int(self._respawns.integers(len(free)))]
 
     # -- Gymnasium API --------------------------------------------------------
 
@@ -268,6 +272,11 @@ class MovingTargetsEnv(gymnasium.Env):
         picks = self.np_random.choice(len(FREE_CELLS), size=1 + len(OBJECTS), replace=False)
         self._agent = FREE_CELLS[int(picks[0])]
         self._objects = [FREE_CELLS[int(i)] for i in picks[1:]]
+        # Respawns draw from their own stream, seeded once per episode from the main one: where the
+        # k-th pickup of an episode respawns then depends only on the episode's start and the pickups
+        # so far, not on how many draws anything else made. So the executor and the yardstick, resetting
+        # alike, meet the same boards for as long as they pick the same objects (common random numbers).
+        self._respawns = np.random.default_rng(np.random.SeedSequence(int(self.np_random.integers(2**63))))
         return self._observe(), self._info(frozenset())
 
     def step(self, action: int):

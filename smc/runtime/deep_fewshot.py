@@ -44,7 +44,13 @@ into ``Q_T`` itself:
 
 Without the skill machine ``Q_T`` is the network's head alone (no level,
 no penalty, no scale): a DQN on the product of env and machine, the
-paper's comparator.
+paper's comparator. It can then have the world value functions' own torso
+and training aids (``network="vin"``, :meth:`DeepFewShotConfig.like`), so
+that a comparison with the skill machine measures composition, not
+architecture. A value-iteration network's values lie in ``[0, gamma]``
+(exits in ``[0, 1]``, arrivals discounted), so on one the DQN learns
+``gamma * (1 - gamma) * Q_T``, which bounds every return of rewards in
+``[0, 1]`` there and ranks actions as ``Q_T`` does.
 
 Evaluations run the
 greedy policy for ``eval_episodes`` episodes whose resets are seeded the same
@@ -57,14 +63,17 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from types import SimpleNamespace
 from typing import Any
 
 import gymnasium
 import numpy as np
 
+from smc.envs.model import view_geometry_of
 from smc.errors import InputError
 from smc.runtime.execute import SkillMachineLike, ZeroShotPolicy
 from smc.runtime.fewshot import FewShotResult, LearningCurve
+from smc.skills.deep import LEARNING_RATES, DQNConfig, anneal
 from smc.skills.goals import ConstraintSpace
 from smc.skills.networks import build_network, choose_network, encode_observations
 from smc.skills.protocol import SkillPrimitives
@@ -94,8 +103,15 @@ class DeepFewShotConfig:
     """Exploration after ``epsilon_fraction`` of the steps (linear in between)."""
     epsilon_fraction: float = 0.5
     """Share of the steps over which epsilon decays linearly."""
-    learning_rate: float = 5e-4
-    """Adam's step size."""
+    learning_rate: float | None = None
+    """Adam's step size (default :data:`~smc.skills.deep.LEARNING_RATES` of the network's kind: 5e-4, a VIN's 3e-3)."""
+    learning_rate_final: float = 1.0
+    """Adam's step size at the end, as a share of :attr:`learning_rate`, decayed linearly (1: constant)."""
+    max_grad_norm: float | None = None
+    """Clip each update's gradient to this norm (None: no clipping)."""
+    network: str | None = None
+    """The torso: ``vin`` (the WVFs' value-iteration network, where the env declares its view geometry; plain DQN
+    only) or ``cnn``; None: the choice for the observation space without a view geometry (a CNN for images)."""
     scale_learning_rate: float = 0.05
     """Adam's step size for the scale of each machine state's skill values (one number each: it moves fast)."""
     correction_penalty: float = 10.0
@@ -132,11 +148,27 @@ class DeepFewShotConfig:
             value = getattr(self, name)
             if value is not None and not 0.0 <= value <= 1.0:
                 raise InputError(f"{name.replace('_', ' ')} must be within [0, 1], got {value!r}")
-        for name in ("learning_rate", "scale_learning_rate"):
-            if not getattr(self, name) > 0:
+        for name in ("learning_rate", "scale_learning_rate", "max_grad_norm"):
+            if getattr(self, name) is not None and not getattr(self, name) > 0:
                 raise InputError(f"{name.replace('_', ' ')} must be positive, got {getattr(self, name)!r}")
+        if not 0.0 < self.learning_rate_final <= 1.0:
+            raise InputError(f"final learning rate share must be in (0, 1], got {self.learning_rate_final!r}")
+        if self.network not in (None, "cnn", "vin"):
+            raise InputError(f"network must be cnn or vin, got {self.network!r}")
+        if self.network == "vin" and self.use_skill_machine:
+            raise InputError("a VIN torso is for the plain DQN (use_skill_machine=False): its heads are the env's moves")
         if not self.correction_penalty >= 0:
             raise InputError(f"correction penalty must be at least 0, got {self.correction_penalty!r}")
+
+    @classmethod
+    def like(cls, dqn: DQNConfig, **changes: Any) -> DeepFewShotConfig:
+        """A config with the world value functions' training aids: ``dqn``'s torso, replay, learning starts,
+        update rate, target updates, exploration, step size and its decay, gradient clip; ``changes`` on top."""
+        shared = {name: getattr(dqn, name) for name in (
+            "batch_size", "buffer_capacity", "learning_starts", "train_every", "target_update_every", "epsilon_start",
+            "epsilon_end", "epsilon_fraction", "learning_rate", "learning_rate_final", "max_grad_norm", "network",
+            "threads")}
+        return cls(**{**shared, **changes})
 
     @property
     def evaluation(self) -> str:
@@ -190,18 +222,23 @@ class _TaskQ:
     the head is ``Q_T`` itself.
     """
 
-    def __init__(self, sm: SkillMachineLike, policy: ZeroShotPolicy | None, observation_space: gymnasium.Space,
+    def __init__(self, sm: SkillMachineLike, policy: ZeroShotPolicy | None, env: gymnasium.Env,
                  n_actions: int, config: DeepFewShotConfig, device: Any, torch: Any) -> None:
         self.sm, self.policy, self.config, self.device, self.torch = sm, policy, config, device, torch
         self.guided = policy is not None
-        self.spec = choose_network(observation_space, constraints=0, goals=sm.states,
-                                   actions=n_actions + self.guided)
+        self.spec = choose_network(env.observation_space, constraints=0, goals=sm.states,
+                                   actions=n_actions + self.guided, kind=config.network, gamma=sm.gamma,
+                                   geometry=view_geometry_of(env) if config.network == "vin" else None)
+        vin = self.spec.kind == "vin"
+        #: What rewards are multiplied by in the targets (see the module docstring: a VIN's values are in [0, gamma]).
+        self.reward_scale = sm.gamma * (1.0 - sm.gamma) if vin else 1.0
         self.online = build_network(self.spec, torch).to(device)
-        # The output layer starts at zero: V = A = 0 (and Q_T = 0 without the skill
-        # machine, as the tabular Q_T starts), so the first evaluation is the
-        # skill machine's zero-shot behaviour.
-        torch.nn.init.zeros_(self.online.head[-1].weight)
-        torch.nn.init.zeros_(self.online.head[-1].bias)
+        if not vin:
+            # The output layer starts at zero: V = A = 0 (and Q_T = 0 without the skill
+            # machine, as the tabular Q_T starts), so the first evaluation is the
+            # skill machine's zero-shot behaviour. (A VIN keeps its own start: open floor, low exits.)
+            torch.nn.init.zeros_(self.online.head[-1].weight)
+            torch.nn.init.zeros_(self.online.head[-1].bias)
         self.target = build_network(self.spec, torch).to(device)
         self.target.load_state_dict(self.online.state_dict())
         # log scale(u): the skill's values start at their own scale (1) and move to the task's.
@@ -210,7 +247,8 @@ class _TaskQ:
         groups: list[dict[str, Any]] = [{"params": list(self.online.parameters())}]
         if self.guided:
             groups.append({"params": [self.log_scale], "lr": config.scale_learning_rate})
-        self.optimizer = torch.optim.Adam(groups, lr=config.learning_rate)
+        self.learning_rate = config.learning_rate or LEARNING_RATES[self.spec.kind]
+        self.optimizer = torch.optim.Adam(groups, lr=self.learning_rate)
         self.none = torch.zeros(1, 0, device=device)  # the network reads no violated bits; the skill does
         self.no_skill = np.zeros(n_actions, dtype=np.float32)
         self.updates = 0
@@ -237,8 +275,13 @@ class _TaskQ:
             learned = self._learned(self.online, x)[0][0, u].cpu().numpy()
         return float(self.log_scale[u].detach().exp()) * skill + learned
 
-    def update(self, replay: _Replay, rng: np.random.Generator) -> None:
+    def update(self, replay: _Replay, rng: np.random.Generator, step: int) -> None:
+        """One DQN update at learning step ``step`` (the step size decays with it, :attr:`DeepFewShotConfig.learning_rate_final`)."""
         torch, spec, device = self.torch, self.spec, self.device
+        if self.config.learning_rate_final < 1.0:
+            # The network's step size only: the skill scales' group (first with the skill machine) keeps its own.
+            network_group = SimpleNamespace(param_groups=self.optimizer.param_groups[:1])
+            anneal(network_group, self.learning_rate, self.config.learning_rate_final, step, self.config.steps)
         index = rng.integers(replay.size, size=self.config.batch_size)
         x = encode_observations(spec, replay.observations[index], torch, device)
         x2 = encode_observations(spec, replay.next_observations[index], torch, device)
@@ -250,7 +293,8 @@ class _TaskQ:
             after = self._learned(self.target, x2)[0][rows, next_states]
             after = after + self.target_scale[next_states, None] * torch.as_tensor(replay.next_skill[index], device=device)
             alive = torch.as_tensor(~replay.done[index], device=device).float()
-            y = torch.as_tensor(replay.rewards[index], device=device) + self.sm.gamma * after.max(dim=1).values * alive
+            rewards = torch.as_tensor(replay.rewards[index], device=device) * self.reward_scale
+            y = rewards + self.sm.gamma * after.max(dim=1).values * alive
             skill = torch.as_tensor(replay.skill[index], device=device)[rows, actions]
         learned, correction = self._learned(self.online, x)
         q = learned[rows, states, actions] + self.log_scale[states].exp() * skill
@@ -260,6 +304,8 @@ class _TaskQ:
             loss = loss + self.config.correction_penalty * correction.pow(2).mean()
         self.optimizer.zero_grad()
         loss.backward()
+        if self.config.max_grad_norm is not None:
+            torch.nn.utils.clip_grad_norm_(self.online.parameters(), self.config.max_grad_norm)
         self.optimizer.step()
         self.loss = float(loss.detach())
         self.updates += 1
@@ -308,7 +354,7 @@ def learn_few_shot_deep(
     rng = np.random.default_rng(config.seed)
     eval_seeds = config.evaluation_seeds()
     policy = ZeroShotPolicy(sm, primitives) if config.use_skill_machine else None
-    task = _TaskQ(sm, policy, env.observation_space, n_actions, config, chosen, torch)
+    task = _TaskQ(sm, policy, env, n_actions, config, chosen, torch)
     space = ConstraintSpace(tuple(primitives.constraints))
     terminal, accepting = sm.terminal_states, sm.accepting_states
 
@@ -370,7 +416,7 @@ def learn_few_shot_deep(
         fresh = done or bool(truncated) or t >= config.max_episode_steps
         done_steps = step
         if replay.size >= max(config.learning_starts, 1) and step % config.train_every == 0:
-            task.update(replay, rng)
+            task.update(replay, rng, step)
         if step % config.eval_every == 0:
             mean, rate = evaluate()
             steps.append(step)

@@ -48,6 +48,12 @@ class RunSummary:
             iteration on the env's tabular model), the name of an env's own
             yardstick (Moving Targets' ``"shortest-path oracle"``), or None.
         yardstick_total_reward: the yardstick's mean undiscounted reward.
+        total_reward_ratio: ``mean_total_reward / yardstick_total_reward``
+            (None without a yardstick, or when its total is 0). Not the
+            return ratio: a repeating task's discounted return weighs the
+            first rewards most, its total reward counts every one alike,
+            and the two ratios can differ by several per cent, so both
+            are reported.
         surprised_episodes: episodes in which the global plan met a surprise
             (the machine moved other than planned) and re-planned; 0 for the
             greedy planner.
@@ -66,6 +72,7 @@ class RunSummary:
     mean_total_reward: float = 0.0
     yardstick: str | None = None
     yardstick_total_reward: float | None = None
+    total_reward_ratio: float | None = None
     surprised_episodes: int = 0
 
     def to_json(self) -> dict:
@@ -156,11 +163,13 @@ def summarize(
             optimal_steps = float(weights @ np.array(steps, dtype=float) / weights.sum())
     name: str | None = "model" if optimal is not None else None
     reference_total: float | None = None
+    total_ratio: float | None = None
     if optimal is None and yardstick is not None:
         name, returns, totals = yardstick
         optimal = float(np.mean(returns))
         reference_total = float(np.mean(totals))
         ratio = mean_return / optimal if optimal > 0 else None
+        total_ratio = tally.rewards / count / reference_total if reference_total > 0 else None
     successes = tally.outcomes["success"]
     return RunSummary(
         episodes=count,
@@ -176,5 +185,6 @@ def summarize(
         mean_total_reward=tally.rewards / count,
         yardstick=name,
         yardstick_total_reward=reference_total,
+        total_reward_ratio=total_ratio,
         surprised_episodes=tally.surprised,
     )

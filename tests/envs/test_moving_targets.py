@@ -77,6 +77,49 @@ def test_pickups_label_the_step_and_respawn_elsewhere(seed: int, actions: list[i
         assert len({env.agent, *env.objects}) == 7
 
 
+def _boards(env: MovingTargetsEnv, actions: list[int], extra_draws: bool) -> list[tuple]:
+    """The board after every step; with ``extra_draws`` something else draws from the env's main stream first."""
+    boards = []
+    for action in actions:
+        if extra_draws:
+            env.np_random.integers(1000)
+        env.step(action)
+        boards.append((env.agent, env.objects))
+    return boards
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_respawns_do_not_depend_on_other_draws_from_the_main_stream(seed: int) -> None:
+    # Common random numbers: the executor and the yardstick, reset alike, must meet the same respawns
+    # whenever they pick the same objects in the same order, whatever else draws from np_random.
+    actions = [int(a) for a in np.random.default_rng(seed).integers(4, size=300)]
+    plain, disturbed = MovingTargetsEnv(observation="symbolic"), MovingTargetsEnv(observation="symbolic")
+    plain.reset(seed=seed)
+    disturbed.reset(seed=seed)
+    first = _boards(plain, actions, extra_draws=False)
+    assert first[0][1] != first[-1][1]  # 300 random steps picked something up: the respawns were exercised
+    assert _boards(disturbed, actions, extra_draws=True) == first
+    again = MovingTargetsEnv(observation="symbolic")
+    again.reset(seed=seed)
+    assert _boards(again, actions, extra_draws=False) == first  # deterministic under a seed
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_later_episodes_start_alike_however_many_objects_the_earlier_ones_picked(seed: int) -> None:
+    # Two policies on the same seeded episodes: one picks many objects, the other few (wall bumps).
+    # Before respawns had their own stream only episode 0 started on the same board.
+    busy, idle = MovingTargetsEnv(observation="symbolic"), MovingTargetsEnv(observation="symbolic")
+    walk = [int(a) for a in np.random.default_rng(seed).integers(4, size=200)]
+    for episode in range(3):
+        busy.reset(seed=seed if episode == 0 else None)
+        idle.reset(seed=seed if episode == 0 else None)
+        assert (busy.agent, busy.objects) == (idle.agent, idle.objects)
+        _boards(busy, walk, extra_draws=False)
+        _boards(idle, [0] * 20, extra_draws=False)
+
+
 @pytest.mark.parametrize("view", ["wrap", "pad"])
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 10_000))
