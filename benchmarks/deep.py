@@ -3,7 +3,8 @@
 Run from the repository root with the ``smc[deep]`` extra installed::
 
     nice -n 10 .venv/bin/python benchmarks/deep.py office
-    nice -n 10 .venv/bin/python benchmarks/deep.py moving-targets --bundle MT.wvf [--dqn-steps N]
+    nice -n 10 .venv/bin/python benchmarks/deep.py moving-targets --bundle MT.wvf [--dqn-steps N] [--seeds 0,1,2]
+        [--dqn-torso vin|cnn|own]
     nice -n 10 .venv/bin/python benchmarks/deep.py moving-targets --reference [--bundle MT.wvf]
     nice -n 10 .venv/bin/python benchmarks/deep.py doorkey [--steps N] [--save-bundle B | --bundle B]
         [--episode-length N] [--dqn-steps N]
@@ -20,10 +21,16 @@ error of the two), and the zero-shot success of office tasks 1-3 from every
 start.
 
 ``moving-targets``: Table 9.2's four tasks zero-shot with the bundle, 100
-episodes of 50 steps, against the shortest-path oracle on as many episodes
-(seeded alike), and a DQN trained directly on each task for ``--dqn-steps``
-(the paper's comparator; the same budget as the bundle's pretraining by
-default). With ``--reference`` the skill machines run on
+episodes of 50 steps for each of ``--seeds``, against the shortest-path
+oracle on the same episodes (the env's respawns have their own random
+stream, so both meet the same boards), and a DQN trained directly on each
+task for ``--dqn-steps`` (the paper's comparator; the same budget as the
+bundle's pretraining by default). Ratios to the oracle are printed for the
+undiscounted total reward and the discounted return apart, each as mean ±
+std over the seeds. The DQN has the WVFs' torso and training aids by
+default (``--dqn-torso``: ``vin``/``cnn`` with the aids of
+:class:`DQNConfig`; ``own`` the few-shot learner's CNN and constant step
+size, the comparator the README quoted first). With ``--reference`` the skill machines run on
 :class:`~smc.skills.reference.ReferencePrimitives` instead (the env's own
 search for each goal's optimal value; the bundle's goals, constraints and
 discount if one is given, else every goal the env can show): what

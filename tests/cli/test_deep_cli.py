@@ -175,6 +175,11 @@ def test_moving_targets_runs_on_its_shipped_network_bundle() -> None:
     # 3 seeded episodes reach about 0.95, so 0.9 leaves room for their noise while an untrained network
     # (the 600-step bundle above collects under half of it) falls far short.
     assert summary["mean_total_reward"] >= 0.9 * summary["yardstick_total_reward"]
+    # Both ratios, each of its own pair of means: a repeating task's discounted return and total reward differ.
+    assert summary["total_reward_ratio"] == pytest.approx(summary["mean_total_reward"] / summary["yardstick_total_reward"])
+    assert summary["return_ratio"] == pytest.approx(summary["mean_return"] / summary["optimal_return"])
+    text = smc("run", "--env", "moving-targets", ANY, "--repeat", "--episodes", "1")
+    assert text.exit_code == 0 and "return / yardstick" in text.stdout and "total reward / yardstick" in text.stdout
 
 
 def _train_office_dqn(tmp_path: Path, name: str, *flags: str) -> tuple[subprocess.CompletedProcess, dict]:

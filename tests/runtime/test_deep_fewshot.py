@@ -90,3 +90,31 @@ def test_the_result_carries_the_greedy_policy_it_evaluated(setting) -> None:
         assert guided.policy(observation, sm.initial, 0) == zero_shot.action(sm.initial, observation, 0)
         assert plain.policy(observation, sm.initial, 0) == 0
         observation, *_ = env.step(zero_shot.action(sm.initial, observation, 0))
+
+
+def test_the_plain_dqn_can_have_the_world_value_functions_torso_and_training_aids(setting, monkeypatch) -> None:
+    # benchmarks/deep.py's per-task comparator: the same VIN and the same DQNConfig aids as the WVFs.
+    from smc.runtime import deep_fewshot
+    from smc.skills.deep import DQNConfig
+
+    aids = DQNConfig(network="vin", learning_starts=32, batch_size=16, target_update_every=7)
+    config = DeepFewShotConfig.like(aids, steps=120, eval_every=120, eval_episodes=1, eval_max_steps=10,
+                                    use_skill_machine=False)
+    assert (config.network, config.learning_starts, config.batch_size, config.target_update_every) == ("vin", 32, 16, 7)
+    assert (config.learning_rate_final, config.max_grad_norm) == (aids.learning_rate_final, aids.max_grad_norm)
+    built = []
+    real = deep_fewshot.build_network
+
+    def recording(spec, torch):
+        built.append(spec)
+        return real(spec, torch)
+
+    monkeypatch.setattr(deep_fewshot, "build_network", recording)
+    env, primitives, sm = setting
+    result = learn_few_shot_deep(sm, primitives, env, config)
+    assert [spec.kind for spec in built] == ["vin", "vin"]  # online and target
+    assert built[0].goals == sm.states and built[0].actions == 4 and built[0].gamma == sm.gamma
+    observation, _ = env.reset(seed=0)
+    assert result.policy(observation, sm.initial, 0) in range(4)
+    with pytest.raises(InputError, match="plain DQN"):
+        DeepFewShotConfig(network="vin")
