@@ -80,6 +80,9 @@ LABEL_DISTANCE = (1 - 0.9) * LIDAR_MAX_DIST
 #: The robot's sensors in observation order, each 3 floats (Safety Gym's ``sensors_obs``).
 SENSORS: tuple[str, ...] = ("accelerometer", "velocimeter", "gyro", "magnetometer")
 
+#: The lidar kind (buttons 0, cylinder 1, blue regions 2) of each point :meth:`SafetyGymEnv._observe` reads.
+_LIDAR_KINDS = np.array([0] * N_BUTTONS + [1] + [2] * N_BLUE)
+
 #: Every label set a step can show. The cylinder stands on a button, so ``cylinder`` implies ``button``;
 #: a button or the cylinder may lie in a blue region (placement keeps buttons and blue regions not apart).
 SAFETY_GYM_LABEL_SETS: frozenset[frozenset[str]] = frozenset(
@@ -163,7 +166,16 @@ def pseudo_lidar(ego: np.ndarray) -> np.ndarray:
     neighbours (Safety Gym's ``lidar_alias``); a bin keeps the largest value
     written, so the nearest object of a kind in a direction wins.
     """
-    lidar = np.zeros(LIDAR_BINS)
+    return _lidars(ego, np.zeros(len(ego), dtype=np.int64), 1)
+
+
+def _lidars(ego: np.ndarray, kinds: np.ndarray, n_kinds: int) -> np.ndarray:
+    """:func:`pseudo_lidar` of ``n_kinds`` kinds at once, object ``i`` of kind ``kinds[i]``, the kinds' bins end to end.
+
+    One pass for every kind: the env observes three lidars per step, and
+    three separate passes were two thirds of an env step's cost.
+    """
+    lidar = np.zeros(n_kinds * LIDAR_BINS)
     if len(ego) == 0:
         return lidar
     distance = np.hypot(ego[:, 0], ego[:, 1])
@@ -172,9 +184,10 @@ def pseudo_lidar(ego: np.ndarray) -> np.ndarray:
     index = np.minimum((angle / width).astype(int), LIDAR_BINS - 1)
     alias = angle / width - index
     reading = np.maximum(0.0, LIDAR_MAX_DIST - distance) / LIDAR_MAX_DIST
-    np.maximum.at(lidar, index, reading)
-    np.maximum.at(lidar, (index + 1) % LIDAR_BINS, alias * reading)
-    np.maximum.at(lidar, (index - 1) % LIDAR_BINS, (1 - alias) * reading)
+    base = kinds * LIDAR_BINS
+    np.maximum.at(lidar, base + index, reading)
+    np.maximum.at(lidar, base + (index + 1) % LIDAR_BINS, alias * reading)
+    np.maximum.at(lidar, base + (index - 1) % LIDAR_BINS, (1 - alias) * reading)
     return lidar
 
 
@@ -422,9 +435,8 @@ class SafetyGymEnv(gymnasium.Env):
 
     def _observe(self) -> np.ndarray:
         sensors = [self.data.sensordata[part] for part in self._sensor_slices]
-        lidars = [pseudo_lidar(self._ego(points)) for points in
-                  (self._buttons, self._buttons[self._cylinder : self._cylinder + 1], self._blue)]
-        return np.concatenate(sensors + lidars).astype(np.float32)
+        points = np.concatenate([self._buttons, self._buttons[self._cylinder : self._cylinder + 1], self._blue])
+        return np.concatenate(sensors + [_lidars(self._ego(points), _LIDAR_KINDS, 3)]).astype(np.float32)
 
     def possible_labels(self) -> frozenset[frozenset[str]]:
         """Every label set a step can show (:data:`SAFETY_GYM_LABEL_SETS`)."""

@@ -82,7 +82,19 @@ WVF_NAMES: dict[str, float] = {"q_max": R_MAX, "q_min": R_MIN}
 
 @dataclass(frozen=True)
 class TD3Config:
-    """Hyper-parameters of :class:`TD3GoalLearner` (TD3's own defaults unless noted)."""
+    """Hyper-parameters of :class:`TD3GoalLearner` (TD3's own defaults unless noted).
+
+    The networks, batch and update rate are sized for a CPU, not TD3's own
+    (MLPs of 256-256, batches of 256, an update every step): each update
+    runs ``batch_size x G`` rows (every transition relabelled for every goal,
+    ``G = 9`` on safety-gym) through six networks and back, so at TD3's sizes
+    one update took 145 ms on one core of the 2-core development machine and
+    the acceptance budget of safety-gym (5e5 env steps in 60 CPU-minutes)
+    was out of reach by a factor of 20. At 64-64 units, 64 transitions and
+    an update every 2 env steps, an update takes about 8 ms there and 5e5
+    steps about 45 CPU-minutes (env stepping and acting included). Fewer
+    goal rows were not an option: the batch is subsampled, never the goals.
+    """
 
     gamma: float = 0.99
     """Discount (the reference's, as in SB3's TD3)."""
@@ -94,28 +106,29 @@ class TD3Config:
     """Both step sizes at the end of the run, as a share of their start; they decay linearly over the
     run (1, TD3's: constant). Values an executor compares must have stopped moving: on the reach task
     of tests/skills/test_td3.py a constant 3e-3 left the critics' values wandering by 0.05."""
-    batch_size: int = 256
-    """Transitions per update (each teaches every goal, so ``batch_size x G`` rows)."""
+    batch_size: int = 64
+    """Transitions per update (each teaches every goal, so ``batch_size x G`` rows; TD3's 256 is 4x the cost)."""
     buffer_capacity: int = 200_000
     """Transitions the replay buffer keeps."""
     learning_starts: int = 5_000
     """Env steps of uniformly random actions before the first update."""
-    train_every: int = 1
-    """Env steps between critic updates."""
+    train_every: int = 2
+    """Env steps between critic updates (TD3's 1 doubles the cost; the replay ratio is then 64 / 2 per step)."""
     policy_delay: int = 2
     """Critic updates per actor (and target network) update."""
     tau: float = 0.005
     """Polyak averaging rate of the target networks."""
-    exploration_noise: float = 0.1
-    """Standard deviation of the Gaussian added to the acting actor, as a share of the action half-range."""
+    exploration_noise: float = 0.2
+    """Standard deviation of the Gaussian added to the acting actor, as a share of the action half-range (the
+    skill-machines reference's 0.2 for safety-gym, against TD3's 0.1: the goals are sparse and far apart)."""
     policy_noise: float = 0.2
     """Standard deviation of the target policy smoothing noise, as a share of the action half-range."""
     noise_clip: float = 0.5
     """Bound on the smoothing noise, as a share of the action half-range."""
     episode_length: int = 200
     """Exploration steps before the env is reset."""
-    hidden: tuple[int, ...] = (256, 256)
-    """Widths of the actors' and critics' hidden layers."""
+    hidden: tuple[int, ...] = (64, 64)
+    """Widths of the actors' and critics' hidden layers (TD3's 256-256 costs 18x per update on a CPU)."""
     threads: int = 1
     """``torch.set_num_threads`` on a CPU (1: a second thread on a shared 2-core machine was measured slower)."""
 
