@@ -47,6 +47,9 @@ from smc.runtime.run import RunReport, curve_facts
 
 __all__ = ["command", "AnsiAnimation"]
 
+#: The step cap of an episode when neither --max-steps nor the task's '# steps:' header gives one.
+DEFAULT_STEP_CAP = 1000
+
 
 class AnsiAnimation(gymnasium.Wrapper):
     """Prints the env's ``ansi`` rendering to a stream after every reset and step."""
@@ -106,8 +109,8 @@ def _fmt(value: float | None, digits: int = 4) -> str:
               help="Run from every start state of the env's model instead: once each on a deterministic env, "
                    "--episodes times each on a stochastic one.")
 @click.option("--seed", type=SEED, default=0, show_default=True, help="Seeds the env's first reset.")
-@click.option("--max-steps", type=click.IntRange(1, MAX_EPISODE_STEPS), default=1000, show_default=True,
-              help="Step cap per episode.")
+@click.option("--max-steps", type=click.IntRange(1, MAX_EPISODE_STEPS), default=None,
+              help="Step cap per episode (default: the task's '# steps:' header, else 1000).")
 @click.option("--start", metavar="uniform|classic|X,Y", help="Where grid episodes start (default: the env's own).")
 @click.option("--gamma", type=DISCOUNT, default=None,
               help="Discount when compiling a task (default: the bundle's, the paper's 0.9 for shipped ones); "
@@ -148,7 +151,7 @@ def command(
     episodes: int,
     all_starts: bool,
     seed: int,
-    max_steps: int,
+    max_steps: int | None,
     start: str | None,
     gamma: float | None,
     constraints_text: str | None,
@@ -194,6 +197,9 @@ def command(
         if env_name is None:
             raise InputError("give --env NAME (the task file has no '# env:' header)")
         _check_header_env(env_name, task)
+    if max_steps is None:
+        header = given.value.steps if isinstance(given.value, Task) else None
+        max_steps = header if header is not None else DEFAULT_STEP_CAP
     propositions = parse_names(propositions_text, what="proposition", option="--propositions") if propositions_text else None
     kwargs = start_kwargs(start)
     if render_mode is not None:

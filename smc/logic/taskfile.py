@@ -3,8 +3,11 @@
 A task file may span lines and carry ``#`` comments (whole-line or trailing).
 Comment lines *before* the formula of the form ``# key: value`` are metadata;
 the keys smc understands are ``name``, ``env``, ``constraints`` (a comma-
-separated list of propositions) and ``syntax`` (``smc``, ``spot`` or
-``ltlf2dfa``: how the formula is written, see :mod:`smc.logic.syntaxes`).
+separated list of propositions), ``syntax`` (``smc``, ``spot`` or
+``ltlf2dfa``: how the formula is written, see :mod:`smc.logic.syntaxes`) and
+``steps`` (the episode step cap ``smc run`` uses unless ``--max-steps`` is
+given: the thesis caps some tasks of one env shorter than others, e.g.
+safety-gym's tasks 1-2 at 200 steps and 3-6 at 500).
 Other keys are kept in :attr:`Task.metadata` for tools of their own. Each key
 smc understands may be given once: a second ``# syntax:`` would otherwise
 silently win (and ``X a`` flip between strong and weak next), so a repeat is
@@ -19,6 +22,7 @@ from pathlib import Path
 
 from smc.errors import InputError, ParseError
 from smc.fileio import read_bytes
+from smc.limits import MAX_EPISODE_STEPS
 from smc.logic.formula import Formula, propositions
 from smc.logic.parser import ParseWarning, displayable, parse
 from smc.logic.syntaxes import SYNTAXES, SyntaxName
@@ -26,7 +30,7 @@ from smc.logic.syntaxes import SYNTAXES, SyntaxName
 __all__ = ["Task", "read_task", "decode_task", "parse_task", "parse_name_list"]
 
 #: The header keys smc reads; each may appear once (other keys are kept as written, the last winning).
-_KNOWN_KEYS = frozenset({"name", "env", "constraints", "syntax"})
+_KNOWN_KEYS = frozenset({"name", "env", "constraints", "syntax", "steps"})
 # The value is stripped afterwards: a lazy ``(.*?)\s*\Z`` retries the rest of every run of
 # spaces inside it, quadratic in a long line.
 _HEADER = re.compile(r"#\s*([A-Za-z][\w-]*)\s*:(.*)\Z")
@@ -44,6 +48,7 @@ class Task:
         name: the ``# name:`` header, if any.
         env: the ``# env:`` header, if any.
         constraints: the ``# constraints:`` header as a tuple of names.
+        steps: the ``# steps:`` header, an episode step cap, if any.
         metadata: every header, raw, in file order.
         syntax: the syntax the formula was read in.
         warnings: text that other LTLf tools read differently (see
@@ -56,6 +61,7 @@ class Task:
     name: str | None = None
     env: str | None = None
     constraints: tuple[str, ...] = ()
+    steps: int | None = None
     metadata: dict[str, str] = field(default_factory=dict, compare=False)
     syntax: SyntaxName = "smc"
     warnings: tuple[ParseWarning, ...] = field(default=(), compare=False)
@@ -139,6 +145,13 @@ def parse_task(text: str, path: str = "<string>", *, syntax: SyntaxName | None =
                 file=path,
                 line=header_lines.get("constraints"),
             )
+    steps = None
+    if "steps" in headers:
+        value = headers["steps"]
+        if not value.isdigit() or not 1 <= int(value) <= MAX_EPISODE_STEPS:
+            raise InputError(f"'# steps:' must be a whole number of steps from 1 to {MAX_EPISODE_STEPS:,}, got {value!r}",
+                             file=path, line=header_lines["steps"])
+        steps = int(value)
     return Task(
         formula=formula,
         text=text,
@@ -146,6 +159,7 @@ def parse_task(text: str, path: str = "<string>", *, syntax: SyntaxName | None =
         name=headers.get("name"),
         env=headers.get("env"),
         constraints=constraints,
+        steps=steps,
         metadata=headers,
         syntax=chosen,
         warnings=parsed.warnings,

@@ -292,7 +292,7 @@ class ActorCriticSpec:
         return shapes
 
     def describe(self) -> str:
-        """One line, e.g. ``td3 mlp 256-256 -> 9 goals x Box(2)``."""
+        """One line, e.g. ``td3 mlp 64-64 -> 9 goals x Box(2)``."""
         widths = "-".join(map(str, self.hidden)) or "linear"
         return f"td3 mlp {widths} -> {self.goals} goals x Box({self.actions})"
 

@@ -46,7 +46,7 @@ def test_the_python_api_trains_loads_and_executes(tmp_path) -> None:
     from smc.skills.train import TrainOptions, train_bundle
 
     env = smc.make_env("Pendulum-v1", labeller=pendulum_labeller)
-    config = TD3Config(hidden=(16,), batch_size=16, learning_starts=100, episode_length=100)
+    config = TD3Config(hidden=(16,), batch_size=16, learning_starts=100, episode_length=100, train_every=1)
     result = train_bundle(env, tmp_path / "p.wvf", TrainOptions(steps=300, td3_config=config))
     assert result.primitives.training["updates"] == 300 - 100 + 1
     primitives = smc.load_bundle(tmp_path / "p.wvf", env)

@@ -142,8 +142,9 @@ def test_td3_learns_on_the_safety_gym_env_with_blue_as_the_constraint() -> None:
     config = TD3Config(batch_size=16, learning_starts=60, episode_length=40, hidden=(32,))
     learner = TD3GoalLearner(env, ("blue",), config, seed=0)
     learner.run(100)
-    # 6 label sets x 2 violated sets, less the 3 with blue true but not violated (c holds what is true in s)
-    assert learner.n_goals == 9 and learner.updates == 41
+    # 6 label sets x 2 violated sets, less the 3 with blue true but not violated (c holds what is true in s);
+    # an update every train_every = 2 steps once the buffer holds 60: steps 60, 62, ..., 100
+    assert learner.n_goals == 9 and learner.updates == 21
     obs, _ = env.reset(seed=0)
     actions = learner.policy(obs[None], [0])
     assert actions.shape == (1, 9, 2) and np.all(np.abs(actions) <= 1)

@@ -16,7 +16,7 @@ from smc.skills.td3 import ActorCriticPrimitives, TD3Config  # noqa: E402
 from smc.skills.train import TrainOptions, train_bundle  # noqa: E402
 from tests.skills.test_td3 import Reach  # noqa: E402
 
-SMALL = TD3Config(hidden=(16,), batch_size=16, learning_starts=40, episode_length=30, buffer_capacity=1_000)
+SMALL = TD3Config(hidden=(16,), batch_size=16, learning_starts=40, episode_length=30, buffer_capacity=1_000, train_every=1)
 
 
 def test_a_box_of_actions_trains_td3_by_default_and_checkpoints_on_the_way(tmp_path) -> None:
@@ -58,7 +58,7 @@ def test_smc_train_writes_an_actor_critic_bundle_for_a_labelled_pendulum(tmp_pat
     result = CliRunner().invoke(cli, ["train", "--env", "Pendulum-v1", "--labeller", "smc.envs.pendulum:pendulum_labeller",
                                       "--steps", "250", "--gamma", "0.95", "--episode-length", "100", "-o", str(target)])
     assert result.exit_code == 0, result.output
-    assert "learned 2 goals (td3 mlp 256-256 -> 2 goals x Box(1)) from 250 steps" in result.output
+    assert "learned 2 goals (td3 mlp 64-64 -> 2 goals x Box(1)) from 250 steps" in result.output
     manifest = json.loads((target / "manifest.json").read_text())
     assert manifest["schema"] == "smc.wvf-actor-critic/1"
     assert manifest["actions"] == {"shape": [1], "low": [-2.0], "high": [2.0]}
