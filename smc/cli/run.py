@@ -252,7 +252,7 @@ def command(
                 raise InputError("--explain shows the global plan, and this run used the greedy planner")
             print_route(env, report.route)
         if record_path is not None:
-            _record(env, report, record_path)
+            _record(env, report, record_path, seed)
         if report.learning is not None:
             _write_learning_files(report.learning, curve_path, q_path)
     finally:
@@ -287,11 +287,15 @@ def _learned(report: RunReport) -> str:
     return "".join(f" and {r.steps:,} of {r.config.steps:,} {name} learning steps" for name, r in report.learning.items())
 
 
-def _record(env: gymnasium.Env, report: RunReport, path: str) -> None:
+def _record(env: gymnasium.Env, report: RunReport, path: str, seed: int) -> None:
     from smc.canvas import save_picture
     from smc.envs import draw_grid
     from smc.envs.moving_targets import MovingTargetsEnv
+    from smc.envs.safety_gym import SafetyGymEnv, replayed_drawing
 
+    if isinstance(env.unwrapped, SafetyGymEnv):  # continuous: the first episode's path, replayed from its seed
+        save_picture(replayed_drawing(env.unwrapped, seed, report.first_episode.actions), path)
+        return
     cells = [c for c in report.first_episode.cells if c is not None]
     if not cells:
         raise InputError("--record needs a grid env that reports info['cell']")

@@ -54,6 +54,7 @@ __all__ = [
     "SafetyGymView",
     "point_robot_xml",
     "pseudo_lidar",
+    "replayed_drawing",
     "safety_gym_drawing",
 ]
 
@@ -507,3 +508,19 @@ def safety_gym_drawing(env: SafetyGymEnv, path: Sequence[XY] = (), *, pixels: fl
     shapes.append(Polygon((view.point(robot), view.point(tip)), None, outline=PICTURE_COLOURS["robot"], width=4,
                           closed=False))
     return Drawing(view.side, view.side, PICTURE_COLOURS["floor"], tuple(shapes))
+
+
+def replayed_drawing(env: SafetyGymEnv, seed: int, actions: Sequence[Sequence[float]], *, pixels: float = 100.0) -> Drawing:
+    """The picture of an episode that began with ``reset(seed=seed)`` and took ``actions``, replayed in ``env``.
+
+    A seed fixes the layout and every move of the cylinder, and the physics
+    is deterministic, so replaying the actions retraces the episode exactly:
+    what ``smc run --record`` draws for the first episode after the run has
+    moved on to others (Figure 9.13's pictures).
+    """
+    env.reset(seed=seed)
+    path = [tuple(env.position)]
+    for action in actions:
+        env.step(np.asarray(action, dtype=np.float32))
+        path.append(tuple(env.position))
+    return safety_gym_drawing(env, path, pixels=pixels)

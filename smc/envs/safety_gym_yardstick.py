@@ -24,11 +24,14 @@ showing ``blue`` is not used. The plan is made again whenever the machine
 state changes or the cylinder moves (which it does after each visit), so
 "a cylinder again" is a second journey to wherever it went.
 
-*Driving.* A velocity controller: the wanted velocity points at the next
-waypoint with speed ``min(1.5, distance)`` (units per second); thrust is
-the velocity error along the heading, and the robot turns its heading
-towards the velocity error (turning is the slow part: at most 1 radian
-per second, so 180 degrees take about 160 steps).
+*Driving.* Turn, then go: the robot turns its heading's axis towards the
+next point (forwards or backwards, whichever end is nearer: thrust works
+both ways) and thrusts only while the point lies within
+:data:`_ALIGNED` radians of that axis, at ``min(1.5, 2 distance + 0.2)``
+units per second; otherwise it brakes. Turning is the slow part (at most 1
+radian per second: 90 degrees take about 80 steps), and steering while
+moving fast let the robot orbit its target, as its sideways speed is only
+lost by turning.
 """
 
 from __future__ import annotations

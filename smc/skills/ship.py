@@ -10,8 +10,11 @@ goals. Moving Targets, which has no model, gets a network bundle learned by
 deep q-learning with the defaults (a value-iteration network) for the
 budget :data:`NETWORK_BUNDLES` gives (5e4 steps; the ``smc[deep]`` extra;
 9.8 minutes of CPU, 18 of wall time on the shared two cores, 83 KiB);
-``--check`` compares its provenance (settings, budget, seed, architecture) with what
-would be made now instead of retraining. MiniGrid's DoorKey ships nothing.
+Safety Gym, whose actions are continuous, gets an actor-critic bundle learned by TD3 with the
+defaults (the ``smc[deep]`` and ``smc[mujoco]`` extras) for its budget there (see
+:data:`NETWORK_BUNDLES`). ``--check`` compares a learned bundle's provenance (settings,
+budget, seed, architecture) with what would be made now instead of retraining. MiniGrid's
+DoorKey ships nothing.
 Run from a source checkout::
 
     python -m smc.skills.ship            # rewrite every bundle
@@ -21,7 +24,8 @@ Run from a source checkout::
 Each is equivalent to ``smc train --env NAME --method value-iteration
 --goals GOALS -o smc/bundles/NAME.wvf`` with the goals :func:`shipped_goals`
 picks (``smc train --env moving-targets --learner dqn --steps 50000 -o
-smc/bundles/moving-targets.wvf`` for the network bundle).
+smc/bundles/moving-targets.wvf`` for the network bundle, ``smc train --env safety-gym
+--learner td3 --steps 300000 -o smc/bundles/safety-gym.wvf`` for the actor-critic one).
 """
 
 from __future__ import annotations
@@ -38,11 +42,13 @@ from smc.skills.primitives import Primitives
 
 __all__ = ["NETWORK_BUNDLES", "SHIPPED", "bundle_directory", "main", "make_shipped", "shipped_goals", "stale_bundles"]
 
-#: Shipped bundles made by deep q-learning rather than value iteration, with their step budgets: Moving
-#: Targets' value-iteration network reaches the yardstick in a quarter of the 2e5-step default.
-NETWORK_BUNDLES = {"moving-targets": 50_000}
-#: The built-in envs that have a bundle recipe here (MiniGrid's and Safety Gym's, on optional packages, have none).
-SHIPPED = tuple(name for name in SHORT_NAMES if name not in ("doorkey", "safety-gym"))
+#: Shipped bundles learned rather than solved by value iteration: the learner (``smc train --learner``) and
+#: its step budget. Moving Targets' value-iteration network reaches the yardstick in a quarter of the
+#: 2e5-step default; Safety Gym's 3e5 TD3 steps are what a shared 2-core machine could give in the time
+#: the bundle was made (the issue's ceiling is 5e5 steps and 60 CPU-minutes).
+NETWORK_BUNDLES: dict[str, tuple[str, int]] = {"moving-targets": ("dqn", 50_000), "safety-gym": ("td3", 300_000)}
+#: The built-in envs that have a bundle recipe here (MiniGrid's, on an optional package, has none).
+SHIPPED = tuple(name for name in SHORT_NAMES if name != "doorkey")
 
 
 def bundle_directory() -> Path:
@@ -92,27 +98,36 @@ def _same(a: Primitives, b: Primitives) -> bool:
 
 
 def _network_provenance(name: str) -> dict[str, Any]:
-    """What a freshly made network bundle's manifest would say about how it was made."""
+    """What a freshly made learned bundle's manifest would say about how it was made."""
     from smc.envs import make_env, suggested_constraints_of
-    from smc.skills.deep import DeepGoalLearner, DQNConfig
+    from smc.skills.deep_train import start_learner
 
     env = make_env(name)
-    learner = DeepGoalLearner(env, suggested_constraints_of(env), DQNConfig(), seed=0)
-    steps = NETWORK_BUNDLES[name]
-    return {
-        "method": "dqn", "seed": 0, "steps": steps, "steps_requested": steps, "partial": False,
-        "hyperparameters": DQNConfig().to_json(), "network": learner.spec.to_json(),
-        "constraints": list(learner.constraints), "goals": [g.to_json() for g in learner.goals],
+    kind, steps = NETWORK_BUNDLES[name]
+    learner, _ = start_learner(env, bundle_directory() / f"{name}.wvf", steps=steps,
+                               constraints=suggested_constraints_of(env), seed=0, learner=kind)
+    spec = learner.spec
+    provenance = {
+        "method": kind, "seed": 0, "steps": steps, "steps_requested": steps, "partial": False,
+        "hyperparameters": learner.config.to_json(), "constraints": list(learner.constraints),
+        "goals": [g.to_json() for g in learner.goals],
     }
+    if kind == "td3":  # an actor-critic bundle says its architecture and its action box apart
+        return {**provenance, "network": spec.network_json(), "actions": spec.actions_json()}
+    return {**provenance, "network": spec.to_json()}
 
 
 def _make_network(name: str, path: Path) -> Path:
     from smc.envs import make_env, suggested_constraints_of
     from smc.skills.deep_train import start_learner, train_network_bundle
     from smc.skills.netbundle import save_network_bundle
+    from smc.skills.td3 import ActorCriticPrimitives
+    from smc.skills.td3_bundle import save_actor_critic_bundle
 
     env = make_env(name)
-    learner, total = start_learner(env, path, steps=NETWORK_BUNDLES[name], constraints=suggested_constraints_of(env), seed=0)
+    kind, steps = NETWORK_BUNDLES[name]
+    learner, total = start_learner(env, path, steps=steps, constraints=suggested_constraints_of(env), seed=0,
+                                   learner=kind)
     last = [0]
 
     def report(current: Any) -> None:
@@ -122,7 +137,10 @@ def _make_network(name: str, path: Path) -> Path:
 
     train_network_bundle(learner, path, total, on_progress=report)
     # The resume state is for interrupted runs; the shipped bundle needs only the weights.
-    return save_network_bundle(load_bundle(path, env), path)
+    trained = load_bundle(path, env)
+    if isinstance(trained, ActorCriticPrimitives):
+        return save_actor_critic_bundle(trained, path)
+    return save_network_bundle(trained, path)
 
 
 def _stale_network(name: str, path: Path) -> bool:

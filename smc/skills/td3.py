@@ -50,7 +50,16 @@ import gymnasium
 import numpy as np
 
 from smc.envs.model import model_of
-from smc.errors import FormatError, InputError
+from smc.errors import FormatError, InputError, LimitError
+from smc.limits import (
+    MAX_ACTIONS,
+    MAX_CONSTRAINTS,
+    MAX_GOALS,
+    MAX_LAYERS,
+    MAX_OBSERVATIONS,
+    MAX_WIDTH,
+    check_range,
+)
 from smc.skills.deep import (
     UNREACHABLE,
     GoalTable,
@@ -223,8 +232,16 @@ class ActorCriticSpec:
     high: tuple[float, ...]
 
     def __post_init__(self) -> None:
-        if self.observation_size < 1 or self.goals < 1 or self.constraints < 0 or any(h < 1 for h in self.hidden):
-            raise InputError("actors and critics need an observation, at least one goal and positive hidden widths")
+        # Every size within smc.limits, as network specs are bounded: a manifest is a file anyone can write,
+        # and the actors and critics it describes are allocated and run.
+        if len(self.hidden) > MAX_LAYERS or len(self.low) > MAX_ACTIONS:
+            raise LimitError(f"actors and critics have at most {MAX_LAYERS} hidden layers and {MAX_ACTIONS} action "
+                             f"dimensions, got {len(self.hidden)} and {len(self.low)}")
+        check_range("observation_size", self.observation_size, 1, MAX_OBSERVATIONS)
+        check_range("constraints", self.constraints, 0, MAX_CONSTRAINTS)
+        check_range("goals", self.goals, 1, MAX_GOALS)
+        for width in self.hidden:
+            check_range("hidden widths", width, 1, MAX_WIDTH)
         if not self.low or len(self.low) != len(self.high):
             raise InputError(f"the action box needs as many lower as upper bounds, got {len(self.low)} and {len(self.high)}")
         if not all(np.isfinite(lo) and np.isfinite(hi) and lo < hi for lo, hi in zip(self.low, self.high)):

@@ -124,8 +124,9 @@ PENDULUM = "--env Pendulum-v1 --labeller smc.envs.pendulum:pendulum_labeller"
 HAS_DEEP = importlib.util.find_spec("torch") is not None and importlib.util.find_spec("safetensors") is not None
 
 
-def actor_critic_bundle(actions: int = 1) -> FileMaker:
-    """A TD3 bundle (zero weights) for the labelled Pendulum as ``p.wvf``, its action Box ``actions`` wide."""
+def actor_critic_bundle(actions: int = 1, edit: Callable[[dict], None] | None = None) -> FileMaker:
+    """A TD3 bundle (zero weights) for the labelled Pendulum as ``p.wvf``, its action Box ``actions`` wide, its
+    manifest edited by ``edit`` and resealed (a crafted file)."""
 
     def make(folder: Path) -> str:
         import numpy as np
@@ -145,6 +146,13 @@ def actor_critic_bundle(actions: int = 1) -> FileMaker:
             spec, weights, goals=ConstraintSpace(()).goals_of([frozenset(), frozenset({"up"})]), constraints=(),
             gamma=0.99, env=EnvFingerprint(real.env_id, real.observation_space, box, real.propositions))
         save_actor_critic_bundle(primitives, folder / "p.wvf")
+        if edit is not None:
+            from smc.skills.bundle import manifest_digest
+
+            manifest = json.loads((folder / "p.wvf" / "manifest.json").read_text())
+            edit(manifest)
+            manifest["sha256"] = manifest_digest(manifest)
+            (folder / "p.wvf" / "manifest.json").write_text(json.dumps(manifest))
         return ""
 
     return make
@@ -543,6 +551,9 @@ CASES: list[Case] = [
     case("an rm-txt chain of 20,000 states (warnings counted)", "compile rm.txt --emit rm -o /dev/null", 0,
          "smc: warning: ... and 19,994 more warnings like \"rm.txt: state 5 has no edge for '!a'",
          files={"rm.txt": _rm_chain(20_000)}),
+    case("a task's '# steps:' header that is not a number", "compile t.ltl", 2,
+         "t.ltl:1: '# steps:' must be a whole number of steps from 1 to 1,000,000, got 'many'",
+         files={"t.ltl": "# steps: many\nF a\n"}),
     # -- continuous actions: bundles, learners, shapes
     case("train --learner dqn on a Box of actions", f"train {PENDULUM} --learner dqn --steps 10", 2,
          "--learner dqn needs a Discrete action space, and this env's is Box(-2.0, 2.0, (1,), float32); use --learner td3"),
@@ -566,6 +577,9 @@ CASES: list[Case] = [
              "proposition 'down' does not exist in env Pendulum-v1", files={"down.ltl": "F down\n", "p.wvf": actor_critic_bundle()}),
         case("run --learn over continuous actions", f"run up.ltl {PENDULUM} --bundle p.wvf --learn 100", 2,
              "--learn is not supported for continuous actions", files={"up.ltl": "F up\n", "p.wvf": actor_critic_bundle()}),
+        case("actor-critic manifest with a hidden layer 10**9 wide", f"run up.ltl {PENDULUM} --bundle p.wvf", 2,
+             "hidden widths must be an integer from 1 to 65,536, got 1000000000",
+             files={"up.ltl": "F up\n", "p.wvf": actor_critic_bundle(edit=lambda m: m["network"].update(hidden=[10**9]))}),
     ] if HAS_DEEP else []),
     # -- bring your own env: alphabets, starts, labellers
     case("compile --labeller without --env", f"compile {COFFEE} --labeller smc.envs.frozenlake:frozenlake_labeller", 2,

@@ -213,3 +213,12 @@ def test_a_header_with_a_long_run_of_spaces_is_read_in_linear_time() -> None:
     started = time.perf_counter()
     assert parse_task("# name: a" + " " * 100_000 + "b  \nF a").name == "a" + " " * 100_000 + "b"
     assert time.perf_counter() - started < 2.0
+
+
+def test_the_steps_header_is_a_step_cap() -> None:
+    from smc.logic.taskfile import parse_task
+
+    assert parse_task("# steps: 200\nF a\n").steps == 200 and parse_task("F a\n").steps is None
+    for bad in ("0", "-3", "2.5", "many", "1000001"):
+        with pytest.raises(InputError, match="'# steps:' must be a whole number of steps from 1 to 1,000,000"):
+            parse_task(f"# steps: {bad}\nF a\n")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -64,3 +65,15 @@ def test_smc_train_writes_an_actor_critic_bundle_for_a_labelled_pendulum(tmp_pat
     assert manifest["actions"] == {"shape": [1], "low": [-2.0], "high": [2.0]}
     assert manifest["hyperparameters"]["gamma"] == 0.95 and manifest["hyperparameters"]["episode_length"] == 100
     assert [g["labels"] for g in manifest["goals"]] == [[], ["up"]]
+
+
+def test_a_run_cut_at_n_steps_holds_the_weights_of_a_run_of_n_steps(tmp_path) -> None:
+    """The budget only ends the run (the step sizes are constant by default): what the shipped safety-gym
+    bundle's provenance relies on when a longer run was stopped at the recipe's budget."""
+    polls = iter(range(10_000))
+    train_bundle(Reach(), tmp_path / "cut.wvf", TrainOptions(steps=200, td3_config=SMALL), should_stop=lambda: next(polls) >= 90)
+    train_bundle(Reach(), tmp_path / "whole.wvf", TrainOptions(steps=90, td3_config=SMALL))
+    cut, whole = load_bundle(tmp_path / "cut.wvf", Reach()), load_bundle(tmp_path / "whole.wvf", Reach())
+    assert cut.partial and not whole.partial and cut.steps == whole.steps == 90
+    assert cut.weights.keys() == whole.weights.keys()
+    assert all(np.array_equal(cut.weights[name], whole.weights[name]) for name in cut.weights)

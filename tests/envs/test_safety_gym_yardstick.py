@@ -1,0 +1,73 @@
+"""The safety-gym yardstick: which layouts can achieve a task, and that its controller gets there."""
+
+from __future__ import annotations
+
+import importlib.util
+
+import numpy as np
+import pytest
+
+from smc.envs.safety_gym_yardstick import achievable
+
+pytestmark = pytest.mark.skipif(importlib.util.find_spec("mujoco") is None,
+                                reason="the safety-gym env needs pip install 'smc[mujoco]'")
+
+
+class Chain:
+    """A reward machine that accepts after seeing ``wanted[0]``, then ``wanted[1]``, ... (as supersets), and rejects
+    on any label set holding ``forbidden``."""
+
+    def __init__(self, *wanted: frozenset[str], forbidden: str | None = None) -> None:
+        self.wanted, self.forbidden = wanted, forbidden
+        self.initial, self.states = 0, len(wanted) + 2
+        self.accepting_states = frozenset({len(wanted)})
+        self.terminal_states = frozenset({len(wanted), len(wanted) + 1})
+
+    def step(self, state: int, labels: frozenset[str]) -> tuple[int, float]:
+        if state in self.terminal_states:
+            return state, 0.0
+        if self.forbidden in labels:
+            return len(self.wanted) + 1, 0.0
+        if self.wanted[state] <= labels:
+            return state + 1, 1.0 if state + 1 == len(self.wanted) else 0.0
+        return state, 0.0
+
+
+def _layout(buttons, blue, cylinder=0):
+    from smc.envs.safety_gym import SafetyGymEnv
+
+    env = SafetyGymEnv(cylinder_moves=False)
+    env.reset(seed=0)
+    env._buttons, env._blue, env._cylinder = np.asarray(buttons, float), np.asarray(blue, float), cylinder
+    return env
+
+
+def test_a_layout_achieves_a_task_only_with_the_label_sets_it_needs() -> None:
+    from smc.envs.safety_gym_yardstick import layout_labels
+
+    apart = _layout([[-1.5, -1.5], [1.5, 1.5], [-1.5, 1.5], [1.5, -1.5]], [[0, 0], [0, 1]])
+    touching = _layout([[0.4, 0], [1.5, 1.5], [-1.5, 1.5], [1.5, -1.5]], [[0, 0], [0, 1]])
+    button_in_blue = Chain(frozenset({"button", "blue"}))
+    assert not achievable(button_in_blue, layout_labels(apart))
+    assert achievable(button_in_blue, layout_labels(touching))
+    # A button 0.4 from a blue centre is reachable with or without blue, so "button, never blue" stays achievable.
+    assert frozenset({"button"}) in layout_labels(touching)
+    assert not achievable(Chain(frozenset({"button", "blue"}), forbidden="blue"), layout_labels(touching))
+
+
+def test_the_controller_drives_through_both_targets_of_task_1_and_round_a_forbidden_region() -> None:
+    from smc.envs import make_env
+    from smc.envs.safety_gym_yardstick import run_yardstick
+
+    env = make_env("safety-gym", cylinder_moves=False)
+    unwrapped = env.unwrapped
+
+    def nearest_blue(path) -> float:
+        return min(np.hypot(*(np.asarray(path) - centre).T).min() for centre in unwrapped.blue_regions)
+
+    free = run_yardstick(env, Chain(frozenset({"button"}), frozenset({"cylinder"})), seed=2, max_steps=500)
+    assert free.outcome == "success" and nearest_blue(free.path) < 0.3  # its straight line crosses a blue region
+    safe = run_yardstick(env, Chain(frozenset({"button"}), frozenset({"cylinder"}), forbidden="blue"), seed=2,
+                         max_steps=500)
+    assert safe.outcome == "success" and nearest_blue(safe.path) > 0.3 and safe.steps > free.steps
+    assert np.hypot(*(np.asarray(safe.path[-1]) - unwrapped.buttons[unwrapped.cylinder])) <= 0.3
