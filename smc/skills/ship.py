@@ -101,6 +101,7 @@ def _network_provenance(name: str) -> dict[str, Any]:
     """What a freshly made learned bundle's manifest would say about how it was made."""
     from smc.envs import make_env, suggested_constraints_of
     from smc.skills.deep_train import start_learner
+    from smc.skills.td3 import ActorCriticSpec
 
     env = make_env(name)
     kind, steps = NETWORK_BUNDLES[name]
@@ -112,7 +113,7 @@ def _network_provenance(name: str) -> dict[str, Any]:
         "hyperparameters": learner.config.to_json(), "constraints": list(learner.constraints),
         "goals": [g.to_json() for g in learner.goals],
     }
-    if kind == "td3":  # an actor-critic bundle says its architecture and its action box apart
+    if isinstance(spec, ActorCriticSpec):  # an actor-critic bundle says its architecture and its action box apart
         return {**provenance, "network": spec.network_json(), "actions": spec.actions_json()}
     return {**provenance, "network": spec.to_json()}
 
