@@ -226,3 +226,22 @@ def test_smc_viz_draws_the_layout_of_seed_0(tmp_path) -> None:
     env = SafetyGymEnv()
     env.reset(seed=0)
     assert (tmp_path / "layout.svg").read_text() == safety_gym_drawing(env).to_svg()
+
+
+@needs_mujoco
+def test_a_replayed_episode_retraces_its_path_on_its_layout() -> None:
+    """What ``smc run --record`` draws: the first episode, after later episodes have moved the env on."""
+    from smc.envs.safety_gym import replayed_drawing
+
+    env = SafetyGymEnv()
+    _, info = env.reset(seed=5)
+    rng = np.random.default_rng(1)
+    actions = [tuple(rng.uniform(-1, 1, 2)) for _ in range(40)]
+    path = [info["position"]]
+    for action in actions:
+        path.append(env.step(np.asarray(action, np.float32))[4]["position"])
+    buttons, cylinder = env.buttons, env.cylinder
+    env.reset(seed=6)  # a later episode, elsewhere
+    drawing = replayed_drawing(env, 5, actions)
+    assert np.array_equal(env.buttons, buttons) and env.cylinder == cylinder and env.position.tolist() == list(path[-1])
+    assert drawing == safety_gym_drawing(env, path)
