@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import shutil
@@ -334,7 +335,8 @@ def test_shipped_bundles_are_up_to_date():
 
 def test_the_shipped_network_bundle_is_up_to_date():
     pytest.importorskip("torch")
-    made = [name for name in NETWORK_BUNDLES if (bundle_directory() / f"{name}.wvf").is_dir()]
+    made = [name for name in NETWORK_BUNDLES if (bundle_directory() / f"{name}.wvf").is_dir()
+            and (name != "safety-gym" or importlib.util.find_spec("mujoco") is not None)]  # its env needs smc[mujoco]
     assert stale_bundles(made) == []
 
 
