@@ -513,3 +513,12 @@ def test_a_labeller_reads_the_step_reward_where_only_the_reward_shows_the_event(
     assert trained.returncode == 0, trained.stderr
     report = _smc_json("run", "bump.ltl", *env, "--bundle", "walk.wvf", "--episodes", "3", cwd=tmp_path)
     assert report["summary"]["success_rate"] == 1.0 and report["summary"]["mean_steps"] == 1.0
+
+
+def test_a_task_files_steps_header_caps_episodes_unless_max_steps_is_given(tmp_path) -> None:
+    task = tmp_path / "far.ltl"
+    task.write_text("# env: office\n# steps: 3\nF mail & F office & F coffee\n")
+    capped = summary_of(run(str(task), "--episodes", "4", "--json"))
+    assert capped["timeout_rate"] == 1.0 and capped["mean_steps"] == 3
+    longer = summary_of(run(str(task), "--episodes", "4", "--max-steps", "300", "--json"))
+    assert longer["success_rate"] == 1.0 and longer["mean_steps"] > 3
