@@ -624,6 +624,9 @@ class TD3GoalLearner:
                     if terminated or truncated:
                         break
                     obs, violated, bits = next_obs, next_violated, next_bits
+                # Counted before the callback, which writes checkpoints: theirs must say how long they took.
+                now = time.perf_counter()
+                self.wall_seconds, started = self.wall_seconds + now - started, now
                 if on_episode is not None and on_episode(self):
                     return
         finally:

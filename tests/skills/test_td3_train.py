@@ -22,14 +22,18 @@ SMALL = TD3Config(hidden=(16,), batch_size=16, learning_starts=40, episode_lengt
 
 def test_a_box_of_actions_trains_td3_by_default_and_checkpoints_on_the_way(tmp_path) -> None:
     target = tmp_path / "reach.wvf"
-    written: list[int] = []
-    result = train_bundle(
-        Reach(), target, TrainOptions(steps=150, checkpoint_every=60, td3_config=SMALL),
-        on_progress=lambda status: written.append(json.loads((target / "manifest.json").read_text())["steps"])
-        if (target / "manifest.json").exists() else None,
-    )
+    written: list[tuple[int, float]] = []
+
+    def checkpoint(_: object) -> None:
+        if (target / "manifest.json").exists():
+            manifest = json.loads((target / "manifest.json").read_text())
+            written.append((manifest["steps"], manifest["training"]["wall_seconds"]))
+
+    result = train_bundle(Reach(), target, TrainOptions(steps=150, checkpoint_every=60, td3_config=SMALL),
+                          on_progress=checkpoint)
     assert not result.interrupted and result.steps == 150
-    assert written and min(written) >= 60 and all(w < 150 for w in written)  # a partial checkpoint came before the end
+    # A partial checkpoint came before the end, and says how long it had been learning.
+    assert written and min(w for w, _ in written) >= 60 and all(w < 150 and seconds > 0 for w, seconds in written)
     loaded = load_bundle(target, Reach())
     assert isinstance(loaded, ActorCriticPrimitives)
     assert (loaded.method, loaded.steps, loaded.partial) == ("td3", 150, False)
