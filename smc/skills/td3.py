@@ -50,7 +50,16 @@ import gymnasium
 import numpy as np
 
 from smc.envs.model import model_of
-from smc.errors import FormatError, InputError
+from smc.errors import FormatError, InputError, LimitError
+from smc.limits import (
+    MAX_ACTIONS,
+    MAX_CONSTRAINTS,
+    MAX_GOALS,
+    MAX_LAYERS,
+    MAX_OBSERVATIONS,
+    MAX_WIDTH,
+    check_range,
+)
 from smc.skills.deep import (
     UNREACHABLE,
     GoalTable,
@@ -83,7 +92,19 @@ WVF_NAMES: dict[str, float] = {"q_max": R_MAX, "q_min": R_MIN}
 
 @dataclass(frozen=True)
 class TD3Config:
-    """Hyper-parameters of :class:`TD3GoalLearner` (TD3's own defaults unless noted)."""
+    """Hyper-parameters of :class:`TD3GoalLearner` (TD3's own defaults unless noted).
+
+    The networks, batch and update rate are sized for a CPU, not TD3's own
+    (MLPs of 256-256, batches of 256, an update every step): each update
+    runs ``batch_size x G`` rows (every transition relabelled for every goal,
+    ``G = 9`` on safety-gym) through six networks and back, so at TD3's sizes
+    one update took 145 ms on one core of the 2-core development machine and
+    the acceptance budget of safety-gym (5e5 env steps in 60 CPU-minutes)
+    was out of reach by a factor of 20. At 64-64 units, 64 transitions and
+    an update every 2 env steps, an update takes about 8 ms there and 5e5
+    steps about 45 CPU-minutes (env stepping and acting included). Fewer
+    goal rows were not an option: the batch is subsampled, never the goals.
+    """
 
     gamma: float = 0.99
     """Discount (the reference's, as in SB3's TD3)."""
@@ -95,28 +116,29 @@ class TD3Config:
     """Both step sizes at the end of the run, as a share of their start; they decay linearly over the
     run (1, TD3's: constant). Values an executor compares must have stopped moving: on the reach task
     of tests/skills/test_td3.py a constant 3e-3 left the critics' values wandering by 0.05."""
-    batch_size: int = 256
-    """Transitions per update (each teaches every goal, so ``batch_size x G`` rows)."""
+    batch_size: int = 64
+    """Transitions per update (each teaches every goal, so ``batch_size x G`` rows; TD3's 256 is 4x the cost)."""
     buffer_capacity: int = 200_000
     """Transitions the replay buffer keeps."""
     learning_starts: int = 5_000
     """Env steps of uniformly random actions before the first update."""
-    train_every: int = 1
-    """Env steps between critic updates."""
+    train_every: int = 2
+    """Env steps between critic updates (TD3's 1 doubles the cost; the replay ratio is then 64 / 2 per step)."""
     policy_delay: int = 2
     """Critic updates per actor (and target network) update."""
     tau: float = 0.005
     """Polyak averaging rate of the target networks."""
-    exploration_noise: float = 0.1
-    """Standard deviation of the Gaussian added to the acting actor, as a share of the action half-range."""
+    exploration_noise: float = 0.2
+    """Standard deviation of the Gaussian added to the acting actor, as a share of the action half-range (the
+    skill-machines reference's 0.2 for safety-gym, against TD3's 0.1: the goals are sparse and far apart)."""
     policy_noise: float = 0.2
     """Standard deviation of the target policy smoothing noise, as a share of the action half-range."""
     noise_clip: float = 0.5
     """Bound on the smoothing noise, as a share of the action half-range."""
     episode_length: int = 200
     """Exploration steps before the env is reset."""
-    hidden: tuple[int, ...] = (256, 256)
-    """Widths of the actors' and critics' hidden layers."""
+    hidden: tuple[int, ...] = (64, 64)
+    """Widths of the actors' and critics' hidden layers (TD3's 256-256 costs 18x per update on a CPU)."""
     threads: int = 1
     """``torch.set_num_threads`` on a CPU (1: a second thread on a shared 2-core machine was measured slower)."""
 
@@ -211,8 +233,16 @@ class ActorCriticSpec:
     high: tuple[float, ...]
 
     def __post_init__(self) -> None:
-        if self.observation_size < 1 or self.goals < 1 or self.constraints < 0 or any(h < 1 for h in self.hidden):
-            raise InputError("actors and critics need an observation, at least one goal and positive hidden widths")
+        # Every size within smc.limits, as network specs are bounded: a manifest is a file anyone can write,
+        # and the actors and critics it describes are allocated and run.
+        if len(self.hidden) > MAX_LAYERS or len(self.low) > MAX_ACTIONS:
+            raise LimitError(f"actors and critics have at most {MAX_LAYERS} hidden layers and {MAX_ACTIONS} action "
+                             f"dimensions, got {len(self.hidden)} and {len(self.low)}")
+        check_range("observation_size", self.observation_size, 1, MAX_OBSERVATIONS)
+        check_range("constraints", self.constraints, 0, MAX_CONSTRAINTS)
+        check_range("goals", self.goals, 1, MAX_GOALS)
+        for width in self.hidden:
+            check_range("hidden widths", width, 1, MAX_WIDTH)
         if not self.low or len(self.low) != len(self.high):
             raise InputError(f"the action box needs as many lower as upper bounds, got {len(self.low)} and {len(self.high)}")
         if not all(np.isfinite(lo) and np.isfinite(hi) and lo < hi for lo, hi in zip(self.low, self.high)):
@@ -280,7 +310,7 @@ class ActorCriticSpec:
         return shapes
 
     def describe(self) -> str:
-        """One line, e.g. ``td3 mlp 256-256 -> 9 goals x Box(2)``."""
+        """One line, e.g. ``td3 mlp 64-64 -> 9 goals x Box(2)``."""
         widths = "-".join(map(str, self.hidden)) or "linear"
         return f"td3 mlp {widths} -> {self.goals} goals x Box({self.actions})"
 
@@ -600,6 +630,9 @@ class TD3GoalLearner:
                     if terminated or truncated:
                         break
                     obs, violated, bits = next_obs, next_violated, next_bits
+                # Counted before the callback, which writes checkpoints: theirs must say how long they took.
+                now = time.perf_counter()
+                self.wall_seconds, started = self.wall_seconds + now - started, now
                 if on_episode is not None and on_episode(self):
                     return
         finally:

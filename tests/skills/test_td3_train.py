@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -16,19 +17,23 @@ from smc.skills.td3 import ActorCriticPrimitives, TD3Config  # noqa: E402
 from smc.skills.train import TrainOptions, train_bundle  # noqa: E402
 from tests.skills.test_td3 import Reach  # noqa: E402
 
-SMALL = TD3Config(hidden=(16,), batch_size=16, learning_starts=40, episode_length=30, buffer_capacity=1_000)
+SMALL = TD3Config(hidden=(16,), batch_size=16, learning_starts=40, episode_length=30, buffer_capacity=1_000, train_every=1)
 
 
 def test_a_box_of_actions_trains_td3_by_default_and_checkpoints_on_the_way(tmp_path) -> None:
     target = tmp_path / "reach.wvf"
-    written: list[int] = []
-    result = train_bundle(
-        Reach(), target, TrainOptions(steps=150, checkpoint_every=60, td3_config=SMALL),
-        on_progress=lambda status: written.append(json.loads((target / "manifest.json").read_text())["steps"])
-        if (target / "manifest.json").exists() else None,
-    )
+    written: list[tuple[int, float]] = []
+
+    def checkpoint(_: object) -> None:
+        if (target / "manifest.json").exists():
+            manifest = json.loads((target / "manifest.json").read_text())
+            written.append((manifest["steps"], manifest["training"]["wall_seconds"]))
+
+    result = train_bundle(Reach(), target, TrainOptions(steps=150, checkpoint_every=60, td3_config=SMALL),
+                          on_progress=checkpoint)
     assert not result.interrupted and result.steps == 150
-    assert written and min(written) >= 60 and all(w < 150 for w in written)  # a partial checkpoint came before the end
+    # A partial checkpoint came before the end, and says how long it had been learning.
+    assert written and min(w for w, _ in written) >= 60 and all(w < 150 and seconds > 0 for w, seconds in written)
     loaded = load_bundle(target, Reach())
     assert isinstance(loaded, ActorCriticPrimitives)
     assert (loaded.method, loaded.steps, loaded.partial) == ("td3", 150, False)
@@ -64,7 +69,7 @@ def test_smc_train_writes_an_actor_critic_bundle_for_a_labelled_pendulum(tmp_pat
                                       "--buffer", "300", "--learning-starts", "20", "--train-every", "2",
                                       "-o", str(target)])
     assert result.exit_code == 0, result.output
-    assert "learned 2 goals (td3 mlp 256-256 -> 2 goals x Box(1)) from 250 steps" in result.output
+    assert "learned 2 goals (td3 mlp 64-64 -> 2 goals x Box(1)) from 250 steps" in result.output
     manifest = json.loads((target / "manifest.json").read_text())
     assert manifest["schema"] == "smc.wvf-actor-critic/1"
     assert manifest["actions"] == {"shape": [1], "low": [-2.0], "high": [2.0]}
@@ -73,3 +78,15 @@ def test_smc_train_writes_an_actor_critic_bundle_for_a_labelled_pendulum(tmp_pat
         == {"batch_size": 8, "buffer_capacity": 300, "learning_starts": 20, "train_every": 2}
     assert len(manifest["training"]["reached"]) == 2 and "goals reached" in result.output
     assert [g["labels"] for g in manifest["goals"]] == [[], ["up"]]
+
+
+def test_a_run_cut_at_n_steps_holds_the_weights_of_a_run_of_n_steps(tmp_path) -> None:
+    """The budget only ends the run (the step sizes are constant by default): what the shipped safety-gym
+    bundle's provenance relies on when a longer run was stopped at the recipe's budget."""
+    polls = iter(range(10_000))
+    train_bundle(Reach(), tmp_path / "cut.wvf", TrainOptions(steps=200, td3_config=SMALL), should_stop=lambda: next(polls) >= 90)
+    train_bundle(Reach(), tmp_path / "whole.wvf", TrainOptions(steps=90, td3_config=SMALL))
+    cut, whole = load_bundle(tmp_path / "cut.wvf", Reach()), load_bundle(tmp_path / "whole.wvf", Reach())
+    assert cut.partial and not whole.partial and cut.steps == whole.steps == 90
+    assert cut.weights.keys() == whole.weights.keys()
+    assert all(np.array_equal(cut.weights[name], whole.weights[name]) for name in cut.weights)
