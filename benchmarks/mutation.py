@@ -79,6 +79,10 @@ def _setup_cfg(target: str, tests: list[str]) -> str:
         # Non-Python changes are tracked by hashing here, not by git: the
         # work folder is inside the checkout but ignored by it.
         "use_git_change_detection = false",
+        # A mutant that loops is stopped after 6x its tests' measured time
+        # (mutmut's limit is (time + 1 s) x multiplier x 2 CPU seconds; its
+        # default multiplier, 15, lets one looping planner mutant cost 15 min).
+        "timeout_multiplier = 3",
         "",
     ]
     return "\n".join(lines)

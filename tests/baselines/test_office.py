@@ -1,4 +1,4 @@
-"""The baselines on office task 1 against its product optimum and HRM's recursive optimum, and HRM's SMDP discount."""
+"""The baselines on office task 1 against its product optimum and HRM's recursive optimum, HRM's SMDP discount, RS's lead."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ from smc.baselines import (
     HierarchicalRM,
     LearningConfig,
     QLearning,
+    ShapedQLearning,
     recursive_optimum,
     task_product,
     train,
@@ -94,3 +95,18 @@ def test_the_value_after_an_option_is_discounted_by_the_options_length() -> None
         ahead = zero if cell == 1 else one
         hrm.update(np.array([cell]), zero, right, np.array([cell + 1]), ahead, np.array([0.0]), np.array([False]))
     assert hrm.q_controller[0, 1, took_a] == pytest.approx(0.5 * GAMMA**2 * worth)
+
+
+def test_reward_shaping_leads_q_learning_early_and_never_beats_the_optimum(office) -> None:
+    # Task 1's machine (coffee, then the office) pays 1 on its last edge: by value iteration over the machine
+    # alone the potential is 1 one edge from the end, gamma two edges from it, 0 in the two terminal states.
+    rs = ShapedQLearning(office, len(SEEDS), LearningConfig(steps=8_000, eval_every=8_000))
+    assert sorted(rs.potential.tolist()) == pytest.approx([0.0, 0.0, office.gamma, 1.0])
+    budget = LearningConfig(steps=8_000, eval_every=8_000)
+    shaped = train(rs, office, SEEDS, budget).returns[:, -1, 0]
+    plain = train(QLearning(office, len(SEEDS), budget), office, SEEDS, budget).returns[:, -1, 0]
+    # Shaping by phi = v is Q-learning started from v(u) (Wiewiora 2003): progress along the machine is tried
+    # first, so after 8,000 steps every RS seed is ahead of every QL seed (measured, seeds 0-2: RS 0.60-0.66 of
+    # the optimum, QL 0-0.20; with phi = 0 the two would be equal, with phi = -v RS would trail).
+    assert shaped.min() > plain.max()
+    assert (shaped <= office.optimum[0] + 1e-9).all()  # no policy beats the product optimum
