@@ -88,9 +88,13 @@ def _setup_cfg(target: str, tests: list[str]) -> str:
     return "\n".join(lines)
 
 
+def work_folder(target: str) -> Path:
+    return ROOT / ".mutation" / _slug(target)
+
+
 def prepare(target: str, tests: list[str]) -> Path:
     """The target's work folder: links to the checkout, and its own setup.cfg."""
-    work = ROOT / ".mutation" / _slug(target)
+    work = work_folder(target)
     work.mkdir(parents=True, exist_ok=True)
     for name in ("smc", "tests", "pyproject.toml", *ALSO_COPY):
         link = work / name
@@ -151,7 +155,7 @@ def summarise(work: Path, target: str) -> None:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("target", help="a module or package under smc/, e.g. smc/runtime/planner.py")
-    parser.add_argument("tests", nargs="+", help="the test files or folders that cover it")
+    parser.add_argument("tests", nargs="*", help="the test files or folders that cover it (not with --report)")
     parser.add_argument("--jobs", type=int, default=1, help="mutants tested at once (default 1: the box is shared)")
     parser.add_argument("--only", nargs="*", default=(), help="mutant names or globs to (re)run, as mutmut run takes")
     parser.add_argument(
@@ -162,17 +166,21 @@ def main(argv: list[str] | None = None) -> int:
     target = args.target.rstrip("/")
     if not target.startswith("smc") or not (ROOT / target).exists():
         parser.error(f"{target}: not a module or package of smc in {ROOT}")
+    if args.report:
+        summarise(work_folder(target), target)
+        return 0
+    if not args.tests:
+        parser.error("name the test files or folders that cover the target")
     work = prepare(target, args.tests)
-    if not args.report:
-        env = dict(os.environ, PYTHONPATH=str(work / "mutants"), OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
-        started = time.monotonic()
-        names = [*args.only, *(survivors(work, target) if args.survivors else ())]
-        if args.survivors and not names:
-            print("no survivors to retest")
-            return 0
-        command = [sys.executable, "-m", "mutmut", "run", "--max-children", str(args.jobs), *names]
-        status = subprocess.run(command, cwd=work, env=env).returncode
-        print(f"mutmut exited {status} after {time.monotonic() - started:.0f} s wall time")
+    env = dict(os.environ, PYTHONPATH=str(work / "mutants"), OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    started = time.monotonic()
+    names = [*args.only, *(survivors(work, target) if args.survivors else ())]
+    if args.survivors and not names:
+        print("no survivors to retest")
+        return 0
+    command = [sys.executable, "-m", "mutmut", "run", "--max-children", str(args.jobs), *names]
+    status = subprocess.run(command, cwd=work, env=env).returncode
+    print(f"mutmut exited {status} after {time.monotonic() - started:.0f} s wall time")
     summarise(work, target)
     return 0
 

@@ -49,6 +49,8 @@ def test_learning_starts_at_the_zero_shot_return_never_falls_below_it_and_ends_o
     curves = train(learner, product, [0, 1], config)
     ratio = normalised(curves.returns, product)[..., 0]  # (seeds, evaluations)
     start = normalised(zero_shot, product)[0, 0]
+    # The zero-shot machine's exact ratio is 0.772 here (by policy evaluation: from the starts whose nearest
+    # coffee is the sink it ends with nothing); 0.8 only keeps the climb to 1.0 below from being trivial.
     assert start < 0.8
     assert ratio[:, 0] == pytest.approx([start] * 2, abs=1e-12)
     assert ratio.min() >= start - 1e-12

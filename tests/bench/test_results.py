@@ -14,6 +14,7 @@ from smc.bench import BenchConfig, run_bench
 from smc.bench.results import area_under, summarise
 from smc.bench.runner import pending_units, run_unit
 from smc.errors import InputError
+from tests.bench.reference import zero_shot_ratio
 
 
 def _runs(values: list[list[float]], steps: tuple[int, ...]) -> list:
@@ -59,5 +60,7 @@ def test_the_papers_label_blind_skill_machine_fails_figure_9_11_as_published(tmp
     config = BenchConfig("office-sink", ("1", "2"), ("sm", "sm-paper"), (0,), LearningConfig(steps=0))
     final = {(s.experiment, s.method): s.final for s in run_bench(config, tmp_path, plot=False).summaries}
     assert final["2", "sm-paper"] == 0.0  # it asks for coffee & office, which no cell shows
-    assert final["2", "sm"] > 0.7  # smc plans with the labels the env can show
+    # smc plans with the labels the env can show: its final is the zero-shot policy's exact ratio, 0.711
+    # (policy evaluation on the same product: tests/baselines/test_ql_sm.py checks the two agree).
+    assert final["2", "sm"] == pytest.approx(zero_shot_ratio("office-sink", "2"), abs=1e-9)
     assert final["1", "sm-paper"] == pytest.approx(final["1", "sm"])  # Fig. 9.10's task needs no impossible label

@@ -18,6 +18,7 @@ from smc.pipeline import read_compile_input, skill_machine_for_env
 from smc.runtime import execute
 from smc.skills import default_bundle, load_bundle, save_bundle, value_iteration
 from smc.skills.bundle import manifest_digest
+from tests.bench.reference import zero_shot_ratio
 
 ROOT = Path(__file__).resolve().parents[2]
 TASKS = ROOT / "tasks"
@@ -49,8 +50,10 @@ def test_env_defaults_to_the_task_header():
     assert summary_of(run(COFFEE, "--episodes", "5", "--json"))["success_rate"] == 1.0
 
 
-@pytest.mark.parametrize(("task", "greedy_ratio"), [("coffee", 0.85), ("patrol", 0.99), ("coffee-mail", 0.6), ("mail", 0.99)])
-def test_office_tasks_from_every_start(task, greedy_ratio):
+# The greedy references: office tasks 1 and 3 are the bench's experiments "1" and "3" (0.873 and 0.604,
+# the README's figures); on patrol and mail-then-office the greedy machine is optimal from every start.
+@pytest.mark.parametrize(("task", "experiment"), [("coffee", "1"), ("patrol", None), ("coffee-mail", "3"), ("mail", None)])
+def test_office_tasks_from_every_start(task, experiment):
     """The shipped bundle has state goals, so the default plan is global: the optimum from every start."""
     path = str(TASKS / "office" / f"{task}.ltl")
     result = run(path, "--all-starts", "--json")
@@ -61,12 +64,17 @@ def test_office_tasks_from_every_start(task, greedy_ratio):
     assert summary["return_ratio"] == pytest.approx(1.0)
     assert summary["mean_steps"] == pytest.approx(summary["optimal_steps"])
     greedy = summary_of(run(path, "--all-starts", "--planner", "greedy", "--json"))
-    assert greedy["success_rate"] == 1.0 and greedy["return_ratio"] >= greedy_ratio
+    reference = 1.0 if experiment is None else zero_shot_ratio("office", experiment)
+    assert greedy["success_rate"] == 1.0 and greedy["return_ratio"] == pytest.approx(reference, abs=1e-9)
+    if experiment is not None:
+        assert greedy["return_ratio"] < summary["return_ratio"]  # the global plan above does better here
 
 
 def test_long_task_on_office_long():
     summary = summary_of(run(str(TASKS / "office-long" / "long.ltl"), "--episodes", "40", "--seed", "3", "--json"))
-    assert summary["success_rate"] >= 0.95
+    # The README's claim: the shipped bundle's machine succeeds zero-shot in every episode (deterministic env),
+    # and the global plan is the optimum from each start it is given.
+    assert summary["success_rate"] == 1.0 and summary["return_ratio"] == pytest.approx(1.0)
 
 
 def test_robustness_task_needs_the_alphabet():
@@ -74,7 +82,8 @@ def test_robustness_task_needs_the_alphabet():
     aware = summary_of(run(task, "--all-starts", "--planner", "greedy", "--json"))
     blind = summary_of(run(task, "--all-starts", "--planner", "greedy", "--no-alphabet", "--max-steps", "100", "--json"))
     assert blind["success_rate"] == 0.0
-    assert aware["success_rate"] > 0.5
+    # Deterministic, every start once: the README's 54%, 51 of the 94 starts (which ones fail is checked below).
+    assert aware["success_rate"] == pytest.approx(51 / 94)
     # What still fails is the sink: the starts whose nearest coffee is the one at (8, 2), which ends the episode;
     # besides, a start that can only meet the office before any coffee fails the task's "!office U coffee".
     env = make_env("office-sink")
@@ -128,6 +137,8 @@ def test_bring_your_own_env_end_to_end(tmp_path):
     assert compiled.exit_code == 0, compiled.stderr
     summary = summary_of(run(str(machine), "--env", "FrozenLake-v1", "--labeller", LABELLER,
                              "--bundle", str(bundle), "--episodes", "100", "--json"))
+    # Measured 0.63-0.80 over --seed 0-4 (mean 0.72, about a tenth timing out at the step limit): 0.5 is that
+    # mean less five binomial standard errors of 100 episodes (0.045 each).
     assert summary["success_rate"] > 0.5 and summary["optimal_return"] is not None
     # No policy reaches the goal more often than the product optimum's success probability (by value
     # iteration on the lake's own model), allowing three binomial standard errors for 100 sampled episodes;
@@ -263,7 +274,9 @@ def test_compile_options_are_refused_for_a_compiled_machine(tmp_path):
 @pytest.mark.parametrize("task", sorted((TASKS / "four-rooms").glob("*.ltl")), ids=lambda p: p.stem)
 def test_four_rooms_compositions_are_optimal(task):
     summary = summary_of(run(str(task), "--all-starts", "--json"))
-    assert summary["success_rate"] == 1.0 and summary["return_ratio"] >= 0.99
+    # Deterministic, and the global plan follows every route through the values: the optimum from every start
+    # (README: four-rooms 1.000), to rounding.
+    assert summary["success_rate"] == 1.0 and summary["return_ratio"] == pytest.approx(1.0)
 
 
 def test_the_global_plan_succeeds_where_the_greedy_machine_sinks():
@@ -396,7 +409,10 @@ def test_frozen_lake_8x8_runs_labelled_from_its_own_map(tmp_path: Path) -> None:
     for labeller in ([], ["--labeller", "smc.envs.frozenlake:frozenlake_labeller"]):
         report = _smc_json("run", str(ROOT / "tasks" / "frozen-lake" / "goal.ltl"), "--env", "FrozenLake8x8-v1",
                            *labeller, "--bundle", "l.wvf", "--episodes", "30", cwd=tmp_path)
-        assert report["summary"]["success_rate"] > 0.3  # the optimum on slippery 8 x 8 ice is well above this
+        # Measured 0.76 over 300 episodes (a fifth fall in a hole, as the discounted optimum risks them);
+        # for 30 episodes 0.3 is six binomial standard errors (0.078) below that; a labeller reading the
+        # wrong map never finds the goal.
+        assert report["summary"]["success_rate"] > 0.3
 
 
 def test_the_seed_reaches_few_shot_learning_through_a_real_process(tmp_path):

@@ -53,7 +53,8 @@ def test_stage_by_stage_optimal_tasks_reach_the_optimum(office, name):
     episodes = execute(sm, primitives, env, episodes=len(model.start_states), seed=0, start_states=model.start_states)
     summary = summarize(episodes, model=model, machine=sm)
     assert summary.success_rate == 1.0
-    assert summary.return_ratio >= 0.99
+    # Stage-by-stage optimal in a deterministic env: the optimum itself, to rounding (README: greedy 1.000).
+    assert summary.return_ratio == pytest.approx(1.0)
     assert summary.mean_steps == pytest.approx(summary.optimal_steps)
 
 
@@ -118,6 +119,8 @@ def test_ql_sm_learns_past_the_zero_shot_plan(office):
     sm = machine(office, "coffee")
     optimal = float(solve(model, sm, sm.gamma).values.mean())
     result = learn_few_shot(sm, primitives, model, FewShotConfig(steps=60_000, eval_every=5000, seed=1))
+    # It starts at the greedy machine's 0.873 of the optimum (the README's figure; the hand-over itself is
+    # checked exactly above) and must reach the 95% that `smc run --learn` reports steps to.
     assert result.curve.mean_return[0] < 0.9 * optimal
     assert result.curve.mean_return[-1] >= 0.95 * optimal
     assert result.q.shape == (model.n_states, sm.states, model.n_actions)
@@ -152,7 +155,10 @@ def test_plain_q_learning_learns_too(office):
     sm = machine(office, "coffee")
     result = learn_few_shot(sm, primitives, model,
                             FewShotConfig(steps=30_000, eval_every=10_000, seed=0, use_skill_machine=False))
-    assert result.curve.mean_return[0] == 0.0 and result.curve.mean_return[-1] > 0.2
+    # Measured at 30,000 steps over seeds 0-2: 0.999-1.000 of the optimum (README: QL reaches 95% of it after
+    # 25,000 steps on task 1); the bug kept it at 0.
+    optimal = float(solve(model, sm, sm.gamma).values.mean())
+    assert result.curve.mean_return[0] == 0.0 and result.curve.mean_return[-1] >= 0.95 * optimal
 
 
 def test_exploration_samples_transitions_independently_of_the_random_action():
@@ -174,8 +180,14 @@ def test_exploration_samples_transitions_independently_of_the_random_action():
     config = FewShotConfig(steps=20_000, epsilon=1.0, learning_rate=0.02, eval_every=5000, use_skill_machine=False)
     q = learn_few_shot(sm, bundle, model, config).q[0, sm.initial]
     optimal = 0.5 / (1 - 0.5 * sm.gamma)  # Q*(start, 0) = 0.5 + 0.5 gamma Q*(start, 0)
-    assert q[0] == pytest.approx(optimal, abs=0.1)
-    assert q[1] == pytest.approx(sm.gamma * optimal, abs=0.1)
+    # At a constant learning rate alpha an estimate keeps fluctuating about Q* with standard deviation
+    # sigma * sqrt(alpha / (2 - alpha)), sigma the target's: 1 or gamma * Q*(start, 0), each half the time,
+    # so sigma = (1 - gamma * optimal) / 2. Three of those (0.027; measured errors, seeds 0-4: at most 0.011);
+    # staying's target is gamma times the first estimate, so the same bound holds for it.
+    alpha = config.learning_rate
+    tolerance = 3 * (1 - sm.gamma * optimal) / 2 * np.sqrt(alpha / (2 - alpha))
+    assert q[0] == pytest.approx(optimal, abs=tolerance)
+    assert q[1] == pytest.approx(sm.gamma * optimal, abs=tolerance)
 
 
 def test_evaluation_does_not_change_what_is_learned(office):

@@ -51,7 +51,9 @@ def test_stochastic_frozen_lake_approaches_exact_values():
     assert learned.goals == exact.goals
     goal = next(i for i, g in enumerate(exact.goals) if g.labels == frozenset({"goal"}))
     # State values of the primitive "reach the goal": Q-learning's max over
-    # noisy estimates overestimates a little on a slippery lake.
+    # noisy estimates overestimates a little on a slippery lake. Measured over
+    # seeds 0-3: mean error 0.009-0.038, largest 0.067-0.148; the bounds are
+    # the worst seed's with a margin of 1.6x.
     error = learned.q_max[:, 0, goal].max(axis=-1) - exact.q_max[:, 0, goal].max(axis=-1)
     assert np.abs(error).mean() < 0.06
     assert np.abs(error).max() < 0.25
