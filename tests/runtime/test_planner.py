@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import json
+from dataclasses import asdict
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
@@ -11,7 +14,7 @@ from smc.envs import make_env, model_of, solve
 from smc.errors import InputError, UnachievableTaskError
 from smc.pipeline import read_compile_input, skill_machine_for_env, text_compile_input
 from smc.runtime import execute
-from smc.runtime.planner import plan_globally, planner_for
+from smc.runtime.planner import BlindSpot, _machine_values, blind_spot_warnings, plan_globally, planner_for
 from smc.runtime.report import optimal_returns
 from smc.skills import default_bundle, load_bundle, value_iteration
 from smc.skills.primitives import label_goal_primitives
@@ -237,3 +240,87 @@ def test_a_plan_through_a_stochastic_world_delivers_what_it_claims():
     optimum = solve(model, sm, sm.gamma).q[start, sm.initial].max()
     assert claimed - margin <= returns.mean() <= optimum + margin
     assert any(e.success for e in episodes)  # at the claimed ~1/5 success, 300 episodes all failing is ~1e-26
+
+
+def test_a_route_as_json_is_the_legs_it_plans(office_states):
+    env, primitives = office_states
+    sm, _ = skill_machine_for_env(read_compile_input("tasks/office/coffee.ltl"), env,
+                                  bundle_constraints=primitives.constraints)
+    plan = plan_globally(sm, primitives)
+    start = env.unwrapped.state_of((2, 1))
+    planned = plan.route(start)
+    route = json.loads(json.dumps(planned.to_json()))
+    assert (route["start"], route["machine_state"], route["steps"], route["outcome"]) == (start, sm.initial, 15, "accept")
+    assert route["value"] == pytest.approx(0.9**14)
+    legs = route["legs"]
+    # Chained: each leg starts where the last one ended, in the machine state it left; one reward, at the end.
+    assert legs[0]["machine_state"] == sm.initial and legs[-1]["next_machine_state"] in sm.accepting_states
+    assert all(a["next_machine_state"] == b["machine_state"] for a, b in zip(legs, legs[1:]))
+    assert [leg["reward"] for leg in legs] == [0.0] * (len(legs) - 1) + [1.0]
+    assert sum(leg["steps"] for leg in legs) == 15 and legs[0]["value"] == pytest.approx(0.9**14)
+    assert all(leg["followed"] is True and leg["violated"] == [] for leg in legs)
+    assert env.unwrapped.state_of((3, 6)) in [leg["state"] for leg in legs]  # the far coffee
+    # Every field of every leg but the goal's index, as dataclasses.asdict reads the legs (sets sorted).
+    for written, leg in zip(legs, planned.legs, strict=True):
+        fields = {k: sorted(v) if isinstance(v, frozenset) else v for k, v in asdict(leg).items() if k != "goal"}
+        assert written == fields
+    assert "coffee" in next(leg["labels"] for leg in legs if leg["next_machine_state"] != leg["machine_state"])
+    # From the middle of the task: the route starts in the machine state it is given.
+    after = plan.route(start, legs[-1]["machine_state"])
+    assert after.machine_state == legs[-1]["machine_state"] == after.legs[0].machine_state != sm.initial
+
+
+def test_where_no_leg_is_worth_taking_the_plan_says_none_and_the_table_minus_one():
+    # In a hole of the lake nothing more can be won: no route, value 0, and -1 in the action table exactly
+    # where the plan's value is 0.
+    lake = make_env("frozen-lake")
+    primitives = value_iteration(lake, goals="states")
+    sm = _machine("F goal", lake, primitives)
+    plan = plan_globally(sm, primitives)
+    hole = 5  # row 1, column 1 of the 4 x 4 map
+    route = plan.route(hole)
+    assert (route.legs, route.value, route.outcome, route.start) == ((), 0.0, "none", hole)
+    table = plan.action_table(primitives.q_max)
+    values = np.array([plan.value(s, sm.initial) for s in range(16)])
+    np.testing.assert_array_equal(table[sm.initial] == -1, values == 0.0)
+    assert table[sm.initial, hole] == -1 and table[sm.initial, 0] in range(4)
+
+
+def test_blind_spot_warnings_name_every_machine_state_and_the_fix():
+    lake, primitives = _muddy_lake(9)
+    sm = _machine("F (mud & X F goal) & G !hole", lake, primitives)
+    plan = plan_globally(sm, primitives)
+    fail = next(iter(sm.terminal_states - sm.accepting_states))
+    assert [(b.proposition, b.machine_state, b.moves_to, b.fails) for b in plan.blind_spots] == [
+        ("hole", 0, fail, True), ("hole", 1, fail, True)]
+    assert blind_spot_warnings(plan) == (
+        "the global plan may cross what it cannot see: crossing a state showing hole in machine state 0 fails "
+        "the task, and hole is not one of the bundle's constraints (and in machine states 1); a bundle with hole "
+        "among its constraints sees it (smc train --constraints mud,hole --goals states)",
+    )
+    # The other wordings: a setback that is not a failure, a missing proposition, a constraint re-entered.
+    spot = BlindSpot("mud", shown=False, machine_state=1, moves_to=0, fails=False, constraint=True)
+    assert spot.describe() == (
+        "crossing a state without mud in machine state 1 sets the task back to machine state 0, and the "
+        "violated set cannot see it re-entered on a leg that starts or ends on it"
+    )
+
+
+def test_the_machines_own_values_are_its_discounted_distance_to_acceptance(office_states):
+    # One letter a step, the reward 1 on the accepting edge: gamma ** (letters still needed - 1), by a
+    # breadth-first search from the accepting states here, not value iteration.
+    env, primitives = office_states
+    sm, _ = skill_machine_for_env(read_compile_input("tasks/office/coffee-mail.ltl"), env,
+                                  bundle_constraints=primitives.constraints)
+    letters = sorted(set(model_of(env).labels), key=sorted)
+    distance = {u: 0 for u in sm.accepting_states}
+    changed = True
+    while changed:
+        changed = False
+        for u in set(range(sm.states)) - sm.terminal_states:
+            reach = [distance[v] + 1 for v in (sm.step(u, letter)[0] for letter in letters) if v in distance]
+            if reach and distance.get(u, len(letters) + sm.states) > min(reach):
+                distance[u], changed = min(reach), True
+    expected = [0.0 if u in sm.terminal_states else sm.gamma ** (distance[u] - 1) for u in range(sm.states)]
+    np.testing.assert_allclose(_machine_values(sm, letters, sm.gamma, sm.step), expected, rtol=1e-12)
+    assert sorted(set(distance.values())) == [0, 1, 2, 3]  # coffee and mail in either order, then the office
