@@ -17,7 +17,9 @@ gets its own work folder, ``.mutation/<target>/`` (git-ignored), holding
 links to the checkout and a ``setup.cfg`` naming that target and its tests;
 mutmut copies the tree into ``mutants/`` there, and its results stay there
 between runs (a second run retests only what changed; ``--only`` reruns
-mutants by name or glob, as ``mutmut run NAME`` does, and ``--survivors``
+mutants by name or glob, as ``mutmut run NAME`` does, ``--sample N`` tests
+N mutants drawn uniformly (for an estimate where a whole run is too slow:
+mutmut starts with the mutants it expects to be quickest), and ``--survivors``
 the last run's survivors: mutmut retests a mutant by itself only when its
 function changed, not when the tests did). Within those test
 files, mutmut runs each mutant against just the tests that called the
@@ -39,6 +41,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import random
 import re
 import subprocess
 import sys
@@ -118,6 +121,13 @@ def _results(work: Path, target: str) -> dict[str, dict[str, int | None]]:
     }
 
 
+def _status(work: Path, target: str, name: str) -> str:
+    from mutmut.stats import status_by_exit_code
+
+    codes = {n: code for per_file in _results(work, target).values() for n, code in per_file.items()}
+    return str(status_by_exit_code[codes[name]])
+
+
 def survivors(work: Path, target: str) -> list[str]:
     from mutmut.stats import status_by_exit_code
 
@@ -129,14 +139,29 @@ def survivors(work: Path, target: str) -> list[str]:
     )
 
 
-def summarise(work: Path, target: str) -> None:
-    """Print the counts per file, then the survivors by name."""
+def sample(work: Path, target: str, size: int, seed: int) -> list[str]:
+    """``size`` of the target's mutants drawn uniformly (seeded): an unbiased estimate where all would take too long.
+
+    mutmut runs the mutants it expects to be fastest first, so stopping a
+    full run early measures the cheapest ones; a uniform draw does not.
+    """
+    names = sorted(name for codes in _results(work, target).values() for name in codes)
+    return sorted(random.Random(seed).sample(names, min(size, len(names))))
+
+
+def _count(codes: dict[str, int | None]) -> Counter[str]:
     from mutmut.stats import status_by_exit_code
+
+    return Counter(status_by_exit_code[code] for code in codes.values())
+
+
+def summarise(work: Path, target: str, drawn: list[str] | None = None) -> None:
+    """Print the counts per file (and over the sample, if one was drawn), then the survivors by name."""
 
     total: Counter[str] = Counter()
     print(f"{'file':<40} {'mutants':>8} {'killed':>7} {'survived':>9} {'timeout':>8} {'other':>6}")
     for name, codes in _results(work, target).items():
-        counts = Counter(status_by_exit_code[code] for code in codes.values())
+        counts = _count(codes)
         other = len(codes) - counts["killed"] - counts["survived"] - counts["timeout"]
         print(f"{name:<40} {len(codes):>8} {counts['killed']:>7} {counts['survived']:>9} {counts['timeout']:>8} {other:>6}")
         total.update(counts)
@@ -145,6 +170,10 @@ def summarise(work: Path, target: str) -> None:
     print(f"{'total':<40} {total['all']:>8} {total['killed']:>7} {total['survived']:>9} {total['timeout']:>8} {other:>6}")
     for status in sorted(set(total) - {"all", "killed", "survived", "timeout"}):
         print(f"  {status}: {total[status]}")
+    if drawn:
+        codes = {name: code for per_file in _results(work, target).values() for name, code in per_file.items()}
+        counts = _count({name: codes[name] for name in drawn})
+        print(f"sample of {len(drawn)}: " + ", ".join(f"{status} {n}" for status, n in sorted(counts.items())))
     left = survivors(work, target)
     if left:
         print(f"survivors (`mutmut show NAME` in {work.relative_to(ROOT)}):")
@@ -159,29 +188,43 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--jobs", type=int, default=1, help="mutants tested at once (default 1: the box is shared)")
     parser.add_argument("--only", nargs="*", default=(), help="mutant names or globs to (re)run, as mutmut run takes")
     parser.add_argument(
-        "--survivors", action="store_true", help="retest the last run's survivors (after changing the tests)"
+        "--survivors", action="store_true",
+        help="retest the last run's survivors (after changing the tests); with --sample, those drawn",
     )
+    parser.add_argument("--sample", type=int, help="test only this many mutants, drawn uniformly (seeded)")
+    parser.add_argument("--sample-seed", type=int, default=0, help="the draw's seed (default 0)")
     parser.add_argument("--report", action="store_true", help="summarise the last run's results, run nothing")
     args = parser.parse_args(argv)
     target = args.target.rstrip("/")
     if not target.startswith("smc") or not (ROOT / target).exists():
         parser.error(f"{target}: not a module or package of smc in {ROOT}")
+    drawn = None
     if args.report:
-        summarise(work_folder(target), target)
+        work = work_folder(target)
+        if args.sample:
+            drawn = sample(work, target, args.sample, args.sample_seed)
+        summarise(work, target, drawn)
         return 0
     if not args.tests:
         parser.error("name the test files or folders that cover the target")
     work = prepare(target, args.tests)
     env = dict(os.environ, PYTHONPATH=str(work / "mutants"), OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
     started = time.monotonic()
-    names = [*args.only, *(survivors(work, target) if args.survivors else ())]
-    if args.survivors and not names:
-        print("no survivors to retest")
-        return 0
-    command = [sys.executable, "-m", "mutmut", "run", "--max-children", str(args.jobs), *names]
-    status = subprocess.run(command, cwd=work, env=env).returncode
-    print(f"mutmut exited {status} after {time.monotonic() - started:.0f} s wall time")
-    summarise(work, target)
+    command = [sys.executable, "-m", "mutmut", "run", "--max-children", str(args.jobs)]
+    names = [*args.only, *(survivors(work, target) if args.survivors and not args.sample else ())]
+    if args.sample:
+        if not _results(work, target):  # mutmut names the mutants as it makes them: make them, run none
+            subprocess.run([*command, "smc.no-such-mutant*"], cwd=work, env=env, check=True)
+        drawn = sample(work, target, args.sample, args.sample_seed)
+        # With --survivors, the drawn mutants that survived or had no test are retested too.
+        again = {"not checked", "survived", "no tests"} if args.survivors else {"not checked"}
+        names += [name for name in drawn if _status(work, target, name) in again]
+    if (args.survivors or args.sample) and not names:
+        print("nothing left to test")
+    else:
+        status = subprocess.run([*command, *names], cwd=work, env=env).returncode
+        print(f"mutmut exited {status} after {time.monotonic() - started:.0f} s wall time")
+    summarise(work, target, drawn)
     return 0
 
 
