@@ -33,6 +33,9 @@ __all__ = [
     "spot_read",
     "counterexample",
     "as_minimal_dfa",
+    "as_dfa",
+    "explicit_table",
+    "canonical_table",
     "mona_missing",
     "spot_missing",
 ]
@@ -199,7 +202,12 @@ def counterexample(dfa: DFA, peer: FiniteAutomaton) -> list[frozenset[str]] | No
 
 
 def as_minimal_dfa(peer: FiniteAutomaton, propositions: tuple[str, ...]) -> DFA:
-    """The peer's language on non-empty traces as a minimal DFA (subset construction, then minimise).
+    """The peer's language on non-empty traces as a minimal DFA (:func:`as_dfa`, then smc's minimise)."""
+    return minimize(as_dfa(peer, propositions))
+
+
+def as_dfa(peer: FiniteAutomaton, propositions: tuple[str, ...]) -> DFA:
+    """The peer's language on non-empty traces as a complete DFA, by the subset construction (not minimised).
 
     A fresh, non-accepting initial state stands for "nothing read yet", so a
     peer that accepts the empty trace is compared on non-empty ones only.
@@ -222,11 +230,71 @@ def as_minimal_dfa(peer: FiniteAutomaton, propositions: tuple[str, ...]) -> DFA:
     for e in edges:
         key = (e.source, e.target)
         merged[key] = merged[key] | alphabet.from_expr(e.label) if key in merged else alphabet.from_expr(e.label)
-    dfa = DFA(
+    return DFA(
         propositions,
         0,
         frozenset(accepting),
         len(order),
         tuple(Edge(s, t, alphabet.to_expr(g)) for (s, t), g in sorted(merged.items(), key=lambda item: item[0])),
     )
-    return minimize(dfa)
+
+
+def _letters(propositions: tuple[str, ...]) -> list[frozenset[str]]:
+    """Every letter, in the order of its code: the bits of the code, first proposition highest, say what holds."""
+    n = len(propositions)
+    return [frozenset(p for i, p in enumerate(propositions) if code >> (n - 1 - i) & 1) for code in range(2**n)]
+
+
+Table = tuple[tuple[bool, ...], tuple[tuple[int, ...], ...]]
+
+
+def explicit_table(dfa: DFA) -> Table:
+    """``dfa`` as it is numbered: each state's acceptance, and its successor on each letter (by letter code)."""
+    letters = _letters(dfa.propositions)
+    return (
+        tuple(s in dfa.accepting for s in range(dfa.states)),
+        tuple(tuple(dfa.step(s, letter) for letter in letters) for s in range(dfa.states)),
+    )
+
+
+def canonical_table(dfa: DFA) -> Table:
+    """The minimal DFA of ``dfa``'s language, numbered by the rule smc documents, computed here letter by letter.
+
+    Written apart from smc's minimisation and numbering (which work on BDDs, never on letters): Moore
+    refinement over the explicit table of the reachable states, then a breadth-first numbering from the
+    initial state in which the not yet numbered successors of a state come in decreasing order of the
+    greatest letter that reaches them (a letter's code read as a binary number, first proposition highest:
+    the lexicographic order with true above false), and the rejecting sink, unless it is the initial
+    state, last (smc.automata.minimize's module docstring).
+    """
+    letters = _letters(dfa.propositions)
+    order, table = [dfa.initial], {}
+    for state in order:  # grows while iterating: the reachable states
+        table[state] = tuple(dfa.step(state, letter) for letter in letters)
+        order.extend(t for t in dict.fromkeys(table[state]) if t not in table and t not in order)
+    block = {s: int(s in dfa.accepting) for s in order}
+    while True:
+        ids: dict = {}
+        refined = {s: ids.setdefault((block[s], tuple(block[t] for t in table[s])), len(ids)) for s in order}
+        if len(ids) == len(set(block.values())):
+            break
+        block = refined
+    representative = {}
+    for s in order:
+        representative.setdefault(block[s], s)
+    moves = {b: tuple(block[t] for t in table[s]) for b, s in representative.items()}
+    accepting = {b: s in dfa.accepting for b, s in representative.items()}
+    start = block[dfa.initial]
+    sinks = [b for b in moves if not accepting[b] and set(moves[b]) == {b} and b != start]
+    sink = sinks[0] if sinks else None
+    number = {start: 0}
+    queue = [start]
+    for b in queue:
+        greatest = {t: code for code, t in enumerate(moves[b]) if t not in number and t != sink}
+        for t in sorted(greatest, key=greatest.__getitem__, reverse=True):
+            number[t] = len(number)
+            queue.append(t)
+    if sink is not None:
+        number[sink] = len(number)
+    by_number = sorted(moves, key=number.__getitem__)
+    return tuple(accepting[b] for b in by_number), tuple(tuple(number[t] for t in moves[b]) for b in by_number)

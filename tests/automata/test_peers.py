@@ -4,7 +4,10 @@ For every formula of the corpus, each peer's automaton must accept exactly
 the same non-empty traces as ours (checked by a product construction, which
 reports a shortest disagreeing trace), and, determinised for non-empty
 traces and minimised, must be *identical* to ours: same number of states,
-same canonical numbering, same labels. Raw state counts are not compared:
+same canonical numbering, same labels. The numbering is checked apart from
+smc's own minimisation: the test minimises the peer's automaton over explicit
+letters and numbers it by the documented rule (``peers.canonical_table``),
+and ours must have exactly that transition table. Raw state counts are not compared:
 MONA's DFAs also read the empty trace and accept it for ``G a``, ``true``
 and many more (smc's never do), so they may have one state more or less. ltlf2dfa writes a scratch file inside
 its package directory, so these tests must not run in parallel with each
@@ -23,7 +26,17 @@ from smc.logic.formula import to_string
 from smc.logic.parser import parse_formula
 
 from .families import FAMILIES, formula
-from .peers import as_minimal_dfa, counterexample, mona_automaton, mona_missing, spot_automaton, spot_missing
+from .peers import (
+    as_dfa,
+    as_minimal_dfa,
+    canonical_table,
+    counterexample,
+    explicit_table,
+    mona_automaton,
+    mona_missing,
+    spot_automaton,
+    spot_missing,
+)
 
 PAPER_TASKS = [
     # Office (TASKS.md, thesis Table 9.1), and the robustness tasks.
@@ -178,6 +191,10 @@ COUNTERS = [_counter(1), _counter(2), _double_counter(1)]
 CORPUS = PAPER_TASKS + PATTERNS + CHAINS + NEXTS + _random_formulas(25, seed=2024) + FAMILY_CASES + COUNTERS
 
 
+#: The independent numbering enumerates every letter: up to 2 ** 10 of them.
+_EXPLICIT = 10
+
+
 def _check(text: str, read_peer) -> None:
     formula = parse_formula(text)
     ours = translate(formula)
@@ -186,7 +203,9 @@ def _check(text: str, read_peer) -> None:
     assert trace is None, f"disagree on {[sorted(letter) for letter in trace]}"
     minimal = as_minimal_dfa(theirs, ours.propositions)
     assert minimal.states == ours.states
-    assert minimal == ours.with_formula(None)
+    assert minimal == ours.with_formula(None)  # the labels too, as smc writes them
+    if len(ours.propositions) <= _EXPLICIT:
+        assert explicit_table(ours) == canonical_table(as_dfa(theirs, ours.propositions))
 
 
 @pytest.mark.skipif(mona_missing() is not None, reason=mona_missing() or "")
