@@ -154,8 +154,9 @@ def test_label_goal_and_network_primitives_are_refused_with_the_reason():
     labels = value_iteration(env, ("decoration",))
     assert labels.goal_kind == "labels" and load_bundle(default_bundle("office-long")).goal_kind == "labels"
     assert planner_for(labels, None) == "greedy"
-    with pytest.raises(InputError, match="needs a bundle with state goals"):
-        planner_for(labels, "global")
+    with pytest.raises(InputError, match="needs a bundle with state goals") as refused:
+        planner_for(labels, "global", bundle="labels.wvf")
+    assert refused.value.file == "labels.wvf"  # the error names the bundle, as `smc run` prints it
     sm, _ = skill_machine_for_env(read_compile_input("tasks/office/coffee.ltl"), env,
                                   bundle_constraints=labels.constraints)
     with pytest.raises(InputError, match="state goals"):
@@ -197,17 +198,17 @@ def test_the_action_table_replans_every_step_to_the_same_returns(office_states):
 _LAKE = ("SFFF", "FHFH", "FFFH", "HFFG")
 
 
-def _muddy_lake(mud: int):
-    """The slippery 4 x 4 FrozenLake with ``mud`` on one frozen cell, and a bundle with mud as its constraint."""
+def _muddy_lake(*mud: int, constraints: tuple[str, ...] = ("mud",)):
+    """The slippery 4 x 4 FrozenLake with ``mud`` on frozen cells, and a bundle with mud as its constraint."""
     from smc.envs.frozenlake import labeller_for_map
 
     base = labeller_for_map(_LAKE)
 
     def label(obs, info):
-        return base(obs, info) | ({"mud"} if int(obs) == mud else frozenset())
+        return base(obs, info) | ({"mud"} if int(obs) in mud else frozenset())
 
     lake = make_env("frozen-lake", labeller=label, propositions=("goal", "hole", "mud"))
-    return lake, value_iteration(lake, ("mud",), goals="states")
+    return lake, value_iteration(lake, constraints, goals="states")
 
 
 @pytest.mark.parametrize("mud", [4, 9, 13, 14])
@@ -324,3 +325,15 @@ def test_the_machines_own_values_are_its_discounted_distance_to_acceptance(offic
     expected = [0.0 if u in sm.terminal_states else sm.gamma ** (distance[u] - 1) for u in range(sm.states)]
     np.testing.assert_allclose(_machine_values(sm, letters, sm.gamma, sm.step), expected, rtol=1e-12)
     assert sorted(set(distance.values())) == [0, 1, 2, 3]  # coffee and mail in either order, then the office
+
+
+def test_a_blind_spot_can_be_a_state_that_lacks_what_the_route_assumes():
+    # "mud U goal" with mud on most frozen cells: the assumed middle shows mud, and a slip onto ice without it
+    # fails the task; the bundle has no constraints, so neither that nor a hole can be seen.
+    lake, primitives = _muddy_lake(1, 2, 3, 4, 6, 8, 9, 10, 13, 14, constraints=())
+    sm = _machine("mud U goal", lake, primitives)
+    plan = plan_globally(sm, primitives)
+    fail = next(iter(sm.terminal_states - sm.accepting_states))
+    assert [(b.proposition, b.shown, b.machine_state, b.moves_to, b.fails, b.constraint) for b in plan.blind_spots] == [
+        ("mud", False, sm.initial, fail, True, False), ("hole", True, sm.initial, fail, True, False)]
+    assert "crossing a state without mud in machine state 0 fails the task" in blind_spot_warnings(plan)[0]
