@@ -213,8 +213,12 @@ def main(argv: list[str] | None = None) -> int:
     command = [sys.executable, "-m", "mutmut", "run", "--max-children", str(args.jobs)]
     names = [*args.only, *(survivors(work, target) if args.survivors and not args.sample else ())]
     if args.sample:
-        if not _results(work, target):  # mutmut names the mutants as it makes them: make them, run none
-            subprocess.run([*command, "smc.no-such-mutant*"], cwd=work, env=env, check=True)
+        if not _results(work, target):
+            # mutmut names the mutants as it makes them: make them (and measure the tests) without running
+            # any, by asking for a name none has (mutmut then stops with an assertion, after saving them).
+            subprocess.run([*command, "smc.no-such-mutant*"], cwd=work, env=env, capture_output=True)
+            if not _results(work, target):
+                parser.error(f"mutmut made no mutants of {target} (run it without --sample to see why)")
         drawn = sample(work, target, args.sample, args.sample_seed)
         # With --survivors, the drawn mutants that survived or had no test are retested too.
         again = {"not checked", "survived", "no tests"} if args.survivors else {"not checked"}
