@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -11,11 +13,14 @@ from smc.baselines import (
     LearningConfig,
     QLearning,
     ShapedQLearning,
+    evaluate,
+    fixed_curves,
+    normalised,
     recursive_optimum,
     task_product,
     train,
 )
-from smc.bench.methods import experiment_context
+from smc.bench.methods import ZeroShot, experiment_context
 from tests.baselines.corridor import GAMMA, AThenB, corridor
 
 SEEDS = [0, 1, 2]
@@ -110,3 +115,21 @@ def test_reward_shaping_leads_q_learning_early_and_never_beats_the_optimum(offic
     # the optimum, QL 0-0.20; with phi = 0 the two would be equal, with phi = -v RS would trail).
     assert shaped.min() > plain.max()
     assert (shaped <= office.optimum[0] + 1e-9).all()  # no policy beats the product optimum
+
+
+def test_a_policy_that_learns_nothing_has_flat_curves_and_rows_per_seed(office) -> None:
+    # The skill machine's zero-shot policy: greedy on a deterministic model, so one evaluation stands for every
+    # step and seed; with evaluation exploration each point is measured (and, seeded, differs from greedy).
+    context = experiment_context("office", "1")
+    config = LearningConfig(steps=2_000, eval_every=1_000)
+    once, _ = evaluate(ZeroShot(context), office, 1, config)
+    curves = fixed_curves(ZeroShot(context), office, [3, 4], config)
+    assert curves.returns.shape == curves.success.shape == (2, 3, 1) and curves.steps.tolist() == [0, 1_000, 2_000]
+    assert np.all(curves.returns == once[0, 0]) and np.all(curves.success == 1.0)
+    row = curves.row(1)
+    assert row.seeds == (4,) and row.steps is curves.steps and np.array_equal(row.returns, curves.returns[1:])
+    exploring = fixed_curves(ZeroShot(context), office, [3, 4], replace(config, eval_epsilon=0.1))
+    assert np.all(exploring.returns < once[0, 0])  # a tenth of the steps random: below the greedy return
+    # Normalised by the optimum, and 0 (not a division by 0) for a task whose optimum is 0.
+    two = replace(office, optimum=np.array([0.0, 2.0]))
+    assert normalised(np.array([[0.5, 0.5]]), two).tolist() == [[0.0, 0.25]]
