@@ -85,6 +85,10 @@ def _setup_cfg(target: str, tests: list[str]) -> str:
         # A mutant that loops is stopped after 6x its tests' measured time
         # (mutmut's limit is (time + 1 s) x multiplier x 2 CPU seconds; its
         # default multiplier, 15, lets one looping planner mutant cost 15 min).
+        # Caveat: a module-scoped fixture's cost is counted in one test's
+        # time only, so a mutant run without that test can hit the limit while
+        # building the fixture (tests/bench's learning runs): such timeouts
+        # are inconclusive, not kills.
         "timeout_multiplier = 3",
         "",
     ]
