@@ -1,6 +1,8 @@
-"""The baselines on office task 1 against its product optimum and HRM's recursive optimum, and HRM's SMDP discount."""
+"""The baselines on office task 1 against its product optimum and HRM's recursive optimum, HRM's SMDP discount, RS's lead."""
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -10,11 +12,15 @@ from smc.baselines import (
     HierarchicalRM,
     LearningConfig,
     QLearning,
+    ShapedQLearning,
+    evaluate,
+    fixed_curves,
+    normalised,
     recursive_optimum,
     task_product,
     train,
 )
-from smc.bench.methods import experiment_context
+from smc.bench.methods import ZeroShot, experiment_context
 from tests.baselines.corridor import GAMMA, AThenB, corridor
 
 SEEDS = [0, 1, 2]
@@ -94,3 +100,36 @@ def test_the_value_after_an_option_is_discounted_by_the_options_length() -> None
         ahead = zero if cell == 1 else one
         hrm.update(np.array([cell]), zero, right, np.array([cell + 1]), ahead, np.array([0.0]), np.array([False]))
     assert hrm.q_controller[0, 1, took_a] == pytest.approx(0.5 * GAMMA**2 * worth)
+
+
+def test_reward_shaping_leads_q_learning_early_and_never_beats_the_optimum(office) -> None:
+    # Task 1's machine (coffee, then the office) pays 1 on its last edge: by value iteration over the machine
+    # alone the potential is 1 one edge from the end, gamma two edges from it, 0 in the two terminal states.
+    rs = ShapedQLearning(office, len(SEEDS), LearningConfig(steps=8_000, eval_every=8_000))
+    assert sorted(rs.potential.tolist()) == pytest.approx([0.0, 0.0, office.gamma, 1.0])
+    budget = LearningConfig(steps=8_000, eval_every=8_000)
+    shaped = train(rs, office, SEEDS, budget).returns[:, -1, 0]
+    plain = train(QLearning(office, len(SEEDS), budget), office, SEEDS, budget).returns[:, -1, 0]
+    # Shaping by phi = v is Q-learning started from v(u) (Wiewiora 2003): progress along the machine is tried
+    # first, so after 8,000 steps every RS seed is ahead of every QL seed (measured, seeds 0-2: RS 0.60-0.66 of
+    # the optimum, QL 0-0.20; with phi = 0 the two would be equal, with phi = -v RS would trail).
+    assert shaped.min() > plain.max()
+    assert (shaped <= office.optimum[0] + 1e-9).all()  # no policy beats the product optimum
+
+
+def test_a_policy_that_learns_nothing_has_flat_curves_and_rows_per_seed(office) -> None:
+    # The skill machine's zero-shot policy: greedy on a deterministic model, so one evaluation stands for every
+    # step and seed; with evaluation exploration each point is measured (and, seeded, differs from greedy).
+    context = experiment_context("office", "1")
+    config = LearningConfig(steps=2_000, eval_every=1_000)
+    once, _ = evaluate(ZeroShot(context), office, 1, config)
+    curves = fixed_curves(ZeroShot(context), office, [3, 4], config)
+    assert curves.returns.shape == curves.success.shape == (2, 3, 1) and curves.steps.tolist() == [0, 1_000, 2_000]
+    assert np.all(curves.returns == once[0, 0]) and np.all(curves.success == 1.0)
+    row = curves.row(1)
+    assert row.seeds == (4,) and row.steps is curves.steps and np.array_equal(row.returns, curves.returns[1:])
+    exploring = fixed_curves(ZeroShot(context), office, [3, 4], replace(config, eval_epsilon=0.1))
+    assert np.all(exploring.returns < once[0, 0])  # a tenth of the steps random: below the greedy return
+    # Normalised by the optimum, and 0 (not a division by 0) for a task whose optimum is 0.
+    two = replace(office, optimum=np.array([0.0, 2.0]))
+    assert normalised(np.array([[0.5, 0.5]]), two).tolist() == [[0.0, 0.25]]
