@@ -66,9 +66,9 @@ def test_hrm_converges_to_its_recursive_optimum_below_the_product_one(office) ->
 def test_the_hrm_controller_discounts_the_reward_within_an_option_by_when_it_came() -> None:
     # The semi-MDP target of an option that ran k steps from s: sum_i gamma^i r_i + gamma^k max_o' Q(s', o').
     # From cell 2 wanting b (machine state 1), going right twice reaches b in cell 4 (reward 1 on the 2nd step):
-    # target gamma * 1, the episode over; the controller moves half-way there (its rate 0.5, from 0).
+    # target gamma * 1, the episode over; the controller moves half-way there (its rate set to 0.5, from 0).
     solved = task_product(corridor(), [AThenB()], GAMMA)
-    config = LearningConfig(steps=10, max_episode_steps=50, eval_max_steps=50)
+    config = LearningConfig(steps=10, max_episode_steps=50, eval_max_steps=50, controller_learning_rate=0.5)
     hrm = HierarchicalRM(solved, 1, config)
     one, right = np.array([1]), np.array([1])
     greedy = np.array([[0.99, 0.0, 0.0, 0.0, 0.0, 0.99, 0.0, 0.0, 1.0]])  # no exploration; the tie goes right
@@ -85,9 +85,10 @@ def test_the_hrm_controller_discounts_the_reward_within_an_option_by_when_it_cam
 
 def test_the_value_after_an_option_is_discounted_by_the_options_length() -> None:
     # From cell 1 wanting a (machine state 0), right twice reaches a in cell 3 (no reward), where option "b"
-    # is worth V: the target is gamma^2 * V, and the controller moves half-way there.
+    # is worth V: the target is gamma^2 * V, and the controller moves half-way there (its rate set to 0.5).
     solved = task_product(corridor(), [AThenB()], GAMMA)
-    hrm = HierarchicalRM(solved, 1, LearningConfig(steps=10, max_episode_steps=50, eval_max_steps=50))
+    config = LearningConfig(steps=10, max_episode_steps=50, eval_max_steps=50, controller_learning_rate=0.5)
+    hrm = HierarchicalRM(solved, 1, config)
     took_a = int(np.flatnonzero(hrm.options.source == 0)[0])
     took_b = int(np.flatnonzero(hrm.options.source == 1)[0])
     worth = 0.8

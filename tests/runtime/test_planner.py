@@ -316,11 +316,12 @@ def test_blind_spot_warnings_name_every_machine_state_and_the_fix():
         "the task, and hole is not one of the bundle's constraints (and in machine states 1); a bundle with hole "
         "among its constraints sees it (smc train --constraints mud,hole --goals states)",
     )
-    # The other wordings: a setback that is not a failure, a missing proposition, a constraint re-entered.
+    # The other wordings: a setback that is not a failure, a missing proposition, a constraint crossed (only
+    # where a leg ends on it: the violated set sees every state a step enters, docs/THEORY.md section 6).
     spot = BlindSpot("mud", shown=False, machine_state=1, moves_to=0, fails=False, constraint=True)
     assert spot.describe() == (
         "crossing a state without mud in machine state 1 sets the task back to machine state 0, and the "
-        "violated set cannot see it re-entered on a leg that starts or ends on it"
+        "violated set cannot see it crossed on a leg that ends on it"
     )
 
 
