@@ -61,7 +61,7 @@ def _slug(target: str) -> str:
     return re.sub(r"[^A-Za-z0-9]+", "-", target.removesuffix(".py")).strip("-")
 
 
-def _setup_cfg(target: str, tests: list[str]) -> str:
+def _setup_cfg(target: str, tests: list[str], timeout_multiplier: float) -> str:
     """mutmut's configuration for one target (the setup.cfg form: pyproject.toml stays the checkout's own)."""
     pattern = target if target.endswith(".py") else target.rstrip("/") + "/*"
     lines = [
@@ -82,14 +82,15 @@ def _setup_cfg(target: str, tests: list[str]) -> str:
         # Non-Python changes are tracked by hashing here, not by git: the
         # work folder is inside the checkout but ignored by it.
         "use_git_change_detection = false",
-        # A mutant that loops is stopped after 6x its tests' measured time
-        # (mutmut's limit is (time + 1 s) x multiplier x 2 CPU seconds; its
-        # default multiplier, 15, lets one looping planner mutant cost 15 min).
+        # A mutant that loops is stopped after 2 x multiplier times its tests'
+        # measured time (mutmut's limit is (time + 1 s) x multiplier x 2 CPU
+        # seconds; its default multiplier, 15, lets one looping planner mutant
+        # cost 15 min; ours is 3 unless --timeout-multiplier says otherwise).
         # Caveat: a module-scoped fixture's cost is counted in one test's
         # time only, so a mutant run without that test can hit the limit while
-        # building the fixture (tests/bench's learning runs): such timeouts
-        # are inconclusive, not kills.
-        "timeout_multiplier = 3",
+        # building the fixture (tests/bench's learning runs, which want 10 or
+        # more): such timeouts are inconclusive, not kills.
+        f"timeout_multiplier = {timeout_multiplier:g}",
         "",
     ]
     return "\n".join(lines)
@@ -99,7 +100,7 @@ def work_folder(target: str) -> Path:
     return ROOT / ".mutation" / _slug(target)
 
 
-def prepare(target: str, tests: list[str]) -> Path:
+def prepare(target: str, tests: list[str], timeout_multiplier: float = 3.0) -> Path:
     """The target's work folder: links to the checkout, and its own setup.cfg."""
     work = work_folder(target)
     work.mkdir(parents=True, exist_ok=True)
@@ -107,7 +108,7 @@ def prepare(target: str, tests: list[str]) -> Path:
         link = work / name
         if not link.is_symlink():
             link.symlink_to(ROOT / name)
-    (work / "setup.cfg").write_text(_setup_cfg(target, tests))
+    (work / "setup.cfg").write_text(_setup_cfg(target, tests, timeout_multiplier))
     # Made before mutmut starts so that Python does not cache "no such
     # folder" for the PYTHONPATH entry that later holds the mutants.
     (work / "mutants").mkdir(exist_ok=True)
@@ -198,6 +199,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sample", type=int, help="test only this many mutants, drawn uniformly (seeded)")
     parser.add_argument("--sample-seed", type=int, default=0, help="the draw's seed (default 0)")
     parser.add_argument("--report", action="store_true", help="summarise the last run's results, run nothing")
+    parser.add_argument(
+        "--timeout-multiplier", type=float, default=3.0,
+        help="mutmut's timeout_multiplier (default 3; more where module fixtures learn, as tests/bench's do)",
+    )
     args = parser.parse_args(argv)
     target = args.target.rstrip("/")
     if not target.startswith("smc") or not (ROOT / target).exists():
@@ -211,7 +216,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if not args.tests:
         parser.error("name the test files or folders that cover the target")
-    work = prepare(target, args.tests)
+    work = prepare(target, args.tests, args.timeout_multiplier)
     env = dict(os.environ, PYTHONPATH=str(work / "mutants"), OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
     started = time.monotonic()
     command = [sys.executable, "-m", "mutmut", "run", "--max-children", str(args.jobs)]
