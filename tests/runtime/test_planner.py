@@ -114,12 +114,17 @@ def office_states():
     return env, value_iteration(env, ("decoration",), goals="states")
 
 
-def test_the_classic_coffee_route_is_the_published_optimum(office_states):
+@pytest.fixture(scope="module")
+def coffee_plan(office_states):
+    """The office's coffee task planned globally, and its classic start (2, 1)."""
     env, primitives = office_states
     sm, _ = skill_machine_for_env(read_compile_input("tasks/office/coffee.ltl"), env,
                                   bundle_constraints=primitives.constraints)
-    plan = plan_globally(sm, primitives)
-    start = env.unwrapped.state_of((2, 1))
+    return env, primitives, sm, plan_globally(sm, primitives), env.unwrapped.state_of((2, 1))
+
+
+def test_the_classic_coffee_route_is_the_published_optimum(coffee_plan):
+    env, primitives, sm, plan, start = coffee_plan
     route = plan.route(start)
     assert route.outcome == "accept" and route.steps == 15
     stages = route.stages()
@@ -260,12 +265,8 @@ def test_a_plan_through_a_stochastic_world_delivers_what_it_claims():
     assert any(e.success for e in episodes)  # at the claimed ~1/5 success, 300 episodes all failing is ~1e-26
 
 
-def test_a_route_as_json_is_the_legs_it_plans(office_states):
-    env, primitives = office_states
-    sm, _ = skill_machine_for_env(read_compile_input("tasks/office/coffee.ltl"), env,
-                                  bundle_constraints=primitives.constraints)
-    plan = plan_globally(sm, primitives)
-    start = env.unwrapped.state_of((2, 1))
+def test_a_route_as_json_is_the_legs_it_plans(coffee_plan):
+    env, primitives, sm, plan, start = coffee_plan
     planned = plan.route(start)
     route = json.loads(json.dumps(planned.to_json()))
     assert (route["start"], route["machine_state"], route["steps"], route["outcome"]) == (start, sm.initial, 15, "accept")
