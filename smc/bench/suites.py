@@ -97,9 +97,9 @@ SUITES = {
         "Figure 9.8",
         (
             Experiment("all", "Tasks 1-4, one drawn per episode", "office-long", (COFFEE, PATROL, COFFEE_MAIL, LONG),
-                       note="all: the curve is the mean over tasks 1-4, and no baseline (QL, CRM, HRM, RS) solves "
-                            "task 4 within 400,000 steps, which caps each of them at 0.75 here; all3 is the same "
-                            "without task 4"),
+                       note="all: the curve is the mean over tasks 1-4, so a method that never completes task 4 is "
+                            "capped at 0.75 here (with the default settings no baseline, QL, CRM, HRM or RS, does "
+                            "within 400,000 steps; under --preset jair HRM does); all3 is the same without task 4"),
             Experiment("all3", "Tasks 1-3, one drawn per episode (plain office)", "office",
                        (COFFEE, PATROL, COFFEE_MAIL)),
             Experiment("1", "Task 1 (coffee)", "office", (COFFEE,)),

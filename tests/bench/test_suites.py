@@ -56,6 +56,6 @@ def test_the_four_task_table_says_task_4_caps_the_baselines(tmp_path: Path) -> N
 
     config = BenchConfig("office", ("all", "1"), ("sm",), (0,), LearningConfig(steps=0))
     report = run_bench(config, tmp_path, plot=False)
-    assert report.notes and "caps each of them at 0.75" in report.notes[0]
+    assert report.notes and "capped at 0.75" in report.notes[0]
     assert (tmp_path / "table.md").read_text().endswith(f"Note: {report.notes[0]}.\n")
     assert report.to_json()["notes"] == list(report.notes)
