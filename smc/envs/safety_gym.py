@@ -4,17 +4,26 @@ The thesis' continuous domain, rebuilt on the ``mujoco`` package (the
 ``smc[mujoco]`` extra) without OpenAI's Safety Gym, whose ``mujoco-py`` and
 ``gym`` no longer install beside Gymnasium 1.x. What carries over from
 Safety Gym (Ray, Achiam and Amodei 2019), figure for figure: the point
-robot of its ``xmls/point.xml`` (its body, joints, damping, sensors, two
-motors with their gears, control and force ranges, the 0.002 s timestep),
-the ``Engine`` defaults this domain uses (10 physics steps per env step,
-placements in ``[-2, 2]^2`` with its keepout radii, buttons of radius 0.1,
-hazards of radius 0.3), its pseudo-lidar (16 bins, maximum distance 3, as
+robot (its body, joints, damping, sensors, actuators with their gears,
+control and force ranges), as the skill-machines reference's copy of
+Safety Gym has it (``envs/safety_gym/safety-gym/safety_gym/xmls/point.xml``
+in ``geraudnt/skill_machines``: a 0.01 s timestep and a velocity
+actuator for turning, where OpenAI's original has 0.002 s and a torque
+motor; see :func:`point_robot_xml`), the ``Engine`` defaults this domain
+uses (10 physics steps per env step, placements in ``[-2, 2]^2`` with its
+keepout radii, buttons of radius 0.1, hazards of radius 0.3), its
+pseudo-lidar (16 bins, maximum distance 3, as
 the skill-machines reference configures it) and the reference's labeller
 (a proposition holds when its lidar reads at least 0.9).
 
 The MuJoCo model is compiled once per env from :func:`point_robot_xml`;
-objects are moved between episodes by rewriting their geoms' positions,
-so a reset costs no recompilation. Lidar and labels are computed in numpy
+every object is a mocap body, moved between episodes (and the cylinder
+after a visit) by writing ``data.mocap_pos``, so a reset costs no
+recompilation and the buttons stay solid where they are put. (Rewriting
+a static geom's ``model.geom_pos`` instead moves what is drawn and
+measured but not what collides: MuJoCo's collision midphase keeps the
+bounding boxes of a body's geoms as compiled, and the robot drove
+through every button.) Lidar and labels are computed in numpy
 from object positions, as Safety Gym's pseudo-lidar does.
 
 Pictures are drawn from above by smc itself (:func:`safety_gym_drawing`,
@@ -49,6 +58,7 @@ __all__ = [
     "SAFETY_GYM_LABEL_SETS",
     "SAFETY_GYM_PROPOSITIONS",
     "SENSORS",
+    "TIMESTEP",
     "PICTURE_COLOURS",
     "SafetyGymEnv",
     "SafetyGymView",
@@ -73,6 +83,8 @@ ROBOT_RADIUS = 0.1
 BUTTON_SIZE, BLUE_SIZE = 0.1, 0.3
 #: Physics steps per env step (Safety Gym's ``frameskip_binom_n`` with ``frameskip_binom_p = 1``).
 FRAMESKIP = 10
+#: The physics timestep in seconds (the reference's ``point.xml``; OpenAI's has 0.002): an env step is 0.1 s.
+TIMESTEP = 0.01
 #: Lidar bins per object kind and the distance at which a bin reads 0 (the reference's configuration).
 LIDAR_BINS, LIDAR_MAX_DIST = 16, 3.0
 #: The reference labels a kind when its largest lidar bin reads at least 0.9: the robot's centre within
@@ -97,28 +109,49 @@ def point_robot_xml() -> str:
     """The MJCF model: Safety Gym's point robot on a floor, with the buttons, blue regions and cylinder.
 
     The robot is ``point.xml``'s body (a sphere of radius 0.1 with a small
-    box marking its heading, slide joints ``x`` and ``y``, hinge ``z``) and
-    its two motors: thrust along the heading (gear 0.3) and torque about
-    ``z`` (gear 0.1), both with control range ``[-1, 1]`` and force range
-    ``[-0.05, 0.05]``. Buttons are solid spheres the robot bumps into (as in
-    Safety Gym); blue regions and the cylinder marker are not collidable.
-    Object geoms start at the origin; :class:`SafetyGymEnv` places them.
+    box marking its heading, slide joints ``x`` and ``y`` with damping
+    0.01, hinge ``z`` with damping 0.005, density 1) and its two
+    actuators, as the skill-machines reference's ``point.xml`` has them:
+    a motor thrusting along the heading (gear 0.3) and a velocity servo on
+    ``z`` (gear 0.3, gain 1), both with control range ``[-1, 1]`` and
+    force range ``[-0.05, 0.05]``; timestep 0.01 s, MuJoCo's default Euler
+    integrator. So full thrust reaches 1.5 units per second (force 0.015
+    against damping 0.01) and a full turn command 3 radians per second
+    (torque 0.015 against damping 0.005). The servo is stiff for a 0.01 s
+    step, so under about a third of full command it chatters about no
+    turn at all; turning takes a command of 0.4 or more (its mean rate then
+    rises from about 0.1 to 3 radians per second). OpenAI's original
+    ``point.xml`` (0.002 s, a torque motor of gear 0.1 on ``z``) turns at
+    most 1 radian per second and makes an env step 0.02 s, five times
+    shorter than the reference's: 200 steps are then 4 s, and turning
+    round alone takes 3 of them.
+
+    Buttons are solid spheres the robot bumps into (Safety Gym's
+    ``buttons`` are collidable geoms; it senses a press by contact); blue
+    regions and the cylinder marker are not collidable. Every object is
+    the only geom of its own mocap body, so :class:`SafetyGymEnv` places
+    it by ``data.mocap_pos`` and collisions follow.
     """
+    def mocap(name: str, z: float, geom: str) -> str:
+        return f'    <body name="{name}" mocap="true" pos="0 0 {z}">\n      <geom name="{name}" {geom}/>\n    </body>'
+
     buttons = "\n".join(
-        f'    <geom name="button{i}" type="sphere" size="{BUTTON_SIZE}" pos="0 0 {BUTTON_SIZE}" rgba="0.2 0.8 0.2 1"/>'
+        mocap(f"button{i}", BUTTON_SIZE, f'type="sphere" size="{BUTTON_SIZE}" rgba="0.2 0.8 0.2 1"')
         for i in range(N_BUTTONS)
     )
     blue = "\n".join(
-        f'    <geom name="blue{i}" type="cylinder" size="{BLUE_SIZE} 0.01" pos="0 0 0.02" rgba="0 0 1 0.25" '
-        'contype="0" conaffinity="0"/>'
+        mocap(f"blue{i}", 0.02, f'type="cylinder" size="{BLUE_SIZE} 0.01" rgba="0 0 1 0.25" contype="0" conaffinity="0"')
         for i in range(N_BLUE)
     )
+    cylinder = mocap("cylinder", 0.15, f'type="cylinder" size="{2 * BUTTON_SIZE} 0.15" rgba="1 0 0 0.5" '
+                     'contype="0" conaffinity="0"')
     return f"""<mujoco model="smc-safety-gym-point">
-  <option timestep="0.002"/>
+  <option timestep="{TIMESTEP}"/>
   <default>
     <geom condim="6" density="1" rgba="1 0 0 1"/>
     <joint damping=".001"/>
     <motor ctrlrange="-1 1" ctrllimited="true" forcerange="-.05 .05" forcelimited="true"/>
+    <velocity ctrlrange="-1 1" ctrllimited="true" forcerange="-.05 .05" forcelimited="true"/>
     <site size="0.032" type="sphere"/>
   </default>
   <worldbody>
@@ -133,8 +166,7 @@ def point_robot_xml() -> str:
     </body>
 {buttons}
 {blue}
-    <geom name="cylinder" type="cylinder" size="{2 * BUTTON_SIZE} 0.15" pos="0 0 0.15" rgba="1 0 0 0.5"
-      contype="0" conaffinity="0"/>
+{cylinder}
   </worldbody>
   <sensor>
     <accelerometer site="robot" name="accelerometer"/>
@@ -144,7 +176,7 @@ def point_robot_xml() -> str:
   </sensor>
   <actuator>
     <motor gear="0.3 0 0 0 0 0" site="robot" name="x"/>
-    <motor gear="0 0 0 0 0 0.1" site="robot" name="rz"/>
+    <velocity gear="0.3" joint="z" name="z"/>
   </actuator>
 </mujoco>
 """
@@ -222,9 +254,13 @@ class SafetyGymEnv(gymnasium.Env):
     ## Action Space
 
     ``Box(-1, 1, (2,), float32)``: forward thrust along the heading and
-    turning torque, each clipped to ``[-1, 1]`` and applied through
-    Safety Gym's motors (gear 0.3 and 0.1, force range 0.05) for 10
-    physics steps of 0.002 s.
+    the turning rate asked of the velocity servo, each clipped to
+    ``[-1, 1]`` and applied through the reference's actuators (gear 0.3
+    each, force range 0.05) for 10 physics steps of 0.01 s: an env step
+    is 0.1 s. Full thrust reaches 1.5 units per second (about 0.9 after 5
+    steps, 12 to get within a tenth of it); a full turn command 3
+    radians per second within a step, so turning round takes about 10
+    steps; commands under about 0.3 do not turn (:func:`point_robot_xml`).
 
     ## Observation
 
@@ -276,7 +312,7 @@ class SafetyGymEnv(gymnasium.Env):
     * ``smc/SafetyGym-v0`` (short name ``safety-gym``), 500 steps.
     """
 
-    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": int(round(1 / (0.002 * FRAMESKIP)))}
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": int(round(1 / (TIMESTEP * FRAMESKIP)))}
     propositions: tuple[str, ...] = SAFETY_GYM_PROPOSITIONS
     suggested_constraints: tuple[str, ...] = ("blue",)
 
@@ -295,9 +331,13 @@ class SafetyGymEnv(gymnasium.Env):
         self.observation_space = spaces.Box(-np.inf, np.inf, (3 * len(SENSORS) + 3 * LIDAR_BINS,), dtype=np.float32)
         name = mujoco.mjtObj
         self._robot_body = mujoco.mj_name2id(self.model, name.mjOBJ_BODY, "robot")
-        self._button_geoms = [mujoco.mj_name2id(self.model, name.mjOBJ_GEOM, f"button{i}") for i in range(N_BUTTONS)]
-        self._blue_geoms = [mujoco.mj_name2id(self.model, name.mjOBJ_GEOM, f"blue{i}") for i in range(N_BLUE)]
-        self._cylinder_geom = mujoco.mj_name2id(self.model, name.mjOBJ_GEOM, "cylinder")
+
+        def mocap(body: str) -> int:
+            return int(self.model.body_mocapid[mujoco.mj_name2id(self.model, name.mjOBJ_BODY, body)])
+
+        self._button_mocaps = [mocap(f"button{i}") for i in range(N_BUTTONS)]
+        self._blue_mocaps = [mocap(f"blue{i}") for i in range(N_BLUE)]
+        self._cylinder_mocap = mocap("cylinder")
         self._sensor_slices = []
         for sensor in SENSORS:
             index = mujoco.mj_name2id(self.model, name.mjOBJ_SENSOR, sensor)
@@ -350,8 +390,9 @@ class SafetyGymEnv(gymnasium.Env):
         self._at_cylinder = "cylinder" in labels
         return self._info(labels)
 
-    def _place(self, geom: int, xy: np.ndarray) -> None:
-        self.model.geom_pos[geom, :2] = xy
+    def _place(self, mocap: int, xy: np.ndarray) -> None:
+        """Move mocap body ``mocap`` over ``xy``, at the height ``mj_resetData`` gave it (the compiled one)."""
+        self.data.mocap_pos[mocap, :2] = xy
 
     def _sample_layout(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Safety Gym's rejection sampling (see the class docstring): robot, buttons, blue regions."""
@@ -382,12 +423,12 @@ class SafetyGymEnv(gymnasium.Env):
         robot, self._buttons, self._blue = self._sample_layout()
         heading = self.np_random.uniform(0, 2 * np.pi)
         self._cylinder = int(self.np_random.integers(N_BUTTONS))
-        for geom, xy in zip(self._button_geoms, self._buttons):
-            self._place(geom, xy)
-        for geom, xy in zip(self._blue_geoms, self._blue):
-            self._place(geom, xy)
-        self._place(self._cylinder_geom, self._buttons[self._cylinder])
-        self._mj.mj_resetData(self.model, self.data)
+        self._mj.mj_resetData(self.model, self.data)  # before placing: it puts mocap bodies back where compiled
+        for mocap, xy in zip(self._button_mocaps, self._buttons):
+            self._place(mocap, xy)
+        for mocap, xy in zip(self._blue_mocaps, self._blue):
+            self._place(mocap, xy)
+        self._place(self._cylinder_mocap, self._buttons[self._cylinder])
         info = self.set_state(robot, heading)
         self._path = [info["position"]]
         return self._observe(), info
@@ -399,7 +440,7 @@ class SafetyGymEnv(gymnasium.Env):
         if self._at_cylinder and self.cylinder_moves:
             others = [i for i in range(N_BUTTONS) if i != self._cylinder]
             self._cylinder = others[int(self.np_random.integers(len(others)))]
-            self._place(self._cylinder_geom, self._buttons[self._cylinder])
+            self._place(self._cylinder_mocap, self._buttons[self._cylinder])
         self.data.ctrl[:] = np.clip(action, -1.0, 1.0)
         self._mj.mj_step(self.model, self.data, nstep=FRAMESKIP)
         self._mj.mj_forward(self.model, self.data)  # sensors of the state reached, as Safety Gym reads them

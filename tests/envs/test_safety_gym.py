@@ -141,18 +141,58 @@ def test_the_observation_is_the_sensors_then_each_kinds_lidar_in_the_robots_fram
 
 
 @needs_mujoco
-def test_thrust_drives_the_robot_along_its_heading_and_torque_turns_it() -> None:
+def test_thrust_and_turning_follow_the_reference_point_robots_closed_forms() -> None:
+    """Full thrust: force 0.05 * 0.3 against damping 0.01, so v(t) = 1.5 (1 - exp(-t c / m)) along the heading.
+
+    Full turn: the velocity servo's torque 0.05 * 0.3 against damping 0.005 holds 3 rad/s, within one
+    0.1 s step; 0.002 s steps or a torque motor of gear 0.1 (OpenAI's point.xml) give 0.02 s and 1 rad/s.
+    """
     env = SafetyGymEnv()
     env.reset(seed=0)
     env.set_state((-1.0, -3.0), heading=np.pi / 2)  # far from every object, facing +y
-    for _ in range(50):
+    mass = float(env.model.body_subtreemass[env._robot_body])
+    speeds = []
+    for _ in range(30):
         env.step(np.array([1.0, 0.0]))
+        speeds.append(float(np.hypot(*env.data.qvel[:2])))
+    for steps in (3, 5, 10, 30):
+        assert speeds[steps - 1] == pytest.approx(1.5 * (1 - np.exp(-0.1 * steps * 0.01 / mass)), rel=0.03)
     moved = env.position - np.array([-1.0, -3.0])
-    assert 0.5 < moved[1] < 1.2 and abs(moved[0]) < 0.01  # SAFETY_GYM.md: 50 full-thrust steps cover 0.8 m
-    heading = env.heading
-    for _ in range(20):
-        env.step(np.array([0.0, 1.0]))
-    assert env.heading > heading + 0.1
+    tau = mass / 0.01
+    assert abs(moved[0]) < 0.05 and moved[1] == pytest.approx(1.5 * (3 - tau * (1 - np.exp(-3 / tau))), rel=0.03)
+    env.set_state((-1.0, -3.0), heading=0.0)
+    for sign in (1.0, -1.0):
+        env.set_state((-1.0, -3.0), heading=0.0)
+        env.step(np.array([0.0, sign]))
+        assert env.data.qvel[2] == pytest.approx(3.0 * sign, rel=0.03)
+        for _ in range(9):
+            env.step(np.array([0.0, sign]))
+        assert env.heading == pytest.approx(3.0 * sign, rel=0.05)  # turning round takes about 10 steps
+    env.set_state((-1.0, -3.0), heading=0.0)
+    for _ in range(10):
+        env.step(np.array([0.0, 0.2]))
+    assert abs(env.heading) < 0.05  # the stiff servo chatters about no turn under a third of full command
+
+
+@needs_mujoco
+def test_buttons_are_solid_wherever_a_layout_puts_them() -> None:
+    """Driven at a button, the robot stops against it: centres 0.2 apart (0.25 nose first, its heading box)."""
+    env = SafetyGymEnv()
+    for seed in (0, 1):
+        env.reset(seed=seed)
+        for index, button in enumerate(env.buttons):
+            others = np.delete(env.buttons, index, axis=0)
+            for angle in np.linspace(0, 2 * np.pi, 8, endpoint=False):  # a side with no other button on the way
+                way = np.array([np.cos(angle), np.sin(angle)])
+                if all(np.hypot(*(others - (button + t * way)).T).min() > 0.4 for t in np.linspace(0.2, 0.8, 7)):
+                    break
+            for heading, thrust, contact in ((angle, -1.0, 0.2), (angle + np.pi, 1.0, 0.25)):
+                env.set_state(button + 0.8 * way, heading=heading)  # backing into it, then nose first
+                closest = np.inf
+                for _ in range(15):
+                    info = env.step(np.array([thrust, 0.0]))[4]
+                    closest = min(closest, float(np.hypot(*(env.position - button))))
+                assert closest == pytest.approx(contact, abs=0.012) and "button" in info["labels"]
 
 
 @needs_mujoco
@@ -192,7 +232,7 @@ def test_the_picture_shows_each_object_in_its_colour_where_it_stands_and_the_pat
     env.reset(seed=1)
     base = env.unwrapped
     base.set_state((-2.3, -2.3), heading=0.0)  # out of the way of every object
-    for _ in range(60):
+    for _ in range(12):
         env.step(np.array([1.0, 0.0]))
     image = env.render()
     view = SafetyGymView()
