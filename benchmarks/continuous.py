@@ -19,8 +19,9 @@ stays put.
 
 Printed per task: how many layouts can achieve the task at all (the
 label sets the layout can show take the task's machine to acceptance,
-:func:`~smc.envs.safety_gym_yardstick.achievable`: tasks 3-5 need a
-button close enough to a blue region), success over those for both, the
+:func:`~smc.envs.safety_gym_yardstick.achievable`: tasks 3 and 5 need a
+button close enough to a blue region, task 4 the cylinder's own button,
+as its cylinder stays put), success over those for both, the
 successes on unachievable layouts apart (there should be none), how often
 ``G !blue`` was broken (tasks 2 and 6, over every layout), the mean steps
 of successes and the ratio of the skill machine's to the yardstick's over

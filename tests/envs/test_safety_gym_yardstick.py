@@ -71,3 +71,32 @@ def test_the_controller_drives_through_both_targets_of_task_1_and_round_a_forbid
                          max_steps=500)
     assert safe.outcome == "success" and nearest_blue(safe.path) > 0.3 and safe.steps > free.steps
     assert np.hypot(*(np.asarray(safe.path[-1]) - unwrapped.buttons[unwrapped.cylinder])) <= 0.3
+
+
+def test_a_still_cylinder_is_labelled_only_on_its_own_button() -> None:
+    from smc.envs.safety_gym_yardstick import layout_labels
+
+    env = _layout([[0.4, 0], [1.5, 1.5], [-1.5, 1.5], [1.5, -1.5]], [[0, 0], [0, 1]], cylinder=1)
+    cylinder_in_blue = Chain(frozenset({"cylinder", "blue"}))
+    assert frozenset({"button", "blue"}) in layout_labels(env)
+    assert not achievable(cylinder_in_blue, layout_labels(env))  # its button is far from both blue regions
+    env.cylinder_moves = True  # then it may come to the button in blue
+    assert achievable(cylinder_in_blue, layout_labels(env))
+
+
+def test_the_controller_rounds_a_solid_button_in_its_way() -> None:
+    """Layout seed 24 puts a button on the straight line from the robot to the cylinder."""
+    from smc.envs import make_env
+    from smc.envs.safety_gym_yardstick import run_yardstick
+
+    env = make_env("safety-gym", cylinder_moves=False)
+    env.reset(seed=24)
+    unwrapped = env.unwrapped
+    start, cylinder = np.asarray(unwrapped.position), unwrapped.buttons[unwrapped.cylinder]
+    line = cylinder - start
+    in_way = [b for i, b in enumerate(unwrapped.buttons) if i != unwrapped.cylinder
+              and np.hypot(*(start + np.clip(np.dot(b - start, line) / np.dot(line, line), 0, 1) * line - b)) < 0.05]
+    assert len(in_way) == 1
+    episode = run_yardstick(env, Chain(frozenset({"cylinder"})), seed=24, max_steps=200)
+    assert episode.outcome == "success"
+    assert np.hypot(*(np.asarray(episode.path) - in_way[0]).T).min() > 0.3  # never so much as labelled by it
