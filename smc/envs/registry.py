@@ -67,7 +67,7 @@ BUILT_IN: tuple[BuiltInEnv, ...] = (
     BuiltInEnv("frozen-lake", "FrozenLake-v1"),
     BuiltInEnv("moving-targets", "smc/MovingTargets-v0", "smc.envs.moving_targets:MovingTargetsEnv", 50),
     BuiltInEnv("doorkey", "smc/DoorKey-5x5-v0", "smc.envs.minigrid:make_doorkey", 250),
-    BuiltInEnv("safety-gym", "smc/SafetyGym-v0", "smc.envs.safety_gym:SafetyGymEnv", 500),
+    BuiltInEnv("safety-gym", "smc/SafetyGym-v1", "smc.envs.safety_gym:SafetyGymEnv", 500),
 )
 
 #: Short name -> Gymnasium id, for ``--env``.

@@ -309,7 +309,15 @@ class SafetyGymEnv(gymnasium.Env):
 
     ## Registered Configurations
 
-    * ``smc/SafetyGym-v0`` (short name ``safety-gym``), 500 steps.
+    * ``smc/SafetyGym-v1`` (short name ``safety-gym``), 500 steps.
+
+    ## Version History
+
+    * v1: the thesis' reference robot (a 0.01 s physics step, a velocity
+      servo for turning) and solid buttons; bundles learned on v0 are
+      refused, as their env id differs.
+    * v0: OpenAI's point robot (0.002 s, a torque motor for turning, at
+      most 1 rad/s), and buttons the robot could drive through.
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": int(round(1 / (TIMESTEP * FRAMESKIP)))}

@@ -38,7 +38,7 @@ Each is equivalent to ``smc train --env NAME --method value-iteration
 --goals GOALS -o smc/bundles/NAME.wvf`` with the goals :func:`shipped_goals`
 picks (``smc train --env moving-targets --learner dqn --steps 50000 -o
 smc/bundles/moving-targets.wvf`` for the network bundle, ``smc train --env safety-gym
---learner td3 --steps 120000 -o smc/bundles/safety-gym.wvf`` for the actor-critic one).
+--learner td3 --steps 500000 -o smc/bundles/safety-gym.wvf`` for the actor-critic one).
 """
 
 from __future__ import annotations
@@ -57,10 +57,9 @@ __all__ = ["NETWORK_BUNDLES", "SHIPPED", "bundle_directory", "main", "make_shipp
 
 #: Shipped bundles learned rather than solved by value iteration: the learner (``smc train --learner``) and
 #: its step budget. Moving Targets' value-iteration network reaches the yardstick in a quarter of the
-#: 2e5-step default; Safety Gym's 1.2e5 TD3 steps (13.4 CPU-minutes, 150 steps per CPU-second) are what a
-#: 2-core machine shared with other work gave in the hour the bundle was made (the ceiling is 5e5 steps and
-#: 60 CPU-minutes; at that rate 5e5 steps would take 56).
-NETWORK_BUNDLES: dict[str, tuple[str, int]] = {"moving-targets": ("dqn", 50_000), "safety-gym": ("td3", 120_000)}
+#: 2e5-step default; Safety Gym's 5e5 TD3 steps are the pretraining ceiling (5e5 steps, 60 CPU-minutes): 45 CPU-minutes, 185 steps per
+#: CPU-second, peak 454 MB on one core of the 2-core machine).
+NETWORK_BUNDLES: dict[str, tuple[str, int]] = {"moving-targets": ("dqn", 50_000), "safety-gym": ("td3", 500_000)}
 #: The built-in envs that have a bundle recipe here (MiniGrid's, on an optional package, has none).
 SHIPPED = tuple(name for name in SHORT_NAMES if name != "doorkey")
 

@@ -17,14 +17,14 @@ from smc.envs.registry import TASK_ENV_ID
 ALL_IDS = sorted(env_id for env_id in gymnasium.registry if env_id.startswith("smc/") and env_id != TASK_ENV_ID)
 #: The envs without a tabular model (images, continuous control) have their own test modules
 #: (tests/envs/test_moving_targets.py, tests/envs/test_minigrid.py, tests/envs/test_safety_gym.py).
-UNMODELLED_IDS = ("smc/DoorKey-5x5-v0", "smc/MovingTargets-v0", "smc/SafetyGym-v0")
+UNMODELLED_IDS = ("smc/DoorKey-5x5-v0", "smc/MovingTargets-v0", "smc/SafetyGym-v1")
 SMC_IDS = [env_id for env_id in ALL_IDS if env_id not in UNMODELLED_IDS]
 
 
 def test_every_built_in_env_is_registered() -> None:
     assert ALL_IDS == [
         "smc/DoorKey-5x5-v0", "smc/FourRooms-v0", "smc/MovingTargets-v0",
-        "smc/Office-v0", "smc/OfficeLong-v0", "smc/OfficeSink-v0", "smc/SafetyGym-v0",
+        "smc/Office-v0", "smc/OfficeLong-v0", "smc/OfficeSink-v0", "smc/SafetyGym-v1",
     ]
 
 

@@ -34,13 +34,13 @@ def test_the_gymnasium_env_checker_passes() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         warnings.filterwarnings("ignore", message=".*Box observation space (minimum|maximum) value is -?infinity")
-        check_env(gymnasium.make("smc/SafetyGym-v0").unwrapped)
+        check_env(gymnasium.make("smc/SafetyGym-v1").unwrapped)
 
 
 @needs_mujoco
 def test_the_registered_env_speaks_the_labelling_protocol() -> None:
     env = make_env("safety-gym")
-    assert gymnasium.spec("smc/SafetyGym-v0").max_episode_steps == 500
+    assert gymnasium.spec("smc/SafetyGym-v1").max_episode_steps == 500
     assert propositions_of(env) == ("button", "cylinder", "blue")
     assert suggested_constraints_of(env) == ("blue",)
     assert possible_labels_of(env) == SAFETY_GYM_LABEL_SETS
@@ -228,7 +228,7 @@ def _hex(pixel: np.ndarray) -> str:
 
 @needs_mujoco
 def test_the_picture_shows_each_object_in_its_colour_where_it_stands_and_the_path() -> None:
-    env = gymnasium.make("smc/SafetyGym-v0", render_mode="rgb_array")
+    env = gymnasium.make("smc/SafetyGym-v1", render_mode="rgb_array")
     env.reset(seed=1)
     base = env.unwrapped
     base.set_state((-2.3, -2.3), heading=0.0)  # out of the way of every object
