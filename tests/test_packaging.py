@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import sysconfig
 import zipfile
 from pathlib import Path
 
@@ -27,6 +28,20 @@ def wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return built
 
 
+@pytest.fixture(scope="module")
+def prefix(wheel: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The wheel installed under a prefix of its own, as into a fresh environment: bin/, share/man/ and the
+    package in site-packages (one pip run for the man pages and for the installed package's grammar)."""
+    installed = tmp_path_factory.mktemp("prefix")
+    subprocess.run(
+        [sys.executable, "-m", "pip", "install", "--no-deps", "--no-index", "--ignore-installed", "-q", "--prefix",
+         str(installed), str(wheel)],  # --ignore-installed: never uninstall the smc running this test
+        check=True,
+        capture_output=True,
+    )
+    return installed
+
+
 def test_wheel_contents(wheel: Path) -> None:
     names = set(zipfile.ZipFile(wheel).namelist())
     # The grammars are the parser: every syntax's must ship.
@@ -46,18 +61,11 @@ def test_wheel_installs_every_man_page(wheel: Path) -> None:
         assert zipfile.ZipFile(wheel).read(member) == page.read_bytes()
 
 
-def test_man_finds_the_installed_pages(wheel: Path, tmp_path: Path) -> None:
+def test_man_finds_the_installed_pages(prefix: Path) -> None:
     # `man` searches share/man next to every bin/ on PATH, so an installed
     # environment's pages are found once its bin/ is on PATH.
     if subprocess.run(["sh", "-c", "command -v man"], capture_output=True, check=False).returncode != 0:
         pytest.skip("no man program on this machine")
-    prefix = tmp_path / "prefix"
-    subprocess.run(
-        [sys.executable, "-m", "pip", "install", "--no-deps", "--no-index", "--ignore-installed", "-q", "--prefix", str(prefix),
-         str(wheel)],  # --ignore-installed: never uninstall the smc running this test
-        check=True,
-        capture_output=True,
-    )
     env = {**os.environ, "PATH": f"{prefix / 'bin'}:{os.environ.get('PATH', '')}", "MANPATH": ""}
     env.pop("MANPATH")
     found = subprocess.run(["man", "-w", "smc-run"], env=env, capture_output=True, text=True, check=False)
@@ -65,13 +73,10 @@ def test_man_finds_the_installed_pages(wheel: Path, tmp_path: Path) -> None:
     assert found.stdout.strip() == str(prefix / "share" / "man" / "man1" / "smc-run.1")
 
 
-def test_installed_package_finds_its_grammar(wheel: Path, tmp_path: Path) -> None:
-    target = tmp_path / "site"
-    subprocess.run(
-        [sys.executable, "-m", "pip", "install", "--no-deps", "--no-index", "-q", "--target", str(target), str(wheel)],
-        check=True,
-        capture_output=True,
-    )
+def test_installed_package_finds_its_grammar(prefix: Path, tmp_path: Path) -> None:
+    # The prefix's site-packages, as pip laid it out for this interpreter.
+    target = Path(sysconfig.get_path("purelib", vars={"base": str(prefix), "platbase": str(prefix)}))
+    assert (target / "smc" / "__init__.py").is_file()
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     (elsewhere / "t.ltl").write_text((ROOT / "tasks" / "office" / "coffee.ltl").read_text(encoding="utf-8"))

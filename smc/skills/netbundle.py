@@ -173,9 +173,6 @@ def read_network(root: Path, fields: Fields, fingerprint: EnvFingerprint) -> Any
             module docstring).
     """
     version = check_schema(fields, "smc.wvf-network", 2)
-    require_torch(f"the network bundle {root}")
-    from smc.skills.deep import NetworkPrimitives
-
     where = str(root)
     common = read_common(fields, fingerprint)
     spec = NetworkSpec.from_json(fields.get("network", dict), where, version)
@@ -186,6 +183,10 @@ def read_network(root: Path, fields: Fields, fingerprint: EnvFingerprint) -> Any
     if observed != reads:
         raise fields.fail("network", f"reads observations of shape {reads}, not those of the env's "
                                      f"{fingerprint.observation_space}")
+    # Only now PyTorch (seconds to import): a manifest that cannot be read is refused without it.
+    require_torch(f"the network bundle {root}")
+    from smc.skills.deep import NetworkPrimitives
+
     return build_learned(NetworkPrimitives, root, fields, spec, common)
 
 

@@ -74,8 +74,8 @@ def read_actor_critic(root: Path, fields: Fields, fingerprint: EnvFingerprint) -
     """
     family, version = ACTOR_CRITIC_SCHEMA.split("/")
     check_schema(fields, family, int(version))
-    require_torch(f"the actor-critic bundle {root}")
     where = str(root)
     common = read_common(fields, fingerprint)
     spec = ActorCriticSpec.from_json(fields.get("network", dict), fields.get("actions", dict), where)
+    require_torch(f"the actor-critic bundle {root}")  # after the manifest's checks, which need no PyTorch
     return build_learned(ActorCriticPrimitives, root, fields, spec, common)

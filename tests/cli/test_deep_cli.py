@@ -190,7 +190,15 @@ def _train_office_dqn(tmp_path: Path, name: str, *flags: str) -> tuple[subproces
     return done, json.loads((out / "manifest.json").read_text())
 
 
-def test_the_deep_learners_settings_reach_it_and_the_help_states_its_defaults(tmp_path) -> None:
+@pytest.fixture(scope="module")
+def office_dqn(tmp_path_factory) -> tuple[subprocess.CompletedProcess, dict]:
+    """300 steps of the office's DQN with every setting at its default, in a real process: the bundle whose
+    settings must be --help's defaults, and whose report warns of the goals it never reached (one process
+    for both, as it is the same run)."""
+    return _train_office_dqn(tmp_path_factory.mktemp("office-dqn"), "default")
+
+
+def test_the_deep_learners_settings_reach_it_and_the_help_states_its_defaults(tmp_path, office_dqn) -> None:
     """Every dqn flag lands in the bundle's recorded settings; without flags, the bundle has the defaults --help states."""
     flags = {"--learning-rate": ("learning_rate", 0.002), "--batch-size": ("batch_size", 8),
              "--buffer": ("buffer_capacity", 500), "--learning-starts": ("learning_starts", 50),
@@ -203,7 +211,7 @@ def test_the_deep_learners_settings_reach_it_and_the_help_states_its_defaults(tm
         assert given["hyperparameters"][field] == value, flag
     assert given["training"]["learning_rate"] == 0.002  # what Adam started from
 
-    _, default = _train_office_dqn(tmp_path, "default")
+    _, default = office_dqn
     help_text = " ".join(smc("train", "--help").output.split())
     stated = {"episode_length": r"--episode-length INTEGER RANGE Exploration steps between resets \(default \d+ for tables, (\d+) for dqn",
               "batch_size": r"--batch-size N dqn, td3: transitions per update \(default (\d+);",
@@ -219,8 +227,8 @@ def test_the_deep_learners_settings_reach_it_and_the_help_states_its_defaults(tm
     assert default["training"]["learning_rate"] == 5e-4 and "default 0.0005, 0.003 for a VIN" in help_text
 
 
-def test_a_goal_never_reached_is_warned_about_one_line_each(tmp_path) -> None:
-    done, manifest = _train_office_dqn(tmp_path, "short")
+def test_a_goal_never_reached_is_warned_about_one_line_each(office_dqn) -> None:
+    done, manifest = office_dqn
     reached = manifest["training"]["reached"]
     lines = done.stderr.splitlines()
     rows = [line for line in lines if line.startswith("smc:   goal ")]

@@ -354,34 +354,37 @@ def _smc_json(*args: str, cwd: Path | None = None) -> dict:
 
 def test_all_starts_runs_episodes_per_start_on_a_stochastic_env() -> None:
     # Regression: --all-starts ran one episode per start and ignored --episodes, even on slippery ice.
-    lake = _smc_json("run", str(ROOT / "tasks" / "frozen-lake" / "goal.ltl"), "--all-starts", "--episodes", "40")
-    assert lake["summary"]["episodes"] == 40  # FrozenLake has one start state
-    office = _smc_json("run", str(COFFEE), "--all-starts", "--episodes", "40")
-    assert office["summary"]["episodes"] == 94  # deterministic: one episode per start says it all
+    lake = summary_of(run(LAKE, "--all-starts", "--episodes", "40", "--json"))
+    assert lake["episodes"] == 40  # FrozenLake has one start state
+    office = summary_of(run(COFFEE, "--all-starts", "--episodes", "40", "--json"))
+    assert office["episodes"] == 94  # deterministic: one episode per start says it all
 
 
 def test_until_avoids_what_it_fails_on(tmp_path: Path) -> None:
     # Regression: `!decoration U coffee` planned plain `coffee` and failed 40% of episodes from all starts.
     task = tmp_path / "until.ltl"
     task.write_text("# constraints: decoration\n!decoration U coffee\n")
-    report = _smc_json("run", str(task), "--env", "office", "--all-starts")
-    assert report["summary"]["success_rate"] == 1.0
+    assert summary_of(run(str(task), "--env", "office", "--all-starts", "--json"))["success_rate"] == 1.0
 
 
 def test_every_command_taking_env_plans_the_same_machine(tmp_path: Path) -> None:
     # A task without a constraints header: with --env, every command plans with the env's constraints.
     task = tmp_path / "t.ltl"
     task.write_text("F (coffee & X F office) & G !decoration\n")
-    smc = str(Path(sys.executable).with_name("smc"))
     compiled = tmp_path / "t.sm.json"
-    run = lambda *a: subprocess.run([smc, *a], capture_output=True, text=True, check=True).stdout  # noqa: E731
-    run("compile", str(task), "--env", "office", "-o", str(compiled))
+
+    def smc(*args: str) -> str:  # in-process: what is checked is the machine each command plans, not the process
+        result = CliRunner().invoke(cli, list(args), catch_exceptions=False)
+        assert result.exit_code == 0, result.stderr
+        return result.stdout
+
+    smc("compile", str(task), "--env", "office", "-o", str(compiled))
     assert json.loads(compiled.read_text())["constraints"] == ["decoration"]
-    assert run("viz", str(task), "--emit", "sm", "--env", "office") == run("viz", str(compiled))
-    assert run("viz", str(task), "--emit", "sm") != run("viz", str(compiled))  # without --env: no constraints
-    from_task = _smc_json("run", str(task), "--env", "office", "--episodes", "20")
-    from_machine = _smc_json("run", str(compiled), "--env", "office", "--episodes", "20")
-    assert from_task["summary"] == from_machine["summary"]
+    assert smc("viz", str(task), "--emit", "sm", "--env", "office") == smc("viz", str(compiled))
+    assert smc("viz", str(task), "--emit", "sm") != smc("viz", str(compiled))  # without --env: no constraints
+    from_task = summary_of(run(str(task), "--env", "office", "--episodes", "20", "--json"))
+    from_machine = summary_of(run(str(compiled), "--env", "office", "--episodes", "20", "--json"))
+    assert from_task == from_machine
 
 
 def test_a_labeller_in_the_current_folder_is_found(tmp_path: Path) -> None:
@@ -402,17 +405,17 @@ def test_a_labeller_in_the_current_folder_is_found(tmp_path: Path) -> None:
 
 def test_frozen_lake_8x8_runs_labelled_from_its_own_map(tmp_path: Path) -> None:
     # Regression: FrozenLake's labeller read the 4 x 4 map: an IndexError on FrozenLake8x8.
-    smc = str(Path(sys.executable).with_name("smc"))
-    trained = subprocess.run([smc, "train", "--env", "FrozenLake8x8-v1", "--method", "value-iteration", "-o", "l.wvf"],
-                             cwd=tmp_path, capture_output=True, text=True, check=False)
-    assert trained.returncode == 0, trained.stderr
+    bundle = str(tmp_path / "l.wvf")
+    trained = CliRunner().invoke(cli, ["train", "--env", "FrozenLake8x8-v1", "--method", "value-iteration", "-o", bundle],
+                                 catch_exceptions=False)
+    assert trained.exit_code == 0, trained.stderr
     for labeller in ([], ["--labeller", "smc.envs.frozenlake:frozenlake_labeller"]):
-        report = _smc_json("run", str(ROOT / "tasks" / "frozen-lake" / "goal.ltl"), "--env", "FrozenLake8x8-v1",
-                           *labeller, "--bundle", "l.wvf", "--episodes", "30", cwd=tmp_path)
+        summary = summary_of(run(LAKE, "--env", "FrozenLake8x8-v1", *labeller, "--bundle", bundle,
+                                 "--episodes", "30", "--json"))
         # Measured 0.76 over 300 episodes (a fifth fall in a hole, as the discounted optimum risks them);
         # for 30 episodes 0.3 is six binomial standard errors (0.078) below that; a labeller reading the
         # wrong map never finds the goal.
-        assert report["summary"]["success_rate"] > 0.3
+        assert summary["success_rate"] > 0.3
 
 
 def test_the_seed_reaches_few_shot_learning_through_a_real_process(tmp_path):
@@ -495,21 +498,22 @@ def test_an_env_that_cannot_list_its_labels_is_run_and_compiled_as_it_is_trained
     assert json.loads(compiled.stdout)["alphabet"] == [[], ["far"]]
 
 
-def test_all_starts_starts_taxi_in_each_of_its_start_states(tmp_path: Path) -> None:
+def test_all_starts_starts_taxi_in_each_of_its_start_states(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     # Regression: --all-starts asked reset(options={"start_state": s}), which Gymnasium's toy-text envs
     # ignore, so Taxi (whose model smc derives) was refused: "the env did not start in state ...".
-    (tmp_path / "taxi.py").write_text(
+    # In-process (the labeller module in the current folder is found by a real process in the test above), its
+    # module named for this test alone: an imported module stays imported.
+    (tmp_path / "taxi_aboard.py").write_text(
         "def aboard(obs, info):\n    return {'aboard'} if (obs // 4) % 5 == 4 else ()\n"
         "aboard.propositions = ('aboard',)\n"
     )
     (tmp_path / "aboard.ltl").write_text("F aboard\n")
-    smc = str(Path(sys.executable).with_name("smc"))
-    env = ["--env", "Taxi-v4", "--labeller", "taxi:aboard"]
-    trained = subprocess.run([smc, "train", *env, "--method", "value-iteration", "-o", "taxi.wvf"], cwd=tmp_path,
-                             capture_output=True, text=True, check=False)
-    assert trained.returncode == 0, trained.stderr
-    report = _smc_json("run", "aboard.ltl", *env, "--bundle", "taxi.wvf", "--all-starts", cwd=tmp_path)
-    summary = report["summary"]
+    monkeypatch.chdir(tmp_path)
+    env = ["--env", "Taxi-v4", "--labeller", "taxi_aboard:aboard"]
+    trained = CliRunner().invoke(cli, ["train", *env, "--method", "value-iteration", "-o", "taxi.wvf"],
+                                 catch_exceptions=False)
+    assert trained.exit_code == 0, trained.stderr
+    summary = summary_of(run("aboard.ltl", *env, "--bundle", "taxi.wvf", "--all-starts", "--json"))
     assert summary["episodes"] == 300  # 25 cells x 4 passenger places x 3 other destinations
     assert summary["success_rate"] == 1.0 and summary["return_ratio"] == pytest.approx(1.0)
     # The starts really differ: the mean number of steps to the passenger is neither 1 nor a single start's.
@@ -524,20 +528,19 @@ labels.propositions = ("aboard", "at_b")
 """
 
 
-def test_an_episode_that_starts_on_a_constraint_may_leave_it(tmp_path: Path) -> None:
+def test_an_episode_that_starts_on_a_constraint_may_leave_it(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     # Regression: leaving a constraint counted as violating it, so from the 9 starts with the taxi at B
     # and the passenger elsewhere (state 462 among them) every skill value was 0 and the tie bumped the
     # wall, re-entered B and failed G !at_b. Only the 75 starts with the passenger at B (picked up there,
     # so B is entered) must fail: 225 of 300 succeed, optimally (0.72 and a ratio of 0.967 before).
-    (tmp_path / "taxi.py").write_text(TAXI_AT_B)
+    (tmp_path / "taxi_at_b.py").write_text(TAXI_AT_B)  # in-process, as the Taxi test above
     (tmp_path / "safe.ltl").write_text("F aboard & G !at_b\n")
-    smc = str(Path(sys.executable).with_name("smc"))
-    env = ["--env", "Taxi-v4", "--labeller", "taxi:labels"]
-    trained = subprocess.run([smc, "train", *env, "--constraints", "at_b", "--method", "value-iteration",
-                              "-o", "taxi.wvf"], cwd=tmp_path, capture_output=True, text=True, check=False)
-    assert trained.returncode == 0, trained.stderr
-    report = _smc_json("run", "safe.ltl", *env, "--bundle", "taxi.wvf", "--all-starts", cwd=tmp_path)
-    summary = report["summary"]
+    monkeypatch.chdir(tmp_path)
+    env = ["--env", "Taxi-v4", "--labeller", "taxi_at_b:labels"]
+    trained = CliRunner().invoke(cli, ["train", *env, "--constraints", "at_b", "--method", "value-iteration",
+                                       "-o", "taxi.wvf"], catch_exceptions=False)
+    assert trained.exit_code == 0, trained.stderr
+    summary = summary_of(run("safe.ltl", *env, "--bundle", "taxi.wvf", "--all-starts", "--json"))
     assert summary["episodes"] == 300 and summary["success_rate"] == pytest.approx(0.75)
     assert summary["return_ratio"] == pytest.approx(1.0)
 

@@ -66,17 +66,20 @@ def test_q_learning_then_resume(tmp_path):
 
 
 def test_checkpoints_resume_to_the_same_bytes(tmp_path):
+    # Byte-identity does not depend on the budget, only on the checkpoint falling inside the run (asserted
+    # below): 2000 steps with a checkpoint after 1000 test what 4000 and 2000 did, at half the training.
     straight, split = tmp_path / "straight.wvf", tmp_path / "split.wvf"
-    assert _run("train", "--env", "four-rooms", "--steps", "4000", "-o", str(straight)).exit_code == 0
-    # A checkpoint is written at the first episode boundary after 2000 steps;
+    assert _run("train", "--env", "four-rooms", "--steps", "2000", "-o", str(straight)).exit_code == 0
+    # A checkpoint is written at the first episode boundary after 1000 steps;
     # take it as if the run had been killed there, and resume.
-    assert _run("train", "--env", "four-rooms", "--steps", "4000", "--checkpoint-every", "2000", "-o", str(split)).exit_code == 0
+    assert _run("train", "--env", "four-rooms", "--steps", "2000", "--checkpoint-every", "1000", "-o", str(split)).exit_code == 0
     checkpoint = tmp_path / "checkpoint.wvf"
     from smc.skills import GoalQLearner, save_bundle
 
     learner = GoalQLearner(make_env("four-rooms"), (), seed=0)
-    learner.run(4000, on_episode=lambda current: current.steps >= 2000)
-    save_bundle(learner.primitives(steps_requested=4000, partial=True), checkpoint, learner_state=learner.state())
+    learner.run(2000, on_episode=lambda current: current.steps >= 1000)
+    assert 1000 <= learner.steps < 2000  # stopped inside the run: the resume below has steps left to take
+    save_bundle(learner.primitives(steps_requested=2000, partial=True), checkpoint, learner_state=learner.state())
     # Without --steps, resuming finishes the interrupted run's own budget.
     assert _run("train", "--env", "four-rooms", "-o", str(checkpoint), "--resume").exit_code == 0
     for name in ("arrays.npz", "learner.npz", "manifest.json"):
@@ -155,7 +158,7 @@ def test_resume_needs_more_steps(tmp_path):
 def test_ctrl_c_leaves_a_valid_partial_bundle(tmp_path):
     out = tmp_path / "office.wvf"
     process = subprocess.Popen(
-        [sys.executable, "-m", "smc", "train", "--env", "office", "--steps", "100000000", "--checkpoint-every", "5000",
+        [sys.executable, "-m", "smc", "train", "--env", "office", "--steps", "100000000", "--checkpoint-every", "1000",
          "-o", str(out)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
         env={**os.environ, "COLUMNS": "200"},
@@ -172,7 +175,7 @@ def test_ctrl_c_leaves_a_valid_partial_bundle(tmp_path):
     assert process.returncode == 130, stderr
     assert "interrupted after" in stderr and "--resume" in stderr
     primitives = load_bundle(out, make_env("office"))
-    assert primitives.partial and 5_000 <= primitives.steps < 100_000_000
+    assert primitives.partial and 1_000 <= primitives.steps < 100_000_000
     assert primitives.steps_requested == 100_000_000
     assert np.all(np.isfinite(primitives.q_max))
     assert [p.name for p in tmp_path.iterdir()] == ["office.wvf"]
@@ -198,10 +201,12 @@ def test_constraints_are_read_as_every_command_reads_them(tmp_path):
 def test_replay_reaches_the_learner_through_a_real_process(tmp_path):
     """``--replay`` is recorded in the bundle and changes what is learned, the same seed otherwise."""
     bundles = {}
+    # 500 steps are plenty: replaying draws from the learner's generator from the first step on (so the two
+    # runs explore differently at once), and five 100-step episodes of the office meet its labels many times.
     for replay in ("0", "3"):  # neither is the default (16), so a dropped flag shows in both
         out = tmp_path / f"replay-{replay}.wvf"
         done = subprocess.run(
-            [sys.executable, "-m", "smc", "train", "--env", "office", "--steps", "2000", "--seed", "0",
+            [sys.executable, "-m", "smc", "train", "--env", "office", "--steps", "500", "--seed", "0",
              "--replay", replay, "-o", str(out)],
             capture_output=True, text=True, cwd=tmp_path, timeout=120,
         )
