@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -166,9 +167,10 @@ def render_document(document: Mapping[str, Any], format: TextFormat) -> str:
 
 
 def render_table_document(
-    head: Mapping[str, Any], key: str, columns: Sequence[str], rows: Iterable[Sequence[Any]], format: TextFormat
+    head: Mapping[str, Any], key: str, columns: Sequence[str], rows: Iterable[Sequence[Any]], format: TextFormat,
+    tail: Mapping[str, Any] | None = None,
 ) -> str:
-    """What :func:`render_document` writes for ``head`` followed by ``key``: a list of one object per row.
+    """What :func:`render_document` writes for ``head``, then ``key``: a list of one object per row, then ``tail``.
 
     Each row gives the values (strings, numbers, ``None``) of ``columns``,
     in order. A machine's edges are most of its file, and JSON writes them
@@ -177,13 +179,16 @@ def render_table_document(
     YAML is written from the whole document.
     """
     if format != "json":
-        return render_document({**head, key: [dict(zip(columns, row, strict=True)) for row in rows]}, format)
+        table_rows = [dict(zip(columns, row, strict=True)) for row in rows]
+        return render_document({**head, key: table_rows, **(tail or {})}, format)
     opening = render_document(head, "json")[:-3] + "," if head else "{"  # the head without its closing "\n}\n"
     items = ",\n".join(f"      {_json_text(column).replace('%', '%%')}: %s" for column in columns)
     template = f"    {{\n{items}\n    }}"
     body = ",\n".join([template % tuple(map(_json_scalar, row)) for row in rows])
     table = f"[\n{body}\n  ]" if body else "[]"
-    return f"{opening}\n  {_json_text(key)}: {table}\n}}\n"
+    # The tail's keys as the whole document's encoder writes them: one level in, after a comma.
+    closing = "," + render_document(tail, "json")[1:-3] if tail else ""
+    return f"{opening}\n  {_json_text(key)}: {table}{closing}\n}}\n"
 
 
 #: A string as JSON text, as ``json.dumps(..., ensure_ascii=False)`` writes it.
@@ -197,6 +202,8 @@ def _json_scalar(value: Any) -> str:
         return _json_text(value)
     if kind is int:
         return int.__repr__(value)
+    if kind is float and math.isfinite(value):  # the encoder's own spelling of a finite float
+        return float.__repr__(value)
     return json.dumps(value)
 
 

@@ -384,12 +384,25 @@ class Alphabet:
         joined: writing the 59,049 labels of ``F p1 & ... & F p10`` that
         way takes a tenth of building each label and printing it.
         """
+        return self._text(f, spelling, self.to_label)
+
+    def expr_text(self, f: Function, spelling: Spelling) -> str:
+        """``spelling.write(self.to_expr(f))``, cubes written as :meth:`label_text` writes them.
+
+        Reward machines label their edges with the plain ISOP: a cube's
+        ISOP and its label are the same ``&`` of literals, so only the
+        other guards differ.
+        """
+        return self._text(f, spelling, self.to_expr)
+
+    def _text(self, f: Function, spelling: Spelling, label: Callable[[Function], BoolExpr]) -> str:
+        """``spelling.write(label(f))``, where ``label`` writes a cube as the ``&`` of its literals in variable order."""
         memo = spelling.cubes
         text = memo.get(f)
         if text is not None:
             return text
         if f.var is None or f in memo:  # a constant, or known not to be a cube
-            return spelling.write(self.to_label(f))
+            return spelling.write(label(f))
         # Walk down to a node whose text is known (or to true), then write
         # the walked nodes' texts bottom up: the cubes of one automaton
         # share their lower parts, as in _cube.
@@ -411,7 +424,7 @@ class Alphabet:
         if rest is None:
             for visited, _ in path:
                 memo[visited] = None
-            return spelling.write(self.to_label(f))
+            return spelling.write(label(f))
         literals, word, conjunction = self._literals, spelling.word, spelling.conjunction
         if len(path) > _SHARED_TAILS:  # remembering every tail would copy quadratically many characters
             words = [word(literals[visited.var, positive]) for visited, positive in path]

@@ -37,6 +37,7 @@ __all__ = [
     "dump_reward_machine",
     "header_fields",
     "label_field",
+    "label_spelling",
     "parse_edges",
     "parse_dfa",
     "parse_reward_machine",
@@ -77,7 +78,7 @@ def _dfa_head(dfa: DFA, source: Source | None) -> dict[str, Any]:
 
 def _dfa_rows(dfa: DFA) -> Iterator[tuple[int, int, str]]:
     """Each edge of ``dfa`` as its values under :data:`_DFA_EDGE`, labels written from guards where deferred."""
-    spelling = Spelling(to_string, " & ")
+    spelling = label_spelling()
     for state in range(dfa.states):
         for target, text in dfa.label_texts(state, spelling):
             yield state, target, text
@@ -98,7 +99,17 @@ def _reward_machine_head(machine: RewardMachine, source: Source | None) -> dict[
 
 
 def _reward_machine_rows(machine: RewardMachine) -> Iterator[tuple[int, int, str, float]]:
-    return ((e.source, e.target, to_string(e.label), e.reward) for e in machine.edges)
+    """Each edge of ``machine`` as its values under :data:`_RM_EDGE`, labels written from guards where kept."""
+    spelling = label_spelling()
+    return ((e.source, e.target, e.label_text(spelling), e.reward) for e in machine.edges)
+
+
+def label_spelling() -> Spelling:
+    """How machine files write labels (:func:`smc.logic.boolexpr.to_string`), for writing them from guards.
+
+    A fresh one per file: it remembers the text of the nodes of the guards it met.
+    """
+    return Spelling(to_string, " & ")
 
 
 def dfa_document(dfa: DFA, source: Source | None = None) -> dict[str, Any]:

@@ -153,8 +153,20 @@ class Plan:
         return tuple(p.state for p in self.state_plans if p is not None and not p.achievable)
 
 
-def _possible(label: BoolExpr, letters: Sequence[frozenset[str]] | None, alphabet: Alphabet) -> bool:
-    """Whether some letter that can occur satisfies ``label`` (any letter at all without ``letters``)."""
+def _possible(edge: EdgeLike, letters: Sequence[frozenset[str]] | None, alphabet: Alphabet) -> bool:
+    """Whether some letter that can occur takes ``edge`` (any letter at all without ``letters``).
+
+    An edge that keeps its letters as a BDD (a translated machine's,
+    :attr:`smc.machines.reward.RMEdge.letters`) is decided on them, so
+    planning makes no label it does not choose.
+    """
+    kept = getattr(edge, "letters", None)
+    if kept is not None:
+        own, guard = kept
+        if letters is None:
+            return bool(guard != own.false)
+        return any(own.holds(guard, letter) for letter in letters)
+    label = edge.label
     if letters is None:
         return label.op != "false" and alphabet.from_expr(label) != alphabet.false
     return any(evaluate(label, letter) for letter in letters)
@@ -163,15 +175,24 @@ def _possible(label: BoolExpr, letters: Sequence[frozenset[str]] | None, alphabe
 _PRIMITIVE_PREFIX = "\x00@"  # cannot occur in a proposition name read from a task
 
 
-def _compact_skill(expr: BoolExpr, propositions: Sequence[str], constraints: Sequence[str]) -> BoolExpr:
+def _skill_alphabet(propositions: Sequence[str], constraints: Sequence[str]) -> Alphabet:
+    """The alphabet :func:`_compact_skill` writes skills over: the propositions, then a primitive per constraint.
+
+    One per plan: a machine of a thousand states made a thousand BDD
+    managers, most of planning's time.
+    """
+    return Alphabet([*propositions, *(_PRIMITIVE_PREFIX + c for c in constraints)])
+
+
+def _compact_skill(expr: BoolExpr, alphabet: Alphabet) -> BoolExpr:
     """``expr`` as an irredundant DNF (negation normal form), constraint primitives included.
 
     ``sigma_P & !hat(sigma_C)`` written out literally repeats what ``sigma_P``
     already implies (``office & coffee & (!office | coffee)``); the BDD round
     trip gives the compact equivalent (``office & coffee``), with literals in
-    proposition order and constraint primitives last.
+    proposition order and constraint primitives last. ``alphabet`` is
+    :func:`_skill_alphabet`'s.
     """
-    alphabet = Alphabet([*propositions, *(_PRIMITIVE_PREFIX + c for c in constraints)])
 
     def encode(node: BoolExpr) -> BoolExpr:
         if node.op == "var":
@@ -350,7 +371,7 @@ def plan_machine(
     names = Alphabet(machine.propositions)
     live = [
         i for i, e in enumerate(edges)
-        if e.source not in machine.terminal_states and _possible(e.label, letters, names)
+        if e.source not in machine.terminal_states and _possible(e, letters, names)
     ]
     outgoing: dict[int, list[int]] = {}
     for i in live:
@@ -378,6 +399,7 @@ def plan_machine(
         edge_values[i] = edges[i].reward + gamma * values[edges[i].target]
 
     state_plans: list[StatePlan | None] = [None] * machine.states
+    skills = _skill_alphabet(machine.propositions, chosen)
     for u in range(machine.states):
         if u in machine.terminal_states:
             continue
@@ -397,7 +419,7 @@ def plan_machine(
         sigma_p = edges[best_index].label
         sigma_c = disj(*(edges[i].label for i in indices if i not in leading))
         avoided = constraint_avoidance(sigma_c, machine.propositions, chosen, letters)
-        skill = _compact_skill(conj(sigma_p, neg(avoided)), machine.propositions, chosen)
+        skill = _compact_skill(conj(sigma_p, neg(avoided)), skills)
         state_plans[u] = StatePlan(
             u, sigma_p, sigma_c, skill, edge_values[best_index] or 0.0, best_index, u in rewarding
         )

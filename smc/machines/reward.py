@@ -18,7 +18,7 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
-from smc.automata.bdd import Function
+from smc.automata.bdd import Alphabet, Function, Spelling
 from smc.automata.dfa import DFA
 from smc.automata.minimize import Move, SymbolicMachine, canonical, from_dfa, refine
 from smc.automata.translate import first_step_warning
@@ -29,14 +29,92 @@ from smc.logic.formula import Formula
 __all__ = ["RMEdge", "RewardMachine", "check_start", "reward_machine"]
 
 
-@dataclass(frozen=True)
 class RMEdge:
-    """A transition ``source -> target`` on the letters satisfying ``label``, paying ``reward``."""
+    """A transition ``source -> target`` on the letters satisfying ``label``, paying ``reward``.
+
+    Immutable; equal when the four attributes are. An edge of a machine
+    :func:`reward_machine` built keeps its letters as a BDD
+    (:attr:`letters`) and makes its label when it is first read: a
+    translated task can have tens of thousands of edges, which a file
+    writes from the BDDs (:meth:`label_text`) and planning reads only to
+    find the few it names.
+
+    Attributes:
+        source: the state it leaves.
+        target: the state it enters.
+        label: the letters it is taken on.
+        reward: what it pays.
+    """
+
+    __slots__ = ("source", "target", "reward", "_label", "_letters")
 
     source: int
     target: int
-    label: BoolExpr
     reward: float
+    _label: BoolExpr | None
+    _letters: tuple[Alphabet, Function] | None
+
+    def __init__(self, source: int, target: int, label: BoolExpr, reward: float) -> None:
+        for name, value in (("source", source), ("target", target), ("reward", reward), ("_label", label),
+                            ("_letters", None)):
+            object.__setattr__(self, name, value)
+
+    @classmethod
+    def guarded(cls, source: int, target: int, guard: Function, reward: float, alphabet: Alphabet) -> RMEdge:
+        """The edge taken on the letters of ``guard`` (a BDD of ``alphabet``), labelled by its ISOP when read."""
+        edge = cls.__new__(cls)
+        put = object.__setattr__  # a machine's every edge is made here: no loop per attribute
+        put(edge, "source", source)
+        put(edge, "target", target)
+        put(edge, "reward", reward)
+        put(edge, "_label", None)
+        put(edge, "_letters", (alphabet, guard))
+        return edge
+
+    @property
+    def label(self) -> BoolExpr:
+        label = self._label
+        if label is None:
+            assert self._letters is not None
+            alphabet, guard = self._letters
+            label = alphabet.to_expr(guard)
+            object.__setattr__(self, "_label", label)
+        return label
+
+    @property
+    def letters(self) -> tuple[Alphabet, Function] | None:
+        """The BDD of the letters taking this edge and the alphabet it is over, where kept (``None``: only the label)."""
+        return self._letters
+
+    def label_text(self, spelling: Spelling) -> str:
+        """``spelling.write(self.label)``, written from the BDD where the label is not made yet."""
+        if self._label is None and self._letters is not None:
+            alphabet, guard = self._letters
+            return alphabet.expr_text(guard, spelling)
+        return spelling.write(self.label)
+
+    def _key(self) -> tuple[int, int, BoolExpr, float]:
+        return (self.source, self.target, self.label, self.reward)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, RMEdge):
+            return NotImplemented
+        return self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
+    def __repr__(self) -> str:
+        return f"RMEdge(source={self.source!r}, target={self.target!r}, label={self.label!r}, reward={self.reward!r})"
+
+    def __reduce__(self) -> tuple[type[RMEdge], tuple[int, int, BoolExpr, float]]:
+        return RMEdge, self._key()  # BDDs do not pickle: a copy carries the label
+
+    def __setattr__(self, name: str, value: object) -> None:
+        raise AttributeError(f"a reward-machine edge is immutable (cannot set {name})")
+
+    def __delattr__(self, name: str) -> None:
+        raise AttributeError(f"a reward-machine edge is immutable (cannot delete {name})")
 
 
 @dataclass(frozen=True)
@@ -152,9 +230,9 @@ def reward_machine(dfa: DFA, *, repeat: bool = False) -> RewardMachine:
         (2, 1.0)
     """
     machine = canonical(refine(_rewarded(from_dfa(dfa), repeat=repeat)))
-    to_expr = machine.alphabet.to_expr
+    alphabet, guarded = machine.alphabet, RMEdge.guarded
     edges = tuple(
-        RMEdge(source, target, to_expr(guard), reward)
+        guarded(source, target, guard, reward, alphabet)
         for source, moves in enumerate(machine.moves)
         for (target, reward), guard in sorted(moves.items(), key=lambda item: item[0])
     )

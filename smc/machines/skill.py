@@ -10,16 +10,17 @@ writes by default and what the runtime executes. The file format
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
+from smc.automata.dfa import collector_paused
 from smc.discount import DEFAULT_GAMMA, is_discount
-from smc.documents import Fields, Source, TextFormat, name_list, read_document, render_document
+from smc.documents import Fields, Source, TextFormat, name_list, read_document, render_table_document
 from smc.logic.boolexpr import BoolExpr, to_string, variables
 from smc.logic.formula import Formula
-from smc.machines.formats import document_header, header_fields, label_field, parse_edges
+from smc.machines.formats import document_header, header_fields, label_field, label_spelling, parse_edges
 from smc.machines.plan import DEFAULT_TOLERANCE, Plan, StatePlan, plan_machine
 from smc.machines.reward import RewardMachine, RMEdge
 
@@ -118,8 +119,12 @@ def skill_machine(
     return SkillMachine(reward_machine, plan, source, reward_machine.formula)
 
 
-def skill_machine_document(sm: SkillMachine) -> dict[str, Any]:
-    """The ``smc.skill-machine/1`` document of ``sm``, keys in a fixed order."""
+#: The keys of an edge in a skill-machine file, in order.
+_EDGE = ("from", "to", "label", "reward", "value")
+
+
+def _head(sm: SkillMachine) -> dict[str, Any]:
+    """The ``smc.skill-machine/1`` document of ``sm`` up to its edges."""
     rm, plan = sm.reward_machine, sm.plan
     return {
         **document_header(SCHEMA, sm.formula, sm.source),
@@ -133,10 +138,21 @@ def skill_machine_document(sm: SkillMachine) -> dict[str, Any]:
         "states": rm.states,
         "initial": rm.initial,
         "terminal": [{"state": s, "kind": sm.terminal_kind(s)} for s in sorted(rm.terminal_states)],
-        "edges": [
-            {"from": e.source, "to": e.target, "label": to_string(e.label), "reward": e.reward, "value": value}
-            for e, value in zip(rm.edges, plan.edge_values)
-        ],
+    }
+
+
+def _rows(sm: SkillMachine) -> Iterator[tuple[int, int, str, float, float | None]]:
+    """Each edge as its values under :data:`_EDGE`, labels written from guards where kept."""
+    spelling = label_spelling()
+    return (
+        (e.source, e.target, e.label_text(spelling), e.reward, value)
+        for e, value in zip(sm.reward_machine.edges, sm.plan.edge_values)
+    )
+
+
+def _tail(sm: SkillMachine) -> dict[str, Any]:
+    """The keys after the edges: each non-terminal state's plan."""
+    return {
         "plans": [
             {
                 "state": p.state,
@@ -147,15 +163,24 @@ def skill_machine_document(sm: SkillMachine) -> dict[str, Any]:
                 "achievable": p.achievable,
                 "best_edge": p.best_edge,
             }
-            for p in plan.state_plans
+            for p in sm.plan.state_plans
             if p is not None
         ],
     }
 
 
+def skill_machine_document(sm: SkillMachine) -> dict[str, Any]:
+    """The ``smc.skill-machine/1`` document of ``sm``, keys in a fixed order."""
+    edges = [dict(zip(_EDGE, row, strict=True)) for row in _rows(sm)]
+    return {**_head(sm), "edges": edges, **_tail(sm)}
+
+
+@collector_paused
 def dump_skill_machine(sm: SkillMachine, fmt: TextFormat = "json") -> str:
-    """The file text of ``sm``: byte-for-byte the same for the same machine and smc version."""
-    return render_document(skill_machine_document(sm), fmt)
+    """The file text of ``sm`` (:func:`skill_machine_document`): byte-for-byte the same for the same machine and smc version."""
+    return render_table_document(_head(sm), "edges", _EDGE, _rows(sm), fmt, _tail(sm))
+
+
 def parse_skill_machine(data: Any, file: str = "<string>") -> SkillMachine:
     """Rebuild a :class:`SkillMachine` from a parsed document, validating every field.
 

@@ -1,4 +1,4 @@
-"""Written automata: labels written from guards are the labels' own text, and files keep their bytes.
+"""Written automata and machines: labels written from guards are the labels' own text, and files keep their bytes.
 
 The writers spell cubes straight from the BDD guards and stream JSON edges
 (:meth:`smc.automata.bdd.Alphabet.label_text`,
@@ -20,10 +20,13 @@ from smc.automata import translate
 from smc.automata.bdd import Spelling
 from smc.automata.hoa import _label
 from smc.cli.main import cli
-from smc.documents import render_document, render_table_document
+from smc.documents import Source, render_document, render_table_document
 from smc.logic.boolexpr import to_string
 from smc.logic.formula import Formula
 from smc.logic.parser import parse_formula
+from smc.machines.formats import dump_reward_machine
+from smc.machines.reward import RewardMachine, reward_machine
+from smc.machines.skill import dump_skill_machine, skill_machine, skill_machine_document
 
 from .strategies import formulas
 
@@ -44,6 +47,8 @@ PINNED = {
     ("G (p1 -> F p2) & G (p2 -> F p3) & G (p3 -> F p4) & G (p4 -> F p5)", "dfa", "json"): "2cf6c6e47d0fdcc3",
     ("G p1 | G p2 | G p3 | G p4 | G p5 | G p6", "rm", "yaml"): "13c64c97e9d72a8d",
     (F10, "dfa", "json"): "d40ac51512442f19",
+    (OFFICE, "sm", "json"): "befe24ca3c6e7b2e",
+    ("F p1 & F p2 & F p3 & F p4 & F p5 & F p6", "sm", "json"): "b6c0dafc0f2e837a",
 }
 
 
@@ -83,9 +88,42 @@ def test_label_texts_of_factored_products_and_of_long_cubes():
     _both_ways(parse_formula(QUOTED))
 
 
+def _labelled(machine: RewardMachine) -> RewardMachine:
+    """``machine`` with every edge's label made (so written from the label, not the guard)."""
+    for edge in machine.edges:
+        assert edge.label is not None
+    return machine
+
+
+def _machines_both_ways(formula: Formula) -> None:
+    """Reward and skill machines written from guards are the files written from their labels."""
+    dfa = translate(formula)
+    for repeat in (False, True):
+        written, labelled = reward_machine(dfa, repeat=repeat), _labelled(reward_machine(dfa, repeat=repeat))
+        assert dump_reward_machine(written) == dump_reward_machine(labelled), (formula, repeat)
+        if dfa.is_empty:
+            continue
+        source = Source(str(formula))
+        sm = skill_machine(reward_machine(dfa, repeat=repeat), source=source)
+        labelled_sm = skill_machine(_labelled(reward_machine(dfa, repeat=repeat)), source=source)
+        streamed = dump_skill_machine(sm)
+        assert streamed == dump_skill_machine(labelled_sm) == render_document(skill_machine_document(sm), "json")
+
+
+@settings(max_examples=40, deadline=None)
+@given(formulas(max_leaves=8))
+def test_machines_written_from_guards_are_their_labels_text(formula):
+    _machines_both_ways(formula)
+
+
+def test_machines_written_from_guards_of_factored_products():
+    _machines_both_ways(parse_formula(" & ".join(f"G F p{i}" for i in range(1, 6)) + " & F q1 & F q2"))
+    _machines_both_ways(parse_formula(OFFICE))
+    _machines_both_ways(parse_formula(QUOTED))
+
+
 _VALUES = st.one_of(
-    st.integers(-(10**12), 10**12), st.floats(allow_nan=False, allow_infinity=False), st.text(max_size=8),
-    st.none(), st.booleans(),
+    st.integers(-(10**12), 10**12), st.floats(), st.text(max_size=8), st.none(), st.booleans(),
 )
 
 
@@ -98,5 +136,8 @@ _VALUES = st.one_of(
 def test_streamed_json_is_the_documents_json(head, columns, data):
     key = data.draw(st.text(max_size=5).filter(lambda k: k not in head))
     rows = data.draw(st.lists(st.tuples(*[_VALUES] * len(columns)), max_size=4))
-    expected = render_document({**head, key: [dict(zip(columns, row, strict=True)) for row in rows]}, "json")
-    assert render_table_document(head, key, columns, rows, "json") == expected
+    tail = data.draw(st.dictionaries(st.text(max_size=4).filter(lambda k: k not in head and k != key),
+                                     st.one_of(_VALUES, st.lists(_VALUES, max_size=3)), max_size=2))
+    table = [dict(zip(columns, row, strict=True)) for row in rows]
+    expected = render_document({**head, key: table, **tail}, "json")
+    assert render_table_document(head, key, columns, rows, "json", tail) == expected

@@ -6,6 +6,7 @@ import itertools
 from dataclasses import dataclass
 
 import pytest
+from automata.strategies import formulas
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -15,7 +16,7 @@ from smc.logic import boolexpr as bx
 from smc.logic import parse_formula
 from smc.logic.boolexpr import BoolExpr, evaluate, to_string
 from smc.machines.plan import plan_machine, unavoidable
-from smc.machines.reward import reward_machine
+from smc.machines.reward import RewardMachine, RMEdge, reward_machine
 
 OFFICE_ALPHABET = [[], ["a"], ["b"], ["c"], ["d"], ["coffee"], ["mail"], ["office"], ["decoration"]]
 COFFEE = "F (coffee & X F office) & G !decoration"
@@ -296,3 +297,25 @@ def test_a_discount_that_underflows_over_the_machine_is_refused():
     with pytest.raises(InputError, match="a reward is 1001 stages away"):
         plan_machine(chain(1001), gamma=0.49)
     assert plan_machine(chain(1001), gamma=0.5).unachievable_states() == ()
+
+
+def _with_labels_only(rm: RewardMachine) -> RewardMachine:
+    """``rm`` with edges that keep only their labels, as a machine read from a file has."""
+    edges = tuple(RMEdge(e.source, e.target, e.label, e.reward) for e in rm.edges)
+    return RewardMachine(rm.propositions, rm.initial, rm.states, rm.terminal_states, rm.accepting_states, edges,
+                         rm.formula, rm.repeat)
+
+
+@settings(max_examples=40, deadline=None)
+@given(formulas(max_leaves=8), st.none() | st.lists(st.sets(st.sampled_from("abc")), min_size=1, max_size=4))
+def test_plans_read_from_guards_are_the_plans_read_from_labels(formula, alphabet):
+    rm = reward_machine(translate(formula))
+    if rm.initial in rm.terminal_states:
+        return
+    try:
+        expected = plan_machine(_with_labels_only(rm), alphabet=alphabet)
+    except UnachievableTaskError:
+        with pytest.raises(UnachievableTaskError):
+            plan_machine(rm, alphabet=alphabet)
+        return
+    assert plan_machine(rm, alphabet=alphabet) == expected

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pickle
+
 import pytest
 from automata.strategies import assert_partitions, formulas, traces
 from hypothesis import given, settings
@@ -130,3 +132,14 @@ def test_invalid_machines_are_refused():
     incomplete = RewardMachine(("a",), 0, 1, frozenset(), frozenset(), (RMEdge(0, 0, bx.var("a"), 0.0),))
     with pytest.raises(SmcError, match="incomplete"):
         incomplete.step(0, set())
+
+
+def test_edges_labelled_when_read_are_the_edges_labelled_at_once():
+    machine = reward_machine(translate(parse_formula("F (a & X F b) & G !(a & c)")))
+    plain = tuple(RMEdge(e.source, e.target, e.label, e.reward) for e in machine.edges)
+    assert all(e.letters is not None for e in machine.edges) and all(e.letters is None for e in plain)
+    assert machine.edges == plain and {hash(e) for e in machine.edges} == {hash(e) for e in plain}
+    copied = pickle.loads(pickle.dumps(machine.edges[0]))  # BDDs do not pickle: the copy has the label
+    assert copied == plain[0] and copied.letters is None
+    with pytest.raises(AttributeError, match="immutable"):
+        machine.edges[0].reward = 2.0  # type: ignore[misc]
