@@ -28,7 +28,8 @@ after a warm-up (imports excluded), best of several runs within
 
 With ``--process``, also as a user runs them, each a child process whose
 CPU time (user + system) is taken, best of three: ``dfa cmd`` is
-``python -m smc compile -e TEXT --emit dfa --format json -o /dev/null``;
+``python -m smc compile -e TEXT --emit dfa --format json -o /dev/null``
+(``rm cmd`` and ``sm cmd`` the same with ``--emit rm`` and ``--emit sm``);
 ``spot cmd`` a Python process that imports Spot, translates and prints
 the HOA to ``/dev/null``; ``mona cmd`` the ``mona`` binary on the program
 ltlf2dfa wrote (so without ltlf2dfa's Python start).
@@ -59,7 +60,7 @@ sys.path.insert(0, str(ROOT))
 from benchmarks.compile import Result, Worker, _run_mona, families, serve  # noqa: E402
 
 IN_PROCESS = ("dfa", "hoa", "rm", "sm", "spot", "mona")
-AS_PROCESS = ("dfa cmd", "spot cmd", "mona cmd")
+AS_PROCESS = ("dfa cmd", "rm cmd", "sm cmd", "spot cmd", "mona cmd")
 
 #: Automata with tens of thousands of edges (F p1 & ... & F p10 first), and a few more kept factored.
 CASES = {
@@ -129,8 +130,9 @@ def _mona_program(text: str, path: Path) -> None:
 
 
 def _command(tool: str, text: str, scratch: Path) -> list[str]:
-    if tool == "dfa cmd":
-        return [sys.executable, "-m", "smc", "compile", "-e", text, "--emit", "dfa", "--format", "json", "-o", os.devnull]
+    if tool in ("dfa cmd", "rm cmd", "sm cmd"):
+        emit = tool.split()[0]
+        return [sys.executable, "-m", "smc", "compile", "-e", text, "--emit", emit, "--format", "json", "-o", os.devnull]
     if tool == "spot cmd":
         from smc.automata.peer_syntax import to_spot
         from smc.logic.parser import parse_formula
@@ -191,7 +193,7 @@ def measure_row(
             results[tool] = measure_process(tool, text, args.timeout, scratch)
         else:
             results[tool] = workers[tool].measure(text, args.timeout, args.budget)
-        if results[tool].failure and tool != "sm":  # sm fails on unachievable tasks, not on size
+        if results[tool].failure and tool not in ("sm", "sm cmd"):  # sm fails on unachievable tasks, not on size
             given_up.add(tool)
     return results
 
