@@ -54,15 +54,16 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Generic, Protocol, TypeVar
 
 import gymnasium
 import numpy as np
 
 from smc.envs.model import model_of, possible_labels_of, view_geometry_of
-from smc.errors import InputError
+from smc.errors import FormatError, InputError
 from smc.limits import (
     MAX_BATCH,
     MAX_BUFFER_CAPACITY,
@@ -88,6 +89,7 @@ __all__ = [
     "LearnedPrimitives",
     "NetworkPrimitives",
     "Replay",
+    "WorldValueLearner",
     "anneal",
     "discover_label_sets",
     "learned_provenance",
@@ -510,7 +512,7 @@ def reached_goals(scalars: Mapping[str, Any], n_goals: int) -> np.ndarray:
     return np.asarray(counts, dtype=np.int64)
 
 
-def learned_provenance(learner: Any, steps_requested: int | None, partial: bool) -> dict[str, Any]:
+def learned_provenance(learner: WorldValueLearner[Any], steps_requested: int | None, partial: bool) -> dict[str, Any]:
     """What a learner's primitives record of it besides the weights: goals, settings, counters, where it ran.
 
     Shared by deep q-learning and TD3 (:meth:`DeepGoalLearner.primitives`,
@@ -540,7 +542,267 @@ def learned_provenance(learner: Any, steps_requested: int | None, partial: bool)
     }
 
 
-class DeepGoalLearner:
+#: What Adam keeps per parameter, saved by :meth:`WorldValueLearner.state` for ``--resume``.
+_ADAM_MOMENTS = ("exp_avg", "exp_avg_sq", "step")
+
+
+class _LearnerSettings(Protocol):
+    """What :class:`WorldValueLearner` reads of a learner's settings (:class:`DQNConfig`, TD3's config)."""
+
+    @property
+    def gamma(self) -> float: ...
+    @property
+    def threads(self) -> int: ...
+    @property
+    def episode_length(self) -> int: ...
+    def to_json(self) -> dict[str, Any]: ...
+
+
+SettingsT = TypeVar("SettingsT", bound=_LearnerSettings)
+LearnerT = TypeVar("LearnerT", bound="WorldValueLearner[Any]")
+
+
+class WorldValueLearner(ABC, Generic[SettingsT]):
+    """What the DQN and TD3 learners of world value functions share: setup, the exploration loop, state, weights.
+
+    Both learn every goal's ``Q_MAX`` and ``Q_MIN`` from one stream of
+    goal-directed exploration and write the same resume state; they differ in
+    their action spaces, networks and updates. The shared part is kept here,
+    once, so that the two cannot drift apart in what a bundle records (reach
+    counts, wall time, the resume state's layout) or in how their randomness
+    is drawn. A learner reads the env's spaces (:meth:`_read_spaces`),
+    builds its networks (:meth:`_build_networks`), names its Adams
+    (:meth:`_adams`), and says how an episode starts, how an action is
+    explored, how the env steps and when the networks learn (the hooks
+    :meth:`run` calls).
+
+    Args:
+        purpose: what needs torch, named when it is missing.
+        env, constraints, seed, device, label_sets, fingerprint: as for
+            :class:`DeepGoalLearner`.
+        config: the learner's settings.
+    """
+
+    online: Any
+    """The networks that learn and act."""
+    target: Any
+    """Their slowly following copies, read by the targets."""
+
+    def __init__(
+        self,
+        purpose: str,
+        env: gymnasium.Env,
+        constraints: Iterable[str],
+        config: SettingsT,
+        *,
+        seed: int,
+        device: str,
+        label_sets: Sequence[frozenset[str]] | None,
+        fingerprint: EnvFingerprint | None,
+    ) -> None:
+        torch = require_torch(purpose)
+        self.torch = torch
+        self.config = config
+        self.device = resolve_device(device)
+        self._read_spaces(env)
+        self.fingerprint = fingerprint or fingerprint_of(env)
+        self.constraints = tuple(constraints)
+        unknown = [c for c in self.constraints if c not in self.fingerprint.propositions]
+        if unknown:
+            raise InputError(
+                f"constraint {unknown[0]!r} is not a proposition of the env ({', '.join(self.fingerprint.propositions)})"
+            )
+        self.env = env
+        self.space = ConstraintSpace(self.constraints)
+        self.seed = int(seed)
+        self.rng = np.random.default_rng(self.seed)
+        torch.manual_seed(self.seed)  # the initial weights; later draws come from self.rng
+        if self.device.type == "cpu":
+            torch.set_num_threads(self.config.threads)
+        self.label_sets = tuple(label_sets) if label_sets is not None else discover_label_sets(env, seed=self.seed)
+        # Labels are a function of the observation where the env has a model
+        # (see the module docstring, point 4).
+        self.table = GoalTable(self.space, self.label_sets, any_violated_set=model_of(env) is not None)
+        self.goals = self.table.goals
+        self._bit_table = torch.as_tensor(self.table.bits, device=self.device)
+        self.replay: Replay | None = None
+        self.steps = 0
+        self.episodes = 0
+        self.updates = 0
+        self.wall_seconds = 0.0
+        #: ``reached[g]``: exploration steps that entered a state where terminating reaches goal ``g``.
+        self.reached = np.zeros(len(self.goals), dtype=np.int64)
+
+    @property
+    def n_goals(self) -> int:
+        return len(self.goals)
+
+    def _build_networks(self, build: Callable[[], Any]) -> None:
+        """``online`` and ``target`` from ``build``, on the device: the target a copy of the online networks, in eval mode.
+
+        Both are built, in that order, so that the torch seed draws the same initial weights for every learner.
+        """
+        self.online = build().to(self.device)
+        self.target = build().to(self.device)
+        self.target.load_state_dict(self.online.state_dict())
+        self.target.eval()
+
+    @abstractmethod
+    def _read_spaces(self, env: gymnasium.Env) -> None:
+        """Keep what the learner needs of the env's action and observation spaces, or raise an InputError for spaces
+        it cannot learn (before anything else is checked or built)."""
+
+    @abstractmethod
+    def _adams(self) -> tuple[tuple[str, Any], ...]:
+        """The learner's Adam optimisers, each with the prefix of its moments' names in :meth:`state`."""
+
+    # -- exploring ------------------------------------------------------------
+
+    @abstractmethod
+    def _start_episode(self) -> tuple[Any, int, int]:
+        """Reset the env (its seed drawn from ``self.rng``): ``(observation, violated set, constraint bits)``."""
+
+    @abstractmethod
+    def _explore(self, obs: Any, violated: int, goal: int, total: int) -> Any:
+        """The exploration action towards ``goal`` after ``self.steps`` of a ``total``-step run."""
+
+    @abstractmethod
+    def _step(self, action: Any, violated: int, bits: int) -> tuple[Any, int, int, int, bool, bool]:
+        """Step the env: ``(observation, violated set, constraint bits, label-set id, terminated, truncated)``."""
+
+    @abstractmethod
+    def _learn(self, total: int) -> None:
+        """Update the networks if the schedule says so, after ``self.steps`` of a ``total``-step run."""
+
+    def run(
+        self: LearnerT,
+        steps: int,
+        *,
+        on_episode: Callable[[LearnerT], bool | None] | None = None,
+        should_stop: Callable[[], bool] | None = None,
+    ) -> None:
+        """Explore and learn until ``self.steps`` reaches ``steps`` (a total, not an increment).
+
+        Every episode explores towards a goal drawn at random, switching to
+        another when it is reached. ``on_episode`` is called after every
+        exploration episode (True stops); ``should_stop`` is polled before
+        every step (Ctrl-C).
+        """
+        started = time.perf_counter()
+        try:
+            while self.steps < steps:
+                obs, violated, bits = self._start_episode()
+                replay = self.replay
+                assert replay is not None
+                goal = int(self.rng.integers(self.n_goals))
+                self.episodes += 1
+                for _ in range(self.config.episode_length):
+                    if self.steps >= steps or (should_stop is not None and should_stop()):
+                        return
+                    action = self._explore(obs, violated, goal, steps)
+                    next_obs, next_violated, next_bits, next_label, terminated, truncated = self._step(action, violated, bits)
+                    replay.add(obs, action, bits, next_obs, next_bits, next_label, bool(terminated), self.episodes)
+                    self.steps += 1
+                    self._learn(steps)
+                    own = self.table.own[next_label, next_violated]
+                    if own >= 0:
+                        self.reached[own] += 1
+                    if own == goal:
+                        goal = int(self.rng.integers(self.n_goals))
+                    if terminated or truncated:
+                        break
+                    obs, violated, bits = next_obs, next_violated, next_bits
+                # Counted before the callback, which writes checkpoints: theirs must say how long they took.
+                now = time.perf_counter()
+                self.wall_seconds, started = self.wall_seconds + now - started, now
+                if on_episode is not None and on_episode(self):
+                    return
+        finally:
+            self.wall_seconds += time.perf_counter() - started
+
+    # -- saving and resuming --------------------------------------------------
+
+    def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """What ``--resume`` needs besides the weights: ``(tensors, scalars)``.
+
+        Tensors: the target networks (``target.*``) and the moments of each
+        Adam (``PREFIX.N.exp_avg``, ``PREFIX.N.exp_avg_sq``, ``PREFIX.N.step``,
+        by parameter order; the prefixes of :meth:`_adams`). Scalars: counters,
+        the label sets, the settings and the generator state. The replay
+        buffer is not kept (it would be hundreds of MB of images): a resumed
+        run refills it for ``learning_starts`` steps before updating again, so
+        it continues the same schedule but is not bit-identical to an
+        uninterrupted one.
+        """
+        tensors = {f"target.{name}": t.detach().cpu().numpy() for name, t in self.target.state_dict().items()}
+        for prefix, optimizer in self._adams():
+            for index, entry in optimizer.state_dict()["state"].items():
+                for key in _ADAM_MOMENTS:
+                    tensors[f"{prefix}.{index}.{key}"] = entry[key].detach().cpu().numpy().astype(np.float32).reshape(
+                        entry[key].shape)
+        scalars = {
+            "version": 1,
+            "config": self.config.to_json(),
+            "constraints": list(self.constraints),
+            "fingerprint": self.fingerprint.digest,
+            "label_sets": [sorted(labels) for labels in self.label_sets],
+            "seed": self.seed,
+            "steps": self.steps,
+            "episodes": self.episodes,
+            "updates": self.updates,
+            "wall_seconds": self.wall_seconds,
+            "reached": [int(n) for n in self.reached],
+            "rng": self.rng.bit_generator.state,
+        }
+        return tensors, scalars
+
+    @classmethod
+    @abstractmethod
+    def _from_state(cls: type[LearnerT], env: gymnasium.Env, scalars: dict[str, Any], *, device: str,
+                    where: str) -> LearnerT:
+        """A fresh learner with the settings, label sets and seed :meth:`state` recorded, checked against ``env``.
+
+        Raises ValueError (or KeyError, TypeError, InputError) where the state is not this learner's.
+        """
+
+    @classmethod
+    def restore(
+        cls: type[LearnerT], env: gymnasium.Env, weights: dict[str, np.ndarray], tensors: dict[str, np.ndarray],
+        scalars: dict[str, Any], *, device: str = "cpu", where: str = "learner.json",
+    ) -> LearnerT:
+        """A learner continuing from :meth:`state` and the bundle's weights (checked against ``env``)."""
+        torch = require_torch("--resume")
+        try:
+            learner = cls._from_state(env, scalars, device=device, where=where)
+            learner.rng.bit_generator.state = scalars["rng"]
+            learner.steps, learner.episodes = int(scalars["steps"]), int(scalars["episodes"])
+            learner.updates, learner.wall_seconds = int(scalars["updates"]), float(scalars["wall_seconds"])
+            learner.reached = reached_goals(scalars, learner.n_goals)
+            learner.online.load_state_dict({n: torch.from_numpy(a.copy()) for n, a in weights.items()})
+            learner.target.load_state_dict(
+                {n.removeprefix("target."): torch.from_numpy(a.copy()) for n, a in tensors.items() if n.startswith("target.")}
+            )
+            for prefix, optimizer in learner._adams():
+                state = optimizer.state_dict()
+                for index in range(len(state["param_groups"][0]["params"])):
+                    if f"{prefix}.{index}.step" in tensors:
+                        state["state"][index] = {key: torch.from_numpy(tensors[f"{prefix}.{index}.{key}"].copy())
+                                                 for key in _ADAM_MOMENTS}
+                optimizer.load_state_dict(state)
+        except (KeyError, TypeError, ValueError, AttributeError, RuntimeError, InputError) as error:
+            # InputError: a setting out of its bounds (the configs, the network specs)
+            message = error.message if isinstance(error, InputError) else str(error)
+            raise FormatError(f"learner state cannot be resumed: {message}", file=where) from None
+        return learner
+
+    # -- results --------------------------------------------------------------
+
+    def weights(self) -> dict[str, np.ndarray]:
+        """The online networks' parameters as float32 arrays (what a bundle's weights file holds)."""
+        return {name: t.detach().cpu().numpy().astype(np.float32) for name, t in self.online.state_dict().items()}
+
+
+class DeepGoalLearner(WorldValueLearner[DQNConfig]):
     """Learns deep ``Q_MAX`` and ``Q_MIN`` for every goal from one stream of experience.
 
     Args:
@@ -565,40 +827,13 @@ class DeepGoalLearner:
         label_sets: Sequence[frozenset[str]] | None = None,
         fingerprint: EnvFingerprint | None = None,
     ) -> None:
-        torch = require_torch("deep q-learning")
-        self.torch = torch
-        self.config = config or DQNConfig()
+        super().__init__("deep q-learning", env, constraints, config or DQNConfig(), seed=seed, device=device,
+                         label_sets=label_sets, fingerprint=fingerprint)
+        torch = self.torch
         self.device_name = device
-        self.device = resolve_device(device)
-        if not isinstance(env.action_space, gymnasium.spaces.Discrete):
-            raise InputError(
-                f"deep q-learning needs a Discrete action space, got {env.action_space}",
-                hint="continuous actions are learned by TD3 world value functions (smc.skills.td3.TD3GoalLearner; "
-                "smc train --learner td3)",
-            )
-        self.fingerprint = fingerprint or fingerprint_of(env)
-        self.constraints = tuple(constraints)
-        unknown = [c for c in self.constraints if c not in self.fingerprint.propositions]
-        if unknown:
-            raise InputError(
-                f"constraint {unknown[0]!r} is not a proposition of the env ({', '.join(self.fingerprint.propositions)})"
-            )
-        self.env = env
         self.primitive = TaskPrimitive(env, self.constraints)
-        self.space = self.primitive.space
-        self.seed = int(seed)
-        self.rng = np.random.default_rng(self.seed)
-        torch.manual_seed(self.seed)  # the initial weights; later draws come from self.rng
-        if self.device.type == "cpu":
-            torch.set_num_threads(self.config.threads)
-        self.label_sets = tuple(label_sets) if label_sets is not None else discover_label_sets(env, seed=self.seed)
-        # Labels are a function of the observation where the env has a model
-        # (see the module docstring, point 4).
-        self.table = GoalTable(self.space, self.label_sets, any_violated_set=model_of(env) is not None)
-        self.goals = self.table.goals
         self._reachable = self.table.reachable
         self._own = self.table.own
-        self.n_actions = int(env.action_space.n)
         space = env.observation_space
         check_replay_size(self.config.buffer_capacity, int(np.prod(space.shape or (1,))) * np.dtype(space.dtype or np.int64).itemsize)
         self.spec = network or choose_network(
@@ -606,27 +841,24 @@ class DeepGoalLearner:
             actions=self.n_actions, hidden=self.config.hidden, geometry=view_geometry_of(env),
             kind=self.config.network, gamma=self.config.gamma,
         )
-        self.online = build_pair(self.spec, torch).to(self.device)
-        self.target = build_pair(self.spec, torch).to(self.device)
-        self.target.load_state_dict(self.online.state_dict())
-        self.target.eval()
+        self._build_networks(lambda: build_pair(self.spec, torch))
         # fused: one kernel for the whole parameter set, measured 1.5x faster per update on a CPU
         self.learning_rate = self.config.learning_rate or LEARNING_RATES[self.spec.kind]
         self.optimizer = torch.optim.Adam(self.online.parameters(), lr=self.learning_rate, fused=True)
-        self._bit_table = torch.as_tensor(self.table.bits, device=self.device)
-        self.replay: Replay | None = None
-        self.steps = 0
-        self.episodes = 0
-        self.updates = 0
         self.losses: list[float] = []
-        self.wall_seconds = 0.0
-        #: ``reached[g]``: exploration steps that entered a state where terminating reaches goal ``g``.
-        self.reached = np.zeros(len(self.goals), dtype=np.int64)
         self._starts: list[tuple[Any, int]] = []  # the first START_PROBES episode starts, for start_values
 
-    @property
-    def n_goals(self) -> int:
-        return len(self.goals)
+    def _read_spaces(self, env: gymnasium.Env) -> None:
+        if not isinstance(env.action_space, gymnasium.spaces.Discrete):
+            raise InputError(
+                f"deep q-learning needs a Discrete action space, got {env.action_space}",
+                hint="continuous actions are learned by TD3 world value functions (smc.skills.td3.TD3GoalLearner; "
+                "smc train --learner td3)",
+            )
+        self.n_actions = int(env.action_space.n)
+
+    def _adams(self) -> tuple[tuple[str, Any], ...]:
+        return (("adam", self.optimizer),)
 
     def start_values(self) -> np.ndarray | None:
         """Per goal, the greedy ``Q_MAX`` averaged over the run's first episode starts (None before any episode).
@@ -743,141 +975,61 @@ class DeepGoalLearner:
             self.target.load_state_dict(self.online.state_dict())
         return float(loss.detach())
 
-    def run(
-        self,
-        steps: int,
-        *,
-        on_episode: Callable[[DeepGoalLearner], bool | None] | None = None,
-        should_stop: Callable[[], bool] | None = None,
-    ) -> None:
-        """Explore and learn until ``self.steps`` reaches ``steps`` (a total, not an increment)."""
-        config = self.config
-        primitive = self.primitive
-        started = time.perf_counter()
-        try:
-            while self.steps < steps:
-                (obs, violated), info = primitive.reset(seed=int(self.rng.integers(2**31)))
-                label = self.table.label_id(frozenset(info["labels"]))
-                bits = self.space.bits(self.label_sets[label])
-                if self.replay is None:
-                    self.replay = Replay(config.buffer_capacity, np.asarray(obs))
-                if len(self._starts) < START_PROBES:
-                    self._starts.append((np.asarray(obs).copy(), int(violated)))
-                goal = int(self.rng.integers(self.n_goals))
-                self.episodes += 1
-                for _ in range(config.episode_length):
-                    if self.steps >= steps or (should_stop is not None and should_stop()):
-                        return
-                    if self.rng.random() < self.epsilon(steps):
-                        action = int(self.rng.integers(self.n_actions))
-                    else:
-                        action = self._greedy(obs, violated, goal)
-                    (next_obs, next_violated), _, terminated, truncated, info = primitive.step(action)
-                    next_label = self.table.label_id(frozenset(info["labels"]))
-                    next_bits = self.space.bits(self.label_sets[next_label])
-                    self.replay.add(obs, action, bits, next_obs, next_bits, next_label, bool(terminated), self.episodes)
-                    self.steps += 1
-                    if self.steps >= config.learning_starts and self.steps % config.train_every == 0:
-                        self._anneal(steps)
-                        loss = self._update()
-                        if self.updates % 100 == 0:
-                            self.losses.append(loss)
-                    own = self._own[next_label, next_violated]
-                    if own >= 0:
-                        self.reached[own] += 1
-                    if own == goal:
-                        goal = int(self.rng.integers(self.n_goals))
-                    if terminated or truncated:
-                        break
-                    obs, violated, bits = next_obs, next_violated, next_bits
-                # Counted before the callback, which writes checkpoints: theirs must say how long they took.
-                now = time.perf_counter()
-                self.wall_seconds, started = self.wall_seconds + now - started, now
-                if on_episode is not None and on_episode(self):
-                    return
-        finally:
-            self.wall_seconds += time.perf_counter() - started
+    # -- exploring (the hooks of WorldValueLearner.run) ------------------------
+
+    def _start_episode(self) -> tuple[Any, int, int]:
+        (obs, violated), info = self.primitive.reset(seed=int(self.rng.integers(2**31)))
+        label = self.table.label_id(frozenset(info["labels"]))
+        bits = self.space.bits(self.label_sets[label])
+        if self.replay is None:
+            self.replay = Replay(self.config.buffer_capacity, np.asarray(obs))
+        if len(self._starts) < START_PROBES:
+            self._starts.append((np.asarray(obs).copy(), int(violated)))
+        return obs, violated, bits
+
+    def _explore(self, obs: Any, violated: int, goal: int, total: int) -> int:
+        if self.rng.random() < self.epsilon(total):
+            return int(self.rng.integers(self.n_actions))
+        return self._greedy(obs, violated, goal)
+
+    def _step(self, action: int, violated: int, bits: int) -> tuple[Any, int, int, int, bool, bool]:
+        # The task primitive keeps the violated set and the constraint bits itself.
+        (next_obs, next_violated), _, terminated, truncated, info = self.primitive.step(action)
+        next_label = self.table.label_id(frozenset(info["labels"]))
+        next_bits = self.space.bits(self.label_sets[next_label])
+        return next_obs, next_violated, next_bits, next_label, terminated, truncated
+
+    def _learn(self, total: int) -> None:
+        if self.steps >= self.config.learning_starts and self.steps % self.config.train_every == 0:
+            self._anneal(total)
+            loss = self._update()
+            if self.updates % 100 == 0:
+                self.losses.append(loss)
 
     # -- saving and resuming --------------------------------------------------
 
     def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        """What ``--resume`` needs besides the weights: ``(tensors, scalars)``.
+        """What ``--resume`` needs besides the weights (:meth:`WorldValueLearner.state`), and the network's spec.
 
-        Tensors: the target networks (``target.*``) and Adam's moments
-        (``adam.N.exp_avg``, ``adam.N.exp_avg_sq``, ``adam.N.step``, by
-        parameter order). Scalars: counters, the label sets, the settings and
-        the generator state. The replay buffer is not kept (it would be
-        hundreds of MB of images): a resumed run refills it for
-        ``learning_starts`` steps before updating again, so it continues the
-        same schedule but is not bit-identical to an uninterrupted one.
+        Adam's moments are ``adam.N.*``.
         """
-        tensors = {f"target.{name}": t.detach().cpu().numpy() for name, t in self.target.state_dict().items()}
-        optimizer = self.optimizer.state_dict()
-        for index, entry in optimizer["state"].items():
-            for key in ("exp_avg", "exp_avg_sq", "step"):
-                tensors[f"adam.{index}.{key}"] = entry[key].detach().cpu().numpy().astype(np.float32).reshape(entry[key].shape)
-        scalars = {
-            "version": 1,
-            "config": self.config.to_json(),
-            "constraints": list(self.constraints),
-            "fingerprint": self.fingerprint.digest,
-            "label_sets": [sorted(labels) for labels in self.label_sets],
-            "network": self.spec.to_json(),
-            "seed": self.seed,
-            "steps": self.steps,
-            "episodes": self.episodes,
-            "updates": self.updates,
-            "wall_seconds": self.wall_seconds,
-            "reached": [int(n) for n in self.reached],
-            "rng": self.rng.bit_generator.state,
-        }
-        return tensors, scalars
+        tensors, scalars = super().state()
+        return tensors, {**scalars, "network": self.spec.to_json()}
 
     @classmethod
-    def restore(
-        cls, env: gymnasium.Env, weights: dict[str, np.ndarray], tensors: dict[str, np.ndarray], scalars: dict[str, Any],
-        *, device: str = "cpu", where: str = "learner.json",
-    ) -> DeepGoalLearner:
-        """A learner continuing from :meth:`state` and the bundle's weights (checked against ``env``)."""
-        from smc.errors import FormatError
-
-        torch = require_torch("--resume")
-        try:
-            hidden = scalars["config"].get("hidden")
-            config = DQNConfig(**{**scalars["config"], "hidden": None if hidden is None else tuple(hidden)})
-            network = scalars["network"]
-            spec = NetworkSpec.from_json(network, where, version=2 if isinstance(network, dict) and "gamma" in network else 1)
-            label_sets = [frozenset(names) for names in scalars["label_sets"]]
-            learner = cls(env, scalars["constraints"], config, seed=int(scalars["seed"]), device=device,
-                          network=spec, label_sets=label_sets)
-            if scalars.get("version") != 1 or scalars["fingerprint"] != learner.fingerprint.digest:
-                raise ValueError("it belongs to another env or another version of smc")
-            learner.rng.bit_generator.state = scalars["rng"]
-            learner.steps, learner.episodes = int(scalars["steps"]), int(scalars["episodes"])
-            learner.updates, learner.wall_seconds = int(scalars["updates"]), float(scalars["wall_seconds"])
-            learner.reached = reached_goals(scalars, learner.n_goals)
-            learner.online.load_state_dict({n: torch.from_numpy(a.copy()) for n, a in weights.items()})
-            learner.target.load_state_dict(
-                {n.removeprefix("target."): torch.from_numpy(a.copy()) for n, a in tensors.items() if n.startswith("target.")}
-            )
-            optimizer = learner.optimizer.state_dict()
-            for index in range(len(list(learner.online.parameters()))):
-                if f"adam.{index}.step" in tensors:
-                    optimizer["state"][index] = {
-                        key: torch.from_numpy(tensors[f"adam.{index}.{key}"].copy()) for key in ("exp_avg", "exp_avg_sq", "step")
-                    }
-            learner.optimizer.load_state_dict(optimizer)
-        except InputError as error:  # a setting out of its bounds (DQNConfig, NetworkSpec)
-            raise FormatError(f"learner state cannot be resumed: {error.message}", file=where) from None
-        except (KeyError, TypeError, ValueError, AttributeError, RuntimeError) as error:
-            raise FormatError(f"learner state cannot be resumed: {error}", file=where) from None
+    def _from_state(cls, env: gymnasium.Env, scalars: dict[str, Any], *, device: str, where: str) -> DeepGoalLearner:
+        hidden = scalars["config"].get("hidden")
+        config = DQNConfig(**{**scalars["config"], "hidden": None if hidden is None else tuple(hidden)})
+        network = scalars["network"]
+        spec = NetworkSpec.from_json(network, where, version=2 if isinstance(network, dict) and "gamma" in network else 1)
+        label_sets = [frozenset(names) for names in scalars["label_sets"]]
+        learner = cls(env, scalars["constraints"], config, seed=int(scalars["seed"]), device=device,
+                      network=spec, label_sets=label_sets)
+        if scalars.get("version") != 1 or scalars["fingerprint"] != learner.fingerprint.digest:
+            raise ValueError("it belongs to another env or another version of smc")
         return learner
 
     # -- results --------------------------------------------------------------
-
-    def weights(self) -> dict[str, np.ndarray]:
-        """The online networks' parameters as float32 arrays."""
-        return {name: t.detach().cpu().numpy().astype(np.float32) for name, t in self.online.state_dict().items()}
 
     def primitives(self, *, steps_requested: int | None = None, partial: bool = False) -> NetworkPrimitives:
         """What has been learned so far, ready to run or to save."""

@@ -41,15 +41,13 @@ seeded numpy generator (the torch seed only draws the initial weights).
 from __future__ import annotations
 
 import dataclasses
-import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import gymnasium
 import numpy as np
 
-from smc.envs.model import model_of
 from smc.errors import FormatError, InputError, LimitError
 from smc.limits import (
     MAX_ACTIONS,
@@ -62,17 +60,15 @@ from smc.limits import (
 )
 from smc.skills.deep import (
     UNREACHABLE,
-    GoalTable,
     LearnedPrimitives,
     Replay,
+    WorldValueLearner,
     anneal,
-    discover_label_sets,
     learned_provenance,
     reachable_goals,
-    reached_goals,
 )
-from smc.skills.goals import R_MAX, R_MIN, ConstraintSpace
-from smc.skills.protocol import EnvFingerprint, fingerprint_of
+from smc.skills.goals import R_MAX, R_MIN
+from smc.skills.protocol import EnvFingerprint
 from smc.skills.task_primitive import labels_of_info
 from smc.skills.torch_support import require_torch, resolve_device
 
@@ -414,7 +410,7 @@ class ActorCriticPrimitives(LearnedPrimitives):
         return np.stack(actions, axis=1), np.where(reachable[:, None], np.stack(values, axis=1), UNREACHABLE)
 
 
-class TD3GoalLearner:
+class TD3GoalLearner(WorldValueLearner[TD3Config]):
     """Learns ``Q_MAX`` and ``Q_MIN`` for every goal, each as an actor and twin critics, from one stream of experience.
 
     Args:
@@ -439,10 +435,21 @@ class TD3GoalLearner:
         label_sets: Sequence[frozenset[str]] | None = None,
         fingerprint: EnvFingerprint | None = None,
     ) -> None:
-        torch = require_torch("TD3 world value functions")
-        self.torch = torch
-        self.config = config or TD3Config()
-        self.device = resolve_device(device)
+        super().__init__("TD3 world value functions", env, constraints, config or TD3Config(), seed=seed,
+                         device=device, label_sets=label_sets, fingerprint=fingerprint)
+        torch = self.torch
+        self.spec = ActorCriticSpec(self.observation_size, len(self.constraints), len(self.goals),
+                                    self.config.hidden, tuple(map(float, self.low)), tuple(map(float, self.high)))
+        self._build_networks(lambda: build_actor_critics(torch, self.spec.features, self.low, self.high, self.config.hidden))
+        wvfs = list(self.online.values())
+        self.actor_optimizer = torch.optim.Adam([p for w in wvfs for p in w.actor.parameters()],
+                                                lr=self.config.actor_learning_rate, fused=True)
+        self.critic_optimizer = torch.optim.Adam([p for w in wvfs for p in w.critic.parameters()],
+                                                 lr=self.config.critic_learning_rate, fused=True)
+        self._low = torch.as_tensor(self.low, device=self.device)
+        self._high = torch.as_tensor(self.high, device=self.device)
+
+    def _read_spaces(self, env: gymnasium.Env) -> None:
         space = env.action_space
         if not isinstance(space, gymnasium.spaces.Box) or len(space.shape) != 1:
             raise InputError(f"TD3 needs a Box action space of rank 1, got {space}",
@@ -452,52 +459,13 @@ class TD3GoalLearner:
         observation_space = env.observation_space
         if not isinstance(observation_space, gymnasium.spaces.Box) or len(observation_space.shape) != 1:
             raise InputError(f"TD3 world value functions read vector observations (a Box of rank 1), got {observation_space}")
-        self.fingerprint = fingerprint or fingerprint_of(env)
-        self.constraints = tuple(constraints)
-        unknown = [c for c in self.constraints if c not in self.fingerprint.propositions]
-        if unknown:
-            raise InputError(
-                f"constraint {unknown[0]!r} is not a proposition of the env ({', '.join(self.fingerprint.propositions)})"
-            )
-        self.env = env
-        self.space = ConstraintSpace(self.constraints)
-        self.seed = int(seed)
-        self.rng = np.random.default_rng(self.seed)
-        torch.manual_seed(self.seed)  # the initial weights; later draws come from self.rng
-        if self.device.type == "cpu":
-            torch.set_num_threads(self.config.threads)
-        self.label_sets = tuple(label_sets) if label_sets is not None else discover_label_sets(env, seed=self.seed)
-        self.table = GoalTable(self.space, self.label_sets, any_violated_set=model_of(env) is not None)
-        self.goals = self.table.goals
+        self.observation_size = observation_space.shape[0]
         self.low = np.asarray(space.low, dtype=np.float32)
         self.high = np.asarray(space.high, dtype=np.float32)
         self.half_range = (self.high - self.low) / 2
-        self.spec = ActorCriticSpec(observation_space.shape[0], len(self.constraints), len(self.goals),
-                                    self.config.hidden, tuple(map(float, self.low)), tuple(map(float, self.high)))
-        features = self.spec.features
-        self.online = build_actor_critics(torch, features, self.low, self.high, self.config.hidden).to(self.device)
-        self.target = build_actor_critics(torch, features, self.low, self.high, self.config.hidden).to(self.device)
-        self.target.load_state_dict(self.online.state_dict())
-        self.target.eval()
-        wvfs = list(self.online.values())
-        self.actor_optimizer = torch.optim.Adam([p for w in wvfs for p in w.actor.parameters()],
-                                                lr=self.config.actor_learning_rate, fused=True)
-        self.critic_optimizer = torch.optim.Adam([p for w in wvfs for p in w.critic.parameters()],
-                                                 lr=self.config.critic_learning_rate, fused=True)
-        self._bit_table = torch.as_tensor(self.table.bits, device=self.device)
-        self._low = torch.as_tensor(self.low, device=self.device)
-        self._high = torch.as_tensor(self.high, device=self.device)
-        self.replay: Replay | None = None
-        self.steps = 0
-        self.episodes = 0
-        self.updates = 0
-        self.wall_seconds = 0.0
-        #: ``reached[g]``: exploration steps that entered a state where terminating reaches goal ``g``.
-        self.reached = np.zeros(len(self.goals), dtype=np.int64)
 
-    @property
-    def n_goals(self) -> int:
-        return len(self.goals)
+    def _adams(self) -> tuple[tuple[str, Any], ...]:
+        return ("actor_adam", self.actor_optimizer), ("critic_adam", self.critic_optimizer)
 
     # -- the networks' inputs and outputs ---------------------------------------
 
@@ -575,145 +543,62 @@ class TD3GoalLearner:
             for online, target in zip(self.online.parameters(), self.target.parameters()):
                 target.lerp_(online, config.tau)
 
-    def _explore(self, obs: Any, violated: int, goal: int) -> np.ndarray:
+    # -- exploring (the hooks of WorldValueLearner.run) ------------------------
+
+    def _start_episode(self) -> tuple[Any, int, int]:
+        obs, info = self.env.reset(seed=int(self.rng.integers(2**31)))
+        label = self.table.label_id(labels_of_info(info, "reset()"))
+        if self.replay is None:
+            self.replay = Replay(self.config.buffer_capacity, np.asarray(obs, dtype=np.float32), self.low)
+        return obs, 0, self.space.bits(self.label_sets[label])
+
+    def _explore(self, obs: Any, violated: int, goal: int, total: int) -> np.ndarray:
+        # The same whatever the budget: uniform until learning starts, then the actor plus noise.
         if self.steps < self.config.learning_starts:
             return self.rng.uniform(self.low, self.high).astype(np.float32)
         action = self.policy(np.asarray(obs)[None], [violated])[0, goal]
         noise = self.rng.standard_normal(len(self.low)) * self.config.exploration_noise * self.half_range
         return np.clip(action + noise, self.low, self.high).astype(np.float32)
 
-    def run(
-        self,
-        steps: int,
-        *,
-        on_episode: Callable[[TD3GoalLearner], bool | None] | None = None,
-        should_stop: Callable[[], bool] | None = None,
-    ) -> None:
-        """Explore and learn until ``self.steps`` reaches ``steps`` (a total, not an increment).
+    def _step(self, action: np.ndarray, violated: int, bits: int) -> tuple[Any, int, int, int, bool, bool]:
+        next_obs, _, terminated, truncated, info = self.env.step(action)
+        next_label = self.table.label_id(labels_of_info(info, "step()"))
+        next_bits = self.space.bits(self.label_sets[next_label])
+        return next_obs, self.space.step(violated, bits, next_bits), next_bits, next_label, terminated, truncated
 
-        ``on_episode`` is called after every exploration episode (True stops);
-        ``should_stop`` is polled before every step (Ctrl-C).
-        """
+    def _learn(self, total: int) -> None:
         config = self.config
-        warm = min(config.learning_starts, config.buffer_capacity)
-        started = time.perf_counter()
-        try:
-            while self.steps < steps:
-                obs, info = self.env.reset(seed=int(self.rng.integers(2**31)))
-                label = self.table.label_id(labels_of_info(info, "reset()"))
-                bits, violated = self.space.bits(self.label_sets[label]), 0
-                if self.replay is None:
-                    self.replay = Replay(config.buffer_capacity, np.asarray(obs, dtype=np.float32), self.low)
-                goal = int(self.rng.integers(self.n_goals))
-                self.episodes += 1
-                for _ in range(config.episode_length):
-                    if self.steps >= steps or (should_stop is not None and should_stop()):
-                        return
-                    action = self._explore(obs, violated, goal)
-                    next_obs, _, terminated, truncated, info = self.env.step(action)
-                    next_label = self.table.label_id(labels_of_info(info, "step()"))
-                    next_bits = self.space.bits(self.label_sets[next_label])
-                    next_violated = self.space.step(violated, bits, next_bits)
-                    self.replay.add(obs, action, bits, next_obs, next_bits, next_label, bool(terminated), self.episodes)
-                    self.steps += 1
-                    # The buffer's fill, not the step count: a resumed run starts with an empty buffer.
-                    if self.replay.size >= warm and self.steps % config.train_every == 0:
-                        anneal(self.actor_optimizer, config.actor_learning_rate, config.learning_rate_final, self.steps, steps)
-                        anneal(self.critic_optimizer, config.critic_learning_rate, config.learning_rate_final, self.steps,
-                               steps)
-                        self._update()
-                    own = self.table.own[next_label, next_violated]
-                    if own >= 0:
-                        self.reached[own] += 1
-                    if own == goal:
-                        goal = int(self.rng.integers(self.n_goals))
-                    if terminated or truncated:
-                        break
-                    obs, violated, bits = next_obs, next_violated, next_bits
-                # Counted before the callback, which writes checkpoints: theirs must say how long they took.
-                now = time.perf_counter()
-                self.wall_seconds, started = self.wall_seconds + now - started, now
-                if on_episode is not None and on_episode(self):
-                    return
-        finally:
-            self.wall_seconds += time.perf_counter() - started
+        replay = self.replay
+        assert replay is not None
+        # The buffer's fill, not the step count: a resumed run starts with an empty buffer.
+        if replay.size >= min(config.learning_starts, config.buffer_capacity) and self.steps % config.train_every == 0:
+            anneal(self.actor_optimizer, config.actor_learning_rate, config.learning_rate_final, self.steps, total)
+            anneal(self.critic_optimizer, config.critic_learning_rate, config.learning_rate_final, self.steps, total)
+            self._update()
 
     # -- saving and resuming --------------------------------------------------
 
     def state(self) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        """What ``--resume`` needs besides the weights: ``(tensors, scalars)``.
+        """What ``--resume`` needs besides the weights (:meth:`~smc.skills.deep.WorldValueLearner.state`), marked as TD3's.
 
-        Tensors: the target networks (``target.*``) and both Adams' moments
-        (``actor_adam.N.*`` and ``critic_adam.N.*``: ``exp_avg``,
-        ``exp_avg_sq``, ``step``, by parameter order). Scalars: counters, the
-        label sets, the settings and the generator state. As for the deep
-        learner, the replay buffer is not kept: a resumed run refills it for
-        ``learning_starts`` steps before updating again.
+        Each Adam's moments have their own prefix, ``actor_adam.N.*`` and ``critic_adam.N.*``.
         """
-        tensors = {f"target.{name}": t.detach().cpu().numpy() for name, t in self.target.state_dict().items()}
-        for prefix, optimizer in (("actor_adam", self.actor_optimizer), ("critic_adam", self.critic_optimizer)):
-            for index, entry in optimizer.state_dict()["state"].items():
-                for key in ("exp_avg", "exp_avg_sq", "step"):
-                    tensors[f"{prefix}.{index}.{key}"] = entry[key].detach().cpu().numpy().astype(np.float32).reshape(
-                        entry[key].shape)
-        scalars = {
-            "version": 1,
-            "learner": "td3",
-            "config": self.config.to_json(),
-            "constraints": list(self.constraints),
-            "fingerprint": self.fingerprint.digest,
-            "label_sets": [sorted(labels) for labels in self.label_sets],
-            "seed": self.seed,
-            "steps": self.steps,
-            "episodes": self.episodes,
-            "updates": self.updates,
-            "wall_seconds": self.wall_seconds,
-            "reached": [int(n) for n in self.reached],
-            "rng": self.rng.bit_generator.state,
-        }
-        return tensors, scalars
+        tensors, scalars = super().state()
+        return tensors, {**scalars, "learner": "td3"}
 
     @classmethod
-    def restore(
-        cls, env: gymnasium.Env, weights: dict[str, np.ndarray], tensors: dict[str, np.ndarray], scalars: dict[str, Any],
-        *, device: str = "cpu", where: str = "learner.json",
-    ) -> TD3GoalLearner:
-        """A learner continuing from :meth:`state` and the bundle's weights (checked against ``env``)."""
-        torch = require_torch("--resume")
-        try:
-            if scalars.get("version") != 1 or scalars.get("learner") != "td3":
-                raise ValueError("it is not a TD3 learner's state of this version of smc")
-            config = TD3Config(**{**scalars["config"], "hidden": tuple(scalars["config"]["hidden"])})
-            label_sets = [frozenset(names) for names in scalars["label_sets"]]
-            learner = cls(env, scalars["constraints"], config, seed=int(scalars["seed"]), device=device,
-                          label_sets=label_sets)
-            if scalars["fingerprint"] != learner.fingerprint.digest:
-                raise ValueError("it belongs to another env")
-            learner.rng.bit_generator.state = scalars["rng"]
-            learner.steps, learner.episodes = int(scalars["steps"]), int(scalars["episodes"])
-            learner.updates, learner.wall_seconds = int(scalars["updates"]), float(scalars["wall_seconds"])
-            learner.reached = reached_goals(scalars, learner.n_goals)
-            learner.online.load_state_dict({n: torch.from_numpy(a.copy()) for n, a in weights.items()})
-            learner.target.load_state_dict(
-                {n.removeprefix("target."): torch.from_numpy(a.copy()) for n, a in tensors.items() if n.startswith("target.")}
-            )
-            for prefix, optimizer in (("actor_adam", learner.actor_optimizer), ("critic_adam", learner.critic_optimizer)):
-                state = optimizer.state_dict()
-                for index in range(len(state["param_groups"][0]["params"])):
-                    if f"{prefix}.{index}.step" in tensors:
-                        state["state"][index] = {key: torch.from_numpy(tensors[f"{prefix}.{index}.{key}"].copy())
-                                                 for key in ("exp_avg", "exp_avg_sq", "step")}
-                optimizer.load_state_dict(state)
-        except (KeyError, TypeError, ValueError, AttributeError, RuntimeError, InputError) as error:
-            message = error.message if isinstance(error, InputError) else str(error)
-            raise FormatError(f"learner state cannot be resumed: {message}", file=where) from None
+    def _from_state(cls, env: gymnasium.Env, scalars: dict[str, Any], *, device: str, where: str) -> TD3GoalLearner:
+        if scalars.get("version") != 1 or scalars.get("learner") != "td3":
+            raise ValueError("it is not a TD3 learner's state of this version of smc")
+        config = TD3Config(**{**scalars["config"], "hidden": tuple(scalars["config"]["hidden"])})
+        label_sets = [frozenset(names) for names in scalars["label_sets"]]
+        learner = cls(env, scalars["constraints"], config, seed=int(scalars["seed"]), device=device,
+                      label_sets=label_sets)
+        if scalars["fingerprint"] != learner.fingerprint.digest:
+            raise ValueError("it belongs to another env")
         return learner
 
     # -- results --------------------------------------------------------------
-
-    def weights(self) -> dict[str, np.ndarray]:
-        """The online actors' and critics' parameters as float32 arrays."""
-        return {name: t.detach().cpu().numpy().astype(np.float32) for name, t in self.online.state_dict().items()}
 
     def primitives(self, *, steps_requested: int | None = None, partial: bool = False) -> ActorCriticPrimitives:
         """What has been learned so far, ready to run or to save."""
