@@ -218,7 +218,9 @@ class LearnedPrimitives:
     """What every kind of learned primitives holds: weights, goals, constraints and the bundle's provenance.
 
     :class:`NetworkPrimitives` and :class:`~smc.skills.td3.ActorCriticPrimitives`
-    add their architecture's checks and their forward passes.
+    add their architecture's checks and their forward passes, over the
+    networks they build on first use (``_module``, on ``device``) from the
+    violated sets' bits (``_bits``) as the learners fed them.
 
     Args:
         spec: the architecture, as plain data.
@@ -226,6 +228,7 @@ class LearnedPrimitives:
         goals, constraints, gamma, env: as for tabular primitives.
         method, steps, steps_requested, seed, partial, hyperparameters,
         training: provenance, written into the bundle manifest.
+        device: where the networks run.
     """
 
     iterations = None
@@ -247,6 +250,7 @@ class LearnedPrimitives:
         partial: bool = False,
         hyperparameters: dict[str, Any] | None = None,
         training: dict[str, Any] | None = None,
+        device: str = "cpu",
     ) -> None:
         self.spec = spec
         self.weights = {name: np.ascontiguousarray(array, dtype=np.float32) for name, array in weights.items()}
@@ -264,6 +268,19 @@ class LearnedPrimitives:
         self.training = dict(training or {})
         if len(self.goals) != spec.goals or order_goals(self.goals) != self.goals:
             raise InputError(f"the networks read {spec.goals} goals, given {len(self.goals)} (which must be in bundle order)")
+        self._device_name = device
+        self._module: Any = None
+        self._bits = np.array(
+            [[(c >> i) & 1 for i in range(len(self.constraints))] for c in range(self.space.size)], dtype=np.float32
+        )
+
+    @property
+    def propositions(self) -> tuple[str, ...]:
+        return self.env.propositions
+
+    @property
+    def n_goals(self) -> int:
+        return len(self.goals)
 
 
 class NetworkPrimitives(LearnedPrimitives):
@@ -288,26 +305,13 @@ class NetworkPrimitives(LearnedPrimitives):
         self, spec: NetworkSpec, weights: dict[str, np.ndarray], *, method: str = "dqn", device: str = "cpu",
         **provenance: Any,
     ) -> None:
-        super().__init__(spec, weights, method=method, **provenance)
+        super().__init__(spec, weights, method=method, device=device, **provenance)
         self.spec: NetworkSpec = spec
         if spec.kind == "vin" and spec.gamma != self.gamma:
             raise InputError(f"the network plans with gamma {spec.gamma}, the bundle's gamma is {self.gamma}")
         if spec.constraints != len(self.constraints):
             raise InputError(f"the network reads {spec.constraints} constraint bits, the bundle has {len(self.constraints)} constraints")
-        self._device_name = device
-        self._module: Any = None
-        self._bits = np.array(
-            [[(c >> i) & 1 for i in range(len(self.constraints))] for c in range(self.space.size)], dtype=np.float32
-        )
         self._reachable = reachable_goals(self.space, self.goals)
-
-    @property
-    def propositions(self) -> tuple[str, ...]:
-        return self.env.propositions
-
-    @property
-    def n_goals(self) -> int:
-        return len(self.goals)
 
     @property
     def n_actions(self) -> int:
@@ -547,7 +551,7 @@ _ADAM_MOMENTS = ("exp_avg", "exp_avg_sq", "step")
 
 
 class _LearnerSettings(Protocol):
-    """What :class:`WorldValueLearner` reads of a learner's settings (:class:`DQNConfig`, TD3's config)."""
+    """What :class:`WorldValueLearner` reads of a learner's settings (:class:`DQNConfig`, :class:`~smc.skills.td3.TD3Config`)."""
 
     @property
     def gamma(self) -> float: ...

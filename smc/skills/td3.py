@@ -6,7 +6,8 @@ world value function (``Q_MAX`` and ``Q_MIN``) is learned as Twin Delayed
 DDPG (Fujimoto, van Hoof and Meger 2018) learns one Q-function: a critic
 pair and an actor whose action stands in for the ``max``. What is kept from
 the deep learner, unchanged and shared (:class:`~smc.skills.deep.GoalTable`,
-:class:`~smc.skills.deep.Replay`):
+:class:`~smc.skills.deep.Replay`, and the setup, exploration loop, resume
+state and weights of :class:`~smc.skills.deep.WorldValueLearner`):
 
 1. the goals (achievable label sets times violated sets), which goals each
    violated set ``c`` can still reach, and the violated-set update
@@ -349,7 +350,7 @@ class ActorCriticPrimitives(LearnedPrimitives):
         self, spec: ActorCriticSpec, weights: dict[str, np.ndarray], *, method: str = "td3", device: str = "cpu",
         **provenance: Any,
     ) -> None:
-        super().__init__(spec, weights, method=method, **provenance)
+        super().__init__(spec, weights, method=method, device=device, **provenance)
         self.spec: ActorCriticSpec = spec
         if spec.constraints != len(self.constraints):
             raise InputError(f"the networks read {spec.constraints} constraint bits, the bundle has {len(self.constraints)} constraints")
@@ -360,20 +361,7 @@ class ActorCriticPrimitives(LearnedPrimitives):
             raise InputError(f"the weights do not fit the networks {spec.describe()} (first difference: {different[0]})")
         self.action_low = np.asarray(spec.low, dtype=np.float32)
         self.action_high = np.asarray(spec.high, dtype=np.float32)
-        self._device_name = device
-        self._module: Any = None
-        self._bits = np.array(
-            [[(c >> i) & 1 for i in range(len(self.constraints))] for c in range(self.space.size)], dtype=np.float32
-        )
         self._reachable = reachable_goals(self.space, self.goals)
-
-    @property
-    def propositions(self) -> tuple[str, ...]:
-        return self.env.propositions
-
-    @property
-    def n_goals(self) -> int:
-        return len(self.goals)
 
     def module(self) -> tuple[Any, Any, Any]:
         """``(module, torch, device)``: the actors and critics, built on first use, in eval mode."""
