@@ -91,6 +91,13 @@ def _setup_cfg(target: str, tests: list[str], timeout_multiplier: float) -> str:
         # building the fixture (tests/bench's learning runs, which want 10 or
         # more): such timeouts are inconclusive, not kills.
         f"timeout_multiplier = {timeout_multiplier:g}",
+        # mutmut's default isolation runs the unmutated passes in its own
+        # process and then reaps mutants with os.wait(), which also returns
+        # the pid of any other child of that process; joblib's workers (a
+        # test's jobs=2 grid) outlive the pass and exit when idle, and mutmut
+        # stopped with a KeyError in wait_for_result. Its fork server runs
+        # every pass in children and ignores pids it did not start.
+        "process_isolation = forkserver",
         "",
     ]
     return "\n".join(lines)

@@ -27,8 +27,9 @@ OPTIMUM = (GAMMA**2 + GAMMA) / 2
 RECURSIVE = (GAMMA**4 + GAMMA) / 2
 
 
-def corridor(*, slip: float = 0.0) -> TabularModel:
-    """The corridor; with ``slip`` > 0 each move goes the other way with that probability."""
+def corridor(*, slip: float = 0.0, terminal: tuple[int, ...] = ()) -> TabularModel:
+    """The corridor; with ``slip`` > 0 each move goes the other way with that probability; entering a cell of
+    ``terminal`` ends the episode."""
     labels = [frozenset({"a"}), frozenset(), frozenset(), frozenset({"a"}), frozenset({"b"})]
     n = len(labels)
     transitions = np.zeros((n, 2, n))
@@ -38,7 +39,8 @@ def corridor(*, slip: float = 0.0) -> TabularModel:
         transitions[cell, 0, right] += slip
         transitions[cell, 1, right] += 1 - slip
         transitions[cell, 1, left] += slip
-    return TabularModel(transitions, labels, start_states=(1, 2), propositions=("a", "b"))
+    ends = np.isin(np.arange(n), terminal)
+    return TabularModel(transitions, labels, start_states=(1, 2), terminal=ends, propositions=("a", "b"))
 
 
 class AThenB:

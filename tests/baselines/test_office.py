@@ -103,6 +103,23 @@ def test_the_value_after_an_option_is_discounted_by_the_options_length() -> None
     assert hrm.q_controller[0, 1, took_a] == pytest.approx(0.5 * GAMMA**2 * worth)
 
 
+def test_an_option_that_ends_the_episode_is_worth_only_its_reward() -> None:
+    # As above, but cell 3 ends the episode (the machine is still in state 1, wanting b): nothing follows the
+    # option there, so its target is its reward, 0, whatever option "b" is worth in cell 3 (as the optimistic
+    # initial values say of every state no update has reached).
+    solved = task_product(corridor(terminal=(3,)), [AThenB()], GAMMA)
+    config = LearningConfig(steps=10, max_episode_steps=50, eval_max_steps=50, controller_learning_rate=0.5,
+                            initial_q=2.0)
+    hrm = HierarchicalRM(solved, 1, config)
+    took_a = int(np.flatnonzero(hrm.options.source == 0)[0])
+    zero, one, right = np.array([0]), np.array([1]), np.array([1])
+    greedy = np.array([[0.99, 0.0, 0.0, 0.0, 0.0, 0.99, 0.0, 0.0, 1.0]])
+    hrm.start_episodes(np.array([True]))
+    assert hrm.act(np.array([2]), zero, zero, greedy).tolist() == [1]
+    hrm.update(np.array([2]), zero, right, np.array([3]), one, np.array([0.0]), np.array([True]))
+    assert hrm.q_controller[0, 2, took_a] == pytest.approx(0.5 * 2.0)  # half-way from 2.0 to 0
+
+
 def test_reward_shaping_leads_q_learning_early_and_never_beats_the_optimum(office) -> None:
     # Task 1's machine (coffee, then the office) pays 1 on its last edge: by value iteration over the machine
     # alone the potential is 1 one edge from the end, gamma two edges from it, 0 in the two terminal states.

@@ -14,7 +14,7 @@ import pytest
 from smc.baselines import LearningConfig
 from smc.bench import BenchConfig, run_bench, run_grid
 from smc.bench.results import COLUMNS, TARGET, rows, summarise
-from smc.bench.runner import _local, pending_units, ray_address, run_unit
+from smc.bench.runner import Run, _local, pending_units, ray_address, run_unit
 from smc.errors import InputError, LimitError
 from smc.fileio import MAX_INPUT_BYTES
 from smc.limits import MAX_JOBS
@@ -105,7 +105,28 @@ def test_without_matplotlib_the_data_is_still_written(tmp_path: Path, monkeypatc
     config = BenchConfig("office", ("1",), ("sm",), (0,), LearningConfig(steps=0))
     report = run_bench(config, tmp_path)
     assert not (tmp_path / "office.png").exists() and (tmp_path / "results.csv").exists()
-    assert report.warnings and "smc[plot]" in report.warnings[0]
+    assert report.warnings == ("no figure: the plot needs matplotlib (pip install 'smc[plot]')",)
+    # The summary written is the report's own, figure or none.
+    assert json.loads((tmp_path / "summary.json").read_text()) == json.loads(json.dumps(report.to_json()))
+
+
+def test_a_figure_refused_without_a_hint_is_warned_of_without_one(tmp_path: Path,
+                                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    import smc.bench.plot
+
+    def refuse(*args, **kwargs):
+        raise InputError("no room for the figure")
+
+    monkeypatch.setattr(smc.bench.plot, "plot_summaries", refuse)
+    report = run_bench(BenchConfig("office", ("1",), ("sm",), (0,), LearningConfig(steps=0)), tmp_path)
+    assert report.warnings == ("no figure: no room for the figure",)
+
+
+def test_a_task_whose_optimum_is_zero_counts_as_zero_in_the_normalised_curve() -> None:
+    both = Run("office", "1", "ql", 0, tasks=("won", "unwinnable"), steps=(0, 100), returns=((0.5, 0.0), (1.0, 0.0)),
+               success=((0.0, 0.0),) * 2, optimum=(1.0, 0.0), seconds=1.0, learning=LEARNING, bundle="")
+    np.testing.assert_array_equal(both.normalised(), [0.25, 0.5])  # the mean over both tasks, 0 for the second
+    assert [r["normalised_return"] for r in rows([both]) if r["task"] == "unwinnable"] == [0.0, 0.0]  # as the rows say
 
 
 @pytest.mark.parametrize(("change", "message"), [

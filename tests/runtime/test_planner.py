@@ -356,3 +356,17 @@ def test_a_blind_spot_can_be_a_state_that_lacks_what_the_route_assumes():
     assert [(b.proposition, b.shown, b.machine_state, b.moves_to, b.fails, b.constraint) for b in plan.blind_spots] == [
         ("mud", False, sm.initial, fail, True, False), ("hole", True, sm.initial, fail, True, False)]
     assert "crossing a state without mud in machine state 0 fails the task" in blind_spot_warnings(plan)[0]
+
+
+def test_a_constraint_shown_where_a_leg_may_end_and_where_it_fails_is_a_blind_spot():
+    # Mud on cell 9 and on the goal (15): a leg may end on mud (at the goal, accepting), and crossing the other
+    # mud fails; the violated set sees mud entered only as the leg's end, so the plan names it (and the hole).
+    lake, primitives = _muddy_lake(9, 15)
+    sm = _machine("F goal & G (mud -> goal) & G !hole", lake, primitives)
+    plan = plan_globally(sm, primitives)
+    fail = next(iter(sm.terminal_states - sm.accepting_states))
+    assert [(b.proposition, b.shown, b.machine_state, b.moves_to, b.fails, b.constraint) for b in plan.blind_spots] == [
+        ("hole", True, sm.initial, fail, True, False), ("mud", True, sm.initial, fail, True, True)]
+    assert blind_spot_warnings(plan)[1].endswith(
+        "crossing a state showing mud in machine state 0 fails the task, and the violated set cannot see it "
+        "crossed on a leg that ends on it")
