@@ -11,7 +11,9 @@ import pytest
 
 from smc.baselines import LearningConfig
 from smc.bench import BenchConfig, run_bench
-from smc.bench.results import area_under, summarise
+from smc.bench.methods import method
+from smc.bench.plot import COLOURS, plot_summaries
+from smc.bench.results import TARGET, Summary, area_under, summarise
 from smc.bench.runner import pending_units, run_unit
 from smc.errors import InputError
 from tests.bench.reference import zero_shot_ratio
@@ -64,3 +66,30 @@ def test_the_papers_label_blind_skill_machine_fails_figure_9_11_as_published(tmp
     # (policy evaluation on the same product: tests/baselines/test_ql_sm.py checks the two agree).
     assert final["2", "sm"] == pytest.approx(zero_shot_ratio("office-sink", "2"), abs=1e-9)
     assert final["1", "sm-paper"] == pytest.approx(final["1", "sm"])  # Fig. 9.10's task needs no impossible label
+
+
+def test_the_figure_draws_each_method_in_its_colour_with_its_band_and_the_target(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    pyplot = pytest.importorskip("matplotlib.pyplot")
+    from matplotlib.colors import to_hex
+
+    drawn = []
+    close = pyplot.close
+    monkeypatch.setattr(pyplot, "close", lambda figure: (drawn.append(figure), close(figure)))
+    steps = np.array([0, 100])
+    learner = Summary("1", "ql", 3, steps, np.array([0.2, 0.6]), np.array([0.1, 0.1]), None, 0, 10.0, band="std")
+    zero_shot = Summary("1", "sm", 3, steps, np.array([0.9, 0.9]), np.zeros(2), None, 0, None, band="std")
+    plot_summaries([zero_shot, learner], "office", [tmp_path / "office.svg"])
+    ((axis,),) = [figure.axes for figure in drawn]
+    lines = {line.get_label(): line for line in axis.get_lines()}
+    for summary in (zero_shot, learner):
+        line = lines[method(summary.method).label]
+        assert to_hex(line.get_color()) == COLOURS[summary.method]
+        assert list(line.get_ydata()) == list(summary.mean)
+    bands = [to_hex(band.get_facecolor()[0], keep_alpha=False) for band in axis.collections]
+    assert bands == [COLOURS["sm"], COLOURS["ql"]]  # each band in its method's colour
+    assert any(list(line.get_ydata()) == [TARGET, TARGET] for line in axis.get_lines())  # the 95% line
+    low, high = axis.get_ylim()
+    assert -0.1 < low < 0.0 and 1.0 < high < 1.2  # normalised returns, 0 to 1, with a margin
+    assert axis.get_ylabel() == "return / optimal (band: 1 std)"
