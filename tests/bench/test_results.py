@@ -55,6 +55,8 @@ def test_the_table_says_whose_method_each_is(tmp_path: Path) -> None:
     report = run_bench(config, tmp_path, plot=False, band="std")
     table = (tmp_path / "table.md").read_text()
     assert "| 1 | SM | thesis |" in table and "| 1 | Planner | smc |" in table
+    rows = [line for line in table.splitlines() if line.startswith("| 1 |")]
+    assert len(rows) == 2 and all(row.endswith("| - | - |") for row in rows)  # zero-shot: no learning steps/s
     assert [s.to_json()["origin"] for s in report.summaries] == ["thesis", "smc"]
 
 

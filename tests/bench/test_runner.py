@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 import re
+import warnings
 from dataclasses import replace
 from pathlib import Path
 
@@ -199,7 +200,9 @@ def test_overflowing_numbers_are_null_in_the_summary_never_infinity() -> None:
             for seed, run in enumerate(runs)]
     table = rows(huge)
     assert table[0]["normalised_return"] is None
-    summary = summarise(huge)[0].to_json()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the overflow is expected there: no numpy warning reaches the terminal
+        summary = summarise(huge)[0].to_json()
     assert summary["initial"] is None and summary["final"] is None
     json.dumps(summary, allow_nan=False)  # strict JSON: raises on NaN or infinity
     json.dumps(table, allow_nan=False)
@@ -218,6 +221,14 @@ def test_overflowing_numbers_are_null_in_the_summary_never_infinity() -> None:
 def test_bad_ray_addresses_are_refused_before_anything(address: str, message: str) -> None:
     with pytest.raises(InputError, match=re.escape(message)):
         ray_address(address)
+
+
+def test_the_ray_backend_without_ray_says_what_to_install(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(__import__("sys").modules, "ray", None)
+    config = BenchConfig("office", ("1",), ("sm",), (0,), LearningConfig(steps=0))
+    with pytest.raises(InputError) as refused:
+        run_grid(config, tmp_path / "out", backend="ray")
+    assert (refused.value.message, refused.value.hint) == ("--backend ray needs Ray", "pip install 'smc[ray]'")
 
 
 def test_good_ray_addresses_and_the_environment(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -268,3 +279,30 @@ def test_a_run_made_before_a_setting_existed_runs_again(tmp_path: Path) -> None:
     del data["learning"]["controller_learning_rate"]  # made when HRM's controller had the options' rate
     path.write_text(json.dumps(data))
     assert [u.seeds for u in pending_units(config, tmp_path)] == [(1,)]
+
+
+def test_force_runs_stored_runs_again_and_each_unit_is_reported_as_it_finishes(tmp_path: Path) -> None:
+    config = BenchConfig("office", ("1",), ("sm",), (0, 1), LearningConfig(steps=0))
+    seen: list = []
+
+    def report(unit, left: int) -> None:
+        seen.append(((unit.experiment, unit.method, unit.seeds), left))
+
+    for force, ran in ((False, True), (False, False), (True, True)):  # first run; all stored; forced
+        seen.clear()
+        run_grid(config, tmp_path, force=force, on_unit=report)
+        assert seen == ([(("1", "sm", (0, 1)), 0)] if ran else [])
+
+
+def test_a_stored_run_of_other_tasks_is_refused_naming_them(tmp_path: Path) -> None:
+    config = BenchConfig("office", ("1",), ("sm",), (0,), LearningConfig(steps=0))
+    run_grid(config, tmp_path)
+    path = tmp_path / "runs" / "1" / "sm" / "seed-0.json"
+    data = json.loads(path.read_text())
+    data["tasks"] = ["coffee", "mail"]
+    for name in ("returns", "success"):
+        data[name] = [row * 2 for row in data[name]]
+    data["optimum"] = data["optimum"] * 2
+    path.write_text(json.dumps(data))
+    with pytest.raises(InputError, match="tasks: coffee, mail are not experiment 1's tasks"):
+        pending_units(config, tmp_path)
