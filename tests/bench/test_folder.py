@@ -64,3 +64,14 @@ def test_a_run_file_in_the_way_is_refused_before_any_run(tmp_path: Path) -> None
         check_run_files([run])
     check_run_files([run_path(tmp_path, "3", "ql", seed) for seed in range(2)])  # folders not made yet: fine
     assert not (tmp_path / "runs" / "3").exists()
+
+
+def test_run_files_whose_nearest_folder_cannot_be_written_in_are_refused(tmp_path: Path) -> None:
+    if os.geteuid() == 0:
+        unwritable = Path("/sys")  # permissions do not stop root; sysfs takes no new files (as tests/cli does)
+    else:
+        unwritable = tmp_path / "ro"
+        unwritable.mkdir()
+        unwritable.chmod(0o500)
+    with pytest.raises(InputError, match="is not writable"):
+        check_run_files([run_path(unwritable / "bench", "1", "ql", seed) for seed in range(2)])
