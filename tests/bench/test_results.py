@@ -70,9 +70,7 @@ def test_the_papers_label_blind_skill_machine_fails_figure_9_11_as_published(tmp
     assert final["1", "sm-paper"] == pytest.approx(final["1", "sm"])  # Fig. 9.10's task needs no impossible label
 
 
-def test_the_figure_draws_each_method_in_its_colour_with_its_band_and_the_target(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def test_the_figure_draws_each_method_in_its_colour_with_its_band_and_the_target(monkeypatch: pytest.MonkeyPatch) -> None:
     pyplot = pytest.importorskip("matplotlib.pyplot")
     from matplotlib.colors import to_hex
 
@@ -82,7 +80,7 @@ def test_the_figure_draws_each_method_in_its_colour_with_its_band_and_the_target
     steps = np.array([0, 100])
     learner = Summary("1", "ql", 3, steps, np.array([0.2, 0.6]), np.array([0.1, 0.1]), None, 0, 10.0, band="std")
     zero_shot = Summary("1", "sm", 3, steps, np.array([0.9, 0.9]), np.zeros(2), None, 0, None, band="std")
-    plot_summaries([zero_shot, learner], "office", [tmp_path / "office.svg"])
+    plot_summaries([zero_shot, learner], "office", [])  # drawn, written nowhere
     ((axis,),) = [figure.axes for figure in drawn]
     lines = {line.get_label(): line for line in axis.get_lines()}
     for summary in (zero_shot, learner):
