@@ -6,6 +6,9 @@ Run from the repository root, with the ``mutation`` extra installed::
     .venv/bin/python benchmarks/mutation.py smc/baselines tests/baselines --jobs 2
     .venv/bin/python benchmarks/mutation.py smc/bench tests/bench --only 'smc.bench.results*'
     .venv/bin/python benchmarks/mutation.py smc/bench tests/bench --report    # summarise, run nothing
+    # pytest options among the tests: options first, then -- (the Ray test starts a cluster: minutes)
+    .venv/bin/python benchmarks/mutation.py --sample 80 --sample-seed 1 --timeout-multiplier 10 -- \
+        smc/bench tests/bench tests/cli/test_bench.py --deselect=tests/bench/test_runner.py::test_ray_gives_the_same_numbers
 
 The first argument is a module or a package under ``smc/``; the rest are
 the test files or folders that cover it. Why a wrapper rather than a
