@@ -6,6 +6,9 @@ Run from the repository root, with the ``mutation`` extra installed::
     .venv/bin/python benchmarks/mutation.py smc/baselines tests/baselines --jobs 2
     .venv/bin/python benchmarks/mutation.py smc/bench tests/bench --only 'smc.bench.results*'
     .venv/bin/python benchmarks/mutation.py smc/bench tests/bench --report    # summarise, run nothing
+    # pytest options among the tests: options first, then -- (the Ray test starts a cluster: minutes)
+    .venv/bin/python benchmarks/mutation.py --sample 80 --sample-seed 1 --timeout-multiplier 10 -- \
+        smc/bench tests/bench tests/cli/test_bench.py --deselect=tests/bench/test_runner.py::test_ray_gives_the_same_numbers
 
 The first argument is a module or a package under ``smc/``; the rest are
 the test files or folders that cover it. Why a wrapper rather than a
@@ -91,6 +94,13 @@ def _setup_cfg(target: str, tests: list[str], timeout_multiplier: float) -> str:
         # building the fixture (tests/bench's learning runs, which want 10 or
         # more): such timeouts are inconclusive, not kills.
         f"timeout_multiplier = {timeout_multiplier:g}",
+        # mutmut's default isolation runs the unmutated passes in its own
+        # process and then reaps mutants with os.wait(), which also returns
+        # the pid of any other child of that process; joblib's workers (a
+        # test's jobs=2 grid) outlive the pass and exit when idle, and mutmut
+        # stopped with a KeyError in wait_for_result. Its fork server runs
+        # every pass in children and ignores pids it did not start.
+        "process_isolation = forkserver",
         "",
     ]
     return "\n".join(lines)
