@@ -562,21 +562,28 @@ def _follow_routes(
     rows = q_max[:, 0]
     # A max over the env actions as a reduction over columns: a last-axis max
     # of the strided (S, H, A) view is forty times slower.
-    raw = np.maximum.reduce([rows[:, :, a] for a in range(n_actions)]).astype(np.float64)  # (S, H)
-    lengths, possible = _assumed_lengths(raw, bundle_gamma)
-    one_step = possible & (raw >= bundle_gamma * (1.0 - _ONE_STEP_SLACK))
-    # Where each action leads: the goal worth gamma (or 1, entering a state
-    # that ends the episode) when terminating right after it.
-    successor = np.stack([rows[:, :, a].argmax(axis=1) for a in range(n_actions)], axis=1)  # (S, A) goal
-    known = np.take_along_axis(rows[:, :, :n_actions], successor[:, None, :], axis=1)[:, 0, :] >= bundle_gamma * (
-        1.0 - _ONE_STEP_SLACK
-    )
-    successor = goals.state[successor]
     # A state that ends the episode: every action stays and terminates at once, worth 1 at its own goal.
     absorbing = np.zeros(n_states, dtype=bool)
     seen = np.flatnonzero(goals.position >= 0)
     own = goals.position[seen] * n_violated
     absorbing[seen] = rows[seen, own, :n_actions].max(axis=1) > bundle_gamma * (1.0 + _ONE_STEP_SLACK)
+    # Entering such a goal is worth 1, not gamma, so a goal that ends the
+    # episode d steps away is worth gamma ** (d - 1), as much as another goal
+    # one step nearer: scaling its column by gamma puts every goal on
+    # gamma ** d, so a one-step leg into it is possible, lengths count its
+    # last step, and it cannot tie with the state an action enters.
+    scale = np.where(absorbing[goals.state], bundle_gamma, 1.0)  # (H,)
+    # A max over the env actions as a reduction over columns: a last-axis max
+    # of the strided (S, H, A) view is forty times slower.
+    raw = np.maximum.reduce([rows[:, :, a] for a in range(n_actions)]).astype(np.float64) * scale  # (S, H)
+    lengths, possible = _assumed_lengths(raw, bundle_gamma)
+    one_step = possible & (raw >= bundle_gamma * (1.0 - _ONE_STEP_SLACK))
+    # Where each action leads: the goal worth gamma (scaled as above) when terminating right after it.
+    successor = np.stack([(rows[:, :, a] * scale).argmax(axis=1) for a in range(n_actions)], axis=1)  # (S, A) goal
+    known = np.take_along_axis(rows[:, :, :n_actions], successor[:, None, :], axis=1)[:, 0, :] * scale[
+        successor
+    ] >= bundle_gamma * (1.0 - _ONE_STEP_SLACK)
+    successor = goals.state[successor]
 
     # One step toward every goal from every state, then pointer doubling:
     # a leg that goes on from its first state s goes on as the continuation

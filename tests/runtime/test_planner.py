@@ -370,3 +370,19 @@ def test_a_constraint_shown_where_a_leg_may_end_and_where_it_fails_is_a_blind_sp
     assert blind_spot_warnings(plan)[1].endswith(
         "crossing a state showing mud in machine state 0 fails the task, and the violated set cannot see it "
         "crossed on a leg that ends on it")
+
+
+def test_legs_into_a_state_that_ends_the_episode_are_valued_by_their_length():
+    """Entering a terminal goal is worth 1, not gamma: the plan must still count that step, take the one-step
+    leg into it, and not mistake a terminal goal two steps on for the state an action enters."""
+    lake = make_env("frozen-lake", is_slippery=False)
+    primitives = value_iteration(lake, goals="states")
+    sm = _machine("F goal", lake, primitives)
+    plan = plan_globally(sm, primitives)
+    optimum = solve(model_of(lake), sm, sm.gamma).q[:, sm.initial].max(axis=1)
+    assert optimum[0] == pytest.approx(0.9**5)
+    for start in range(16):
+        route = plan.route(start)
+        assert plan.value(start, sm.initial) == route.value == pytest.approx(optimum[start], abs=1e-9), start
+        if optimum[start] > 0.0:  # the reward comes on the route's last step
+            assert route.outcome == "accept" and 0.9 ** (route.steps - 1) == pytest.approx(route.value), start
