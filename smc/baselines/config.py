@@ -8,9 +8,9 @@ of Toro Icarte et al.'s own code for the office (``rl_agents/*/defaults.py``
 and the office env of ``reward_machines``): optimistic initial values 2.0,
 learning rate 0.5 for the options and the controller alike, exploration
 0.1, every episode starting at (2, 1), the tasks taken in turn. Two things
-stay smc's under ``jair``: QL-SM starts from zero values (its hand-over to
-the learned values, docs/THEORY.md section 8, needs them to under-estimate),
-and RS shapes with ``phi = v`` (:mod:`smc.baselines.rs` says why).
+stay smc's under ``jair``: QL-SM's evaluated values start from zero (its
+hand-over to them, docs/THEORY.md section 8, needs them to under-estimate;
+only its behaviour table starts optimistic), and RS shapes with ``phi = v`` (:mod:`smc.baselines.rs` says why).
 """
 
 from __future__ import annotations
@@ -65,7 +65,8 @@ class LearningConfig:
     """Exploration during evaluation: 0 measures the greedy policy; Table B.1's 0.1 is an option."""
     initial_q: float = 0.0
     """Initial action values of QL, CRM, RS and HRM (options and controller);
-    Toro Icarte et al.'s code uses an optimistic 2.0. QL-SM always starts from 0."""
+    Toro Icarte et al.'s code uses an optimistic 2.0. QL-SM's evaluated table always starts from 0 and only
+    its behaviour table from this (docs/THEORY.md section 8)."""
     start: str = "uniform"
     """Episodes start at every start cell of the env (``uniform``, the optimum
     averaged over them) or only at its classic start (``classic``)."""

@@ -24,13 +24,25 @@ below it while ``Q`` under-estimates (zero initial values, non-negative
 rewards, a deterministic env and learning rate 1), and is optimal once
 ``Q = Q*``.
 
+Under optimistic initial values (``initial_q > 0``, the ``jair`` preset)
+QL-SM keeps two tables learned from the same transitions: ``Q``, from 0,
+which the evaluated policy's hand-over reads, and a behaviour table from
+``initial_q``, which Algorithm 11's max reads in ``Q``'s place. Exploring on
+under-estimates with epsilon 0.1 from one start seldom leaves the skill
+machine's route (under ``--preset jair`` most seeds ended at the zero-shot
+return); optimism sends the behaviour down every untried action until it is
+found wanting, as it does plain QL's, while the evaluated policy still
+starts at the zero-shot return. With ``initial_q = 0`` the two tables would
+be equal at every step, so there is one, and Algorithm 11 is unchanged.
+
 Hyper-parameters (:class:`~smc.baselines.config.LearningConfig`, shared by
 every method as in the thesis, Table B.1): epsilon 0.5 during learning,
 gamma 0.9 (the tasks'), learning rate 1.0 on deterministic models (0.1 on
 stochastic ones), initial values 0, 1000-step episodes. JAIR's code uses
 0.5 with optimistic initial values 2.0 (the ``jair`` preset,
-:data:`~smc.baselines.config.PRESETS`); QL-SM starts from 0 under every
-preset, as its hand-over needs.
+:data:`~smc.baselines.config.PRESETS`); QL-SM's evaluated values start
+from 0 under every preset, as its hand-over needs, and only its behaviour
+table starts optimistic.
 """
 
 from __future__ import annotations
@@ -107,6 +119,9 @@ class QLearning:
         start = 0.0 if prior is not None else config.initial_q  # QL-SM hands over from values that under-estimate
         self.q = np.full((rows, product.n_states, product.n_machine, product.n_actions), start)
         self._flat = self.q.reshape(-1, product.n_actions)
+        # What the behaviour policy reads: ``q`` itself, except for QL-SM under optimistic initial values, which
+        # explores on a second table learned from the same transitions from those values (the module docstring).
+        self._behaviour = self._flat if start == config.initial_q else np.full_like(self._flat, config.initial_q)
         self._row_base = np.arange(rows) * product.n_states * product.n_machine
         self._prior = None if prior is None else prior.reshape(-1, product.n_actions)
         if prior is not None:  # the zero-shot policy the evaluated one hands over from, and its value
@@ -125,7 +140,7 @@ class QLearning:
 
     def values(self, keys: np.ndarray, s: np.ndarray, u: np.ndarray, c: np.ndarray) -> np.ndarray:
         """What the behaviour policy maximises: ``Q``, or with a prior ``max(gamma * Q, prior)`` (Algorithm 11)."""
-        values = self._flat[keys]
+        values = self._behaviour[keys]
         if self._prior is None:
             return values
         return np.maximum(self.gamma * values, self._prior[self._prior_index(s, u, c)])
@@ -147,8 +162,11 @@ class QLearning:
     ) -> None:
         here = self._here
         after = self._row_base + s2 * self.product.n_machine + u2
-        target = self.shaped(u, u2, r, ended) + np.where(ended, 0.0, self.gamma * self._flat[after].max(axis=1))
-        self._flat[here, a] += self.step_size * (target - self._flat[here, a])
+        reward = self.shaped(u, u2, r, ended)
+        tables = (self._flat,) if self._behaviour is self._flat else (self._flat, self._behaviour)
+        for table in tables:
+            target = reward + np.where(ended, 0.0, self.gamma * table[after].max(axis=1))
+            table[here, a] += self.step_size * (target - table[here, a])
 
     def greedy(
         self, rows: np.ndarray, s: np.ndarray, u: np.ndarray, c: np.ndarray, option: np.ndarray
