@@ -25,7 +25,9 @@ as its cylinder stays put), success over those for both, the
 successes on unachievable layouts apart (there should be none), how often
 ``G !blue`` was broken (tasks 2 and 6, over every layout), the mean steps
 of successes and the ratio of the skill machine's to the yardstick's over
-the layouts both solved.
+the layouts both solved. ``unsolved`` splits each controller's misses on
+achievable layouts into timeouts (``t``: the step cap reached) and failures
+(``f``: a terminal non-accepting machine state, e.g. ``G !blue`` broken).
 
 Then the cost of one executor decision against one batched forward pass of
 every actor and critic (the acceptance bound is 2x), wall-clock.
@@ -200,6 +202,8 @@ def measure(task: int, primitives: Any, layouts: int, td3_steps: int | None) -> 
         line += f"TD3 {percent(len(success['td3']), len(ok)):>4} "
     if task in SAFE:
         line += "broken " + " ".join(f"{c} {percent(broken[c], layouts)}" for c in columns) + " "
+    line += ("unsolved " + " ".join(
+        f"{c} {sum(r[c][0] == 'timeout' for r in ok)}t/{sum(r[c][0] == 'failure' for r in ok)}f" for c in columns) + "  ")
     line += (f"steps SM {mean([r['sm'][1] for r in success['sm']]):>3} yard {mean([r['yard'][1] for r in success['yard']]):>3} "
              f"ratio {ratio:.2f} (over {len(both)} both solved)  unachievable-but-solved {stray}  [{seconds:.0f} s]")
     print(line, flush=True)
