@@ -72,9 +72,10 @@ AVOID_RADIUS = LABEL_DISTANCE + 0.2
 BUTTON_CLEARANCE = LABEL_DISTANCE + 0.1
 #: How short of a button's centre a button target lies (the robot touches it at 0.2, the label holds from 0.3).
 _APPROACH = 0.25
-#: A button counts as reachable from inside a blue region when some point within the label distance of both
-#: lies outside the button's solid sphere: centres closer than this.
-_BUTTON_IN_BLUE = 2 * LABEL_DISTANCE - 0.05
+#: A button and a blue region can be labelled at once when some point lies within the label distance of both
+#: (and outside the button's solid sphere, which the point ``LABEL_DISTANCE`` from the button towards the
+#: region is): centres at most this far apart. Exact, as achievability is counted with it.
+_BUTTON_IN_BLUE = 2 * LABEL_DISTANCE
 
 
 @dataclass(frozen=True)
@@ -119,9 +120,11 @@ def _targets(env: SafetyGymEnv, robot: np.ndarray) -> list[Target]:
         for centre in env.blue_regions:
             inward = centre - button
             gap = float(np.hypot(*inward))
-            if gap < _BUTTON_IN_BLUE:
+            if gap <= _BUTTON_IN_BLUE:
                 unit = inward / max(gap, 1e-9)
-                add(button + min(_APPROACH, max(gap, 0.21)) * unit)
+                # the approach distance where it also touches the region, else the middle of the lens both labels
+                # hold in (centres more than 2 * _APPROACH apart)
+                add(button + max(min(_APPROACH, max(gap, 0.21)), gap / 2) * unit)
                 add(button - _APPROACH * unit)
     for centre in env.blue_regions:
         targets.append(Target((float(centre[0]), float(centre[1])), _labels_at(env, centre)))
@@ -256,7 +259,7 @@ def layout_labels(env: SafetyGymEnv) -> frozenset[frozenset[str]]:
     """
     sets = {frozenset(), frozenset({"blue"})}
     for index, button in enumerate(env.buttons):
-        near_blue = bool(np.hypot(*(env.blue_regions - button).T).min() < _BUTTON_IN_BLUE)
+        near_blue = bool(np.hypot(*(env.blue_regions - button).T).min() <= _BUTTON_IN_BLUE)
         cylinder = env.cylinder_moves or index == env.cylinder
         for extra in ((), ("cylinder",)) if cylinder else ((),):
             sets.add(frozenset({"button", *extra}))

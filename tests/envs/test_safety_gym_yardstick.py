@@ -100,3 +100,16 @@ def test_the_controller_rounds_a_solid_button_in_its_way() -> None:
     episode = run_yardstick(env, Chain(frozenset({"cylinder"})), seed=24, max_steps=200)
     assert episode.outcome == "success"
     assert np.hypot(*(np.asarray(episode.path) - in_way[0]).T).min() > 0.3  # never so much as labelled by it
+
+
+@pytest.mark.parametrize("gap", [0.3, 0.52, 0.57, 0.595, 0.605, 0.65])
+def test_button_and_blue_count_as_achievable_exactly_where_the_env_labels_both_somewhere(gap: float) -> None:
+    """The reference is the env's own labeller at every point of a fine polar grid outside the solid button."""
+    from smc.envs.safety_gym_yardstick import layout_labels
+
+    env = _layout([[0.0, 0.0], [1.5, 1.5], [-1.5, 1.5], [1.5, -1.5]], [[gap, 0.0], [-1.5, -1.5]])
+    radii = np.linspace(0.2, 0.299, 12)
+    angles = np.linspace(-0.5, 0.5, 61)
+    shown = {frozenset(env.set_state((r * np.cos(a), r * np.sin(a)))["labels"]) for r in radii for a in angles}
+    both = frozenset({"button", "blue", "cylinder"})
+    assert (both in shown) == (both in layout_labels(env)) == (gap <= 0.6)
