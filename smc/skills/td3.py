@@ -109,10 +109,12 @@ class TD3Config:
     """Adam's step size for the actors."""
     critic_learning_rate: float = 3e-4
     """Adam's step size for the critics."""
-    learning_rate_final: float = 1.0
+    learning_rate_final: float = 0.1
     """Both step sizes at the end of the run, as a share of their start; they decay linearly over the
-    run (1, TD3's: constant). Values an executor compares must have stopped moving: on the reach task
-    of tests/skills/test_td3.py a constant 3e-3 left the critics' values wandering by 0.05."""
+    run (1 is TD3's constant rate; a tenth, as the deep q-learner decays). Values an executor compares
+    must have stopped moving: on the reach task of tests/skills/test_td3.py a constant 3e-3 left the
+    critics' values wandering by 0.05, and on safety-gym at a constant 3e-4 task 1's zero-shot success
+    swung from 15% at the 100,000-step checkpoint to 80% at 150,000 (seed 0)."""
     batch_size: int = 64
     """Transitions per update (each teaches every goal, so ``batch_size x G`` rows; TD3's 256 is 4x the cost)."""
     buffer_capacity: int = 200_000
