@@ -2,9 +2,10 @@
 
 The console script is :func:`smc.cli.entry.main`, which takes charge of
 Ctrl-C before this module's heavy imports load. Each command's module is
-imported only when that command runs (or ``smc --help`` lists them all), so
-``smc check`` and ``smc compile`` do not pay for numpy, Gymnasium and the
-learners that ``smc run``, ``train`` and ``bench`` load.
+imported only when that command runs, so ``smc check`` and ``smc compile``
+do not pay for numpy, Gymnasium and the learners that ``smc run``,
+``train`` and ``bench`` load, and ``smc --help`` lists the commands from
+their summaries here without importing any of them.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from smc._version import __version__
 from smc.cli.common import SmcClickError
 from smc.errors import INTERRUPTED, OutputError, SmcError
 
-__all__ = ["COMMAND_MODULES", "cli"]
+__all__ = ["COMMAND_MODULES", "COMMAND_SUMMARIES", "cli"]
 
 
 #: Each command's name and the module whose ``command`` it is, imported when the command is asked for.
@@ -30,6 +31,19 @@ COMMAND_MODULES: dict[str, str] = {
     "run": "smc.cli.run",
     "train": "smc.cli.train",
     "viz": "smc.cli.viz",
+}
+
+#: Each command's first sentence of help, which ``smc --help`` shortens and lists as click would from the
+#: command itself. Importing every command to read it took ``smc --help`` from 0.2 s to 0.7 s of CPU (numpy,
+#: Gymnasium, rich, graphviz); a test holds each summary to its command's help.
+COMMAND_SUMMARIES: dict[str, str] = {
+    "bench": "Reproduce the thesis' office experiments: SM, its global planner, QL-SM and the baselines QL, CRM, HRM, RS.",
+    "check": "Parse TASK (an .ltl file, or - for stdin) and report what it means.",
+    "compile": "Compile TASK into a skill machine (default), reward machine or DFA.",
+    "envs": "List the environments smc knows by short name.",
+    "run": "Run TASK (.ltl, .sm.json, or a reward-machine file) in an env, zero-shot.",
+    "train": "Make the skill primitives of ENV and write them as a bundle.",
+    "viz": "Draw a task's machine, a skill-machine file, a bundle's value maps, or an env.",
 }
 
 
@@ -51,6 +65,11 @@ class _Group(click.Group):
             command: click.Command = importlib.import_module(COMMAND_MODULES[cmd_name]).command
             self.add_command(command, cmd_name)
         return self.commands[cmd_name]
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        """The commands section of ``smc --help``, laid out by click from the summaries, no command imported."""
+        listed = [click.Command(name, help=COMMAND_SUMMARIES[name]) for name in self.list_commands(ctx)]
+        click.Group(commands=listed).format_commands(ctx, formatter)
 
     def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
         if not standalone_mode:

@@ -7,11 +7,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import click
 import pytest
 from click.testing import CliRunner
 
 import smc
-from smc.cli.main import COMMAND_MODULES, cli
+from smc.cli.main import COMMAND_MODULES, COMMAND_SUMMARIES, cli
 from smc.logic.parser import parse_formula
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -142,6 +143,17 @@ def test_help_lists_every_command() -> None:
     assert listed == set(COMMAND_MODULES) and "check" in listed
 
 
+@pytest.mark.parametrize("name", sorted(COMMAND_MODULES))
+def test_help_summaries_are_what_each_command_says(name: str) -> None:
+    """`smc --help` lists summaries kept beside the command table: each must shorten as its command's help does."""
+    command = cli.get_command(click.Context(cli), name)
+    assert command is not None and not command.hidden and not command.deprecated
+    listed = click.Command(name, help=COMMAND_SUMMARIES[name])
+    for limit in (10, 30, 45, 65, 200):
+        assert listed.get_short_help_str(limit) == command.get_short_help_str(limit)
+    assert set(COMMAND_SUMMARIES) == set(COMMAND_MODULES)
+
+
 def test_check_help() -> None:
     result = run("check", "--help")
     assert result.exit_code == 0
@@ -238,4 +250,25 @@ def test_a_command_loads_only_its_own_module() -> None:
     )
     task = Path(__file__).resolve().parents[2] / "tasks" / "office" / "coffee.ltl"
     result = subprocess.run([sys.executable, "-c", probe, str(task)], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+
+
+def test_help_loads_no_command() -> None:
+    """``smc --help`` lists every command without importing one (nor numpy, rich, graphviz or the parser)."""
+    probe = (
+        "import io, sys\n"
+        "from contextlib import redirect_stdout\n"
+        "from smc.cli.main import COMMAND_MODULES, cli\n"
+        "with redirect_stdout(io.StringIO()) as shown:\n"
+        "    try:\n"
+        "        cli.main(['--help'], prog_name='smc')\n"
+        "    except SystemExit as done:\n"
+        "        assert done.code == 0, done.code\n"
+        "assert 'compile  Compile TASK' in shown.getvalue(), shown.getvalue()\n"
+        "heavy = [m for m in (*COMMAND_MODULES.values(), 'numpy', 'rich', 'graphviz', 'networkx', 'yaml', 'dd')"
+        " if m in sys.modules]\n"
+        "print(heavy, file=sys.stderr)\n"
+        "sys.exit(1 if heavy else 0)\n"
+    )
+    result = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stderr
