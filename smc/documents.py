@@ -20,7 +20,6 @@ provenance block machine files carry.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
@@ -104,6 +103,8 @@ class Source:
     @property
     def sha256(self) -> str:
         """Hex digest of the UTF-8 source text."""
+        import hashlib  # here: a twentieth of `smc --help`'s start, and only written machines carry a digest
+
         return hashlib.sha256(self.text.encode("utf-8")).hexdigest()
 
 

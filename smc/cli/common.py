@@ -33,7 +33,6 @@ from smc.errors import InputError, OutputError, SmcError
 from smc.fileio import atomic_writer, check_output_file, read_stream, same_file, write_all
 from smc.limits import MAX_SEED, MAX_STATES_LIMIT
 from smc.logic.syntaxes import SYNTAXES, SyntaxName
-from smc.logic.taskfile import decode_task
 
 if TYPE_CHECKING:  # the compiler (BDDs, networkx) loads only for the commands that compile: not for smc check
     from rich.console import Console
@@ -385,6 +384,7 @@ def read_input(
     task: str | None, formula_text: str | None = None, syntax: SyntaxName | None = None
 ) -> CompileInput:
     """Read TASK (a file, or ``-`` for stdin) or ``--formula`` text: the input of compile and viz."""
+    from smc.logic.taskfile import decode_task  # here, as the pipeline: `smc --help` must not load the parser
     from smc.pipeline import read_compile_input, text_compile_input
 
     if (task is None) == (formula_text is None):

@@ -1,10 +1,21 @@
-"""Logic: LTL formulas, propositional expressions, parsing, semantics, normal forms."""
+"""Logic: LTL formulas, propositional expressions, parsing, semantics, normal forms.
+
+The parser's entry points load on first use: importing a module of this
+package for its types (``smc.logic.syntaxes``, as ``smc --help`` does
+through the command line's shared options) must not load Lark and the
+grammar, a third of that command's start.
+"""
 
 from __future__ import annotations
 
+import importlib
+from typing import TYPE_CHECKING, Any
+
 from smc.logic.boolexpr import BoolExpr
 from smc.logic.formula import Formula, propositions, to_string, to_unicode
-from smc.logic.parser import parse_formula, parse_label
+
+if TYPE_CHECKING:
+    from smc.logic.parser import parse_formula, parse_label
 
 __all__ = [
     "BoolExpr",
@@ -15,3 +26,14 @@ __all__ = [
     "to_string",
     "to_unicode",
 ]
+
+_LAZY = {"parse_formula": "smc.logic.parser", "parse_label": "smc.logic.parser"}
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'smc.logic' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value

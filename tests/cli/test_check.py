@@ -265,7 +265,7 @@ def test_help_loads_no_command() -> None:
         "    except SystemExit as done:\n"
         "        assert done.code == 0, done.code\n"
         "assert 'compile  Compile TASK' in shown.getvalue(), shown.getvalue()\n"
-        "heavy = [m for m in (*COMMAND_MODULES.values(), 'numpy', 'rich', 'graphviz', 'networkx', 'yaml', 'dd')"
+        "heavy = [m for m in (*COMMAND_MODULES.values(), 'numpy', 'rich', 'graphviz', 'networkx', 'yaml', 'dd', 'lark')"
         " if m in sys.modules]\n"
         "print(heavy, file=sys.stderr)\n"
         "sys.exit(1 if heavy else 0)\n"
