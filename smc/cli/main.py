@@ -34,7 +34,7 @@ COMMAND_MODULES: dict[str, str] = {
 }
 
 #: Each command's first sentence of help, which ``smc --help`` shortens and lists as click would from the
-#: command itself. Importing every command to read it took ``smc --help`` from 0.2 s to 0.7 s of CPU (numpy,
+#: command itself. Importing every command to read it made ``smc --help`` cost 0.7 s of CPU instead of 0.1 s (numpy,
 #: Gymnasium, rich, graphviz); a test holds each summary to its command's help.
 COMMAND_SUMMARIES: dict[str, str] = {
     "bench": "Reproduce the thesis' office experiments: SM, its global planner, QL-SM and the baselines QL, CRM, HRM, RS.",
