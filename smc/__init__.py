@@ -17,9 +17,7 @@ over it in stable-baselines3's convention::
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
-
+from smc._lazy import lazy_attributes
 from smc._version import __version__
 from smc.errors import InputError, ParseError, SmcError
 
@@ -78,10 +76,4 @@ _LAZY = {
 }
 
 
-def __getattr__(name: str) -> Any:
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'smc' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
+__getattr__ = lazy_attributes(__name__, _LAZY, globals())

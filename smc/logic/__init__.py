@@ -8,9 +8,9 @@ grammar, a third of that command's start.
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
+from smc._lazy import lazy_attributes
 from smc.logic.boolexpr import BoolExpr
 from smc.logic.formula import Formula, propositions, to_string, to_unicode
 
@@ -30,10 +30,4 @@ __all__ = [
 _LAZY = {"parse_formula": "smc.logic.parser", "parse_label": "smc.logic.parser"}
 
 
-def __getattr__(name: str) -> Any:
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'smc.logic' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
+__getattr__ = lazy_attributes(__name__, _LAZY, globals())
