@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -80,13 +81,16 @@ def test_smc_train_writes_an_actor_critic_bundle_for_a_labelled_pendulum(tmp_pat
     assert [g["labels"] for g in manifest["goals"]] == [[], ["up"]]
 
 
-def test_a_run_cut_at_n_steps_holds_the_weights_of_a_run_of_n_steps(tmp_path) -> None:
-    """The budget only ends the run (the step sizes are constant by default): what the shipped safety-gym
-    bundle's provenance relies on when a longer run was stopped at the recipe's budget."""
+@pytest.mark.parametrize("final", [1.0, 0.1])
+def test_a_run_cut_at_n_steps_holds_a_run_of_n_steps_only_where_the_step_size_is_constant(tmp_path, final) -> None:
+    """At a constant step size the budget only ends the run; the default decay reads the budget, so a run cut
+    at n steps is not the n-step recipe's (the shipped safety-gym bundle is a whole run of its budget)."""
+    config = dataclasses.replace(SMALL, learning_rate_final=final)
     polls = iter(range(10_000))
-    train_bundle(Reach(), tmp_path / "cut.wvf", TrainOptions(steps=200, td3_config=SMALL), should_stop=lambda: next(polls) >= 90)
-    train_bundle(Reach(), tmp_path / "whole.wvf", TrainOptions(steps=90, td3_config=SMALL))
+    train_bundle(Reach(), tmp_path / "cut.wvf", TrainOptions(steps=200, td3_config=config), should_stop=lambda: next(polls) >= 90)
+    train_bundle(Reach(), tmp_path / "whole.wvf", TrainOptions(steps=90, td3_config=config))
     cut, whole = load_bundle(tmp_path / "cut.wvf", Reach()), load_bundle(tmp_path / "whole.wvf", Reach())
     assert cut.partial and not whole.partial and cut.steps == whole.steps == 90
     assert cut.weights.keys() == whole.weights.keys()
-    assert all(np.array_equal(cut.weights[name], whole.weights[name]) for name in cut.weights)
+    same = all(np.array_equal(cut.weights[name], whole.weights[name]) for name in cut.weights)
+    assert same == (final == 1.0)
