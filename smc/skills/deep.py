@@ -660,6 +660,47 @@ class WorldValueLearner(ABC, Generic[SettingsT]):
     def _adams(self) -> tuple[tuple[str, Any], ...]:
         """The learner's Adam optimisers, each with the prefix of its moments' names in :meth:`state`."""
 
+    def _hindsight(self, index: np.ndarray, violated: np.ndarray, steps: int) -> np.ndarray:
+        """``(B, G)`` lower bounds on ``Q_MAX`` from what the stored episodes went on to reach (point 6).
+
+        Terminating ``k + 1`` steps after the replayed ``(s, a)`` at the goal
+        the episode was then in (its labels, and the violated set ``c``
+        stepped along the stored steps from the drawn one) would have earned
+        ``gamma**(k + 1)``, so the optimal value is at least that; -inf where
+        no goal was met within ``steps`` steps of the same episode. Exact in
+        deterministic envs; where transitions are random a lucky episode can
+        overstate it (set the learner's ``hindsight_steps`` to 0 for those).
+
+        All ``steps`` look-aheads of the batch at once, as ``(B, K)`` arrays:
+        a few array operations whatever ``K``, so that TD3 can look a whole
+        exploration episode ahead for the price DQN's eight steps cost
+        step by step. ``c`` is stepped once with the union of the labels
+        entered, which :meth:`~smc.skills.goals.ConstraintSpace.step` (an OR
+        of the state entered) gives exactly.
+        """
+        replay = self.replay
+        assert replay is not None
+        b = len(index)
+        bound = np.full((b, self.n_goals), -np.inf, dtype=np.float32)
+        span = min(steps, self.config.episode_length, replay.size)
+        if span == 0:
+            return bound
+        ahead = np.arange(span)
+        j = (index[:, None] + ahead) % replay.capacity  # (B, K): the k-th stored step after each
+        # Never past the newest step, where the ring holds the oldest (of the same episode where it is the longer).
+        newer = (replay.position - 1 - index) % replay.capacity
+        same = (replay.episode[j] == replay.episode[index][:, None]) & (ahead <= newer[:, None])
+        ended_before = np.zeros_like(same)
+        ended_before[:, 1:] = np.logical_or.accumulate(replay.terminal[j[:, :-1]], axis=1)
+        alive = np.logical_and.accumulate(same, axis=1) & ~ended_before
+        c = self.space.step(violated[:, None], replay.bits[j], np.bitwise_or.accumulate(replay.next_bits[j], axis=1))
+        own = self.table.own[replay.next_labels[j], c]
+        hit = alive & (own >= 0)
+        rows, ks = np.nonzero(hit)
+        values = (self.config.gamma ** (ahead + 1)).astype(np.float32)
+        np.maximum.at(bound, (rows, own[rows, ks]), values[ks])
+        return bound
+
     # -- exploring ------------------------------------------------------------
 
     @abstractmethod
@@ -901,35 +942,6 @@ class DeepGoalLearner(WorldValueLearner[DQNConfig]):
 
     # -- learning -------------------------------------------------------------
 
-    def _hindsight(self, index: np.ndarray, violated: np.ndarray) -> np.ndarray:
-        """``(B, G)`` lower bounds on ``Q_MAX`` from what the stored episodes went on to reach.
-
-        Terminating ``k + 1`` steps after ``(s, a)`` at the goal the episode
-        was then in would have earned ``gamma**(k + 1)``, so the optimal value
-        is at least that (-inf where no goal was met within
-        ``hindsight_steps``). Exact in deterministic envs; where transitions
-        are random a lucky episode can overstate it (set 0 for those).
-        """
-        replay = self.replay
-        assert replay is not None
-        bound = np.full((len(index), self.n_goals), -np.inf, dtype=np.float32)
-        rows = np.arange(len(index))
-        c = violated.copy()
-        alive = np.ones(len(index), dtype=bool)
-        episode = replay.episode[index]
-        for k in range(self.config.hindsight_steps):
-            j = (index + k) % replay.capacity
-            alive &= (replay.episode[j] == episode) & (j < replay.size)
-            if k and not alive.any():
-                break
-            c = self.space.step(c, replay.bits[j], replay.next_bits[j])
-            own = self._own[replay.next_labels[j], c]
-            hit = alive & (own >= 0)
-            value = np.float32(self.config.gamma ** (k + 1))
-            bound[rows[hit], own[hit]] = np.maximum(bound[rows[hit], own[hit]], value)
-            alive &= ~replay.terminal[j]
-        return bound
-
     def _update(self) -> float:
         torch = self.torch
         replay = self.replay
@@ -953,7 +965,7 @@ class DeepGoalLearner(WorldValueLearner[DQNConfig]):
         actions = torch.as_tensor(replay.actions[index], device=device)
         terminal = torch.as_tensor(replay.terminal[index], device=device)[:, None]
         own_goal = torch.as_tensor(own, device=device)
-        hindsight = torch.as_tensor(self._hindsight(index, violated), device=device)
+        hindsight = torch.as_tensor(self._hindsight(index, violated, config.hindsight_steps), device=device)
         loss: Any = 0.0
         for name, reward in (("q_max", R_MAX), ("q_min", R_MIN)):
             if name in self.online.derived:  # computed from the other network (a VIN's Q_MIN), nothing to fit

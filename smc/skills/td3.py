@@ -11,13 +11,16 @@ state and weights of :class:`~smc.skills.deep.WorldValueLearner`):
 
 1. the goals (achievable label sets times violated sets), which goals each
    violated set ``c`` can still reach, and the violated-set update
-   ``c' = c | ((l xor l') & C)``;
+   ``c' = c | (l' & C)`` (:meth:`~smc.skills.goals.ConstraintSpace.step`);
 2. the one-step targets: terminating pays ``R`` at the goal's own
    ``(s', c')`` and the penalty elsewhere, where the env ends the episode
    that is the target, else ``gamma`` times the better of terminating and
    going on; goals out of reach are not fitted;
 3. all-goal relabelling with counterfactual violated sets: every replayed
-   transition teaches every goal, and each is paired with a fresh ``c``.
+   transition teaches every goal, and each is paired with a fresh ``c``;
+4. hindsight lower bounds on ``Q_MAX``'s targets from the goals the stored
+   episode went on to reach, here a whole exploration episode ahead
+   (``hindsight_steps``).
 
 What TD3 adds, per world value function:
 
@@ -53,6 +56,7 @@ from smc.errors import FormatError, InputError, LimitError
 from smc.limits import (
     MAX_ACTIONS,
     MAX_CONSTRAINTS,
+    MAX_EPISODE_STEPS,
     MAX_GOALS,
     MAX_LAYERS,
     MAX_OBSERVATIONS,
@@ -136,6 +140,11 @@ class TD3Config:
     """Bound on the smoothing noise, as a share of the action half-range."""
     episode_length: int = 200
     """Exploration steps before the env is reset."""
+    hindsight_steps: int = 200
+    """How far ahead in a stored episode goals reached are read as lower bounds on ``Q_MAX``'s targets, as the deep
+    q-learner's ``hindsight_steps`` (0: plain TD3 targets). A whole exploration episode by default: safety-gym's goals
+    lie tens of steps apart, where one-step bootstrapping alone carries a sparse reward back slowly. Exact where the
+    env is deterministic (MuJoCo is); set 0 where it is not."""
     hidden: tuple[int, ...] = (64, 64)
     """Widths of the actors' and critics' hidden layers (TD3's 256-256 costs 18x per update on a CPU)."""
     threads: int = 1
@@ -147,6 +156,7 @@ class TD3Config:
         for name in ("batch_size", "buffer_capacity", "train_every", "policy_delay", "episode_length", "threads"):
             if getattr(self, name) < 1:
                 raise InputError(f"{name.replace('_', ' ')} must be positive, got {getattr(self, name)}")
+        check_range("hindsight steps", self.hindsight_steps, 0, MAX_EPISODE_STEPS)
         if self.actor_learning_rate <= 0 or self.critic_learning_rate <= 0 or self.learning_starts < 0:
             raise InputError("learning rates must be positive and learning starts non-negative")
         if not 0.0 < self.learning_rate_final <= 1.0:
@@ -492,7 +502,7 @@ class TD3GoalLearner(WorldValueLearner[TD3Config]):
         index = self.rng.integers(replay.size, size=b)
         bits, next_bits = replay.bits[index], replay.next_bits[index]
         violated = self.table.sample_violated(self.rng, b, bits)
-        next_violated = violated | (bits ^ next_bits)
+        next_violated = self.space.step(violated, bits, next_bits)
         device = self.device
         own = torch.as_tensor(self.table.own[replay.next_labels[index], next_violated], device=device)
         live = torch.as_tensor(self.table.reachable[violated], device=device)
@@ -504,6 +514,7 @@ class TD3GoalLearner(WorldValueLearner[TD3Config]):
         smoothing = np.clip(self.rng.standard_normal((b * g, len(self.low))) * config.policy_noise,
                             -config.noise_clip, config.noise_clip) * self.half_range
         smoothing_t = torch.as_tensor(smoothing, dtype=torch.float32, device=device)
+        hindsight = torch.as_tensor(self._hindsight(index, violated, config.hindsight_steps), device=device)
         weight = live.sum().clamp(min=1)
         critic_loss: Any = 0.0
         for name, reward in WVF_NAMES.items():
@@ -512,6 +523,8 @@ class TD3GoalLearner(WorldValueLearner[TD3Config]):
                 next_action = torch.clamp(target.actor(next_rows) + smoothing_t, self._low, self._high)
                 best_next = torch.minimum(*target.critic(next_rows, next_action)).reshape(b, g)
                 y = self.table.targets(torch, own, terminal, best_next, live_next, reward, config.gamma)
+                if name == "q_max":
+                    y = torch.maximum(y, hindsight)
             q1, q2 = self.online[name].critic(rows, taken)
             errors = (q1.reshape(b, g) - y) ** 2 + (q2.reshape(b, g) - y) ** 2
             critic_loss = critic_loss + (errors * live).sum() / weight
@@ -580,7 +593,8 @@ class TD3GoalLearner(WorldValueLearner[TD3Config]):
     def _from_state(cls, env: gymnasium.Env, scalars: dict[str, Any], *, device: str, where: str) -> TD3GoalLearner:
         if scalars.get("version") != 1 or scalars.get("learner") != "td3":
             raise ValueError("it is not a TD3 learner's state of this version of smc")
-        config = TD3Config(**{**scalars["config"], "hidden": tuple(scalars["config"]["hidden"])})
+        # A state written before hindsight bounds were added resumes without them, as it was trained.
+        config = TD3Config(**{"hindsight_steps": 0, **scalars["config"], "hidden": tuple(scalars["config"]["hidden"])})
         label_sets = [frozenset(names) for names in scalars["label_sets"]]
         learner = cls(env, scalars["constraints"], config, seed=int(scalars["seed"]), device=device,
                       label_sets=label_sets)
