@@ -82,3 +82,26 @@ def test_the_batched_bounds_equal_a_walk_along_each_episode(learner, capacity, e
     violated = learner.table.sample_violated(np.random.default_rng(len(index)), len(index), replay.bits[index])
     expected = walked_bounds(learner, index, violated, steps)
     np.testing.assert_allclose(learner._hindsight(index, violated, steps), expected, rtol=1e-6)
+
+
+def test_td3_raises_q_max_targets_alone_to_the_bounds_of_its_own_look_ahead(monkeypatch) -> None:
+    config = TD3Config(gamma=0.9, episode_length=6, learning_starts=10**6, hindsight_steps=5, batch_size=32,
+                       critic_learning_rate=3e-2, learning_rate_final=1.0)
+    learned = TD3GoalLearner(Labelled(), ("b",), config, seed=0, label_sets=list(LABEL_SETS))
+    learned.run(200)  # fills the buffer, no update yet
+    asked = set()
+
+    def bound_everywhere(index, violated, steps):
+        asked.add(steps)
+        return np.full((len(index), learned.n_goals), 5.0, dtype=np.float32)
+
+    monkeypatch.setattr(learned, "_hindsight", bound_everywhere)
+    observations, violated = np.zeros((4, 1), np.float32), np.zeros(4, dtype=np.int64)
+    before = {name: learned.critic_values(observations, violated, np.zeros((4, 1)), name) for name in ("q_max", "q_min")}
+    for _ in range(150):
+        learned._update()
+    after = {name: learned.critic_values(observations, violated, np.zeros((4, 1)), name) for name in ("q_max", "q_min")}
+    assert asked == {5}
+    live = learned.table.reachable[0]
+    assert np.all(after["q_max"][:, live] > 3.0), after["q_max"]  # the bound of 5, far above any return here
+    assert np.all(np.abs(after["q_min"]) <= 1.5), (before["q_min"], after["q_min"])  # Q_MIN's targets stay in [-1, 0]
