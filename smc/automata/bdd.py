@@ -570,18 +570,14 @@ class Alphabet:
     def letter_code(self, f: Function) -> int:
         """:meth:`greatest_letter` as an integer, the first proposition its highest bit: integers compare as letters do.
 
-        Letters of guards over disjoint propositions combine by ``|`` once
-        each is masked to its own propositions (:meth:`support_code`).
+        The letter of a conjunction of guards over disjoint propositions is
+        the ``&`` of theirs: a proposition a guard does not depend on has
+        its bit set.
         """
         code = 0
         for bit in self.greatest_letter(f):
             code = code << 1 | bit
         return code
-
-    def support_code(self, f: Function) -> int:
-        """The propositions ``f`` depends on, as the bits :meth:`letter_code` gives them."""
-        last = len(self.variables) - 1
-        return sum(1 << (last - self._level_of[v]) for v in self.manager.support(f) if v in self._level_of)
 
     def holds(self, f: Function, letter: frozenset[str]) -> bool:
         """Whether the letter that makes exactly ``letter``'s propositions true is in ``f``."""

@@ -72,7 +72,7 @@ HORIZON = 1024
 class _Group:
     """One group's automaton with its length sets (bits of the first ``horizon`` lengths) per state."""
 
-    __slots__ = ("machine", "accepting", "successors", "arcs", "support", "_stepped", "lengths", "reached", "restricted")
+    __slots__ = ("machine", "accepting", "successors", "_arcs", "_stepped", "lengths", "reached", "restricted")
 
     def __init__(self, machine: SymbolicMachine, conjunction: bool) -> None:
         self.machine = machine
@@ -81,20 +81,31 @@ class _Group:
         self.successors: list[list[tuple[int, Function]]] = [
             [(target, guard) for (target, _), guard in moves.items()] for moves in machine.moves
         ]
-        alphabet = machine.alphabet
-        #: per state: (target, guard, the guard's greatest letter masked to the group's propositions)
-        self.arcs: list[list[tuple[int, Function, int]]] = []
-        self.support = 0  # the group's propositions, as letter-code bits
-        for successors in self.successors:
-            for _, guard in successors:
-                self.support |= alphabet.support_code(guard)
-        for successors in self.successors:
-            self.arcs.append([(t, g, alphabet.letter_code(g) & self.support) for t, g in successors])
+        self._arcs: dict[int, list[tuple[int, Function, int]]] = {}  # see arcs
         self._stepped: dict[tuple[int, frozenset[str]], int] = {}
         self.lengths: list[int] = []  # per state: the bits of N(q)
         self.reached: list[int] = []  # per state: the lengths at which the initial state reaches it
         #: per length set S: each state's block under "accepts the same words of lengths in S"
         self.restricted: dict[int, list[int]] = {}
+
+    def arcs(self, state: int) -> list[tuple[int, Function, int]]:
+        """A state's edges as ``(target, guard, the guard's greatest letter as a letter code)``, made on first use.
+
+        The greatest letter of a conjunction of guards over disjoint
+        propositions is the ``&`` of theirs: each sets its own
+        propositions' bits and leaves every other bit set, as a guard does
+        for a proposition it does not depend on. So no group needs to know
+        which propositions are its own, and only the states whose
+        successors are made pay for their letters: counting needs none
+        (SYNTCOMP's case_06_50/01 has a group of 7,129 states and 4.9
+        million edges, whose letters and supports were two thirds of its
+        count's time).
+        """
+        arcs = self._arcs.get(state)
+        if arcs is None:
+            letter_code = self.machine.alphabet.letter_code
+            arcs = self._arcs[state] = [(t, g, letter_code(g)) for t, g in self.successors[state]]
+        return arcs
 
     def step(self, state: int, letter: frozenset[str]) -> int:
         """The state ``state`` moves to on ``letter`` (remembered per state and letter)."""
@@ -205,25 +216,71 @@ class FactoredProduct:
         return len(self.classes) + self.sink_reached
 
     def _blocks(self, group: _Group, lengths: int) -> list[int]:
-        """Per state of ``group``, its block under "accepts the same words whose lengths are in ``lengths``"."""
+        """Per state of ``group``, its block under "accepts the same words whose lengths are in ``lengths``".
+
+        That is equivalence in the group's automaton times the unary
+        automaton of ``lengths``: a chain of ``start`` layers into a cycle
+        of ``period`` (:meth:`_unary`), each layer a copy of the group's
+        states. Only the cycle needs refining, and only where its lengths
+        are mixed: where every one is in (or none is) its layers are the
+        group's own minimal automaton (or accept nothing). Each chain layer,
+        from the last up, then takes one pass: a state's block is fixed by
+        whether it accepts there and by the letters into each block of the
+        next layer. Refining all ``width`` copies at once cost 24 s for a
+        group of 4.9 million edges (SYNTCOMP's case_06_50/01, lengths from 1 on).
+        """
         blocks = group.restricted.get(lengths)
         if blocks is not None:
             return blocks
+        states = group.machine.states
         if lengths == self._full:
-            blocks = list(range(group.machine.states))
+            blocks = list(range(states))
         else:
             start, period = self._unary(lengths)
-            width = start + period
-            accepting = []
-            moves: list[dict[Move, Function]] = []
-            for state, successors in enumerate(group.successors):
-                for u in range(width):
-                    after = u + 1 if u + 1 < width else start
-                    accepting.append(group.accepting[state] and bool(lengths >> u & 1))
-                    moves.append({(target * width + after, 0.0): guard for target, guard in successors})
-            block_of, _ = partition(SymbolicMachine(self.alphabet, 0, accepting, moves), outputs=False)
-            blocks = [block_of[state * width] for state in range(group.machine.states)]
+            cycle = [bool(lengths >> u & 1) for u in range(start, start + period)]
+            if all(cycle):
+                blocks = list(range(states))
+            elif not any(cycle):
+                blocks = [0] * states
+            else:
+                accepting = []
+                moves: list[dict[Move, Function]] = []
+                for state, successors in enumerate(group.successors):
+                    for u in range(period):
+                        after = (u + 1) % period
+                        accepting.append(group.accepting[state] and cycle[u])
+                        moves.append({(target * period + after, 0.0): guard for target, guard in successors})
+                block_of, _ = partition(SymbolicMachine(self.alphabet, 0, accepting, moves), outputs=False)
+                blocks = [block_of[state * period] for state in range(states)]
+            for u in reversed(range(start)):
+                blocks = self._layer(group, blocks, bool(lengths >> u & 1), identity=blocks == list(range(states)))
         group.restricted[lengths] = blocks
+        return blocks
+
+    @staticmethod
+    def _layer(group: _Group, after: list[int], counted: bool, *, identity: bool) -> list[int]:
+        """The blocks of a chain layer whose length is in the set if ``counted``, the next layer's blocks being ``after``.
+
+        Below a layer of the group's own states (``identity``), states of
+        the minimal automaton all differ if the layer accepts; if it does
+        not, those with the same edges are alike.
+        """
+        machine = group.machine
+        if identity and counted:
+            return after
+        number: dict[object, int] = {}
+        blocks = []
+        for state, moves in enumerate(machine.moves):
+            if identity:
+                signature: object = frozenset(moves.items())
+            else:
+                grouped: dict[int, Function] = {}
+                for (target, _), guard in moves.items():
+                    block = after[target]
+                    previous = grouped.get(block)
+                    grouped[block] = guard if previous is None else previous | guard
+                signature = (counted and group.accepting[state], frozenset(grouped.items()))
+            blocks.append(number.setdefault(signature, len(number)))
         return blocks
 
     def _unary(self, lengths: int) -> tuple[int, int]:
@@ -320,10 +377,7 @@ class FactoredProduct:
         true = self.alphabet.true if guards else None
         if not members:  # the sink's class
             return ({} if _EMPTY in numbered else {_EMPTY: (everything, true, ())}), 1
-        free = everything
-        for group in self._groups:
-            free &= ~group.support
-        level: _Targets = {(self._full, ()): (free, true, ())}
+        level: _Targets = {(self._full, ()): (everything, true, ())}
         last = len(members) - 1
         left_out: set[_Key] = set()
         for depth, state in enumerate(members):
@@ -349,6 +403,7 @@ class FactoredProduct:
         """
         group = self._groups[depth]
         stand_ins = self._stand_ins
+        everything = (1 << len(self.alphabet.variables)) - 1
         after: _Targets = {}
         group_lengths = group.lengths
         for (lengths, stand), (letter, guard, rest) in level.items():
@@ -359,9 +414,9 @@ class FactoredProduct:
                     continue
                 reached: list[_Key] = []
             if not lengths:  # the sink's already: so on every letter of this group
-                arcs: list[tuple[int, Function | None, int]] = [(-1, true, group.support)]
+                arcs: list[tuple[int, Function | None, int]] = [(-1, true, everything)]
             else:
-                arcs = group.arcs[state]
+                arcs = group.arcs(state)
                 known_ins = stand_ins.get(lengths)
                 same = (known_ins if known_ins is not None else self._representatives(lengths))[depth]
             for target, group_guard, group_letter in arcs:
@@ -380,10 +435,10 @@ class FactoredProduct:
                 conjoined = None if guard is None else guard & group_guard
                 known = after.get(key)
                 if known is None:
-                    after[key] = (letter | group_letter, conjoined, (*rest, target) if now else ())
+                    after[key] = (letter & group_letter, conjoined, (*rest, target) if now else ())
                 else:  # letters of one target: keep the greatest, join the guards, keep the first tuple
                     joined = None if conjoined is None else known[1] | conjoined
-                    after[key] = (max(known[0], letter | group_letter), joined, known[2])
+                    after[key] = (max(known[0], letter & group_letter), joined, known[2])
             if ends is not None:  # numbered by the end of this expansion, if not already
                 ends[lengths, stand, state] = tuple(reached)
         return after
