@@ -9,7 +9,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from smc.automata.bdd import Alphabet
-from smc.automata.factored import factored
+from smc.automata.factored import FactoredProduct, _Group, factored
 from smc.automata.minimize import minimize
 from smc.automata.progression import Progression
 from smc.automata.translate import DEFAULT_MAX_STATES, _Compiler, translate
@@ -19,7 +19,7 @@ from smc.logic.parser import parse_formula
 from smc.logic.semantics import holds
 from smc.logic.transform import nnf, simplify
 
-from .strategies import formulas, traces
+from .strategies import formulas, letters, traces
 
 translation = importlib.import_module("smc.automata.translate")  # the module, not the function it exports
 
@@ -109,3 +109,38 @@ def test_factored_numbering_is_the_explicit_products(text):
         kept = translate(formula)
     assert kept.states == explicit.states > 20
     assert kept == explicit  # numbering, sink and labels
+
+
+@settings(max_examples=80, deadline=None)
+@given(formulas(GROUPS[0], max_leaves=8), st.booleans(), st.integers(0, 3), st.integers(1, 3), st.data())
+def test_blocks_under_a_length_set_are_moore_equivalence_on_letters(f, conjunction, prefix, period, data):
+    # A group's blocks under a length set S (states alike on the words of
+    # lengths in S), found from the unary automaton's cycle and one pass
+    # per chain layer, against Moore refinement of the group times the
+    # unary automaton of S, letter by letter (no BDD, no Hopcroft).
+    names = list(GROUPS[0])
+    compiler = _Compiler(Progression(Alphabet(names)), DEFAULT_MAX_STATES)
+    machine = compiler.machine(nnf(simplify(f)))
+    group = _Group(machine, conjunction)
+    kept = FactoredProduct([group], conjunction, [group.sequences()], prefix, period)
+    horizon = prefix + period
+    lengths = data.draw(st.integers(0, 2**horizon - 1))
+    every = letters(names)
+
+    def bit(n: int) -> bool:
+        return bool(lengths >> (n if n < horizon else prefix + (n - prefix) % period) & 1)
+
+    layered = [(q, u) for q in range(machine.states) for u in range(horizon)]
+    later = {(q, u): [(group.step(q, a), u + 1 if u + 1 < horizon else prefix) for a in every] for q, u in layered}
+    block = {s: (group.accepting[s[0]] and bit(s[1]),) for s in layered}
+    while True:
+        finer = {s: (block[s], tuple(block[t] for t in later[s])) for s in layered}
+        if len(set(finer.values())) == len(set(block.values())):
+            break
+        block = finer
+    assert_same_partition(kept._blocks(group, lengths), [block[q, 0] for q in range(machine.states)])
+
+
+def assert_same_partition(blocks: list[int], reference: list[object]) -> None:
+    """Two labellings of the same states group them alike (whatever the labels)."""
+    assert len(set(zip(blocks, reference))) == len(set(blocks)) == len(set(reference))
