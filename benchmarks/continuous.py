@@ -175,7 +175,9 @@ def measure(task: int, primitives: Any, layouts: int, td3_steps: int | None) -> 
     env = task_env(task)
     machine, _ = skill_machine_for_env(task_file(task), env, bundle_constraints=primitives.constraints)
     cap = step_cap(task)
+    trained = time.process_time()
     act = task_td3(task, machine, td3_steps, cap) if td3_steps else None
+    trained = time.process_time() - trained
     rows: list[dict[str, Any]] = []
     started = time.perf_counter()
     for seed in range(layouts):
@@ -199,7 +201,7 @@ def measure(task: int, primitives: Any, layouts: int, td3_steps: int | None) -> 
     line = (f"task {task}  cap {cap:3d}  achievable {len(ok):3d}/{layouts:<3d} "
             f"SM {percent(len(success['sm']), len(ok)):>4} yard {percent(len(success['yard']), len(ok)):>4} ")
     if act is not None:
-        line += f"TD3 {percent(len(success['td3']), len(ok)):>4} "
+        line += f"TD3 {percent(len(success['td3']), len(ok)):>4} (trained in {trained / 60:.0f} CPU-min) "
     if task in SAFE:
         line += "broken " + " ".join(f"{c} {percent(broken[c], layouts)}" for c in columns) + " "
     line += ("unsolved " + " ".join(
