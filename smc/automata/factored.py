@@ -53,7 +53,7 @@ before the first step.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Container, Sequence
+from collections.abc import Callable, Sequence
 from operator import itemgetter
 
 from smc.automata.bdd import Alphabet, Function
@@ -163,8 +163,76 @@ _Key = tuple[int, tuple[int, ...]]
 #: Per class reached: its greatest letter (as a letter code), its letters (when asked for) and a tuple in it.
 _Targets = dict[_Key, tuple[int, Function | None, tuple[int, ...]]]
 
-#: Per partial target (its ``S``, its stand-ins) and state of the last group: the classes it ends in (all numbered).
-_Ends = dict[tuple[int, tuple[int, ...], int], tuple[_Key, ...]]
+
+
+class _Numbering:
+    """What a breadth-first numbering (:meth:`FactoredEdges._number_breadth_first`) knows and remembers.
+
+    The numbering numbers every class a state's successors reach before it
+    expands the next state, so from then on those classes are only counted,
+    and the same partial targets recur in state after state, at every
+    depth. Each partial target extended is remembered, with the states of
+    the groups still to come, by the numbers of the classes it ends in: met
+    again it is looked up instead of extended (SYNTCOMP's case_08_50/05
+    meets 3.5 million partial targets at the last group alone, of some
+    49,000 kinds). What an expansion reaches is known only once its new
+    classes are numbered, so it is remembered then (:meth:`settle`).
+    """
+
+    __slots__ = ("number", "ends", "_members", "_links", "_seen")
+
+    def __init__(self, number: dict[_Key, int]) -> None:
+        self.number = number
+        #: per partial target, ``S`` and stand-ins, and the states of the groups still to extend it: its classes' numbers
+        self.ends: dict[tuple[int, tuple[int, ...], tuple[int, ...]], tuple[int, ...]] = {}
+        self._members: tuple[int, ...] = ()
+        #: this expansion, per depth: each partial target extended and the partial targets (or classes) it led to
+        self._links: list[dict[_Key, list[_Key]]] = []
+        self._seen: set[tuple[int, ...]] = set()  # the states still to come, after each depth, of every expansion so far
+
+    def expand(self, members: tuple[int, ...]) -> None:
+        """Start the expansion of the tuple ``members``."""
+        self._members = members
+        self._links = [{} for _ in members]
+
+    def links(self, depth: int) -> dict[_Key, list[_Key]]:
+        """Where this expansion's partial targets at ``depth`` led (:meth:`FactoredProduct._step` fills it)."""
+        return self._links[depth]
+
+    def suffix(self, depth: int) -> tuple[int, ...]:
+        """The states of the groups from ``depth`` on, with which a partial target there is remembered in :attr:`ends`."""
+        return self._members[depth:]
+
+    def settle(self) -> int:
+        """Remember what this expansion's partial targets end in, deepest first; returns how many classes it reached.
+
+        Only partial targets whose states still to come were met in an
+        earlier expansion too are remembered: the others (those of the
+        first groups, whose states make the tuple nearly unique) recur
+        seldom and end in the most classes, and remembering them took
+        case_08_50/05's numbering from 0.1 to 1.3 GB.
+        """
+        number, ends, members = self.number, self.ends, self._members
+        last = len(members) - 1
+        below: dict[_Key, frozenset[int]] = {}  # this expansion's partial targets one group deeper
+        reached: frozenset[int] = frozenset()
+        for depth in range(last, -1, -1):
+            suffix, after = members[depth:], members[depth + 1:]
+            kept = suffix in self._seen
+            here: dict[_Key, frozenset[int]] = {}
+            for key, led in self._links[depth].items():
+                if depth == last:
+                    reached = frozenset([number[target] for target in led])
+                else:
+                    reached = frozenset().union(*[
+                        below[child] if child in below else ends[child[0], child[1], after] for child in led
+                    ])
+                here[key] = reached
+                if kept:
+                    ends[key[0], key[1], suffix] = tuple(reached)
+            below = here
+        self._seen.update(members[depth:] for depth in range(len(members)))
+        return len(reached)  # the last one made is the whole tuple's, at depth 0
 
 #: A group's two eventually periodic sequences of state sets (see :meth:`_Group.sequences`).
 _Sequences = tuple[tuple[list[int], int], tuple[list[int], int]]
@@ -354,8 +422,8 @@ class FactoredProduct:
         return bool(members) and all(group.machine.is_sink(q) for group, q in zip(self._groups, members, strict=True))
 
     def _successors(
-        self, members: tuple[int, ...], *, guards: bool, numbered: Container[_Key] = (), ends: _Ends | None = None
-    ) -> tuple[_Targets, int]:
+        self, members: tuple[int, ...], *, guards: bool, numbering: _Numbering | None = None
+    ) -> _Targets:
         """The classes a tuple's letters lead to, each with its greatest letter, its letters if ``guards``, and a tuple in it.
 
         Built group by group, as :meth:`_enumerate` builds tuples: partial
@@ -366,53 +434,49 @@ class FactoredProduct:
         A partial target whose ``S`` is empty is the sink's whatever
         follows; the rest of its tuple is left out (``()``).
 
-        Classes in ``numbered`` are counted but left out: numbering needs
-        only the classes not numbered yet, and late in a breadth-first
-        numbering that is few of a state's tens of thousands. Returns the
-        classes and how many there are, those left out included. ``ends``
-        remembers, for that numbering, the partial targets whose classes
-        are all numbered (:meth:`_step`).
+        With ``numbering`` only the classes not numbered yet are returned:
+        numbering needs only those, late in a breadth-first numbering few
+        of a state's tens of thousands (the others are counted by
+        :meth:`_Numbering.settle`).
         """
         everything = (1 << len(self.alphabet.variables)) - 1
         true = self.alphabet.true if guards else None
         if not members:  # the sink's class
-            return ({} if _EMPTY in numbered else {_EMPTY: (everything, true, ())}), 1
+            if numbering is not None and _EMPTY in numbering.number:
+                return {}
+            return {_EMPTY: (everything, true, ())}
         level: _Targets = {(self._full, ()): (everything, true, ())}
+        if numbering is not None:
+            numbering.expand(members)
         last = len(members) - 1
-        left_out: set[_Key] = set()
         for depth, state in enumerate(members):
-            if depth == last:
-                level = self._step(level, depth, state, true, numbered, left_out, ends)
-            else:
-                level = self._step(level, depth, state, true, (), left_out, None)
-        return level, len(level) + len(left_out)
+            level = self._step(level, depth, state, true, numbering, depth == last)
+        return level
 
     def _step(
-        self, level: _Targets, depth: int, state: int, true: Function | None, numbered: Container[_Key],
-        left_out: set[_Key], ends: _Ends | None,
+        self, level: _Targets, depth: int, state: int, true: Function | None, numbering: _Numbering | None, last: bool
     ) -> _Targets:
-        """The partial targets of :meth:`_successors` extended by group ``depth`` in ``state`` (those in ``numbered`` into ``left_out``).
+        """The partial targets of :meth:`_successors` extended by group ``depth`` in ``state`` (``last``: the last group).
 
-        With ``ends`` (the last group's step of a numbering), each partial
-        target is remembered with the classes it ends in: the numbering
-        numbers every class a state's successors reach before it expands
-        the next state, so from then on they are only counted, and the same
-        partial targets recur in state after state (case_08_50/05: 3.5
-        million partial targets, of some 49,000 kinds), each then looked up
-        instead of extended.
+        With ``numbering``, a partial target extended before is left out
+        (its classes are all numbered), as are classes numbered already,
+        and where each partial target led is recorded for
+        :meth:`_Numbering.settle`.
         """
         group = self._groups[depth]
         stand_ins = self._stand_ins
         everything = (1 << len(self.alphabet.variables)) - 1
         after: _Targets = {}
         group_lengths = group.lengths
+        if numbering is not None:
+            links, ends, suffix = numbering.links(depth), numbering.ends, numbering.suffix(depth)
+        number = numbering.number if numbering is not None and last else None
         for (lengths, stand), (letter, guard, rest) in level.items():
-            if ends is not None:
-                done = ends.get((lengths, stand, state))
-                if done is not None:
-                    left_out.update(done)
+            if numbering is not None:
+                if (lengths, stand, suffix) in ends:  # extended before: its classes are all numbered
                     continue
-                reached: list[_Key] = []
+                led: list[_Key] = []
+                links[lengths, stand] = led
             if not lengths:  # the sink's already: so on every letter of this group
                 arcs: list[tuple[int, Function | None, int]] = [(-1, true, everything)]
             else:
@@ -427,11 +491,10 @@ class FactoredProduct:
                     key = self._extended(now, stand, depth, target)
                 else:
                     key = _EMPTY
-                if ends is not None:
-                    reached.append(key)
-                if key in numbered:
-                    left_out.add(key)
-                    continue
+                if numbering is not None:
+                    led.append(key)
+                    if number is not None and key in number:
+                        continue
                 conjoined = None if guard is None else guard & group_guard
                 known = after.get(key)
                 if known is None:
@@ -439,8 +502,6 @@ class FactoredProduct:
                 else:  # letters of one target: keep the greatest, join the guards, keep the first tuple
                     joined = None if conjoined is None else known[1] | conjoined
                     after[key] = (max(known[0], letter & group_letter), joined, known[2])
-            if ends is not None:  # numbered by the end of this expansion, if not already
-                ends[lengths, stand, state] = tuple(reached)
         return after
 
     def _enumerate(self, max_states: int) -> None:
@@ -502,11 +563,12 @@ class FactoredEdges:
     rejecting sink last. That needs the successors (and their greatest
     letters, as letter codes) of only the states expanded before every
     state has its number, often the initial state alone (``F p1 & ... & F
-    pn`` reaches all ``2**n`` in one step), but sometimes most of them,
-    with tens of thousands of edges each (SYNTCOMP's case_08_50/05,
-    49,152 states: 10 s of CPU on a loaded 2-core machine, 42 s while every
-    successor was built; those already numbered are now only counted, and
-    partial targets met again are looked up, :meth:`FactoredProduct._step`).
+    pn`` reaches all ``2**n`` in one step), but sometimes hundreds, with
+    tens of thousands of edges each (SYNTCOMP's case_08_50/05, 49,152
+    states, expands 449 with 31,600 edges each on average: 5.3 s of CPU
+    where MONA takes 10.4 s, 42 s while every successor was built; those
+    already numbered are only counted, and partial targets met again are
+    looked up, :class:`_Numbering`).
     Otherwise they are numbered in the order the count met them (the
     initial state first, the rejecting sink last), with no edge made.
     Every other state's successors, and the labels of any state, are made
@@ -544,12 +606,10 @@ class FactoredEdges:
         product = self.product
         states = product.states
         expanded = 0
-        ends: _Ends = {}
+        numbering = _Numbering(self._number)
         while len(self._number) < states:  # breadth first; the last states expanded may give nothing new
-            fresh, count = product._successors(
-                self._representatives[expanded], guards=False, numbered=self._number, ends=ends
-            )
-            self._made(expanded, count)
+            members = self._representatives[expanded]
+            fresh = product._successors(members, guards=False, numbering=numbering)
             ordered = sorted(((letter, target, rest) for target, (letter, _, rest) in fresh.items()), reverse=True)
             for _, target, rest in ordered:  # the greatest letters differ: targets never compared
                 if product._rejects_everything(target, rest):
@@ -557,6 +617,7 @@ class FactoredEdges:
                 else:
                     self._number[target] = len(self._representatives)
                     self._representatives.append(rest)
+            self._made(expanded, numbering.settle() if members else 1)  # the sink: one edge
             expanded += 1
 
     def _number_as_counted(self, first: _Key) -> None:
@@ -594,8 +655,8 @@ class FactoredEdges:
     def guards_from(self, state: int) -> tuple[tuple[int, Function], ...]:
         if state == self.sink:
             return ((state, self.product.alphabet.true),)
-        successors, count = self.product._successors(self._representatives[state], guards=True)
-        self._made(state, count)
+        successors = self.product._successors(self._representatives[state], guards=True)
+        self._made(state, len(successors))
         number = self._number
         return tuple(sorted(((number[target], guard) for target, (_, guard, _) in successors.items()), key=_first))
 
@@ -608,8 +669,8 @@ class FactoredEdges:
     def targets_from(self, state: int) -> tuple[int, ...]:
         if state == self.sink:
             return (state,)
-        successors, count = self.product._successors(self._representatives[state], guards=False)
-        self._made(state, count)
+        successors = self.product._successors(self._representatives[state], guards=False)
+        self._made(state, len(successors))
         return tuple(sorted(self._number[target] for target in successors))
 
     def target_on(self, state: int, letter: frozenset[str]) -> int:

@@ -9,8 +9,10 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from smc.automata.bdd import Alphabet
-from smc.automata.factored import FactoredProduct, _Group, factored
-from smc.automata.minimize import minimize
+from smc.automata.dfa import DFA
+from smc.automata.factored import FactoredEdges, FactoredProduct, _Group, factored
+from smc.automata.minimize import canonical as canonically
+from smc.automata.minimize import minimize, to_dfa
 from smc.automata.progression import Progression
 from smc.automata.translate import DEFAULT_MAX_STATES, _Compiler, translate
 from smc.errors import LimitError
@@ -100,6 +102,7 @@ def test_large_factored_products_run_without_their_edges():
     # meets the same partial targets again and again once their classes are numbered
     "F (a1 & X F (a2 & X F a3)) & F (b1 & X F (b2 & X F b3)) & F (c1 & X F (c2 & X F c3))",
     "(a1 U (a2 U a3)) | X X (b1 & X b2) | F (c1 & X X c2)",
+    "F (a1 & X F (a2 & X F a3)) & F (b1 & X F (b2 & X F b3)) & F (c1 & X F (c2 & X F c3)) & F (d1 & X F d2)",
 ])
 def test_factored_numbering_is_the_explicit_products(text):
     formula = parse_formula(text)
@@ -108,7 +111,34 @@ def test_factored_numbering_is_the_explicit_products(text):
         patch.setattr(translation, "FACTORED_EDGES", 0)
         kept = translate(formula)
     assert kept.states == explicit.states > 20
+    source = kept.deferred
+    assert isinstance(source, FactoredEdges)
+    assert source._edges == _out_degrees(explicit, source._counted)  # as the limit counts them
     assert kept == explicit  # numbering, sink and labels
+
+
+def _out_degrees(dfa: DFA, states: set[int]) -> int:
+    """How many edges ``states`` have in ``dfa`` (one per target)."""
+    return sum(len({edge.target for edge in dfa.edges if edge.source == state}) for state in states)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(3, 4).flatmap(grouped), st.booleans())
+def test_the_numbering_counts_the_edges_of_the_states_it_expands(parts, conjunction):
+    # The breadth-first numbering looks partial targets met before up
+    # instead of extending them (_Numbering): its numbering must stay the
+    # explicit product's, and the edges it counts against the limit must be
+    # exactly the explicit product's out-degrees of the states it expanded.
+    names = [p for group in GROUPS[: len(parts)] for p in group]
+    progression = Progression(Alphabet(names))
+    compiler = _Compiler(progression, DEFAULT_MAX_STATES)
+    machines = [compiler.machine(nnf(simplify(f))) for f in parts]
+    kept = factored(machines, conjunction, DEFAULT_MAX_STATES)
+    assume(kept is not None)
+    explicit = to_dfa(canonically(compiler._fold_runs(conjunction, machines, lambda m: m.states, lambda m: m)), None)
+    source = FactoredEdges(kept, DEFAULT_MAX_STATES)
+    assert source._edges == _out_degrees(explicit, source._counted)
+    assert DFA(explicit.propositions, 0, source.accepting, kept.states, source) == explicit
 
 
 @settings(max_examples=80, deadline=None)
