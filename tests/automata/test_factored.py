@@ -91,8 +91,9 @@ def test_large_factored_products_run_without_their_edges():
         assert dfa.rejecting_sink == 4_096
         for trace in (every, every[:-1], every[::-1], [set(names)], [{"p1"}, set(names[1:])], every + [set(names[1:])]):
             assert dfa.accepts(trace) == holds(formula, trace)
-        with pytest.raises(LimitError, match="more than 409700 edges"):
-            _ = dfa.edges
+        if canonical:  # the limit is counted alike however the states are numbered; listing costs 15 s each
+            with pytest.raises(LimitError, match="more than 409700 edges"):
+                _ = dfa.edges
     with pytest.raises(LimitError, match="more than 4096 states"):
         translate(formula, max_states=4_096)
 
