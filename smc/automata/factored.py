@@ -164,7 +164,6 @@ _Key = tuple[int, tuple[int, ...]]
 _Targets = dict[_Key, tuple[int, Function | None, tuple[int, ...]]]
 
 
-
 class _Numbering:
     """What a breadth-first numbering (:meth:`FactoredEdges._number_breadth_first`) knows and remembers.
 
@@ -233,6 +232,7 @@ class _Numbering:
             below = here
         self._seen.update(members[depth:] for depth in range(len(members)))
         return len(reached)  # the last one made is the whole tuple's, at depth 0
+
 
 #: A group's two eventually periodic sequences of state sets (see :meth:`_Group.sequences`).
 _Sequences = tuple[tuple[list[int], int], tuple[list[int], int]]
