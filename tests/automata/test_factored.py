@@ -39,7 +39,11 @@ def grouped(count: int) -> st.SearchStrategy[list[fm.Formula]]:
 def test_factored_products_are_the_minimal_explicit_products(parts, conjunction):
     # The explicit product of the groups' minimal automata, minimised by the
     # existing fold, is the reference: the factored product must count its
-    # states exactly, without building an edge.
+    # states exactly, without building an edge. Numbered breadth first,
+    # looking partial targets met before up instead of extending them
+    # (_Numbering), it must be the explicit product numbered canonically,
+    # and the edges it counts against the limit must be exactly the
+    # explicit product's out-degrees of the states it expanded.
     names = [p for group in GROUPS[: len(parts)] for p in group]
     progression = Progression(Alphabet(names))
     compiler = _Compiler(progression, DEFAULT_MAX_STATES)
@@ -48,6 +52,10 @@ def test_factored_products_are_the_minimal_explicit_products(parts, conjunction)
     assume(kept is not None)
     explicit = compiler._fold_runs(conjunction, machines, lambda m: m.states, lambda m: m)
     assert kept.states == explicit.states
+    numbered = to_dfa(canonically(explicit), None)
+    source = FactoredEdges(kept, DEFAULT_MAX_STATES)
+    assert source._edges == _out_degrees(numbered, source._counted)
+    assert DFA(numbered.propositions, 0, source.accepting, kept.states, source) == numbered
 
 
 @settings(max_examples=60, deadline=None)
@@ -121,25 +129,6 @@ def test_factored_numbering_is_the_explicit_products(text):
 def _out_degrees(dfa: DFA, states: set[int]) -> int:
     """How many edges ``states`` have in ``dfa`` (one per target)."""
     return sum(len({edge.target for edge in dfa.edges if edge.source == state}) for state in states)
-
-
-@settings(max_examples=60, deadline=None)
-@given(st.integers(3, 4).flatmap(grouped), st.booleans())
-def test_the_numbering_counts_the_edges_of_the_states_it_expands(parts, conjunction):
-    # The breadth-first numbering looks partial targets met before up
-    # instead of extending them (_Numbering): its numbering must stay the
-    # explicit product's, and the edges it counts against the limit must be
-    # exactly the explicit product's out-degrees of the states it expanded.
-    names = [p for group in GROUPS[: len(parts)] for p in group]
-    progression = Progression(Alphabet(names))
-    compiler = _Compiler(progression, DEFAULT_MAX_STATES)
-    machines = [compiler.machine(nnf(simplify(f))) for f in parts]
-    kept = factored(machines, conjunction, DEFAULT_MAX_STATES)
-    assume(kept is not None)
-    explicit = to_dfa(canonically(compiler._fold_runs(conjunction, machines, lambda m: m.states, lambda m: m)), None)
-    source = FactoredEdges(kept, DEFAULT_MAX_STATES)
-    assert source._edges == _out_degrees(explicit, source._counted)
-    assert DFA(explicit.propositions, 0, source.accepting, kept.states, source) == explicit
 
 
 @settings(max_examples=80, deadline=None)
