@@ -149,12 +149,15 @@ def measure_process(tool: str, text: str, timeout: float, scratch: Path, repeat:
         command = _command(tool, text, scratch)
     except Exception:  # noqa: BLE001 - ltlf2dfa refusing a formula: no MONA command to time
         return Result(None, None, failure="failed")
+    # As a user's shell runs them: bytecode caches written and read (a PYTHONDONTWRITEBYTECODE=1 inherited
+    # from the caller made every smc run compile its ~100 modules from source, about 0.13 s of CPU each).
+    env = {name: value for name, value in os.environ.items() if name != "PYTHONDONTWRITEBYTECODE"}
     best = None
     for _ in range(repeat):
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         try:
             done = subprocess.run(command, capture_output=True, timeout=timeout, cwd=ROOT, check=False,
-                                  env={**os.environ, "PYTHONPATH": str(ROOT)})
+                                  env={**env, "PYTHONPATH": str(ROOT)})
         except subprocess.TimeoutExpired:
             return Result(None, None, failure=f"timeout>{timeout:g}s")
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
