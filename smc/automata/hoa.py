@@ -24,18 +24,23 @@ def _quoted(text: str) -> str:
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
-def _label(e: BoolExpr, index: dict[str, int], parent: str | None = None) -> str:
+def _label(e: BoolExpr, index: dict[str, int], texts: dict[BoolExpr, str], parent: str | None = None) -> str:
+    """HOA's text of a label; ``texts`` keeps each node's, unbracketed, for the file's other labels (as in ``to_string``)."""
     op = e.op
-    if op == "true":
-        return "t"
-    if op == "false":
-        return "f"
-    if op == "var":
-        return str(index[e.name])  # type: ignore[index]
-    if op == "!":
-        return "!" + _label(e.args[0], index, "!")
-    text = op.join(_label(a, index, op) for a in e.args)
-    return f"({text})" if parent is not None and parent != op else text
+    text = texts.get(e)
+    if text is None:
+        if op == "true":
+            text = "t"
+        elif op == "false":
+            text = "f"
+        elif op == "var":
+            text = str(index[e.name])  # type: ignore[index]
+        elif op == "!":
+            text = "!" + _label(e.args[0], index, texts, "!")
+        else:
+            text = op.join([_label(a, index, texts, op) for a in e.args])
+        texts[e] = text
+    return f"({text})" if (op == "&" or op == "|") and parent is not None and parent != op else text
 
 
 @collector_paused
@@ -54,7 +59,8 @@ def to_hoa(dfa: DFA) -> str:
         "properties: trans-labels explicit-labels state-acc deterministic complete",
         "--BODY--",
     ]
-    spelling = Spelling(lambda label: _label(label, index), "&")
+    texts: dict[BoolExpr, str] = {}
+    spelling = Spelling(lambda label: _label(label, index, texts), "&")
     for state in range(dfa.states):
         lines.append(f"State: {state}" + (" {0}" if state in dfa.accepting else ""))
         lines.extend(f"[{text}] {target}" for target, text in dfa.label_texts(state, spelling))

@@ -245,21 +245,35 @@ def from_formula(f: Formula) -> BoolExpr:
 
 
 @deep_recursion
-def to_string(e: BoolExpr) -> str:
-    """Canonical text using only ``! & | ( ) true false``, names and ``@`` primitives."""
+def to_string(e: BoolExpr, texts: dict[BoolExpr, str] | None = None) -> str:
+    """Canonical text using only ``! & | ( ) true false``, names and ``@`` primitives.
+
+    ``texts``, if given, keeps each node's text (without the parentheses its
+    parent may add, which are all that depends on where it stands) for the
+    next call: the labels of one machine file share their parts (the rest
+    of a label after its common literals, :meth:`~smc.automata.bdd.Alphabet.to_label`),
+    which are then written once, as names are quoted once.
+    """
+    known: dict[BoolExpr, str] = {} if texts is None else texts
 
     def show(node: BoolExpr, parent: str | None) -> str:
         op = node.op
-        if op == "var":
-            text = quote_name(node.name)  # type: ignore[arg-type]
-            return "@" + text if node.is_constraint else text
-        if op in ("true", "false"):
-            return op
-        if op == "!":
-            return "!" + show(node.args[0], "!")
-        text = f" {op} ".join(show(a, op) for a in node.args)
-        needs_parens = parent == "!" or (parent == "&" and op == "|")
-        return f"({text})" if needs_parens else text
+        text = known.get(node)
+        if text is None:
+            if op == "var":
+                text = quote_name(node.name)  # type: ignore[arg-type]
+                if node.is_constraint:
+                    text = "@" + text
+            elif op in ("true", "false"):
+                text = op
+            elif op == "!":
+                text = "!" + show(node.args[0], "!")
+            else:
+                text = f" {op} ".join([show(a, op) for a in node.args])
+            known[node] = text
+        if (op == "|" and (parent == "&" or parent == "!")) or (op == "&" and parent == "!"):
+            return f"({text})"
+        return text
 
     return show(e, None)
 

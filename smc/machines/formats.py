@@ -107,9 +107,10 @@ def _reward_machine_rows(machine: RewardMachine) -> Iterator[tuple[int, int, str
 def label_spelling() -> Spelling:
     """How machine files write labels (:func:`smc.logic.boolexpr.to_string`), for writing them from guards.
 
-    A fresh one per file: it remembers the text of the nodes of the guards it met.
+    A fresh one per file: it remembers the text of the nodes of the guards and labels it met.
     """
-    return Spelling(to_string, " & ")
+    texts: dict[BoolExpr, str] = {}
+    return Spelling(lambda label: to_string(label, texts), " & ")
 
 
 def dfa_document(dfa: DFA, source: Source | None = None) -> dict[str, Any]:

@@ -38,6 +38,17 @@ def test_labels_round_trip(e: bx.BoolExpr) -> None:
 
 
 @SETTINGS
+@given(st.lists(_exprs(), min_size=1, max_size=6))
+def test_labels_written_with_shared_texts_read_as_written_alone(exprs: list[bx.BoolExpr]) -> None:
+    # A machine file's writer keeps one dictionary of texts for all its labels, whose parts recur at other depths.
+    texts: dict[bx.BoolExpr, str] = {}
+    for e in [*exprs, *(bx.neg(e) for e in exprs), bx.conj(*exprs), bx.disj(*exprs)]:
+        shared = bx.to_string(e, texts)
+        assert shared == bx.to_string(e)
+        assert parse_label(shared) is e
+
+
+@SETTINGS
 @given(_exprs(), st.frozensets(st.sampled_from(["a", "b", "room A", "F"])), st.frozensets(st.sampled_from(["a", "F"])))
 def test_nnf_keeps_the_value(e: bx.BoolExpr, labels, violated) -> None:
     assert bx.evaluate(bx.nnf(e), labels, violated) == bx.evaluate(e, labels, violated)
