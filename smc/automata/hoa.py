@@ -24,23 +24,28 @@ def _quoted(text: str) -> str:
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
-def _label(e: BoolExpr, index: dict[str, int], texts: dict[BoolExpr, str], parent: str | None = None) -> str:
-    """HOA's text of a label; ``texts`` keeps each node's, unbracketed, for the file's other labels (as in ``to_string``)."""
-    op = e.op
-    text = texts.get(e)
-    if text is None:
-        if op == "true":
-            text = "t"
-        elif op == "false":
-            text = "f"
-        elif op == "var":
-            text = str(index[e.name])  # type: ignore[index]
-        elif op == "!":
-            text = "!" + _label(e.args[0], index, texts, "!")
-        else:
-            text = op.join([_label(a, index, texts, op) for a in e.args])
-        texts[e] = text
-    return f"({text})" if (op == "&" or op == "|") and parent is not None and parent != op else text
+def _label(e: BoolExpr, index: dict[str, int], texts: dict[BoolExpr, str] | None = None) -> str:
+    """HOA's text of a label; ``texts``, if given, keeps each node's, unbracketed, for the file's other labels (as in ``to_string``)."""
+    known: dict[BoolExpr, str] = {} if texts is None else texts
+
+    def show(node: BoolExpr, parent: str | None) -> str:
+        op = node.op
+        text = known.get(node)
+        if text is None:
+            if op == "true":
+                text = "t"
+            elif op == "false":
+                text = "f"
+            elif op == "var":
+                text = str(index[node.name])  # type: ignore[index]
+            elif op == "!":
+                text = "!" + show(node.args[0], "!")
+            else:
+                text = op.join([show(a, op) for a in node.args])
+            known[node] = text
+        return f"({text})" if (op == "&" or op == "|") and parent is not None and parent != op else text
+
+    return show(e, None)
 
 
 @collector_paused
