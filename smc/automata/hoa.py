@@ -24,18 +24,28 @@ def _quoted(text: str) -> str:
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
-def _label(e: BoolExpr, index: dict[str, int], parent: str | None = None) -> str:
-    op = e.op
-    if op == "true":
-        return "t"
-    if op == "false":
-        return "f"
-    if op == "var":
-        return str(index[e.name])  # type: ignore[index]
-    if op == "!":
-        return "!" + _label(e.args[0], index, "!")
-    text = op.join(_label(a, index, op) for a in e.args)
-    return f"({text})" if parent is not None and parent != op else text
+def _label(e: BoolExpr, index: dict[str, int], texts: dict[BoolExpr, str] | None = None) -> str:
+    """HOA's text of a label; ``texts``, if given, keeps each node's, unbracketed, for the file's other labels (as in ``to_string``)."""
+    known: dict[BoolExpr, str] = {} if texts is None else texts
+
+    def show(node: BoolExpr, parent: str | None) -> str:
+        op = node.op
+        text = known.get(node)
+        if text is None:
+            if op == "true":
+                text = "t"
+            elif op == "false":
+                text = "f"
+            elif op == "var":
+                text = str(index[node.name])  # type: ignore[index]
+            elif op == "!":
+                text = "!" + show(node.args[0], "!")
+            else:
+                text = op.join([show(a, op) for a in node.args])
+            known[node] = text
+        return f"({text})" if (op == "&" or op == "|") and parent is not None and parent != op else text
+
+    return show(e, None)
 
 
 @collector_paused
@@ -54,7 +64,8 @@ def to_hoa(dfa: DFA) -> str:
         "properties: trans-labels explicit-labels state-acc deterministic complete",
         "--BODY--",
     ]
-    spelling = Spelling(lambda label: _label(label, index), "&")
+    texts: dict[BoolExpr, str] = {}
+    spelling = Spelling(lambda label: _label(label, index, texts), "&")
     for state in range(dfa.states):
         lines.append(f"State: {state}" + (" {0}" if state in dfa.accepting else ""))
         lines.extend(f"[{text}] {target}" for target, text in dfa.label_texts(state, spelling))
