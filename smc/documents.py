@@ -32,11 +32,13 @@ from smc.fileio import read_bytes
 
 __all__ = [
     "KINDS",
+    "RowBlock",
     "SUFFIXES",
     "Fields",
     "Source",
     "Syntax",
     "TextFormat",
+    "block_rows",
     "check_schema",
     "describe_kind",
     "kind_of",
@@ -44,6 +46,7 @@ __all__ = [
     "read_document",
     "render_document",
     "render_table_document",
+    "row_block",
     "syntax_of",
 ]
 
@@ -167,28 +170,58 @@ def render_document(document: Mapping[str, Any], format: TextFormat) -> str:
     return yaml.safe_dump(dict(document), sort_keys=False, allow_unicode=True, default_flow_style=False, width=1000)
 
 
+#: Rows of a table that share their leading values: ``(fixed, columns)``, the values of the first
+#: ``len(fixed)`` columns, then one sequence per remaining column (at least one), all of one length.
+RowBlock = tuple[tuple[Any, ...], tuple[Sequence[Any], ...]]
+
+
+def row_block(rows: Iterable[Sequence[Any]], width: int) -> RowBlock:
+    """``rows`` (each ``width`` values) as one :data:`RowBlock` with no fixed values."""
+    columns = tuple(zip(*rows, strict=True))
+    return (), columns or ((),) * width
+
+
+def block_rows(blocks: Iterable[RowBlock]) -> Iterator[tuple[Any, ...]]:
+    """Each row of ``blocks``, its fixed values first."""
+    for fixed, columns in blocks:
+        for values in zip(*columns, strict=True):
+            yield fixed + values
+
+
 def render_table_document(
-    head: Mapping[str, Any], key: str, columns: Sequence[str], rows: Iterable[Sequence[Any]], format: TextFormat,
+    head: Mapping[str, Any], key: str, columns: Sequence[str], blocks: Iterable[RowBlock], format: TextFormat,
     tail: Mapping[str, Any] | None = None,
 ) -> str:
     """What :func:`render_document` writes for ``head``, then ``key``: a list of one object per row, then ``tail``.
 
-    Each row gives the values (strings, numbers, ``None``) of ``columns``,
-    in order. A machine's edges are most of its file, and JSON writes them
-    column by column into one template per row, with neither a dictionary
-    per edge nor the encoder's walk over them (59,049 edges: 40 ms, where
-    the encoder took 400 and a Python call per value 100);
+    The rows come in :data:`RowBlock` s, each row's values (strings,
+    numbers, ``None``) those of ``columns`` in order. A machine's edges are
+    most of its file, and JSON writes them block by block, column by column
+    into one template per block with its fixed values filled in: no
+    dictionary per edge, no encoder's walk over them, no Python call per
+    value where a column is all ints or all strings, and a state's edges
+    share their source's text (469,006 edges: about 0.2 s, where one
+    template per table took 0.6 s and the encoder several seconds).
     YAML is written from the whole document.
     """
     if format != "json":
-        table_rows = [dict(zip(columns, row, strict=True)) for row in rows]
+        table_rows = [dict(zip(columns, row, strict=True)) for row in block_rows(blocks)]
         return render_document({**head, key: table_rows, **(tail or {})}, format)
     opening = render_document(head, "json")[:-3] + "," if head else "{"  # the head without its closing "\n}\n"
-    items = ",\n".join(f"      {_json_text(column).replace('%', '%%')}: %s" for column in columns)
-    template = f"    {{\n{items}\n    }}"
-    # Column by column, each in one map with no Python call per value where all are ints or all strings.
-    texts = [_json_column(values) for values in zip(*rows, strict=True)]
-    body = ",\n".join(map(template.__mod__, zip(*texts)))
+    # Per column, its key's text as a template piece; per count of fixed values, the template's rest.
+    keys = [f"      {_json_text(column)}: ".replace("%", "%%") for column in columns]
+    rests = [",\n".join(f"{piece}%s" for piece in keys[k:]) + "\n    }" for k in range(len(columns))]
+
+    def block_text(block: RowBlock) -> str:
+        fixed, varying = block
+        if len(fixed) + len(varying) != len(columns) or not varying:
+            raise ValueError(f"a block of {len(fixed)} fixed and {len(varying)} varying columns for {len(columns)}")
+        filled = "    {\n" + "".join(
+            f"{piece}{_json_scalar(value).replace('%', '%%')},\n" for piece, value in zip(keys, fixed)
+        ) + rests[len(fixed)]
+        return ",\n".join(map(filled.__mod__, zip(*map(_json_column, varying), strict=True)))
+
+    body = ",\n".join(filter(None, map(block_text, blocks)))  # an empty block writes nothing
     table = f"[\n{body}\n  ]" if body else "[]"
     # The tail's keys as the whole document's encoder writes them: one level in, after a comma.
     closing = "," + render_document(tail, "json")[1:-3] if tail else ""
@@ -199,7 +232,7 @@ def render_table_document(
 _json_text: Callable[[str], str] = json.encoder.encode_basestring
 
 
-def _json_column(values: tuple[Any, ...]) -> Iterator[str]:
+def _json_column(values: Sequence[Any]) -> Iterator[str]:
     """Each of a column's values as :func:`_json_scalar` writes it: ints and strings by the C functions themselves."""
     kinds = set(map(type, values))
     if kinds == {int}:  # not bool, which is written as true/false

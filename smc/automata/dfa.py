@@ -291,8 +291,10 @@ class DFA:
         edges = self._outgoing[state]
         if edges is None:
             assert self._deferred is not None
-            label_text = self._deferred.alphabet.label_text
-            return [(target, label_text(guard, spelling)) for target, guard in self._deferred.guards_from(state)]
+            label_text, texts = self._deferred.alphabet.label_text, spelling.cubes
+            # A text already written is looked up here, not in a call per edge (most edges' guards recur).
+            pairs = self._deferred.guards_from(state)
+            return [(target, texts.get(guard) or label_text(guard, spelling)) for target, guard in pairs]
         return [(edge.target, spelling.write(edge.label)) for edge in edges]
 
     def targets(self, state: int) -> tuple[int, ...]:

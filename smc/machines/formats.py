@@ -19,7 +19,17 @@ from typing import Any
 from smc._version import __version__
 from smc.automata.bdd import Alphabet, Spelling
 from smc.automata.dfa import DFA, Edge, collector_paused
-from smc.documents import Fields, Source, TextFormat, check_schema, read_document, render_table_document
+from smc.documents import (
+    Fields,
+    RowBlock,
+    Source,
+    TextFormat,
+    block_rows,
+    check_schema,
+    read_document,
+    render_table_document,
+    row_block,
+)
 from smc.errors import FormatError
 from smc.logic.boolexpr import BoolExpr, to_string
 from smc.logic.formula import Formula
@@ -76,12 +86,15 @@ def _dfa_head(dfa: DFA, source: Source | None) -> dict[str, Any]:
     return document
 
 
-def _dfa_rows(dfa: DFA) -> Iterator[tuple[int, int, str]]:
-    """Each edge of ``dfa`` as its values under :data:`_DFA_EDGE`, labels written from guards where deferred."""
+def _dfa_blocks(dfa: DFA) -> Iterator[RowBlock]:
+    """Each state's edges as a block of their values under :data:`_DFA_EDGE` (the source fixed), labels written
+    from guards where deferred."""
     spelling = label_spelling()
     for state in range(dfa.states):
-        for target, text in dfa.label_texts(state, spelling):
-            yield state, target, text
+        pairs = dfa.label_texts(state, spelling)
+        if pairs:
+            targets, texts = zip(*pairs)
+            yield (state,), (targets, texts)
 
 
 def _reward_machine_head(machine: RewardMachine, source: Source | None) -> dict[str, Any]:
@@ -115,7 +128,8 @@ def label_spelling() -> Spelling:
 
 def dfa_document(dfa: DFA, source: Source | None = None) -> dict[str, Any]:
     """The ``smc.dfa/1`` document of ``dfa``, keys in their documented order."""
-    return {**_dfa_head(dfa, source), "edges": [dict(zip(_DFA_EDGE, row, strict=True)) for row in _dfa_rows(dfa)]}
+    rows = block_rows(_dfa_blocks(dfa))
+    return {**_dfa_head(dfa, source), "edges": [dict(zip(_DFA_EDGE, row, strict=True)) for row in rows]}
 
 
 def reward_machine_document(machine: RewardMachine, source: Source | None = None) -> dict[str, Any]:
@@ -127,14 +141,15 @@ def reward_machine_document(machine: RewardMachine, source: Source | None = None
 @collector_paused
 def dump_dfa(dfa: DFA, format: TextFormat = "json", source: Source | None = None) -> str:
     """``dfa`` as an ``smc.dfa/1`` JSON or YAML file: :func:`dfa_document`, its edges written as they are read."""
-    return render_table_document(_dfa_head(dfa, source), "edges", _DFA_EDGE, _dfa_rows(dfa), format)
+    return render_table_document(_dfa_head(dfa, source), "edges", _DFA_EDGE, _dfa_blocks(dfa), format)
 
 
 @collector_paused
 def dump_reward_machine(machine: RewardMachine, format: TextFormat = "json", source: Source | None = None) -> str:
     """``machine`` as an ``smc.reward-machine/1`` JSON or YAML file (:func:`reward_machine_document`)."""
     head = _reward_machine_head(machine, source)
-    return render_table_document(head, "edges", _RM_EDGE, _reward_machine_rows(machine), format)
+    blocks = [row_block(_reward_machine_rows(machine), len(_RM_EDGE))]
+    return render_table_document(head, "edges", _RM_EDGE, blocks, format)
 
 
 # ---------------------------------------------------------------- loading

@@ -17,7 +17,7 @@ from typing import Any, Literal
 
 from smc.automata.dfa import collector_paused
 from smc.discount import DEFAULT_GAMMA, is_discount
-from smc.documents import Fields, Source, TextFormat, name_list, read_document, render_table_document
+from smc.documents import Fields, Source, TextFormat, name_list, read_document, render_table_document, row_block
 from smc.logic.boolexpr import BoolExpr, to_string, variables
 from smc.logic.formula import Formula
 from smc.machines.formats import document_header, header_fields, label_field, label_spelling, parse_edges
@@ -178,7 +178,7 @@ def skill_machine_document(sm: SkillMachine) -> dict[str, Any]:
 @collector_paused
 def dump_skill_machine(sm: SkillMachine, fmt: TextFormat = "json") -> str:
     """The file text of ``sm`` (:func:`skill_machine_document`): byte-for-byte the same for the same machine and smc version."""
-    return render_table_document(_head(sm), "edges", _EDGE, _rows(sm), fmt, _tail(sm))
+    return render_table_document(_head(sm), "edges", _EDGE, [row_block(_rows(sm), len(_EDGE))], fmt, _tail(sm))
 
 
 def parse_skill_machine(data: Any, file: str = "<string>") -> SkillMachine:

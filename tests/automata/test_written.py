@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import hashlib
 
+import pytest
+
 from click.testing import CliRunner
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -20,7 +22,7 @@ from smc.automata import translate
 from smc.automata.bdd import Spelling
 from smc.automata.hoa import _label
 from smc.cli.main import cli
-from smc.documents import Source, render_document, render_table_document
+from smc.documents import Source, render_document, render_table_document, row_block
 from smc.logic.boolexpr import to_string
 from smc.logic.formula import Formula
 from smc.logic.parser import parse_formula
@@ -127,17 +129,33 @@ _VALUES = st.one_of(
 )
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=150, deadline=None)
 @given(
     st.dictionaries(st.text(max_size=4), st.one_of(_VALUES, st.lists(_VALUES, max_size=3)), max_size=3),
     st.lists(st.text(max_size=4), min_size=1, max_size=3, unique=True),
     st.data(),
 )
 def test_streamed_json_is_the_documents_json(head, columns, data):
+    """Rows in blocks (each with some leading values fixed, some empty) write the document ``json.dumps`` writes."""
     key = data.draw(st.text(max_size=5).filter(lambda k: k not in head))
-    rows = data.draw(st.lists(st.tuples(*[_VALUES] * len(columns)), max_size=4))
+    width = len(columns)
+    blocks, rows = [], []
+    for fixed_count in data.draw(st.lists(st.integers(0, width - 1), max_size=4)):
+        fixed = data.draw(st.tuples(*[_VALUES] * fixed_count))
+        block_rows = data.draw(st.lists(st.tuples(*[_VALUES] * (width - fixed_count)), max_size=3))
+        rows += [fixed + row for row in block_rows]
+        blocks.append((fixed, tuple(zip(*block_rows)) or ((),) * (width - fixed_count)))
     tail = data.draw(st.dictionaries(st.text(max_size=4).filter(lambda k: k not in head and k != key),
                                      st.one_of(_VALUES, st.lists(_VALUES, max_size=3)), max_size=2))
     table = [dict(zip(columns, row, strict=True)) for row in rows]
-    expected = render_document({**head, key: table, **tail}, "json")
-    assert render_table_document(head, key, columns, rows, "json", tail) == expected
+    for format_name in ("json", "yaml"):
+        expected = render_document({**head, key: table, **tail}, format_name)
+        assert render_table_document(head, key, columns, blocks, format_name, tail) == expected
+        assert render_table_document(head, key, columns, [row_block(rows, width)], format_name, tail) == expected
+
+
+def test_a_block_must_cover_the_columns():
+    with pytest.raises(ValueError, match="1 fixed and 0 varying columns for 1"):
+        render_table_document({}, "edges", ["a"], [((1,), ())], "json")
+    with pytest.raises(ValueError, match="0 fixed and 1 varying columns for 2"):
+        render_table_document({}, "edges", ["a", "b"], [((), ((1,),))], "json")
