@@ -12,7 +12,6 @@ from __future__ import annotations
 import hashlib
 
 import pytest
-
 from click.testing import CliRunner
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -159,3 +158,12 @@ def test_a_block_must_cover_the_columns():
         render_table_document({}, "edges", ["a"], [((1,), ())], "json")
     with pytest.raises(ValueError, match="0 fixed and 1 varying columns for 2"):
         render_table_document({}, "edges", ["a", "b"], [((), ((1,),))], "json")
+
+
+def test_percent_signs_in_keys_and_values_are_written_as_they_are():
+    # The block templates are %-formatted twice: a key or a fixed value holding "%s" must stay text.
+    columns = ["of %s", "100%"]
+    rows = [("a%sb", "%d%%"), ("a%sb", "%s")]
+    expected = render_document({"k%s": 1, "edges": [dict(zip(columns, row, strict=True)) for row in rows]}, "json")
+    blocks = [(("a%sb",), (("%d%%", "%s"),))]
+    assert render_table_document({"k%s": 1}, "edges", columns, blocks, "json") == expected
