@@ -200,9 +200,10 @@ def render_table_document(
     into one template per block with its fixed values filled in: no
     dictionary per edge, no encoder's walk over them, no Python call per
     value where a column is all ints or all strings, and a state's edges
-    share their source's text (469,006 edges: about 0.2 s, where one
-    template per table took 0.6 s and the encoder several seconds).
-    YAML is written from the whole document.
+    share their source's text (the 469,006 edges of a family's DFA:
+    0.34-0.45 s of CPU, against 0.48-0.59 s for one template per table
+    and rows made first, same run). YAML is written from the whole
+    document.
     """
     if format != "json":
         table_rows = [dict(zip(columns, row, strict=True)) for row in block_rows(blocks)]
