@@ -10,6 +10,7 @@ from smc.automata import translate
 from smc.automata.hoa import _label, to_hoa
 from smc.logic import boolexpr as bx
 from smc.logic.parser import parse_formula
+from tests.logic.strategies import bool_exprs
 
 from .peers import counterexample, spot_missing, spot_read
 
@@ -55,16 +56,7 @@ def _hoa_reference(e: bx.BoolExpr, index: dict[str, int]) -> str:
 
 
 def _labels() -> st.SearchStrategy[bx.BoolExpr]:
-    leaves = st.sampled_from([bx.var("a"), bx.var("b"), bx.var("c"), bx.B_TRUE, bx.B_FALSE])
-    return st.recursive(
-        leaves,
-        lambda sub: st.one_of(
-            st.builds(bx.neg, sub),
-            st.builds(lambda xs: bx.conj(*xs), st.lists(sub, min_size=2, max_size=3)),
-            st.builds(lambda xs: bx.disj(*xs), st.lists(sub, min_size=2, max_size=3)),
-        ),
-        max_leaves=8,
-    )
+    return bool_exprs(st.sampled_from([bx.var("a"), bx.var("b"), bx.var("c"), bx.B_TRUE, bx.B_FALSE]))
 
 
 @given(st.lists(_labels(), min_size=1, max_size=6))

@@ -12,10 +12,12 @@ from collections.abc import Sequence
 from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 
+from smc.logic import boolexpr as bx
 from smc.logic import formula as fm
 from smc.logic.formula import Formula
 
 __all__ = [
+    "bool_exprs",
     "PROPS",
     "UNARY",
     "BINARY",
@@ -183,3 +185,16 @@ def grammar_strings() -> st.SearchStrategy[str]:
         "COMMENT": st.sampled_from(["#\n", "# a comment\n", "# (F U) \"x #\n"]),
     }
     return from_lark(grammar, start="formula", explicit=explicit)
+
+
+def bool_exprs(leaves: st.SearchStrategy[bx.BoolExpr], max_leaves: int = 8) -> st.SearchStrategy[bx.BoolExpr]:
+    """Labels: ``!``, ``&`` and ``|`` (two or three operands) nested over ``leaves``."""
+    return st.recursive(
+        leaves,
+        lambda sub: st.one_of(
+            st.builds(bx.neg, sub),
+            st.builds(lambda xs: bx.conj(*xs), st.lists(sub, min_size=2, max_size=3)),
+            st.builds(lambda xs: bx.disj(*xs), st.lists(sub, min_size=2, max_size=3)),
+        ),
+        max_leaves=max_leaves,
+    )

@@ -13,22 +13,13 @@ from smc.logic import formula as fm
 from smc.logic.parser import parse_label
 from smc.logic.semantics import holds
 
-from .strategies import SETTINGS, formulas
+from .strategies import SETTINGS, bool_exprs, formulas
 
 _VARS = st.sampled_from(["a", "b", "room A", "F"]).flatmap(lambda n: st.sampled_from([bx.var(n), bx.constraint(n)]))
 
 
 def _exprs() -> st.SearchStrategy[bx.BoolExpr]:
-    leaves = st.one_of(_VARS, st.sampled_from([bx.B_TRUE, bx.B_FALSE]))
-    return st.recursive(
-        leaves,
-        lambda sub: st.one_of(
-            st.builds(bx.neg, sub),
-            st.builds(lambda xs: bx.conj(*xs), st.lists(sub, min_size=2, max_size=3)),
-            st.builds(lambda xs: bx.disj(*xs), st.lists(sub, min_size=2, max_size=3)),
-        ),
-        max_leaves=8,
-    )
+    return bool_exprs(st.one_of(_VARS, st.sampled_from([bx.B_TRUE, bx.B_FALSE])))
 
 
 @SETTINGS
