@@ -1,6 +1,8 @@
 """The whole written path of ``smc compile --emit``, against Spot's translate-and-print and MONA's DFA output.
 
-Run from the repository root (on a shared machine, under ``nice -n 10``)::
+Run from the repository root (on a shared machine, under ``nice -n 10``; not under
+``taskset`` to one core: a worker sharing its core with the driver reads
+about half as much CPU time again, or-G-9 155 ms against 104 ms)::
 
     .venv/bin/python benchmarks/emit.py --cases                      # the headline formulas (F p1 & ... & F p10, ...)
     .venv/bin/python benchmarks/emit.py --quick                      # every family at sizes 2, 4 and 6
