@@ -141,9 +141,9 @@ def test_streamed_json_is_the_documents_json(head, columns, data):
     blocks, rows = [], []
     for fixed_count in data.draw(st.lists(st.integers(0, width - 1), max_size=4)):
         fixed = data.draw(st.tuples(*[_VALUES] * fixed_count))
-        block_rows = data.draw(st.lists(st.tuples(*[_VALUES] * (width - fixed_count)), max_size=3))
-        rows += [fixed + row for row in block_rows]
-        blocks.append((fixed, tuple(zip(*block_rows)) or ((),) * (width - fixed_count)))
+        drawn = data.draw(st.lists(st.tuples(*[_VALUES] * (width - fixed_count)), max_size=3))
+        rows += [fixed + row for row in drawn]
+        blocks.append((fixed, tuple(zip(*drawn)) or ((),) * (width - fixed_count)))
     tail = data.draw(st.dictionaries(st.text(max_size=4).filter(lambda k: k not in head and k != key),
                                      st.one_of(_VALUES, st.lists(_VALUES, max_size=3)), max_size=2))
     table = [dict(zip(columns, row, strict=True)) for row in rows]
