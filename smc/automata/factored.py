@@ -72,15 +72,12 @@ HORIZON = 1024
 class _Group:
     """One group's automaton with its length sets (bits of the first ``horizon`` lengths) per state."""
 
-    __slots__ = ("machine", "accepting", "successors", "_arcs", "_stepped", "lengths", "reached", "restricted")
+    __slots__ = ("machine", "accepting", "_arcs", "_stepped", "lengths", "reached", "restricted")
 
     def __init__(self, machine: SymbolicMachine, conjunction: bool) -> None:
         self.machine = machine
         # A disjunction is worked out as the conjunction of the complements.
         self.accepting = machine.accepting if conjunction else [not a for a in machine.accepting]
-        self.successors: list[list[tuple[int, Function]]] = [
-            [(target, guard) for (target, _), guard in moves.items()] for moves in machine.moves
-        ]
         self._arcs: dict[int, list[tuple[int, Function, int]]] = {}  # see arcs
         self._stepped: dict[tuple[int, frozenset[str]], int] = {}
         self.lengths: list[int] = []  # per state: the bits of N(q)
@@ -104,7 +101,7 @@ class _Group:
         arcs = self._arcs.get(state)
         if arcs is None:
             letter_code = self.machine.alphabet.letter_code
-            arcs = self._arcs[state] = [(t, g, letter_code(g)) for t, g in self.successors[state]]
+            arcs = self._arcs[state] = [(t, g, letter_code(g)) for (t, _), g in self.machine.moves[state].items()]
         return arcs
 
     def step(self, state: int, letter: frozenset[str]) -> int:
@@ -113,7 +110,7 @@ class _Group:
         target = self._stepped.get(key)
         if target is None:
             holds = self.machine.alphabet.holds
-            target = next(t for t, guard in self.successors[state] if holds(guard, letter))
+            target = next(t for (t, _), guard in self.machine.moves[state].items() if holds(guard, letter))
             self._stepped[key] = target
         return target
 
@@ -124,10 +121,7 @@ class _Group:
         starts repeating, at the index given (its period is the rest).
         """
         states = self.machine.states
-        targets = [0] * states
-        for state, successors in enumerate(self.successors):
-            for target, _ in successors:
-                targets[state] |= 1 << target
+        targets = [_target_mask(moves, states) for moves in self.machine.moves]
         final = sum(1 << s for s in range(states) if self.accepting[s])
 
         def backward(mask: int) -> int:
@@ -141,6 +135,45 @@ class _Group:
             return image
 
         return _cycle(final, backward), _cycle(1 << self.machine.initial, forward)
+
+
+def _target_mask(moves: dict[Move, Function], states: int) -> int:
+    """The targets of a state's ``moves`` (in a machine of ``states`` states) as the bits of an int.
+
+    Set a byte at a time: or-ing ``1 << target`` into an int of ``states``
+    bits makes two such ints per edge, which for case_06_50/01's group of
+    7,129 states and 4.9 million edges took twice as long.
+    """
+    bits = bytearray((states + 7) >> 3)
+    for target, _ in moves:
+        bits[target >> 3] |= 1 << (target & 7)
+    return int.from_bytes(bits, "little")
+
+
+def _same_edges(moves: list[dict[Move, Function]]) -> list[int]:
+    """Per state, a block shared by exactly the states with the same edges (numbered in order of first state).
+
+    States are looked up by the hash of their targets, and only states
+    whose targets hash alike have their edges compared. Hashing a guard
+    costs several times what hashing a target does, and keeping every
+    state's set of edges (or of targets) to look the next ones up in made
+    case_06_50/01's group of 4.9 million edges take 2 s, ten times as long.
+    """
+    blocks: list[int] = []
+    by_targets: dict[int, list[int]] = {}  # hash of a target set -> the first state of each block with it
+    count = 0
+    for state, edges in enumerate(moves):
+        block = count
+        firsts = by_targets.setdefault(hash(frozenset(edges)), [])
+        for first in firsts:
+            if moves[first] == edges:
+                block = blocks[first]
+                break
+        else:
+            firsts.append(state)
+            count += 1
+        blocks.append(block)
+    return blocks
 
 
 def _cycle(start: int, step: Callable[[int], int]) -> tuple[list[int], int]:
@@ -313,11 +346,11 @@ class FactoredProduct:
             else:
                 accepting = []
                 moves: list[dict[Move, Function]] = []
-                for state, successors in enumerate(group.successors):
+                for state, edges in enumerate(group.machine.moves):
                     for u in range(period):
                         after = (u + 1) % period
                         accepting.append(group.accepting[state] and cycle[u])
-                        moves.append({(target * period + after, 0.0): guard for target, guard in successors})
+                        moves.append({(target * period + after, 0.0): guard for (target, _), guard in edges.items()})
                 block_of, _ = partition(SymbolicMachine(self.alphabet, 0, accepting, moves), outputs=False)
                 blocks = [block_of[state * period] for state in range(states)]
             for u in reversed(range(start)):
@@ -331,23 +364,20 @@ class FactoredProduct:
 
         Below a layer of the group's own states (``identity``), states of
         the minimal automaton all differ if the layer accepts; if it does
-        not, those with the same edges are alike.
+        not, those with the same edges are alike (:func:`_same_edges`).
         """
         machine = group.machine
-        if identity and counted:
-            return after
+        if identity:
+            return after if counted else _same_edges(machine.moves)
         number: dict[object, int] = {}
         blocks = []
         for state, moves in enumerate(machine.moves):
-            if identity:
-                signature: object = frozenset(moves.items())
-            else:
-                grouped: dict[int, Function] = {}
-                for (target, _), guard in moves.items():
-                    block = after[target]
-                    previous = grouped.get(block)
-                    grouped[block] = guard if previous is None else previous | guard
-                signature = (counted and group.accepting[state], frozenset(grouped.items()))
+            grouped: dict[int, Function] = {}
+            for (target, _), guard in moves.items():
+                block = after[target]
+                previous = grouped.get(block)
+                grouped[block] = guard if previous is None else previous | guard
+            signature = (counted and group.accepting[state], frozenset(grouped.items()))
             blocks.append(number.setdefault(signature, len(number)))
         return blocks
 

@@ -145,10 +145,14 @@ def partition(machine: SymbolicMachine, *, outputs: bool = True) -> tuple[list[i
     block_of, members = _initial_partition(machine, outputs=outputs)
     if len(members) == states:
         return block_of, states
-    predecessors: list[list[tuple[int, Function]]] = [[] for _ in range(states)]
+    # Per target, its edges' sources and guards side by side: a pair per edge cost twice the time to build and free
+    # (case_06_50/01 has a component of 4.9 million edges).
+    sources: list[list[int]] = [[] for _ in range(states)]
+    guards: list[list[Function]] = [[] for _ in range(states)]
     for source, moves in enumerate(machine.moves):
         for (target, _), guard in moves.items():
-            predecessors[target].append((source, guard))
+            sources[target].append(source)
+            guards[target].append(guard)
     largest = max(range(len(members)), key=lambda b: len(members[b]))
     waiting = [b for b in range(len(members)) if b != largest]
     queued = set(waiting)
@@ -158,15 +162,19 @@ def partition(machine: SymbolicMachine, *, outputs: bool = True) -> tuple[list[i
     while waiting and len(members) < states:
         splitter = waiting.pop()
         queued.discard(splitter)
-        into: dict[int, Function] = {}
+        into: dict[int, list[Function]] = {}
         for target in members[splitter]:
-            for source, guard in predecessors[target]:
+            for source, guard in zip(sources[target], guards[target]):
                 if alone[source]:
                     continue
                 previous = into.get(source)
-                into[source] = guard if previous is None else previous | guard
+                if previous is None:
+                    into[source] = [guard]
+                else:
+                    previous.append(guard)
         touched: dict[int, dict[Function, list[int]]] = {}
-        for source, letters in into.items():
+        for source, pieces in into.items():
+            letters = _union(pieces)
             block = block_of[source]
             groups = touched.get(block)
             if groups is None:
@@ -205,6 +213,23 @@ def partition(machine: SymbolicMachine, *, outputs: bool = True) -> tuple[list[i
             waiting.extend(fresh)
             queued.update(fresh)
     return block_of, len(members)
+
+
+def _union(guards: list[Function]) -> Function:
+    """The disjunction of ``guards`` (at least one), joined in pairs, then pairs of pairs, and so on.
+
+    Joined one after another, each guard meets the growing union of all
+    before it; joined as a balanced tree, most disjunctions are of small
+    operands. The first split of case_06_50/01's component of 4.9 million
+    edges joins about 280 guards per state, and its refinement took a
+    fifth less time joined this way.
+    """
+    while len(guards) > 1:
+        paired = [guards[i] | guards[i + 1] for i in range(0, len(guards) - 1, 2)]
+        if len(guards) & 1:
+            paired.append(guards[-1])
+        guards = paired
+    return guards[0]
 
 
 def _initial_partition(machine: SymbolicMachine, *, outputs: bool) -> tuple[list[int], list[set[int]]]:

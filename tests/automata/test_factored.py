@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from smc.automata.bdd import Alphabet
 from smc.automata.dfa import DFA
-from smc.automata.factored import FactoredEdges, FactoredProduct, _Group, factored
+from smc.automata.factored import FactoredEdges, FactoredProduct, _Group, _same_edges, factored
 from smc.automata.minimize import canonical as canonically
 from smc.automata.minimize import minimize, to_dfa
 from smc.automata.progression import Progression
@@ -159,6 +159,22 @@ def test_blocks_under_a_length_set_are_moore_equivalence_on_letters(f, conjuncti
             break
         block = finer
     assert_same_partition(kept._blocks(group, lengths), [block[q, 0] for q in range(machine.states)])
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.dictionaries(st.integers(0, 3), st.integers(0, 3), max_size=3), max_size=12))
+def test_states_with_the_same_edges_share_a_block_numbered_by_first_state(rows):
+    # Targets and guards drawn from few values, so that many states share
+    # their targets and some of those differ in guards: the case the
+    # targets-first grouping must still tell apart. The reference numbers
+    # each state's whole set of edges in order of first appearance.
+    alphabet = Alphabet(["a", "b"])
+    a, b = (alphabet.literals[i][0] for i in range(2))
+    guards = [alphabet.true, a, b, a & ~b]
+    moves = [{(target, 0.0): guards[guard] for target, guard in row.items()} for row in rows]
+    first: dict[frozenset[object], int] = {}
+    expected = [first.setdefault(frozenset(m.items()), len(first)) for m in moves]
+    assert _same_edges(moves) == expected
 
 
 def assert_same_partition(blocks: list[int], reference: list[object]) -> None:
