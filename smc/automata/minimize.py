@@ -162,19 +162,26 @@ def partition(machine: SymbolicMachine, *, outputs: bool = True) -> tuple[list[i
     while waiting and len(members) < states:
         splitter = waiting.pop()
         queued.discard(splitter)
-        into: dict[int, list[Function]] = {}
+        # Per source, the letters into the splitter: its one guard there, or (in ``more``) every one of them.
+        into: dict[int, Function] = {}
+        more: dict[int, list[Function]] = {}
         for target in members[splitter]:
             for source, guard in zip(sources[target], guards[target]):
                 if alone[source]:
                     continue
-                previous = into.get(source)
-                if previous is None:
-                    into[source] = [guard]
+                first = into.get(source)
+                if first is None:
+                    into[source] = guard
                 else:
-                    previous.append(guard)
+                    pieces = more.get(source)
+                    if pieces is None:
+                        more[source] = [first, guard]
+                    else:
+                        pieces.append(guard)
+        for source, pieces in more.items():
+            into[source] = _union(pieces)
         touched: dict[int, dict[Function, list[int]]] = {}
-        for source, pieces in into.items():
-            letters = _union(pieces)
+        for source, letters in into.items():
             block = block_of[source]
             groups = touched.get(block)
             if groups is None:
