@@ -147,6 +147,12 @@ class TD3Config:
     env is deterministic (MuJoCo is); set 0 where it is not."""
     hidden: tuple[int, ...] = (64, 64)
     """Widths of the actors' and critics' hidden layers (TD3's 256-256 costs 18x per update on a CPU)."""
+    goal_heads: bool = True
+    """Whether each actor and critic ends in one output per goal, the goal's own read off by its one-hot (which
+    stays an input). With the goal an input only, a goal changes just the first layer's biases: on safety-gym
+    (5e5 steps, seed 0) heads took Table 9.3's zero-shot success from 87, 85, 66, 86, 76, 95% to 96, 81, 73, 95,
+    78, 100% for 1.7% more parameters and about the same CPU time. False is the architecture of bundles made
+    before heads existed."""
     threads: int = 1
     """``torch.set_num_threads`` on a CPU (1: a second thread on a shared 2-core machine was measured slower)."""
 
@@ -174,16 +180,26 @@ class TD3Config:
         return data
 
 
-def build_actor_critics(torch: Any, features: int, low: np.ndarray, high: np.ndarray, hidden: Sequence[int]) -> Any:
+def build_actor_critics(
+    torch: Any, features: int, low: np.ndarray, high: np.ndarray, hidden: Sequence[int], heads: int = 0
+) -> Any:
     """Both world value functions' actors and twin critics, as one module (``q_max.*``, ``q_min.*``).
 
     ``features`` is the width of the rows they read: the observation, the
     violated set's bits and the goal's one-hot. An actor maps a row to an
     action in ``[low, high]`` (``tanh``, scaled); a critic maps a row and an
-    action to ``(Q1, Q2)``.
+    action to ``(Q1, Q2)``. ``heads`` (the number of goals, or 0 for none):
+    every network has one output (an action, a value) per goal and a row
+    reads the one its goal's one-hot, the row's last ``heads`` features,
+    picks (:attr:`TD3Config.goal_heads`).
     """
     nn = torch.nn
     actions = len(low)
+    outputs = max(1, heads)
+
+    def pick(out: Any, rows: Any) -> Any:
+        """Each row's goal's own output: ``(N, outputs * width)`` to ``(N, width)``."""
+        return (out.view(out.shape[0], heads, -1) * rows[:, -heads:, None]).sum(1)
 
     def mlp(inputs: int, outputs: int) -> Any:
         layers: list[Any] = []
@@ -195,23 +211,28 @@ def build_actor_critics(torch: Any, features: int, low: np.ndarray, high: np.nda
     class Actor(nn.Module):  # type: ignore[name-defined]
         def __init__(self) -> None:
             super().__init__()
-            self.body = mlp(features, actions)
+            self.body = mlp(features, actions * outputs)
             # Not in the state dict: the action box is the bundle's ``actions`` field, not a tensor to keep.
             self.register_buffer("middle", torch.as_tensor((high + low) / 2, dtype=torch.float32), persistent=False)
             self.register_buffer("spread", torch.as_tensor((high - low) / 2, dtype=torch.float32), persistent=False)
 
         def forward(self, rows: Any) -> Any:
-            return self.middle + self.spread * torch.tanh(self.body(rows))
+            out = self.body(rows)
+            return self.middle + self.spread * torch.tanh(pick(out, rows) if heads else out)
 
     class Critic(nn.Module):  # type: ignore[name-defined]
         def __init__(self) -> None:
             super().__init__()
-            self.q1 = mlp(features + actions, 1)
-            self.q2 = mlp(features + actions, 1)
+            self.q1 = mlp(features + actions, outputs)
+            self.q2 = mlp(features + actions, outputs)
+
+        def value(self, network: Any, rows: Any, action: Any) -> Any:
+            """One of the twins' values of ``action`` in each row, ``(N,)``."""
+            out = network(torch.cat([rows, action], dim=1))
+            return (out * rows[:, -heads:]).sum(1) if heads else out.squeeze(1)
 
         def forward(self, rows: Any, action: Any) -> tuple[Any, Any]:
-            joined = torch.cat([rows, action], dim=1)
-            return self.q1(joined).squeeze(1), self.q2(joined).squeeze(1)
+            return self.value(self.q1, rows, action), self.value(self.q2, rows, action)
 
     class WorldValueFunction(nn.Module):  # type: ignore[name-defined]
         def __init__(self) -> None:
@@ -232,6 +253,8 @@ class ActorCriticSpec:
         goals: ``G``, whose one-hots are inputs.
         hidden: the hidden widths of every actor and critic (none: linear).
         low, high: the action box, one bound per action dimension.
+        goal_heads: one output per goal (:attr:`TD3Config.goal_heads`); a
+            manifest without the field is a bundle made before heads, without them.
     """
 
     observation_size: int
@@ -240,6 +263,7 @@ class ActorCriticSpec:
     hidden: tuple[int, ...]
     low: tuple[float, ...]
     high: tuple[float, ...]
+    goal_heads: bool = False
 
     def __post_init__(self) -> None:
         # Every size within smc.limits, as network specs are bounded: a manifest is a file anyone can write,
@@ -267,10 +291,15 @@ class ActorCriticSpec:
         """The width of a row: observation, violated bits, goal one-hot."""
         return self.observation_size + self.constraints + self.goals
 
+    @property
+    def heads(self) -> int:
+        """:func:`build_actor_critics`' ``heads``: the goals if each has its own outputs, else 0."""
+        return self.goals if self.goal_heads else 0
+
     def network_json(self) -> dict[str, Any]:
         """The manifest's ``network`` field."""
         return {"kind": "td3", "observation_size": self.observation_size, "constraints": self.constraints,
-                "goals": self.goals, "hidden": list(self.hidden)}
+                "goals": self.goals, "hidden": list(self.hidden), "goal_heads": self.goal_heads}
 
     def actions_json(self) -> dict[str, Any]:
         """The manifest's ``actions`` field: the ``Box`` the actors act in."""
@@ -280,9 +309,12 @@ class ActorCriticSpec:
     def from_json(cls, network: Any, actions: Any, where: str) -> ActorCriticSpec:
         """Read :meth:`network_json` and :meth:`actions_json` output; anything else is a FormatError naming ``where``."""
         keys = {"kind", "observation_size", "constraints", "goals", "hidden"}
-        if not isinstance(network, dict) or set(network) != keys or network["kind"] != "td3":
-            raise FormatError(f"manifest field 'network' must have exactly {', '.join(sorted(keys))}, kind td3",
-                              file=where)
+        if not isinstance(network, dict) or set(network) - {"goal_heads"} != keys or network["kind"] != "td3":
+            raise FormatError(f"manifest field 'network' must have exactly {', '.join(sorted(keys))} (and "
+                              "optionally goal_heads), kind td3", file=where)
+        goal_heads = network.get("goal_heads", False)
+        if not isinstance(goal_heads, bool):
+            raise FormatError("manifest field 'network': goal_heads must be true or false", file=where)
         sizes = [network[name] for name in ("observation_size", "constraints", "goals")]
         hidden = network["hidden"]
         if not all(_is_int(v) for v in sizes) or not isinstance(hidden, list) or not all(_is_int(h) for h in hidden):
@@ -298,7 +330,8 @@ class ActorCriticSpec:
             raise FormatError("manifest field 'actions' must give a shape [A] and A lower and A upper bounds",
                               file=where)
         try:
-            return cls(sizes[0], sizes[1], sizes[2], tuple(hidden), tuple(map(float, low)), tuple(map(float, high)))
+            return cls(sizes[0], sizes[1], sizes[2], tuple(hidden), tuple(map(float, low)), tuple(map(float, high)),
+                       goal_heads)
         except InputError as error:
             raise FormatError(f"manifest fields 'network' and 'actions': {error.message}", file=where) from None
 
@@ -312,16 +345,18 @@ class ActorCriticSpec:
                 shapes[f"{prefix}.{2 * i}.bias"] = (width,)
                 inputs = width
 
+        outputs = max(1, self.heads)
         for name in WVF_NAMES:
-            mlp(f"{name}.actor.body", self.features, self.actions)
-            mlp(f"{name}.critic.q1", self.features + self.actions, 1)
-            mlp(f"{name}.critic.q2", self.features + self.actions, 1)
+            mlp(f"{name}.actor.body", self.features, self.actions * outputs)
+            mlp(f"{name}.critic.q1", self.features + self.actions, outputs)
+            mlp(f"{name}.critic.q2", self.features + self.actions, outputs)
         return shapes
 
     def describe(self) -> str:
-        """One line, e.g. ``td3 mlp 64-64 -> 9 goals x Box(2)``."""
+        """One line, e.g. ``td3 mlp 64-64, a head per goal -> 9 goals x Box(2)``."""
         widths = "-".join(map(str, self.hidden)) or "linear"
-        return f"td3 mlp {widths} -> {self.goals} goals x Box({self.actions})"
+        heads = ", a head per goal" if self.goal_heads else ""
+        return f"td3 mlp {widths}{heads} -> {self.goals} goals x Box({self.actions})"
 
 
 def _is_int(value: Any) -> bool:
@@ -380,7 +415,8 @@ class ActorCriticPrimitives(LearnedPrimitives):
         if self._module is None:
             torch = require_torch("TD3 primitives")
             device = resolve_device(self._device_name)
-            module = build_actor_critics(torch, self.spec.features, self.action_low, self.action_high, self.spec.hidden)
+            module = build_actor_critics(torch, self.spec.features, self.action_low, self.action_high, self.spec.hidden,
+                                         self.spec.heads)
             module.load_state_dict({name: torch.from_numpy(array.copy()) for name, array in self.weights.items()})
             self._module = (module.to(device).eval(), torch, device)
         return self._module
@@ -439,8 +475,10 @@ class TD3GoalLearner(WorldValueLearner[TD3Config]):
                          device=device, label_sets=label_sets, fingerprint=fingerprint)
         torch = self.torch
         self.spec = ActorCriticSpec(self.observation_size, len(self.constraints), len(self.goals),
-                                    self.config.hidden, tuple(map(float, self.low)), tuple(map(float, self.high)))
-        self._build_networks(lambda: build_actor_critics(torch, self.spec.features, self.low, self.high, self.config.hidden))
+                                    self.config.hidden, tuple(map(float, self.low)), tuple(map(float, self.high)),
+                                    self.config.goal_heads)
+        self._build_networks(lambda: build_actor_critics(torch, self.spec.features, self.low, self.high, self.config.hidden,
+                                                         self.spec.heads))
         wvfs = list(self.online.values())
         self.actor_optimizer = torch.optim.Adam([p for w in wvfs for p in w.actor.parameters()],
                                                 lr=self.config.actor_learning_rate, fused=True)
@@ -537,7 +575,7 @@ class TD3GoalLearner(WorldValueLearner[TD3Config]):
         actor_loss: Any = 0.0
         for name in WVF_NAMES:
             wvf = self.online[name]
-            q1 = wvf.critic.q1(torch.cat([rows, wvf.actor(rows)], dim=1)).reshape(b, g)
+            q1 = wvf.critic.value(wvf.critic.q1, rows, wvf.actor(rows)).reshape(b, g)
             actor_loss = actor_loss - (q1 * live).sum() / weight
         self.actor_optimizer.zero_grad(set_to_none=True)
         actor_loss.backward()
@@ -594,7 +632,8 @@ class TD3GoalLearner(WorldValueLearner[TD3Config]):
         if scalars.get("version") != 1 or scalars.get("learner") != "td3":
             raise ValueError("it is not a TD3 learner's state of this version of smc")
         # A state written before hindsight bounds were added resumes without them, as it was trained.
-        config = TD3Config(**{"hindsight_steps": 0, **scalars["config"], "hidden": tuple(scalars["config"]["hidden"])})
+        config = TD3Config(**{"hindsight_steps": 0, "goal_heads": False, **scalars["config"],
+                              "hidden": tuple(scalars["config"]["hidden"])})
         label_sets = [frozenset(names) for names in scalars["label_sets"]]
         learner = cls(env, scalars["constraints"], config, seed=int(scalars["seed"]), device=device,
                       label_sets=label_sets)

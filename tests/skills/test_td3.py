@@ -21,6 +21,8 @@ from smc.skills.td3 import TD3Config, TD3GoalLearner  # noqa: E402
 GAMMA = 0.9
 #: How far one full action moves the point, and where the labelled region (which ends the episode) starts.
 STEP, EDGE = 0.5, 0.8
+#: Env steps the reach learner trains for (at 1,200 the goal heads' Q_MAX still missed its tolerance).
+STEPS = 2_000
 
 
 class Reach(gymnasium.Env):
@@ -66,13 +68,14 @@ def closed_form(x: float, a: float) -> tuple[dict[tuple[str, bool], float], floa
     }, after
 
 
-@pytest.fixture(scope="module")
-def learner() -> TD3GoalLearner:
+@pytest.fixture(scope="module", params=[True, False], ids=["goal heads", "goal input only"])
+def learner(request: pytest.FixtureRequest) -> TD3GoalLearner:
+    # Both architectures (TD3Config.goal_heads): bundles made before heads still load and run.
     config = TD3Config(gamma=GAMMA, batch_size=64, learning_starts=300, episode_length=30, hidden=(64, 64),
                        actor_learning_rate=3e-3, critic_learning_rate=3e-3, learning_rate_final=0.1, tau=0.05,
-                       buffer_capacity=5_000)
+                       buffer_capacity=5_000, goal_heads=request.param)
     learned = TD3GoalLearner(Reach(), (), config, seed=0)
-    learned.run(1_200)
+    learned.run(STEPS)
     return learned
 
 

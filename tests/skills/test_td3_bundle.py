@@ -14,7 +14,14 @@ pytest.importorskip("torch", reason="TD3 needs pip install 'smc[deep]'")
 from safetensors.numpy import load, save  # noqa: E402
 
 from smc.skills.bundle import file_entry, load_bundle, manifest_digest  # noqa: E402
-from smc.skills.td3 import ActorCriticPrimitives, TD3Config, TD3GoalLearner  # noqa: E402
+from smc.skills.td3 import (  # noqa: E402
+    ActorCriticPrimitives,
+    ActorCriticSpec,
+    TD3Config,
+    TD3GoalLearner,
+    build_actor_critics,
+    goal_rows,
+)
 from smc.skills.td3_bundle import ACTOR_CRITIC_SCHEMA, save_actor_critic_bundle  # noqa: E402
 from tests.skills.test_td3 import Reach  # noqa: E402
 
@@ -35,7 +42,8 @@ def test_an_actor_critic_bundle_round_trips_with_its_action_box(saved) -> None:
     manifest = json.loads((path / "manifest.json").read_text())
     assert manifest["schema"] == ACTOR_CRITIC_SCHEMA
     assert manifest["actions"] == {"shape": [1], "low": [-1.0], "high": [1.0]}
-    assert manifest["network"] == {"kind": "td3", "observation_size": 1, "constraints": 0, "goals": 2, "hidden": [8]}
+    assert manifest["network"] == {"kind": "td3", "observation_size": 1, "constraints": 0, "goals": 2, "hidden": [8],
+                                   "goal_heads": True}
     assert "q_max.actor.body.2.weight" in manifest["tensors"] and "q_min.critic.q2.0.bias" in manifest["tensors"]
     loaded = load_bundle(path, Reach())
     assert isinstance(loaded, ActorCriticPrimitives)
@@ -72,5 +80,54 @@ def test_an_action_box_that_does_not_fit_the_tensors_is_refused(saved) -> None:
     manifest["actions"] = {"shape": [2], "low": [-1.0, -1.0], "high": [1.0, 1.0]}
     manifest["sha256"] = manifest_digest(manifest)
     (path / "manifest.json").write_text(json.dumps(manifest))
-    with pytest.raises(FormatError, match=r"tensor q_max\.actor\.body\.2\.bias has shape \(1,\), the network td3 mlp 8 -> 2 goals x Box\(2\) needs \(2,\)"):
+    with pytest.raises(FormatError, match=r"tensor q_max\.actor\.body\.2\.bias has shape \(2,\), the network td3 mlp 8, a head "
+                                          r"per goal -> 2 goals x Box\(2\) needs \(4,\)"):
         load_bundle(path)
+
+
+@pytest.mark.parametrize("goal_heads", [True, False])
+@pytest.mark.parametrize("hidden", [(), (5,), (4, 3)])
+def test_parameter_shapes_are_those_of_the_built_networks(goal_heads, hidden) -> None:
+    torch = pytest.importorskip("torch")
+    spec = ActorCriticSpec(observation_size=3, constraints=1, goals=4, hidden=hidden, low=(-1.0, 0.0),
+                           high=(1.0, 2.0), goal_heads=goal_heads)
+    module = build_actor_critics(torch, spec.features, np.array(spec.low), np.array(spec.high), hidden, spec.heads)
+    assert {name: tuple(t.shape) for name, t in module.state_dict().items()} == spec.parameter_shapes()
+    assert ActorCriticSpec.from_json(json.loads(json.dumps(spec.network_json())), spec.actions_json(), "x") == spec
+
+
+def test_each_row_reads_the_head_of_its_own_goal() -> None:
+    # With heads, an actor's action and a critic's value for a row are the
+    # outputs of that row's goal (its one-hot, the row's last features) among
+    # every goal's outputs of the same layers.
+    torch = pytest.importorskip("torch")
+    torch.manual_seed(0)
+    goals, actions = 3, 2
+    low, high = np.array([-1.0, 0.0]), np.array([1.0, 2.0])
+    module = build_actor_critics(torch, 2 + goals, low, high, (6,), goals)
+    observations = torch.randn(4, 2)
+    rows = goal_rows(torch, observations, torch.zeros(4, 0), goals)  # goal-major: row 3 * i + g has goal g
+    with torch.no_grad():
+        wvf = module["q_max"]
+        every = torch.tanh(wvf.actor.body(rows)).view(-1, goals, actions)
+        action = wvf.actor(rows)
+        q1, q2 = wvf.critic(rows, action)
+        joined = torch.cat([rows, action], dim=1)
+        for row in range(len(rows)):
+            goal = row % goals
+            expected = (torch.as_tensor(high + low) / 2 + torch.as_tensor(high - low) / 2 * every[row, goal]).float()
+            torch.testing.assert_close(action[row], expected)
+            torch.testing.assert_close(q1[row], wvf.critic.q1(joined)[row, goal])
+            torch.testing.assert_close(q2[row], wvf.critic.q2(joined)[row, goal])
+
+
+def test_a_manifest_from_before_goal_heads_reads_as_goal_input_only() -> None:
+    old = {"kind": "td3", "observation_size": 1, "constraints": 0, "goals": 2, "hidden": [8]}
+    actions = {"shape": [1], "low": [-1.0], "high": [1.0]}
+    spec = ActorCriticSpec.from_json(old, actions, "m.json")
+    assert not spec.goal_heads and spec.heads == 0
+    assert spec.parameter_shapes()["q_max.critic.q1.2.weight"] == (1, 8)
+    with pytest.raises(FormatError, match="goal_heads must be true or false"):
+        ActorCriticSpec.from_json({**old, "goal_heads": 1}, actions, "m.json")
+    with pytest.raises(FormatError, match="must have exactly"):
+        ActorCriticSpec.from_json({**old, "heads": True}, actions, "m.json")

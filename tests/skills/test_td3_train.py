@@ -70,7 +70,7 @@ def test_smc_train_writes_an_actor_critic_bundle_for_a_labelled_pendulum(tmp_pat
                                       "--buffer", "300", "--learning-starts", "20", "--train-every", "2",
                                       "-o", str(target)])
     assert result.exit_code == 0, result.output
-    assert "learned 2 goals (td3 mlp 64-64 -> 2 goals x Box(1)) from 250 steps" in result.output
+    assert "learned 2 goals (td3 mlp 64-64, a head per goal -> 2 goals x Box(1)) from 250 steps" in result.output
     manifest = json.loads((target / "manifest.json").read_text())
     assert manifest["schema"] == "smc.wvf-actor-critic/1"
     assert manifest["actions"] == {"shape": [1], "low": [-2.0], "high": [2.0]}
