@@ -151,8 +151,9 @@ class TD3Config:
     """Whether each actor and critic ends in one output per goal, the goal's own read off by its one-hot (which
     stays an input). With the goal an input only, a goal changes just the first layer's biases: on safety-gym
     (5e5 steps, seed 0) heads took Table 9.3's zero-shot success from 87, 85, 66, 86, 76, 95% to 96, 81, 73, 95,
-    78, 100% for 1.7% more parameters and about the same CPU time. False is the architecture of bundles made
-    before heads existed."""
+    78, 100% for 7.7% more parameters and about a tenth more CPU time (40 CPU-minutes against 36-37 for this
+    session's trainings without heads, run the same way). False is the architecture of bundles made before heads
+    existed."""
     threads: int = 1
     """``torch.set_num_threads`` on a CPU (1: a second thread on a shared 2-core machine was measured slower)."""
 
