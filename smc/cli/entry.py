@@ -19,7 +19,7 @@ import signal
 import sys
 from types import FrameType
 
-from smc.cli.interrupts import forget_interrupt, interrupt, interrupt_requested
+from smc.cli.interrupts import forget_interrupt, interrupt, interrupt_requested, unraisable
 from smc.errors import INTERRUPTED
 
 __all__ = ["main"]
@@ -41,6 +41,7 @@ def _silence_stdout() -> None:
 def main(argv: list[str] | None = None) -> None:
     """Run ``smc`` with ``argv`` (default: the process's arguments) and exit with its status."""
     signal.signal(signal.SIGINT, _quit)
+    sys.unraisablehook = unraisable
     forget_interrupt()
     status = 0
     try:

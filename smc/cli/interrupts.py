@@ -2,18 +2,21 @@
 
 A :class:`KeyboardInterrupt` can be swallowed: Python only prints it when it
 is raised inside a weak-reference callback or a ``__del__`` method, which the
-garbage collector runs at any moment. So the console entry's handler
-(:func:`interrupt`) records the Ctrl-C before raising; long work starts
-stopped if one was recorded (``smc.cli.common.interruptible``), and a command
-that ran to the end anyway still exits 130 (``smc.cli.entry``). This module
-imports nothing, so the entry point can use it before any heavy import.
+garbage collector (or the import system, releasing a module lock) runs at
+any moment. So the console entry's handler (:func:`interrupt`) records the
+Ctrl-C before raising; long work starts stopped if one was recorded
+(``smc.cli.common.interruptible``), a command that ran to the end anyway
+still exits 130 (``smc.cli.entry``), and :func:`unraisable` keeps Python from
+printing the swallowed exception's traceback. This module imports nothing
+but sys, so the entry point can use it before any heavy import.
 """
 
 from __future__ import annotations
 
+import sys
 from types import FrameType
 
-__all__ = ["forget_interrupt", "interrupt", "interrupt_requested"]
+__all__ = ["forget_interrupt", "interrupt", "interrupt_requested", "unraisable"]
 
 #: Whether Ctrl-C was pressed since the command started (one cell).
 _CTRL_C = [False]
@@ -33,3 +36,14 @@ def interrupt_requested() -> bool:
 def forget_interrupt() -> None:
     """Start a command with no Ctrl-C recorded."""
     _CTRL_C[0] = False
+
+
+def unraisable(report: sys.UnraisableHookArgs) -> None:
+    """``sys.unraisablehook`` while smc runs: a recorded Ctrl-C that Python swallowed is not printed.
+
+    It is honoured instead (the module docstring); any other exception
+    Python cannot raise is printed as Python prints it.
+    """
+    if report.exc_type is KeyboardInterrupt and _CTRL_C[0]:
+        return
+    sys.__unraisablehook__(report)

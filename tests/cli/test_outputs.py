@@ -262,6 +262,32 @@ def test_a_swallowed_ctrl_c_still_stops_long_work(monkeypatch: pytest.MonkeyPatc
         assert interrupted[0]
 
 
+def test_a_swallowed_ctrl_c_prints_no_traceback(monkeypatch: pytest.MonkeyPatch,
+                                                capsys: pytest.CaptureFixture[str]) -> None:
+    # Python prints what a weak-reference callback raises (the import system's
+    # module-lock callbacks too, where Ctrl-C once landed in CI); smc's hook
+    # drops a recorded Ctrl-C there and prints anything else as Python would.
+    from smc.cli import interrupts
+
+    class Node:
+        pass
+
+    def swallow(callback: Callable[[object], None]) -> None:
+        node = Node()
+        keep = weakref.ref(node, callback)  # noqa: F841 (the callback needs it alive)
+        del node
+
+    def fail(_: object) -> None:
+        raise ValueError("a real bug")
+
+    monkeypatch.setattr(interrupts, "_CTRL_C", [False])
+    monkeypatch.setattr(sys, "unraisablehook", interrupts.unraisable)
+    swallow(lambda _: interrupts.interrupt(signal.SIGINT, None))
+    assert interrupts.interrupt_requested() and capsys.readouterr().err == ""
+    swallow(fail)
+    assert "ValueError: a real bug" in capsys.readouterr().err
+
+
 def test_a_command_that_ran_on_after_a_swallowed_ctrl_c_exits_130(monkeypatch: pytest.MonkeyPatch,
                                                                   capfd: pytest.CaptureFixture[str]) -> None:
     from smc.cli import entry, interrupts
@@ -269,6 +295,7 @@ def test_a_command_that_ran_on_after_a_swallowed_ctrl_c_exits_130(monkeypatch: p
 
     monkeypatch.setattr(interrupts, "_CTRL_C", [False])
     monkeypatch.setattr(cli, "main", lambda **_: _swallowed_ctrl_c())  # finishes as if nothing happened
+    monkeypatch.setattr(sys, "unraisablehook", sys.unraisablehook)  # restored after: the entry installs its own
     previous = signal.getsignal(signal.SIGINT)
     try:
         with pytest.raises(SystemExit) as done:
@@ -277,6 +304,7 @@ def test_a_command_that_ran_on_after_a_swallowed_ctrl_c_exits_130(monkeypatch: p
         signal.signal(signal.SIGINT, previous)
     assert done.value.code == 130
     assert capfd.readouterr().err.strip() == "smc: interrupted"
+    assert sys.unraisablehook is interrupts.unraisable
 
 
 def test_ctrl_c_keeps_what_a_trillion_episodes_measured(tmp_path: Path) -> None:
