@@ -39,6 +39,10 @@ __all__ = ["dense", "product"]
 #: Edge pairs that must meet, per pair tried, for :func:`dense` to choose trying every pair.
 DENSITY = 0.125
 
+#: How many times, on average, :func:`_paired`'s pairs of guards must be met for it to conjoin each only once
+#: (the most pairs of edges it could try over the pairs of distinct guards).
+MEMO_REPEATS = 4.0
+
 #: The edges met from a pair of states: ``(ta * width + tb, ga & gb)``, none into an absorbing state.
 _Meeting = Callable[[int, int], list[tuple[int, Function]]]
 
@@ -131,23 +135,58 @@ def _into(moves: dict[Move, Function], absorbing: list[bool], false: Function) -
 def _paired(
     left: SymbolicMachine, right: SymbolicMachine, absorbing: list[bool], absorbing_right: list[bool]
 ) -> _Meeting:
-    """Edges met by trying every pair of the two states' edges into states that do not absorb."""
+    """Edges met by trying every pair of the two states' edges into states that do not absorb.
+
+    Where the two machines repeat their guards over many edges, each distinct
+    pair of guards is conjoined once. The machines of a chain of
+    conjunctions do: case_06_50/01's product of 1,189 by 7 states tries 5.7
+    million pairs of edges, but the left's 204,000 edges carry 21,504
+    distinct guards and the right's 28 carry 16, and a look-up costs a third
+    of building a conjunction's ``Function``. Where guards hardly repeat
+    (``F p1 & ... & F pn``) the look-ups would only add their cost, a tenth.
+    """
     false = left.alphabet.false
     width = right.states
-    left_moves = [[(t * width, g) for (t, _), g in moves.items() if not absorbing[t]] for moves in left.moves]
-    right_moves = [[(t, g) for (t, _), g in moves.items() if not absorbing_right[t]] for moves in right.moves]
+    left_edges = [[(t * width, g) for (t, _), g in moves.items() if not absorbing[t]] for moves in left.moves]
+    right_edges = [[(t, g) for (t, _), g in moves.items() if not absorbing_right[t]] for moves in right.moves]
+    left_guards = list(dict.fromkeys(g for edges in left_edges for _, g in edges))
+    right_guards = list(dict.fromkeys(g for edges in right_edges for _, g in edges))
+    repeats = sum(map(len, left_edges)) * sum(map(len, right_edges)) / max(1, len(left_guards) * len(right_guards))
+    if repeats < MEMO_REPEATS:
+        def meeting(a: int, b: int) -> list[tuple[int, Function]]:
+            met = []
+            theirs = right_edges[b]
+            for base, ga in left_edges[a]:
+                for tb, gb in theirs:
+                    guard = ga & gb
+                    if guard != false:
+                        met.append((base + tb, guard))
+            return met
 
-    def meeting(a: int, b: int) -> list[tuple[int, Function]]:
+        return meeting
+    # A guard's number: a left one's times ``ids`` plus a right one's numbers the pair.
+    ids = len(right_guards)
+    left_number = {g: i * ids for i, g in enumerate(left_guards)}
+    right_number = {g: i for i, g in enumerate(right_guards)}
+    left_moves = [[(base, left_number[g]) for base, g in edges] for edges in left_edges]
+    right_moves = [[(t, right_number[g]) for t, g in edges] for edges in right_edges]
+    known: dict[int, Function | None] = {}  # a pair's number -> the pair's conjunction, None where false
+
+    def memoised(a: int, b: int) -> list[tuple[int, Function]]:
         met = []
         theirs = right_moves[b]
-        for base, ga in left_moves[a]:
-            for tb, gb in theirs:
-                guard = ga & gb
-                if guard != false:
+        for base, row in left_moves[a]:
+            for tb, column in theirs:
+                pair = row + column
+                guard = known.get(pair, false)
+                if guard is false:
+                    guard = left_guards[pair // ids] & right_guards[column]
+                    guard = known[pair] = None if guard == false else guard
+                if guard is not None:
                     met.append((base + tb, guard))
         return met
 
-    return meeting
+    return memoised
 
 
 def _joined(
