@@ -28,6 +28,11 @@ of successes and the ratio of the skill machine's to the yardstick's over
 the layouts both solved. ``unsolved`` splits each controller's misses on
 achievable layouts into timeouts (``t``: the step cap reached) and failures
 (``f``: a terminal non-accepting machine state, e.g. ``G !blue`` broken).
+Tasks 3-5 also print ``narrow``: success over the achievable layouts
+whose button-in-blue is a lens under :data:`NARROW` wide (the band where
+both labels hold, ``0.6 - d`` for a button ``d`` from a blue region's
+centre; task 4's button is the cylinder's). The robot covers up to 0.15
+per step, so there it can cross the band between two steps.
 
 Then the cost of one executor decision against one batched forward pass of
 every actor and critic (the acceptance bound is 2x), wall-clock.
@@ -58,6 +63,7 @@ from gymnasium.wrappers import TimeLimit
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from smc.envs import make_env  # noqa: E402
+from smc.envs.safety_gym import LABEL_DISTANCE  # noqa: E402
 from smc.envs.safety_gym_yardstick import achievable, layout_labels, run_yardstick  # noqa: E402
 from smc.logic.taskfile import read_task  # noqa: E402
 from smc.pipeline import skill_machine_for_env  # noqa: E402
@@ -71,6 +77,10 @@ TASKS = (1, 2, 3, 4, 5, 6)
 MOVING = (3, 5)
 #: The tasks with ``G !blue``.
 SAFE = (2, 6)
+#: The tasks that need a button (task 4: the cylinder's) labelled ``blue`` too.
+IN_BLUE = (3, 4, 5)
+#: A lens narrower than this (metres) where a button's and a blue region's label discs meet is ``narrow``.
+NARROW = 0.1
 
 
 def task_env(task: int) -> Any:
@@ -163,6 +173,13 @@ def run_act(env: Any, machine: Any, act: Any, seed: int, cap: int) -> tuple[str,
 # -- the table ---------------------------------------------------------------------------
 
 
+def lens_width(env: Any, task: int) -> float:
+    """The widest band where a button's label and a blue region's hold at once (task 4: the cylinder's button)."""
+    buttons = env.buttons[[env.cylinder]] if task == 4 else env.buttons
+    nearest = min(np.hypot(*(env.blue_regions - button).T).min() for button in buttons)
+    return 2 * LABEL_DISTANCE - float(nearest)
+
+
 def mean(values: list[int]) -> str:
     return f"{np.mean(values):.0f}" if values else "-"
 
@@ -182,7 +199,8 @@ def measure(task: int, primitives: Any, layouts: int, td3_steps: int | None) -> 
     started = time.perf_counter()
     for seed in range(layouts):
         env.reset(seed=seed)
-        row: dict[str, Any] = {"ok": achievable(machine, layout_labels(env.unwrapped))}
+        row: dict[str, Any] = {"ok": achievable(machine, layout_labels(env.unwrapped)),
+                               "narrow": task in IN_BLUE and lens_width(env.unwrapped, task) < NARROW}
         (episode,) = execute(machine, primitives, env, episodes=1, seed=seed, max_steps=cap)
         row["sm"] = (episode.outcome, episode.steps)
         yard = run_yardstick(env, machine, seed=seed, max_steps=cap)
@@ -204,6 +222,10 @@ def measure(task: int, primitives: Any, layouts: int, td3_steps: int | None) -> 
         line += f"TD3 {percent(len(success['td3']), len(ok)):>4} (trained in {trained / 60:.0f} CPU-min) "
     if task in SAFE:
         line += "broken " + " ".join(f"{c} {percent(broken[c], layouts)}" for c in columns) + " "
+    if task in IN_BLUE:
+        narrow = [r for r in ok if r["narrow"]]
+        line += "narrow " + " ".join(
+            f"{c} {sum(r[c][0] == 'success' for r in narrow)}/{len(narrow)}" for c in columns) + " "
     line += ("unsolved " + " ".join(
         f"{c} {sum(r[c][0] == 'timeout' for r in ok)}t/{sum(r[c][0] == 'failure' for r in ok)}f" for c in columns) + "  ")
     line += (f"steps SM {mean([r['sm'][1] for r in success['sm']]):>3} yard {mean([r['yard'][1] for r in success['yard']]):>3} "
