@@ -7,9 +7,9 @@ from unittest import mock
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from smc.automata import product as product_module
 from smc.automata.bdd import Alphabet
 from smc.automata.minimize import canonical, refine, to_dfa
-from smc.automata import product as product_module
 from smc.automata.product import product
 from smc.automata.progression import Progression, explore
 from smc.automata.translate import DEFAULT_MAX_STATES, _Compiler
