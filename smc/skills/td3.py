@@ -149,11 +149,13 @@ class TD3Config:
     """Widths of the actors' and critics' hidden layers (TD3's 256-256 costs 18x per update on a CPU)."""
     goal_heads: bool = True
     """Whether each actor and critic ends in one output per goal, the goal's own read off by its one-hot (which
-    stays an input). With the goal an input only, a goal changes just the first layer's biases: on safety-gym
-    (5e5 steps, seed 0) heads took Table 9.3's zero-shot success from 87, 85, 66, 86, 76, 95% to 96, 81, 73, 95,
-    78, 100% for 7.7% more parameters and about a tenth more CPU time (40 CPU-minutes against 36-37 for this
-    session's trainings without heads, run the same way). False is the architecture of bundles made before heads
-    existed."""
+    stays an input). With the goal an input only, a goal changes just the first layer's biases. On safety-gym
+    (5e5 steps) heads at seed 0 took Table 9.3's zero-shot success from 87, 85, 66, 86, 76, 95% to 96, 81, 73, 95,
+    78, 100% (the shipped bundle), but seeds 1 and 2 scored 75, 69, 51, 43, 72, 94% and 75, 69, 49, 52, 76, 100%,
+    against 89, 82, 49, 81, 64, 100% for seed 1 without heads: the seeds' spread is larger than the heads' effect,
+    which is unproven. They cost 7.7% more parameters and about a tenth more CPU time (40 CPU-minutes against
+    36-37). True stays the default because the shipped bundle's recipe is the default command. False is the
+    architecture of bundles made before heads existed."""
     threads: int = 1
     """``torch.set_num_threads`` on a CPU (1: a second thread on a shared 2-core machine was measured slower)."""
 
