@@ -164,7 +164,7 @@ def _paired(
             return met
 
         return meeting
-    # A guard's number: a left one's times ``ids`` plus a right one's numbers the pair.
+    # A pair of guards is numbered by the left one's index times ``ids`` plus the right one's.
     ids = len(right_guards)
     left_number = {g: i * ids for i, g in enumerate(left_guards)}
     right_number = {g: i for i, g in enumerate(right_guards)}
@@ -179,7 +179,7 @@ def _paired(
             for tb, column in theirs:
                 pair = row + column
                 guard = known.get(pair, false)
-                if guard is false:
+                if guard is false:  # ``false`` is never stored (a false conjunction is None): not met yet
                     guard = left_guards[pair // ids] & right_guards[column]
                     guard = known[pair] = None if guard == false else guard
                 if guard is not None:
