@@ -25,7 +25,7 @@ from smc.skills.bundle import check_bundle_target
 from smc.skills.deep import LEARNING_RATES, DQNConfig
 from smc.skills.deep_train import DEFAULT_DQN_STEPS
 from smc.skills.learn import QLearningConfig
-from smc.skills.td3 import TD3Config
+from smc.skills.td3 import GOAL_DRAWS, TD3Config
 from smc.skills.train import DEFAULT_STEPS, TrainOptions, TrainProgress, default_learner, train_bundle
 
 __all__ = ["command"]
@@ -50,7 +50,7 @@ def _stochastic(env: Any) -> bool:
 _HYPERPARAMETERS = (
     "gamma", "epsilon", "learning_rate", "episode_length", "replay", "seed", "goals", "network",
     "epsilon_start", "epsilon_end", "epsilon_decay", "batch_size", "buffer", "learning_starts", "train_every",
-    "target_update",
+    "target_update", "goal_draw",
 )
 #: Each learner's settings on the command line: option name -> the config field it sets, per learner.
 _FIELDS: dict[str, dict[str, str]] = {
@@ -61,7 +61,8 @@ _FIELDS: dict[str, dict[str, str]] = {
             "batch_size": "batch_size", "buffer": "buffer_capacity", "learning_starts": "learning_starts",
             "train_every": "train_every", "target_update": "target_update_every"},
     "td3": {"gamma": "gamma", "episode_length": "episode_length", "batch_size": "batch_size",
-            "buffer": "buffer_capacity", "learning_starts": "learning_starts", "train_every": "train_every"},
+            "buffer": "buffer_capacity", "learning_starts": "learning_starts", "train_every": "train_every",
+            "goal_draw": "goal_draw"},
 }
 _LEARNER_NAMES = {"table": "tables", "dqn": "deep q-learning", "td3": "TD3"}
 
@@ -133,6 +134,9 @@ def _default_output(env: str) -> str:
               help=f"dqn, td3: env steps between updates (default {_DQN.train_every}; td3 {_TD3.train_every}).")
 @click.option("--target-update", type=click.IntRange(min=1), default=None, metavar="N",
               help=f"dqn: updates between copies into the target networks (default {_DQN.target_update_every}).")
+@click.option("--goal-draw", type=click.Choice(list(GOAL_DRAWS)), default=None,
+              help=f"td3: how exploration picks its goal: uniform over every goal, kept until reached, or rare "
+                   f"(reachable goals only, rarely reached ones more often; default {_TD3.goal_draw}).")
 @click.option("--goals", type=click.Choice(["labels", "states"]), default="labels", show_default=True,
               help="Goal per label set (skill machines), or per state (also the global planner of smc run).")
 @click.option("--checkpoint-every", type=click.IntRange(min=1), default=None, metavar="N",
@@ -171,6 +175,7 @@ def command(
     learning_starts: int | None,
     train_every: int | None,
     target_update: int | None,
+    goal_draw: str | None,
     goals: str,
     checkpoint_every: int | None,
     learner: str | None,
@@ -230,7 +235,8 @@ def command(
     settings = {"gamma": gamma, "epsilon": epsilon, "learning_rate": learning_rate, "episode_length": episode_length,
                 "replay": replay, "epsilon_start": epsilon_start, "epsilon_end": epsilon_end,
                 "epsilon_decay": epsilon_decay, "batch_size": batch_size, "buffer": buffer,
-                "learning_starts": learning_starts, "train_every": train_every, "target_update": target_update}
+                "learning_starts": learning_starts, "train_every": train_every, "target_update": target_update,
+                "goal_draw": goal_draw}
     given = {name: value for name, value in settings.items() if value is not None}
     _refuse_foreign(given, chosen)
     # The other learners' configs stay at their defaults: only the chosen one reads its own.

@@ -711,6 +711,15 @@ class WorldValueLearner(ABC, Generic[SettingsT]):
     def _explore(self, obs: Any, violated: int, goal: int, total: int) -> Any:
         """The exploration action towards ``goal`` after ``self.steps`` of a ``total``-step run."""
 
+    def _goal_after(self, goal: int | None, violated: int) -> int:
+        """The goal to explore towards from violated set ``violated``, ``goal`` being the one pursued so far (None at an
+        episode's start and once it is reached).
+
+        Here a goal is drawn uniformly from every goal and kept until reached (the deep q-learner's rule);
+        :class:`~smc.skills.td3.TD3GoalLearner` can draw rarely reached goals more often.
+        """
+        return int(self.rng.integers(self.n_goals)) if goal is None else goal
+
     @abstractmethod
     def _step(self, action: Any, violated: int, bits: int) -> tuple[Any, int, int, int, bool, bool]:
         """Step the env: ``(observation, violated set, constraint bits, label-set id, terminated, truncated)``."""
@@ -728,10 +737,10 @@ class WorldValueLearner(ABC, Generic[SettingsT]):
     ) -> None:
         """Explore and learn until ``self.steps`` reaches ``steps`` (a total, not an increment).
 
-        Every episode explores towards a goal drawn at random, switching to
-        another when it is reached. ``on_episode`` is called after every
-        exploration episode (True stops); ``should_stop`` is polled before
-        every step (Ctrl-C).
+        Every episode explores towards a goal drawn at random
+        (:meth:`_goal_after`), switching to another when it is reached.
+        ``on_episode`` is called after every exploration episode (True
+        stops); ``should_stop`` is polled before every step (Ctrl-C).
         """
         started = time.perf_counter()
         try:
@@ -739,7 +748,7 @@ class WorldValueLearner(ABC, Generic[SettingsT]):
                 obs, violated, bits = self._start_episode()
                 replay = self.replay
                 assert replay is not None
-                goal = int(self.rng.integers(self.n_goals))
+                goal = self._goal_after(None, violated)
                 self.episodes += 1
                 for _ in range(self.config.episode_length):
                     if self.steps >= steps or (should_stop is not None and should_stop()):
@@ -752,8 +761,7 @@ class WorldValueLearner(ABC, Generic[SettingsT]):
                     own = self.table.own[next_label, next_violated]
                     if own >= 0:
                         self.reached[own] += 1
-                    if own == goal:
-                        goal = int(self.rng.integers(self.n_goals))
+                    goal = self._goal_after(None if own == goal else goal, next_violated)
                     if terminated or truncated:
                         break
                     obs, violated, bits = next_obs, next_violated, next_bits

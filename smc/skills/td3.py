@@ -38,8 +38,10 @@ What TD3 adds, per world value function:
 
 Exploration is goal-directed as in the deep learner: uniform random actions
 for ``learning_starts`` steps, then the ``Q_MAX`` actor of one goal plus
-Gaussian noise, switching goal when it is reached. Randomness comes from one
-seeded numpy generator (the torch seed only draws the initial weights).
+Gaussian noise, switching goal when it is reached (optionally also when it
+is out of reach, rarely reached goals drawn more often:
+:attr:`TD3Config.goal_draw`). Randomness comes from one seeded numpy
+generator (the torch seed only draws the initial weights).
 """
 
 from __future__ import annotations
@@ -78,6 +80,7 @@ from smc.skills.task_primitive import labels_of_info
 from smc.skills.torch_support import require_torch, resolve_device
 
 __all__ = [
+    "GOAL_DRAWS",
     "WVF_NAMES",
     "ActorCriticPrimitives",
     "ActorCriticSpec",
@@ -86,6 +89,9 @@ __all__ = [
     "build_actor_critics",
     "goal_rows",
 ]
+
+#: The ways exploration can pick its goal (:attr:`TD3Config.goal_draw`).
+GOAL_DRAWS = ("uniform", "rare")
 
 #: The two world value functions, each with its terminal reward at the intended goal.
 WVF_NAMES: dict[str, float] = {"q_max": R_MAX, "q_min": R_MIN}
@@ -156,6 +162,17 @@ class TD3Config:
     which is unproven. They cost 7.7% more parameters and about a tenth more CPU time (40 CPU-minutes against
     36-37). True stays the default because the shipped bundle's recipe is the default command. False is the
     architecture of bundles made before heads existed."""
+    goal_draw: str = "uniform"
+    """How exploration picks the goal it heads for. ``uniform``: any goal, equally likely, kept until reached (the deep
+    q-learner's rule). ``rare``: only a goal the violated set can still reach, drawn half uniformly and half in
+    proportion to ``1 / sqrt(1 + n)`` for a goal reached ``n`` times so far, and drawn again as soon as the pursued goal
+    is out of reach. Uniform draws spend episodes on goals put out of reach by the first step into a constraint, and
+    on safety-gym (seed 0, 5e5 steps) reached the goal of a button inside a blue region 9,727 times against 235,694
+    for the empty one. Rare draws did not help there: over seeds 0, 1 and 2 Table 9.3's zero-shot success averaged
+    71, 67, 55, 65, 71, 97% against uniform draws' 82, 73, 58, 63, 75, 98% (seed 0 alone: 95, 89, 73, 95, 79, 98%
+    with ``G !blue`` never broken, against the shipped bundle's 96, 81, 73, 95, 78, 100% and 11%, but at 1.6-2.4x
+    the yardstick's steps), and the goal of a button inside blue was still reached only about 10,000 times: the
+    draws aim exploration at it, the actor does not get there more often. So uniform stays the default."""
     threads: int = 1
     """``torch.set_num_threads`` on a CPU (1: a second thread on a shared 2-core machine was measured slower)."""
 
@@ -174,6 +191,8 @@ class TD3Config:
             raise InputError(f"tau must be in (0, 1], got {self.tau}")
         if min(self.exploration_noise, self.policy_noise, self.noise_clip) < 0:
             raise InputError("noise scales must be non-negative")
+        if self.goal_draw not in GOAL_DRAWS:
+            raise InputError(f"goal draw must be one of {', '.join(GOAL_DRAWS)}, got {self.goal_draw!r}")
         if not self.hidden or min(self.hidden) < 1:
             raise InputError(f"hidden widths must be positive, got {self.hidden}")
 
@@ -604,6 +623,18 @@ class TD3GoalLearner(WorldValueLearner[TD3Config]):
         noise = self.rng.standard_normal(len(self.low)) * self.config.exploration_noise * self.half_range
         return np.clip(action + noise, self.low, self.high).astype(np.float32)
 
+    def _goal_after(self, goal: int | None, violated: int) -> int:
+        if self.config.goal_draw == "uniform":
+            return super()._goal_after(goal, violated)
+        live = self.table.reachable[violated]
+        if not live.any():  # every goal of this violated set was left out (GoalTable): nothing to head for
+            return super()._goal_after(goal, violated)
+        if goal is not None and live[goal]:
+            return goal
+        rarity = np.where(live, 1.0 / np.sqrt(1.0 + self.reached), 0.0)
+        share = 0.5 * live / live.sum() + 0.5 * rarity / rarity.sum()
+        return int(self.rng.choice(self.n_goals, p=share))
+
     def _step(self, action: np.ndarray, violated: int, bits: int) -> tuple[Any, int, int, int, bool, bool]:
         next_obs, _, terminated, truncated, info = self.env.step(action)
         next_label = self.table.label_id(labels_of_info(info, "step()"))
@@ -634,7 +665,8 @@ class TD3GoalLearner(WorldValueLearner[TD3Config]):
     def _from_state(cls, env: gymnasium.Env, scalars: dict[str, Any], *, device: str, where: str) -> TD3GoalLearner:
         if scalars.get("version") != 1 or scalars.get("learner") != "td3":
             raise ValueError("it is not a TD3 learner's state of this version of smc")
-        # A state written before hindsight bounds were added resumes without them, as it was trained.
+        # A state written before hindsight bounds (or heads) were added resumes without them, as it was trained; one
+        # from before goal draws draws uniformly, the default.
         config = TD3Config(**{"hindsight_steps": 0, "goal_heads": False, **scalars["config"],
                               "hidden": tuple(scalars["config"]["hidden"])})
         label_sets = [frozenset(names) for names in scalars["label_sets"]]

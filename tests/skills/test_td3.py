@@ -166,3 +166,89 @@ def test_smc_train_with_dqn_on_continuous_actions_is_refused_in_one_line_naming_
     assert result.output == ("smc: error: --learner dqn needs a Discrete action space, and this env's is "
                              "Box(-1.0, 1.0, (2,), float32); use --learner td3\n")
     assert not (tmp_path / "s.wvf").exists()
+
+
+def _constrained_learner(goal_draw: str) -> TD3GoalLearner:
+    """The reach task with its region as a constraint: three goals, two of them reachable once it is violated."""
+    config = TD3Config(hidden=(8,), batch_size=4, learning_starts=10_000, episode_length=5, goal_draw=goal_draw)
+    return TD3GoalLearner(Reach(), ("right",), config, seed=0)
+
+
+def test_rare_goal_draws_pick_reachable_goals_half_uniformly_half_by_rarity() -> None:
+    learner = _constrained_learner("rare")
+    learner.reached = np.array([0, 99, 9_999], dtype=np.int64)
+    draws = 10_000
+    for violated in range(learner.space.size):
+        names = learner.space.subset(violated)
+        # c only grows, so a goal is reachable from c where its own violated set holds all of c
+        live = [names <= set(goal.violated) for goal in learner.goals]
+        rarity = [1 / math.sqrt(1 + n) if ok else 0.0 for n, ok in zip(learner.reached, live)]
+        expected = [(0.5 / sum(live) if ok else 0.0) + 0.5 * r / sum(rarity) for ok, r in zip(live, rarity)]
+        counts = np.bincount([learner._goal_after(None, violated) for _ in range(draws)], minlength=learner.n_goals)
+        assert counts / draws == pytest.approx(expected, abs=0.02), violated
+        for goal, ok in enumerate(live):
+            # a reachable goal is kept until reached; one out of reach is swapped for a reachable one
+            kept = learner._goal_after(goal, violated)
+            assert kept == goal if ok else live[kept]
+    assert learner.n_goals == 3 and not learner.table.reachable.all()  # some goal is out of reach from {right}
+
+
+def test_uniform_goal_draws_pick_any_goal_and_keep_it_until_reached() -> None:
+    learner = _constrained_learner("uniform")
+    learner.reached = np.array([0, 99, 9_999], dtype=np.int64)
+    counts = np.bincount([learner._goal_after(None, 1) for _ in range(9_000)], minlength=learner.n_goals)
+    assert counts / 9_000 == pytest.approx([1 / 3] * 3, abs=0.02)
+    assert [learner._goal_after(goal, 1) for goal in range(learner.n_goals)] == [0, 1, 2]
+    with pytest.raises(InputError, match="goal draw must be one of uniform, rare"):
+        TD3Config(goal_draw="often")
+
+
+def test_exploration_heads_for_the_goal_drawn_and_draws_again_once_it_is_reached(monkeypatch) -> None:
+    learner = _constrained_learner("rare")
+    # (what, the goal given, the goal chosen or headed for, the violated set given or stepped into)
+    events: list[tuple[str, int | None, int, int]] = []
+    draw, explore, step = learner._goal_after, learner._explore, learner._step
+
+    def spy_draw(goal: int | None, violated: int) -> int:
+        chosen = draw(goal, violated)
+        events.append(("draw", goal, chosen, violated))
+        return chosen
+
+    def spy_explore(obs, violated, goal, total):
+        events.append(("explore", goal, goal, violated))
+        return explore(obs, violated, goal, total)
+
+    def spy_step(action, violated, bits):
+        stepped = step(action, violated, bits)
+        events.append(("step", None, int(learner.table.own[stepped[3], stepped[1]]), stepped[1]))
+        return stepped
+
+    monkeypatch.setattr(learner, "_goal_after", spy_draw)
+    monkeypatch.setattr(learner, "_explore", spy_explore)
+    monkeypatch.setattr(learner, "_step", spy_step)
+    learner.run(200)
+    kinds = [kind for kind, *_ in events]
+    assert kinds.count("explore") == kinds.count("step") == 200
+    assert kinds.count("draw") == learner.episodes + 200  # one per episode start, one after every step
+    reached = 0
+    for index, (kind, given, chosen, violated) in enumerate(events):
+        if kind == "explore":  # each step heads for the latest draw
+            assert events[index - 1][0] == "draw" and events[index - 1][2] == chosen
+        elif kind == "draw" and events[index - 1][0] == "step":
+            # after a step: drawn afresh where it entered the pursued goal, else the pursued goal is given
+            pursued, own = events[index - 2][2], events[index - 1][2]
+            assert given == (None if own == pursued else pursued) and violated == events[index - 1][3]
+            reached += own == pursued
+        elif kind == "draw":
+            assert given is None and violated == 0  # an episode's start
+    assert reached > 10
+
+
+def test_a_learner_state_from_before_goal_draws_resumes_drawing_goals_uniformly() -> None:
+    learner = _constrained_learner("rare")
+    learner.run(20)
+    tensors, scalars = learner.state()
+    assert scalars["config"]["goal_draw"] == "rare"
+    del scalars["config"]["goal_draw"]
+    resumed = TD3GoalLearner.restore(Reach(), learner.weights(), tensors, scalars)
+    assert resumed.config.goal_draw == "uniform" and resumed.steps == 20
