@@ -624,10 +624,9 @@ class TD3GoalLearner(WorldValueLearner[TD3Config]):
         return np.clip(action + noise, self.low, self.high).astype(np.float32)
 
     def _goal_after(self, goal: int | None, violated: int) -> int:
-        if self.config.goal_draw == "uniform":
-            return super()._goal_after(goal, violated)
         live = self.table.reachable[violated]
-        if not live.any():  # every goal of this violated set was left out (GoalTable): nothing to head for
+        # No goal left to weigh where every goal of this violated set was left out (GoalTable).
+        if self.config.goal_draw == "uniform" or not live.any():
             return super()._goal_after(goal, violated)
         if goal is not None and live[goal]:
             return goal

@@ -95,4 +95,3 @@ def test_a_run_cut_at_n_steps_holds_a_run_of_n_steps_only_where_the_step_size_is
     assert cut.weights.keys() == whole.weights.keys()
     same = all(np.array_equal(cut.weights[name], whole.weights[name]) for name in cut.weights)
     assert same == (final == 1.0)
-
