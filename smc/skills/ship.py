@@ -58,7 +58,7 @@ __all__ = ["NETWORK_BUNDLES", "SHIPPED", "bundle_directory", "main", "make_shipp
 #: Shipped bundles learned rather than solved by value iteration: the learner (``smc train --learner``) and
 #: its step budget. Moving Targets' value-iteration network reaches the yardstick in a quarter of the
 #: 2e5-step default; Safety Gym's 5e5 TD3 steps are the pretraining ceiling (5e5 steps, 60 CPU-minutes): 40 CPU-minutes, about
-#: 206 steps per CPU-second, peak 465 MB on one core of the 2-core machine while another training ran on the other).
+#: 208 steps per CPU-second, peak 465 MB on one core of the 2-core machine while another training ran on the other).
 NETWORK_BUNDLES: dict[str, tuple[str, int]] = {"moving-targets": ("dqn", 50_000), "safety-gym": ("td3", 500_000)}
 #: The built-in envs that have a bundle recipe here (MiniGrid's, on an optional package, has none).
 SHIPPED = tuple(name for name in SHORT_NAMES if name != "doorkey")

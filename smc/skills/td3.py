@@ -113,8 +113,14 @@ class TD3Config:
     goal rows were not an option: the batch is subsampled, never the goals.
     """
 
-    gamma: float = 0.99
-    """Discount (the reference's, as in SB3's TD3)."""
+    gamma: float = 0.97
+    """Discount; TD3's own (and the skill-machines reference's) is 0.99. It sets the critics' action gaps: one step of
+    progress toward a goal is worth about ``(1 - gamma) x Q``, 0.009 near a safety-gym goal at 0.99, and where a 0.99
+    bundle stalled on task 1 its critic's values over the whole action box spanned 0.005-0.028. On safety-gym (5e5
+    steps, seed 0) 0.97 took Table 9.3's zero-shot success from 96, 81, 73, 95, 78, 100% to 97, 90, 73, 90, 82, 99%
+    (the shipped bundle), though at 1.2-3.7x the yardstick's steps against 1.2-1.9x; 0.95 gave the shortest episodes
+    of any bundle but 88, 70, 57, 81, 67, 88% (seed 1: 90, 77, 55, 76, 67, 90%, against 75, 69, 51, 43, 72, 94% at
+    0.99). One seed per discount: the seeds' spread is as large as these effects."""
     actor_learning_rate: float = 3e-4
     """Adam's step size for the actors."""
     critic_learning_rate: float = 3e-4
@@ -152,12 +158,15 @@ class TD3Config:
     lie tens of steps apart, where one-step bootstrapping alone carries a sparse reward back slowly. Exact where the
     env is deterministic (MuJoCo is); set 0 where it is not."""
     hidden: tuple[int, ...] = (64, 64)
-    """Widths of the actors' and critics' hidden layers (TD3's 256-256 costs 18x per update on a CPU)."""
+    """Widths of the actors' and critics' hidden layers (TD3's 256-256 costs 18x per update on a CPU). 128-128 adds
+    7.5 ms per update (25,000 safety-gym steps, 10,000 updates: 182 s of CPU against 108 s, one core); with an update
+    every 3 steps to stay within safety-gym's 60 CPU-minutes (it took 48) it scored 84, 75, 54, 67, 57, 96% on Table
+    9.3 (seed 0), below 64-64's 96, 81, 73, 95, 78, 100% at gamma 0.99."""
     goal_heads: bool = True
     """Whether each actor and critic ends in one output per goal, the goal's own read off by its one-hot (which
     stays an input). With the goal an input only, a goal changes just the first layer's biases. On safety-gym
     (5e5 steps) heads at seed 0 took Table 9.3's zero-shot success from 87, 85, 66, 86, 76, 95% to 96, 81, 73, 95,
-    78, 100% (the shipped bundle), but seeds 1 and 2 scored 75, 69, 51, 43, 72, 94% and 75, 69, 49, 52, 76, 100%,
+    78, 100% (the bundle shipped before gamma 0.97), but seeds 1 and 2 scored 75, 69, 51, 43, 72, 94% and 75, 69, 49, 52, 76, 100%,
     against 89, 82, 49, 81, 64, 100% for seed 1 without heads: the seeds' spread is larger than the heads' effect,
     which is unproven. They cost 7.7% more parameters and about a tenth more CPU time (40 CPU-minutes against
     36-37). True stays the default because the shipped bundle's recipe is the default command. False is the
@@ -170,7 +179,7 @@ class TD3Config:
     on safety-gym (seed 0, 5e5 steps) reached the goal of a button inside a blue region 9,727 times against 235,694
     for the empty one. Rare draws did not help there: over seeds 0, 1 and 2 Table 9.3's zero-shot success averaged
     71, 67, 55, 65, 71, 97% against uniform draws' 82, 73, 58, 63, 75, 98% (seed 0 alone: 95, 89, 73, 95, 79, 98%
-    with ``G !blue`` never broken, against the shipped bundle's 96, 81, 73, 95, 78, 100% and 11%, but at 1.6-2.4x
+    with ``G !blue`` never broken, against the then-shipped bundle's 96, 81, 73, 95, 78, 100% and 11%, but at 1.6-2.4x
     the yardstick's steps), and the goal of a button inside blue was still reached only about 10,000 times: the
     draws aim exploration at it, the actor does not get there more often. So uniform stays the default."""
     threads: int = 1
