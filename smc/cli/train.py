@@ -50,7 +50,7 @@ def _stochastic(env: Any) -> bool:
 _HYPERPARAMETERS = (
     "gamma", "epsilon", "learning_rate", "episode_length", "replay", "seed", "goals", "network",
     "epsilon_start", "epsilon_end", "epsilon_decay", "batch_size", "buffer", "learning_starts", "train_every",
-    "target_update", "goal_draw",
+    "target_update", "goal_draw", "action_smoothness",
 )
 #: Each learner's settings on the command line: option name -> the config field it sets, per learner.
 _FIELDS: dict[str, dict[str, str]] = {
@@ -62,7 +62,7 @@ _FIELDS: dict[str, dict[str, str]] = {
             "train_every": "train_every", "target_update": "target_update_every"},
     "td3": {"gamma": "gamma", "episode_length": "episode_length", "batch_size": "batch_size",
             "buffer": "buffer_capacity", "learning_starts": "learning_starts", "train_every": "train_every",
-            "goal_draw": "goal_draw"},
+            "goal_draw": "goal_draw", "action_smoothness": "action_smoothness"},
 }
 _LEARNER_NAMES = {"table": "tables", "dqn": "deep q-learning", "td3": "TD3"}
 
@@ -137,6 +137,9 @@ def _default_output(env: str) -> str:
 @click.option("--goal-draw", type=click.Choice(list(GOAL_DRAWS)), default=None,
               help=f"td3: how exploration picks its goal: uniform over every goal, kept until reached, or rare "
                    f"(reachable goals only, rarely reached ones more often; default {_TD3.goal_draw}).")
+@click.option("--action-smoothness", type=click.FloatRange(min=0), default=None, metavar="W",
+              help=f"td3: weight of the actors' penalty on changing action from one replayed observation to the "
+                   f"next, against chatter (default {_TD3.action_smoothness:g}; 0: none).")
 @click.option("--goals", type=click.Choice(["labels", "states"]), default="labels", show_default=True,
               help="Goal per label set (skill machines), or per state (also the global planner of smc run).")
 @click.option("--checkpoint-every", type=click.IntRange(min=1), default=None, metavar="N",
@@ -176,6 +179,7 @@ def command(
     train_every: int | None,
     target_update: int | None,
     goal_draw: str | None,
+    action_smoothness: float | None,
     goals: str,
     checkpoint_every: int | None,
     learner: str | None,
@@ -236,7 +240,7 @@ def command(
                 "replay": replay, "epsilon_start": epsilon_start, "epsilon_end": epsilon_end,
                 "epsilon_decay": epsilon_decay, "batch_size": batch_size, "buffer": buffer,
                 "learning_starts": learning_starts, "train_every": train_every, "target_update": target_update,
-                "goal_draw": goal_draw}
+                "goal_draw": goal_draw, "action_smoothness": action_smoothness}
     given = {name: value for name, value in settings.items() if value is not None}
     _refuse_foreign(given, chosen)
     # The other learners' configs stay at their defaults: only the chosen one reads its own.

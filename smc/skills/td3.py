@@ -120,7 +120,9 @@ class TD3Config:
     steps, seed 0) 0.97 took Table 9.3's zero-shot success from 96, 81, 73, 95, 78, 100% to 97, 90, 73, 90, 82, 99%
     (the shipped bundle), though at 1.2-3.7x the yardstick's steps against 1.2-1.9x; 0.95 gave the shortest episodes
     of any bundle but 88, 70, 57, 81, 67, 88% (seed 1: 90, 77, 55, 76, 67, 90%, against 75, 69, 51, 43, 72, 94% at
-    0.99). One seed per discount: the seeds' spread is as large as these effects."""
+    0.99). At seed 1, 0.97 scored 82, 74, 57, 71, 70, 97% against 75, 69, 51, 43, 72, 94% at 0.99, higher on five
+    tasks of six (at seed 0 on three, one equal): a mean over the six of 75 against 67% (seed 0: 89 against 87%),
+    though the seeds' spread (10-20 points) is as large as the effect."""
     actor_learning_rate: float = 3e-4
     """Adam's step size for the actors."""
     critic_learning_rate: float = 3e-4
@@ -182,6 +184,17 @@ class TD3Config:
     with ``G !blue`` never broken, against the then-shipped bundle's 96, 81, 73, 95, 78, 100% and 11%, but at 1.6-2.4x
     the yardstick's steps), and the goal of a button inside blue was still reached only about 10,000 times: the
     draws aim exploration at it, the actor does not get there more often. So uniform stays the default."""
+    action_smoothness: float = 0.0
+    """Weight of a penalty on each actor's change of action between a replayed observation and the next (squared,
+    as a share of the action half-range, summed over action dimensions), added to the actor's loss: the temporal term
+    of CAPS (Mysore et al. 2021). A deterministic actor that reads its own velocity can settle into a cycle of period
+    two, turning full left and full right on alternate steps and going nowhere; the penalty prices that chatter,
+    while the small step-to-step changes of steady driving cost next to nothing. On safety-gym (5e5 steps, seed 0,
+    gamma 0.97) 0.02 took every one of Table 9.3's six tasks within 1.5x of the yardstick's steps (1.26-1.44x, against
+    1.22-3.68x without) and ``G !blue`` on task 2 to 5% broken (7% without), but zero-shot success on tasks 3-5 fell
+    from 73, 90, 82% to 51, 86, 61% (tasks 1, 2, 6: 98, 90, 98% against 97, 90, 99%); 0.005 scored 80, 75, 49, 62, 67,
+    98%. It prices the rarely reached goals' chatter as dearly as the others' while their critics' action gaps are
+    smaller, so 0 stays the default and the shipped bundle's recipe."""
     threads: int = 1
     """``torch.set_num_threads`` on a CPU (1: a second thread on a shared 2-core machine was measured slower)."""
 
@@ -200,6 +213,8 @@ class TD3Config:
             raise InputError(f"tau must be in (0, 1], got {self.tau}")
         if min(self.exploration_noise, self.policy_noise, self.noise_clip) < 0:
             raise InputError("noise scales must be non-negative")
+        if self.action_smoothness < 0:
+            raise InputError(f"action smoothness must be non-negative, got {self.action_smoothness}")
         if self.goal_draw not in GOAL_DRAWS:
             raise InputError(f"goal draw must be one of {', '.join(GOAL_DRAWS)}, got {self.goal_draw!r}")
         if not self.hidden or min(self.hidden) < 1:
@@ -517,6 +532,7 @@ class TD3GoalLearner(WorldValueLearner[TD3Config]):
                                                  lr=self.config.critic_learning_rate, fused=True)
         self._low = torch.as_tensor(self.low, device=self.device)
         self._high = torch.as_tensor(self.high, device=self.device)
+        self._half_range = torch.as_tensor(self.half_range, device=self.device)
 
     def _read_spaces(self, env: gymnasium.Env) -> None:
         space = env.action_space
@@ -603,17 +619,29 @@ class TD3GoalLearner(WorldValueLearner[TD3Config]):
         self.updates += 1
         if self.updates % config.policy_delay:
             return
-        actor_loss: Any = 0.0
-        for name in WVF_NAMES:
-            wvf = self.online[name]
-            q1 = wvf.critic.value(wvf.critic.q1, rows, wvf.actor(rows)).reshape(b, g)
-            actor_loss = actor_loss - (q1 * live).sum() / weight
         self.actor_optimizer.zero_grad(set_to_none=True)
-        actor_loss.backward()
+        self._actor_loss(rows, next_rows, live).backward()
         self.actor_optimizer.step()
         with torch.no_grad():
             for online, target in zip(self.online.parameters(), self.target.parameters()):
                 target.lerp_(online, config.tau)
+
+    def _actor_loss(self, rows: Any, next_rows: Any, live: Any) -> Any:
+        """Both actors' loss over a batch's ``(B * G)`` goal rows: minus ``Q1`` at the actor's action, plus the
+        :attr:`TD3Config.action_smoothness` penalty on its change to the next rows' action, averaged over the
+        ``(B, G)`` rows ``live`` marks (the goals reachable from each row's violated set)."""
+        smoothness = self.config.action_smoothness
+        weight = live.sum().clamp(min=1)
+        loss: Any = 0.0
+        for name in WVF_NAMES:
+            wvf = self.online[name]
+            action = wvf.actor(rows)
+            per_row = -wvf.critic.value(wvf.critic.q1, rows, action).reshape(live.shape)
+            if smoothness:
+                change = ((action - wvf.actor(next_rows)) / self._half_range) ** 2
+                per_row = per_row + smoothness * change.sum(dim=1).reshape(live.shape)
+            loss = loss + (per_row * live).sum() / weight
+        return loss
 
     # -- exploring (the hooks of WorldValueLearner.run) ------------------------
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import math
 
@@ -252,3 +253,29 @@ def test_a_learner_state_from_before_goal_draws_resumes_drawing_goals_uniformly(
     del scalars["config"]["goal_draw"]
     resumed = TD3GoalLearner.restore(Reach(), learner.weights(), tensors, scalars)
     assert resumed.config.goal_draw == "uniform" and resumed.steps == 20
+
+
+def test_the_actor_loss_prices_each_change_of_action_to_the_next_observation() -> None:
+    class WideReach(Reach):  # a half-range of 2, so the penalty's scale is seen
+        def __init__(self) -> None:
+            super().__init__()
+            self.action_space = spaces.Box(-2, 2, (1,), np.float32)
+
+    learner = TD3GoalLearner(WideReach(), ("right",), TD3Config(hidden=(8,), learning_starts=10_000), seed=0)
+    rng = np.random.default_rng(1)
+    observations, next_observations = rng.uniform(-1, 1, (6, 1)), rng.uniform(-1, 1, (6, 1))
+    violated = np.array([0, 1, 0, 1, 1, 0])
+    live = torch.as_tensor(learner.table.reachable[violated])
+    rows, next_rows = learner.rows(observations, violated), learner.rows(next_observations, violated)
+    plain = learner._actor_loss(rows, next_rows, live).item()
+    changes = 0.0
+    for name in ("q_max", "q_min"):
+        change = (learner.policy(observations, violated, name) - learner.policy(next_observations, violated, name)) / 2
+        changes += float(((change**2).sum(axis=2) * learner.table.reachable[violated]).sum())
+    changes /= learner.table.reachable[violated].sum()
+    learner.config = dataclasses.replace(learner.config, action_smoothness=0.5)
+    priced = learner._actor_loss(rows, next_rows, live).item()
+    assert changes > 1e-3 and not learner.table.reachable[violated].all()
+    assert priced - plain == pytest.approx(0.5 * changes, rel=1e-4)
+    with pytest.raises(InputError, match="action smoothness must be non-negative"):
+        TD3Config(action_smoothness=-0.1)

@@ -68,7 +68,7 @@ def test_smc_train_writes_an_actor_critic_bundle_for_a_labelled_pendulum(tmp_pat
     result = CliRunner().invoke(cli, ["train", "--env", "Pendulum-v1", "--labeller", "smc.envs.pendulum:pendulum_labeller",
                                       "--steps", "250", "--gamma", "0.95", "--episode-length", "100", "--batch-size", "8",
                                       "--buffer", "300", "--learning-starts", "20", "--train-every", "2",
-                                      "--goal-draw", "rare", "-o", str(target)])
+                                      "--goal-draw", "rare", "--action-smoothness", "0.25", "-o", str(target)])
     assert result.exit_code == 0, result.output
     assert "learned 2 goals (td3 mlp 64-64, a head per goal -> 2 goals x Box(1)) from 250 steps" in result.output
     manifest = json.loads((target / "manifest.json").read_text())
@@ -78,6 +78,7 @@ def test_smc_train_writes_an_actor_critic_bundle_for_a_labelled_pendulum(tmp_pat
     assert {k: manifest["hyperparameters"][k] for k in ("batch_size", "buffer_capacity", "learning_starts", "train_every")} \
         == {"batch_size": 8, "buffer_capacity": 300, "learning_starts": 20, "train_every": 2}
     assert manifest["hyperparameters"]["goal_draw"] == "rare"
+    assert manifest["hyperparameters"]["action_smoothness"] == 0.25
     assert len(manifest["training"]["reached"]) == 2 and "goals reached" in result.output
     assert [g["labels"] for g in manifest["goals"]] == [[], ["up"]]
 
