@@ -3,10 +3,12 @@
 Run from the repository root with the ``smc[deep]`` and ``smc[mujoco]`` extras::
 
     nice -n 10 .venv/bin/python benchmarks/continuous.py [--bundle B] [--layouts N] [--tasks 1,2,...]
-        [--task-td3 STEPS]
+        [--first-layout K] [--task-td3 STEPS]
 
 For each task, ``--layouts`` seeded random layouts (default 100; seeds
-``0 .. N-1``, the same layouts for every task): the skill machine of the
+``K .. K+N-1``, ``K`` 0 unless ``--first-layout`` says, the same layouts for
+every task; the acceptance counts seeds 0-99, so choose between trained
+bundles on others, e.g. ``--first-layout 1000``): the skill machine of the
 task over the bundle's TD3 primitives (default: the shipped
 ``smc/bundles/safety-gym.wvf``), and on the same layouts the scripted
 yardstick of :mod:`smc.envs.safety_gym_yardstick` (it sees the layout and
@@ -188,7 +190,7 @@ def percent(part: int, whole: int) -> str:
     return f"{100 * part / whole:.0f}%" if whole else "-"
 
 
-def measure(task: int, primitives: Any, layouts: int, td3_steps: int | None) -> None:
+def measure(task: int, primitives: Any, layouts: range, td3_steps: int | None) -> None:
     env = task_env(task)
     machine, _ = skill_machine_for_env(task_file(task), env, bundle_constraints=primitives.constraints)
     cap = step_cap(task)
@@ -197,7 +199,7 @@ def measure(task: int, primitives: Any, layouts: int, td3_steps: int | None) -> 
     trained = time.process_time() - trained
     rows: list[dict[str, Any]] = []
     started = time.perf_counter()
-    for seed in range(layouts):
+    for seed in layouts:
         env.reset(seed=seed)
         row: dict[str, Any] = {"ok": achievable(machine, layout_labels(env.unwrapped)),
                                "narrow": task in IN_BLUE and lens_width(env.unwrapped, task) < NARROW}
@@ -216,12 +218,12 @@ def measure(task: int, primitives: Any, layouts: int, td3_steps: int | None) -> 
     ratio = (np.mean([r["sm"][1] for r in both]) / np.mean([r["yard"][1] for r in both])) if both else float("nan")
     stray = sum(r["sm"][0] == "success" for r in rows if not r["ok"])
     broken = {c: sum(r[c][0] == "failure" for r in rows) for c in columns}
-    line = (f"task {task}  cap {cap:3d}  achievable {len(ok):3d}/{layouts:<3d} "
+    line = (f"task {task}  cap {cap:3d}  achievable {len(ok):3d}/{len(layouts):<3d} "
             f"SM {percent(len(success['sm']), len(ok)):>4} yard {percent(len(success['yard']), len(ok)):>4} ")
     if act is not None:
         line += f"TD3 {percent(len(success['td3']), len(ok)):>4} (trained in {trained / 60:.0f} CPU-min) "
     if task in SAFE:
-        line += "broken " + " ".join(f"{c} {percent(broken[c], layouts)}" for c in columns) + " "
+        line += "broken " + " ".join(f"{c} {percent(broken[c], len(layouts))}" for c in columns) + " "
     if task in IN_BLUE:
         narrow = [r for r in ok if r["narrow"]]
         line += "narrow " + " ".join(
@@ -263,18 +265,22 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--bundle", default=str(ROOT / "smc" / "bundles" / "safety-gym.wvf"))
     parser.add_argument("--layouts", type=int, default=100, help="seeded random layouts per task (default 100)")
+    parser.add_argument("--first-layout", type=int, default=0, metavar="K",
+                        help="seed of the first layout (default 0; the acceptance's are 0-99)")
     parser.add_argument("--tasks", default="1,2,3,4,5,6", help="which of Table 9.3's tasks (default all six)")
     parser.add_argument("--task-td3", type=int, default=None, metavar="STEPS",
                         help="also train TD3 on each task alone for STEPS env steps (the paper's comparator)")
     args = parser.parse_args()
     tasks = [int(t) for t in args.tasks.split(",")]
+    if args.first_layout < 0 or args.layouts < 1:
+        parser.error("--first-layout must be at least 0 and --layouts at least 1")
     primitives = load_bundle(args.bundle, task_env(1))
     print(f"safety-gym, bundle {args.bundle}: {primitives.spec.describe()}, {primitives.steps:,} steps"
           f"{' (partial)' if primitives.partial else ''}; training {primitives.training}")
     if args.task_td3:
         print(f"per-task TD3: {args.task_td3:,} env steps per task (the pretraining had {primitives.steps:,})")
     for task in tasks:
-        measure(task, primitives, args.layouts, args.task_td3)
+        measure(task, primitives, range(args.first_layout, args.first_layout + args.layouts), args.task_td3)
     step_cost(primitives)
     print(f"peak memory {peak_mb():.0f} MB")
 

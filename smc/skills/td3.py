@@ -194,7 +194,8 @@ class TD3Config:
     1.22-3.68x without) and ``G !blue`` on task 2 to 5% broken (7% without), but zero-shot success on tasks 3-5 fell
     from 73, 90, 82% to 51, 86, 61% (tasks 1, 2, 6: 98, 90, 98% against 97, 90, 99%); 0.005 scored 80, 75, 49, 62, 67,
     98%. It prices the rarely reached goals' chatter as dearly as the others' while their critics' action gaps are
-    smaller, so 0 stays the default and the shipped bundle's recipe."""
+    smaller. Over seeds 0-2 0.02 averaged 76% success over the six tasks against 82% without (seed 1 gained, seed 2
+    lost on five tasks), so 0 stays the default and the shipped bundle's recipe."""
     threads: int = 1
     """``torch.set_num_threads`` on a CPU (1: a second thread on a shared 2-core machine was measured slower)."""
 
